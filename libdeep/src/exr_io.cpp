@@ -1,0 +1,569 @@
+// Deep OpenEXR reading and writing through OpenEXR's C++ part API, band by band so the pointer
+// tables OpenEXR needs stay small, with OpenEXR's thread pool decoding the lines of a band.
+#include <deep/deep_state.h>
+#include <deep/error.h>
+#include <deep/exr_io.h>
+
+#include <Imath/half.h>
+#include <OpenEXR/IexBaseExc.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfCompressionAttribute.h>
+#include <OpenEXR/ImfDeepFrameBuffer.h>
+#include <OpenEXR/ImfDeepImageStateAttribute.h>
+#include <OpenEXR/ImfDeepScanLineInputPart.h>
+#include <OpenEXR/ImfDeepScanLineOutputFile.h>
+#include <OpenEXR/ImfDeepTiledInputPart.h>
+#include <OpenEXR/ImfDeepTiledOutputFile.h>
+#include <OpenEXR/ImfMultiPartInputFile.h>
+#include <OpenEXR/ImfPartType.h>
+#include <OpenEXR/ImfThreading.h>
+#include <OpenEXR/ImfTileDescriptionAttribute.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <thread>
+#include <type_traits>
+
+namespace deep {
+namespace {
+
+constexpr const char* kMaskNew1 = "deepabuf.sp1";
+constexpr const char* kMaskNew2 = "deepabuf.sp2";
+constexpr const char* kFlagsNew = "deepmeta.flags";
+constexpr const char* kMaskOld1 = "spmask.1";
+constexpr const char* kMaskOld2 = "spmask.2";
+constexpr const char* kFlagsOld3 = "spmask.3";
+constexpr const char* kFlagsOldNamed = "spmask.flags";
+
+// Rows per band: bounds the per-slice pointer tables to rows * width entries.
+constexpr int kBandRows = 64;
+
+int resolveThreads(int threads) {
+    if (threads > 0) return threads;
+    unsigned n = std::thread::hardware_concurrency();
+    return n ? int(n) : 1;
+}
+
+void useExrThreads(int threads) {
+    static std::mutex m;
+    std::lock_guard<std::mutex> lock(m);
+    const int n = resolveThreads(threads);
+    if (Imf::globalThreadCount() != n) Imf::setGlobalThreadCount(n);
+}
+
+std::string partLabel(const std::string& path, int part) {
+    return path + ": part " + std::to_string(part) + ": ";
+}
+
+// The mask and flag channels a part has, and the ordinary channels.
+struct ChannelPlan {
+    std::string mask1, mask2, flags; // empty when absent
+    Imf::PixelType mask1Type = Imf::FLOAT, mask2Type = Imf::FLOAT, flagsType = Imf::FLOAT;
+    bool hasZ = false, hasZBack = false;
+    Imf::PixelType zType = Imf::FLOAT, zBackType = Imf::FLOAT;
+    std::vector<Channel> channels;
+};
+
+bool isRawBitsType(Imf::PixelType t) { return t == Imf::FLOAT || t == Imf::UINT; }
+
+ChannelPlan planChannels(const Imf::ChannelList& list, const std::string& label) {
+    ChannelPlan plan;
+    auto has = [&](const char* n) { return list.findChannel(n) != nullptr; };
+    auto type = [&](const char* n) { return list.findChannel(n)->type; };
+    // Prefer the OpenDCX 2.x names; fall back to the older spmask names. A mask channel that
+    // cannot hold raw bits (HALF) is not a mask: it is carried through as an ordinary channel.
+    if (has(kMaskNew1) && has(kMaskNew2) && isRawBitsType(type(kMaskNew1)) &&
+        isRawBitsType(type(kMaskNew2))) {
+        plan.mask1 = kMaskNew1;
+        plan.mask2 = kMaskNew2;
+    } else if (has(kMaskOld1) && has(kMaskOld2) && isRawBitsType(type(kMaskOld1)) &&
+               isRawBitsType(type(kMaskOld2))) {
+        plan.mask1 = kMaskOld1;
+        plan.mask2 = kMaskOld2;
+    }
+    if (!plan.mask1.empty()) {
+        plan.mask1Type = type(plan.mask1.c_str());
+        plan.mask2Type = type(plan.mask2.c_str());
+    }
+    for (const char* f : {kFlagsNew, kFlagsOld3, kFlagsOldNamed}) {
+        if (has(f) && type(f) != Imf::UINT) {
+            plan.flags = f;
+            plan.flagsType = type(f);
+            break;
+        }
+        if (has(f) && type(f) == Imf::UINT) {
+            plan.flags = f;
+            plan.flagsType = Imf::UINT;
+            break;
+        }
+    }
+    for (auto it = list.begin(); it != list.end(); ++it) {
+        const std::string name = it.name();
+        const Imf::Channel& ch = it.channel();
+        if (ch.xSampling != 1 || ch.ySampling != 1)
+            throw Error(label + "channel " + name + " is subsampled, which deep images do not allow");
+        if (ch.type != Imf::UINT && ch.type != Imf::HALF && ch.type != Imf::FLOAT)
+            throw Error(label + "channel " + name + " has an unknown pixel type");
+        if (name == plan.mask1 || name == plan.mask2 || name == plan.flags) continue;
+        if (name == "Z" && ch.type != Imf::UINT) {
+            plan.hasZ = true;
+            plan.zType = ch.type;
+            continue;
+        }
+        if (name == "ZBack" && ch.type != Imf::UINT) {
+            plan.hasZBack = true;
+            plan.zBackType = ch.type;
+            continue;
+        }
+        Channel c;
+        c.name = name;
+        c.type = ChannelType(int(ch.type));
+        plan.channels.push_back(c);
+    }
+    return plan;
+}
+
+// One per-sample destination: OpenEXR wants, per pixel, a pointer to that pixel's first sample.
+struct SliceTarget {
+    std::string name;
+    Imf::PixelType type;  // type in memory
+    char* base;           // first sample of the image
+    std::size_t stride;   // bytes between samples
+};
+
+std::vector<SliceTarget> sliceTargets(DeepImage& image, const ChannelPlan& plan, bool includeMasks) {
+    std::vector<SliceTarget> t;
+    if (plan.hasZ) t.push_back({"Z", Imf::FLOAT, reinterpret_cast<char*>(image.zFront()), 4});
+    if (plan.hasZBack) t.push_back({"ZBack", Imf::FLOAT, reinterpret_cast<char*>(image.zBack()), 4});
+    for (int c = 0; c < image.channelCount(); ++c) {
+        const Channel& ch = image.channels()[std::size_t(c)];
+        if (ch.type == ChannelType::Uint)
+            t.push_back({ch.name, Imf::UINT, reinterpret_cast<char*>(image.uintData(c)), 4});
+        else t.push_back({ch.name, Imf::FLOAT, reinterpret_cast<char*>(image.channelData(c)), 4});
+    }
+    if (includeMasks && !plan.mask1.empty()) {
+        // Little-endian: sp1 is the low word of each 64-bit mask, sp2 the high word. The memory
+        // type equals the file type, so OpenEXR copies the 32 bits without converting them.
+        char* m = reinterpret_cast<char*>(image.masks());
+        t.push_back({plan.mask1, plan.mask1Type, m, 8});
+        t.push_back({plan.mask2, plan.mask2Type, m + 4, 8});
+    }
+    if (includeMasks && !plan.flags.empty()) {
+        // Read as float (HALF converts exactly) or uint into the flags array, fixed up after.
+        Imf::PixelType mt = plan.flagsType == Imf::UINT ? Imf::UINT : Imf::FLOAT;
+        t.push_back({plan.flags, mt, reinterpret_cast<char*>(image.flags()), 4});
+    }
+    return t;
+}
+
+// Builds a frame buffer covering rows [y0, y1] of the data window, pointing into the image.
+class BandBuffer {
+public:
+    BandBuffer(const DeepImage& image, std::uint32_t* counts, std::size_t targets)
+        : image_(image), counts_(counts), pointers_(targets) {}
+
+    Imf::DeepFrameBuffer make(int y0, int y1, const std::vector<SliceTarget>& targets) {
+        const Box2i& dw = image_.dataWindow();
+        const std::ptrdiff_t w = image_.width();
+        const std::size_t rows = std::size_t(y1 - y0 + 1);
+        Imf::DeepFrameBuffer fb;
+        // OpenEXR addresses slices as base + x * xStride + y * yStride with absolute x and y.
+        const std::ptrdiff_t countShift = -(std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(dw.min.y) * w);
+        fb.insertSampleCountSlice(Imf::Slice(Imf::UINT,
+                                             reinterpret_cast<char*>(counts_ + countShift),
+                                             sizeof(std::uint32_t), sizeof(std::uint32_t) * std::size_t(w)));
+        const std::size_t firstPixel = std::size_t(y0 - dw.min.y) * std::size_t(w);
+        for (std::size_t s = 0; s < targets.size(); ++s) {
+            auto& ptrs = pointers_[s];
+            ptrs.resize(rows * std::size_t(w));
+            for (std::size_t i = 0; i < ptrs.size(); ++i)
+                ptrs[i] = targets[s].base + image_.sampleOffset(firstPixel + i) * targets[s].stride;
+            const std::ptrdiff_t shift = -(std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(y0) * w);
+            fb.insert(targets[s].name,
+                      Imf::DeepSlice(targets[s].type, reinterpret_cast<char*>(ptrs.data() + shift),
+                                     sizeof(char*), sizeof(char*) * std::size_t(w), targets[s].stride));
+        }
+        return fb;
+    }
+
+private:
+    const DeepImage& image_;
+    std::uint32_t* counts_;
+    std::vector<std::vector<char*>> pointers_;
+};
+
+struct OpenPart {
+    int index = 0;
+    Imf::Header header;
+    bool tiled = false;
+};
+
+OpenPart selectPart(Imf::MultiPartInputFile& file, const std::string& path, const ReadOptions& o) {
+    OpenPart p;
+    if (!o.partName.empty()) {
+        p.index = -1;
+        for (int i = 0; i < file.parts(); ++i)
+            if (file.header(i).hasName() && file.header(i).name() == o.partName) p.index = i;
+        if (p.index < 0) throw Error(path + ": no part named '" + o.partName + "'");
+    } else {
+        p.index = o.part;
+        if (p.index < 0 || p.index >= file.parts())
+            throw Error(path + ": no part " + std::to_string(p.index) + " (the file has " +
+                        std::to_string(file.parts()) + ")");
+    }
+    p.header = file.header(p.index);
+    const std::string type = p.header.hasType() ? p.header.type() : std::string();
+    if (type == Imf::DEEPSCANLINE) p.tiled = false;
+    else if (type == Imf::DEEPTILE) p.tiled = true;
+    else
+        throw Error(partLabel(path, p.index) + "not a deep image (type " +
+                    (type.empty() ? std::string("flat") : type) + ")");
+    return p;
+}
+
+void checkWindow(const Box2i& dw, const ReadLimits& limits, const std::string& label) {
+    if (dw.isEmpty()) throw Error(label + "empty data window");
+    const std::int64_t w = std::int64_t(dw.max.x) - dw.min.x + 1;
+    const std::int64_t h = std::int64_t(dw.max.y) - dw.min.y + 1;
+    if (w <= 0 || h <= 0 || std::uint64_t(w) * std::uint64_t(h) > limits.maxPixels)
+        throw Error(label + "data window of " + std::to_string(w) + "x" + std::to_string(h) +
+                    " pixels is over the limit of " + std::to_string(limits.maxPixels) + " pixels");
+}
+
+// The sample counts of the whole part, read through `in` (OpenEXR requires the same part object
+// to read counts and then pixels).
+template <typename Part>
+void readCounts(Part& in, bool tiled, const Box2i& dw, std::vector<std::uint32_t>& counts) {
+    const std::ptrdiff_t w = dw.max.x - dw.min.x + 1;
+    counts.assign(std::size_t(w) * std::size_t(dw.max.y - dw.min.y + 1), 0);
+    const std::ptrdiff_t shift = -(std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(dw.min.y) * w);
+    Imf::DeepFrameBuffer fb;
+    fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts.data() + shift),
+                                         4, 4 * std::size_t(w)));
+    in.setFrameBuffer(fb);
+    if constexpr (std::is_same_v<Part, Imf::DeepTiledInputPart>) {
+        (void)tiled;
+        in.readPixelSampleCounts(0, in.numXTiles(0) - 1, 0, in.numYTiles(0) - 1, 0, 0);
+    } else {
+        in.readPixelSampleCounts(dw.min.y, dw.max.y);
+    }
+}
+
+void checkCounts(const std::vector<std::uint32_t>& counts, const ChannelPlan& plan,
+                 const ReadLimits& limits, const std::string& label) {
+    std::uint64_t total = 0;
+    for (std::size_t p = 0; p < counts.size(); ++p) {
+        if (counts[p] > limits.maxSamplesPerPixel)
+            throw Error(label + "a pixel claims " + std::to_string(counts[p]) +
+                        " samples, over the limit of " + std::to_string(limits.maxSamplesPerPixel));
+        total += counts[p];
+    }
+    if (total > limits.maxTotalSamples)
+        throw Error(label + "the part claims " + std::to_string(total) +
+                    " samples, over the limit of " + std::to_string(limits.maxTotalSamples));
+    // Z, ZBack, mask (8), flags and 4 bytes a channel, all held in memory whatever the file has.
+    const std::uint64_t perSample = 4 + 4 + 8 + 4 + 4 * plan.channels.size();
+    if (total * perSample > limits.maxBytes)
+        throw Error(label + "the part's " + std::to_string(total) + " samples need " +
+                    std::to_string(total * perSample >> 20) + " MiB, over the limit of " +
+                    std::to_string(limits.maxBytes >> 20) + " MiB");
+}
+
+void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad) {
+    Flags* f = image.flags();
+    for (std::size_t i = 0, n = image.sampleCount(); i < n; ++i) {
+        if (type == Imf::UINT) continue; // already integer bits
+        float v;
+        std::memcpy(&v, &f[i], sizeof v);
+        // Flags are integer-valued floats read with floor; anything else is damage.
+        if (!(v >= 0.0f && v < 65536.0f)) {
+            ++bad;
+            f[i] = 0;
+        } else f[i] = Flags(std::floor(v));
+    }
+}
+
+DeepState stateFromHeader(const Imf::Header& h) {
+    const auto* a = h.findTypedAttribute<Imf::DeepImageStateAttribute>("deepImageState");
+    if (!a) return DeepState::Messy;
+    const int v = int(a->value());
+    return v >= 0 && v <= 3 ? DeepState(v) : DeepState::Messy;
+}
+
+} // namespace
+
+const char* toString(Compression c) {
+    switch (c) {
+    case Compression::None: return "none";
+    case Compression::Rle: return "rle";
+    case Compression::Zips: return "zips";
+    }
+    return "?";
+}
+
+Compression parseCompression(const std::string& name) {
+    if (name == "none") return Compression::None;
+    if (name == "rle") return Compression::Rle;
+    if (name == "zips") return Compression::Zips;
+    throw Error("unknown deep compression '" + name + "' (deep files allow none, rle, zips)");
+}
+
+std::vector<PartInfo> listParts(const std::string& path) {
+    try {
+        useExrThreads(0);
+        Imf::MultiPartInputFile file(path.c_str());
+        std::vector<PartInfo> parts;
+        for (int i = 0; i < file.parts(); ++i) {
+            const Imf::Header& h = file.header(i);
+            PartInfo p;
+            p.index = i;
+            p.name = h.hasName() ? h.name() : std::string();
+            p.type = h.hasType() ? h.type() : std::string(h.hasTileDescription() ? Imf::TILEDIMAGE
+                                                                                  : Imf::SCANLINEIMAGE);
+            p.deep = Imf::isDeepData(p.type);
+            parts.push_back(p);
+        }
+        return parts;
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw Error(path + ": " + e.what());
+    }
+}
+
+DeepCounts readSampleCounts(const std::string& path, const ReadOptions& options) {
+    int partIndex = options.part;
+    try {
+        useExrThreads(options.threads);
+        Imf::MultiPartInputFile file(path.c_str(), resolveThreads(options.threads));
+        OpenPart part = selectPart(file, path, options);
+        partIndex = part.index;
+        const std::string label = partLabel(path, part.index);
+        DeepCounts out;
+        out.header = part.header;
+        out.dataWindow = part.header.dataWindow();
+        out.displayWindow = part.header.displayWindow();
+        checkWindow(out.dataWindow, options.limits, label);
+        if (part.tiled) {
+            Imf::DeepTiledInputPart in(file, part.index);
+            readCounts(in, true, out.dataWindow, out.counts);
+        } else {
+            Imf::DeepScanLineInputPart in(file, part.index);
+            readCounts(in, false, out.dataWindow, out.counts);
+        }
+        return out;
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw Error(partLabel(path, partIndex) + e.what());
+    }
+}
+
+DeepImage readDeepImage(const std::string& path, const ReadOptions& options) {
+    int partIndex = options.part;
+    try {
+        useExrThreads(options.threads);
+        Imf::MultiPartInputFile file(path.c_str(), resolveThreads(options.threads));
+        OpenPart part = selectPart(file, path, options);
+        partIndex = part.index;
+        const std::string label = partLabel(path, part.index);
+        const Imf::Header& header = part.header;
+        const Box2i dw = header.dataWindow();
+        checkWindow(dw, options.limits, label);
+        ChannelPlan plan = planChannels(header.channels(), label);
+
+        std::vector<std::uint32_t> counts;
+        DeepImage image;
+        // Counts first (checked against the limits before anything else is allocated), then the
+        // samples band by band: a tile row, or kBandRows scanlines.
+        auto readAll = [&](auto& in, int bandRows, auto&& readBand) {
+            readCounts(in, part.tiled, dw, counts);
+            checkCounts(counts, plan, options.limits, label);
+            image = DeepImage(dw, header.displayWindow(), plan.channels);
+            image.setSampleCounts(counts.data());
+            std::vector<SliceTarget> targets = sliceTargets(image, plan, true);
+            BandBuffer band(image, counts.data(), targets.size());
+            int index = 0;
+            for (std::int64_t y0 = dw.min.y; y0 <= dw.max.y; y0 += bandRows, ++index) {
+                const int y1 = int(std::min<std::int64_t>(dw.max.y, y0 + bandRows - 1));
+                in.setFrameBuffer(band.make(int(y0), y1, targets));
+                readBand(int(y0), y1, index);
+            }
+        };
+        if (part.tiled) {
+            Imf::DeepTiledInputPart in(file, part.index);
+            readAll(in, in.tileYSize(), [&](int, int, int ty) {
+                in.readTiles(0, in.numXTiles(0) - 1, ty, ty, 0, 0);
+            });
+        } else {
+            Imf::DeepScanLineInputPart in(file, part.index);
+            // A new frame buffer makes the scanline reader forget the counts: read the band's again
+            // (they land in the same array, checked above).
+            readAll(in, kBandRows, [&](int y0, int y1, int) {
+                in.readPixelSampleCounts(y0, y1);
+                in.readPixels(y0, y1);
+            });
+        }
+        image.header() = header;
+        image.setHasZ(plan.hasZ);
+        image.setHasZBack(plan.hasZBack);
+        image.setDepthType(ChannelType(int(plan.zType)));
+        image.setHasMasks(!plan.mask1.empty() || !plan.flags.empty());
+        image.setState(stateFromHeader(header));
+
+        if (!plan.hasZBack)
+            std::copy(image.zFront(), image.zFront() + image.sampleCount(), image.zBack());
+        if (!plan.flags.empty()) {
+            std::size_t bad = 0;
+            fixUpFlags(image, plan.flagsType, bad);
+            if (bad)
+                logWarning(label + std::to_string(bad) + " sample(s) had a flags value that is not "
+                           "an integer in [0, 65535]; set to 0 (legacy volumetric)");
+        }
+        return image;
+    } catch (const Error&) {
+        throw;
+    } catch (const std::bad_alloc&) {
+        throw Error(partLabel(path, partIndex) + "out of memory");
+    } catch (const std::exception& e) {
+        throw Error(partLabel(path, partIndex) + e.what());
+    }
+}
+
+namespace {
+
+Imf::Compression exrCompression(Compression c) {
+    switch (c) {
+    case Compression::None: return Imf::NO_COMPRESSION;
+    case Compression::Rle: return Imf::RLE_COMPRESSION;
+    case Compression::Zips: return Imf::ZIPS_COMPRESSION;
+    }
+    return Imf::ZIPS_COMPRESSION;
+}
+
+bool anyVolume(const DeepImage& image) {
+    const float* zf = image.zFront();
+    const float* zb = image.zBack();
+    for (std::size_t i = 0, n = image.sampleCount(); i < n; ++i)
+        if (!(zb[i] == zf[i]) && !(std::isnan(zb[i]) && std::isnan(zf[i]))) return true;
+    return false;
+}
+
+} // namespace
+
+void writeDeepImage(const std::string& path, const DeepImage& image, const WriteOptions& options) {
+    try {
+        if (image.pixelCount() == 0) throw Error(path + ": cannot write an image with an empty data window");
+        useExrThreads(options.threads);
+        Imf::Header header = image.header();
+        header.dataWindow() = image.dataWindow();
+        header.displayWindow() = image.displayWindow();
+        header.setType(options.tiled ? Imf::DEEPTILE : Imf::DEEPSCANLINE);
+        header.erase("chunkCount");
+        Imf::Compression compression = exrCompression(options.compression);
+        if (options.keepCompression) {
+            const Imf::Compression c = image.header().compression();
+            if (c == Imf::NO_COMPRESSION || c == Imf::RLE_COMPRESSION || c == Imf::ZIPS_COMPRESSION)
+                compression = c;
+        }
+        header.compression() = compression;
+        if (options.tiled) {
+            header.setTileDescription(Imf::TileDescription(unsigned(options.tileWidth),
+                                                           unsigned(options.tileHeight), Imf::ONE_LEVEL));
+            if (header.lineOrder() == Imf::DECREASING_Y) header.lineOrder() = Imf::INCREASING_Y;
+        } else {
+            header.erase("tiles");
+            if (header.lineOrder() == Imf::RANDOM_Y) header.lineOrder() = Imf::INCREASING_Y;
+        }
+        // The state written is the one measured, so the attribute is never a false claim.
+        header.insert("deepImageState",
+                      Imf::DeepImageStateAttribute(Imf::DeepImageState(int(measureState(image, options.threads).state))));
+
+        ChannelPlan plan;
+        plan.hasZ = image.hasZ();
+        plan.hasZBack = image.hasZ() && (image.hasZBack() || anyVolume(image));
+        const bool masks = image.hasMasks() || options.writeMasks;
+        if (masks) {
+            plan.mask1 = kMaskNew1;
+            plan.mask2 = kMaskNew2;
+            plan.flags = kFlagsNew;
+        }
+        Imf::ChannelList& list = header.channels();
+        list = Imf::ChannelList();
+        const Imf::PixelType zType = Imf::PixelType(int(image.depthType()));
+        if (plan.hasZ) list.insert("Z", Imf::Channel(zType));
+        if (plan.hasZBack) list.insert("ZBack", Imf::Channel(zType));
+        for (const Channel& c : image.channels()) {
+            if (c.name == "Z" || c.name == "ZBack" || (masks && (c.name == kMaskNew1 || c.name == kMaskNew2 || c.name == kFlagsNew)))
+                throw Error(path + ": channel " + c.name + " clashes with a reserved channel name");
+            list.insert(c.name, Imf::Channel(Imf::PixelType(int(c.type))));
+        }
+        if (masks) {
+            list.insert(kMaskNew1, Imf::Channel(Imf::FLOAT));
+            list.insert(kMaskNew2, Imf::Channel(Imf::FLOAT));
+            list.insert(kFlagsNew, Imf::Channel(Imf::FLOAT));
+        }
+
+        // The writer only reads through these pointers; OpenEXR's API is not const-correct.
+        DeepImage& src = const_cast<DeepImage&>(image);
+        std::vector<SliceTarget> targets = sliceTargets(src, plan, false);
+        // Flags are written as integer-valued floats from a copy, never in place.
+        std::vector<float> flagValues;
+        if (masks) {
+            char* m = reinterpret_cast<char*>(src.masks());
+            targets.push_back({kMaskNew1, Imf::FLOAT, m, 8});
+            targets.push_back({kMaskNew2, Imf::FLOAT, m + 4, 8});
+            flagValues.resize(image.sampleCount());
+            for (std::size_t i = 0; i < flagValues.size(); ++i) flagValues[i] = float(image.flags()[i]);
+            targets.push_back({kFlagsNew, Imf::FLOAT, reinterpret_cast<char*>(flagValues.data()), 4});
+        }
+        // Deep writers do not convert pixel types: HALF channels are written from half copies.
+        std::vector<std::vector<Imath::half>> halfCopies;
+        for (auto& t : targets) {
+            const Imf::Channel* ch = list.findChannel(t.name);
+            if (!ch || ch->type != Imf::HALF || t.type != Imf::FLOAT) continue;
+            const float* v = reinterpret_cast<const float*>(t.base);
+            halfCopies.emplace_back(image.sampleCount());
+            auto& h = halfCopies.back();
+            for (std::size_t i = 0; i < h.size(); ++i) h[i] = Imath::half(v[i]);
+            t.type = Imf::HALF;
+            t.base = reinterpret_cast<char*>(h.data());
+            t.stride = sizeof(Imath::half);
+        }
+        std::vector<std::uint32_t> counts = image.sampleCounts();
+        BandBuffer band(image, counts.data(), targets.size());
+        const Box2i& dw = image.dataWindow();
+        const int threads = resolveThreads(options.threads);
+        if (options.tiled) {
+            Imf::DeepTiledOutputFile out(path.c_str(), header, threads);
+            const int tileRows = out.tileYSize();
+            for (int ty = 0; ty < out.numYTiles(0); ++ty) {
+                const int y0 = dw.min.y + ty * tileRows;
+                const int y1 = std::min(dw.max.y, y0 + tileRows - 1);
+                out.setFrameBuffer(band.make(y0, y1, targets));
+                out.writeTiles(0, out.numXTiles(0) - 1, ty, ty, 0, 0);
+            }
+        } else {
+            Imf::DeepScanLineOutputFile out(path.c_str(), header, threads);
+            const bool decreasing = header.lineOrder() == Imf::DECREASING_Y;
+            const int rows = image.height();
+            for (int done = 0; done < rows;) {
+                const int n = std::min(kBandRows, rows - done);
+                const int y0 = decreasing ? dw.max.y - done - n + 1 : dw.min.y + done;
+                out.setFrameBuffer(band.make(y0, y0 + n - 1, targets));
+                out.writePixels(n);
+                done += n;
+            }
+        }
+    } catch (const Error&) {
+        throw;
+    } catch (const std::bad_alloc&) {
+        throw Error(path + ": out of memory while writing");
+    } catch (const std::exception& e) {
+        throw Error(path + ": " + e.what());
+    }
+}
+
+} // namespace deep

@@ -1,0 +1,30 @@
+# One gtest binary holds the unit tests beside the library sources (libdeep/src/*_test.cpp) and
+# the file-level tests here (tests/*_test.cpp). Tool tests run the tools as processes.
+include(GoogleTest)
+file(GLOB UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/libdeep/src/*_test.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+file(GLOB TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_executable(deep_test ${UNIT_TESTS} ${TEST_SUPPORT})
+target_include_directories(deep_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support
+  ${PROJECT_SOURCE_DIR}/libdeep/src)
+target_link_libraries(deep_test PRIVATE deep::deep deeptools GTest::gtest GTest::gtest_main
+  OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json TBB::tbb)
+target_compile_definitions(deep_test PRIVATE
+  DEEP_SHARED_DATA="${DEEP_SHARED_DATA}"
+  DEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DEEP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+gtest_discover_tests(deep_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Every tool as a process: tests/tools/test_<tool>.sh BIN_DIR SHARED_DATA SCRATCH
+file(GLOB TOOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_*.sh)
+foreach(script ${TOOL_TESTS})
+  get_filename_component(name ${script} NAME_WE)
+  add_test(NAME tool.${name} COMMAND bash ${script} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+           ${DEEP_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR}/scratch/${name})
+  set_tests_properties(tool.${name} PROPERTIES TIMEOUT 600)
+endforeach()
+
+# An outside project finds the installed package and links deep::deep.
+add_test(NAME package.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh
+         ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scratch/consumer)
+set_tests_properties(package.consumer PROPERTIES TIMEOUT 600)

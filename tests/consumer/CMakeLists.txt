@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.20)
+project(deep_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(libdeep 0.1 REQUIRED CONFIG)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE deep::deep)

@@ -1,0 +1,43 @@
+#include "test_data.h"
+
+#include <algorithm>
+#include <filesystem>
+
+namespace fs = std::filesystem;
+
+namespace deeptest {
+
+std::string sharedData(const std::string& relative) {
+    return relative.empty() ? std::string(DEEP_SHARED_DATA) : std::string(DEEP_SHARED_DATA) + "/" + relative;
+}
+
+std::string scratchDir(const std::string& name) {
+    fs::path p = fs::temp_directory_path() / ("deep_test_" + name);
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p.string();
+}
+
+std::vector<std::string> goodDeepFiles() {
+    std::vector<std::string> files;
+    for (const char* dir : {"openexr", "openexr-images", "oiio", "exrflatten", "opendcx"}) {
+        const fs::path d = fs::path(sharedData(dir));
+        if (!fs::is_directory(d)) continue;
+        for (const auto& e : fs::directory_iterator(d))
+            if (e.path().extension() == ".exr") files.push_back(e.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+std::vector<std::string> damagedFiles() {
+    std::vector<std::string> files;
+    const fs::path d = fs::path(sharedData("damaged"));
+    if (fs::is_directory(d))
+        for (const auto& e : fs::directory_iterator(d))
+            if (e.is_regular_file() && e.path().extension() != ".rst") files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    return files;
+}
+
+} // namespace deeptest

@@ -1,0 +1,18 @@
+// Where the tests find third-party files and put scratch files.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace deeptest {
+
+/// ../shared/data (read only).
+std::string sharedData(const std::string& relative = "");
+/// A fresh scratch folder for one test, under the build tree.
+std::string scratchDir(const std::string& name);
+/// Every deep EXR under the shared data folders that hold good files.
+std::vector<std::string> goodDeepFiles();
+/// Every file in damaged/.
+std::vector<std::string> damagedFiles();
+
+} // namespace deeptest

@@ -1,0 +1,88 @@
+#include "cli.h"
+
+#include <deep/error.h>
+#include <deep/version.h>
+
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <cstdio>
+#include <memory>
+#include <unistd.h>
+
+namespace deeptools {
+
+void setUpApp(CLI::App& app, const std::string& example) {
+    app.footer("Example:\n  " + example);
+    app.set_version_flag("--version", std::string("libdeep ") + deep::versionString());
+    app.get_formatter()->column_width(34);
+}
+
+void addCommonOptions(CLI::App& app, CommonOptions& o, bool output, bool progress) {
+    app.add_option("--threads", o.threads, "Worker threads (0 = all cores)")
+        ->check(CLI::NonNegativeNumber);
+    if (output) app.add_flag("--force", o.force, "Overwrite an existing output file");
+    if (progress) app.add_flag("-q,--quiet", o.quiet, "No progress on stderr");
+}
+
+int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
+            const std::function<int()>& body) {
+    const std::string name = app.get_name();
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "%s: %s\nRun with --help for usage.\n", name.c_str(), e.what());
+        return 2;
+    }
+    try {
+        const int threads = common ? common->threads : 0;
+        if (threads > 0) {
+            tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+            tbb::task_arena arena(threads);
+            int rc = 0;
+            arena.execute([&] { rc = body(); });
+            return rc;
+        }
+        return body();
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "%s: out of memory\n", name.c_str());
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+    }
+    return 1;
+}
+
+Progress::Progress(const std::string& label, std::size_t total, bool quiet)
+    : label_(label), total_(total), enabled_(!quiet && ::isatty(2) && total > 0) {}
+
+Progress::~Progress() { finish(); }
+
+void Progress::advance(std::size_t n) {
+    if (!enabled_) return;
+    draw(done_ += n);
+}
+
+void Progress::draw(std::size_t done) {
+    const int percent = int(100 * std::min(done, total_) / total_);
+    int last = lastPercent_.load();
+    if (percent <= last || !lastPercent_.compare_exchange_strong(last, percent)) return;
+    const int width = 30, filled = percent * width / 100;
+    std::fprintf(stderr, "\r%s [%.*s%*s] %3d%%", label_.c_str(), filled,
+                 "##############################", width - filled, "", percent);
+    std::fflush(stderr);
+}
+
+void Progress::finish() {
+    if (!enabled_ || finished_) return;
+    finished_ = true;
+    draw(total_);
+    std::fprintf(stderr, "\n");
+}
+
+} // namespace deeptools

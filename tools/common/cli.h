@@ -1,0 +1,52 @@
+// What every tool shares: the common options, one error path, progress on stderr.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <string>
+
+namespace deeptools {
+
+struct CommonOptions {
+    int threads = 0;   ///< 0 = all cores
+    bool force = false;
+    bool quiet = false;
+};
+
+/// A CLI11 app with the toolkit's conventions: a description, an example in the footer, and
+/// --version.
+void setUpApp(CLI::App& app, const std::string& example);
+
+/// Adds --threads; with `output` also --force; with `progress` also --quiet.
+void addCommonOptions(CLI::App& app, CommonOptions& o, bool output = true, bool progress = false);
+
+/// Parses the command line and runs `body`. Usage errors print one line (plus "Run with --help")
+/// and return 2; a deep::Error or any other exception prints "tool: message" and returns 1.
+/// --threads N limits the TBB arena the body runs in.
+int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
+            const std::function<int()>& body);
+
+/// A one-line progress bar on stderr, drawn only when stderr is a terminal and not quiet.
+/// Safe to advance from many threads.
+class Progress {
+public:
+    Progress(const std::string& label, std::size_t total, bool quiet);
+    ~Progress();
+    void advance(std::size_t n = 1);
+    void finish();
+
+private:
+    void draw(std::size_t done);
+    std::string label_;
+    std::size_t total_;
+    bool enabled_;
+    std::atomic<std::size_t> done_{0};
+    std::atomic<int> lastPercent_{-1};
+    bool finished_ = false;
+};
+
+} // namespace deeptools
