@@ -1,0 +1,309 @@
+#include "composite_kernel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace deep::detail {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Above this many hard-surface samples active in one interval the polynomial's coefficients lose
+// accuracy to cancellation; the interval is then integrated by Gauss-Legendre quadrature.
+constexpr int kMaxClosedFormDegree = 12;
+
+bool isHard(std::uint8_t k) { return k & kKindHard; }
+bool isMatte(std::uint8_t k) { return k & kKindMatte; }
+
+// -log(1 - a), the optical depth of a log sample of alpha a (infinite for a == 1).
+double opticalDepth(double a) { return a >= 1.0 ? kInf : -std::log1p(-a); }
+
+// State of a front-to-back composite.
+struct Accum {
+    double T = 1.0;
+    double alpha = 0.0;
+    double zNearest = kInf;
+};
+
+void noteFront(Accum& acc, double zf, double a, std::uint8_t kind) {
+    if (a > 0.0 && !isMatte(kind) && acc.T > 0.0 && zf < acc.zNearest) acc.zNearest = zf;
+}
+
+// Coincident pieces (point samples at one depth, or the slices of a numeric step) combine by the
+// merge rule: total alpha 1 - prod(1 - a_i); each piece's share of it is u_i / U with
+// u_i = -log(1 - a_i); colour c_i / a_i per unit of share (c_i itself for a_i == 0, the limit).
+// pieceAlpha/pieceColor hold n pieces; matte pieces absorb but add nothing.
+void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha, const double* pieceColor,
+                         const std::uint8_t* pieceKind, int nc, double* colorOut) {
+    if (n == 0) return;
+    if (n == 1) {
+        const double a = pieceAlpha[0];
+        if (!isMatte(pieceKind[0])) {
+            for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * pieceColor[c];
+            acc.alpha += acc.T * a;
+        }
+        acc.T *= 1.0 - a;
+        return;
+    }
+    std::size_t opaque = 0;
+    double U = 0.0, keep = 1.0;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (pieceAlpha[i] >= 1.0) ++opaque;
+        else U += -std::log1p(-pieceAlpha[i]);
+        keep *= 1.0 - pieceAlpha[i];
+    }
+    const double total = opaque ? 1.0 : -std::expm1(-U); // == 1 - keep, without cancellation
+    for (std::size_t i = 0; i < n; ++i) {
+        const double a = pieceAlpha[i];
+        double share; // this piece's part of `total`, divided by its own alpha where a > 0
+        if (opaque) share = a >= 1.0 ? 1.0 / double(opaque) : 0.0;
+        else if (U <= 0.0) share = 1.0; // every piece transparent: pure emission adds
+        else if (a > 0.0) share = (-std::log1p(-a) / a) * total / U;
+        else share = total / U;
+        if (isMatte(pieceKind[i])) continue;
+        for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
+        acc.alpha += acc.T * (a > 0.0 ? a * share : 0.0);
+    }
+    acc.T *= opaque ? 0.0 : keep;
+}
+
+// Coefficients of prod_j (1 - beta_j t) over the given betas, skipping index `skip`.
+void productPoly(const double* beta, int m, int skip, std::vector<double>& poly) {
+    poly.assign(std::size_t(m) + 1, 0.0);
+    poly[0] = 1.0;
+    int deg = 0;
+    for (int j = 0; j < m; ++j) {
+        if (j == skip) continue;
+        for (int k = deg + 1; k >= 1; --k) poly[std::size_t(k)] -= beta[j] * poly[std::size_t(k - 1)];
+        ++deg;
+    }
+}
+
+double dot(const std::vector<double>& poly, const std::vector<double>& moments) {
+    double s = 0.0;
+    for (std::size_t k = 0; k < poly.size(); ++k) s += poly[k] * moments[k];
+    return s;
+}
+
+// 16-point Gauss-Legendre on [0, 1].
+constexpr int kGaussN = 16;
+const double kGaussX[kGaussN] = {
+    0.0052995325041750, 0.0277124884633837, 0.0671843988060841, 0.1222977958224985,
+    0.1910618777986781, 0.2709916111713863, 0.3591982246103705, 0.4524937450811813,
+    0.5475062549188188, 0.6408017753896295, 0.7290083888286137, 0.8089381222013219,
+    0.8777022041775016, 0.9328156011939159, 0.9722875115366163, 0.9947004674958250};
+const double kGaussW[kGaussN] = {
+    0.0135762297058770, 0.0311267619693240, 0.0475792558412464, 0.0623144856277669,
+    0.0747979944082884, 0.0845782596975013, 0.0913017075224618, 0.0947253052275343,
+    0.0947253052275343, 0.0913017075224618, 0.0845782596975013, 0.0747979944082884,
+    0.0623144856277669, 0.0475792558412464, 0.0311267619693240, 0.0135762297058770};
+
+} // namespace
+
+void expMoments(double s, int n, double* out) {
+    if (s > double(n) + 1.0) {
+        // Upward recurrence I_k = (k I_{k-1} - e^-s) / s: each step scales errors by k/s < 1.
+        const double e = std::exp(-s);
+        out[0] = -std::expm1(-s) / s;
+        for (int k = 1; k <= n; ++k) out[k] = (double(k) * out[k - 1] - e) / s;
+        return;
+    }
+    // I_k = e^-s sum_i s^i k! / (k+i+1)!: all terms positive, no cancellation.
+    const double e = std::exp(-s);
+    for (int k = 0; k <= n; ++k) {
+        double term = 1.0 / double(k + 1), sum = term;
+        for (int i = 1; i < 400; ++i) {
+            term *= s / double(k + i + 1);
+            sum += term;
+            if (term < 1e-17 * sum) break;
+        }
+        out[k] = e * sum;
+    }
+}
+
+CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                          int steps, double* colorOut, KernelScratch& sc) {
+    const int nc = set.colorCount;
+    for (int c = 0; c < nc; ++c) colorOut[c] = 0.0;
+    Accum acc;
+    CompositeResult result;
+    if (count == 0) {
+        result.zNearest = kInf;
+        return result;
+    }
+
+    // Fast path: no two samples overlap or coincide, so each composites whole with "over".
+    bool disjoint = true;
+    for (std::size_t k = 1; k < count && disjoint; ++k) {
+        const std::uint32_t i = index[k], p = index[k - 1];
+        if (set.zf[i] < set.zb[p] || (set.zf[i] == set.zf[p] && set.zb[i] == set.zb[p])) disjoint = false;
+    }
+    if (disjoint) {
+        for (std::size_t k = 0; k < count && acc.T > 0.0; ++k) {
+            const std::uint32_t i = index[k];
+            noteFront(acc, set.zf[i], set.alpha[i], set.kind[i]);
+            compositeCoincident(acc, 1, &set.alpha[i], &set.color[i * std::size_t(nc)], &set.kind[i], nc, colorOut);
+        }
+        result.alpha = acc.alpha;
+        result.zNearest = acc.zNearest;
+        return result;
+    }
+
+    // General case: sweep the sorted boundaries. At each depth: retire samples that end there,
+    // composite point samples there (coincident ones by the merge rule), start thick samples,
+    // then integrate the interval to the next depth.
+    auto& depths = sc.depths;
+    depths.clear();
+    for (std::size_t k = 0; k < count; ++k) {
+        depths.push_back(set.zf[index[k]]);
+        depths.push_back(set.zb[index[k]]);
+    }
+    std::sort(depths.begin(), depths.end());
+    depths.erase(std::unique(depths.begin(), depths.end()), depths.end());
+
+    auto& active = sc.active;
+    active.clear();
+    std::size_t next = 0; // next sample (in index order) not yet started
+    std::vector<double>& pieceAlpha = sc.pieceAlpha;
+    std::vector<double>& pieceColor = sc.pieceColor;
+    std::vector<std::uint8_t>& pieceKind = sc.pieceKind;
+
+    for (std::size_t d = 0; d < depths.size() && acc.T > 0.0; ++d) {
+        const double z = depths[d];
+        active.erase(std::remove_if(active.begin(), active.end(),
+                                    [&](std::uint32_t i) { return set.zb[i] <= z; }),
+                     active.end());
+        // Point samples at z come first in index order among samples starting at z.
+        pieceAlpha.clear();
+        pieceColor.clear();
+        pieceKind.clear();
+        while (next < count && set.zf[index[next]] == z) {
+            const std::uint32_t i = index[next];
+            noteFront(acc, z, set.alpha[i], set.kind[i]);
+            if (set.zb[i] == z) {
+                pieceAlpha.push_back(set.alpha[i]);
+                pieceKind.push_back(set.kind[i]);
+                pieceColor.insert(pieceColor.end(), &set.color[i * std::size_t(nc)], &set.color[(i + 1) * std::size_t(nc)]);
+            } else {
+                active.push_back(i);
+            }
+            ++next;
+        }
+        compositeCoincident(acc, pieceAlpha.size(), pieceAlpha.data(), pieceColor.data(),
+                            pieceKind.data(), nc, colorOut);
+        if (active.empty() || d + 1 >= depths.size() || acc.T <= 0.0) continue;
+
+        // The interval [z, z1]: per active sample, over t in [0, 1] (z = z0 + t * dz),
+        // log samples absorb at constant rate s_i, hard samples with transmittance 1 - beta_j t.
+        const double z1 = depths[d + 1], dz = z1 - z;
+        double S = 0.0;
+        int m = 0;
+        auto& beta = sc.beta; // betas of hard samples, in active order
+        beta.clear();
+        for (std::uint32_t i : active) {
+            const double L = set.zb[i] - set.zf[i], a = set.alpha[i];
+            if (isHard(set.kind[i])) {
+                const double g = 1.0 - a * (z - set.zf[i]) / L; // 1 - A_i(z0)
+                beta.push_back(g > 0.0 ? std::min(1.0, a * dz / (L * g)) : 1.0);
+                ++m;
+            } else {
+                S += opticalDepth(a) * dz / L;
+            }
+        }
+        if (steps <= 0) {
+            // Analytic: integral of exp(-S t) * prod(1 - beta t) [/ (1 - beta_j t)].
+            double J0 = 0.0;
+            std::vector<double>& Jj = sc.hardIntegrals;
+            const std::vector<double>& betaCopy = beta;
+            Jj.assign(std::size_t(m), 0.0);
+            if (m <= kMaxClosedFormDegree) {
+                double I[kMaxClosedFormDegree + 2];
+                expMoments(S, m, I);
+                productPoly(betaCopy.data(), m, -1, sc.polyOther);
+                for (int k = 0; k <= m; ++k) J0 += sc.polyOther[std::size_t(k)] * I[k];
+                for (int j = 0; j < m; ++j) {
+                    productPoly(betaCopy.data(), m, j, sc.polyOther);
+                    double s = 0.0;
+                    for (int k = 0; k < m; ++k) s += sc.polyOther[std::size_t(k)] * I[k];
+                    Jj[std::size_t(j)] = s;
+                }
+            } else {
+                // Many overlapping hard surfaces: composite Gauss-Legendre, enough panels that
+                // each sees a smooth, slowly varying integrand.
+                const int panels = 1 + (m + int(S)) / 8;
+                for (int p = 0; p < panels; ++p)
+                    for (int g = 0; g < kGaussN; ++g) {
+                        const double t = (p + kGaussX[g]) / panels, w = kGaussW[g] / panels;
+                        double q = std::exp(-S * t);
+                        for (int j = 0; j < m; ++j) q *= 1.0 - betaCopy[std::size_t(j)] * t;
+                        J0 += w * q;
+                        for (int j = 0; j < m; ++j) {
+                            const double f = 1.0 - betaCopy[std::size_t(j)] * t;
+                            // q / f without dividing by a zero factor
+                            double qo = std::exp(-S * t);
+                            if (f > 1e-300) qo = q / f;
+                            else
+                                for (int k = 0; k < m; ++k)
+                                    if (k != j) qo *= 1.0 - betaCopy[std::size_t(k)] * t;
+                            Jj[std::size_t(j)] += w * qo;
+                        }
+                    }
+            }
+            int j = 0;
+            double keep = std::exp(-S);
+            for (std::uint32_t i : active) {
+                const double L = set.zb[i] - set.zf[i], a = set.alpha[i];
+                const double* col = &set.color[i * std::size_t(nc)];
+                double J, rate; // integral weight, and absorption per unit of it
+                if (isHard(set.kind[i])) {
+                    J = Jj[std::size_t(j)];
+                    rate = betaCopy[std::size_t(j)];
+                    keep *= 1.0 - rate;
+                    ++j;
+                } else {
+                    J = J0;
+                    rate = opticalDepth(a) * dz / L;
+                }
+                if (isMatte(set.kind[i])) continue;
+                // Emission per unit of J: (c/a) * rate, or for a == 0 the pure emission c dz / L.
+                const double e = a > 0.0 ? rate / a : dz / L;
+                for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * col[c] * e * J;
+                acc.alpha += acc.T * rate * J;
+            }
+            acc.T *= keep;
+        } else {
+            // Numeric: `steps` equal slices; in each, every active sample's piece (the exact
+            // split rule) composites with the others as coincident pieces.
+            for (int s = 0; s < steps && acc.T > 0.0; ++s) {
+                const double t0 = double(s) / steps, t1 = double(s + 1) / steps;
+                pieceAlpha.clear();
+                pieceColor.clear();
+                pieceKind.clear();
+                int j = 0;
+                for (std::uint32_t i : active) {
+                    const double L = set.zb[i] - set.zf[i], a = set.alpha[i];
+                    const double* col = &set.color[i * std::size_t(nc)];
+                    double pa;
+                    if (isHard(set.kind[i])) {
+                        const double b = beta[std::size_t(j++)];
+                        pa = b * (t1 - t0) / (1.0 - b * t0);
+                        if (!(pa <= 1.0)) pa = 1.0;
+                    } else {
+                        pa = -std::expm1(-opticalDepth(a) * dz / L * (t1 - t0));
+                    }
+                    const double f = a > 0.0 ? pa / a : dz / L * (t1 - t0);
+                    pieceAlpha.push_back(pa);
+                    pieceKind.push_back(set.kind[i]);
+                    for (int c = 0; c < nc; ++c) pieceColor.push_back(col[c] * f);
+                }
+                compositeCoincident(acc, pieceAlpha.size(), pieceAlpha.data(), pieceColor.data(),
+                                    pieceKind.data(), nc, colorOut);
+            }
+        }
+    }
+    result.alpha = acc.alpha;
+    result.zNearest = acc.zNearest;
+    return result;
+}
+
+} // namespace deep::detail

@@ -1,0 +1,48 @@
+// The exact per-subpixel compositing kernel behind flatten(): samples in one subpixel, any overlap.
+// Internal to the library (not installed); tested directly in composite_kernel_test.cpp.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace deep::detail {
+
+/// Sample kinds for the kernel.
+enum : std::uint8_t { kKindHard = 1, kKindMatte = 2 };
+
+/// Samples of one alpha group, already sanitised, sorted by (zf, zb). `color` holds `colorCount`
+/// premultiplied values per sample, sample-major. Log samples of alpha 1 must have been turned into
+/// point samples at their front depth (exactly equivalent, and keeps the hazard finite).
+struct SampleSet {
+    const double* zf = nullptr;
+    const double* zb = nullptr;
+    const double* alpha = nullptr;
+    const double* color = nullptr;
+    const std::uint8_t* kind = nullptr;
+    int colorCount = 0;
+};
+
+struct CompositeResult {
+    double alpha = 0.0;
+    double zNearest = 0.0; ///< front depth of the nearest visible sample adding alpha, +inf if none
+    // colour values are written to the caller's array
+};
+
+/// Scratch buffers reused across calls, so the kernel allocates nothing per pixel.
+struct KernelScratch {
+    std::vector<double> depths, beta, polyOther, hardIntegrals, pieceAlpha, pieceColor;
+    std::vector<std::uint8_t> pieceKind;
+    std::vector<std::uint32_t> active;
+};
+
+/// Composites the samples `index[0..count)` (ascending (zf, zb)) of `set` front to back with the
+/// exact model: analytic per depth interval when `steps` is 0, else `steps` slices per interval.
+/// Writes colorCount values to `colorOut`.
+CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                          int steps, double* colorOut, KernelScratch& scratch);
+
+/// I_k = integral over [0,1] of t^k exp(-s t) dt for k = 0..n, s >= 0, into out[0..n].
+void expMoments(double s, int n, double* out);
+
+} // namespace deep::detail

@@ -1,0 +1,414 @@
+// flatten(): per pixel, sanitise and sort the samples, partition the 64 subpixels into groups
+// that see the same samples, composite each group once (composite_kernel), then filter.
+#include "composite_kernel.h"
+
+#include <deep/error.h>
+#include <deep/flatten.h>
+#include <deep/pixel_filter.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace deep {
+namespace {
+
+using detail::KernelScratch;
+using detail::SampleSet;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Which input feeds each output channel, and how the outputs group by alpha.
+struct AlphaGroup {
+    int alphaChannel = -1;        // input channel index, -1 = no alpha (pure emission)
+    std::vector<int> inputs;      // colour inputs composited under this alpha
+    std::vector<int> outputs;     // their output channel indices
+    int alphaOutput = -1;         // output index of the alpha itself, or -1
+};
+
+struct Plan {
+    std::vector<std::string> names;
+    std::vector<AlphaGroup> groups;
+    int zOutput = -1;
+    int zGroup = 0; // the group whose nearest depth becomes Z
+};
+
+Plan makePlan(const DeepImage& image, const FlattenOptions& o) {
+    std::vector<int> inputs;
+    if (o.channels.empty()) {
+        for (int c = 0; c < image.channelCount(); ++c)
+            if (image.channels()[std::size_t(c)].role != ChannelRole::Id) inputs.push_back(c);
+    } else {
+        for (const auto& name : o.channels) {
+            const int c = image.findChannel(name);
+            if (c < 0) throw Error("flatten: the image has no channel '" + name + "'");
+            inputs.push_back(c);
+        }
+    }
+    Plan plan;
+    const int mainAlpha = image.findChannel("A");
+    auto groupFor = [&](int alpha) -> AlphaGroup& {
+        for (auto& g : plan.groups)
+            if (g.alphaChannel == alpha) return g;
+        plan.groups.push_back(AlphaGroup{});
+        plan.groups.back().alphaChannel = alpha;
+        return plan.groups.back();
+    };
+    for (int c : inputs) {
+        const Channel& ch = image.channels()[std::size_t(c)];
+        const int out = int(plan.names.size());
+        plan.names.push_back(ch.name);
+        if (ch.role == ChannelRole::Alpha) {
+            groupFor(c).alphaOutput = out;
+        } else {
+            // Colour under its own alpha; ids asked for explicitly composite like colour under A.
+            AlphaGroup& g = groupFor(ch.role == ChannelRole::Color ? ch.alpha : mainAlpha);
+            g.inputs.push_back(c);
+            g.outputs.push_back(out);
+        }
+    }
+    if (plan.groups.empty()) plan.groups.push_back(AlphaGroup{mainAlpha, {}, {}, -1});
+    for (std::size_t g = 0; g < plan.groups.size(); ++g)
+        if (plan.groups[g].alphaChannel == mainAlpha) plan.zGroup = int(g);
+    if (o.depth) {
+        if (std::find(plan.names.begin(), plan.names.end(), "Z") != plan.names.end())
+            throw Error("flatten: 'Z' is both a requested channel and the depth output");
+        plan.zOutput = int(plan.names.size());
+        plan.names.push_back("Z");
+    }
+    return plan;
+}
+
+struct Counters {
+    std::size_t samples = 0, nonFinite = 0, alphaClamped = 0, badDepths = 0;
+};
+
+// One pixel's samples prepared for the kernel: sanitised, in (zf, zb) order, per alpha group.
+struct PixelScratch {
+    std::vector<std::uint32_t> order, index;
+    std::vector<double> zf0, zb0;      // sanitised depths in sorted order
+    std::vector<std::uint8_t> kind0;   // kinds in sorted order
+    std::vector<double> zf, zb, alpha, color; // per alpha group, plus merged additive entries
+    std::vector<std::uint8_t> kind;
+    std::vector<Mask> mask;
+    std::vector<double> weight; // additive partial-coverage weight, 1 otherwise
+    std::vector<std::uint8_t> additive;
+    std::vector<Mask> groups;
+    std::vector<double> value; // per output channel
+    std::vector<double> groupColor;
+    KernelScratch kernel;
+    Counters counters;
+};
+
+double finiteOr0(float v, Counters& c) {
+    if (std::isfinite(v)) return double(v);
+    ++c.nonFinite;
+    return 0.0;
+}
+
+class Flattener {
+public:
+    Flattener(const DeepImage& image, const FlattenOptions& o)
+        : image_(image), o_(o), plan_(makePlan(image, o)), nout_(int(plan_.names.size())) {}
+
+    const Plan& plan() const { return plan_; }
+
+    // Flattens pixel p; appends (mask, values) groups to the out arrays.
+    void pixel(std::size_t p, PixelScratch& s, std::vector<Mask>& outMasks, std::vector<float>& outValues) {
+        const SampleRange r = image_.samples(p);
+        s.counters.samples += r.count;
+        // Depths: drop NaN or -inf fronts, swap reversed, clamp a front-less infinite back.
+        s.order.clear();
+        const float* zf = image_.zFront();
+        const float* zb = image_.zBack();
+        for (std::uint32_t i = 0; i < r.count; ++i) {
+            const std::size_t k = r.begin + i;
+            if (std::isnan(zf[k]) || std::isnan(zb[k]) || zf[k] == -std::numeric_limits<float>::infinity()) {
+                ++s.counters.badDepths;
+                continue;
+            }
+            s.order.push_back(i);
+        }
+        const std::size_t n = s.order.size();
+        auto front = [&](std::uint32_t i) { return std::min(zf[r.begin + i], zb[r.begin + i]); };
+        auto back = [&](std::uint32_t i) { return std::max(zf[r.begin + i], zb[r.begin + i]); };
+        if (!std::is_sorted(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
+                return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
+            }))
+            std::stable_sort(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
+                return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
+            });
+
+        s.mask.resize(n);
+        s.kind0.resize(n);
+        s.weight.resize(n);
+        s.additive.resize(n);
+        s.zf0.resize(n);
+        s.zb0.resize(n);
+        for (std::size_t j = 0; j < n; ++j) {
+            const std::size_t k = r.begin + s.order[j];
+            if (zb[k] < zf[k]) ++s.counters.badDepths;
+            s.zf0[j] = front(s.order[j]);
+            s.zb0[j] = back(s.order[j]);
+            if (std::isinf(s.zb0[j]) && !std::isinf(s.zf0[j])) {
+                ++s.counters.badDepths; // an endless volume: treat as a point at its front
+                s.zb0[j] = s.zf0[j];
+            }
+            const Flags f = o_.legacy ? 0 : image_.flags()[k];
+            s.mask[j] = o_.legacy ? kMaskFull : effectiveMask(image_.masks()[k]);
+            s.kind0[j] = std::uint8_t((isHardSurface(f) ? detail::kKindHard : 0) |
+                                     (isMatte(f) ? detail::kKindMatte : 0));
+            s.additive[j] = isAdditive(f);
+            const int count = partialCount(f);
+            s.weight[j] = isAdditive(f) && count > 0 ? count / 256.0 : 1.0;
+        }
+
+        // Partition the subpixels: groups of bits that every sample either covers or misses.
+        s.groups.assign(1, kMaskFull);
+        bool uniform = true;
+        for (std::size_t j = 0; j < n; ++j)
+            if (s.mask[j] != kMaskFull) uniform = false;
+        if (!uniform) {
+            for (std::size_t j = 0; j < n; ++j) {
+                const Mask m = s.mask[j];
+                if (m == kMaskFull) continue;
+                const std::size_t ng = s.groups.size();
+                for (std::size_t g = 0; g < ng; ++g) {
+                    const Mask in = s.groups[g] & m, out = s.groups[g] & ~m;
+                    if (in && out) {
+                        s.groups[g] = in;
+                        s.groups.push_back(out);
+                    }
+                }
+            }
+        }
+
+        const std::size_t firstGroup = outMasks.size();
+        for (Mask gm : s.groups) {
+            outMasks.push_back(gm);
+            outValues.resize(outValues.size() + std::size_t(nout_), 0.0f);
+        }
+        double zNearest = kInf;
+        const int steps = o_.mode == FlattenMode::Numeric ? std::max(1, o_.steps) : 0;
+        for (std::size_t gi = 0; gi < plan_.groups.size(); ++gi) {
+            const AlphaGroup& ag = plan_.groups[gi];
+            const int nc = int(ag.inputs.size());
+            loadGroup(r, ag, s);
+            s.groupColor.resize(std::size_t(nc));
+            for (std::size_t g = 0; g < s.groups.size(); ++g) {
+                s.index.clear();
+                for (std::size_t j = 0; j < n; ++j)
+                    if (s.mask[j] & s.groups[g]) s.index.push_back(std::uint32_t(j));
+                mergeAdditive(s, nc);
+                const SampleSet set{s.zf.data(), s.zb.data(), s.alpha.data(), s.color.data(), s.kind.data(), nc};
+                const auto res = detail::composite(set, s.index.data(), s.index.size(), steps,
+                                                   s.groupColor.data(), s.kernel);
+                float* v = &outValues[(firstGroup + g) * std::size_t(nout_)];
+                for (int c = 0; c < nc; ++c) v[ag.outputs[std::size_t(c)]] = float(s.groupColor[std::size_t(c)]);
+                if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
+                if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
+            }
+        }
+        if (plan_.zOutput >= 0)
+            for (std::size_t g = 0; g < s.groups.size(); ++g)
+                outValues[(firstGroup + g) * std::size_t(nout_) + std::size_t(plan_.zOutput)] = float(zNearest);
+    }
+
+    int outputCount() const { return nout_; }
+
+private:
+    // Depth, kind, alpha and colour of every sample for one alpha group: sanitised, additive
+    // weights applied, and log samples of alpha 1 turned into point samples at their front (they
+    // are opaque just behind it, so this is exact and keeps the kernel's hazards finite).
+    void loadGroup(const SampleRange& r, const AlphaGroup& ag, PixelScratch& s) {
+        const std::size_t n = s.order.size();
+        const int nc = int(ag.inputs.size());
+        s.zf.assign(s.zf0.begin(), s.zf0.end());
+        s.zb.assign(s.zb0.begin(), s.zb0.end());
+        s.kind.assign(s.kind0.begin(), s.kind0.end());
+        s.alpha.resize(n);
+        s.color.resize(n * std::size_t(nc));
+        for (std::size_t j = 0; j < n; ++j) {
+            const std::size_t k = r.begin + s.order[j];
+            double a = 0.0;
+            if (ag.alphaChannel >= 0) {
+                a = finiteOr0(image_.channelData(ag.alphaChannel)[k], s.counters);
+                if (a < 0.0 || a > 1.0) {
+                    ++s.counters.alphaClamped;
+                    a = std::min(1.0, std::max(0.0, a));
+                }
+            }
+            s.alpha[j] = std::min(1.0, a * s.weight[j]);
+            for (int c = 0; c < nc; ++c) {
+                const int in = ag.inputs[std::size_t(c)];
+                const double v = image_.channels()[std::size_t(in)].type == ChannelType::Uint
+                                     ? double(image_.uintData(in)[k])
+                                     : finiteOr0(image_.channelData(in)[k], s.counters);
+                s.color[j * std::size_t(nc) + std::size_t(c)] = v * s.weight[j];
+            }
+            if (!(s.kind[j] & detail::kKindHard) && s.alpha[j] >= 1.0) s.zb[j] = s.zf[j];
+        }
+    }
+
+    // Additive fragments of one surface that land in the same subpixel sum instead of
+    // occluding each other: consecutive additive samples with the same depth range and kind
+    // become one entry (alpha summed and capped at 1, colour summed).
+    void mergeAdditive(PixelScratch& s, int nc) {
+        bool any = false;
+        for (std::uint32_t j : s.index) any = any || s.additive[j];
+        if (!any) return;
+        std::size_t w = 0;
+        for (std::size_t i = 0; i < s.index.size();) {
+            const std::uint32_t j = s.index[i];
+            std::size_t e = i + 1;
+            if (s.additive[j])
+                while (e < s.index.size() && s.additive[s.index[e]] && s.zf[s.index[e]] == s.zf[j] &&
+                       s.zb[s.index[e]] == s.zb[j] && s.kind[s.index[e]] == s.kind[j])
+                    ++e;
+            if (e == i + 1) {
+                s.index[w++] = j;
+            } else {
+                const std::uint32_t merged = std::uint32_t(s.alpha.size());
+                double a = 0.0;
+                for (std::size_t q = i; q < e; ++q) a += s.alpha[s.index[q]];
+                s.zf.push_back(s.zf[j]);
+                s.zb.push_back(s.zb[j]);
+                s.kind.push_back(s.kind[j]);
+                s.alpha.push_back(std::min(1.0, a));
+                for (int c = 0; c < nc; ++c) {
+                    double v = 0.0;
+                    for (std::size_t q = i; q < e; ++q) v += s.color[s.index[q] * std::size_t(nc) + std::size_t(c)];
+                    s.color.push_back(v);
+                }
+                s.additive.push_back(0);
+                s.index[w++] = merged;
+            }
+            i = e;
+        }
+        s.index.resize(w);
+    }
+
+    const DeepImage& image_;
+    const FlattenOptions& o_;
+    Plan plan_;
+    int nout_;
+};
+
+} // namespace
+
+FlatImage flatten(const DeepImage& image, const FlattenOptions& options, FlattenStats* stats) {
+    Flattener flattener(image, options);
+    const Plan& plan = flattener.plan();
+    const int nout = flattener.outputCount();
+    FlatImage out(image.dataWindow(), image.displayWindow(), plan.names);
+    const int width = image.width(), height = image.height();
+    if (width == 0 || height == 0) return out;
+
+    const double filterWidth = options.filterWidth > 0.0f ? options.filterWidth : defaultFilterWidth(options.filter);
+    const bool box = options.filter == PixelFilter::Box && filterWidth <= 1.0;
+    tbb::enumerable_thread_specific<PixelScratch> scratch;
+
+    // Per row: the subpixel groups of its pixels (kept for the filter pass unless box).
+    struct Row {
+        std::vector<Mask> masks;
+        std::vector<float> values;
+        std::vector<std::uint32_t> first; // width + 1 group offsets
+    };
+    std::vector<Row> rows(box ? 0 : std::size_t(height));
+
+    auto flattenRows = [&](const tbb::blocked_range<int>& range) {
+        PixelScratch& s = scratch.local();
+        Row local;
+        for (int y = range.begin(); y != range.end(); ++y) {
+            Row& row = box ? local : rows[std::size_t(y)];
+            row.masks.clear();
+            row.values.clear();
+            row.first.assign(1, 0);
+            for (int x = 0; x < width; ++x) {
+                const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                flattener.pixel(p, s, row.masks, row.values);
+                row.first.push_back(std::uint32_t(row.masks.size()));
+                if (!box) continue;
+                for (int c = 0; c < nout; ++c) {
+                    double sum = 0.0;
+                    for (std::uint32_t g = row.first[std::size_t(x)]; g < row.first[std::size_t(x) + 1]; ++g) {
+                        const float v = row.values[std::size_t(g) * std::size_t(nout) + std::size_t(c)];
+                        if (c == plan.zOutput) sum = v; // every group holds the pixel's Z
+                        else sum += double(v) * bitCount(row.masks[g]) / 64.0;
+                    }
+                    out.plane(c)[p] = float(sum);
+                }
+                row.masks.clear();
+                row.values.clear();
+                row.first.assign(std::size_t(x) + 2, 0);
+            }
+        }
+    };
+
+    auto run = [&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), flattenRows);
+        if (box) return;
+        const SubpixelWeights w = subpixelWeights(options.filter, filterWidth);
+        tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), [&](const tbb::blocked_range<int>& range) {
+            std::vector<double> acc(static_cast<std::size_t>(nout), 0.0);
+            for (int y = range.begin(); y != range.end(); ++y)
+                for (int x = 0; x < width; ++x) {
+                    std::fill(acc.begin(), acc.end(), 0.0);
+                    double z = kInf;
+                    for (int oy = -w.radius; oy <= w.radius; ++oy) {
+                        const int ny = y + oy;
+                        if (ny < 0 || ny >= height) continue;
+                        const Row& row = rows[std::size_t(ny)];
+                        for (int ox = -w.radius; ox <= w.radius; ++ox) {
+                            const int nx = x + ox;
+                            if (nx < 0 || nx >= width) continue;
+                            const double* wt = w.at(ox, oy);
+                            for (std::uint32_t g = row.first[std::size_t(nx)]; g < row.first[std::size_t(nx) + 1]; ++g) {
+                                const Mask m = row.masks[g];
+                                double gw = 0.0;
+                                if (m == kMaskFull) gw = w.total(ox, oy);
+                                else
+                                    for (Mask b = m; b; b &= b - 1) gw += wt[__builtin_ctzll(b)];
+                                const float* v = &row.values[std::size_t(g) * std::size_t(nout)];
+                                for (int c = 0; c < nout; ++c)
+                                    if (c != plan.zOutput) acc[std::size_t(c)] += gw * v[c];
+                                if (plan.zOutput >= 0 && gw != 0.0 && ox == 0 && oy == 0) z = v[plan.zOutput];
+                            }
+                        }
+                    }
+                    const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                    for (int c = 0; c < nout; ++c) out.plane(c)[p] = c == plan.zOutput ? float(z) : float(acc[std::size_t(c)]);
+                }
+        });
+    };
+    if (options.threads > 0) tbb::task_arena(options.threads).execute(run);
+    else run();
+
+    Counters total;
+    for (const auto& s : scratch) {
+        total.samples += s.counters.samples;
+        total.nonFinite += s.counters.nonFinite;
+        total.alphaClamped += s.counters.alphaClamped;
+        total.badDepths += s.counters.badDepths;
+    }
+    if (stats) {
+        stats->samples = total.samples;
+        stats->nonFiniteValues = total.nonFinite;
+        stats->alphaClamped = total.alphaClamped;
+        stats->badDepths = total.badDepths;
+    } else if (total.nonFinite || total.alphaClamped || total.badDepths) {
+        logWarning("flatten: sanitised " + std::to_string(total.nonFinite) + " non-finite value(s), " +
+                   std::to_string(total.alphaClamped) + " alpha(s) outside [0,1], " +
+                   std::to_string(total.badDepths) + " bad depth(s)");
+    }
+    return out;
+}
+
+} // namespace deep
