@@ -25,6 +25,14 @@ void addCommonOptions(CLI::App& app, CommonOptions& o, bool output, bool progres
     if (progress) app.add_flag("-q,--quiet", o.quiet, "No progress on stderr");
 }
 
+void setPart(deep::ReadOptions& options, const std::string& part) {
+    if (part.empty()) return;
+    if (part.find_first_not_of("0123456789") == std::string::npos && part.size() < 9)
+        options.part = std::stoi(part);
+    else
+        options.partName = part;
+}
+
 int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
             const std::function<int()>& body) {
     const std::string name = app.get_name();

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <deep/exr_io.h>
 
 #include <atomic>
 #include <chrono>
@@ -23,6 +24,9 @@ void setUpApp(CLI::App& app, const std::string& example);
 
 /// Adds --threads; with `output` also --force; with `progress` also --quiet.
 void addCommonOptions(CLI::App& app, CommonOptions& o, bool output = true, bool progress = false);
+
+/// Sets ReadOptions::part or partName from a --part value: digits are an index, else a name.
+void setPart(deep::ReadOptions& options, const std::string& part);
 
 /// Parses the command line and runs `body`. Usage errors print one line (plus "Run with --help")
 /// and return 2; a deep::Error or any other exception prints "tool: message" and returns 1.
