@@ -8,7 +8,7 @@ add_library(deep::deep ALIAS deep)
 target_include_directories(deep PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(deep PUBLIC OpenEXR::OpenEXR Imath::Imath PRIVATE TBB::tbb)
+target_link_libraries(deep PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Imath::Imath PRIVATE TBB::tbb)
 target_compile_options(deep PRIVATE -Wall -Wextra -Wshadow)
 set_target_properties(deep PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME deep)
 

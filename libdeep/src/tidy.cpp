@@ -1,0 +1,271 @@
+#include <deep/deep_state.h>
+#include <deep/error.h>
+#include <deep/sample_split.h>
+#include <deep/tidy.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+
+namespace deep {
+namespace {
+
+// A piece of an input sample over [zf, zb], before it is written out.
+struct Piece {
+    double zf, zb;
+    std::uint32_t source; // sample index in the image
+    double xu, xv;        // the piece as depth fractions of its source
+};
+
+// Samples produced for a block of rows, as SoA, plus each pixel's count.
+struct Block {
+    std::vector<std::uint32_t> counts;
+    std::vector<float> zf, zb;
+    std::vector<Mask> mask;
+    std::vector<Flags> flags;
+    std::vector<std::vector<float>> fvalues;
+    std::vector<std::vector<std::uint32_t>> uvalues;
+    std::size_t dropped = 0, swapped = 0, splits = 0, merges = 0;
+};
+
+struct Scratch {
+    std::vector<std::uint32_t> order;
+    std::vector<double> depths, front, back;
+    std::vector<Piece> pieces;
+    std::vector<double> alpha, value; // per piece: per alpha channel, per channel
+};
+
+
+class Tidier {
+public:
+    explicit Tidier(const DeepImage& image) : image_(image) {
+        for (int c = 0; c < image.channelCount(); ++c) {
+            const Channel& ch = image.channels()[std::size_t(c)];
+            if (ch.role == ChannelRole::Alpha) alphas_.push_back(c);
+        }
+    }
+
+    void pixel(std::size_t p, Scratch& s, Block& out) {
+        const SampleRange r = image_.samples(p);
+        const float* zf = image_.zFront();
+        const float* zb = image_.zBack();
+        s.order.clear();
+        s.front.clear();
+        s.back.clear();
+        for (std::uint32_t i = 0; i < r.count; ++i) {
+            const std::size_t k = r.begin + i;
+            if (std::isnan(zf[k]) || std::isnan(zb[k])) {
+                ++out.dropped;
+                continue;
+            }
+            if (zb[k] < zf[k]) ++out.swapped;
+            s.order.push_back(std::uint32_t(k));
+        }
+        // Boundaries: every front and back in the pixel.
+        s.depths.clear();
+        for (std::uint32_t k : s.order) {
+            s.depths.push_back(std::min(zf[k], zb[k]));
+            s.depths.push_back(std::max(zf[k], zb[k]));
+        }
+        std::sort(s.depths.begin(), s.depths.end());
+        s.depths.erase(std::unique(s.depths.begin(), s.depths.end()), s.depths.end());
+
+        s.pieces.clear();
+        for (std::uint32_t k : s.order) {
+            const double f = std::min(zf[k], zb[k]), b = std::max(zf[k], zb[k]);
+            if (f == b) {
+                s.pieces.push_back({f, b, k, 0.0, 1.0});
+                continue;
+            }
+            auto it = std::upper_bound(s.depths.begin(), s.depths.end(), f);
+            double u = f;
+            for (; it != s.depths.end() && *it <= b; ++it) {
+                const double v = *it;
+                s.pieces.push_back({u, v, k, (u - f) / (b - f), v == b ? 1.0 : (v - f) / (b - f)});
+                u = v;
+            }
+        }
+        out.splits += s.pieces.size() - s.order.size();
+
+        // Depth order, then a total order on the rest so that runs of mergeable pieces meet.
+        std::sort(s.pieces.begin(), s.pieces.end(), [&](const Piece& a, const Piece& b) {
+            if (a.zf != b.zf) return a.zf < b.zf;
+            if (a.zb != b.zb) return a.zb < b.zb;
+            const Flags fa = image_.flags()[a.source], fb = image_.flags()[b.source];
+            if (fa != fb) return fa < fb;
+            const Mask ma = effectiveMask(image_.masks()[a.source]), mb = effectiveMask(image_.masks()[b.source]);
+            if (ma != mb) return ma < mb;
+            return a.source < b.source;
+        });
+
+        std::uint32_t written = 0;
+        for (std::size_t i = 0; i < s.pieces.size();) {
+            std::size_t e = i + 1;
+            while (e < s.pieces.size() && mergeable(s.pieces[i], s.pieces[e])) ++e;
+            emit(s, i, e, out);
+            out.merges += e - i - 1;
+            ++written;
+            i = e;
+        }
+        out.counts.push_back(written);
+    }
+
+private:
+    bool mergeable(const Piece& a, const Piece& b) const {
+        if (a.zf != b.zf || a.zb != b.zb) return false;
+        const Flags f = image_.flags()[a.source];
+        if (f != image_.flags()[b.source]) return false;
+        if (a.zf != a.zb && isHardSurface(f)) return false;
+        if (isAdditive(f)) return false; // fragments sum at flatten time
+        if (effectiveMask(image_.masks()[a.source]) != effectiveMask(image_.masks()[b.source])) return false;
+        for (int c = 0; c < image_.channelCount(); ++c)
+            if (image_.channels()[std::size_t(c)].type == ChannelType::Uint &&
+                image_.uintData(c)[a.source] != image_.uintData(c)[b.source])
+                return false;
+        return true;
+    }
+
+    // Values of pieces [i, e) (one piece, or coincident pieces merged by the merge rule).
+    void emit(Scratch& s, std::size_t i, std::size_t e, Block& out) {
+        const Piece& first = s.pieces[i];
+        const std::uint32_t k0 = first.source;
+        const Flags flags = image_.flags()[k0];
+        const bool hard = isHardSurface(flags);
+        out.zf.push_back(float(first.zf));
+        out.zb.push_back(float(first.zb));
+        out.mask.push_back(image_.masks()[k0]);
+        out.flags.push_back(flags);
+        const int nch = image_.channelCount();
+        // Each piece's alpha per alpha channel, and colour factor per alpha channel.
+        for (int c = 0; c < nch; ++c) {
+            const Channel& ch = image_.channels()[std::size_t(c)];
+            if (ch.type == ChannelType::Uint) {
+                out.uvalues[std::size_t(c)].push_back(image_.uintData(c)[k0]);
+                continue;
+            }
+            const int alphaChannel = ch.role == ChannelRole::Alpha ? c : ch.alpha;
+            // Merge rule over the pieces: total alpha 1 - prod(1 - a_i); colour c_i / a_i
+            // weighted by u_i / U (OpenEXR's rule, in double with log1p/expm1).
+            double U = 0.0, colour = 0.0, total = 0.0;
+            std::size_t opaque = 0;
+            const std::size_t n = e - i;
+            for (std::size_t q = i; q < e; ++q) {
+                const Piece& pc = s.pieces[q];
+                const double a = alphaChannel >= 0 ? clamp01(image_.channelData(alphaChannel)[pc.source]) : 0.0;
+                const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
+                if (n == 1) {
+                    total = sp.alpha;
+                    colour = double(image_.channelData(c)[pc.source]) * (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
+                    break;
+                }
+                if (sp.alpha >= 1.0) ++opaque;
+                else U += -std::log1p(-sp.alpha);
+            }
+            if (n > 1) {
+                total = opaque ? 1.0 : -std::expm1(-U);
+                for (std::size_t q = i; q < e; ++q) {
+                    const Piece& pc = s.pieces[q];
+                    const double a = alphaChannel >= 0 ? clamp01(image_.channelData(alphaChannel)[pc.source]) : 0.0;
+                    const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
+                    const double pieceColour = double(image_.channelData(c)[pc.source]) *
+                                               (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
+                    double share;
+                    if (opaque) share = sp.alpha >= 1.0 ? 1.0 / double(opaque) : 0.0;
+                    else if (U <= 0.0) share = 1.0;
+                    else if (sp.alpha > 0.0) share = (-std::log1p(-sp.alpha) / sp.alpha) * total / U;
+                    else share = total / U;
+                    colour += pieceColour * share;
+                }
+            }
+            out.fvalues[std::size_t(c)].push_back(float(ch.role == ChannelRole::Alpha ? total : colour));
+        }
+    }
+
+    static double clamp01(float a) {
+        if (!(a > 0.0f)) return 0.0;
+        return a >= 1.0f ? 1.0 : double(a);
+    }
+
+    const DeepImage& image_;
+    std::vector<int> alphas_;
+};
+
+} // namespace
+
+DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats) {
+    const int width = image.width(), height = image.height();
+    const int rowsPerBlock = 8;
+    const int blocks = (height + rowsPerBlock - 1) / rowsPerBlock;
+    std::vector<Block> out(std::size_t(std::max(blocks, 0)));
+    Tidier tidier(image);
+    tbb::enumerable_thread_specific<Scratch> scratch;
+
+    auto run = [&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, blocks), [&](const tbb::blocked_range<int>& r) {
+            Scratch& s = scratch.local();
+            for (int b = r.begin(); b != r.end(); ++b) {
+                Block& blk = out[std::size_t(b)];
+                blk.fvalues.resize(std::size_t(image.channelCount()));
+                blk.uvalues.resize(std::size_t(image.channelCount()));
+                const int y1 = std::min(height, (b + 1) * rowsPerBlock);
+                for (int y = b * rowsPerBlock; y < y1; ++y)
+                    for (int x = 0; x < width; ++x)
+                        tidier.pixel(std::size_t(y) * std::size_t(width) + std::size_t(x), s, blk);
+            }
+        });
+    };
+    if (threads > 0) tbb::task_arena(threads).execute(run);
+    else run();
+
+    DeepImage result(image.dataWindow(), image.displayWindow(), image.channels());
+    result.header() = image.header();
+    result.setHasZ(image.hasZ());
+    result.setHasZBack(image.hasZBack());
+    result.setDepthType(image.depthType());
+    result.setHasMasks(image.hasMasks());
+    std::vector<std::uint32_t> counts;
+    counts.reserve(image.pixelCount());
+    for (const Block& b : out) counts.insert(counts.end(), b.counts.begin(), b.counts.end());
+    result.setSampleCounts(counts);
+
+    TidyStats total;
+    auto copy = [&] {
+        tbb::parallel_for(std::size_t(0), out.size(), [&](std::size_t b) {
+            const Block& blk = out[b];
+            const std::size_t firstPixel = b * std::size_t(rowsPerBlock) * std::size_t(width);
+            const std::size_t at = result.sampleOffset(firstPixel);
+            std::copy(blk.zf.begin(), blk.zf.end(), result.zFront() + at);
+            std::copy(blk.zb.begin(), blk.zb.end(), result.zBack() + at);
+            std::copy(blk.mask.begin(), blk.mask.end(), result.masks() + at);
+            std::copy(blk.flags.begin(), blk.flags.end(), result.flags() + at);
+            for (int c = 0; c < image.channelCount(); ++c) {
+                if (image.channels()[std::size_t(c)].type == ChannelType::Uint)
+                    std::copy(blk.uvalues[std::size_t(c)].begin(), blk.uvalues[std::size_t(c)].end(), result.uintData(c) + at);
+                else
+                    std::copy(blk.fvalues[std::size_t(c)].begin(), blk.fvalues[std::size_t(c)].end(), result.channelData(c) + at);
+            }
+        });
+    };
+    if (threads > 0) tbb::task_arena(threads).execute(copy);
+    else copy();
+    for (const Block& b : out) {
+        total.droppedSamples += b.dropped;
+        total.swappedDepths += b.swapped;
+        total.splits += b.splits;
+        total.merges += b.merges;
+    }
+    result.setState(measureState(result, threads).state);
+    if (stats) *stats = total;
+    else if (total.droppedSamples || total.swappedDepths)
+        logWarning("tidy: dropped " + std::to_string(total.droppedSamples) + " sample(s) with a NaN depth, swapped " +
+                   std::to_string(total.swappedDepths) + " with ZBack < Z");
+    return result;
+}
+
+} // namespace deep
