@@ -33,6 +33,24 @@ void setPart(deep::ReadOptions& options, const std::string& part) {
         options.partName = part;
 }
 
+namespace {
+
+// One printable line: damaged files put control bytes and newlines into library messages.
+std::string oneLine(const std::string& s) {
+    std::string out;
+    for (unsigned char c : s) {
+        if (c >= 0x20 && c != 0x7f) out += char(c); // UTF-8 file names stay readable
+        else {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\x%02x", c);
+            out += buf;
+        }
+    }
+    return out;
+}
+
+} // namespace
+
 int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
             const std::function<int()>& body) {
     const std::string name = app.get_name();
@@ -61,7 +79,12 @@ int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "%s: out of memory\n", name.c_str());
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
+        // One line, whatever a damaged file put into the message (attribute names can hold
+        // newlines and control bytes).
+        std::string message = e.what();
+        for (char& ch : message)
+            if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) ch = '?';
+        std::fprintf(stderr, "%s: %s\n", name.c_str(), message.c_str());
     }
     return 1;
 }

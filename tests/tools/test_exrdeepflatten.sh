@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# exrdeepflatten as a process: help, exact values on the paper's pixel, formats, and every way
+# it must refuse or fail cleanly.
+source "$(dirname "$0")/lib.sh"
+tool="$BIN/exrdeepflatten"
+two="$SOURCE/samples/two_surfaces.exr"
+
+out=$("$tool" --help); check "--help exits 0" true
+check "--help shows an example" grep -q "Example:" <<< "$out"
+check "--version" "$tool" --version
+
+# The paper's cases: A = 0.5 red, alpha 0.5; B = 0.5 red + 0.5 blue, alpha 1.
+"$tool" "$two" -o "$SCRATCH/two.exr"
+vals=$(oiiotool --dumpdata "$SCRATCH/two.exr" | grep -E '^ *Pixel')
+echo "$vals"
+check "case A is 0.5 red, alpha 0.5" grep -qE 'Pixel \(0, 0\): 0\.5(0*) 0(\.0*)? 0(\.0*)? 0\.5(0*) 1(\.0*)?$' <<< "$vals"
+check "case B is 0.5 red + 0.5 blue, alpha 1" grep -qE 'Pixel \(1, 0\): 0\.5(0*) 0(\.0*)? 0\.5(0*) 1(\.0*)? 1(\.0*)?$' <<< "$vals"
+"$tool" "$two" -o "$SCRATCH/two_legacy.exr" --legacy
+vals=$(oiiotool --dumpdata "$SCRATCH/two_legacy.exr" | grep -E '^ *Pixel')
+check "legacy flatten ignores masks (opaque red)" grep -qE 'Pixel \(1, 0\): 1(\.0*)? 0(\.0*)? 0(\.0*)? 1(\.0*)?' <<< "$vals"
+
+# Formats keep the windows: EXR has the data window, PNG the display window.
+"$tool" "$DATA/openexr-images/LowResLeftView_Balls.exr" -o "$SCRATCH/balls.exr" --half
+check "EXR keeps the data window" grep -q "pixel data origin" <(oiiotool --info -v "$SCRATCH/balls.exr")
+"$tool" "$DATA/openexr-images/LowResLeftView_Balls.exr" -o "$SCRATCH/balls.png"
+check "PNG covers the display window" grep -q "1024 x  576" <(oiiotool --info "$SCRATCH/balls.png")
+"$tool" "$DATA/oiio/testsuite_oiiotool-deep_src_deepalpha.exr" -o "$SCRATCH/tiled.tif" --bits 16 --filter mitchell
+check "tiled input to 16-bit TIFF" grep -q "uint16" <(oiiotool --info "$SCRATCH/tiled.tif")
+
+# Refusals and failures: exit 1, one line naming the file, nothing left behind.
+expect_error "refuses to overwrite without --force" "already exists" "$tool" "$two" -o "$SCRATCH/two.exr"
+check "--force overwrites" "$tool" "$two" -o "$SCRATCH/two.exr" --force
+cp "$two" "$SCRATCH/in.exr"
+expect_error "refuses to write over its input" "also an input" "$tool" "$SCRATCH/in.exr" -o "$SCRATCH/in.exr" --force
+check "the input is untouched" cmp -s "$two" "$SCRATCH/in.exr"
+expect_error "missing input" "nope.exr" "$tool" "$SCRATCH/nope.exr" -o "$SCRATCH/x.exr"
+echo "not an exr" > "$SCRATCH/text.exr"
+expect_error "non-EXR input" "text.exr" "$tool" "$SCRATCH/text.exr" -o "$SCRATCH/x.exr"
+expect_error "flat EXR input" "not a deep image" "$tool" "$DATA/openexr-images/LowResLeftView_composited.exr" -o "$SCRATCH/x.exr"
+expect_error "missing output folder" "does not exist" "$tool" "$two" -o "$SCRATCH/no/such/x.exr"
+expect_error "unknown output format" "unknown output format" "$tool" "$two" -o "$SCRATCH/x.xyz"
+for f in "$DATA"/damaged/*; do
+  case "$f" in *.rst) continue ;; esac
+  expect_error "damaged $(basename "$f")" "$(basename "$f")" "$tool" "$f" -o "$SCRATCH/damaged.exr"
+done
+check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"
+rc=0; "$tool" 2> /dev/null || rc=$?
+check "usage error exits 2" [ "$rc" -eq 2 ]
+finish
