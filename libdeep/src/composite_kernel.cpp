@@ -34,13 +34,18 @@ void noteFront(Accum& acc, double zf, double a, std::uint8_t kind) {
 // u_i = -log(1 - a_i); colour c_i / a_i per unit of share (c_i itself for a_i == 0, the limit).
 // pieceAlpha/pieceColor hold n pieces; matte pieces absorb but add nothing.
 void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha, const double* pieceColor,
-                         const std::uint8_t* pieceKind, int nc, double* colorOut) {
+                         const std::uint8_t* pieceKind, int nc, double* colorOut,
+                         const SampleContributions* out = nullptr, const std::uint32_t* position = nullptr) {
     if (n == 0) return;
     if (n == 1) {
         const double a = pieceAlpha[0];
         if (!isMatte(pieceKind[0])) {
             for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * pieceColor[c];
             acc.alpha += acc.T * a;
+            if (out) {
+                for (int c = 0; c < nc; ++c) out->color[position[0] * std::size_t(nc) + std::size_t(c)] += acc.T * pieceColor[c];
+                out->alpha[position[0]] += acc.T * a;
+            }
         }
         acc.T *= 1.0 - a;
         return;
@@ -63,6 +68,11 @@ void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha, co
         if (isMatte(pieceKind[i])) continue;
         for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
         acc.alpha += acc.T * (a > 0.0 ? a * share : 0.0);
+        if (out) {
+            for (int c = 0; c < nc; ++c)
+                out->color[position[i] * std::size_t(nc) + std::size_t(c)] += acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
+            out->alpha[position[i]] += acc.T * (a > 0.0 ? a * share : 0.0);
+        }
     }
     acc.T *= opaque ? 0.0 : keep;
 }
@@ -122,9 +132,14 @@ void expMoments(double s, int n, double* out) {
 }
 
 CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
-                          int steps, double* colorOut, KernelScratch& sc) {
+                          int steps, double* colorOut, KernelScratch& sc, const SampleContributions* out) {
     const int nc = set.colorCount;
     for (int c = 0; c < nc; ++c) colorOut[c] = 0.0;
+    if (out)
+        for (std::size_t k = 0; k < count; ++k) {
+            out->alpha[k] = 0.0;
+            for (int c = 0; c < nc; ++c) out->color[k * std::size_t(nc) + std::size_t(c)] = 0.0;
+        }
     Accum acc;
     CompositeResult result;
     if (count == 0) {
@@ -140,9 +155,10 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
     }
     if (disjoint) {
         for (std::size_t k = 0; k < count && acc.T > 0.0; ++k) {
-            const std::uint32_t i = index[k];
+            const std::uint32_t i = index[k], position = std::uint32_t(k);
             noteFront(acc, set.zf[i], set.alpha[i], set.kind[i]);
-            compositeCoincident(acc, 1, &set.alpha[i], &set.color[i * std::size_t(nc)], &set.kind[i], nc, colorOut);
+            compositeCoincident(acc, 1, &set.alpha[i], &set.color[i * std::size_t(nc)], &set.kind[i], nc, colorOut,
+                                out, &position);
         }
         result.alpha = acc.alpha;
         result.zNearest = acc.zNearest;
@@ -162,7 +178,10 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
     depths.erase(std::unique(depths.begin(), depths.end()), depths.end());
 
     auto& active = sc.active;
+    auto& activePos = sc.activePosition;
+    auto& piecePos = sc.piecePosition;
     active.clear();
+    activePos.clear();
     std::size_t next = 0; // next sample (in index order) not yet started
     std::vector<double>& pieceAlpha = sc.pieceAlpha;
     std::vector<double>& pieceColor = sc.pieceColor;
@@ -170,27 +189,37 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
 
     for (std::size_t d = 0; d < depths.size() && acc.T > 0.0; ++d) {
         const double z = depths[d];
-        active.erase(std::remove_if(active.begin(), active.end(),
-                                    [&](std::uint32_t i) { return set.zb[i] <= z; }),
-                     active.end());
+        {
+            std::size_t w = 0;
+            for (std::size_t q = 0; q < active.size(); ++q)
+                if (set.zb[active[q]] > z) {
+                    active[w] = active[q];
+                    activePos[w++] = activePos[q];
+                }
+            active.resize(w);
+            activePos.resize(w);
+        }
         // Point samples at z come first in index order among samples starting at z.
         pieceAlpha.clear();
         pieceColor.clear();
         pieceKind.clear();
+        piecePos.clear();
         while (next < count && set.zf[index[next]] == z) {
             const std::uint32_t i = index[next];
             noteFront(acc, z, set.alpha[i], set.kind[i]);
             if (set.zb[i] == z) {
                 pieceAlpha.push_back(set.alpha[i]);
                 pieceKind.push_back(set.kind[i]);
+                piecePos.push_back(std::uint32_t(next));
                 pieceColor.insert(pieceColor.end(), &set.color[i * std::size_t(nc)], &set.color[(i + 1) * std::size_t(nc)]);
             } else {
                 active.push_back(i);
+                activePos.push_back(std::uint32_t(next));
             }
             ++next;
         }
         compositeCoincident(acc, pieceAlpha.size(), pieceAlpha.data(), pieceColor.data(),
-                            pieceKind.data(), nc, colorOut);
+                            pieceKind.data(), nc, colorOut, out, piecePos.data());
         if (active.empty() || d + 1 >= depths.size() || acc.T <= 0.0) continue;
 
         // The interval [z, z1]: per active sample, over t in [0, 1] (z = z0 + t * dz),
@@ -251,7 +280,8 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
             }
             int j = 0;
             double keep = std::exp(-S);
-            for (std::uint32_t i : active) {
+            for (std::size_t q = 0; q < active.size(); ++q) {
+                const std::uint32_t i = active[q];
                 const double L = set.zb[i] - set.zf[i], a = set.alpha[i];
                 const double* col = &set.color[i * std::size_t(nc)];
                 double J, rate; // integral weight, and absorption per unit of it
@@ -269,6 +299,11 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                 const double e = a > 0.0 ? rate / a : dz / L;
                 for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * col[c] * e * J;
                 acc.alpha += acc.T * rate * J;
+                if (out) {
+                    const std::size_t k = activePos[q];
+                    for (int c = 0; c < nc; ++c) out->color[k * std::size_t(nc) + std::size_t(c)] += acc.T * col[c] * e * J;
+                    out->alpha[k] += acc.T * rate * J;
+                }
             }
             acc.T *= keep;
         } else {
@@ -297,7 +332,7 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                     for (int c = 0; c < nc; ++c) pieceColor.push_back(col[c] * f);
                 }
                 compositeCoincident(acc, pieceAlpha.size(), pieceAlpha.data(), pieceColor.data(),
-                                    pieceKind.data(), nc, colorOut);
+                                    pieceKind.data(), nc, colorOut, out, activePos.data());
             }
         }
     }

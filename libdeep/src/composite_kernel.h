@@ -33,14 +33,23 @@ struct CompositeResult {
 struct KernelScratch {
     std::vector<double> depths, beta, polyOther, hardIntegrals, pieceAlpha, pieceColor;
     std::vector<std::uint8_t> pieceKind;
+    std::vector<std::uint32_t> piecePosition, activePosition;
     std::vector<std::uint32_t> active;
+};
+
+/// What each sample added to the result, for callers that rebuild samples (holdout).
+struct SampleContributions {
+    double* alpha = nullptr; ///< per position k of the index list (0 for mattes)
+    double* color = nullptr; ///< colorCount values per position k
 };
 
 /// Composites the samples `index[0..count)` (ascending (zf, zb)) of `set` front to back with the
 /// exact model: analytic per depth interval when `steps` is 0, else `steps` slices per interval.
-/// Writes colorCount values to `colorOut`.
+/// Writes colorCount values to `colorOut`; with `contributions`, also each sample's share of them
+/// (they sum to the result).
 CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
-                          int steps, double* colorOut, KernelScratch& scratch);
+                          int steps, double* colorOut, KernelScratch& scratch,
+                          const SampleContributions* contributions = nullptr);
 
 /// I_k = integral over [0,1] of t^k exp(-s t) dt for k = 0..n, s >= 0, into out[0..n].
 void expMoments(double s, int n, double* out);

@@ -1,0 +1,35 @@
+// True holdout (Nuke's DeepHoldout done exactly): bake one deep image's occlusion into another.
+//
+// holdout(src, mask) returns src with every sample attenuated by what `mask`'s samples absorb in
+// front of it, per subpixel where masks exist, with depth overlaps between the two split exactly:
+// a half-transparent holdout halves what lies behind it (OpenImageIO's deep_holdout instead cuts
+// at the holdout's first opaque sample), a holdout behind a sample leaves it untouched, and a
+// volume holdout straddling a volume sample attenuates the part behind its front progressively.
+//
+// The result contains no holdout samples, so it can be merged with other elements that the
+// holdout must not cut. Its flatten equals the flatten of merge(src, mask marked matte): per
+// subpixel the output samples are the src samples (cut at the holdout's depths) whose alpha and
+// colour are set so that, composited front to back, each adds exactly what it added in the
+// exact composite with the holdout present (docs/compositing.md). Coincident pieces are solved
+// together: in closed form by the merge rule for volumes and points, numerically where hard
+// surfaces overlap. The equality holds to float rounding, except where an almost opaque volume
+// piece shares a depth slot with a hard surface: a stored alpha stops at the largest float below
+// 1 there (differences up to ~3e-4 seen in the tests). A src sample whose attenuated subpixel
+// groups differ is written as one sample per group of subpixels, with that group's mask; samples
+// left with no alpha and no colour are dropped.
+//
+// The holdout's alpha comes from its "A" channel (0 where it has none); its colour is ignored.
+// Pixels are matched by their (x, y); the result has src's windows and channels.
+#pragma once
+
+#include <deep/deep_image.h>
+
+namespace deep {
+
+struct HoldoutOptions {
+    int threads = 0; ///< 0 = all cores; the bits do not depend on it
+};
+
+DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options = {});
+
+} // namespace deep
