@@ -467,7 +467,11 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
     if (options.threads > 0) tbb::task_arena(options.threads).execute(run);
     else run();
 
-    DeepImage result(src.dataWindow(), src.displayWindow(), src.channels());
+    // Rebuilt alphas and colours are not half-representable: half channels become float.
+    std::vector<Channel> channels = src.channels();
+    for (Channel& c : channels)
+        if (c.type == ChannelType::Half) c.type = ChannelType::Float;
+    DeepImage result(src.dataWindow(), src.displayWindow(), channels);
     result.header() = src.header();
     result.setHasZ(src.hasZ());
     result.setHasZBack(src.hasZBack() || mask.hasZBack());

@@ -19,7 +19,8 @@
 // left with no alpha and no colour are dropped.
 //
 // The holdout's alpha comes from its "A" channel (0 where it has none); its colour is ignored.
-// Pixels are matched by their (x, y); the result has src's windows and channels.
+// Pixels are matched by their (x, y); the result has src's windows and channels, with HALF
+// channels stored as FLOAT (rebuilt values need the precision; half would cost ~1e-3).
 #pragma once
 
 #include <deep/deep_image.h>
