@@ -77,9 +77,10 @@ void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha, co
     acc.T *= opaque ? 0.0 : keep;
 }
 
-// Coefficients of prod_j (1 - beta_j t) over the given betas, skipping index `skip`.
-void productPoly(const double* beta, int m, int skip, std::vector<double>& poly) {
-    poly.assign(std::size_t(m) + 1, 0.0);
+// Coefficients of prod_j (1 - beta_j t) over the given betas, skipping index `skip`, into
+// poly[0..m].
+void productPoly(const double* beta, int m, int skip, double* poly) {
+    std::fill(poly, poly + m + 1, 0.0);
     poly[0] = 1.0;
     int deg = 0;
     for (int j = 0; j < m; ++j) {
@@ -87,12 +88,6 @@ void productPoly(const double* beta, int m, int skip, std::vector<double>& poly)
         for (int k = deg + 1; k >= 1; --k) poly[std::size_t(k)] -= beta[j] * poly[std::size_t(k - 1)];
         ++deg;
     }
-}
-
-double dot(const std::vector<double>& poly, const std::vector<double>& moments) {
-    double s = 0.0;
-    for (std::size_t k = 0; k < poly.size(); ++k) s += poly[k] * moments[k];
-    return s;
 }
 
 // 16-point Gauss-Legendre on [0, 1].
@@ -129,6 +124,30 @@ void expMoments(double s, int n, double* out) {
         }
         out[k] = e * sum;
     }
+}
+
+bool isDisjoint(const SampleSet& set, std::size_t count) {
+    for (std::size_t i = 1; i < count; ++i)
+        if (set.zf[i] < set.zb[i - 1] || (set.zf[i] == set.zf[i - 1] && set.zb[i] == set.zb[i - 1]))
+            return false;
+    return true;
+}
+
+CompositeResult compositeDisjoint(const SampleSet& set, const std::uint64_t* masks,
+                                  std::uint64_t group, std::size_t count, double* colorOut) {
+    const int nc = set.colorCount;
+    for (int c = 0; c < nc; ++c) colorOut[c] = 0.0;
+    Accum acc;
+    for (std::size_t i = 0; i < count && acc.T > 0.0; ++i) {
+        if (!(masks[i] & group)) continue;
+        noteFront(acc, set.zf[i], set.alpha[i], set.kind[i]);
+        compositeCoincident(acc, 1, &set.alpha[i], &set.color[i * std::size_t(nc)], &set.kind[i],
+                            nc, colorOut);
+    }
+    CompositeResult result;
+    result.alpha = acc.alpha;
+    result.zNearest = acc.zNearest;
+    return result;
 }
 
 CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
@@ -186,6 +205,9 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
     std::vector<double>& pieceAlpha = sc.pieceAlpha;
     std::vector<double>& pieceColor = sc.pieceColor;
     std::vector<std::uint8_t>& pieceKind = sc.pieceKind;
+    // opticalDepth() of each log sample once it starts, by position in the index list
+    sc.opticalDepths.resize(count);
+    double* depthOf = sc.opticalDepths.data();
 
     for (std::size_t d = 0; d < depths.size() && acc.T > 0.0; ++d) {
         const double z = depths[d];
@@ -215,6 +237,7 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
             } else {
                 active.push_back(i);
                 activePos.push_back(std::uint32_t(next));
+                if (!isHard(set.kind[i])) depthOf[next] = opticalDepth(set.alpha[i]);
             }
             ++next;
         }
@@ -229,14 +252,15 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
         int m = 0;
         auto& beta = sc.beta; // betas of hard samples, in active order
         beta.clear();
-        for (std::uint32_t i : active) {
+        for (std::size_t q = 0; q < active.size(); ++q) {
+            const std::uint32_t i = active[q];
             const double L = set.zb[i] - set.zf[i], a = set.alpha[i];
             if (isHard(set.kind[i])) {
                 const double g = 1.0 - a * (z - set.zf[i]) / L; // 1 - A_i(z0)
                 beta.push_back(g > 0.0 ? std::min(1.0, a * dz / (L * g)) : 1.0);
                 ++m;
             } else {
-                S += opticalDepth(a) * dz / L;
+                S += depthOf[activePos[q]] * dz / L;
             }
         }
         if (steps <= 0) {
@@ -246,14 +270,14 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
             const std::vector<double>& betaCopy = beta;
             Jj.assign(std::size_t(m), 0.0);
             if (m <= kMaxClosedFormDegree) {
-                double I[kMaxClosedFormDegree + 2];
+                double I[kMaxClosedFormDegree + 2], poly[kMaxClosedFormDegree + 2];
                 expMoments(S, m, I);
-                productPoly(betaCopy.data(), m, -1, sc.polyOther);
-                for (int k = 0; k <= m; ++k) J0 += sc.polyOther[std::size_t(k)] * I[k];
+                productPoly(betaCopy.data(), m, -1, poly);
+                for (int k = 0; k <= m; ++k) J0 += poly[k] * I[k];
                 for (int j = 0; j < m; ++j) {
-                    productPoly(betaCopy.data(), m, j, sc.polyOther);
+                    productPoly(betaCopy.data(), m, j, poly);
                     double s = 0.0;
-                    for (int k = 0; k < m; ++k) s += sc.polyOther[std::size_t(k)] * I[k];
+                    for (int k = 0; k < m; ++k) s += poly[k] * I[k];
                     Jj[std::size_t(j)] = s;
                 }
             } else {
@@ -292,7 +316,7 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                     ++j;
                 } else {
                     J = J0;
-                    rate = opticalDepth(a) * dz / L;
+                    rate = depthOf[activePos[q]] * dz / L;
                 }
                 if (isMatte(set.kind[i])) continue;
                 // Emission per unit of J: (c/a) * rate, or for a == 0 the pure emission c dz / L.
@@ -315,7 +339,8 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                 pieceColor.clear();
                 pieceKind.clear();
                 int j = 0;
-                for (std::uint32_t i : active) {
+                for (std::size_t q = 0; q < active.size(); ++q) {
+                    const std::uint32_t i = active[q];
                     const double L = set.zb[i] - set.zf[i], a = set.alpha[i];
                     const double* col = &set.color[i * std::size_t(nc)];
                     double pa;
@@ -324,7 +349,7 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                         pa = b * (t1 - t0) / (1.0 - b * t0);
                         if (!(pa <= 1.0)) pa = 1.0;
                     } else {
-                        pa = -std::expm1(-opticalDepth(a) * dz / L * (t1 - t0));
+                        pa = -std::expm1(-depthOf[activePos[q]] * dz / L * (t1 - t0));
                     }
                     const double f = a > 0.0 ? pa / a : dz / L * (t1 - t0);
                     pieceAlpha.push_back(pa);

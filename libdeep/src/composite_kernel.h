@@ -31,10 +31,11 @@ struct CompositeResult {
 
 /// Scratch buffers reused across calls, so the kernel allocates nothing per pixel.
 struct KernelScratch {
-    std::vector<double> depths, beta, polyOther, hardIntegrals, pieceAlpha, pieceColor;
+    std::vector<double> depths, beta, hardIntegrals, pieceAlpha, pieceColor;
     std::vector<std::uint8_t> pieceKind;
     std::vector<std::uint32_t> piecePosition, activePosition;
     std::vector<std::uint32_t> active;
+    std::vector<double> opticalDepths;
 };
 
 /// What each sample added to the result, for callers that rebuild samples (holdout).
@@ -50,6 +51,15 @@ struct SampleContributions {
 CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
                           int steps, double* colorOut, KernelScratch& scratch,
                           const SampleContributions* contributions = nullptr);
+
+/// True when no two of the samples 0..count-1 of `set` (ascending (zf, zb)) overlap or coincide.
+/// Then no subset of them does either, and each composites whole with plain "over".
+bool isDisjoint(const SampleSet& set, std::size_t count);
+
+/// composite() of the samples among 0..count-1 whose mask shares a bit with `group`, for a set
+/// where isDisjoint() holds: the arithmetic of composite()'s disjoint path without an index list.
+CompositeResult compositeDisjoint(const SampleSet& set, const std::uint64_t* masks,
+                                  std::uint64_t group, std::size_t count, double* colorOut);
 
 /// I_k = integral over [0,1] of t^k exp(-s t) dt for k = 0..n, s >= 0, into out[0..n].
 void expMoments(double s, int n, double* out);

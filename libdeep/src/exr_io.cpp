@@ -1,5 +1,9 @@
-// Deep OpenEXR reading and writing through OpenEXR's C++ part API, band by band so the pointer
-// tables OpenEXR needs stay small, with OpenEXR's thread pool decoding the lines of a band.
+// Deep OpenEXR reading and writing. Headers come from OpenEXR's C++ API; pixel data is read
+// through OpenEXRCore (exr_core_reader.h), chunks in parallel, straight into the SoA arrays.
+// Writing goes through the C++ API band by band, so the pointer tables OpenEXR needs stay small,
+// with OpenEXR's thread pool encoding the lines of a band.
+#include "exr_core_reader.h"
+
 #include <deep/deep_state.h>
 #include <deep/error.h>
 #include <deep/exr_io.h>
@@ -10,9 +14,7 @@
 #include <OpenEXR/ImfCompressionAttribute.h>
 #include <OpenEXR/ImfDeepFrameBuffer.h>
 #include <OpenEXR/ImfDeepImageStateAttribute.h>
-#include <OpenEXR/ImfDeepScanLineInputPart.h>
 #include <OpenEXR/ImfDeepScanLineOutputFile.h>
-#include <OpenEXR/ImfDeepTiledInputPart.h>
 #include <OpenEXR/ImfDeepTiledOutputFile.h>
 #include <OpenEXR/ImfMultiPartInputFile.h>
 #include <OpenEXR/ImfPartType.h>
@@ -21,10 +23,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <thread>
-#include <type_traits>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace deep {
 namespace {
@@ -60,7 +67,7 @@ std::string partLabel(const std::string& path, int part) {
 // The mask and flag channels a part has, and the ordinary channels.
 struct ChannelPlan {
     std::string mask1, mask2, flags; // empty when absent
-    Imf::PixelType mask1Type = Imf::FLOAT, mask2Type = Imf::FLOAT, flagsType = Imf::FLOAT;
+    Imf::PixelType flagsType = Imf::FLOAT;
     bool hasZ = false, hasZBack = false;
     Imf::PixelType zType = Imf::FLOAT, zBackType = Imf::FLOAT;
     std::vector<Channel> channels;
@@ -82,10 +89,6 @@ ChannelPlan planChannels(const Imf::ChannelList& list, const std::string& label)
                isRawBitsType(type(kMaskOld2))) {
         plan.mask1 = kMaskOld1;
         plan.mask2 = kMaskOld2;
-    }
-    if (!plan.mask1.empty()) {
-        plan.mask1Type = type(plan.mask1.c_str());
-        plan.mask2Type = type(plan.mask2.c_str());
     }
     for (const char* f : {kFlagsNew, kFlagsOld3, kFlagsOldNamed}) {
         if (has(f) && type(f) != Imf::UINT) {
@@ -133,7 +136,8 @@ struct SliceTarget {
     std::size_t stride;   // bytes between samples
 };
 
-std::vector<SliceTarget> sliceTargets(DeepImage& image, const ChannelPlan& plan, bool includeMasks) {
+// Depth and the ordinary channels; the writer adds the mask and flag channels itself.
+std::vector<SliceTarget> sliceTargets(DeepImage& image, const ChannelPlan& plan) {
     std::vector<SliceTarget> t;
     if (plan.hasZ) t.push_back({"Z", Imf::FLOAT, reinterpret_cast<char*>(image.zFront()), 4});
     if (plan.hasZBack) t.push_back({"ZBack", Imf::FLOAT, reinterpret_cast<char*>(image.zBack()), 4});
@@ -142,18 +146,6 @@ std::vector<SliceTarget> sliceTargets(DeepImage& image, const ChannelPlan& plan,
         if (ch.type == ChannelType::Uint)
             t.push_back({ch.name, Imf::UINT, reinterpret_cast<char*>(image.uintData(c)), 4});
         else t.push_back({ch.name, Imf::FLOAT, reinterpret_cast<char*>(image.channelData(c)), 4});
-    }
-    if (includeMasks && !plan.mask1.empty()) {
-        // Little-endian: sp1 is the low word of each 64-bit mask, sp2 the high word. The memory
-        // type equals the file type, so OpenEXR copies the 32 bits without converting them.
-        char* m = reinterpret_cast<char*>(image.masks());
-        t.push_back({plan.mask1, plan.mask1Type, m, 8});
-        t.push_back({plan.mask2, plan.mask2Type, m + 4, 8});
-    }
-    if (includeMasks && !plan.flags.empty()) {
-        // Read as float (HALF converts exactly) or uint into the flags array, fixed up after.
-        Imf::PixelType mt = plan.flagsType == Imf::UINT ? Imf::UINT : Imf::FLOAT;
-        t.push_back({plan.flags, mt, reinterpret_cast<char*>(image.flags()), 4});
     }
     return t;
 }
@@ -232,29 +224,10 @@ void checkWindow(const Box2i& dw, const ReadLimits& limits, const std::string& l
                     " pixels is over the limit of " + std::to_string(limits.maxPixels) + " pixels");
 }
 
-// The sample counts of the whole part, read through `in` (OpenEXR requires the same part object
-// to read counts and then pixels).
-template <typename Part>
-void readCounts(Part& in, bool tiled, const Box2i& dw, std::vector<std::uint32_t>& counts) {
-    const std::ptrdiff_t w = dw.max.x - dw.min.x + 1;
-    counts.assign(std::size_t(w) * std::size_t(dw.max.y - dw.min.y + 1), 0);
-    const std::ptrdiff_t shift = -(std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(dw.min.y) * w);
-    Imf::DeepFrameBuffer fb;
-    fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts.data() + shift),
-                                         4, 4 * std::size_t(w)));
-    in.setFrameBuffer(fb);
-    if constexpr (std::is_same_v<Part, Imf::DeepTiledInputPart>) {
-        (void)tiled;
-        in.readPixelSampleCounts(0, in.numXTiles(0) - 1, 0, in.numYTiles(0) - 1, 0, 0);
-    } else {
-        in.readPixelSampleCounts(dw.min.y, dw.max.y);
-    }
-}
-
-void checkCounts(const std::vector<std::uint32_t>& counts, const ChannelPlan& plan,
+void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelPlan& plan,
                  const ReadLimits& limits, const std::string& label) {
     std::uint64_t total = 0;
-    for (std::size_t p = 0; p < counts.size(); ++p) {
+    for (std::size_t p = 0; p < pixels; ++p) {
         if (counts[p] > limits.maxSamplesPerPixel)
             throw Error(label + "a pixel claims " + std::to_string(counts[p]) +
                         " samples, over the limit of " + std::to_string(limits.maxSamplesPerPixel));
@@ -265,10 +238,10 @@ void checkCounts(const std::vector<std::uint32_t>& counts, const ChannelPlan& pl
                     " samples, over the limit of " + std::to_string(limits.maxTotalSamples));
     // Z, ZBack, mask (8), flags and 4 bytes a channel, all held in memory whatever the file has.
     const std::uint64_t perSample = 4 + 4 + 8 + 4 + 4 * plan.channels.size();
-    if (total * perSample > limits.maxBytes)
+    if (total > limits.maxBytes / perSample) // not total * perSample, which can overflow
         throw Error(label + "the part's " + std::to_string(total) + " samples need " +
-                    std::to_string(total * perSample >> 20) + " MiB, over the limit of " +
-                    std::to_string(limits.maxBytes >> 20) + " MiB");
+                    std::to_string(total * perSample) + " bytes, over the limit of " +
+                    std::to_string(limits.maxBytes) + " bytes");
 }
 
 void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad) {
@@ -283,6 +256,62 @@ void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad) {
             f[i] = 0;
         } else f[i] = Flags(std::floor(v));
     }
+}
+
+// Where each file channel (in OpenEXRCore's order) lands in the image.
+std::vector<detail::SampleTarget> coreTargets(DeepImage& image, const ChannelPlan& plan,
+                                              const std::vector<detail::CoreChannel>& file,
+                                              std::size_t headerChannels,
+                                              const std::string& label) {
+    using T = detail::CoreChannelType;
+    if (file.size() != headerChannels)
+        throw Error(label + "OpenEXR and OpenEXRCore read different channel lists");
+    std::vector<detail::SampleTarget> targets;
+    char* masks = reinterpret_cast<char*>(image.masks());
+    for (const detail::CoreChannel& fc : file) {
+        const std::string& n = fc.name;
+        const bool raw = fc.type != T::Half;
+        if (!plan.mask1.empty() && n == plan.mask1 && raw) targets.push_back({masks, 8});
+        else if (!plan.mask2.empty() && n == plan.mask2 && raw) targets.push_back({masks + 4, 8});
+        else if (!plan.flags.empty() && n == plan.flags)
+            targets.push_back({reinterpret_cast<char*>(image.flags()), 4});
+        else if (plan.hasZ && n == "Z" && fc.type != T::Uint)
+            targets.push_back({reinterpret_cast<char*>(image.zFront()), 4});
+        else if (plan.hasZBack && n == "ZBack" && fc.type != T::Uint)
+            targets.push_back({reinterpret_cast<char*>(image.zBack()), 4});
+        else {
+            const int c = image.findChannel(n);
+            const bool isUint =
+                c >= 0 && image.channels()[std::size_t(c)].type == ChannelType::Uint;
+            if (c < 0 || isUint != (fc.type == T::Uint))
+                throw Error(label + "OpenEXR and OpenEXRCore disagree about channel " + n);
+            targets.push_back({isUint ? reinterpret_cast<char*>(image.uintData(c))
+                                      : reinterpret_cast<char*>(image.channelData(c)),
+                               4});
+        }
+    }
+    return targets;
+}
+
+// Sample counts for the whole window, not zeroed. A large buffer asks for transparent huge pages:
+// on some virtual machines first-touch page faults cost more than decoding a sparse image.
+struct FreeDeleter {
+    void operator()(std::uint32_t* p) const { std::free(p); }
+};
+std::unique_ptr<std::uint32_t[], FreeDeleter> countBuffer(std::size_t pixels) {
+    const std::size_t bytes = std::max<std::size_t>(pixels * sizeof(std::uint32_t), 1);
+    void* p = nullptr;
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr std::size_t kHuge = std::size_t(2) << 20;
+    if (bytes >= 2 * kHuge) {
+        const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+        p = std::aligned_alloc(kHuge, rounded);
+        if (p) madvise(p, rounded, MADV_HUGEPAGE);
+    }
+#endif
+    if (!p) p = std::malloc(bytes);
+    if (!p) throw std::bad_alloc();
+    return std::unique_ptr<std::uint32_t[], FreeDeleter>(static_cast<std::uint32_t*>(p));
 }
 
 DeepState stateFromHeader(const Imf::Header& h) {
@@ -336,8 +365,7 @@ std::vector<PartInfo> listParts(const std::string& path) {
 DeepCounts readSampleCounts(const std::string& path, const ReadOptions& options) {
     int partIndex = options.part;
     try {
-        useExrThreads(options.threads);
-        Imf::MultiPartInputFile file(path.c_str(), resolveThreads(options.threads));
+        Imf::MultiPartInputFile file(path.c_str(), 0);
         OpenPart part = selectPart(file, path, options);
         partIndex = part.index;
         const std::string label = partLabel(path, part.index);
@@ -346,16 +374,17 @@ DeepCounts readSampleCounts(const std::string& path, const ReadOptions& options)
         out.dataWindow = part.header.dataWindow();
         out.displayWindow = part.header.displayWindow();
         checkWindow(out.dataWindow, options.limits, label);
-        if (part.tiled) {
-            Imf::DeepTiledInputPart in(file, part.index);
-            readCounts(in, true, out.dataWindow, out.counts);
-        } else {
-            Imf::DeepScanLineInputPart in(file, part.index);
-            readCounts(in, false, out.dataWindow, out.counts);
-        }
+        detail::CoreDeepPart core(path, part.index, out.dataWindow, label);
+        const Box2i& dw = out.dataWindow;
+        out.counts.assign(std::size_t(std::int64_t(dw.max.x) - dw.min.x + 1) *
+                              std::size_t(std::int64_t(dw.max.y) - dw.min.y + 1),
+                          0);
+        core.readCounts(out.counts.data(), resolveThreads(options.threads));
         return out;
     } catch (const Error&) {
         throw;
+    } catch (const std::bad_alloc&) {
+        throw Error(partLabel(path, partIndex) + "out of memory");
     } catch (const std::exception& e) {
         throw Error(partLabel(path, partIndex) + e.what());
     }
@@ -364,8 +393,8 @@ DeepCounts readSampleCounts(const std::string& path, const ReadOptions& options)
 DeepImage readDeepImage(const std::string& path, const ReadOptions& options) {
     int partIndex = options.part;
     try {
-        useExrThreads(options.threads);
-        Imf::MultiPartInputFile file(path.c_str(), resolveThreads(options.threads));
+        // The C++ API for the header only: no pixel data is read through it.
+        Imf::MultiPartInputFile file(path.c_str(), 0);
         OpenPart part = selectPart(file, path, options);
         partIndex = part.index;
         const std::string label = partLabel(path, part.index);
@@ -374,38 +403,26 @@ DeepImage readDeepImage(const std::string& path, const ReadOptions& options) {
         checkWindow(dw, options.limits, label);
         ChannelPlan plan = planChannels(header.channels(), label);
 
-        std::vector<std::uint32_t> counts;
+        // Counts first, checked against the limits before anything else is allocated.
+        detail::CoreDeepPart core(path, part.index, dw, label);
+        const int threads = resolveThreads(options.threads);
         DeepImage image;
-        // Counts first (checked against the limits before anything else is allocated), then the
-        // samples band by band: a tile row, or kBandRows scanlines.
-        auto readAll = [&](auto& in, int bandRows, auto&& readBand) {
-            readCounts(in, part.tiled, dw, counts);
-            checkCounts(counts, plan, options.limits, label);
+        {
+            // Not zeroed: the chunks tile the window, and the threads decoding them touch the
+            // pages first.
+            const std::size_t pixels = std::size_t(std::int64_t(dw.max.x) - dw.min.x + 1) *
+                                       std::size_t(std::int64_t(dw.max.y) - dw.min.y + 1);
+            const auto counts = countBuffer(pixels);
+            core.readCounts(counts.get(), threads);
+            checkCounts(counts.get(), pixels, plan, options.limits, label);
             image = DeepImage(dw, header.displayWindow(), plan.channels);
-            image.setSampleCounts(counts.data());
-            std::vector<SliceTarget> targets = sliceTargets(image, plan, true);
-            BandBuffer band(image, counts.data(), targets.size());
-            int index = 0;
-            for (std::int64_t y0 = dw.min.y; y0 <= dw.max.y; y0 += bandRows, ++index) {
-                const int y1 = int(std::min<std::int64_t>(dw.max.y, y0 + bandRows - 1));
-                in.setFrameBuffer(band.make(int(y0), y1, targets));
-                readBand(int(y0), y1, index);
-            }
-        };
-        if (part.tiled) {
-            Imf::DeepTiledInputPart in(file, part.index);
-            readAll(in, in.tileYSize(), [&](int, int, int ty) {
-                in.readTiles(0, in.numXTiles(0) - 1, ty, ty, 0, 0);
-            });
-        } else {
-            Imf::DeepScanLineInputPart in(file, part.index);
-            // A new frame buffer makes the scanline reader forget the counts: read the band's again
-            // (they land in the same array, checked above).
-            readAll(in, kBandRows, [&](int y0, int y1, int) {
-                in.readPixelSampleCounts(y0, y1);
-                in.readPixels(y0, y1);
-            });
+            image.setSampleCounts(counts.get());
         }
+        std::size_t headerChannels = 0;
+        for (auto it = header.channels().begin(); it != header.channels().end(); ++it)
+            ++headerChannels;
+        core.readSamples(image.offsets().data(),
+                         coreTargets(image, plan, core.channels(), headerChannels, label), threads);
         image.header() = header;
         image.setHasZ(plan.hasZ);
         image.setHasZBack(plan.hasZBack);
@@ -451,6 +468,16 @@ bool anyVolume(const DeepImage& image) {
     return false;
 }
 
+// Imf::Header::erase in OpenEXR 3.1 removes the attribute from its map without deleting it (a
+// leak LeakSanitizer reports on every write): rebuild the header without it instead.
+void eraseAttribute(Imf::Header& header, const char* name) {
+    if (header.find(name) == header.end()) return;
+    Imf::Header rebuilt;
+    for (auto it = header.begin(); it != header.end(); ++it)
+        if (std::strcmp(it.name(), name) != 0) rebuilt.insert(it.name(), it.attribute());
+    header = rebuilt;
+}
+
 } // namespace
 
 void writeDeepImage(const std::string& path, const DeepImage& image, const WriteOptions& options) {
@@ -461,7 +488,7 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
         header.dataWindow() = image.dataWindow();
         header.displayWindow() = image.displayWindow();
         header.setType(options.tiled ? Imf::DEEPTILE : Imf::DEEPSCANLINE);
-        header.erase("chunkCount");
+        eraseAttribute(header, "chunkCount");
         Imf::Compression compression = exrCompression(options.compression);
         if (options.keepCompression) {
             const Imf::Compression c = image.header().compression();
@@ -474,7 +501,7 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
                                                            unsigned(options.tileHeight), Imf::ONE_LEVEL));
             if (header.lineOrder() == Imf::DECREASING_Y) header.lineOrder() = Imf::INCREASING_Y;
         } else {
-            header.erase("tiles");
+            eraseAttribute(header, "tiles");
             if (header.lineOrder() == Imf::RANDOM_Y) header.lineOrder() = Imf::INCREASING_Y;
         }
         // The state written is the one measured, so the attribute is never a false claim.
@@ -508,7 +535,7 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
 
         // The writer only reads through these pointers; OpenEXR's API is not const-correct.
         DeepImage& src = const_cast<DeepImage&>(image);
-        std::vector<SliceTarget> targets = sliceTargets(src, plan, false);
+        std::vector<SliceTarget> targets = sliceTargets(src, plan);
         // Flags are written as integer-valued floats from a copy, never in place.
         std::vector<float> flagValues;
         if (masks) {

@@ -5,7 +5,9 @@ namespace deep {
 FlatImage::FlatImage(const Box2i& dataWindow, const Box2i& displayWindow,
                      std::vector<std::string> channelNames)
     : dataWindow_(dataWindow), displayWindow_(displayWindow), names_(std::move(channelNames)) {
-    planes_.assign(names_.size(), std::vector<float>(pixelCount(), 0.0f));
+    // Zero each plane in place: copying one zero plane n times reads and writes it all n times.
+    planes_.resize(names_.size());
+    for (auto& plane : planes_) plane.assign(pixelCount(), 0.0f);
 }
 
 int FlatImage::findChannel(const std::string& name) const {

@@ -116,7 +116,18 @@ double finiteOr0(float v, Counters& c) {
 class Flattener {
 public:
     Flattener(const DeepImage& image, const FlattenOptions& o)
-        : image_(image), o_(o), plan_(makePlan(image, o)), nout_(int(plan_.names.size())) {}
+        : image_(image), o_(o), plan_(makePlan(image, o)), nout_(int(plan_.names.size())) {
+        for (const AlphaGroup& ag : plan_.groups) {
+            GroupData gd;
+            if (ag.alphaChannel >= 0) gd.alpha = image_.channelData(ag.alphaChannel);
+            for (int in : ag.inputs) {
+                const bool isUint = image_.channels()[std::size_t(in)].type == ChannelType::Uint;
+                gd.floats.push_back(isUint ? nullptr : image_.channelData(in));
+                gd.uints.push_back(isUint ? image_.uintData(in) : nullptr);
+            }
+            groupData_.push_back(std::move(gd));
+        }
+    }
 
     const Plan& plan() const { return plan_; }
 
@@ -124,6 +135,11 @@ public:
     void pixel(std::size_t p, PixelScratch& s, std::vector<Mask>& outMasks, std::vector<float>& outValues) {
         const SampleRange r = image_.samples(p);
         s.counters.samples += r.count;
+        if (r.count == 0) {
+            emptyPixel(outMasks, outValues);
+            return;
+        }
+        if (overWholePixel(r, s, outMasks, outValues)) return;
         // Depths: drop NaN or -inf fronts, swap reversed, clamp a front-less infinite back.
         s.order.clear();
         const float* zf = image_.zFront();
@@ -137,6 +153,10 @@ public:
             s.order.push_back(i);
         }
         const std::size_t n = s.order.size();
+        if (n == 0) {
+            emptyPixel(outMasks, outValues);
+            return;
+        }
         auto front = [&](std::uint32_t i) { return std::min(zf[r.begin + i], zb[r.begin + i]); };
         auto back = [&](std::uint32_t i) { return std::max(zf[r.begin + i], zb[r.begin + i]); };
         if (!std::is_sorted(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
@@ -152,6 +172,7 @@ public:
         s.additive.resize(n);
         s.zf0.resize(n);
         s.zb0.resize(n);
+        bool uniform = true;
         for (std::size_t j = 0; j < n; ++j) {
             const std::size_t k = r.begin + s.order[j];
             if (zb[k] < zf[k]) ++s.counters.badDepths;
@@ -163,6 +184,7 @@ public:
             }
             const Flags f = o_.legacy ? 0 : image_.flags()[k];
             s.mask[j] = o_.legacy ? kMaskFull : effectiveMask(image_.masks()[k]);
+            uniform = uniform && s.mask[j] == kMaskFull;
             s.kind0[j] = std::uint8_t((isHardSurface(f) ? detail::kKindHard : 0) |
                                      (isMatte(f) ? detail::kKindMatte : 0));
             s.additive[j] = isAdditive(f);
@@ -172,9 +194,6 @@ public:
 
         // Partition the subpixels: groups of bits that every sample either covers or misses.
         s.groups.assign(1, kMaskFull);
-        bool uniform = true;
-        for (std::size_t j = 0; j < n; ++j)
-            if (s.mask[j] != kMaskFull) uniform = false;
         if (!uniform) {
             for (std::size_t j = 0; j < n; ++j) {
                 const Mask m = s.mask[j];
@@ -191,25 +210,36 @@ public:
         }
 
         const std::size_t firstGroup = outMasks.size();
-        for (Mask gm : s.groups) {
-            outMasks.push_back(gm);
-            outValues.resize(outValues.size() + std::size_t(nout_), 0.0f);
-        }
+        outMasks.insert(outMasks.end(), s.groups.begin(), s.groups.end());
+        outValues.resize(outValues.size() + s.groups.size() * std::size_t(nout_), 0.0f);
         double zNearest = kInf;
         const int steps = o_.mode == FlattenMode::Numeric ? std::max(1, o_.steps) : 0;
         for (std::size_t gi = 0; gi < plan_.groups.size(); ++gi) {
             const AlphaGroup& ag = plan_.groups[gi];
             const int nc = int(ag.inputs.size());
-            loadGroup(r, ag, s);
+            loadGroup(r, gi, s);
             s.groupColor.resize(std::size_t(nc));
+            // Without overlaps anywhere in the pixel, every subpixel group composites with plain
+            // "over" straight from the loaded arrays (no index list; additive merging is a no-op).
+            const bool disjoint = detail::isDisjoint(
+                {s.zf.data(), s.zb.data(), s.alpha.data(), s.color.data(), s.kind.data(), nc}, n);
             for (std::size_t g = 0; g < s.groups.size(); ++g) {
-                s.index.clear();
-                for (std::size_t j = 0; j < n; ++j)
-                    if (s.mask[j] & s.groups[g]) s.index.push_back(std::uint32_t(j));
-                mergeAdditive(s, nc);
-                const SampleSet set{s.zf.data(), s.zb.data(), s.alpha.data(), s.color.data(), s.kind.data(), nc};
-                const auto res = detail::composite(set, s.index.data(), s.index.size(), steps,
-                                                   s.groupColor.data(), s.kernel);
+                detail::CompositeResult res;
+                if (disjoint) {
+                    const SampleSet set{s.zf.data(),    s.zb.data(),   s.alpha.data(),
+                                        s.color.data(), s.kind.data(), nc};
+                    res = detail::compositeDisjoint(set, s.mask.data(), s.groups[g], n,
+                                                    s.groupColor.data());
+                } else {
+                    s.index.clear();
+                    for (std::size_t j = 0; j < n; ++j)
+                        if (s.mask[j] & s.groups[g]) s.index.push_back(std::uint32_t(j));
+                    mergeAdditive(s, nc);
+                    const SampleSet set{s.zf.data(),    s.zb.data(),   s.alpha.data(),
+                                        s.color.data(), s.kind.data(), nc};
+                    res = detail::composite(set, s.index.data(), s.index.size(), steps,
+                                            s.groupColor.data(), s.kernel);
+                }
                 float* v = &outValues[(firstGroup + g) * std::size_t(nout_)];
                 for (int c = 0; c < nc; ++c) v[ag.outputs[std::size_t(c)]] = float(s.groupColor[std::size_t(c)]);
                 if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
@@ -227,31 +257,33 @@ private:
     // Depth, kind, alpha and colour of every sample for one alpha group: sanitised, additive
     // weights applied, and log samples of alpha 1 turned into point samples at their front (they
     // are opaque just behind it, so this is exact and keeps the kernel's hazards finite).
-    void loadGroup(const SampleRange& r, const AlphaGroup& ag, PixelScratch& s) {
+    void loadGroup(const SampleRange& r, std::size_t gi, PixelScratch& s) {
+        const AlphaGroup& ag = plan_.groups[gi];
+        const GroupData& gd = groupData_[gi];
         const std::size_t n = s.order.size();
-        const int nc = int(ag.inputs.size());
+        const std::size_t nc = ag.inputs.size();
         s.zf.assign(s.zf0.begin(), s.zf0.end());
         s.zb.assign(s.zb0.begin(), s.zb0.end());
         s.kind.assign(s.kind0.begin(), s.kind0.end());
         s.alpha.resize(n);
-        s.color.resize(n * std::size_t(nc));
+        s.color.resize(n * nc);
         for (std::size_t j = 0; j < n; ++j) {
             const std::size_t k = r.begin + s.order[j];
             double a = 0.0;
-            if (ag.alphaChannel >= 0) {
-                a = finiteOr0(image_.channelData(ag.alphaChannel)[k], s.counters);
+            if (gd.alpha) {
+                a = finiteOr0(gd.alpha[k], s.counters);
                 if (a < 0.0 || a > 1.0) {
                     ++s.counters.alphaClamped;
                     a = std::min(1.0, std::max(0.0, a));
                 }
             }
-            s.alpha[j] = std::min(1.0, a * s.weight[j]);
-            for (int c = 0; c < nc; ++c) {
-                const int in = ag.inputs[std::size_t(c)];
-                const double v = image_.channels()[std::size_t(in)].type == ChannelType::Uint
-                                     ? double(image_.uintData(in)[k])
-                                     : finiteOr0(image_.channelData(in)[k], s.counters);
-                s.color[j * std::size_t(nc) + std::size_t(c)] = v * s.weight[j];
+            const double w = s.weight[j];
+            s.alpha[j] = std::min(1.0, a * w);
+            double* col = &s.color[j * nc];
+            for (std::size_t c = 0; c < nc; ++c) {
+                const double v =
+                    gd.floats[c] ? finiteOr0(gd.floats[c][k], s.counters) : double(gd.uints[c][k]);
+                col[c] = v * w;
             }
             if (!(s.kind[j] & detail::kKindHard) && s.alpha[j] >= 1.0) s.zb[j] = s.zf[j];
         }
@@ -295,10 +327,97 @@ private:
         s.index.resize(w);
     }
 
+    // The common case in one pass straight from the image: samples that are clean (finite depths
+    // in order, finite values, alpha in [0, 1], not additive), already sorted, all covering the
+    // whole pixel and disjoint. The arithmetic is the general path's (one group,
+    // compositeDisjoint); for any other pixel this returns false having written nothing.
+    bool overWholePixel(const SampleRange& r, PixelScratch& s, std::vector<Mask>& outMasks,
+                        std::vector<float>& outValues) const {
+        const float* zf = image_.zFront();
+        const float* zb = image_.zBack();
+        const Mask* masks = image_.masks();
+        const Flags* flags = image_.flags();
+        float prevFront = 0.0f, prevBack = 0.0f;
+        for (std::size_t k = r.begin; k < r.end(); ++k) {
+            if (!(zf[k] <= zb[k]) || !std::isfinite(zf[k]) || !std::isfinite(zb[k])) return false;
+            if (!o_.legacy && (effectiveMask(masks[k]) != kMaskFull || isAdditive(flags[k])))
+                return false;
+            const float front = std::min(zf[k], zb[k]), back = std::max(zf[k], zb[k]);
+            if (k > r.begin && (front < prevFront || (front == prevFront && back < prevBack)))
+                return false;
+            prevFront = front;
+            prevBack = back;
+        }
+        const std::size_t firstValue = outValues.size();
+        outValues.resize(firstValue + std::size_t(nout_), 0.0f);
+        float* v = &outValues[firstValue];
+        double zNearest = kInf;
+        for (std::size_t gi = 0; gi < plan_.groups.size(); ++gi) {
+            const AlphaGroup& ag = plan_.groups[gi];
+            const GroupData& gd = groupData_[gi];
+            const std::size_t nc = ag.inputs.size();
+            s.groupColor.assign(nc, 0.0);
+            double* col = s.groupColor.data();
+            double T = 1.0, alpha = 0.0, zn = kInf, lastZf = 0.0, lastZb = 0.0;
+            for (std::size_t k = r.begin; k < r.end(); ++k) {
+                const double a = gd.alpha ? double(gd.alpha[k]) : 0.0;
+                if (!(a >= 0.0 && a <= 1.0)) return rollBack(outValues, firstValue);
+                for (std::size_t c = 0; c < nc; ++c)
+                    if (gd.floats[c] && !std::isfinite(gd.floats[c][k]))
+                        return rollBack(outValues, firstValue);
+                const Flags f = o_.legacy ? 0 : flags[k];
+                const double front = std::min(zf[k], zb[k]);
+                double back = std::max(zf[k], zb[k]);
+                if (!isHardSurface(f) && a >= 1.0) back = front;
+                if (k > r.begin && (front < lastZb || (front == lastZf && back == lastZb)))
+                    return rollBack(outValues, firstValue);
+                lastZf = front;
+                lastZb = back;
+                if (!(T > 0.0)) continue; // keep checking: an overlap further back changes the path
+                if (a > 0.0 && !isMatte(f) && front < zn) zn = front;
+                if (!isMatte(f)) {
+                    for (std::size_t c = 0; c < nc; ++c)
+                        col[c] +=
+                            T * (gd.floats[c] ? double(gd.floats[c][k]) : double(gd.uints[c][k]));
+                    alpha += T * a;
+                }
+                T *= 1.0 - a;
+            }
+            for (std::size_t c = 0; c < nc; ++c) v[ag.outputs[c]] = float(col[c]);
+            if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, alpha)));
+            if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, zn);
+        }
+        if (plan_.zOutput >= 0) v[plan_.zOutput] = float(zNearest);
+        outMasks.push_back(kMaskFull);
+        return true;
+    }
+
+    static bool rollBack(std::vector<float>& outValues, std::size_t size) {
+        outValues.resize(size);
+        return false;
+    }
+
+    // A transparent black pixel with no depth: what compositing no samples gives.
+    void emptyPixel(std::vector<Mask>& outMasks, std::vector<float>& outValues) const {
+        outMasks.push_back(kMaskFull);
+        outValues.resize(outValues.size() + std::size_t(nout_), 0.0f);
+        if (plan_.zOutput >= 0)
+            outValues[outValues.size() - std::size_t(nout_) + std::size_t(plan_.zOutput)] =
+                float(kInf);
+    }
+
+    // Where each alpha group's inputs live in the image.
+    struct GroupData {
+        const float* alpha = nullptr;
+        std::vector<const float*> floats;        // per input, null for a Uint channel
+        std::vector<const std::uint32_t*> uints; // per input, null unless Uint
+    };
+
     const DeepImage& image_;
     const FlattenOptions& o_;
     Plan plan_;
     int nout_;
+    std::vector<GroupData> groupData_;
 };
 
 } // namespace
@@ -320,12 +439,14 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
         std::vector<Mask> masks;
         std::vector<float> values;
         std::vector<std::uint32_t> first; // width + 1 group offsets
+        bool finite = true;               // every value but Z is finite
     };
     std::vector<Row> rows(box ? 0 : std::size_t(height));
 
     auto flattenRows = [&](const tbb::blocked_range<int>& range) {
         PixelScratch& s = scratch.local();
         Row local;
+        std::vector<double> coverage;
         for (int y = range.begin(); y != range.end(); ++y) {
             Row& row = box ? local : rows[std::size_t(y)];
             row.masks.clear();
@@ -333,22 +454,39 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
             row.first.assign(1, 0);
             for (int x = 0; x < width; ++x) {
                 const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                if (box && image.sampleCount(p) == 0) {
+                    // Transparent black (the planes start at 0) at infinite depth.
+                    if (plan.zOutput >= 0)
+                        out.plane(plan.zOutput)[p] = std::numeric_limits<float>::infinity();
+                    continue;
+                }
                 flattener.pixel(p, s, row.masks, row.values);
-                row.first.push_back(std::uint32_t(row.masks.size()));
-                if (!box) continue;
+                if (!box) {
+                    row.first.push_back(std::uint32_t(row.masks.size()));
+                    continue;
+                }
+                // Box: the coverage-weighted sum of this pixel's groups, the only ones in the row.
+                const std::size_t ng = row.masks.size();
+                coverage.resize(ng);
+                for (std::size_t g = 0; g < ng; ++g) coverage[g] = double(bitCount(row.masks[g]));
                 for (int c = 0; c < nout; ++c) {
+                    const float* v = &row.values[std::size_t(c)];
                     double sum = 0.0;
-                    for (std::uint32_t g = row.first[std::size_t(x)]; g < row.first[std::size_t(x) + 1]; ++g) {
-                        const float v = row.values[std::size_t(g) * std::size_t(nout) + std::size_t(c)];
-                        if (c == plan.zOutput) sum = v; // every group holds the pixel's Z
-                        else sum += double(v) * bitCount(row.masks[g]) / 64.0;
-                    }
+                    if (c == plan.zOutput)
+                        sum = v[(ng - 1) * std::size_t(nout)]; // every group holds the pixel's Z
+                    else
+                        for (std::size_t g = 0; g < ng; ++g)
+                            sum += double(v[g * std::size_t(nout)]) * coverage[g] / 64.0;
                     out.plane(c)[p] = float(sum);
                 }
                 row.masks.clear();
                 row.values.clear();
-                row.first.assign(std::size_t(x) + 2, 0);
             }
+            if (box) continue;
+            row.finite = true;
+            for (std::size_t i = 0; i < row.values.size(); ++i)
+                if (int(i % std::size_t(nout)) != plan.zOutput && !std::isfinite(row.values[i]))
+                    row.finite = false;
         }
     };
 
@@ -356,6 +494,13 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
         tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), flattenRows);
         if (box) return;
         const SubpixelWeights w = subpixelWeights(options.filter, filterWidth);
+        // Per neighbour, the subpixels of nonzero weight: adding a zero weight changes no sum.
+        const int side = 2 * w.radius + 1;
+        std::vector<Mask> nonzero(std::size_t(side * side), 0);
+        for (int k = 0; k < side * side; ++k)
+            for (int b = 0; b < 64; ++b)
+                if (w.weights[std::size_t(k * 64 + b)] != 0.0)
+                    nonzero[std::size_t(k)] |= Mask(1) << b;
         tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), [&](const tbb::blocked_range<int>& range) {
             std::vector<double> acc(static_cast<std::size_t>(nout), 0.0);
             for (int y = range.begin(); y != range.end(); ++y)
@@ -370,12 +515,18 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
                             const int nx = x + ox;
                             if (nx < 0 || nx >= width) continue;
                             const double* wt = w.at(ox, oy);
+                            const Mask live =
+                                nonzero[std::size_t((oy + w.radius) * side + ox + w.radius)];
+                            // Finite values under zero weight add exact zeros: skip them.
+                            if (!live && row.finite) continue;
                             for (std::uint32_t g = row.first[std::size_t(nx)]; g < row.first[std::size_t(nx) + 1]; ++g) {
                                 const Mask m = row.masks[g];
                                 double gw = 0.0;
                                 if (m == kMaskFull) gw = w.total(ox, oy);
                                 else
-                                    for (Mask b = m; b; b &= b - 1) gw += wt[__builtin_ctzll(b)];
+                                    for (Mask b = m & live; b; b &= b - 1)
+                                        gw += wt[__builtin_ctzll(b)];
+                                if (gw == 0.0 && row.finite) continue;
                                 const float* v = &row.values[std::size_t(g) * std::size_t(nout)];
                                 for (int c = 0; c < nout; ++c)
                                     if (c != plan.zOutput) acc[std::size_t(c)] += gw * v[c];

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -11,10 +12,28 @@ std::string sharedData(const std::string& relative) {
     return relative.empty() ? std::string(DEEP_SHARED_DATA) : std::string(DEEP_SHARED_DATA) + "/" + relative;
 }
 
+namespace {
+
+// Removes the scratch folders of this process when it exits normally (a crash leaves them).
+struct ScratchFolders {
+    std::vector<fs::path> paths;
+    ~ScratchFolders() {
+        std::error_code ec;
+        for (const auto& p : paths) fs::remove_all(p, ec);
+    }
+};
+
+} // namespace
+
 std::string scratchDir(const std::string& name) {
-    fs::path p = fs::temp_directory_path() / ("deep_test_" + name);
+    // One folder per process: ctest runs the tests of one binary in parallel, and several build
+    // trees run tests at the same time, all in the same temporary folder.
+    static ScratchFolders folders;
+    fs::path p = fs::temp_directory_path() / ("deep_test_" + std::to_string(::getpid()) + "_" + name);
     fs::remove_all(p);
     fs::create_directories(p);
+    if (std::find(folders.paths.begin(), folders.paths.end(), p) == folders.paths.end())
+        folders.paths.push_back(p);
     return p.string();
 }
 

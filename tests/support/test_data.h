@@ -8,7 +8,7 @@ namespace deeptest {
 
 /// ../shared/data (read only).
 std::string sharedData(const std::string& relative = "");
-/// A fresh scratch folder for one test, under the build tree.
+/// A fresh scratch folder for one test: $TMPDIR/deep_test_<pid>_<name>, removed at exit.
 std::string scratchDir(const std::string& name);
 /// Every deep EXR under the shared data folders that hold good files.
 std::vector<std::string> goodDeepFiles();

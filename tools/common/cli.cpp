@@ -79,12 +79,7 @@ int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "%s: out of memory\n", name.c_str());
     } catch (const std::exception& e) {
-        // One line, whatever a damaged file put into the message (attribute names can hold
-        // newlines and control bytes).
-        std::string message = e.what();
-        for (char& ch : message)
-            if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) ch = '?';
-        std::fprintf(stderr, "%s: %s\n", name.c_str(), message.c_str());
+        std::fprintf(stderr, "%s: %s\n", name.c_str(), oneLine(e.what()).c_str());
     }
     return 1;
 }

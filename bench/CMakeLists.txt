@@ -1,0 +1,40 @@
+# Benchmarks: one Google Benchmark executable per concern, plus small drivers they need.
+#   bench_io         read/write throughput of libdeep's OpenEXR deep I/O against OpenEXR's own
+#                    loop, OpenImageIO and the time to just decode (bench/run_io.sh runs it)
+#   bench_io_memory  peak memory of one read by libdeep or a peer (not a Google Benchmark: one
+#                    read a process)
+if(NOT TARGET OpenImageIO::OpenImageIO)
+  find_package(OpenImageIO 2.4 REQUIRED CONFIG)
+  include(${PROJECT_SOURCE_DIR}/cmake/FixImportedIncludes.cmake)
+  deep_drop_missing_includes(OpenImageIO::OpenImageIO)
+  deep_drop_missing_includes(OpenImageIO::OpenImageIO_Util)
+endif()
+find_package(ZLIB REQUIRED)
+
+add_executable(bench_io bench_io.cpp io_peers.cpp)
+target_link_libraries(bench_io PRIVATE deep::deep benchmark::benchmark OpenEXR::OpenEXR
+  OpenEXR::OpenEXRCore OpenImageIO::OpenImageIO TBB::tbb ZLIB::ZLIB)
+target_compile_definitions(bench_io PRIVATE DEEP_SHARED_DATA="${DEEP_SHARED_DATA}")
+target_compile_options(bench_io PRIVATE -Wall -Wextra)
+
+add_executable(bench_io_memory io_memory.cpp io_peers.cpp)
+target_link_libraries(bench_io_memory PRIVATE deep::deep OpenEXR::OpenEXR OpenEXR::OpenEXRCore
+  OpenImageIO::OpenImageIO TBB::tbb ZLIB::ZLIB)
+target_compile_options(bench_io_memory PRIVATE -Wall -Wextra)
+
+# bench_flatten: flatten throughput beside OpenImageIO and OpenEXR, and the numeric/analytic
+# trade (bench/run_flatten.sh runs it)
+add_executable(bench_flatten bench_flatten.cpp flatten_inputs.cpp)
+target_link_libraries(bench_flatten PRIVATE deep::deep benchmark::benchmark OpenEXR::OpenEXR
+  OpenImageIO::OpenImageIO)
+target_compile_definitions(bench_flatten PRIVATE DEEP_SHARED_DATA="${DEEP_SHARED_DATA}")
+target_compile_options(bench_flatten PRIVATE -Wall -Wextra)
+# bench_flatten_digest: bit digests of flatten() outputs, to check speed-ups change nothing
+add_executable(bench_flatten_digest flatten_digest.cpp flatten_inputs.cpp)
+target_link_libraries(bench_flatten_digest PRIVATE deep::deep OpenEXR::OpenEXR)
+target_compile_definitions(bench_flatten_digest PRIVATE DEEP_SHARED_DATA="${DEEP_SHARED_DATA}")
+target_compile_options(bench_flatten_digest PRIVATE -Wall -Wextra)
+# bench_collapse: sample collapsing's size / speed / accuracy trade (bench/run_collapse.sh runs it)
+add_executable(bench_collapse bench_collapse.cpp collapse_inputs.cpp)
+target_link_libraries(bench_collapse PRIVATE deep::deep OpenEXR::OpenEXR)
+target_compile_options(bench_collapse PRIVATE -Wall -Wextra)

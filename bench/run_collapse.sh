@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Measures sample collapsing's size / speed / accuracy trade and writes the measurements section
+# of docs/collapse.md and the plot docs/collapse.png.
+#   bench/run_collapse.sh [BUILD_DIR]         default BUILD_DIR: build-bench beside this folder
+# Environment: DENSE (generated input size, default 256x256), THREADS (default 0 = all cores),
+# REPS (timing repetitions, best of, default 1), OUT (default docs/collapse.md), PLOT (default
+# docs/collapse.png), RESULTS (where the raw JSON lines are kept, default a temporary file;
+# `python3 bench/collapse_report.py RESULTS OUT PLOT COMMAND` redoes the page from them).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/.." && pwd)
+build=${1:-$root/build-bench}
+dense=${DENSE:-256x256}
+threads=${THREADS:-0}
+reps=${REPS:-1}
+out=${OUT:-$root/docs/collapse.md}
+plot=${PLOT:-$root/docs/collapse.png}
+
+if [ ! -f "$build/build.ninja" ]; then
+  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+fi
+cmake --build "$build" --target bench_collapse
+data=$(sed -n 's/^DEEP_SHARED_DATA:PATH=//p' "$build/CMakeCache.txt")
+bench="$build/bin/bench_collapse --threads $threads --reps $reps"
+tolerant="z0.01rel a0.01,z0.01rel a0.01 c0.01,z0.05rel a0.05,id,z0.1abs,id z2.0abs n45"
+
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+results=${RESULTS:-$tmp/results.jsonl}
+: >"$results"
+set -x
+# The dense input: every tolerance with every K; exact clustering without a limit.
+$bench --dense "$dense" --configs "$tolerant" >>"$results"
+$bench --dense "$dense" --configs exact --ks 0 >>"$results"
+# Exact clustering under a limit leaves ~200 clusters a pixel to merge greedily: measured on a
+# small dense input (it costs milliseconds a pixel).
+$bench --dense 32x32 --configs exact >>"$results"
+# Files written by other software.
+$bench "$data/exrflatten/sample1.exr" "$data/openexr-images/LowResLeftView_Leaves.exr" \
+       "$data/oiio/testsuite_oiiotool-deep_src_deepalpha.exr" "$data/opendcx/dcx_random.exr" >>"$results"
+set +x
+python3 "$here/collapse_report.py" "$results" "$out" "$plot" \
+  "DENSE=$dense THREADS=$threads REPS=$reps bench/run_collapse.sh $(basename "$build")"

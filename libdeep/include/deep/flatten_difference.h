@@ -1,0 +1,28 @@
+// How far apart two deep images are once flattened: the measure collapse() is judged by.
+#pragma once
+
+#include <deep/deep_image.h>
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace deep {
+
+struct FlattenDifference {
+    /// Per pixel: the largest |a - b| over the compared channels; then over the data window:
+    double max = 0.0;  ///< the largest
+    double mean = 0.0; ///< the mean over every pixel of the data window
+    double p99 = 0.0;  ///< the 99th percentile (the value at rank ceil(0.99 n))
+    std::size_t pixels = 0;
+    std::size_t differingPixels = 0;   ///< pixels whose difference is not 0
+    std::vector<std::string> channels; ///< the channels compared
+};
+
+/// Flattens both images (analytic, box filter, no depth output) and compares them pixel by
+/// pixel over `channels` (empty: every colour and alpha channel of `a`). The images must have the
+/// same data window and both the channels (Error otherwise). `threads` 0 = all cores.
+FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b, int threads = 0,
+                                    const std::vector<std::string>& channels = {});
+
+} // namespace deep

@@ -1,0 +1,304 @@
+// The per-pixel engine behind collapse() and TileAccumulator (collapse.h states the rules).
+// Internal to the library. One PixelCollapser per thread; it keeps its buffers between pixels,
+// so steady-state collapsing allocates nothing.
+//
+//   cluster_form.cpp   total order, keys, layering rule, the final layering check
+//   cluster_value.cpp  per-subpixel composites of a cluster, its stored values, value refinement
+//   cluster_merge.cpp  the sample limit K: greedy merges measured with the exact kernel
+//   pixel_collapse.cpp the pipeline for one pixel
+#pragma once
+
+#include "composite_kernel.h"
+
+#include <deep/channel.h>
+#include <deep/collapse.h>
+#include <deep/flags.h>
+#include <deep/mask.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace deep::detail {
+
+constexpr std::uint64_t kNoId = ~std::uint64_t(0);
+
+/// What a hit carries: `alphaCount` alphas and values, each value composited under one alpha
+/// (or none: pure emission). Types decide how computed values are rounded (half channels hold
+/// half values).
+struct HitLayout {
+    int alphaCount = 0;
+    std::vector<int> valueAlpha; ///< per value: index of its alpha, or -1
+    std::vector<ChannelType> alphaType, valueType;
+    int valueCount() const { return int(valueAlpha.size()); }
+    int outputCount() const { return alphaCount + valueCount(); }
+};
+
+/// One pixel's hits, structure of arrays, filled by the caller.
+struct PixelHits {
+    std::vector<Mask> mask; ///< as given: 0 = the whole pixel (legacy)
+    std::vector<float> zf, zb;
+    std::vector<Flags> flags;
+    std::vector<std::uint64_t> id; ///< kNoId: none
+    std::vector<float> normal;     ///< 3 per hit; (0, 0, 0) = none
+    std::vector<float> alpha;      ///< alphaCount per hit
+    std::vector<float> value;      ///< valueCount per hit
+    std::size_t size() const { return zf.size(); }
+    void clear();
+};
+
+/// Collapsed samples, appended by PixelCollapser::collapse.
+struct PixelSamples {
+    std::vector<Mask> mask;
+    std::vector<float> zf, zb;
+    std::vector<Flags> flags;
+    std::vector<float> alpha, value;   ///< alphaCount / valueCount per sample
+    std::vector<std::uint32_t> source; ///< hit whose UINT values and id the sample carries
+    std::size_t size() const { return zf.size(); }
+    void clear();
+};
+
+struct PixelStats {
+    std::uint64_t copied = 0, repairs = 0, merges = 0, overLimit = 0;
+    double maxMergeCost = 0.0;
+};
+
+// --- Shared by the engine's files ---
+
+/// Alpha groups for the kernel: each alpha with the values composited under it, and one group
+/// for values without alpha.
+struct GroupPlan {
+    std::vector<int> alpha;               ///< alpha index per group, -1 = emission only
+    std::vector<std::vector<int>> values; ///< value indices per group
+    explicit GroupPlan(const HitLayout& layout);
+};
+
+/// Samples in the kernel's form (double, per alpha group; log samples of alpha 1 as points).
+struct KernelInput {
+    struct Group {
+        std::vector<double> zb, alpha, color;
+        int colorCount = 0;
+    };
+    std::vector<double> zf;
+    std::vector<std::uint8_t> kind;
+    std::vector<Group> groups;
+
+    void reset(const GroupPlan& plan, std::size_t n);
+    /// Sample i. With `holdout` false a matte sample composites like any other: a cluster of
+    /// mattes stores how much its hits hold out (what the kernel would report as matte is 0).
+    void set(const GroupPlan& plan, std::size_t i, float zf, float zb, Flags flags,
+             const float* alpha, const float* value, bool holdout);
+    SampleSet sampleSet(std::size_t group) const;
+};
+
+/// A cluster's hit (by position in the total order) and the part of its mask in the cluster.
+struct Member {
+    std::uint32_t position;
+    Mask mask;
+};
+
+/// A pixel's hits in the total order.
+struct OrderedHits {
+    std::vector<std::uint32_t> hit; ///< hit index of each position
+    std::vector<Mask> mask;         ///< effective mask (0 became full)
+    std::vector<std::uint8_t> legacy;
+    std::vector<float> zf, zb;
+    std::vector<Flags> flags;
+    std::vector<std::uint64_t> id;
+    std::vector<float> normal; ///< 3 per position
+    std::vector<float> alpha, value;
+    KernelInput kernel;
+    std::size_t size() const { return hit.size(); }
+};
+
+/// Clusters as member lists in one pool.
+struct ClusterList {
+    struct Entry {
+        std::uint32_t begin = 0, count = 0; ///< members pool[begin, begin + count), by position
+        Flags flags = 0;
+    };
+    std::vector<Member> pool;
+    std::vector<Entry> clusters;
+    void clear() {
+        pool.clear();
+        clusters.clear();
+    }
+    const Member* members(std::size_t c) const { return pool.data() + clusters[c].begin; }
+};
+
+/// Stored samples of clusters, structure of arrays (resizing keeps capacity: no allocation in
+/// steady state).
+struct SampleTable {
+    std::vector<Mask> mask;
+    std::vector<float> zf, zb;
+    std::vector<Flags> flags;
+    std::vector<std::uint32_t> anchor; ///< first position of the cluster's hits
+    std::vector<float> alpha, value;   ///< alphaCount / valueCount per sample
+    int alphaCount = 0, valueCount = 0;
+    std::size_t size() const { return zf.size(); }
+    void resize(std::size_t n);
+    float* alphaAt(std::size_t i) { return alpha.data() + i * std::size_t(alphaCount); }
+    const float* alphaAt(std::size_t i) const { return alpha.data() + i * std::size_t(alphaCount); }
+    float* valueAt(std::size_t i) { return value.data() + i * std::size_t(valueCount); }
+    const float* valueAt(std::size_t i) const { return value.data() + i * std::size_t(valueCount); }
+    /// Copies sample `from` of `src` to sample `to`.
+    void copy(std::size_t to, const SampleTable& src, std::size_t from);
+};
+
+/// Per-subpixel composites and stored values of clusters.
+class ClusterValues {
+public:
+    ClusterValues(const HitLayout& layout, const GroupPlan& plan);
+
+    /// Composites samples index[0..n) (ascending depth) of `in`: alphas then values, outputCount().
+    void composite(const KernelInput& in, const std::uint32_t* index, std::size_t n, double* out);
+
+    /// The subpixel groups of members[0..n) (subpixels that see the same members) and each
+    /// group's composite; results in groupMask() / groupValue(g).
+    void groups(const OrderedHits& hits, const Member* members, std::size_t n);
+    std::size_t groupCount() const { return groupMask_.size(); }
+    Mask groupMask(std::size_t g) const { return groupMask_[g]; }
+    const double* groupValue(std::size_t g) const { return &groupValue_[g * std::size_t(nout_)]; }
+
+    /// The stored sample of members[0..n) (sorted by position), with `flags`, into out[i].
+    void sample(const OrderedHits& hits, const Member* members, std::size_t n, Flags flags,
+                SampleTable& out, std::size_t i);
+
+    /// Per covered subpixel of members[0..n), in increasing bit order: the members' depth range
+    /// there and their composite (2 + outputCount() doubles), appended to `out`.
+    void subpixels(const OrderedHits& hits, const Member* members, std::size_t n, std::vector<double>& out);
+
+    /// Rounds a mean of composites as channel c stores it.
+    float stored(int c, double v) const;
+
+private:
+    void storeMean(SampleTable& out, std::size_t i);
+    const HitLayout& layout_;
+    const GroupPlan& plan_;
+    int nout_;
+    KernelScratch scratch_;
+    std::vector<double> color_;
+    std::vector<Mask> groupMask_;
+    std::vector<int> groupFirst_, bits_;
+    std::vector<double> groupValue_, weight_;
+    std::vector<std::uint32_t> bitList_[kSubpixelCount];
+    std::uint64_t bitHash_[kSubpixelCount] = {};
+};
+
+/// Forms clusters from the ordered hits `positions` (ascending) by the keys and the layering rule.
+class ClusterFormer {
+public:
+    void form(const OrderedHits& hits, const CollapseOptions& options, ClusterList& out);
+    /// Splits every pair of clusters that breaks the layering rule back into single members,
+    /// until none does; returns the number of clusters split.
+    std::uint64_t enforceLayering(const OrderedHits& hits, ClusterList& clusters);
+
+private:
+    std::vector<float> subLo_, subHi_; // 64 per cluster: member depth range per subpixel
+    std::vector<Mask> mask_, opaque_;  // opaque_: subpixels where a member is opaque
+    std::vector<float> lo_, hi_, zbMin_;
+    std::vector<std::uint32_t> anchor_, open_, order_, assign_, count_;
+    std::vector<std::uint8_t> split_;
+    ClusterList copy_;
+};
+
+/// Splits clusters whose per-subpixel composites spread beyond the colour or alpha tolerance.
+struct RefineScratch {
+    std::vector<double> tol, lo, hi;
+    std::vector<Mask> mask;
+};
+void refineByValue(const OrderedHits& hits, const CollapseOptions& options, const HitLayout& layout,
+                   ClusterValues& values, const ClusterList& in, ClusterList& out,
+                   RefineScratch& s);
+
+/// The sample limit: merges until at most `limit` samples remain (or no pair may merge).
+class LimitMerger {
+public:
+    LimitMerger(const HitLayout& layout, const GroupPlan& plan);
+    /// `samples` are the clusters' stored samples (same order as `clusters`); both are updated.
+    /// Returns the sum of the measured costs; `merges` counts them.
+    double merge(const OrderedHits& hits, ClusterValues& values, ClusterList& clusters,
+                 SampleTable& samples, long limit, std::uint64_t& merges);
+
+private:
+    struct Candidate {
+        std::uint32_t a, b;
+        double cost, tie;
+        std::uint32_t epoch; // when measured; 0 = not yet
+        bool hard;           // the merged sample's interpolation when a and b differ in it
+    };
+    bool before(std::uint32_t a, std::uint32_t b) const;
+    bool stale(const Candidate& c) const;
+    void measure(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters, Candidate& c,
+                 std::uint32_t epoch);
+    double accept(const OrderedHits& hits, ClusterValues& values, ClusterList& clusters, const Candidate& c,
+                  std::uint32_t& epoch);
+    void pushNeighbours(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
+                        std::size_t position, std::uint32_t epoch);
+    void rebuildSubpixel(ClusterValues& values, int s);
+    const double* subpixelEntry(std::uint32_t k, int s) const;
+    double evaluate(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
+                    std::uint32_t a, std::uint32_t b, Flags flags, double& tie);
+    void buildMerged(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
+                     std::uint32_t a, std::uint32_t b, Flags flags);
+    bool layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags flags, double* delta) const;
+    void makeCandidates(bool mixed);
+    const double* lookup(std::size_t& seen);
+
+    const HitLayout& layout_;
+    const GroupPlan& plan_;
+    int nout_;
+    std::vector<int> groupOf_; // output channel -> its alpha group
+    SampleTable* samples_ = nullptr;
+    std::uint32_t slot_ = 0; // kernel slot of the candidate merged sample
+    std::vector<std::uint8_t> alive_;
+    KernelInput kernel_;
+    // Per sample: its per-subpixel ranges and composites (ClusterValues::subpixels) in subPool_.
+    std::vector<std::size_t> subBegin_;
+    std::vector<double> subPool_, mergedSub_;
+    // Per subpixel: the samples covering it in depth order, its current composite, and for a
+    // layered subpixel (samples pairwise apart in depth) the transmittance in front of each
+    // position (per group) and the composite from each position back (per output channel).
+    std::vector<std::uint32_t> cover_[kSubpixelCount];
+    std::vector<double> front_[kSubpixelCount], back_[kSubpixelCount];
+    bool layered_[kSubpixelCount] = {};
+    std::vector<double> result_;         // 64 * nout
+    std::vector<std::uint32_t> changed_; // per subpixel: epoch of its last change
+    std::vector<Candidate> candidates_, previous_, heap_;
+    std::vector<std::uint32_t> depthOrder_; // alive samples in depth order (the lazy phase)
+    std::vector<Member> merged_;
+    SampleTable mergedSample_;
+    std::vector<std::uint32_t> index_, order_;
+    std::vector<std::pair<Flags, std::uint32_t>> classes_;
+    std::vector<std::vector<std::uint32_t>> seenLists_;
+    std::vector<std::uint64_t> seenHash_;
+    std::vector<double> seenResults_, delta_, cell_;
+};
+
+/// The whole pipeline for one pixel.
+class PixelCollapser {
+public:
+    PixelCollapser(const HitLayout& layout, const CollapseOptions& options);
+    PixelCollapser(const PixelCollapser&) = delete; // members refer to each other
+    PixelCollapser& operator=(const PixelCollapser&) = delete;
+    /// Collapses `hits`, appends the samples to `out` sorted by (Z, ZBack), returns their number.
+    std::uint32_t collapse(const PixelHits& hits, PixelSamples& out, PixelStats& stats);
+
+private:
+    void order(const PixelHits& hits);
+    bool isValid(const PixelHits& hits, std::size_t i) const;
+    HitLayout layout_;
+    CollapseOptions options_;
+    GroupPlan plan_;
+    OrderedHits ordered_;
+    ClusterValues values_;
+    ClusterFormer former_;
+    LimitMerger merger_;
+    ClusterList formed_, refined_;
+    SampleTable samples_;
+    std::vector<std::uint32_t> keep_, copied_, sortIndex_;
+    RefineScratch refine_;
+};
+
+} // namespace deep::detail

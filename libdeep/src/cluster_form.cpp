@@ -1,0 +1,256 @@
+// Forming clusters: one sweep over the hits in the total order (increasing Z first). A hit joins
+// the first open cluster it agrees with on every key and that it does not break the layering
+// rule of; else it opens a cluster. Clusters close for good once the depth key makes them
+// unreachable (hits only get deeper).
+#include "cluster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace deep::detail {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Whether two depth ranges interact in the kernel: they overlap, one point lies strictly inside
+// the other, or they coincide. Touching ranges composite in order ("over") and do not.
+bool interacts(float lo1, float hi1, float lo2, float hi2) {
+    return !(hi1 <= lo2 || hi2 <= lo1) || (lo1 == lo2 && hi1 == hi2);
+}
+
+int lowestBit(Mask m) {
+    return __builtin_ctzll(m);
+}
+
+} // namespace
+
+void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, ClusterList& out) {
+    const std::size_t n = hits.size();
+    mask_.clear();
+    lo_.clear();
+    hi_.clear();
+    zbMin_.clear();
+    anchor_.clear();
+    open_.clear();
+    subLo_.clear();
+    subHi_.clear();
+    assign_.resize(n);
+
+    const bool depthKey = o.depthTolerance.has_value();
+    const double depthTol = depthKey ? std::max(0.0, double(*o.depthTolerance)) : 0.0;
+    auto tolerance = [&](std::size_t k) {
+        return o.depthRelative ? depthTol * std::fabs(double(lo_[k])) : depthTol;
+    };
+    const bool normalKey = o.normalTolerance.has_value();
+    const bool exactNormal = normalKey && *o.normalTolerance <= 0.0f;
+    const double cosTol = normalKey ? std::cos(double(*o.normalTolerance) * M_PI / 180.0) : 1.0;
+
+    auto sameNormal = [&](std::uint32_t a, std::uint32_t p) {
+        const float* na = &hits.normal[3 * std::size_t(a)];
+        const float* np = &hits.normal[3 * std::size_t(p)];
+        const bool ha = na[0] != 0 || na[1] != 0 || na[2] != 0,
+                   hp = np[0] != 0 || np[1] != 0 || np[2] != 0;
+        if (!ha || !hp) return ha == hp;
+        if (exactNormal) return na[0] == np[0] && na[1] == np[1] && na[2] == np[2];
+        return double(na[0]) * np[0] + double(na[1]) * np[1] + double(na[2]) * np[2] >= cosTol;
+    };
+    auto sub = [&](std::vector<float>& v, std::size_t k, int s) -> float& {
+        return v[k * kSubpixelCount + std::size_t(s)];
+    };
+
+    // Hits of one cluster that meet in a subpixel are combined there into one sample. That is
+    // exact for coincident log samples and points, but not for overlapping thick hard surfaces
+    // (a product of linear ramps is no ramp) nor for opaque ones (the kernel shares coincident
+    // opaque samples equally, which does not survive combining some of them first): refused.
+    const std::size_t na = n ? hits.alpha.size() / n : 0; // alphas a hit
+    auto opaque = [&](std::uint32_t p) {
+        for (std::size_t a = 0; a < na; ++a)
+            if (hits.alpha[p * na + a] >= 1.0f) return true;
+        return false;
+    };
+    auto badMeeting = [&](std::size_t k, std::uint32_t p, bool pOpaque) {
+        const float zf = hits.zf[p], zb = hits.zb[p];
+        const bool hard = isHardSurface(hits.flags[p]);
+        for (Mask b = hits.mask[p] & mask_[k]; b; b &= b - 1) {
+            const int s = lowestBit(b);
+            const float lo = sub(subLo_, k, s), hi = sub(subHi_, k, s);
+            if (!interacts(lo, hi, zf, zb)) continue;
+            if (pOpaque || ((opaque_[k] >> s) & 1u) || (hard && (zb > zf || hi > lo))) return true;
+        }
+        return false;
+    };
+    // The layering rule: with p in cluster k, k's range meets another cluster's range in a
+    // subpixel they share exactly when their hits there meet.
+    auto layered = [&](std::size_t k, std::uint32_t p) {
+        const float zf = hits.zf[p], zb = hits.zb[p];
+        const Mask m = hits.mask[p], newMask = mask_[k] | m;
+        const float newLo = std::min(lo_[k], zf), newHi = std::max(hi_[k], zb);
+        for (std::size_t d = 0; d < mask_.size(); ++d) {
+            if (d == k) continue;
+            const Mask shared = mask_[d] & newMask;
+            if (!shared || hi_[d] < newLo || lo_[d] > newHi) continue;
+            const bool meet = interacts(newLo, newHi, lo_[d], hi_[d]);
+            for (Mask b = shared; b; b &= b - 1) {
+                const int s = lowestBit(b);
+                float lo = sub(subLo_, k, s), hi = sub(subHi_, k, s);
+                if ((m >> s) & 1u) {
+                    lo = std::min(lo, zf);
+                    hi = std::max(hi, zb);
+                }
+                if (interacts(lo, hi, sub(subLo_, d, s), sub(subHi_, d, s)) != meet) return false;
+            }
+        }
+        return true;
+    };
+
+    opaque_.clear();
+    for (std::uint32_t p = 0; p < n; ++p) {
+        const float zf = hits.zf[p], zb = hits.zb[p];
+        const Flags f = hits.flags[p];
+        const bool pOpaque = opaque(p);
+        if (depthKey) {
+            std::size_t w = 0;
+            for (std::uint32_t k : open_)
+                if (double(zf) - double(lo_[k]) <= tolerance(k)) open_[w++] = k;
+            open_.resize(w);
+        }
+        std::size_t chosen = mask_.size();
+        for (std::uint32_t k : open_) {
+            const std::uint32_t a = anchor_[k];
+            if (hits.flags[a] != f) continue;
+            if (o.byId && hits.id[a] != hits.id[p]) continue;
+            if (depthKey) {
+                const double tol = tolerance(k);
+                if (double(zf) - double(lo_[k]) > tol) continue;
+                if (double(std::max(hi_[k], zb)) - double(std::min(zbMin_[k], zb)) > tol) continue;
+            }
+            if (normalKey && !sameNormal(a, p)) continue;
+            if (badMeeting(k, p, pOpaque)) continue;
+            if (!layered(k, p)) continue;
+            chosen = k;
+            break;
+        }
+        if (chosen == mask_.size()) {
+            mask_.push_back(0);
+            opaque_.push_back(0);
+            lo_.push_back(zf);
+            hi_.push_back(zb);
+            zbMin_.push_back(zb);
+            anchor_.push_back(p);
+            subLo_.resize(subLo_.size() + kSubpixelCount, kInf);
+            subHi_.resize(subHi_.size() + kSubpixelCount, -kInf);
+            open_.push_back(std::uint32_t(chosen));
+        }
+        const std::size_t k = chosen;
+        mask_[k] |= hits.mask[p];
+        if (pOpaque) opaque_[k] |= hits.mask[p];
+        lo_[k] = std::min(lo_[k], zf);
+        hi_[k] = std::max(hi_[k], zb);
+        zbMin_[k] = std::min(zbMin_[k], zb);
+        for (Mask b = hits.mask[p]; b; b &= b - 1) {
+            const int s = lowestBit(b);
+            sub(subLo_, k, s) = std::min(sub(subLo_, k, s), zf);
+            sub(subHi_, k, s) = std::max(sub(subHi_, k, s), zb);
+        }
+        assign_[p] = std::uint32_t(k);
+    }
+
+    // Member lists, grouped by cluster, in position order.
+    const std::size_t nc = mask_.size();
+    out.clear();
+    count_.assign(nc + 1, 0);
+    for (std::uint32_t p = 0; p < n; ++p) ++count_[assign_[p] + 1];
+    std::partial_sum(count_.begin(), count_.end(), count_.begin());
+    out.clusters.resize(nc);
+    for (std::size_t k = 0; k < nc; ++k)
+        out.clusters[k] = {count_[k], count_[k + 1] - count_[k], hits.flags[anchor_[k]]};
+    out.pool.resize(n);
+    for (std::uint32_t p = 0; p < n; ++p) out.pool[count_[assign_[p]]++] = {p, hits.mask[p]};
+}
+
+std::uint64_t ClusterFormer::enforceLayering(const OrderedHits& hits, ClusterList& clusters) {
+    std::uint64_t splits = 0;
+    for (;;) {
+        const std::size_t nc = clusters.clusters.size();
+        mask_.assign(nc, 0);
+        lo_.assign(nc, kInf);
+        hi_.assign(nc, -kInf);
+        for (std::size_t c = 0; c < nc; ++c) {
+            const Member* m = clusters.members(c);
+            for (std::uint32_t k = 0; k < clusters.clusters[c].count; ++k) {
+                mask_[c] |= m[k].mask;
+                lo_[c] = std::min(lo_[c], hits.zf[m[k].position]);
+                hi_[c] = std::max(hi_[c], hits.zb[m[k].position]);
+            }
+        }
+        // Subpixel ranges only for clusters that take part in a pair needing the check.
+        subLo_.assign(nc * kSubpixelCount, kInf);
+        subHi_.assign(nc * kSubpixelCount, -kInf);
+        split_.assign(nc, 0);
+        std::vector<std::uint8_t>& filled = split_; // bit 1: ranges filled, bit 2: to split
+        auto fill = [&](std::size_t c) {
+            if (filled[c] & 1u) return;
+            filled[c] |= 1u;
+            const Member* m = clusters.members(c);
+            for (std::uint32_t k = 0; k < clusters.clusters[c].count; ++k)
+                for (Mask b = m[k].mask; b; b &= b - 1) {
+                    const std::size_t i = c * kSubpixelCount + std::size_t(lowestBit(b));
+                    subLo_[i] = std::min(subLo_[i], hits.zf[m[k].position]);
+                    subHi_[i] = std::max(subHi_[i], hits.zb[m[k].position]);
+                }
+        };
+        order_.resize(nc);
+        std::iota(order_.begin(), order_.end(), 0u);
+        std::sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) {
+            return lo_[a] < lo_[b] || (lo_[a] == lo_[b] && a < b);
+        });
+        bool any = false;
+        for (std::size_t ii = 0; ii < nc; ++ii) {
+            const std::uint32_t i = order_[ii];
+            for (std::size_t jj = ii + 1; jj < nc && lo_[order_[jj]] <= hi_[i]; ++jj) {
+                const std::uint32_t j = order_[jj];
+                const Mask shared = mask_[i] & mask_[j];
+                if (!shared) continue;
+                if (clusters.clusters[i].count < 2 && clusters.clusters[j].count < 2) continue;
+                fill(i);
+                fill(j);
+                const bool meet = interacts(lo_[i], hi_[i], lo_[j], hi_[j]);
+                for (Mask b = shared; b; b &= b - 1) {
+                    const std::size_t s = std::size_t(lowestBit(b));
+                    if (interacts(subLo_[i * kSubpixelCount + s], subHi_[i * kSubpixelCount + s],
+                                  subLo_[j * kSubpixelCount + s],
+                                  subHi_[j * kSubpixelCount + s]) != meet) {
+                        for (std::uint32_t c : {i, j})
+                            if (clusters.clusters[c].count > 1) {
+                                filled[c] |= 2u;
+                                any = true;
+                            }
+                        break;
+                    }
+                }
+            }
+        }
+        if (!any) return splits;
+        copy_ = clusters;
+        clusters.clear();
+        for (std::size_t c = 0; c < nc; ++c) {
+            const ClusterList::Entry& e = copy_.clusters[c];
+            const Member* m = copy_.members(c);
+            if (filled[c] & 2u) {
+                ++splits;
+                for (std::uint32_t k = 0; k < e.count; ++k) {
+                    clusters.clusters.push_back({std::uint32_t(clusters.pool.size()), 1, e.flags});
+                    clusters.pool.push_back(m[k]);
+                }
+            } else {
+                clusters.clusters.push_back(
+                    {std::uint32_t(clusters.pool.size()), e.count, e.flags});
+                clusters.pool.insert(clusters.pool.end(), m, m + e.count);
+            }
+        }
+    }
+}
+
+} // namespace deep::detail

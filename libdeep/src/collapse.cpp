@@ -1,0 +1,186 @@
+// collapse(image): every sample is a hit over its mask bits. Rows in parallel, each pixel through
+// one PixelCollapser per thread; counts first, then one allocation, then the copy.
+#include "cluster.h"
+#include "op_support.h"
+
+#include <deep/collapse.h>
+#include <deep/error.h>
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <cstring>
+#include <memory>
+
+namespace deep {
+namespace {
+
+using detail::HitLayout;
+using detail::PixelCollapser;
+using detail::PixelHits;
+using detail::PixelSamples;
+using detail::PixelStats;
+
+// Which image channel feeds each alpha and value of the hits, and which are carried unblended.
+struct ChannelMap {
+    HitLayout layout;
+    std::vector<int> alphaChannel, valueChannel, carried;
+    int id = -1;
+    std::array<int, 3> normal{-1, -1, -1};
+};
+
+ChannelMap mapChannels(const DeepImage& image, const CollapseOptions& o) {
+    ChannelMap m;
+    if (o.byId) {
+        if (o.idChannel.empty()) throw Error("collapse: clustering by id needs an id channel");
+        m.id = image.findChannel(o.idChannel);
+        if (m.id < 0) throw Error("collapse: the image has no id channel '" + o.idChannel + "'");
+    }
+    if (o.normalTolerance) {
+        for (int k = 0; k < 3; ++k) {
+            m.normal[std::size_t(k)] = image.findChannel(o.normalChannels[std::size_t(k)]);
+            if (m.normal[std::size_t(k)] < 0 ||
+                image.channels()[std::size_t(m.normal[std::size_t(k)])].type == ChannelType::Uint)
+                throw Error("collapse: the normal key needs float channels " + o.normalChannels[0] +
+                            ", " + o.normalChannels[1] + ", " + o.normalChannels[2]);
+        }
+    }
+    std::vector<int> alphaIndex(std::size_t(image.channelCount()), -1);
+    for (int c = 0; c < image.channelCount(); ++c) {
+        const Channel& ch = image.channels()[std::size_t(c)];
+        if (ch.type == ChannelType::Uint || c == m.id)
+            m.carried.push_back(c);
+        else if (ch.role == ChannelRole::Alpha) {
+            alphaIndex[std::size_t(c)] = int(m.alphaChannel.size());
+            m.alphaChannel.push_back(c);
+            m.layout.alphaType.push_back(ch.type);
+        }
+    }
+    m.layout.alphaCount = int(m.alphaChannel.size());
+    for (int c = 0; c < image.channelCount(); ++c) {
+        const Channel& ch = image.channels()[std::size_t(c)];
+        if (ch.type == ChannelType::Uint || c == m.id || ch.role == ChannelRole::Alpha) continue;
+        m.valueChannel.push_back(c);
+        m.layout.valueAlpha.push_back(ch.alpha >= 0 ? alphaIndex[std::size_t(ch.alpha)] : -1);
+        m.layout.valueType.push_back(ch.type);
+    }
+    return m;
+}
+
+struct Row {
+    std::vector<std::uint32_t> counts;
+    PixelSamples samples;
+    PixelStats stats;
+};
+
+struct Worker {
+    Worker(const HitLayout& layout, const CollapseOptions& o) : collapser(layout, o) {}
+    PixelCollapser collapser;
+    PixelHits hits;
+};
+
+std::uint64_t idOf(const DeepImage& image, int c, std::size_t k) {
+    if (image.channels()[std::size_t(c)].type == ChannelType::Uint) return image.uintData(c)[k];
+    std::uint32_t bits;
+    std::memcpy(&bits, &image.channelData(c)[k], sizeof bits);
+    return bits;
+}
+
+void loadPixel(const DeepImage& image, const ChannelMap& m, std::size_t p, PixelHits& h) {
+    h.clear();
+    const SampleRange r = image.samples(p);
+    for (std::size_t k = r.begin; k < r.end(); ++k) {
+        h.mask.push_back(image.masks()[k]);
+        h.zf.push_back(image.zFront()[k]);
+        h.zb.push_back(image.zBack()[k]);
+        h.flags.push_back(image.flags()[k]);
+        h.id.push_back(m.id >= 0 ? idOf(image, m.id, k) : detail::kNoId);
+        for (int n : m.normal) h.normal.push_back(n >= 0 ? image.channelData(n)[k] : 0.0f);
+        for (int c : m.alphaChannel) h.alpha.push_back(image.channelData(c)[k]);
+        for (int c : m.valueChannel) h.value.push_back(image.channelData(c)[k]);
+    }
+}
+
+} // namespace
+
+DeepImage collapse(const DeepImage& image, const CollapseOptions& options, CollapseStats* stats) {
+    const ChannelMap map = mapChannels(image, options);
+    const int width = image.width(), height = image.height();
+    DeepImage out = detail::emptyLike(image, image.dataWindow());
+    std::vector<Row> rows(static_cast<std::size_t>(height));
+    tbb::enumerable_thread_specific<std::unique_ptr<Worker>> workers;
+    detail::parallelFor(
+        std::size_t(height), options.threads, 1, [&](const tbb::blocked_range<std::size_t>& range) {
+            auto& worker = workers.local();
+            if (!worker) worker = std::make_unique<Worker>(map.layout, options);
+            for (std::size_t y = range.begin(); y != range.end(); ++y) {
+                Row& row = rows[y];
+                for (int x = 0; x < width; ++x) {
+                    const std::size_t p = y * std::size_t(width) + std::size_t(x);
+                    loadPixel(image, map, p, worker->hits);
+                    row.counts.push_back(
+                        worker->collapser.collapse(worker->hits, row.samples, row.stats));
+                }
+            }
+        });
+
+    std::vector<std::uint32_t> counts;
+    counts.reserve(image.pixelCount());
+    CollapseStats total;
+    bool masks = image.hasMasks(), thick = image.hasZBack();
+    for (const Row& row : rows) {
+        counts.insert(counts.end(), row.counts.begin(), row.counts.end());
+        total.copiedSamples += row.stats.copied;
+        total.layeringRepairs += row.stats.repairs;
+        total.limitMerges += row.stats.merges;
+        total.pixelsOverLimit += row.stats.overLimit;
+        total.maxMergeCost = std::max(total.maxMergeCost, row.stats.maxMergeCost);
+        for (std::size_t k = 0; k < row.samples.size(); ++k) {
+            masks = masks || row.samples.mask[k] != 0 || row.samples.flags[k] != 0;
+            thick = thick || row.samples.zb[k] != row.samples.zf[k];
+        }
+    }
+    out.setSampleCounts(counts);
+    out.setHasMasks(masks);
+    out.setHasZBack(thick);
+    out.setState(total.copiedSamples ? DeepState::Messy : DeepState::Sorted);
+
+    // Carried channels (UINT, the id) come from each sample's source hit, an index in its pixel.
+    const std::size_t na = map.alphaChannel.size(), nv = map.valueChannel.size();
+    detail::parallelFor(
+        std::size_t(height), options.threads, 4, [&](const tbb::blocked_range<std::size_t>& range) {
+            for (std::size_t y = range.begin(); y != range.end(); ++y) {
+                const PixelSamples& s = rows[y].samples;
+                std::size_t k = 0;
+                for (int x = 0; x < width; ++x) {
+                    const std::size_t p = y * std::size_t(width) + std::size_t(x);
+                    const std::size_t in = image.sampleOffset(p), first = out.sampleOffset(p);
+                    for (std::uint32_t j = 0; j < out.sampleCount(p); ++j, ++k) {
+                        const std::size_t i = first + j, from = in + s.source[k];
+                        out.zFront()[i] = s.zf[k];
+                        out.zBack()[i] = s.zb[k];
+                        out.masks()[i] = s.mask[k];
+                        out.flags()[i] = s.flags[k];
+                        for (std::size_t a = 0; a < na; ++a)
+                            out.channelData(map.alphaChannel[a])[i] = s.alpha[k * na + a];
+                        for (std::size_t v = 0; v < nv; ++v)
+                            out.channelData(map.valueChannel[v])[i] = s.value[k * nv + v];
+                        for (int c : map.carried) {
+                            if (out.channels()[std::size_t(c)].type == ChannelType::Uint)
+                                out.uintData(c)[i] = image.uintData(c)[from];
+                            else
+                                out.channelData(c)[i] = image.channelData(c)[from];
+                        }
+                    }
+                }
+            }
+        });
+
+    if (stats) {
+        total.inputSamples = image.sampleCount();
+        total.outputSamples = out.sampleCount();
+        *stats = total;
+    }
+    return out;
+}
+
+} // namespace deep

@@ -1,0 +1,58 @@
+// Internal: the pixel data of one deep part read through OpenEXRCore, chunk by chunk in parallel
+// on oneTBB. Two passes: the count tables of every chunk (decompressed once), then, once the
+// caller has checked the counts and allocated, the sample data, unpacked straight into the
+// caller's per-sample arrays. Every failure throws Error with the caller's "path: part N: " label.
+#pragma once
+
+#include <Imath/ImathBox.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace deep::detail {
+
+/// Where the samples of one file channel go. A HALF channel is converted to float (exactly);
+/// a FLOAT or UINT channel is copied as raw 32-bit words, so mask and NaN bits survive.
+struct SampleTarget {
+    char* base = nullptr;   ///< sample 0 of the image
+    std::size_t stride = 4; ///< bytes between samples: 4, or 8 for a half of a 64-bit mask
+};
+
+enum class CoreChannelType { Uint = 0, Half = 1, Float = 2 };
+
+struct CoreChannel {
+    std::string name;
+    CoreChannelType type;
+};
+
+class CoreDeepPart {
+public:
+    /// Opens part `part` of `path`, which the caller has found to be deep with `dataWindow`.
+    CoreDeepPart(const std::string& path, int part, const Imath::Box2i& dataWindow,
+                 std::string label);
+    ~CoreDeepPart();
+    CoreDeepPart(const CoreDeepPart&) = delete;
+    CoreDeepPart& operator=(const CoreDeepPart&) = delete;
+
+    /// The part's channels in file order (alphabetical).
+    const std::vector<CoreChannel>& channels() const { return channels_; }
+
+    /// Fills `counts` (width * height of the data window, row by row) from every chunk's table;
+    /// every entry is written (the chunks are checked to tile the window exactly).
+    void readCounts(std::uint32_t* counts, int threads);
+
+    /// Reads the sample data. `offsets` are the prefix sums of the counts readCounts gave
+    /// (pixelCount + 1 values); `targets` has one entry per channel, in channels() order.
+    void readSamples(const std::uint64_t* offsets, const std::vector<SampleTarget>& targets,
+                     int threads);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+    std::vector<CoreChannel> channels_;
+};
+
+} // namespace deep::detail

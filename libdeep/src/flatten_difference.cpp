@@ -1,0 +1,44 @@
+#include <deep/error.h>
+#include <deep/flatten.h>
+#include <deep/flatten_difference.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace deep {
+
+FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b, int threads,
+                                    const std::vector<std::string>& channels) {
+    if (a.dataWindow() != b.dataWindow())
+        throw Error("flattenDifference: the images have different data windows");
+    FlattenOptions o;
+    o.depth = false;
+    o.threads = threads;
+    o.channels = channels;
+    const FlatImage fa = flatten(a, o);
+    o.channels = fa.channelNames();
+    const FlatImage fb = flatten(b, o);
+    FlattenDifference d;
+    d.channels = fa.channelNames();
+    d.pixels = fa.pixelCount();
+    std::vector<double> error(d.pixels, 0.0);
+    for (int c = 0; c < fa.channelCount(); ++c)
+        for (std::size_t p = 0; p < d.pixels; ++p)
+            error[p] =
+                std::max(error[p], std::fabs(double(fa.plane(c)[p]) - double(fb.plane(c)[p])));
+    double sum = 0.0;
+    for (double e : error) {
+        d.max = std::max(d.max, e);
+        sum += e;
+        d.differingPixels += e != 0.0;
+    }
+    if (d.pixels) {
+        d.mean = sum / double(d.pixels);
+        const std::size_t rank = std::size_t(std::ceil(0.99 * double(d.pixels))) - 1;
+        std::nth_element(error.begin(), error.begin() + std::ptrdiff_t(rank), error.end());
+        d.p99 = error[rank];
+    }
+    return d;
+}
+
+} // namespace deep

@@ -1,0 +1,202 @@
+#include <deep/error.h>
+#include <deep/merge.h>
+#include <deep/tidy.h>
+
+#include "op_support.h"
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <algorithm>
+#include <cstring>
+#include <map>
+#include <string>
+
+namespace deep {
+namespace {
+
+// A key whose unsigned order is a total order on the float's bits, agreeing with < on numbers.
+inline std::uint32_t orderKey(float f) {
+    std::uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return (b & 0x80000000u) ? ~b : b | 0x80000000u;
+}
+
+Box2i unionOf(const Box2i& a, const Box2i& b) {
+    if (a.isEmpty()) return b;
+    if (b.isEmpty()) return a;
+    Box2i u = a;
+    u.extendBy(b);
+    return u;
+}
+
+const char* typeName(ChannelType t) {
+    return t == ChannelType::Uint ? "UINT" : "HALF/FLOAT";
+}
+
+std::vector<Channel> mergedChannels(const std::vector<const DeepImage*>& inputs) {
+    std::map<std::string, std::pair<ChannelType, std::size_t>> types; // name -> type, first input
+    for (std::size_t k = 0; k < inputs.size(); ++k)
+        for (const Channel& c : inputs[k]->channels()) {
+            auto [it, added] = types.emplace(c.name, std::make_pair(c.type, k));
+            if (added) continue;
+            ChannelType& t = it->second.first;
+            if ((t == ChannelType::Uint) != (c.type == ChannelType::Uint))
+                throw Error("cannot merge channel " + c.name + ": it is " + typeName(t) +
+                            " in input " + std::to_string(it->second.second + 1) + " and " +
+                            typeName(c.type) + " in input " + std::to_string(k + 1));
+            if (c.type == ChannelType::Float) t = ChannelType::Float;
+        }
+    std::vector<Channel> channels;
+    for (const auto& [name, t] : types) {
+        Channel c;
+        c.name = name;
+        c.type = t.first;
+        channels.push_back(c);
+    }
+    return channels;
+}
+
+// One input as the merge reads it: a pointer per output channel, null where it lacks the channel.
+struct Source {
+    const DeepImage* image;
+    std::vector<const float*> values;
+    std::vector<const std::uint32_t*> ids;
+};
+
+struct Ref {
+    std::uint32_t input;
+    std::size_t sample;
+};
+
+} // namespace
+
+DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions& options) {
+    if (inputs.empty()) throw Error("merge needs at least one input");
+    for (const DeepImage* in : inputs)
+        if (!in) throw Error("merge: null input");
+    Box2i dataWindow, displayWindow;
+    bool hasZ = false, hasZBack = false, hasMasks = false;
+    ChannelType depthType = ChannelType::Half;
+    for (const DeepImage* in : inputs) {
+        if (in->pixelCount() == 0) continue;
+        dataWindow = unionOf(dataWindow, in->dataWindow());
+        displayWindow = unionOf(displayWindow, in->displayWindow());
+        hasZ |= in->hasZ();
+        hasZBack |= in->hasZBack();
+        hasMasks |= in->hasMasks();
+        if (int(in->depthType()) > int(depthType)) depthType = in->depthType();
+    }
+    if (dataWindow.isEmpty()) throw Error("merge: every input has an empty data window");
+
+    DeepImage out(dataWindow, displayWindow, mergedChannels(inputs));
+    out.header() = inputs.front()->header();
+    out.setHasZ(hasZ);
+    out.setHasZBack(hasZBack);
+    out.setHasMasks(hasMasks);
+    out.setDepthType(depthType);
+    out.setState(DeepState::Sorted);
+
+    const int channels = out.channelCount();
+    std::vector<Source> sources;
+    for (const DeepImage* in : inputs) {
+        if (in->pixelCount() == 0) continue;
+        Source s{in, std::vector<const float*>(std::size_t(channels)),
+                 std::vector<const std::uint32_t*>(std::size_t(channels))};
+        for (int c = 0; c < channels; ++c) {
+            const int ic = in->findChannel(out.channels()[c].name);
+            if (ic < 0) continue;
+            if (out.channels()[c].type == ChannelType::Uint)
+                s.ids[c] = in->uintData(ic);
+            else
+                s.values[c] = in->channelData(ic);
+        }
+        sources.push_back(std::move(s));
+    }
+
+    // Count.
+    const int width = out.width();
+    std::vector<std::uint32_t> counts(out.pixelCount(), 0);
+    detail::parallelFor(std::size_t(out.height()), options.threads, 4,
+                        [&](const tbb::blocked_range<std::size_t>& r) {
+                            for (std::size_t row = r.begin(); row != r.end(); ++row) {
+                                const int y = dataWindow.min.y + int(row);
+                                std::uint32_t* line = counts.data() + row * std::size_t(width);
+                                for (const Source& s : sources) {
+                                    const Box2i& w = s.image->dataWindow();
+                                    if (y < w.min.y || y > w.max.y) continue;
+                                    for (int x = w.min.x; x <= w.max.x; ++x)
+                                        line[x - dataWindow.min.x] += s.image->sampleCount(x, y);
+                                }
+                            }
+                        });
+    out.setSampleCounts(counts);
+
+    // Fill: gather each pixel's samples, sort them by the total order, copy.
+    auto less = [&](const Ref& a, const Ref& b) {
+        const Source& sa = sources[a.input];
+        const Source& sb = sources[b.input];
+        const DeepImage& ia = *sa.image;
+        const DeepImage& ib = *sb.image;
+        std::uint32_t ka = orderKey(ia.zFront()[a.sample]), kb = orderKey(ib.zFront()[b.sample]);
+        if (ka != kb) return ka < kb;
+        ka = orderKey(ia.zBack()[a.sample]), kb = orderKey(ib.zBack()[b.sample]);
+        if (ka != kb) return ka < kb;
+        if (ia.flags()[a.sample] != ib.flags()[b.sample])
+            return ia.flags()[a.sample] < ib.flags()[b.sample];
+        if (ia.masks()[a.sample] != ib.masks()[b.sample])
+            return ia.masks()[a.sample] < ib.masks()[b.sample];
+        for (int c = 0; c < channels; ++c) {
+            if (out.channels()[c].type == ChannelType::Uint) {
+                ka = sa.ids[c] ? sa.ids[c][a.sample] : 0;
+                kb = sb.ids[c] ? sb.ids[c][b.sample] : 0;
+            } else {
+                ka = orderKey(sa.values[c] ? sa.values[c][a.sample] : 0.0f);
+                kb = orderKey(sb.values[c] ? sb.values[c][b.sample] : 0.0f);
+            }
+            if (ka != kb) return ka < kb;
+        }
+        return false;
+    };
+    tbb::enumerable_thread_specific<std::vector<Ref>> scratch;
+    detail::parallelFor(std::size_t(out.height()), options.threads, 4,
+                        [&](const tbb::blocked_range<std::size_t>& r) {
+                            std::vector<Ref>& refs = scratch.local();
+                            for (std::size_t row = r.begin(); row != r.end(); ++row) {
+                                const int y = dataWindow.min.y + int(row);
+                                for (int x = dataWindow.min.x; x <= dataWindow.max.x; ++x) {
+                                    const std::size_t p = out.pixelIndex(x, y);
+                                    if (out.sampleCount(p) == 0) continue;
+                                    refs.clear();
+                                    for (std::uint32_t k = 0; k < sources.size(); ++k) {
+                                        const DeepImage& in = *sources[k].image;
+                                        if (!in.contains(x, y)) continue;
+                                        const SampleRange s = in.samples(x, y);
+                                        for (std::size_t i = s.begin; i < s.end(); ++i)
+                                            refs.push_back({k, i});
+                                    }
+                                    if (refs.size() > 1) std::sort(refs.begin(), refs.end(), less);
+                                    std::size_t d = out.sampleOffset(p);
+                                    for (const Ref& ref : refs) {
+                                        const Source& s = sources[ref.input];
+                                        const std::size_t i = ref.sample;
+                                        out.zFront()[d] = s.image->zFront()[i];
+                                        out.zBack()[d] = s.image->zBack()[i];
+                                        out.masks()[d] = s.image->masks()[i];
+                                        out.flags()[d] = s.image->flags()[i];
+                                        for (int c = 0; c < channels; ++c) {
+                                            if (out.channels()[c].type == ChannelType::Uint)
+                                                out.uintData(c)[d] = s.ids[c] ? s.ids[c][i] : 0;
+                                            else
+                                                out.channelData(c)[d] =
+                                                    s.values[c] ? s.values[c][i] : 0.0f;
+                                        }
+                                        ++d;
+                                    }
+                                }
+                            }
+                        });
+
+    return options.tidy ? tidy(out, options.threads) : out;
+}
+
+} // namespace deep

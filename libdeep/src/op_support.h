@@ -1,0 +1,47 @@
+// Private helpers shared by the image operations (crop, merge, flag and coverage edits).
+#pragma once
+
+#include <deep/deep_image.h>
+
+#include <Imath/half.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <cstddef>
+#include <utility>
+
+namespace deep::detail {
+
+/// Runs body(tbb::blocked_range<std::size_t>) over [0, n) in parallel; `threads` 0 = the current
+/// arena (all cores unless a caller limited it), else an arena of that many threads. The result of
+/// every operation built on it depends on the data only, never on how the range was cut.
+template <typename Body>
+void parallelFor(std::size_t n, int threads, std::size_t grain, Body&& body) {
+    auto run = [&] { tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), body); };
+    if (threads > 0)
+        tbb::task_arena(threads).execute(run);
+    else
+        run();
+}
+
+/// A computed value as a channel of type `t` holds it: HALF channels hold only half values (what
+/// the file will store), so memory and file agree bit for bit.
+inline float storedValue(ChannelType t, float v) {
+    return t == ChannelType::Half ? float(Imath::half(v)) : v;
+}
+
+/// An image with `src`'s channels, display window, header and file facts (Z, ZBack, depth type,
+/// masks, state) over `dataWindow`, every pixel empty.
+inline DeepImage emptyLike(const DeepImage& src, const Box2i& dataWindow) {
+    DeepImage out(dataWindow, src.displayWindow(), src.channels());
+    out.header() = src.header();
+    out.setHasZ(src.hasZ());
+    out.setHasZBack(src.hasZBack());
+    out.setDepthType(src.depthType());
+    out.setHasMasks(src.hasMasks());
+    out.setState(src.state());
+    return out;
+}
+
+} // namespace deep::detail

@@ -1,0 +1,168 @@
+// One pixel: set aside the hits that are never clustered, put the rest in the total order, form
+// clusters, refine them by value, enforce layering, compute the stored samples, apply the limit,
+// and append everything in depth order.
+#include "cluster.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+
+namespace deep::detail {
+namespace {
+
+// A total order on floats that agrees with < on numbers and tells -0 from +0.
+std::uint32_t orderedBits(float f) {
+    std::uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+}
+
+template <typename T>
+int compare(T a, T b) {
+    return a < b ? -1 : b < a ? 1 : 0;
+}
+
+int compareFloats(const float* a, const float* b, std::size_t n) {
+    for (std::size_t k = 0; k < n; ++k)
+        if (const int c = compare(orderedBits(a[k]), orderedBits(b[k]))) return c;
+    return 0;
+}
+
+} // namespace
+
+PixelCollapser::PixelCollapser(const HitLayout& layout, const CollapseOptions& options)
+    : layout_(layout), options_(options), plan_(layout_), values_(layout_, plan_),
+      merger_(layout_, plan_) {
+    samples_.alphaCount = layout_.alphaCount;
+    samples_.valueCount = layout_.valueCount();
+}
+
+bool PixelCollapser::isValid(const PixelHits& hits, std::size_t i) const {
+    const float zf = hits.zf[i], zb = hits.zb[i];
+    if (!std::isfinite(zf) || !std::isfinite(zb) || zb < zf || isAdditive(hits.flags[i]))
+        return false;
+    for (int a = 0; a < layout_.alphaCount; ++a) {
+        const float v = hits.alpha[i * std::size_t(layout_.alphaCount) + std::size_t(a)];
+        if (!(v >= 0.0f && v <= 1.0f)) return false;
+    }
+    for (int v = 0; v < layout_.valueCount(); ++v)
+        if (!std::isfinite(hits.value[i * std::size_t(layout_.valueCount()) + std::size_t(v)]))
+            return false;
+    return true;
+}
+
+void PixelCollapser::order(const PixelHits& hits) {
+    keep_.clear();
+    copied_.clear();
+    for (std::uint32_t i = 0; i < hits.size(); ++i)
+        (isValid(hits, i) ? keep_ : copied_).push_back(i);
+    const std::size_t na = std::size_t(layout_.alphaCount), nv = std::size_t(layout_.valueCount());
+    std::sort(keep_.begin(), keep_.end(), [&](std::uint32_t a, std::uint32_t b) {
+        if (int c = compare(orderedBits(hits.zf[a]), orderedBits(hits.zf[b]))) return c < 0;
+        if (int c = compare(orderedBits(hits.zb[a]), orderedBits(hits.zb[b]))) return c < 0;
+        if (int c = compare(hits.flags[a], hits.flags[b])) return c < 0;
+        if (int c = compare(hits.id[a], hits.id[b])) return c < 0;
+        if (int c = compare(hits.mask[a], hits.mask[b])) return c < 0;
+        if (int c = compareFloats(&hits.alpha[a * na], &hits.alpha[b * na], na)) return c < 0;
+        if (int c = compareFloats(&hits.value[a * nv], &hits.value[b * nv], nv)) return c < 0;
+        if (int c = compareFloats(&hits.normal[3 * std::size_t(a)],
+                                  &hits.normal[3 * std::size_t(b)], 3))
+            return c < 0;
+        return a < b; // identical hits: either order gives the same result
+    });
+    const std::size_t n = keep_.size();
+    OrderedHits& o = ordered_;
+    o.hit = keep_;
+    o.mask.resize(n);
+    o.legacy.resize(n);
+    o.zf.resize(n);
+    o.zb.resize(n);
+    o.flags.resize(n);
+    o.id.resize(n);
+    o.normal.resize(3 * n);
+    o.alpha.resize(n * na);
+    o.value.resize(n * nv);
+    o.kernel.reset(plan_, n);
+    for (std::size_t p = 0; p < n; ++p) {
+        const std::size_t i = keep_[p];
+        o.mask[p] = effectiveMask(hits.mask[i]);
+        o.legacy[p] = hits.mask[i] == kMaskEmpty;
+        o.zf[p] = hits.zf[i];
+        o.zb[p] = hits.zb[i];
+        o.flags[p] = hits.flags[i];
+        o.id[p] = hits.id[i];
+        const float* nrm = &hits.normal[3 * i];
+        const double len =
+            std::sqrt(double(nrm[0]) * nrm[0] + double(nrm[1]) * nrm[1] + double(nrm[2]) * nrm[2]);
+        for (int k = 0; k < 3; ++k)
+            o.normal[3 * p + std::size_t(k)] =
+                len > 0.0 && std::isfinite(len) ? float(nrm[k] / len) : 0.0f;
+        std::copy_n(&hits.alpha[i * na], na, &o.alpha[p * na]);
+        std::copy_n(&hits.value[i * nv], nv, &o.value[p * nv]);
+        o.kernel.set(plan_, p, o.zf[p], o.zb[p], o.flags[p], &o.alpha[p * na], &o.value[p * nv],
+                     false);
+    }
+}
+
+std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
+                                       PixelStats& stats) {
+    order(hits);
+    former_.form(ordered_, options_, formed_);
+    ClusterList* clusters = &formed_;
+    if (options_.colorTolerance || options_.alphaTolerance) {
+        refineByValue(ordered_, options_, layout_, values_, formed_, refined_, refine_);
+        clusters = &refined_;
+    }
+    stats.repairs += former_.enforceLayering(ordered_, *clusters);
+    const std::size_t nc = clusters->clusters.size();
+    samples_.resize(nc);
+    for (std::size_t c = 0; c < nc; ++c)
+        values_.sample(ordered_, clusters->members(c), clusters->clusters[c].count,
+                       clusters->clusters[c].flags, samples_, c);
+    const long limit = options_.maxSamples;
+    if (limit > 0 && long(nc + copied_.size()) > limit) {
+        const double cost = merger_.merge(ordered_, values_, *clusters, samples_,
+                                          limit - long(copied_.size()), stats.merges);
+        stats.maxMergeCost = std::max(stats.maxMergeCost, cost);
+        if (long(samples_.size() + copied_.size()) > limit) ++stats.overLimit;
+    }
+    stats.copied += copied_.size();
+
+    // Depth order over clusters (index < ns) and copied hits.
+    const std::size_t ns = samples_.size(), total = ns + copied_.size();
+    auto zf = [&](std::size_t k) { return k < ns ? samples_.zf[k] : hits.zf[copied_[k - ns]]; };
+    auto zb = [&](std::size_t k) { return k < ns ? samples_.zb[k] : hits.zb[copied_[k - ns]]; };
+    auto source = [&](std::size_t k) {
+        return k < ns ? ordered_.hit[samples_.anchor[k]] : copied_[k - ns];
+    };
+    sortIndex_.resize(total);
+    std::iota(sortIndex_.begin(), sortIndex_.end(), 0u);
+    std::sort(sortIndex_.begin(), sortIndex_.end(), [&](std::uint32_t a, std::uint32_t b) {
+        if (int c = compare(orderedBits(zf(a)), orderedBits(zf(b)))) return c < 0;
+        if (int c = compare(orderedBits(zb(a)), orderedBits(zb(b)))) return c < 0;
+        if (int c = compare(source(a), source(b))) return c < 0;
+        return a < b;
+    });
+    const std::size_t na = std::size_t(layout_.alphaCount), nv = std::size_t(layout_.valueCount());
+    for (std::uint32_t k : sortIndex_) {
+        out.zf.push_back(zf(k));
+        out.zb.push_back(zb(k));
+        out.source.push_back(source(k));
+        if (k < ns) {
+            out.mask.push_back(samples_.mask[k]);
+            out.flags.push_back(samples_.flags[k]);
+            out.alpha.insert(out.alpha.end(), samples_.alphaAt(k), samples_.alphaAt(k) + na);
+            out.value.insert(out.value.end(), samples_.valueAt(k), samples_.valueAt(k) + nv);
+        } else {
+            const std::size_t i = copied_[k - ns];
+            out.mask.push_back(hits.mask[i]);
+            out.flags.push_back(hits.flags[i]);
+            out.alpha.insert(out.alpha.end(), &hits.alpha[i * na], &hits.alpha[i * na] + na);
+            out.value.insert(out.value.end(), &hits.value[i * nv], &hits.value[i * nv] + nv);
+        }
+    }
+    return std::uint32_t(total);
+}
+
+} // namespace deep::detail

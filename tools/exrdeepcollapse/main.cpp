@@ -1,0 +1,157 @@
+// exrdeepcollapse: collapse a deep image's samples into clusters (one sample each), and say what
+// it cost: sample counts, file sizes and the flattened error.
+#include "atomic_output.h"
+#include "cli.h"
+
+#include <deep/collapse.h>
+#include <deep/error.h>
+#include <deep/exr_io.h>
+#include <deep/flatten_difference.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace {
+
+struct Options {
+    std::string input, output, part, preset = "exact", idChannel, normalChannels = "N.x,N.y,N.z";
+    std::string zTolerance, colorTolerance, alphaTolerance, normalTolerance; // "": the preset's
+    int maxSamples = -1;                                                     // -1: the preset's
+    bool zRelative = false;
+    deeptools::CommonOptions common;
+};
+
+// A tolerance: a number >= 0, or "off" (the key does not separate hits); "" keeps `preset`.
+std::optional<float> tolerance(const std::string& text, const char* option,
+                               std::optional<float> preset) {
+    if (text.empty()) return preset;
+    if (text == "off") return std::nullopt;
+    std::size_t used = 0;
+    float v = -1.0f;
+    try {
+        v = std::stof(text, &used);
+    } catch (const std::exception&) {
+    }
+    if (used != text.size() || !(v >= 0.0f))
+        throw deep::Error(std::string(option) + ": expected a number >= 0 or 'off', got '" + text +
+                          "'");
+    return v;
+}
+
+std::array<std::string, 3> threeNames(const std::string& list) {
+    std::array<std::string, 3> out;
+    std::size_t start = 0;
+    for (int k = 0; k < 3; ++k) {
+        const std::size_t comma = list.find(',', start);
+        if ((k < 2) == (comma == std::string::npos))
+            throw deep::Error("--normal-channels: expected three names");
+        out[std::size_t(k)] =
+            list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        start = comma + 1;
+    }
+    return out;
+}
+
+double percent(double a, double b) {
+    return b > 0 ? 100.0 * a / b : 0.0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    CLI::App app{
+        "Collapse a deep OpenEXR image: the samples of each pixel are grouped into clusters that\n"
+        "agree on every enabled key (flags always; with --preset exact, the default, depth, "
+        "colour\n"
+        "and alpha with tolerance 0, which changes nothing in the flattened image), and each\n"
+        "cluster becomes one sample with the OR of its masks, min Z, max ZBack and the mean of "
+        "its\n"
+        "per-subpixel composites. --max-samples then merges, in each pixel, the pairs that change\n"
+        "the flattened pixel least. --preset recommended: depth 1% relative, alpha 0.01, colour\n"
+        "averaged, K 16 (docs/collapse.md); options given override the preset.\n"
+        "Prints sample counts, file sizes and the flattened error.",
+        "exrdeepcollapse"};
+    deeptools::setUpApp(
+        app, "exrdeepcollapse render.exr -o small.exr --preset recommended --id-channel id");
+    app.add_option("input", o.input, "Deep OpenEXR file")->required();
+    app.add_option("-o,--output", o.output, "Output deep OpenEXR file")->required();
+    app.add_option("--preset", o.preset, "exact (default) or recommended")
+        ->check(CLI::IsMember({"exact", "recommended"}));
+    app.add_option("--max-samples", o.maxSamples, "At most K samples a pixel (0 = no limit)")
+        ->check(CLI::NonNegativeNumber);
+    app.add_option("--z-tolerance", o.zTolerance,
+                   "Spread of Z (and of ZBack) in a cluster, or 'off'");
+    app.add_flag("--z-relative", o.zRelative,
+                 "--z-tolerance is a fraction of the cluster's nearest depth");
+    app.add_option("--id-channel", o.idChannel,
+                   "Never cluster samples whose values in this channel differ");
+    app.add_option("--normal-tolerance", o.normalTolerance,
+                   "Angle in degrees between normals, or 'off' (the default)");
+    app.add_option("--normal-channels", o.normalChannels,
+                   "Normal channels for --normal-tolerance (default N.x,N.y,N.z)");
+    app.add_option("--color-tolerance", o.colorTolerance,
+                   "Spread of the premultiplied per-subpixel colour in a cluster, or 'off'");
+    app.add_option("--alpha-tolerance", o.alphaTolerance,
+                   "Spread of the per-subpixel alpha in a cluster, or 'off'");
+    app.add_option("--part", o.part, "Part to read, by index or name (default 0)");
+    deeptools::addCommonOptions(app, o.common);
+
+    return deeptools::runTool(app, argc, argv, &o.common, [&] {
+        deep::CollapseOptions co = o.preset == "recommended" ? deep::CollapseOptions::recommended()
+                                                             : deep::CollapseOptions::exact();
+        co.depthTolerance = tolerance(o.zTolerance, "--z-tolerance", co.depthTolerance);
+        if (!o.zTolerance.empty() || o.zRelative) co.depthRelative = o.zRelative;
+        co.colorTolerance = tolerance(o.colorTolerance, "--color-tolerance", co.colorTolerance);
+        co.alphaTolerance = tolerance(o.alphaTolerance, "--alpha-tolerance", co.alphaTolerance);
+        co.normalTolerance = tolerance(o.normalTolerance, "--normal-tolerance", co.normalTolerance);
+        co.normalChannels = threeNames(o.normalChannels);
+        co.byId = !o.idChannel.empty();
+        co.idChannel = o.idChannel;
+        if (o.maxSamples >= 0) co.maxSamples = o.maxSamples;
+        co.threads = o.common.threads;
+        deeptools::checkOutput(o.output, {o.input}, o.common.force);
+        deep::ReadOptions ro;
+        ro.threads = o.common.threads;
+        deeptools::setPart(ro, o.part);
+        const deep::DeepImage image = deep::readDeepImage(o.input, ro);
+
+        deep::CollapseStats stats;
+        deep::DeepImage collapsed;
+        try {
+            collapsed = deep::collapse(image, co, &stats);
+        } catch (const deep::Error& e) {
+            throw deep::Error(o.input + ": " + e.what());
+        }
+        deep::WriteOptions wo;
+        wo.keepCompression = true;
+        wo.threads = o.common.threads;
+        deeptools::writeAtomically(
+            o.output, [&](const std::string& temp) { deep::writeDeepImage(temp, collapsed, wo); });
+
+        const deep::FlattenDifference d =
+            deep::flattenDifference(image, collapsed, o.common.threads);
+        const double inSize = double(std::filesystem::file_size(o.input));
+        const double outSize = double(std::filesystem::file_size(o.output));
+        std::printf("samples:         %llu -> %llu (%.1f%%)\n",
+                    (unsigned long long)stats.inputSamples, (unsigned long long)stats.outputSamples,
+                    percent(double(stats.outputSamples), double(stats.inputSamples)));
+        std::printf("file size:       %.0f -> %.0f bytes (%.1f%%)\n", inSize, outSize,
+                    percent(outSize, inSize));
+        std::printf("flattened error: max %.6g, mean %.6g, 99th percentile %.6g (%zu of %zu pixels "
+                    "changed)\n",
+                    d.max, d.mean, d.p99, d.differingPixels, d.pixels);
+        if (co.maxSamples > 0)
+            std::printf("sample limit:    %llu merges, measured cost at most %.6g a pixel, %llu "
+                        "pixels above %d\n",
+                        (unsigned long long)stats.limitMerges, stats.maxMergeCost,
+                        (unsigned long long)stats.pixelsOverLimit, co.maxSamples);
+        if (stats.copiedSamples)
+            std::printf("copied:          %llu additive or invalid samples, unchanged\n",
+                        (unsigned long long)stats.copiedSamples);
+        return 0;
+    });
+}
