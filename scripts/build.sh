@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Configures and builds libdeep in BUILD_DIR (default build/), Release unless told otherwise.
-# Extra arguments go to CMake's configure step.
+# Extra arguments go to CMake's configure step; BUILD_TARGET builds one target only.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${BUILD_DIR:-$here/build}
@@ -11,4 +11,8 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S "$here" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=${BUILD_TYPE:-Release} "$@" > "$build/configure.log" 2>&1 ||
     { cat "$build/configure.log"; exit 1; }
 fi
-cmake --build "$build" --parallel "$(nproc)"
+if [ -n "${BUILD_TARGET:-}" ]; then
+  cmake --build "$build" --parallel "$(nproc)" --target "$BUILD_TARGET"
+else
+  cmake --build "$build" --parallel "$(nproc)"
+fi
