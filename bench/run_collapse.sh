@@ -39,5 +39,7 @@ $bench --dense 32x32 --configs exact >>"$results"
 $bench "$data/exrflatten/sample1.exr" "$data/openexr-images/LowResLeftView_Leaves.exr" \
        "$data/oiio/testsuite_oiiotool-deep_src_deepalpha.exr" "$data/opendcx/dcx_random.exr" >>"$results"
 set +x
-python3 "$here/collapse_report.py" "$results" "$out" "$plot" \
+py=python3 # the first Python with matplotlib (a pyenv shim may not have the Debian packages)
+"$py" -c "import matplotlib" 2>/dev/null || py=/usr/bin/python3
+"$py" "$here/collapse_report.py" "$results" "$out" "$plot" \
   "DENSE=$dense THREADS=$threads REPS=$reps bench/run_collapse.sh $(basename "$build")"

@@ -167,7 +167,8 @@ public:
 
     /// Per covered subpixel of members[0..n), in increasing bit order: the members' depth range
     /// there and their composite (2 + outputCount() doubles), appended to `out`.
-    void subpixels(const OrderedHits& hits, const Member* members, std::size_t n, std::vector<double>& out);
+    void subpixels(const OrderedHits& hits, const Member* members, std::size_t n,
+                   std::vector<double>& out);
 
     /// Rounds a mean of composites as channel c stores it.
     float stored(int c, double v) const;
@@ -195,8 +196,9 @@ public:
     std::uint64_t enforceLayering(const OrderedHits& hits, ClusterList& clusters);
 
 private:
-    std::vector<float> subLo_, subHi_; // 64 per cluster: member depth range per subpixel
-    std::vector<Mask> mask_, opaque_;  // opaque_: subpixels where a member is opaque
+    std::vector<float> subLo_, subHi_;   // 64 per cluster: member depth range per subpixel
+    std::vector<std::uint8_t> subCount_; // 64 per cluster: members per subpixel (saturating)
+    std::vector<Mask> mask_, opaque_;    // opaque_: subpixels where a member is opaque
     std::vector<float> lo_, hi_, zbMin_;
     std::vector<std::uint32_t> anchor_, open_, order_, assign_, count_;
     std::vector<std::uint8_t> split_;
@@ -230,10 +232,10 @@ private:
     };
     bool before(std::uint32_t a, std::uint32_t b) const;
     bool stale(const Candidate& c) const;
-    void measure(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters, Candidate& c,
-                 std::uint32_t epoch);
-    double accept(const OrderedHits& hits, ClusterValues& values, ClusterList& clusters, const Candidate& c,
-                  std::uint32_t& epoch);
+    void measure(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
+                 Candidate& c, std::uint32_t epoch);
+    double accept(const OrderedHits& hits, ClusterValues& values, ClusterList& clusters,
+                  const Candidate& c, std::uint32_t& epoch);
     void pushNeighbours(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
                         std::size_t position, std::uint32_t epoch);
     void rebuildSubpixel(ClusterValues& values, int s);

@@ -36,6 +36,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
     open_.clear();
     subLo_.clear();
     subHi_.clear();
+    subCount_.clear();
     assign_.resize(n);
 
     const bool depthKey = o.depthTolerance.has_value();
@@ -100,6 +101,12 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
                     hi = std::max(hi, zb);
                 }
                 if (interacts(lo, hi, sub(subLo_, d, s), sub(subHi_, d, s)) != meet) return false;
+                // Meeting is only honest between single hits (a point inside a volume): with
+                // two hits of one cluster there, the other's hit may lie between them.
+                const int count =
+                    subCount_[k * kSubpixelCount + std::size_t(s)] + int((m >> s) & 1u);
+                if (meet && (count != 1 || subCount_[d * kSubpixelCount + std::size_t(s)] != 1))
+                    return false;
             }
         }
         return true;
@@ -141,6 +148,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             anchor_.push_back(p);
             subLo_.resize(subLo_.size() + kSubpixelCount, kInf);
             subHi_.resize(subHi_.size() + kSubpixelCount, -kInf);
+            subCount_.resize(subCount_.size() + kSubpixelCount, 0);
             open_.push_back(std::uint32_t(chosen));
         }
         const std::size_t k = chosen;
@@ -153,6 +161,8 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             const int s = lowestBit(b);
             sub(subLo_, k, s) = std::min(sub(subLo_, k, s), zf);
             sub(subHi_, k, s) = std::max(sub(subHi_, k, s), zb);
+            std::uint8_t& c = subCount_[k * kSubpixelCount + std::size_t(s)];
+            c = std::uint8_t(std::min(255, c + 1));
         }
         assign_[p] = std::uint32_t(k);
     }
@@ -188,6 +198,7 @@ std::uint64_t ClusterFormer::enforceLayering(const OrderedHits& hits, ClusterLis
         // Subpixel ranges only for clusters that take part in a pair needing the check.
         subLo_.assign(nc * kSubpixelCount, kInf);
         subHi_.assign(nc * kSubpixelCount, -kInf);
+        subCount_.assign(nc * kSubpixelCount, 0);
         split_.assign(nc, 0);
         std::vector<std::uint8_t>& filled = split_; // bit 1: ranges filled, bit 2: to split
         auto fill = [&](std::size_t c) {
@@ -199,6 +210,7 @@ std::uint64_t ClusterFormer::enforceLayering(const OrderedHits& hits, ClusterLis
                     const std::size_t i = c * kSubpixelCount + std::size_t(lowestBit(b));
                     subLo_[i] = std::min(subLo_[i], hits.zf[m[k].position]);
                     subHi_[i] = std::max(subHi_[i], hits.zb[m[k].position]);
+                    subCount_[i] = std::uint8_t(std::min(255, subCount_[i] + 1));
                 }
         };
         order_.resize(nc);

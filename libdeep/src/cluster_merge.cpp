@@ -39,7 +39,9 @@ bool worse(double costA, double tieA, std::uint32_t aA, std::uint32_t bA, double
     return aA != aB ? aA > aB : bA > bB;
 }
 
-int lowestBit(Mask m) { return __builtin_ctzll(m); }
+int lowestBit(Mask m) {
+    return __builtin_ctzll(m);
+}
 
 bool interacts(double lo1, double hi1, double lo2, double hi2) { // as in cluster_form.cpp
     return !(hi1 <= lo2 || hi2 <= lo1) || (lo1 == lo2 && hi1 == hi2);
@@ -53,7 +55,8 @@ LimitMerger::LimitMerger(const HitLayout& layout, const GroupPlan& plan)
     mergedSample_.valueCount = layout.valueCount();
     mergedSample_.resize(1);
     for (int c = 0; c < nout_; ++c) {
-        const int a = c < layout.alphaCount ? c : layout.valueAlpha[std::size_t(c - layout.alphaCount)];
+        const int a =
+            c < layout.alphaCount ? c : layout.valueAlpha[std::size_t(c - layout.alphaCount)];
         groupOf_.push_back(a >= 0 ? a : int(plan.alpha.size()) - 1);
     }
 }
@@ -116,14 +119,19 @@ void LimitMerger::rebuildSubpixel(ClusterValues& values, int s) {
         return plan_.alpha[g] >= 0 ? double(t.alphaAt(k)[plan_.alpha[g]]) : 0.0;
     };
     for (std::size_t q = 0; q < n; ++q)
-        for (std::size_t g = 0; g < ng; ++g) front[(q + 1) * ng + g] = front[q * ng + g] * (1.0 - absorbed(list[q], g));
+        for (std::size_t g = 0; g < ng; ++g)
+            front[(q + 1) * ng + g] = front[q * ng + g] * (1.0 - absorbed(list[q], g));
     for (std::size_t q = n; q-- > 0;) {
         const std::uint32_t k = list[q];
         const bool matte = isMatte(t.flags[k]);
         for (std::size_t c = 0; c < no; ++c) {
             const int cc = int(c);
-            const double emitted = matte ? 0.0 : cc < layout_.alphaCount ? t.alphaAt(k)[cc] : t.valueAt(k)[cc - layout_.alphaCount];
-            back[q * no + c] = emitted + (1.0 - absorbed(k, std::size_t(groupOf_[c]))) * back[(q + 1) * no + c];
+            const double emitted = matte ? 0.0
+                                   : cc < layout_.alphaCount
+                                       ? t.alphaAt(k)[cc]
+                                       : t.valueAt(k)[cc - layout_.alphaCount];
+            back[q * no + c] =
+                emitted + (1.0 - absorbed(k, std::size_t(groupOf_[c]))) * back[(q + 1) * no + c];
         }
     }
     std::copy_n(back.begin(), no, res);
@@ -132,7 +140,8 @@ void LimitMerger::rebuildSubpixel(ClusterValues& values, int s) {
 // The change of layered subpixel s when a and b become the merged sample, from the transmittance
 // in front and the composite behind; false when the merged sample would meet another sample there
 // (or a and b are not neighbours there), for the kernel to handle.
-bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags flags, double* delta) const {
+bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags flags,
+                                double* delta) const {
     const SampleTable& t = *samples_;
     const std::vector<std::uint32_t>& list = cover_[s];
     const std::ptrdiff_t n = std::ptrdiff_t(list.size());
@@ -162,19 +171,24 @@ bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags f
     for (std::size_t c = 0; c < no; ++c) {
         const int cc = int(c);
         const std::size_t g = std::size_t(groupOf_[c]);
-        const double absorbed = plan_.alpha[g] >= 0 ? double(mergedSample_.alphaAt(0)[plan_.alpha[g]]) : 0.0;
-        const double emitted =
-            matte ? 0.0 : cc < layout_.alphaCount ? mergedSample_.alphaAt(0)[cc] : mergedSample_.valueAt(0)[cc - layout_.alphaCount];
+        const double absorbed =
+            plan_.alpha[g] >= 0 ? double(mergedSample_.alphaAt(0)[plan_.alpha[g]]) : 0.0;
+        const double emitted = matte ? 0.0
+                               : cc < layout_.alphaCount
+                                   ? mergedSample_.alphaAt(0)[cc]
+                                   : mergedSample_.valueAt(0)[cc - layout_.alphaCount];
         delta[c] = front[std::size_t(i) * ng + g] *
-                   (emitted + (1.0 - absorbed) * back[std::size_t(j + 1) * no + c] - back[std::size_t(i) * no + c]);
+                   (emitted + (1.0 - absorbed) * back[std::size_t(j + 1) * no + c] -
+                    back[std::size_t(i) * no + c]);
     }
     return true;
 }
 
 // The merged sample of a and b: per-subpixel composites into mergedSub_, stored values (their
 // mean, rounded) into mergedSample_.
-void LimitMerger::buildMerged(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
-                              std::uint32_t a, std::uint32_t b, Flags flags) {
+void LimitMerger::buildMerged(const OrderedHits& hits, ClusterValues& values,
+                              const ClusterList& clusters, std::uint32_t a, std::uint32_t b,
+                              Flags flags) {
     const SampleTable& t = *samples_;
     const std::size_t no = std::size_t(nout_), stride = 2 + no;
     const Mask ma = effectiveMask(t.mask[a]), mb = effectiveMask(t.mask[b]);
@@ -224,16 +238,19 @@ void LimitMerger::buildMerged(const OrderedHits& hits, ClusterValues& values, co
         double sum = 0.0;
         for (std::size_t q = 0; q < covered; ++q) sum += mergedSub_[q * stride + 2 + c];
         const float v = values.stored(int(c), sum / double(covered));
-        if (int(c) < layout_.alphaCount) m.alphaAt(0)[c] = v;
-        else m.valueAt(0)[int(c) - layout_.alphaCount] = v;
+        if (int(c) < layout_.alphaCount)
+            m.alphaAt(0)[c] = v;
+        else
+            m.valueAt(0)[int(c) - layout_.alphaCount] = v;
     }
 }
 
-double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
-                             std::uint32_t a, std::uint32_t b, Flags flags, double& tie) {
+double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
+                             const ClusterList& clusters, std::uint32_t a, std::uint32_t b,
+                             Flags flags, double& tie) {
     buildMerged(hits, values, clusters, a, b, flags);
-    kernel_.set(plan_, slot_, mergedSample_.zf[0], mergedSample_.zb[0], flags, mergedSample_.alphaAt(0),
-                mergedSample_.valueAt(0), true);
+    kernel_.set(plan_, slot_, mergedSample_.zf[0], mergedSample_.zb[0], flags,
+                mergedSample_.alphaAt(0), mergedSample_.valueAt(0), true);
     const SampleTable& s = *samples_;
     const Mask covered = effectiveMask(s.mask[a]) | effectiveMask(s.mask[b]);
     delta_.assign(std::size_t(nout_), 0.0);
@@ -257,7 +274,8 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values, con
             if (!placed) index_.push_back(slot_);
             const std::size_t was = seen;
             const double* after = lookup(seen);
-            if (seen != was) values.composite(kernel_, index_.data(), index_.size(), const_cast<double*>(after));
+            if (seen != was)
+                values.composite(kernel_, index_.data(), index_.size(), const_cast<double*>(after));
             const double* now = &result_[std::size_t(sp) * std::size_t(nout_)];
             for (int c = 0; c < nout_; ++c) d[c] = after[c] - now[c];
         }
@@ -373,9 +391,12 @@ double LimitMerger::accept(const OrderedHits& hits, ClusterValues& values, Clust
     const Member *ma = clusters.members(a), *mb = clusters.members(b);
     const std::uint32_t na = clusters.clusters[a].count, nb = clusters.clusters[b].count;
     for (std::uint32_t i = 0, j = 0; i < na || j < nb;) {
-        if (j == nb || (i < na && ma[i].position < mb[j].position)) merged_.push_back(ma[i++]);
-        else if (i == na || mb[j].position < ma[i].position) merged_.push_back(mb[j++]);
-        else merged_.push_back({ma[i].position, ma[i++].mask | mb[j++].mask});
+        if (j == nb || (i < na && ma[i].position < mb[j].position))
+            merged_.push_back(ma[i++]);
+        else if (i == na || mb[j].position < ma[i].position)
+            merged_.push_back(mb[j++]);
+        else
+            merged_.push_back({ma[i].position, ma[i++].mask | mb[j++].mask});
     }
     subBegin_[a] = subPool_.size();
     subPool_.insert(subPool_.end(), mergedSub_.begin(), mergedSub_.end());

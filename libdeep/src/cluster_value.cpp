@@ -237,8 +237,9 @@ void ClusterValues::subpixels(const OrderedHits& hits, const Member* members, st
 }
 
 float ClusterValues::stored(int c, double v) const {
-    return c < layout_.alphaCount ? storedValue(layout_.alphaType[std::size_t(c)], float(v))
-                                  : storedValue(layout_.valueType[std::size_t(c - layout_.alphaCount)], float(v));
+    return c < layout_.alphaCount
+               ? storedValue(layout_.alphaType[std::size_t(c)], float(v))
+               : storedValue(layout_.valueType[std::size_t(c - layout_.alphaCount)], float(v));
 }
 
 // The mean over the covered subpixels of the group composites, rounded as the channel stores it.
@@ -253,8 +254,10 @@ void ClusterValues::storeMean(SampleTable& out, std::size_t i) {
         for (std::size_t g = 0; g < groupMask_.size(); ++g)
             sum += weight_[g] * groupValue_[g * std::size_t(nout_) + std::size_t(c)];
         const float v = stored(c, sum / total);
-        if (c < layout_.alphaCount) out.alphaAt(i)[c] = v;
-        else out.valueAt(i)[c - layout_.alphaCount] = v;
+        if (c < layout_.alphaCount)
+            out.alphaAt(i)[c] = v;
+        else
+            out.valueAt(i)[c - layout_.alphaCount] = v;
     }
 }
 

@@ -46,16 +46,19 @@
 //
 // The sample limit K (`maxSamples`): while more samples remain than K, the two samples whose
 // merge changes the flattened pixel least are merged. The change is measured exactly: the
-// merged sample is computed from the two clusters' hits as above, then every subpixel the two
-// cover is composited with the exact kernel before and after, and the measure is the largest
-// change over the alpha and value channels of the box-filtered pixel (ties: the smaller sum over
-// subpixels of their largest change, then the earlier pair). Candidates: every pair of samples
-// with the same flags when at most 32 such samples remain, else pairs within 8 places of each
-// other in depth order. A volumetric and a hard-surface sample merge only when no two samples of
-// the same flags are left and K still is not met; the merged sample then takes whichever
+// merged sample is built from the two clusters' per-subpixel composites as above, every subpixel
+// the two cover is composited before and after (the kernel; where the subpixel's samples are
+// apart in depth, the "over" it reduces to), and the measure is the largest change over the alpha
+// and value channels of the box-filtered pixel (ties: the smaller sum over subpixels of their
+// largest change, then the earlier pair). Pairs have the same flags. Above 16 samples a lazy
+// greedy over pairs within 4 places in depth order (each re-measured when it reaches the top
+// after a merge touched it); from 16 down, every pair (within 8 places beyond 32 samples), every
+// touched pair re-measured. A volumetric and a hard-surface sample merge only when no two samples
+// of the same flags are left and K still is not met; the merged sample then takes whichever
 // interpolation (log or linear) changes the pixel less. Mattes and non-mattes never merge, nor
 // do copied (additive, invalid) samples: such a pixel may keep more than K samples (counted in
-// CollapseStats). The measure ignores copied samples.
+// CollapseStats). The measure ignores copied samples. Cost: about a millisecond a pixel when K
+// has hundreds of unclustered hits to merge; K is meant to cap what the tolerances leave.
 //
 // What is guaranteed (docs/collapse.md proves it):
 //   - Exact: with depth, colour and alpha tolerance 0 (the defaults) and no K, clusters hold
