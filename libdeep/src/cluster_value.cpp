@@ -203,9 +203,9 @@ void ClusterValues::sample(const OrderedHits& hits, const Member* members, std::
     out.anchor[i] = anchor;
     if (n == 1) { // a single hit (or part of one) is stored bit for bit
         const std::size_t p = members[0].position;
-        std::copy_n(&hits.alpha[p * std::size_t(layout_.alphaCount)], layout_.alphaCount,
+        std::copy_n(hits.alpha.data() + p * std::size_t(layout_.alphaCount), layout_.alphaCount,
                     out.alphaAt(i));
-        std::copy_n(&hits.value[p * std::size_t(layout_.valueCount())], layout_.valueCount(),
+        std::copy_n(hits.value.data() + p * std::size_t(layout_.valueCount()), layout_.valueCount(),
                     out.valueAt(i));
         return;
     }

@@ -279,7 +279,7 @@ private:
             }
             const double w = s.weight[j];
             s.alpha[j] = std::min(1.0, a * w);
-            double* col = &s.color[j * nc];
+            double* col = s.color.data() + j * nc; // empty when no colour channel
             for (std::size_t c = 0; c < nc; ++c) {
                 const double v =
                     gd.floats[c] ? finiteOr0(gd.floats[c][k], s.counters) : double(gd.uints[c][k]);

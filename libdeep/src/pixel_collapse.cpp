@@ -65,7 +65,7 @@ void PixelCollapser::order(const PixelHits& hits) {
         if (int c = compare(hits.id[a], hits.id[b])) return c < 0;
         if (int c = compare(hits.mask[a], hits.mask[b])) return c < 0;
         if (int c = compareFloats(&hits.alpha[a * na], &hits.alpha[b * na], na)) return c < 0;
-        if (int c = compareFloats(&hits.value[a * nv], &hits.value[b * nv], nv)) return c < 0;
+        if (int c = compareFloats(hits.value.data() + a * nv, hits.value.data() + b * nv, nv)) return c < 0;
         if (int c = compareFloats(&hits.normal[3 * std::size_t(a)],
                                   &hits.normal[3 * std::size_t(b)], 3))
             return c < 0;
@@ -98,9 +98,10 @@ void PixelCollapser::order(const PixelHits& hits) {
         for (int k = 0; k < 3; ++k)
             o.normal[3 * p + std::size_t(k)] =
                 len > 0.0 && std::isfinite(len) ? float(nrm[k] / len) : 0.0f;
-        std::copy_n(&hits.alpha[i * na], na, &o.alpha[p * na]);
-        std::copy_n(&hits.value[i * nv], nv, &o.value[p * nv]);
-        o.kernel.set(plan_, p, o.zf[p], o.zb[p], o.flags[p], &o.alpha[p * na], &o.value[p * nv],
+        // data() + offset: with no colour channels (an alpha-only file) the arrays are empty.
+        std::copy_n(hits.alpha.data() + i * na, na, o.alpha.data() + p * na);
+        std::copy_n(hits.value.data() + i * nv, nv, o.value.data() + p * nv);
+        o.kernel.set(plan_, p, o.zf[p], o.zb[p], o.flags[p], o.alpha.data() + p * na, o.value.data() + p * nv,
                      false);
     }
 }
@@ -159,7 +160,7 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
             out.mask.push_back(hits.mask[i]);
             out.flags.push_back(hits.flags[i]);
             out.alpha.insert(out.alpha.end(), &hits.alpha[i * na], &hits.alpha[i * na] + na);
-            out.value.insert(out.value.end(), &hits.value[i * nv], &hits.value[i * nv] + nv);
+            out.value.insert(out.value.end(), hits.value.data() + i * nv, hits.value.data() + i * nv + nv);
         }
     }
     return std::uint32_t(total);
