@@ -17,18 +17,7 @@ using namespace deep;
 
 namespace {
 
-struct Case {
-    std::string file;
-    int part;
-};
-
-std::vector<Case> deepParts() {
-    std::vector<Case> cases;
-    for (const auto& f : deeptest::goodDeepFiles())
-        for (const auto& p : listParts(f))
-            if (p.deep) cases.push_back({f, p.index});
-    return cases;
-}
+using Case = deeptest::DeepPart;
 
 std::uint32_t bitsOf(float v) {
     std::uint32_t b;
@@ -150,14 +139,9 @@ TEST_P(OiioCrossCheck, SameCountsAndValuesAsOpenImageIO) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedData, OiioCrossCheck, ::testing::ValuesIn(deepParts()),
+INSTANTIATE_TEST_SUITE_P(SharedData, OiioCrossCheck, ::testing::ValuesIn(deeptest::goodDeepParts()),
                          [](const ::testing::TestParamInfo<Case>& info) {
-                             std::string n =
-                                 std::filesystem::path(info.param.file).stem().string() + "_part" +
-                                 std::to_string(info.param.part);
-                             for (auto& ch : n)
-                                 if (!isalnum(static_cast<unsigned char>(ch))) ch = '_';
-                             return n;
+                             return deeptest::deepPartName(info.param);
                          });
 
 } // namespace

@@ -14,18 +14,7 @@ using namespace deep;
 
 namespace {
 
-struct Case {
-    std::string file;
-    int part;
-};
-
-std::vector<Case> deepParts() {
-    std::vector<Case> cases;
-    for (const auto& f : deeptest::goodDeepFiles())
-        for (const auto& p : listParts(f))
-            if (p.deep) cases.push_back({f, p.index});
-    return cases;
-}
+using Case = deeptest::DeepPart;
 
 class RoundTrip : public ::testing::TestWithParam<Case> {};
 
@@ -47,19 +36,18 @@ TEST_P(RoundTrip, EveryBitSurvivesEveryLayoutAndCompression) {
             writeDeepImage(out, original, wo);
             const DeepImage back = readDeepImage(out);
             EXPECT_EQ(deeptest::bitDifference(original, back), "")
-                << c.file << " part " << c.part << (tiled ? " tiled " : " scanline ") << toString(comp);
+                << c.file << " part " << c.part << (tiled ? " tiled " : " scanline ")
+                << toString(comp);
             EXPECT_EQ(back.hasMasks(), original.hasMasks());
-            EXPECT_EQ(back.header().compression(), Imf::Compression(int(comp) == 0 ? 0 : int(comp) == 1 ? 1 : 2));
+            EXPECT_EQ(back.header().compression(), Imf::Compression(int(comp) == 0   ? 0
+                                                                    : int(comp) == 1 ? 1
+                                                                                     : 2));
         }
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedData, RoundTrip, ::testing::ValuesIn(deepParts()),
+INSTANTIATE_TEST_SUITE_P(SharedData, RoundTrip, ::testing::ValuesIn(deeptest::goodDeepParts()),
                          [](const ::testing::TestParamInfo<Case>& info) {
-                             std::string n = std::filesystem::path(info.param.file).stem().string() +
-                                             "_part" + std::to_string(info.param.part);
-                             for (auto& ch : n)
-                                 if (!isalnum(static_cast<unsigned char>(ch))) ch = '_';
-                             return n;
+                             return deeptest::deepPartName(info.param);
                          });
 
 } // namespace
