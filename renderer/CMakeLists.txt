@@ -1,0 +1,35 @@
+# deeprender: the toolkit's own renderer (Embree ray mode and micropolygon mode) emitting deep
+# EXRs with subpixel masks. renderer/src is a static library (namespace render) so that tests and
+# benchmarks link the same code as the tool; renderer/deeprender holds the command-line main.
+find_package(embree 3 REQUIRED CONFIG)
+find_package(glm REQUIRED CONFIG)
+find_package(tinyobjloader REQUIRED CONFIG)
+if(NOT TARGET nlohmann_json::nlohmann_json)
+  find_package(nlohmann_json 3 REQUIRED CONFIG)
+endif()
+
+file(GLOB RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(FILTER RENDER_SOURCES EXCLUDE REGEX "_test\\.cpp$")
+add_library(deeprender_core STATIC ${RENDER_SOURCES})
+target_include_directories(deeprender_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(deeprender_core PUBLIC deep::deep glm::glm TBB::tbb
+  PRIVATE embree nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader)
+target_compile_options(deeprender_core PRIVATE -Wall -Wextra)
+
+if(DEEP_BUILD_TOOLS)
+  add_executable(deeprender deeprender/main.cpp)
+  target_link_libraries(deeprender PRIVATE deeprender_core deeptools)
+  target_compile_options(deeprender PRIVATE -Wall -Wextra)
+  install(TARGETS deeprender RUNTIME DESTINATION bin)
+endif()
+
+if(DEEP_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*_test.cpp)
+  add_executable(render_test ${RENDER_TESTS})
+  target_link_libraries(render_test PRIVATE deeprender_core embree GTest::gtest GTest::gtest_main)
+  target_compile_definitions(render_test PRIVATE DEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(render_test TEST_PREFIX "render." DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 300)
+endif()

@@ -1,0 +1,171 @@
+// deeprender: render a JSON scene to a deep OpenEXR image whose samples carry 8x8 subpixel masks.
+#include "atomic_output.h"
+#include "cli.h"
+#include "flat_output.h"
+
+#include "render.h"
+#include "scene_json.h"
+
+#include <deep/error.h>
+#include <deep/exr_io.h>
+#include <deep/flatten.h>
+
+#include <cstdio>
+#include <sstream>
+
+namespace {
+
+struct Options {
+    std::string scene, output, preview, flat, mode = "ray", crop, aovs, collapse = "recommended",
+                                              compression = "zips";
+    int samples = 64, tileSize = 32, maxHits = 256;
+    float shadingRate = 1.0f;
+    std::uint32_t seed = 0;
+    bool half = false;
+    deeptools::CommonOptions common;
+};
+
+deep::Box2i parseCrop(const std::string& s) {
+    int v[4];
+    char extra;
+    std::istringstream in(s);
+    char c1 = 0, c2 = 0, c3 = 0;
+    if (!(in >> v[0] >> c1 >> v[1] >> c2 >> v[2] >> c3 >> v[3]) || c1 != ',' || c2 != ',' ||
+        c3 != ',' || (in >> extra))
+        throw deep::Error("--crop: expected X0,Y0,X1,Y1 (inclusive pixel corners), got \"" + s +
+                          "\"");
+    return {Imath::V2i(v[0], v[1]), Imath::V2i(v[2], v[3])};
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    CLI::App app{
+        "Render a JSON scene to a deep OpenEXR image with 8x8 subpixel masks, hard-surface and\n"
+        "matte flags: Embree ray tracing (every hit along each camera ray) or micropolygons.",
+        "deeprender"};
+    deeptools::setUpApp(app, "deeprender samples/scenes/intersection.json -o out/intersection.exr "
+                             "--preview out/intersection.png");
+    app.add_option("scene", o.scene, "Scene file (JSON, see docs/renderer.md)")->required();
+    app.add_option("-o,--output", o.output, "Deep OpenEXR output");
+    app.add_option("--mode", o.mode, "Visibility: ray (Embree) or reyes (micropolygons)")
+        ->check(CLI::IsMember({"ray", "reyes"}));
+    app.add_option("--samples", o.samples,
+                   "Camera samples a pixel: 64 (one per subpixel), 16, 4 or 1")
+        ->check(CLI::IsMember({1, 4, 16, 64}));
+    app.add_option("--shading-rate", o.shadingRate, "reyes: micropolygon area in pixels")
+        ->check(CLI::Range(0.01f, 1024.0f));
+    app.add_option("--seed", o.seed,
+                   "Jitter seed (the output depends only on the scene and the seed)");
+    app.add_option("--crop", o.crop,
+                   "Render only pixels X0,Y0,X1,Y1 (inclusive), e.g. one tile of a farm job");
+    app.add_option("--aov", o.aovs, "Extra channels, comma-separated: id, N, P");
+    app.add_option("--collapse", o.collapse,
+                   "Hit collapsing: recommended (default) or exact (see docs/collapse.md)")
+        ->check(CLI::IsMember({"recommended", "exact"}));
+    app.add_option("--max-hits", o.maxHits, "Hits kept along one ray (the nearest)")
+        ->check(CLI::Range(1, 1 << 20));
+    app.add_option("--tile-size", o.tileSize, "Pixels a tile side")->check(CLI::Range(1, 4096));
+    app.add_option("--compression", o.compression, "Deep EXR compression: none, rle, zips")
+        ->check(CLI::IsMember({"none", "rle", "zips"}));
+    app.add_flag("--half", o.half, "Store R, G, B, A as half floats (default float)");
+    app.add_option("--preview", o.preview,
+                   "Also write the deep image flattened (box filter) to this PNG/EXR");
+    app.add_option("--flat", o.flat,
+                   "Also render the conventional box-filtered image (ray mode) to this file");
+    deeptools::addCommonOptions(app, o.common, true, true);
+
+    return deeptools::runTool(app, argc, argv, &o.common, [&] {
+        if (o.output.empty() && o.flat.empty())
+            throw CLI::ValidationError("give -o OUT.exr and/or --flat FLAT");
+        for (const std::string* out : {&o.output, &o.preview, &o.flat})
+            if (!out->empty()) deeptools::checkOutput(*out, {o.scene}, o.common.force);
+        const render::Scene scene = render::loadScene(o.scene);
+
+        render::RenderOptions ro;
+        ro.mode =
+            o.mode == "reyes" ? render::VisibilityMode::Micropolygon : render::VisibilityMode::Ray;
+        ro.samplesPerPixel = o.samples;
+        ro.shadingRate = o.shadingRate;
+        ro.seed = o.seed;
+        ro.tileSize = o.tileSize;
+        if (!o.crop.empty()) ro.crop = parseCrop(o.crop);
+        ro.aovs = render::parseAovs(o.aovs);
+        ro.halfColour = o.half;
+        ro.maxHitsPerRay = std::size_t(o.maxHits);
+        ro.collapse = o.collapse == "exact" ? render::RenderOptions::exactCollapse()
+                                            : render::RenderOptions::defaultCollapse();
+        ro.threads = o.common.threads;
+        const deep::Box2i window = render::renderWindow(scene, ro);
+        const std::string size = std::to_string(window.max.x - window.min.x + 1) + "x" +
+                                 std::to_string(window.max.y - window.min.y + 1);
+
+        if (!o.output.empty()) {
+            const int w = window.max.x - window.min.x + 1, h = window.max.y - window.min.y + 1;
+            const std::size_t tiles = std::size_t((w + o.tileSize - 1) / o.tileSize) *
+                                      std::size_t((h + o.tileSize - 1) / o.tileSize);
+            deeptools::Progress progress("deeprender " + o.mode, tiles, o.common.quiet);
+            ro.progress = [&](std::size_t, std::size_t) { progress.advance(); };
+            render::RenderStats stats;
+            const deep::DeepImage image = render::renderDeep(scene, ro, &stats);
+            progress.finish();
+            deep::WriteOptions wo;
+            wo.compression = deep::parseCompression(o.compression);
+            wo.threads = o.common.threads;
+            deeptools::writeAtomically(
+                o.output, [&](const std::string& temp) { deep::writeDeepImage(temp, image, wo); });
+            if (!o.common.quiet) {
+                const double secs = stats.renderSeconds;
+                if (ro.mode == render::VisibilityMode::Ray)
+                    std::fprintf(stderr,
+                                 "deeprender: %s, %d samples/pixel: %.3g M rays, %.3g M hits in "
+                                 "%.2f s (%.3g M rays/s; setup %.2f s)\n",
+                                 size.c_str(), o.samples, stats.rays * 1e-6, stats.hits * 1e-6,
+                                 secs, stats.rays * 1e-6 / secs, stats.setupSeconds);
+                else
+                    std::fprintf(
+                        stderr,
+                        "deeprender: %s, %d samples/pixel: %.3g M micropolygons (%.3g M diced), "
+                        "%.3g M hits in %.2f s (%.3g M micropolygons/s; split %.2f s)\n",
+                        size.c_str(), o.samples, stats.micropolygons * 1e-6,
+                        stats.dicedMicropolygons * 1e-6, stats.hits * 1e-6, secs,
+                        stats.micropolygons * 1e-6 / secs, stats.setupSeconds);
+                std::fprintf(stderr,
+                             "deeprender: %s: %llu deep samples (%.2f a pixel) from %llu hits\n",
+                             o.output.c_str(), (unsigned long long)stats.samples,
+                             double(stats.samples) / double(image.pixelCount()),
+                             (unsigned long long)stats.collapse.inputSamples);
+                if (stats.truncatedRays)
+                    std::fprintf(stderr,
+                                 "deeprender: warning: %llu ray(s) met more than %d surfaces; the "
+                                 "nearest %d were kept\n",
+                                 (unsigned long long)stats.truncatedRays, o.maxHits, o.maxHits);
+            }
+            if (!o.preview.empty()) {
+                deep::FlattenOptions fo;
+                fo.threads = o.common.threads;
+                fo.depth = !deeptools::isDisplayFormat(o.preview);
+                const deep::FlatImage flat = deep::flatten(image, fo);
+                deeptools::writeAtomically(o.preview, [&](const std::string& temp) {
+                    deeptools::writeFlatImage(temp, flat, {});
+                });
+            }
+        }
+        if (!o.flat.empty()) {
+            render::RenderOptions fo = ro;
+            fo.progress = nullptr;
+            render::RenderStats stats;
+            const deep::FlatImage flat = render::renderFlat(scene, fo, &stats);
+            deeptools::writeAtomically(o.flat, [&](const std::string& temp) {
+                deeptools::writeFlatImage(temp, flat, {});
+            });
+            if (!o.common.quiet)
+                std::fprintf(stderr,
+                             "deeprender: %s: conventional %d-sample box-filtered render, %.3g M "
+                             "rays in %.2f s\n",
+                             o.flat.c_str(), o.samples, stats.rays * 1e-6, stats.renderSeconds);
+        }
+        return 0;
+    });
+}

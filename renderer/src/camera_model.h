@@ -1,0 +1,51 @@
+// The camera as the renderer uses it: raster <-> world, for rays (ray mode) and projection
+// (micropolygon mode), with the same thin-lens model in both.
+//
+// Raster coordinates: x right, y down, pixel (x, y) covers [x, x+1) x [y, y+1) (the EXR pixel
+// grid). Depth is distance along the view axis from the camera plane, the deep image's Z.
+// A ray's direction has a view-axis component of 1, so the ray parameter t of a hit is its depth.
+#pragma once
+
+#include "scene.h"
+
+#include <glm/glm.hpp>
+
+namespace render {
+
+struct Ray {
+    glm::vec3 origin;
+    glm::vec3 direction; ///< dot(direction, forward) == 1
+};
+
+class CameraModel {
+public:
+    explicit CameraModel(const Camera& camera);
+
+    /// The ray through raster point (x, y) from lens point (lensX, lensY) on the unit disk.
+    Ray ray(float x, float y, float lensX, float lensY) const;
+
+    /// Projects world point p seen from lens point (lensX, lensY) on the unit disk: raster x, y
+    /// and depth (<= 0 when p is behind the camera plane; x, y are then meaningless).
+    glm::vec3 project(const glm::vec3& p, float lensX, float lensY) const;
+
+    /// Depth of a world point.
+    float depth(const glm::vec3& p) const { return glm::dot(p - origin_, forward_); }
+
+    /// Radius of the circle of confusion in pixels for a point at `depth` (0 for a pinhole).
+    float confusionRadiusPixels(float depth) const;
+
+    /// Pixels per unit of the screen plane at depth 1 (raster scale).
+    float pixelsPerScreenUnit() const { return pixelsPerUnit_; }
+    const glm::vec3& origin() const { return origin_; }
+    const glm::vec3& forward() const { return forward_; }
+    const Camera& camera() const { return camera_; }
+
+private:
+    Camera camera_;
+    glm::vec3 origin_, right_, up_, forward_;
+    float pixelsPerUnit_ = 1; // raster pixels per screen unit (screen = camera x/z, y/z)
+    float centreX_ = 0, centreY_ = 0;
+    float lensRadius_ = 0, invFocus_ = 0;
+};
+
+} // namespace render

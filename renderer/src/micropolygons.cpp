@@ -1,0 +1,326 @@
+#include "micropolygons.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace render {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+constexpr int kMaxGridEdge = 32;   // micropolygons along a grid side
+constexpr int kMaxGridSize = 256;  // micropolygons a grid
+constexpr int kMaxSplitDepth = 24; // for patches crossing the near plane
+
+// Surface point and normal of primitive `prim` at (u, v), time step `step` (0 open, 1 close).
+void evaluate(const ObjectGeometry& g, std::uint32_t prim, float u, float v, int step, glm::vec3& p,
+              glm::vec3& n) {
+    switch (g.kind) {
+    case ShapeKind::Sphere: {
+        const float phi = 2.0f * kPi * u, theta = kPi * v;
+        const glm::vec3 d(std::sin(theta) * std::cos(phi), std::cos(theta),
+                          std::sin(theta) * std::sin(phi));
+        p = g.centre[step] + g.radius[step] * d;
+        n = d;
+        return;
+    }
+    case ShapeKind::Disk: {
+        const float phi = 2.0f * kPi * u;
+        const glm::vec3 a = g.axisU[step], b = glm::normalize(glm::cross(g.normal[step], a));
+        p = g.centre[step] + g.radius[step] * v * (std::cos(phi) * a + std::sin(phi) * b);
+        n = g.normal[step];
+        return;
+    }
+    default: {
+        const glm::uvec4& ix = g.mesh.quads[prim];
+        const auto& pos = g.mesh.positions[step];
+        const glm::vec3 bottom = glm::mix(pos[ix[0]], pos[ix[1]], u),
+                        top = glm::mix(pos[ix[3]], pos[ix[2]], u);
+        p = glm::mix(bottom, top, v);
+        n = quadNormal(g.mesh, prim, float(step));
+        return;
+    }
+    }
+}
+
+float edge(const glm::vec2& a, const glm::vec2& b, const glm::vec2& p) {
+    return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+}
+
+// Consistent tie rule for points exactly on an edge, so a shared edge claims them once.
+bool ownsEdge(const glm::vec2& a, const glm::vec2& b) {
+    return b.y > a.y || (b.y == a.y && b.x < a.x);
+}
+
+// Barycentric weights of p in triangle (a, b, c), false when outside (or degenerate).
+bool barycentric(const glm::vec2& a, const glm::vec2& b, const glm::vec2& c, const glm::vec2& p,
+                 float w[3]) {
+    float area = edge(a, b, c);
+    if (area == 0.0f) return false;
+    const bool swapped = area < 0.0f;
+    glm::vec2 A = a, B = b, C = c;
+    if (swapped) std::swap(B, C), area = -area;
+    const float w0 = edge(B, C, p), w1 = edge(C, A, p), w2 = edge(A, B, p);
+    if (w0 < 0 || w1 < 0 || w2 < 0) return false;
+    if ((w0 == 0 && !ownsEdge(B, C)) || (w1 == 0 && !ownsEdge(C, A)) ||
+        (w2 == 0 && !ownsEdge(A, B)))
+        return false;
+    const float inv = 1.0f / area;
+    // weights of the caller's a, b, c
+    w[0] = w0 * inv;
+    if (!swapped)
+        w[1] = w1 * inv, w[2] = w2 * inv;
+    else
+        w[1] = w2 * inv, w[2] = w1 * inv;
+    return true;
+}
+
+} // namespace
+
+MicropolygonRenderer::MicropolygonRenderer(const Scene& scene,
+                                           const std::vector<ObjectGeometry>& geometry,
+                                           const CameraModel& camera, float shadingRate,
+                                           const deep::Box2i& window, int tileSize)
+    : scene_(scene), geometry_(geometry), camera_(camera), shadingRate_(shadingRate),
+      window_(window), tileSize_(tileSize) {
+    tilesX_ = (window.max.x - window.min.x + tileSize) / tileSize;
+    tilesY_ = (window.max.y - window.min.y + tileSize) / tileSize;
+    for (std::uint32_t gi = 0; gi < geometry.size(); ++gi) {
+        const ObjectGeometry& g = geometry[gi];
+        if (g.kind == ShapeKind::Sphere) {
+            for (int i = 0; i < 8; ++i)
+                for (int j = 0; j < 4; ++j)
+                    split(gi, 0, i / 8.0f, (i + 1) / 8.0f, j / 4.0f, (j + 1) / 4.0f);
+        } else if (g.kind == ShapeKind::Disk) {
+            for (int i = 0; i < 8; ++i) split(gi, 0, i / 8.0f, (i + 1) / 8.0f, 0.0f, 1.0f);
+        } else {
+            for (std::uint32_t q = 0; q < g.mesh.quads.size(); ++q) split(gi, q, 0, 1, 0, 1);
+        }
+    }
+    tilePatches_.resize(std::size_t(tilesX_) * std::size_t(tilesY_));
+    for (std::uint32_t i = 0; i < patches_.size(); ++i) {
+        const Patch& p = patches_[i];
+        const int tx0 = std::max(0, int(std::floor((p.x0 - window.min.x) / tileSize)));
+        const int ty0 = std::max(0, int(std::floor((p.y0 - window.min.y) / tileSize)));
+        const int tx1 = std::min(tilesX_ - 1, int(std::floor((p.x1 - window.min.x) / tileSize)));
+        const int ty1 = std::min(tilesY_ - 1, int(std::floor((p.y1 - window.min.y) / tileSize)));
+        for (int ty = ty0; ty <= ty1; ++ty)
+            for (int tx = tx0; tx <= tx1; ++tx)
+                tilePatches_[std::size_t(ty) * std::size_t(tilesX_) + std::size_t(tx)].push_back(i);
+        micropolygons_ += std::uint64_t(p.nu) * p.nv;
+    }
+}
+
+void MicropolygonRenderer::split(std::uint32_t gi, std::uint32_t prim, float u0, float u1, float v0,
+                                 float v1) {
+    struct Item {
+        float u0, u1, v0, v1;
+        int depth;
+    };
+    std::vector<Item> stack{{u0, u1, v0, v1, 0}};
+    const ObjectGeometry& g = geometry_[gi];
+    const Camera& cam = camera_.camera();
+    const float sideRate = std::sqrt(shadingRate_);
+    constexpr int E = 5; // evaluation grid for bounds and size estimates
+    glm::vec3 raster[2][E][E], world[E][E];
+    const float ppu = camera_.pixelsPerScreenUnit();
+    while (!stack.empty()) {
+        const Item it = stack.back();
+        stack.pop_back();
+        int behind = 0, beyond = 0;
+        float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF, coc = 0;
+        const int steps = g.moving ? 2 : 1;
+        for (int s = 0; s < steps; ++s)
+            for (int j = 0; j < E; ++j)
+                for (int i = 0; i < E; ++i) {
+                    glm::vec3 p, n;
+                    evaluate(g, prim, it.u0 + (it.u1 - it.u0) * i / (E - 1),
+                             it.v0 + (it.v1 - it.v0) * j / (E - 1), s, p, n);
+                    const glm::vec3 r = camera_.project(p, 0, 0);
+                    raster[s][j][i] = r;
+                    if (s == 0) world[j][i] = p;
+                    if (r.z <= cam.nearDepth) {
+                        ++behind;
+                        continue;
+                    }
+                    if (r.z > cam.farDepth) ++beyond;
+                    x0 = std::min(x0, r.x), x1 = std::max(x1, r.x), y0 = std::min(y0, r.y),
+                    y1 = std::max(y1, r.y);
+                    coc = std::max(coc, camera_.confusionRadiusPixels(r.z));
+                }
+        const int total = steps * E * E;
+        if (behind == total || beyond == total) continue;
+        auto splitHalf = [&](bool alongU) {
+            if (alongU) {
+                const float m = 0.5f * (it.u0 + it.u1);
+                stack.push_back({it.u0, m, it.v0, it.v1, it.depth + 1});
+                stack.push_back({m, it.u1, it.v0, it.v1, it.depth + 1});
+            } else {
+                const float m = 0.5f * (it.v0 + it.v1);
+                stack.push_back({it.u0, it.u1, it.v0, m, it.depth + 1});
+                stack.push_back({it.u0, it.u1, m, it.v1, it.depth + 1});
+            }
+        };
+        if (behind > 0) { // crosses the near plane: split towards it, drop what stays too small
+            if (it.depth < kMaxSplitDepth) splitHalf(it.depth % 2 == 0);
+            continue;
+        }
+        // Curved patches bulge between evaluation points: pad the bound.
+        const float pad = 1.0f + coc + 0.05f * std::max(x1 - x0, y1 - y0);
+        x0 -= pad, y0 -= pad, x1 += pad, y1 += pad;
+        if (x1 < window_.min.x || y1 < window_.min.y || x0 > window_.max.x + 1 ||
+            y0 > window_.max.y + 1)
+            continue;
+        // Sizes in pixels at shutter open. Curved surfaces use their unforeshortened size (world
+        // length over depth): a silhouette seen edge-on would otherwise get long facets whose
+        // chords cut into the outline.
+        const bool curved = g.kind == ShapeKind::Sphere || g.kind == ShapeKind::Disk;
+        float lenU = 0, lenV = 0;
+        for (int j = 0; j < E; ++j) {
+            float lu = 0, lv = 0;
+            for (int i = 0; i + 1 < E; ++i) {
+                if (curved) {
+                    lu += glm::length(world[j][i + 1] - world[j][i]) * ppu /
+                          std::min(raster[0][j][i].z, raster[0][j][i + 1].z);
+                    lv += glm::length(world[i + 1][j] - world[i][j]) * ppu /
+                          std::min(raster[0][i][j].z, raster[0][i + 1][j].z);
+                } else {
+                    lu += glm::length(glm::vec2(raster[0][j][i + 1]) - glm::vec2(raster[0][j][i]));
+                    lv += glm::length(glm::vec2(raster[0][i + 1][j]) - glm::vec2(raster[0][i][j]));
+                }
+            }
+            lenU = std::max(lenU, lu), lenV = std::max(lenV, lv);
+        }
+        const int nu = std::max(1, int(std::ceil(lenU / sideRate))),
+                  nv = std::max(1, int(std::ceil(lenV / sideRate)));
+        if (nu <= kMaxGridEdge && nv <= kMaxGridEdge && nu * nv <= kMaxGridSize) {
+            patches_.push_back({gi, prim, it.u0, it.u1, it.v0, it.v1, std::uint16_t(nu),
+                                std::uint16_t(nv), x0, y0, x1, y1});
+        } else {
+            splitHalf(lenU >= lenV);
+        }
+    }
+}
+
+void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& tile,
+                                      const std::vector<CameraSample>& samples, int raysPerPixel,
+                                      const Shader& shader, Scratch& sc, deep::TileAccumulator& acc,
+                                      MicropolygonStats& stats) const {
+    const Camera& cam = camera_.camera();
+    const bool lens = cam.apertureRadius > 0;
+    const int tileWidth = tile.max.x - tile.min.x + 1;
+    const auto& list = tilePatches_[std::size_t(tileY) * std::size_t(tilesX_) + std::size_t(tileX)];
+    for (const std::uint32_t pi : list) {
+        const Patch& pa = patches_[pi];
+        const ObjectGeometry& g = geometry_[pa.geometry];
+        const Object& obj = scene_.objects[std::size_t(g.object)];
+        const int nu = pa.nu, nv = pa.nv, cols = nu + 1, nVerts = (nu + 1) * (nv + 1);
+        const int valueCount = int(sc.hitValues.size());
+        sc.p0.resize(std::size_t(nVerts)), sc.p1.resize(std::size_t(nVerts)),
+            sc.n.resize(std::size_t(nVerts));
+        sc.r0.resize(std::size_t(nVerts)), sc.r1.resize(std::size_t(nVerts));
+        sc.values.resize(std::size_t(nVerts) * std::size_t(valueCount)),
+            sc.alpha.resize(std::size_t(nVerts));
+        for (int j = 0; j <= nv; ++j)
+            for (int i = 0; i <= nu; ++i) {
+                const std::size_t k = std::size_t(j * cols + i);
+                const float u = pa.u0 + (pa.u1 - pa.u0) * float(i) / float(nu);
+                const float v = pa.v0 + (pa.v1 - pa.v0) * float(j) / float(nv);
+                glm::vec3 n1;
+                evaluate(g, pa.primitive, u, v, 0, sc.p0[k], sc.n[k]);
+                if (g.moving)
+                    evaluate(g, pa.primitive, u, v, 1, sc.p1[k], n1);
+                else
+                    sc.p1[k] = sc.p0[k];
+                sc.r0[k] = camera_.project(sc.p0[k], 0, 0);
+                sc.r1[k] = g.moving ? camera_.project(sc.p1[k], 0, 0) : sc.r0[k];
+                ShadingPoint sp{sc.p0[k], sc.n[k], glm::normalize(camera_.origin() - sc.p0[k]),
+                                g.object};
+                sc.alpha[k] = shader.shade(sp, &sc.values[k * std::size_t(valueCount)]);
+            }
+        stats.diced += std::uint64_t(nu) * std::uint64_t(nv);
+        deep::Flags flags =
+            deep::kFlagHardSurface | (obj.matte ? deep::kFlagMatte : deep::Flags(0));
+
+        for (int j = 0; j < nv; ++j)
+            for (int i = 0; i < nu; ++i) {
+                const std::size_t c[4] = {std::size_t(j * cols + i), std::size_t(j * cols + i + 1),
+                                          std::size_t((j + 1) * cols + i + 1),
+                                          std::size_t((j + 1) * cols + i)};
+                float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF, coc = 0;
+                bool clipped = false;
+                for (std::size_t k : c)
+                    for (const glm::vec3* r : {&sc.r0[k], &sc.r1[k]}) {
+                        if (r->z <= cam.nearDepth) clipped = true;
+                        x0 = std::min(x0, r->x), x1 = std::max(x1, r->x), y0 = std::min(y0, r->y),
+                        y1 = std::max(y1, r->y);
+                        coc = std::max(coc, camera_.confusionRadiusPixels(r->z));
+                    }
+                if (clipped) continue;
+                x0 -= coc, y0 -= coc, x1 += coc, y1 += coc;
+                const int px0 = std::max(tile.min.x, int(std::floor(x0))),
+                          px1 = std::min(tile.max.x, int(std::floor(x1)));
+                const int py0 = std::max(tile.min.y, int(std::floor(y0))),
+                          py1 = std::min(tile.max.y, int(std::floor(y1)));
+                for (int py = py0; py <= py1; ++py)
+                    for (int px = px0; px <= px1; ++px) {
+                        const CameraSample* row =
+                            &samples[(std::size_t(py - tile.min.y) * std::size_t(tileWidth) +
+                                      std::size_t(px - tile.min.x)) *
+                                     std::size_t(raysPerPixel)];
+                        for (int r = 0; r < raysPerPixel; ++r) {
+                            const CameraSample& s = row[r];
+                            if (s.x < x0 || s.x > x1 || s.y < y0 || s.y > y1) continue;
+                            ++stats.sampleTests;
+                            glm::vec3 q[4];
+                            if (!g.moving && !lens) {
+                                for (int k = 0; k < 4; ++k) q[k] = sc.r0[c[k]];
+                            } else {
+                                for (int k = 0; k < 4; ++k)
+                                    q[k] = camera_.project(
+                                        g.moving ? glm::mix(sc.p0[c[k]], sc.p1[c[k]], s.time)
+                                                 : sc.p0[c[k]],
+                                        s.lensX, s.lensY);
+                            }
+                            const glm::vec2 sp(s.x, s.y);
+                            float w[3];
+                            std::size_t tri[3];
+                            if (barycentric(glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2]), sp,
+                                            w))
+                                tri[0] = 0, tri[1] = 1, tri[2] = 2;
+                            else if (barycentric(glm::vec2(q[0]), glm::vec2(q[2]), glm::vec2(q[3]),
+                                                 sp, w))
+                                tri[0] = 0, tri[1] = 2, tri[2] = 3;
+                            else
+                                continue;
+                            const float invZ =
+                                w[0] / q[tri[0]].z + w[1] / q[tri[1]].z + w[2] / q[tri[2]].z;
+                            const float z = 1.0f / invZ;
+                            if (!(z >= cam.nearDepth && z <= cam.farDepth)) continue;
+                            float alpha = 0;
+                            std::fill(sc.hitValues.begin(), sc.hitValues.end(), 0.0f);
+                            glm::vec3 normal(0);
+                            for (int k = 0; k < 3; ++k) {
+                                const std::size_t vtx = c[tri[k]];
+                                alpha += w[k] * sc.alpha[vtx];
+                                const float* vv = &sc.values[vtx * std::size_t(valueCount)];
+                                for (int ch = 0; ch < valueCount; ++ch)
+                                    sc.hitValues[std::size_t(ch)] += w[k] * vv[ch];
+                                normal += w[k] * sc.n[vtx];
+                            }
+                            deep::Hit h;
+                            h.mask = s.mask;
+                            h.zFront = h.zBack = z;
+                            h.alpha = std::clamp(alpha, 0.0f, 1.0f);
+                            h.values = sc.hitValues.data();
+                            h.flags = flags;
+                            h.id = obj.id;
+                            h.normal = std::array<float, 3>{normal.x, normal.y, normal.z};
+                            acc.addHit(px, py, h);
+                            ++stats.hits;
+                        }
+                    }
+            }
+    }
+}
+
+} // namespace render

@@ -1,0 +1,82 @@
+// Micropolygon ("reyes") visibility: bound, split and dice every surface into grids of
+// micropolygons about `shadingRate` pixels in area, shade at grid vertices, and sample the
+// micropolygons at the camera samples of the ray mode (same positions, times, lens points).
+//
+// Splitting happens once per frame (the patch list with raster bounds, including motion and
+// the circle of confusion); each tile then dices the patches that touch it. A patch that spans
+// several tiles is diced identically in each, so tiles meet without cracks and a cropped render
+// equals the matching part of the full frame. Motion blur moves the grid vertices linearly
+// between the objects' two transforms; depth of field projects them through the sample's lens
+// point. Surfaces crossing the near plane are clipped at micropolygon granularity.
+#pragma once
+
+#include "camera_model.h"
+#include "sample_pattern.h"
+#include "shading.h"
+#include "world_geometry.h"
+
+#include <deep/sample_accumulator.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace render {
+
+struct MicropolygonStats {
+    std::uint64_t patches = 0;       ///< diceable patches in the frame
+    std::uint64_t micropolygons = 0; ///< in the frame (each counted once)
+    std::uint64_t diced = 0;         ///< diced, counting patches re-diced by several tiles
+    std::uint64_t sampleTests = 0;   ///< point-in-micropolygon tests
+    std::uint64_t hits = 0;
+};
+
+class MicropolygonRenderer {
+public:
+    /// Splits every object of `geometry` against `window` (the pixels to render), bucketing the
+    /// resulting patches into tiles of `tileSize` pixels starting at window.min.
+    MicropolygonRenderer(const Scene& scene, const std::vector<ObjectGeometry>& geometry,
+                         const CameraModel& camera, float shadingRate, const deep::Box2i& window,
+                         int tileSize);
+
+    struct Scratch; ///< per-thread buffers
+
+    /// Renders the tile with grid position (tileX, tileY): `samples` holds its camera samples
+    /// (tile pixels row by row, rays-per-pixel each), hits go to `acc` (reset to the tile).
+    void renderTile(int tileX, int tileY, const deep::Box2i& tile,
+                    const std::vector<CameraSample>& samples, int raysPerPixel,
+                    const Shader& shader, Scratch& scratch, deep::TileAccumulator& acc,
+                    MicropolygonStats& stats) const;
+
+    std::uint64_t patchCount() const { return patches_.size(); }
+    std::uint64_t micropolygonCount() const { return micropolygons_; }
+
+    struct Patch {
+        std::uint32_t geometry, primitive;
+        float u0, u1, v0, v1;
+        std::uint16_t nu, nv;
+        float x0, y0, x1, y1; ///< raster bound (all times, circle of confusion included)
+    };
+
+private:
+    void split(std::uint32_t geometry, std::uint32_t primitive, float u0, float u1, float v0,
+               float v1);
+
+    const Scene& scene_;
+    const std::vector<ObjectGeometry>& geometry_;
+    const CameraModel& camera_;
+    float shadingRate_;
+    deep::Box2i window_;
+    int tileSize_, tilesX_ = 0, tilesY_ = 0;
+    std::vector<Patch> patches_;
+    std::vector<std::vector<std::uint32_t>> tilePatches_;
+    std::uint64_t micropolygons_ = 0;
+};
+
+struct MicropolygonRenderer::Scratch {
+    std::vector<glm::vec3> p0, p1, n; // world positions at open/close, normals
+    std::vector<glm::vec3> r0, r1;    // raster x, y and depth at open/close (pinhole)
+    std::vector<float> values, alpha; // shaded at the vertices
+    std::vector<float> hitValues;     // one hit's values: the caller sizes it to the layout
+};
+
+} // namespace render

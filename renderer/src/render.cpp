@@ -1,0 +1,282 @@
+#include "render.h"
+
+#include "camera_model.h"
+#include "micropolygons.h"
+#include "ray_tracer.h"
+#include "sample_pattern.h"
+#include "world_geometry.h"
+
+#include <deep/error.h>
+#include <deep/sample_accumulator.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <optional>
+
+namespace render {
+
+deep::CollapseOptions RenderOptions::defaultCollapse() {
+    deep::CollapseOptions o = deep::CollapseOptions::recommended();
+    o.byId = true;
+    return o;
+}
+
+deep::CollapseOptions RenderOptions::exactCollapse() {
+    deep::CollapseOptions o = deep::CollapseOptions::exact();
+    o.byId = true;
+    return o;
+}
+
+deep::Box2i renderWindow(const Scene& scene, const RenderOptions& options) {
+    const deep::Box2i frame(Imath::V2i(0, 0),
+                            Imath::V2i(scene.camera.width - 1, scene.camera.height - 1));
+    if (!options.crop) return frame;
+    const deep::Box2i& c = *options.crop;
+    if (c.isEmpty() || c.min.x < 0 || c.min.y < 0 || c.max.x > frame.max.x || c.max.y > frame.max.y)
+        throw deep::Error("crop " + std::to_string(c.min.x) + "," + std::to_string(c.min.y) + "," +
+                          std::to_string(c.max.x) + "," + std::to_string(c.max.y) +
+                          " is not inside the " + std::to_string(scene.camera.width) + "x" +
+                          std::to_string(scene.camera.height) + " frame");
+    return c;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+struct TileGrid {
+    deep::Box2i window;
+    int size, countX, countY;
+    TileGrid(const deep::Box2i& w, int s)
+        : window(w), size(s), countX((w.max.x - w.min.x + s) / s),
+          countY((w.max.y - w.min.y + s) / s) {}
+    std::size_t count() const { return std::size_t(countX) * std::size_t(countY); }
+    deep::Box2i tile(int tx, int ty) const {
+        const Imath::V2i lo(window.min.x + tx * size, window.min.y + ty * size);
+        return {lo, Imath::V2i(std::min(window.max.x, lo.x + size - 1),
+                               std::min(window.max.y, lo.y + size - 1))};
+    }
+};
+
+// Per-thread state: buffers reused tile after tile.
+struct Worker {
+    std::optional<deep::TileAccumulator> acc;
+    std::vector<CameraSample> samples;
+    std::vector<SurfaceHit> hits;
+    std::vector<float> values;
+    MicropolygonRenderer::Scratch scratch;
+    RenderStats stats;
+    MicropolygonStats mp;
+};
+
+void tileSamples(const SamplePattern& pattern, const deep::Box2i& tile,
+                 std::vector<CameraSample>& out) {
+    out.clear();
+    for (int y = tile.min.y; y <= tile.max.y; ++y)
+        for (int x = tile.min.x; x <= tile.max.x; ++x)
+            for (int r = 0; r < pattern.raysPerPixel(); ++r) out.push_back(pattern.sample(x, y, r));
+}
+
+template <class Fn>
+void forEachTile(const TileGrid& grid, const RenderOptions& options, Fn&& fn) {
+    std::atomic<std::size_t> done{0};
+    const std::size_t total = grid.count();
+    tbb::task_arena arena(options.threads > 0 ? options.threads : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(
+            tbb::blocked_range<std::size_t>(0, total, 1),
+            [&](const tbb::blocked_range<std::size_t>& r) {
+                for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                    const int tx = int(i % std::size_t(grid.countX)),
+                              ty = int(i / std::size_t(grid.countX));
+                    fn(i, tx, ty, grid.tile(tx, ty));
+                    const std::size_t d = ++done;
+                    if (options.progress) options.progress(d, total);
+                }
+            },
+            tbb::simple_partitioner());
+    });
+}
+
+void addStats(RenderStats& into, const RenderStats& s) {
+    into.rays += s.rays, into.hits += s.hits, into.truncatedRays += s.truncatedRays;
+    into.sampleTests += s.sampleTests, into.dicedMicropolygons += s.dicedMicropolygons;
+}
+
+void addCollapse(deep::CollapseStats& into, const deep::CollapseStats& s) {
+    into.inputSamples += s.inputSamples, into.outputSamples += s.outputSamples,
+        into.copiedSamples += s.copiedSamples;
+    into.layeringRepairs += s.layeringRepairs, into.limitMerges += s.limitMerges,
+        into.pixelsOverLimit += s.pixelsOverLimit;
+    into.maxMergeCost = std::max(into.maxMergeCost, s.maxMergeCost);
+}
+
+// Ray mode: every hit along each camera ray of the tile.
+template <class HitFn>
+void traceTile(const Scene& scene, const CameraModel& cam, const RayTracer& tracer,
+               const RenderOptions& options, const deep::Box2i& tile, int rays, Worker& w,
+               HitFn&& onHit) {
+    const float nearDepth = float(scene.camera.nearDepth), farDepth = float(scene.camera.farDepth);
+    std::size_t k = 0;
+    for (int y = tile.min.y; y <= tile.max.y; ++y)
+        for (int x = tile.min.x; x <= tile.max.x; ++x)
+            for (int r = 0; r < rays; ++r, ++k) {
+                const CameraSample& s = w.samples[k];
+                const Ray ray = cam.ray(s.x, s.y, s.lensX, s.lensY);
+                const std::size_t found =
+                    tracer.allHits(ray.origin, ray.direction, nearDepth, farDepth, s.time,
+                                   options.maxHitsPerRay, w.hits);
+                ++w.stats.rays;
+                w.stats.hits += w.hits.size();
+                if (found > w.hits.size()) ++w.stats.truncatedRays;
+                onHit(x, y, r, s, ray);
+            }
+}
+
+} // namespace
+
+deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
+                           RenderStats* statsOut) {
+    const auto start = Clock::now();
+    const deep::Box2i window = renderWindow(scene, options);
+    if (options.tileSize < 1) throw deep::Error("tile size must be at least 1");
+    if (!(options.shadingRate > 0.0f)) throw deep::Error("shading rate must be positive");
+    const std::vector<ObjectGeometry> geometry = buildWorldGeometry(scene);
+    const CameraModel cam(scene.camera);
+    const SamplePattern pattern(options.samplesPerPixel, options.seed, scene.camera.shutterOpen,
+                                scene.camera.shutterClose);
+    const Shader shader(scene, options.aovs);
+    const OutputLayout layout = makeOutputLayout(options.aovs, options.halfColour);
+    const TileGrid grid(window, options.tileSize);
+
+    std::optional<RayTracer> tracer;
+    std::optional<MicropolygonRenderer> mp;
+    if (options.mode == VisibilityMode::Ray)
+        tracer.emplace(geometry);
+    else
+        mp.emplace(scene, geometry, cam, options.shadingRate, window, options.tileSize);
+    RenderStats stats;
+    stats.setupSeconds = secondsSince(start);
+    const auto renderStart = Clock::now();
+
+    std::vector<deep::CollapsedTile> collapsed(grid.count());
+    tbb::enumerable_thread_specific<Worker> workers;
+    const int rays = pattern.raysPerPixel();
+    forEachTile(grid, options, [&](std::size_t index, int tx, int ty, const deep::Box2i& tile) {
+        Worker& w = workers.local();
+        if (!w.acc)
+            w.acc.emplace(tile, layout.valueCount, options.collapse);
+        else
+            w.acc->reset(tile);
+        w.values.resize(std::size_t(layout.valueCount));
+        tileSamples(pattern, tile, w.samples);
+        if (tracer) {
+            traceTile(scene, cam, *tracer, options, tile, rays, w,
+                      [&](int x, int y, int, const CameraSample& s, const Ray& ray) {
+                          const glm::vec3 toCamera = -glm::normalize(ray.direction);
+                          for (const SurfaceHit& h : w.hits) {
+                              const Object& o = scene.objects[std::size_t(h.object)];
+                              const ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal,
+                                                    toCamera, h.object};
+                              deep::Hit hit;
+                              hit.mask = s.mask;
+                              hit.zFront = hit.zBack = h.t;
+                              hit.alpha = shader.shade(sp, w.values.data());
+                              hit.values = w.values.data();
+                              hit.flags = deep::kFlagHardSurface |
+                                          (o.matte ? deep::kFlagMatte : deep::Flags(0));
+                              hit.id = o.id;
+                              hit.normal = std::array<float, 3>{h.normal.x, h.normal.y, h.normal.z};
+                              w.acc->addHit(x, y, hit);
+                          }
+                      });
+        } else {
+            w.scratch.hitValues.resize(std::size_t(layout.valueCount));
+            mp->renderTile(tx, ty, tile, w.samples, rays, shader, w.scratch, *w.acc, w.mp);
+        }
+        w.acc->collapse(collapsed[index]);
+    });
+
+    std::vector<const deep::CollapsedTile*> pointers;
+    for (const auto& t : collapsed) pointers.push_back(&t);
+    deep::DeepImage image = deep::assembleDeepImage(window, layout.channels, layout.sampleLayout,
+                                                    pointers, options.threads);
+    image.setDisplayWindow(
+        deep::Box2i(Imath::V2i(0, 0), Imath::V2i(scene.camera.width - 1, scene.camera.height - 1)));
+    image.setHasZBack(true);
+    stats.renderSeconds = secondsSince(renderStart);
+    for (const Worker& w : workers) {
+        addStats(stats, w.stats);
+        if (w.acc) addCollapse(stats.collapse, w.acc->stats());
+        stats.hits += w.mp.hits, stats.sampleTests += w.mp.sampleTests,
+            stats.dicedMicropolygons += w.mp.diced;
+    }
+    if (mp) stats.patches = mp->patchCount(), stats.micropolygons = mp->micropolygonCount();
+    stats.samples = image.sampleCount();
+    if (statsOut) *statsOut = stats;
+    return image;
+}
+
+deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
+                           RenderStats* statsOut) {
+    const auto start = Clock::now();
+    const deep::Box2i window = renderWindow(scene, options);
+    const std::vector<ObjectGeometry> geometry = buildWorldGeometry(scene);
+    const CameraModel cam(scene.camera);
+    const SamplePattern pattern(options.samplesPerPixel, options.seed, scene.camera.shutterOpen,
+                                scene.camera.shutterClose);
+    const Shader shader(scene, AovSet{});
+    const RayTracer tracer(geometry);
+    const TileGrid grid(window, options.tileSize);
+    RenderStats stats;
+    stats.setupSeconds = secondsSince(start);
+    const auto renderStart = Clock::now();
+
+    deep::FlatImage flat(
+        window,
+        deep::Box2i(Imath::V2i(0, 0), Imath::V2i(scene.camera.width - 1, scene.camera.height - 1)),
+        {"R", "G", "B", "A"});
+    tbb::enumerable_thread_specific<Worker> workers;
+    const int rays = pattern.raysPerPixel();
+    forEachTile(grid, options, [&](std::size_t, int, int, const deep::Box2i& tile) {
+        Worker& w = workers.local();
+        w.values.resize(3);
+        tileSamples(pattern, tile, w.samples);
+        double sum[4] = {0, 0, 0, 0};
+        traceTile(scene, cam, tracer, options, tile, rays, w,
+                  [&](int x, int y, int r, const CameraSample&, const Ray& ray) {
+                      if (r == 0) sum[0] = sum[1] = sum[2] = sum[3] = 0;
+                      const glm::vec3 toCamera = -glm::normalize(ray.direction);
+                      double transmit = 1, c[4] = {0, 0, 0, 0};
+                      for (const SurfaceHit& h :
+                           w.hits) { // sorted near to far: "over", front to back
+                          const ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal,
+                                                toCamera, h.object};
+                          const double a = shader.shade(sp, w.values.data());
+                          if (!scene.objects[std::size_t(h.object)].matte) {
+                              for (int k = 0; k < 3; ++k)
+                                  c[k] += transmit * w.values[std::size_t(k)];
+                              c[3] += transmit * a;
+                          }
+                          transmit *= 1.0 - a;
+                      }
+                      for (int k = 0; k < 4; ++k) sum[k] += c[k];
+                      if (r == rays - 1)
+                          for (int k = 0; k < 4; ++k) flat.at(k, x, y) = float(sum[k] / rays);
+                  });
+    });
+    stats.renderSeconds = secondsSince(renderStart);
+    for (const Worker& w : workers) addStats(stats, w.stats);
+    if (statsOut) *statsOut = stats;
+    return flat;
+}
+
+} // namespace render

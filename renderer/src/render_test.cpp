@@ -1,0 +1,309 @@
+// Analytic scenes through both visibility modes, the flat reference, crops and threads.
+#include "render.h"
+#include "scene_json.h"
+
+#include <deep/error.h>
+#include <deep/flatten.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+namespace render {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+RenderOptions optionsFor(VisibilityMode mode) {
+    RenderOptions o;
+    o.mode = mode;
+    return o;
+}
+
+class BothModes : public ::testing::TestWithParam<VisibilityMode> {};
+
+std::string modeName(const ::testing::TestParamInfo<VisibilityMode>& info) {
+    return info.param == VisibilityMode::Ray ? "Ray" : "Reyes";
+}
+
+// The union of the masks of the samples of pixel (x, y) with the given id channel value.
+deep::Mask coverageMask(const deep::DeepImage& image, int x, int y) {
+    deep::Mask m = 0;
+    const deep::SampleRange r = image.samples(x, y);
+    for (std::size_t i = r.begin; i < r.end(); ++i) m |= image.masks()[i];
+    return m;
+}
+
+// A camera at the origin looking down -Z: raster x = W/2 + X/depth * W/2 for a 90 degree view.
+const char* kCamera90 =
+    R"("camera": {"resolution": [%d, %d], "fov": 90, "position": [0, 0, 0], "look_at": [0, 0, -1]})";
+
+std::string camera90(int w, int h) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, kCamera90, w, h);
+    return buf;
+}
+
+TEST_P(BothModes, QuadCoveringTheLeftHalfOfAPixelGivesTheLeft32Bits) {
+    // 8 pixels wide at 90 degrees: 4 pixels a unit at depth 1, so X = 0.125 is raster x = 4.5.
+    const Scene scene = parseScene("{" + camera90(8, 2) + R"(, "objects": [
+        {"type": "quad", "size": [10.125, 4], "transform": {"translate": [-4.9375, 0, -1]}}]})",
+                                   "t.json");
+    const deep::DeepImage image = renderDeep(scene, optionsFor(GetParam()));
+    for (int y = 0; y < 2; ++y) {
+        for (int x = 0; x < 4; ++x)
+            EXPECT_EQ(coverageMask(image, x, y), deep::kMaskFull) << x << "," << y;
+        ASSERT_EQ(image.sampleCount(4, y), 1u);
+        EXPECT_EQ(image.masks()[image.samples(4, y).begin], deep::kMaskLeftHalf);
+        EXPECT_EQ(image.flags()[image.samples(4, y).begin], deep::kFlagHardSurface);
+        EXPECT_FLOAT_EQ(image.zFront()[image.samples(4, y).begin], 1.0f);
+        for (int x = 5; x < 8; ++x) EXPECT_EQ(image.sampleCount(x, y), 0u);
+    }
+}
+
+TEST_P(BothModes, SphereCoverageMatchesItsAnalyticDisc) {
+    const int size = 64;
+    const double radius = 1, distance = 5;
+    const Scene scene = parseScene("{" + camera90(size, size) + R"(, "objects": [
+        {"type": "sphere", "radius": 1, "transform": {"translate": [0, 0, -5]}}]})",
+                                   "t.json");
+    const deep::DeepImage image = renderDeep(scene, optionsFor(GetParam()));
+    // On the axis a sphere projects to a circle of screen radius R / sqrt(D^2 - R^2).
+    const double ppu = size / 2.0, cx = size / 2.0, cy = size / 2.0;
+    const double r = radius / std::sqrt(distance * distance - radius * radius) * ppu;
+    // Pixels of slack: float rounding in ray generation and projection; micropolygons are flat
+    // facets whose chords (diagonal at most sqrt(2 * rate)) fall inside the silhouette by at
+    // most d^2 / (8 r) = rate / (4 r).
+    const RenderOptions o = optionsFor(GetParam());
+    const double eps =
+        1e-3 + (GetParam() == VisibilityMode::Micropolygon ? o.shadingRate / (4 * r) : 0.0);
+    int bits = 0;
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const deep::Mask m = coverageMask(image, x, y);
+            bits += deep::bitCount(m);
+            for (int sy = 0; sy < 8; ++sy)
+                for (int sx = 0; sx < 8; ++sx) {
+                    // The subpixel's square in raster space (sy counts up from the pixel's bottom).
+                    const double x0 = x + sx / 8.0, x1 = x0 + 1 / 8.0;
+                    const double y1 = y + 1 - sy / 8.0, y0 = y1 - 1 / 8.0;
+                    double far = 0;
+                    for (double px : {x0, x1})
+                        for (double py : {y0, y1})
+                            far = std::max(far, std::hypot(px - cx, py - cy));
+                    const double near = std::hypot(std::max({x0 - cx, 0.0, cx - x1}),
+                                                   std::max({y0 - cy, 0.0, cy - y1}));
+                    const bool set = deep::testSubpixel(m, sx, sy);
+                    if (far < r - eps)
+                        EXPECT_TRUE(set) << "subpixel inside the disc is empty: " << x << "," << y;
+                    if (near > r + eps)
+                        EXPECT_FALSE(set) << "subpixel outside the disc is set: " << x << "," << y;
+                }
+        }
+    const double area = bits / 64.0, expected = kPi * r * r;
+    EXPECT_NEAR(area, expected, 0.005 * expected + 2 * kPi * r * (eps - 1e-3));
+}
+
+TEST_P(BothModes, MatteObjectCutsOutWhatIsBehindIt) {
+    const Scene scene = parseScene("{" + camera90(8, 4) + R"(, "objects": [
+        {"type": "quad", "size": [20, 20], "material": {"color": [1, 0.5, 0.25]}, "transform": {"translate": [0, 0, -3]}},
+        {"type": "quad", "size": [10, 10], "matte": true, "transform": {"translate": [-5, 0, -2]}}]})",
+                                   "t.json");
+    const deep::DeepImage image = renderDeep(scene, optionsFor(GetParam()));
+    const deep::FlatImage flat = deep::flatten(image);
+    const int a = flat.findChannel("A"), rch = flat.findChannel("R");
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 8; ++x) {
+            if (x < 4) {
+                EXPECT_EQ(flat.at(a, x, y), 0.0f) << x;
+                EXPECT_EQ(flat.at(rch, x, y), 0.0f) << x;
+                bool matte = false;
+                for (std::size_t i = image.samples(x, y).begin; i < image.samples(x, y).end(); ++i)
+                    matte = matte || (image.flags()[i] & deep::kFlagMatte);
+                EXPECT_TRUE(matte);
+            } else {
+                EXPECT_FLOAT_EQ(flat.at(a, x, y), 1.0f) << x;
+                EXPECT_GT(flat.at(rch, x, y), 0.25f) << x;
+            }
+        }
+}
+
+TEST_P(BothModes, MovingQuadGivesALinearCoverageRamp) {
+    // The quad's right edge sweeps raster x from 4 to 12 over the shutter [0, 1].
+    const Scene scene =
+        parseScene(R"({"camera": {"resolution": [16, 4], "fov": 90, "position": [0, 0, 0],
+        "look_at": [0, 0, -1], "shutter": [0, 1]}, "objects": [
+        {"type": "quad", "size": [20, 20], "transform": {"translate": [-10.5, 0, -1]},
+         "motion": {"translate": [-9.5, 0, -1]}}]})",
+                   "t.json");
+    const deep::DeepImage image = renderDeep(scene, optionsFor(GetParam()));
+    const deep::FlatImage flat = deep::flatten(image);
+    const int a = flat.findChannel("A");
+    // 64 samples a pixel: one in the critical eighth of the shutter per column of subpixels, so
+    // a pixel may be off by a few 1/64; the ramp as a whole is tight.
+    double sumError = 0;
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 16; ++x) {
+            const double expected = std::clamp(1.0 - (x - 4 + 0.5) / 8.0, 0.0, 1.0);
+            EXPECT_NEAR(flat.at(a, x, y), expected, x < 4 || x >= 12 ? 0.0 : 3.0 / 64 + 1e-6)
+                << x << "," << y;
+            sumError += std::abs(flat.at(a, x, y) - expected);
+        }
+    EXPECT_LT(sumError / 32, 0.02); // mean over the 32 ramp pixels
+}
+
+TEST_P(BothModes, HiddenSurfacesAreKept) {
+    const Scene scene = parseScene("{" + camera90(4, 4) + R"(, "objects": [
+        {"type": "quad", "size": [20, 20], "transform": {"translate": [0, 0, -3]}},
+        {"type": "quad", "size": [20, 20], "transform": {"translate": [0, 0, -2]}}]})",
+                                   "t.json");
+    const deep::DeepImage image = renderDeep(scene, optionsFor(GetParam()));
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 4; ++x) {
+            ASSERT_EQ(image.sampleCount(x, y), 2u);
+            const auto r = image.samples(x, y);
+            EXPECT_FLOAT_EQ(image.zFront()[r.begin], 2.0f);
+            EXPECT_FLOAT_EQ(image.zFront()[r.begin + 1], 3.0f);
+            EXPECT_EQ(image.masks()[r.begin], deep::kMaskFull);
+        }
+}
+
+INSTANTIATE_TEST_SUITE_P(Render, BothModes,
+                         ::testing::Values(VisibilityMode::Ray, VisibilityMode::Micropolygon),
+                         modeName);
+
+Scene sampleScene(int width, int height) {
+    Scene s = loadScene(std::string(DEEP_SOURCE_DIR) + "/samples/scenes/intersection.json");
+    s.camera.width = width;
+    s.camera.height = height;
+    return s;
+}
+
+bool samePixels(const deep::DeepImage& a, const deep::DeepImage& b, const deep::Box2i& region) {
+    if (a.channelCount() != b.channelCount()) return false;
+    for (int y = region.min.y; y <= region.max.y; ++y)
+        for (int x = region.min.x; x <= region.max.x; ++x) {
+            const auto ra = a.samples(x, y), rb = b.samples(x, y);
+            if (ra.count != rb.count) return false;
+            auto same = [&](const auto* pa, const auto* pb) {
+                return std::memcmp(pa + ra.begin, pb + rb.begin, ra.count * sizeof(*pa)) == 0;
+            };
+            if (!same(a.zFront(), b.zFront()) || !same(a.zBack(), b.zBack()) ||
+                !same(a.masks(), b.masks()) || !same(a.flags(), b.flags()))
+                return false;
+            for (int c = 0; c < a.channelCount(); ++c) {
+                if (a.channels()[std::size_t(c)].type == deep::ChannelType::Uint) {
+                    if (!same(a.uintData(c), b.uintData(c))) return false;
+                } else if (!same(a.channelData(c), b.channelData(c))) {
+                    return false;
+                }
+            }
+        }
+    return true;
+}
+
+TEST(Render, ExactDeepFlattensToTheConventionalRender) {
+    const Scene scene = sampleScene(96, 54);
+    RenderOptions o;
+    o.collapse = RenderOptions::exactCollapse();
+    const deep::FlatImage flat = deep::flatten(renderDeep(scene, o));
+    const deep::FlatImage reference = renderFlat(scene, o);
+    double worst = 0;
+    for (const char* name : {"R", "G", "B", "A"}) {
+        const float* a = flat.plane(flat.findChannel(name));
+        const float* b = reference.plane(reference.findChannel(name));
+        for (std::size_t i = 0; i < reference.pixelCount(); ++i)
+            worst = std::max(worst, double(std::abs(a[i] - b[i])));
+    }
+    EXPECT_LT(worst, 2e-6);
+}
+
+TEST(Render, RayAndMicropolygonModesAgree) {
+    const Scene scene = sampleScene(160, 90);
+    const deep::FlatImage ray = deep::flatten(renderDeep(scene, optionsFor(VisibilityMode::Ray)));
+    const deep::FlatImage reyes =
+        deep::flatten(renderDeep(scene, optionsFor(VisibilityMode::Micropolygon)));
+    double sum = 0, worst = 0;
+    std::size_t n = 0;
+    for (int c = 0; c < ray.channelCount(); ++c)
+        for (std::size_t i = 0; i < ray.pixelCount(); ++i, ++n) {
+            if (ray.channelNames()[std::size_t(c)] == "Z") continue;
+            const double d = std::abs(ray.plane(c)[i] - reyes.plane(c)[i]);
+            sum += d, worst = std::max(worst, d);
+        }
+    std::printf("ray vs reyes: mean %.3g max %.3g\n", sum / n, worst);
+    // Measured (docs/renderer.md): mean 2e-4, max 0.05 at silhouettes (micropolygon facets).
+    EXPECT_LT(sum / n, 1e-3);
+    EXPECT_LT(worst, 0.15);
+}
+
+TEST(Render, OutputDoesNotDependOnThreadsOrTiles) {
+    const Scene scene = sampleScene(64, 36);
+    for (VisibilityMode mode : {VisibilityMode::Ray, VisibilityMode::Micropolygon}) {
+        RenderOptions one = optionsFor(mode), many = optionsFor(mode);
+        one.threads = 1;
+        many.threads = 2;
+        many.tileSize = 7;
+        const deep::DeepImage a = renderDeep(scene, one), b = renderDeep(scene, many);
+        EXPECT_TRUE(samePixels(a, b, a.dataWindow())) << int(mode);
+    }
+}
+
+TEST(Render, CropEqualsTheSameRegionOfTheFrame) {
+    const Scene scene = sampleScene(64, 36);
+    for (VisibilityMode mode : {VisibilityMode::Ray, VisibilityMode::Micropolygon}) {
+        RenderOptions full = optionsFor(mode), crop = optionsFor(mode);
+        crop.crop = deep::Box2i(Imath::V2i(13, 5), Imath::V2i(40, 30));
+        const deep::DeepImage a = renderDeep(scene, full), b = renderDeep(scene, crop);
+        EXPECT_EQ(b.dataWindow(), *crop.crop);
+        EXPECT_EQ(b.displayWindow(), a.dataWindow());
+        EXPECT_TRUE(samePixels(a, b, *crop.crop)) << int(mode);
+    }
+}
+
+TEST(Render, CropOutsideTheFrameIsAnError) {
+    const Scene scene = sampleScene(64, 36);
+    RenderOptions o;
+    o.crop = deep::Box2i(Imath::V2i(0, 0), Imath::V2i(64, 10));
+    EXPECT_THROW(renderDeep(scene, o), deep::Error);
+}
+
+TEST(Render, AovChannelsCarryIdNormalAndPosition) {
+    const Scene scene = parseScene("{" + camera90(4, 4) + R"(, "objects": [
+        {"type": "quad", "id": 42, "size": [20, 20], "transform": {"translate": [0, 0, -2]}}]})",
+                                   "t.json");
+    RenderOptions o;
+    o.aovs = parseAovs("id,N,P");
+    const deep::DeepImage image = renderDeep(scene, o);
+    const int id = image.findChannel("id"), nz = image.findChannel("N.z"),
+              pz = image.findChannel("P.z");
+    ASSERT_GE(id, 0);
+    ASSERT_GE(nz, 0);
+    ASSERT_GE(pz, 0);
+    EXPECT_EQ(image.channels()[std::size_t(id)].type, deep::ChannelType::Uint);
+    const std::size_t s = image.samples(1, 2).begin;
+    EXPECT_EQ(image.uintData(id)[s], 42u);
+    EXPECT_NEAR(std::abs(image.channelData(nz)[s]), 1.0f, 1e-6);
+    EXPECT_NEAR(image.channelData(pz)[s], -2.0f, 1e-5);
+}
+
+TEST(Render, BadMeshIsAClearError) {
+    const std::string dir = ::testing::TempDir();
+    const std::string obj = dir + "/bad.obj";
+    FILE* f = std::fopen(obj.c_str(), "w");
+    std::fputs("v 0 0 0\nv 1 0 0\nf 1 2 9\n", f);
+    std::fclose(f);
+    const Scene scene =
+        parseScene(R"({"objects": [{"name": "m", "type": "mesh", "file": ")" + obj + R"("}]})",
+                   dir + "/s.json");
+    try {
+        renderDeep(scene, {});
+        FAIL() << "expected an error";
+    } catch (const deep::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("object \"m\""), std::string::npos) << e.what();
+    }
+}
+
+} // namespace
+} // namespace render

@@ -1,0 +1,62 @@
+// The scene a render sees: a camera and objects, in world units, after parsing (scene_json.h)
+// and before any geometry is built. Everything has a default, so a scene names only what it uses.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace render {
+
+struct Camera {
+    int width = 640, height = 360; ///< resolution in pixels (square pixels)
+    glm::dvec3 position{0, 0, 5};
+    glm::dvec3 lookAt{0, 0, 0};
+    glm::dvec3 up{0, 1, 0};
+    double horizontalFovDegrees = 40; ///< from "fov" or from focal_length and filmback
+    double focalLengthMm = 0;         ///< 0 when the scene gave a field of view
+    double nearDepth = 1e-3;          ///< depth along the view axis, scene units
+    double farDepth = 1e30;
+    double apertureRadius = 0;                  ///< thin lens, scene units; 0 = pinhole
+    double focusDepth = 5;                      ///< depth of the plane in focus
+    double shutterOpen = 0, shutterClose = 0.5; ///< frame times: 0 = "transform", 1 = "motion"
+    bool motionBlur() const { return shutterClose > shutterOpen; }
+};
+
+struct Material {
+    glm::dvec3 color{0.8, 0.8, 0.8}; ///< diffuse reflectance
+    glm::dvec3 emission{0, 0, 0};
+    double opacity = 1.0; ///< alpha of every hit on the surface, in [0, 1]
+};
+
+enum class ShapeKind { Sphere, Box, Quad, Disk, Mesh };
+
+/// A built-in shape in object space, or a mesh file. Quad and disk lie in the XY plane facing +Z,
+/// box and quad are centred on the origin.
+struct Shape {
+    ShapeKind kind = ShapeKind::Sphere;
+    double radius = 1;        ///< sphere, disk
+    glm::dvec3 size{1, 1, 1}; ///< box (x, y, z), quad (x, y)
+    std::string file;         ///< mesh: OBJ path, resolved against the scene's folder
+};
+
+struct Object {
+    std::string name;
+    Shape shape;
+    glm::dmat4 openTransform{1.0};  ///< object to world at frame time 0
+    glm::dmat4 closeTransform{1.0}; ///< at frame time 1 (== open unless "motion" is given)
+    bool moving = false;
+    Material material;
+    std::uint32_t id = 0; ///< written to the id channel; defaults to index + 1
+    bool matte = false;   ///< holdout: cuts out what is behind, emits nothing
+};
+
+struct Scene {
+    std::string path; ///< the scene file, for messages
+    Camera camera;
+    std::vector<Object> objects;
+};
+
+} // namespace render
