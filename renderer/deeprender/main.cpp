@@ -16,7 +16,7 @@
 namespace {
 
 struct Options {
-    std::string scene, output, preview, flat, mode = "ray", crop, aovs, collapse = "recommended",
+    std::string scene, output, preview, flat, mode = "ray", crop, resolution, aovs, collapse = "recommended",
                                               compression = "zips";
     int samples = 64, tileSize = 32, maxHits = 256;
     float shadingRate = 1.0f;
@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0.01f, 1024.0f));
     app.add_option("--seed", o.seed,
                    "Jitter seed (the output depends only on the scene and the seed)");
+    app.add_option("--resolution", o.resolution, "Override the camera's resolution, WIDTHxHEIGHT (same field of view)");
     app.add_option("--crop", o.crop,
                    "Render only pixels X0,Y0,X1,Y1 (inclusive), e.g. one tile of a farm job");
     app.add_option("--aov", o.aovs, "Extra channels, comma-separated: id, N, P");
@@ -81,7 +82,16 @@ int main(int argc, char** argv) {
             throw CLI::ValidationError("give -o OUT.exr and/or --flat FLAT");
         for (const std::string* out : {&o.output, &o.preview, &o.flat})
             if (!out->empty()) deeptools::checkOutput(*out, {o.scene}, o.common.force);
-        const render::Scene scene = render::loadScene(o.scene);
+        render::Scene scene = render::loadScene(o.scene);
+        if (!o.resolution.empty()) {
+            int w = 0, h = 0;
+            char x = 0, extra = 0;
+            if (std::sscanf(o.resolution.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1 ||
+                w > 65536 || h > 65536)
+                throw deep::Error("--resolution: expected WIDTHxHEIGHT, got \"" + o.resolution + "\"");
+            scene.camera.width = w;
+            scene.camera.height = h;
+        }
 
         render::RenderOptions ro;
         ro.mode =

@@ -10,6 +10,7 @@ constexpr float kPi = 3.14159265358979f;
 constexpr int kMaxGridEdge = 32;   // micropolygons along a grid side
 constexpr int kMaxGridSize = 256;  // micropolygons a grid
 constexpr int kMaxSplitDepth = 24; // for patches crossing the near plane
+constexpr int kSlices = 8;         // time slices bounding a moving micropolygon
 
 // Surface point and normal of primitive `prim` at (u, v), time step `step` (0 open, 1 close).
 void evaluate(const ObjectGeometry& g, std::uint32_t prim, float u, float v, int step, glm::vec3& p,
@@ -246,17 +247,30 @@ void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& t
                 const std::size_t c[4] = {std::size_t(j * cols + i), std::size_t(j * cols + i + 1),
                                           std::size_t((j + 1) * cols + i + 1),
                                           std::size_t((j + 1) * cols + i)};
-                float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF, coc = 0;
+                // Bounds over the shutter. A vertex moving linearly projects to a monotonic
+                // function of time (a ratio of linear functions), so the bound of its positions
+                // at two times bounds it in between: per time slice for moving micropolygons,
+                // which culls most samples before the exact test.
+                glm::vec2 lo[kSlices + 1], hi[kSlices + 1];
+                const int cuts = g.moving ? kSlices : 0;
+                float coc = 0;
                 bool clipped = false;
-                for (std::size_t k : c)
-                    for (const glm::vec3* r : {&sc.r0[k], &sc.r1[k]}) {
-                        if (r->z <= cam.nearDepth) clipped = true;
-                        x0 = std::min(x0, r->x), x1 = std::max(x1, r->x), y0 = std::min(y0, r->y),
-                        y1 = std::max(y1, r->y);
-                        coc = std::max(coc, camera_.confusionRadiusPixels(r->z));
+                for (int t = 0; t <= cuts; ++t) {
+                    lo[t] = glm::vec2(HUGE_VALF), hi[t] = glm::vec2(-HUGE_VALF);
+                    for (std::size_t k : c) {
+                        const glm::vec3 rv = t == 0 ? sc.r0[k] : t == cuts ? sc.r1[k]
+                                             : camera_.project(glm::mix(sc.p0[k], sc.p1[k], float(t) / cuts), 0, 0);
+                        if (rv.z <= cam.nearDepth) clipped = true;
+                        lo[t] = glm::min(lo[t], glm::vec2(rv)), hi[t] = glm::max(hi[t], glm::vec2(rv));
+                        coc = std::max(coc, camera_.confusionRadiusPixels(rv.z));
                     }
+                }
                 if (clipped) continue;
-                x0 -= coc, y0 -= coc, x1 += coc, y1 += coc;
+                float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
+                for (int t = 0; t <= cuts; ++t) {
+                    lo[t] -= coc, hi[t] += coc;
+                    x0 = std::min(x0, lo[t].x), y0 = std::min(y0, lo[t].y), x1 = std::max(x1, hi[t].x), y1 = std::max(y1, hi[t].y);
+                }
                 const int px0 = std::max(tile.min.x, int(std::floor(x0))),
                           px1 = std::min(tile.max.x, int(std::floor(x1)));
                 const int py0 = std::max(tile.min.y, int(std::floor(y0))),
@@ -270,6 +284,11 @@ void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& t
                         for (int r = 0; r < raysPerPixel; ++r) {
                             const CameraSample& s = row[r];
                             if (s.x < x0 || s.x > x1 || s.y < y0 || s.y > y1) continue;
+                            if (cuts) {
+                                const int k = std::min(cuts - 1, int(s.time * float(cuts)));
+                                const glm::vec2 l = glm::min(lo[k], lo[k + 1]), h = glm::max(hi[k], hi[k + 1]);
+                                if (s.x < l.x || s.x > h.x || s.y < l.y || s.y > h.y) continue;
+                            }
                             ++stats.sampleTests;
                             glm::vec3 q[4];
                             if (!g.moving && !lens) {

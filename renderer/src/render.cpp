@@ -7,6 +7,7 @@
 #include "world_geometry.h"
 
 #include <deep/error.h>
+#include <deep/merge.h>
 #include <deep/sample_accumulator.h>
 
 #include <tbb/blocked_range.h>
@@ -212,6 +213,11 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
     image.setDisplayWindow(
         deep::Box2i(Imath::V2i(0, 0), Imath::V2i(scene.camera.width - 1, scene.camera.height - 1)));
     image.setHasZBack(true);
+    // merge()'s canonical sample order (ties in depth broken by flags, mask and values), so that
+    // merging the tiles of a cropped farm render gives the whole frame's bits.
+    deep::MergeOptions mo;
+    mo.threads = options.threads;
+    image = deep::merge({&image}, mo);
     stats.renderSeconds = secondsSince(renderStart);
     for (const Worker& w : workers) {
         addStats(stats, w.stats);
