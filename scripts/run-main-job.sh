@@ -1,51 +1,68 @@
 #!/usr/bin/env bash
-# The main job, from a clean clone: installs what is missing, builds, and composites the sample
-# scene. Until the renderer lands the scene is samples/intersection.exr (two opaque discs crossing
-# in depth over a card, every sample with an 8x8 subpixel mask). It writes into out/:
-#   intersection.png            the subpixel-mask flatten (Gaussian filter)
-#   intersection_legacy.png     what an OpenEXR 2.0 pipeline gets: coverage baked into alpha,
-#                               masks and flags ignored (box filter)
-#   legacy_vs_masks.png         legacy | masks (both box), with an 8x close-up of the crossing
-#   intersection_coverage.exr   the deep file with coverage premultiplied (the legacy input)
-#   intersection_info.json      exrdeepinfo's report on the deep file
+# The main job, from a clean clone: installs what is missing, builds, renders the two elements of
+# the default sample scene (samples/scenes/comp_set.json: floor, wall and a crate, ray traced;
+# comp_character.json: a motion-blurred ball in front of the crate and a translucent disk, as
+# micropolygons) as deep EXRs with subpixel masks, holds the set out by the character, merges,
+# flattens, and checks the composite against one render of the whole scene. Writes into out/:
+#   set.exr, character.exr      the rendered elements (deep, masks, flags, id channel)
+#   set_holdout.png             the set cut out by the character (character marked matte, merged)
+#   comp.exr, comp.png          both elements merged; flattened with a Gaussian filter
+#   comp_reference.png          the whole scene rendered at once, conventionally (the truth)
+#   legacy_vs_masks.png         OpenEXR 2.0 flatten | subpixel-mask flatten of the same merge,
+#                               with 6x close-ups where the ball meets the crate
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
 now() { date +%s%N; }
 t0=$(now)
-step() { printf '%-46s' "$1"; }
+step() { printf '%-52s' "$1"; }
 took() { local ms=$(( ($(now) - $1) / 1000000 )); printf '%4d.%01d s\n' $((ms / 1000)) $(((ms % 1000) / 100)); }
 
 step "install dependencies"; s=$(now); scripts/install-deps.sh > out.install.log 2>&1 || { cat out.install.log; exit 1; }; took "$s"
 step "build (Release)"; s=$(now); BUILD_DIR="$here/build" scripts/build.sh > out.build.log 2>&1 || { tail -50 out.build.log; exit 1; }; took "$s"
 rm -f out.install.log out.build.log
 bin="$here/build/bin"
+scenes=samples/scenes
 mkdir -p out
-scene=samples/intersection.exr
+quiet=()
+[ -t 2 ] || quiet=(--quiet)
 
-step "describe the deep file"; s=$(now)
-"$bin/exrdeepinfo" --json "$scene" > out/intersection_info.json; took "$s"
-step "flatten with subpixel masks (Gaussian)"; s=$(now)
-"$bin/exrdeepflatten" "$scene" -o out/intersection.png --filter gaussian --force; took "$s"
+step "render the set (ray mode, 64 samples a pixel)"; s=$(now)
+"$bin/deeprender" $scenes/comp_set.json -o out/set.exr --aov id --force "${quiet[@]}"; took "$s"
+step "render the character (micropolygons, motion blur)"; s=$(now)
+"$bin/deeprender" $scenes/comp_character.json --mode reyes -o out/character.exr --aov id --force "${quiet[@]}"; took "$s"
+step "hold the set out by the character"; s=$(now)
+"$bin/exrdeepedit" out/character.exr -o out/character_matte.exr --set-matte --force
+"$bin/exrdeepmerge" out/set.exr out/character_matte.exr -o out/set_holdout.exr --force
+"$bin/exrdeepflatten" out/set_holdout.exr -o out/set_holdout.png --filter gaussian --force; took "$s"
+step "merge the elements, flatten (Gaussian)"; s=$(now)
+"$bin/exrdeepmerge" out/set.exr out/character.exr -o out/comp.exr --force
+"$bin/exrdeepflatten" out/comp.exr -o out/comp.png --filter gaussian --force; took "$s"
+step "reference: the whole scene in one render"; s=$(now)
+"$bin/deeprender" $scenes/comp_all.json --flat out/comp_reference.exr --force --quiet
+"$bin/exrdeepflatten" out/comp.exr -o out/.comp_box.exr --no-depth --force
+oiiotool out/comp_reference.exr -o out/comp_reference.png
+diff=$(oiiotool out/.comp_box.exr --ch R,G,B,A out/comp_reference.exr --ch R,G,B,A --diff 2>&1 || true); took "$s"
 step "legacy vs subpixel-mask flatten (box)"; s=$(now)
-# Legacy: what an OpenEXR 2.0 pipeline sees, coverage baked into alpha, masks and flags ignored.
-"$bin/exrdeepedit" "$scene" -o out/intersection_coverage.exr --premult-coverage --force
-"$bin/exrdeepflatten" out/intersection_coverage.exr -o out/intersection_legacy.png --legacy --force
-"$bin/exrdeepflatten" "$scene" -o out/.masks_box.png --force
-took "$s"
-step "side-by-side comparison"; s=$(now)
-# Top: legacy | masks; bottom: an 8x close-up of the line where the discs cross.
-oiiotool out/intersection_legacy.png --cut 24x24+70+50 --resample 192x192 -o out/.legacy_zoom.png
-oiiotool out/.masks_box.png --cut 24x24+70+50 --resample 192x192 -o out/.masks_zoom.png
-oiiotool out/intersection_legacy.png out/.masks_box.png --mosaic:pad=8 2x1 -o out/.top.png
+"$bin/exrdeepedit" out/comp.exr -o out/.comp_coverage.exr --premult-coverage --force
+"$bin/exrdeepflatten" out/.comp_coverage.exr -o out/comp_legacy.png --legacy --force
+"$bin/exrdeepflatten" out/comp.exr -o out/.comp_box.png --force
+oiiotool out/comp_legacy.png --cut 48x64+118+72 --resample 288x384 -o out/.legacy_zoom.png
+oiiotool out/.comp_box.png --cut 48x64+118+72 --resample 288x384 -o out/.masks_zoom.png
+oiiotool out/comp_legacy.png out/.comp_box.png --mosaic:pad=8 2x1 -o out/.top.png
 oiiotool out/.legacy_zoom.png out/.masks_zoom.png --mosaic:pad=8 2x1 -o out/.bottom.png
 oiiotool out/.top.png out/.bottom.png --mosaic:pad=8 1x2 -o out/legacy_vs_masks.png
-rm -f out/.legacy_zoom.png out/.masks_zoom.png out/.top.png out/.bottom.png out/.masks_box.png
+rm -f out/.legacy_zoom.png out/.masks_zoom.png out/.top.png out/.bottom.png out/.comp_box.png out/.comp_box.exr \
+      out/.comp_coverage.exr out/character_matte.exr out/set_holdout.exr
 took "$s"
 
 echo
+echo "Merged elements against the one-render reference (box filter, linear):"
+grep -E "Mean error|Max error" <<< "$diff" | sed 's/^ */  /'
+echo
 echo "Outputs in $here/out:"
-for f in out/intersection.png out/intersection_legacy.png out/legacy_vs_masks.png out/intersection_info.json; do
-  printf '  %-32s %s\n' "$f" "$(du -h "$f" | cut -f1)"
+for f in out/set.exr out/character.exr out/set_holdout.png out/comp.exr out/comp.png out/comp_reference.png \
+         out/legacy_vs_masks.png; do
+  printf '  %-28s %s\n' "$f" "$(du -h "$f" | cut -f1)"
 done
-printf '%-46s' "main job done in"; took "$t0"
+printf '%-52s' "main job done in"; took "$t0"

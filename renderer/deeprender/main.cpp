@@ -19,7 +19,7 @@ struct Options {
     std::string scene, output, preview, flat, mode = "ray", crop, resolution, aovs, collapse = "recommended",
                                               compression = "zips";
     int samples = 64, tileSize = 32, maxHits = 256;
-    float shadingRate = 1.0f;
+    float shadingRate = 1.0f, depthTolerance = -1.0f;
     std::uint32_t seed = 0;
     bool half = false;
     deeptools::CommonOptions common;
@@ -65,6 +65,9 @@ int main(int argc, char** argv) {
     app.add_option("--collapse", o.collapse,
                    "Hit collapsing: recommended (default) or exact (see docs/collapse.md)")
         ->check(CLI::IsMember({"recommended", "exact"}));
+    app.add_option("--depth-tolerance", o.depthTolerance,
+                   "recommended collapse: merge hits within this fraction of their depth (default 0.01)")
+        ->check(CLI::Range(0.0f, 1.0f));
     app.add_option("--max-hits", o.maxHits, "Hits kept along one ray (the nearest)")
         ->check(CLI::Range(1, 1 << 20));
     app.add_option("--tile-size", o.tileSize, "Pixels a tile side")->check(CLI::Range(1, 4096));
@@ -106,6 +109,7 @@ int main(int argc, char** argv) {
         ro.maxHitsPerRay = std::size_t(o.maxHits);
         ro.collapse = o.collapse == "exact" ? render::RenderOptions::exactCollapse()
                                             : render::RenderOptions::defaultCollapse();
+        if (o.depthTolerance >= 0.0f) ro.collapse.depthTolerance = o.depthTolerance;
         ro.threads = o.common.threads;
         const deep::Box2i window = render::renderWindow(scene, ro);
         const std::string size = std::to_string(window.max.x - window.min.x + 1) + "x" +

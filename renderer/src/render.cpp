@@ -24,6 +24,9 @@ namespace render {
 deep::CollapseOptions RenderOptions::defaultCollapse() {
     deep::CollapseOptions o = deep::CollapseOptions::recommended();
     o.byId = true;
+    // No sample limit: it merges hidden surfaces across depth gaps (a box's front and back faces),
+    // which is free for this element alone but wrong once another element is merged in between.
+    o.maxSamples = 0;
     return o;
 }
 
