@@ -234,8 +234,12 @@ void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& t
                     sc.p1[k] = sc.p0[k];
                 sc.r0[k] = camera_.project(sc.p0[k], 0, 0);
                 sc.r1[k] = g.moving ? camera_.project(sc.p1[k], 0, 0) : sc.r0[k];
-                ShadingPoint sp{sc.p0[k], sc.n[k], glm::normalize(camera_.origin() - sc.p0[k]),
-                                g.object};
+                // Shaded where the vertex is when the shutter opens.
+                const float open = float(cam.shutterOpen);
+                const glm::vec3 at = g.moving ? glm::mix(sc.p0[k], sc.p1[k], open) : sc.p0[k];
+                ShadingPoint sp{at, sc.n[k], glm::normalize(camera_.origin() - at), g.object};
+                sp.time = open;
+                sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
                 sc.alpha[k] = shader.shade(sp, &sc.values[k * std::size_t(valueCount)]);
             }
         stats.diced += std::uint64_t(nu) * std::uint64_t(nv);
@@ -258,10 +262,14 @@ void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& t
                 for (int t = 0; t <= cuts; ++t) {
                     lo[t] = glm::vec2(HUGE_VALF), hi[t] = glm::vec2(-HUGE_VALF);
                     for (std::size_t k : c) {
-                        const glm::vec3 rv = t == 0 ? sc.r0[k] : t == cuts ? sc.r1[k]
-                                             : camera_.project(glm::mix(sc.p0[k], sc.p1[k], float(t) / cuts), 0, 0);
+                        const glm::vec3 rv =
+                            t == 0      ? sc.r0[k]
+                            : t == cuts ? sc.r1[k]
+                                        : camera_.project(
+                                              glm::mix(sc.p0[k], sc.p1[k], float(t) / cuts), 0, 0);
                         if (rv.z <= cam.nearDepth) clipped = true;
-                        lo[t] = glm::min(lo[t], glm::vec2(rv)), hi[t] = glm::max(hi[t], glm::vec2(rv));
+                        lo[t] = glm::min(lo[t], glm::vec2(rv)),
+                        hi[t] = glm::max(hi[t], glm::vec2(rv));
                         coc = std::max(coc, camera_.confusionRadiusPixels(rv.z));
                     }
                 }
@@ -269,7 +277,8 @@ void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& t
                 float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
                 for (int t = 0; t <= cuts; ++t) {
                     lo[t] -= coc, hi[t] += coc;
-                    x0 = std::min(x0, lo[t].x), y0 = std::min(y0, lo[t].y), x1 = std::max(x1, hi[t].x), y1 = std::max(y1, hi[t].y);
+                    x0 = std::min(x0, lo[t].x), y0 = std::min(y0, lo[t].y),
+                    x1 = std::max(x1, hi[t].x), y1 = std::max(y1, hi[t].y);
                 }
                 const int px0 = std::max(tile.min.x, int(std::floor(x0))),
                           px1 = std::min(tile.max.x, int(std::floor(x1)));
@@ -286,7 +295,8 @@ void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& t
                             if (s.x < x0 || s.x > x1 || s.y < y0 || s.y > y1) continue;
                             if (cuts) {
                                 const int k = std::min(cuts - 1, int(s.time * float(cuts)));
-                                const glm::vec2 l = glm::min(lo[k], lo[k + 1]), h = glm::max(hi[k], hi[k + 1]);
+                                const glm::vec2 l = glm::min(lo[k], lo[k + 1]),
+                                                h = glm::max(hi[k], hi[k + 1]);
                                 if (s.x < l.x || s.x > h.x || s.y < l.y || s.y > h.y) continue;
                             }
                             ++stats.sampleTests;

@@ -157,15 +157,15 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
     const CameraModel cam(scene.camera);
     const SamplePattern pattern(options.samplesPerPixel, options.seed, scene.camera.shutterOpen,
                                 scene.camera.shutterClose);
-    const Shader shader(scene, options.aovs);
     const OutputLayout layout = makeOutputLayout(options.aovs, options.halfColour);
     const TileGrid grid(window, options.tileSize);
 
     std::optional<RayTracer> tracer;
     std::optional<MicropolygonRenderer> mp;
-    if (options.mode == VisibilityMode::Ray)
-        tracer.emplace(geometry);
-    else
+    const Shader probe(scene, options.aovs, nullptr, options.shading);
+    if (options.mode == VisibilityMode::Ray || probe.needsTracer()) tracer.emplace(geometry);
+    const Shader shader(scene, options.aovs, tracer ? &*tracer : nullptr, options.shading);
+    if (options.mode == VisibilityMode::Micropolygon)
         mp.emplace(scene, geometry, cam, options.shadingRate, window, options.tileSize);
     RenderStats stats;
     stats.setupSeconds = secondsSince(start);
@@ -182,7 +182,7 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
             w.acc->reset(tile);
         w.values.resize(std::size_t(layout.valueCount));
         tileSamples(pattern, tile, w.samples);
-        if (tracer) {
+        if (options.mode == VisibilityMode::Ray) {
             traceTile(scene, cam, *tracer, options, tile, rays, w,
                       [&](int x, int y, int, const CameraSample& s, const Ray& ray) {
                           const glm::vec3 toCamera = -glm::normalize(ray.direction);
@@ -242,8 +242,8 @@ deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
     const CameraModel cam(scene.camera);
     const SamplePattern pattern(options.samplesPerPixel, options.seed, scene.camera.shutterOpen,
                                 scene.camera.shutterClose);
-    const Shader shader(scene, AovSet{});
     const RayTracer tracer(geometry);
+    const Shader shader(scene, AovSet{}, &tracer, options.shading);
     const TileGrid grid(window, options.tileSize);
     RenderStats stats;
     stats.setupSeconds = secondsSince(start);

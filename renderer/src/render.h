@@ -25,6 +25,7 @@ struct RenderOptions {
     int tileSize = 32;               ///< pixels a tile side
     std::optional<deep::Box2i> crop; ///< pixels to render (inclusive); absent = the whole frame
     AovSet aovs;
+    ShadingOptions shading;
     bool halfColour = false;         ///< R, G, B, A as half (default float)
     std::size_t maxHitsPerRay = 256; ///< the nearest ones are kept
     deep::CollapseOptions collapse = defaultCollapse();

@@ -25,10 +25,44 @@ struct Camera {
     bool motionBlur() const { return shutterClose > shutterOpen; }
 };
 
+/// Metallic/roughness material (brdf.h). Without lights in the scene only colour, emission and
+/// opacity matter (the headlight model of shading.h).
 struct Material {
-    glm::dvec3 color{0.8, 0.8, 0.8}; ///< diffuse reflectance
-    glm::dvec3 emission{0, 0, 0};
-    double opacity = 1.0; ///< alpha of every hit on the surface, in [0, 1]
+    glm::dvec3 color{0.8, 0.8, 0.8}; ///< base colour: diffuse albedo, or F0 for metals
+    glm::dvec3 emission{0, 0, 0};    ///< emitted radiance
+    double opacity = 1.0;            ///< alpha of every hit on the surface, in [0, 1]
+    double metallic = 0.0;
+    double roughness = 0.5;         ///< perceptual (alpha = roughness^2)
+    double specular = 0.04;         ///< F0 of the dielectric part
+    bool energyCompensation = true; ///< multiple-scattering compensation of the specular lobe
+};
+
+enum class LightKind { Point, Spot, Directional };
+
+struct Light {
+    LightKind kind = LightKind::Point;
+    glm::dvec3 position{0, 5, 5};
+    glm::dvec3 direction{0, -1, 0}; ///< spot axis or directional light's travel direction (unit)
+    glm::dvec3 color{1, 1, 1};
+    double intensity = 1.0;       ///< point/spot: radiant intensity (W/sr); directional: irradiance
+    double coneAngleDegrees = 30; ///< spot: half-angle from the axis to the edge of the cone
+    double falloffDegrees = 5;    ///< spot: width of the soft edge inside the cone
+    std::string texture;          ///< spot: image projected through the cone (OpenImageIO)
+    bool shadows = true;
+};
+
+/// Light from every direction: a constant radiance or a lat-long (equirectangular) image.
+struct Environment {
+    glm::dvec3 color{0, 0, 0};
+    double intensity = 1.0;
+    std::string file; ///< lat-long image, +Y up (docs/renderer.md gives the mapping)
+    bool enabled() const { return !file.empty() || color != glm::dvec3(0); }
+};
+
+/// Ambient occlusion settings of the scene (the method and quality knobs are render options).
+struct AmbientOcclusion {
+    bool enabled = false;
+    double radius = 1.0; ///< occluders farther than this do not count (scene units)
 };
 
 enum class ShapeKind { Sphere, Box, Quad, Disk, Mesh };
@@ -57,6 +91,11 @@ struct Scene {
     std::string path; ///< the scene file, for messages
     Camera camera;
     std::vector<Object> objects;
+    std::vector<Light> lights;
+    Environment environment;
+    AmbientOcclusion ambientOcclusion;
+    /// Without lights or an environment the renderer lights the scene with a headlight.
+    bool lit() const { return !lights.empty() || environment.enabled(); }
 };
 
 } // namespace render

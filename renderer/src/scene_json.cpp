@@ -140,12 +140,82 @@ glm::dmat4 parseTransform(const Node& n) {
 }
 
 Material parseMaterial(const Node& n) {
-    n.requireObject({"color", "emission", "opacity"});
+    n.requireObject({"color", "emission", "opacity", "metallic", "roughness", "specular",
+                     "energy_compensation"});
     Material m;
     if (n.has("color")) m.color = n["color"].vec3(0, 1);
     if (n.has("emission")) m.emission = n["emission"].vec3(0, 1e9);
     if (n.has("opacity")) m.opacity = n["opacity"].number(0, 1);
+    if (n.has("metallic")) m.metallic = n["metallic"].number(0, 1);
+    if (n.has("roughness")) m.roughness = n["roughness"].number(0, 1);
+    if (n.has("specular")) m.specular = n["specular"].number(0, 1);
+    if (n.has("energy_compensation")) m.energyCompensation = n["energy_compensation"].boolean();
     return m;
+}
+
+std::string resolvePath(const Node& n, const std::filesystem::path& folder, const char* what) {
+    std::filesystem::path p(n.string());
+    if (p.is_relative()) p = folder / p;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(p, ec))
+        n.fail(std::string(what) + " not found: " + p.string());
+    return p.string();
+}
+
+glm::dvec3 unitVector(const Node& n) {
+    const glm::dvec3 v = n.vec3();
+    if (glm::length(v) < 1e-12) n.fail("direction must not be zero");
+    return glm::normalize(v);
+}
+
+Light parseLight(const Node& n, const std::filesystem::path& folder) {
+    n.requireObject({"type", "position", "direction", "look_at", "color", "intensity", "cone_angle",
+                     "falloff", "texture", "shadows"});
+    Light l;
+    if (!n.has("type")) n.fail("a light needs \"type\" (point, spot or directional)");
+    const std::string type = n["type"].string();
+    if (type == "point")
+        l.kind = LightKind::Point;
+    else if (type == "spot")
+        l.kind = LightKind::Spot;
+    else if (type == "directional")
+        l.kind = LightKind::Directional;
+    else
+        n["type"].fail("unknown light type \"" + type + "\" (expected point, spot or directional)");
+    if (n.has("position")) l.position = n["position"].vec3();
+    if (n.has("direction") && n.has("look_at"))
+        n["look_at"].fail("give either direction or look_at, not both");
+    if (n.has("direction")) l.direction = unitVector(n["direction"]);
+    if (n.has("look_at")) {
+        const glm::dvec3 d = n["look_at"].vec3() - l.position;
+        if (glm::length(d) < 1e-12) n["look_at"].fail("look_at coincides with the position");
+        l.direction = glm::normalize(d);
+    }
+    if (n.has("color")) l.color = n["color"].vec3(0, 1e9);
+    if (n.has("intensity")) l.intensity = n["intensity"].number(0, 1e12);
+    if (n.has("cone_angle")) l.coneAngleDegrees = n["cone_angle"].number(0.01, 89.9);
+    if (n.has("falloff")) l.falloffDegrees = n["falloff"].number(0, 89.9);
+    if (l.falloffDegrees > l.coneAngleDegrees) l.falloffDegrees = l.coneAngleDegrees;
+    if (n.has("texture")) l.texture = resolvePath(n["texture"], folder, "texture");
+    if (n.has("shadows")) l.shadows = n["shadows"].boolean();
+    const bool spot = l.kind == LightKind::Spot;
+    for (const char* f : {"cone_angle", "falloff", "texture"})
+        if (n.has(f) && !spot) n[f].fail("only a spot light has " + std::string(f));
+    if (l.kind == LightKind::Directional && n.has("position"))
+        n["position"].fail("a directional light has no position");
+    return l;
+}
+
+Environment parseEnvironment(const Node& n, const std::filesystem::path& folder) {
+    n.requireObject({"color", "intensity", "file"});
+    Environment e;
+    if (n.has("color")) e.color = n["color"].vec3(0, 1e9);
+    if (n.has("intensity")) e.intensity = n["intensity"].number(0, 1e12);
+    if (n.has("file")) {
+        e.file = resolvePath(n["file"], folder, "environment image");
+        if (!n.has("color")) e.color = glm::dvec3(1);
+    }
+    return e;
 }
 
 Camera parseCamera(const Node& n) {
@@ -256,8 +326,24 @@ Scene parseScene(const std::string& text, const std::string& path) {
     Scene scene;
     scene.path = path;
     const Node top(root, "", path);
-    top.requireObject({"camera", "materials", "objects"});
+    top.requireObject(
+        {"camera", "materials", "objects", "lights", "environment", "ambient_occlusion"});
     if (top.has("camera")) scene.camera = parseCamera(top["camera"]);
+    const std::filesystem::path sceneFolder = std::filesystem::path(path).parent_path();
+    if (top.has("lights")) {
+        const Node ls = top["lights"];
+        if (!ls.json().is_array()) ls.fail("expected an array");
+        for (std::size_t i = 0; i < ls.json().size(); ++i)
+            scene.lights.push_back(parseLight(ls.at(i), sceneFolder));
+    }
+    if (top.has("environment"))
+        scene.environment = parseEnvironment(top["environment"], sceneFolder);
+    if (top.has("ambient_occlusion")) {
+        const Node ao = top["ambient_occlusion"];
+        ao.requireObject({"radius", "enabled"});
+        scene.ambientOcclusion.enabled = ao.has("enabled") ? ao["enabled"].boolean() : true;
+        if (ao.has("radius")) scene.ambientOcclusion.radius = ao["radius"].number(1e-9, 1e12);
+    }
 
     std::vector<std::pair<std::string, Material>> named;
     if (top.has("materials")) {

@@ -1,5 +1,9 @@
 #include "shading.h"
 
+#include "brdf.h"
+#include "ray_tracer.h"
+#include "sample_pattern.h"
+
 #include <deep/error.h>
 
 #include <algorithm>
@@ -19,62 +23,202 @@ AovSet parseAovs(const std::string& list) {
             a.normal = true;
         else if (item == "P")
             a.position = true;
+        else if (item == "diffuse")
+            a.diffuse = true;
+        else if (item == "specular")
+            a.specular = true;
+        else if (item == "emission")
+            a.emission = true;
+        else if (item == "albedo")
+            a.albedo = true;
+        else if (item == "ao")
+            a.ao = true;
         else if (!item.empty())
-            throw deep::Error("unknown AOV \"" + item + "\" (expected id, N or P)");
+            throw deep::Error("unknown AOV \"" + item +
+                              "\" (expected id, N, P, diffuse, specular, emission, albedo or ao)");
     }
     return a;
 }
+
+namespace {
+
+// The value order of a hit: R, G, B, then each requested AOV's components.
+std::vector<std::string> valueNames(const AovSet& a) {
+    std::vector<std::string> v = {"R", "G", "B"};
+    auto add3 = [&](bool on, const std::string& base, const char* x, const char* y, const char* z) {
+        if (on) v.insert(v.end(), {base + x, base + y, base + z});
+    };
+    add3(a.normal, "N", ".x", ".y", ".z");
+    add3(a.position, "P", ".x", ".y", ".z");
+    add3(a.diffuse, "diffuse", ".R", ".G", ".B");
+    add3(a.specular, "specular", ".R", ".G", ".B");
+    add3(a.emission, "emission", ".R", ".G", ".B");
+    add3(a.albedo, "albedo", ".R", ".G", ".B");
+    if (a.ao) v.push_back("ao");
+    return v;
+}
+
+constexpr float kPi = 3.14159265358979f;
+
+} // namespace
 
 OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColour) {
     OutputLayout l;
     const deep::ChannelType colour =
         halfColour ? deep::ChannelType::Half : deep::ChannelType::Float;
-    auto add = [&](const std::string& name, deep::ChannelType type) {
-        l.channels.push_back({name, type});
-        return int(l.channels.size()) - 1;
-    };
-    // Alphabetical, as OpenEXR stores channels; the layout maps hit values to them.
-    std::vector<std::string> names = {"A", "B", "G", "R"};
-    if (aovs.normal) names.insert(names.end(), {"N.x", "N.y", "N.z"});
-    if (aovs.position) names.insert(names.end(), {"P.x", "P.y", "P.z"});
+    const std::vector<std::string> values = valueNames(aovs);
+    std::vector<std::string> names = values;
+    names.push_back("A");
     if (aovs.id) names.push_back("id");
-    std::sort(names.begin(), names.end());
-    for (const std::string& n : names)
-        add(n, n == "id" ? deep::ChannelType::Uint
-                         : (n.size() == 1 ? colour : deep::ChannelType::Float));
+    std::sort(names.begin(), names.end()); // OpenEXR's channel order
+    for (const std::string& n : names) {
+        const bool beauty = n == "R" || n == "G" || n == "B" || n == "A";
+        l.channels.push_back({n, n == "id" ? deep::ChannelType::Uint
+                                 : beauty  ? colour
+                                           : deep::ChannelType::Float});
+    }
     deep::assignRoles(l.channels);
-    auto index = [&](const std::string& n) { return deep::findChannel(l.channels, n); };
-    l.sampleLayout.valueChannels = {index("R"), index("G"), index("B")};
-    if (aovs.normal)
-        for (const char* n : {"N.x", "N.y", "N.z"})
-            l.sampleLayout.valueChannels.push_back(index(n));
-    if (aovs.position)
-        for (const char* n : {"P.x", "P.y", "P.z"})
-            l.sampleLayout.valueChannels.push_back(index(n));
-    l.sampleLayout.alphaChannel = index("A");
-    l.sampleLayout.idChannel = aovs.id ? index("id") : -1;
-    l.valueCount = int(l.sampleLayout.valueChannels.size());
+    for (const std::string& n : values)
+        l.sampleLayout.valueChannels.push_back(deep::findChannel(l.channels, n));
+    l.sampleLayout.alphaChannel = deep::findChannel(l.channels, "A");
+    l.sampleLayout.idChannel = aovs.id ? deep::findChannel(l.channels, "id") : -1;
+    l.valueCount = int(values.size());
     return l;
+}
+
+Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
+               const ShadingOptions& options)
+    : scene_(scene), aovs_(aovs), tracer_(tracer), options_(options), lights_(scene) {
+    aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off;
+}
+
+bool Shader::needsTracer() const {
+    if (aoOn_ && options_.ao == AoMethod::Ray) return true;
+    for (const Light& l : scene_.lights)
+        if (l.shadows) return true;
+    return false;
+}
+
+namespace {
+
+// An orthonormal frame around n (Duff et al.'s branchless construction).
+void frame(const glm::vec3& n, glm::vec3& t, glm::vec3& b) {
+    const float sign = std::copysign(1.0f, n.z);
+    const float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
+    t = glm::vec3(1 + sign * n.x * n.x * a, sign * c, -sign * n.x);
+    b = glm::vec3(c, sign + n.y * n.y * a, -n.y);
+}
+
+float rayOffset(const glm::vec3& p) {
+    return 1e-4f * std::max(1.0f, std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}));
+}
+
+} // namespace
+
+float Shader::transmittance(const glm::vec3& p, const glm::vec3& n, const glm::vec3& toLight,
+                            float distance, float time) const {
+    if (!tracer_) return 1.0f;
+    thread_local std::vector<SurfaceHit> hits;
+    const float eps = rayOffset(p);
+    const glm::vec3 origin = p + n * eps;
+    const float far = std::isfinite(distance) ? distance * (1 - 1e-4f) - eps : 1e30f;
+    if (far <= eps) return 1.0f;
+    tracer_->allHits(origin, toLight, eps, far, time, 64, hits);
+    float t = 1.0f;
+    for (const SurfaceHit& h : hits) {
+        t *= 1.0f - float(scene_.objects[std::size_t(h.object)].material.opacity);
+        if (t <= 0.0f) return 0.0f;
+    }
+    return t;
+}
+
+float Shader::rayTracedAo(const glm::vec3& p, const glm::vec3& n, float time,
+                          std::uint32_t seed) const {
+    if (!aoOn_ || !tracer_) return 1.0f;
+    glm::vec3 t, b;
+    frame(n, t, b);
+    const float eps = rayOffset(p);
+    const glm::vec3 origin = p + n * eps;
+    const int count = std::max(1, options_.aoSamples);
+    // Stratified cosine-weighted directions (a jittered grid mapped through sqrt).
+    const int side = std::max(1, int(std::sqrt(float(count))));
+    int open = 0, total = 0;
+    for (int i = 0; i < count; ++i) {
+        const int sx = i % side, sy = (i / side) % side;
+        const float u1 =
+            (float(sx) + unitFloat(hash4(seed, std::uint32_t(i), 11u, 0u))) / float(side);
+        const float u2 =
+            (float(sy) + unitFloat(hash4(seed, std::uint32_t(i), 12u, 0u))) / float(side);
+        const float r = std::sqrt(u1), phi = 2 * kPi * u2;
+        const glm::vec3 d = t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+                            n * std::sqrt(std::max(0.0f, 1 - u1));
+        SurfaceHit h;
+        ++total;
+        if (!tracer_->nearestHit(origin, d, eps, float(scene_.ambientOcclusion.radius), time, h))
+            ++open;
+    }
+    return float(open) / float(total);
 }
 
 float Shader::shade(const ShadingPoint& p, float* values) const {
     const Object& o = scene_.objects[std::size_t(p.object)];
-    const float alpha = float(o.material.opacity);
-    int k = 0;
-    if (o.matte) {
-        values[k++] = 0, values[k++] = 0, values[k++] = 0;
+    const Material& m = o.material;
+    const float alpha = float(m.opacity);
+    glm::vec3 n = p.normal;
+    if (glm::dot(n, p.toCamera) < 0) n = -n; // two-sided
+
+    float ao = 1.0f;
+    if (aoOn_) ao = p.ao >= 0 ? p.ao : rayTracedAo(p.position, n, p.time, p.seed);
+
+    glm::vec3 diffuse(0), specular(0);
+    const glm::vec3 emission = glm::vec3(m.emission);
+    const glm::vec3 base = glm::vec3(m.color);
+    if (!scene_.lit()) {
+        const float facing = std::abs(glm::dot(n, p.toCamera));
+        diffuse = base * (0.25f * ao + 0.75f * facing);
     } else {
-        const float facing = std::abs(glm::dot(p.normal, p.toCamera));
-        const glm::vec3 c =
-            glm::vec3(o.material.emission) + glm::vec3(o.material.color) * (0.25f + 0.75f * facing);
-        values[k++] = c.r * alpha, values[k++] = c.g * alpha, values[k++] = c.b * alpha;
+        SurfaceParameters s;
+        s.baseColor = base;
+        s.metallic = float(m.metallic);
+        s.roughness = float(m.roughness);
+        s.specular = float(m.specular);
+        s.energyCompensation = m.energyCompensation;
+        const glm::vec3& v = p.toCamera;
+        LightSample ls;
+        for (std::size_t i = 0; i < lights_.size(); ++i) {
+            if (!lights_.sample(i, p.position, ls)) continue;
+            const float cosine = glm::dot(n, ls.toLight);
+            if (cosine <= 0) continue;
+            const float shadow =
+                ls.shadows ? transmittance(p.position, n, ls.toLight, ls.distance, p.time) : 1.0f;
+            if (shadow <= 0) continue;
+            const BrdfLobes f = evaluateLobes(s, n, ls.toLight, v);
+            const glm::vec3 e = ls.radiance * (cosine * shadow);
+            diffuse += f.diffuse * e;
+            specular += f.specular * e;
+        }
+        if (lights_.hasEnvironment()) {
+            const float nv = std::max(0.0f, glm::dot(n, v));
+            const BrdfLobes env = environmentReflectance(s, nv);
+            const glm::vec3 r = 2.0f * nv * n - v;
+            diffuse += ao * env.diffuse * lights_.environmentDiffuse(n);
+            specular += ao * env.specular * lights_.environmentSpecular(r, s.roughness);
+        }
     }
-    const float w = o.matte ? 0.0f : alpha;
-    if (aovs_.normal)
-        values[k++] = p.normal.x * w, values[k++] = p.normal.y * w, values[k++] = p.normal.z * w;
-    if (aovs_.position)
-        values[k++] = p.position.x * w, values[k++] = p.position.y * w,
-        values[k++] = p.position.z * w;
+    const float w = o.matte ? 0.0f : alpha; // premultiplication; mattes emit nothing
+    const glm::vec3 beauty = emission + diffuse + specular;
+    int k = 0;
+    auto put3 = [&](const glm::vec3& c) {
+        values[k++] = c.x * w, values[k++] = c.y * w, values[k++] = c.z * w;
+    };
+    put3(beauty);
+    if (aovs_.normal) put3(n);
+    if (aovs_.position) put3(p.position);
+    if (aovs_.diffuse) put3(diffuse);
+    if (aovs_.specular) put3(specular);
+    if (aovs_.emission) put3(emission);
+    if (aovs_.albedo) put3(base);
+    if (aovs_.ao) values[k++] = ao * w;
     return alpha;
 }
 

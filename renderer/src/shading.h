@@ -1,10 +1,14 @@
 // What a surface point sends to the camera, in the channel layout of the deep output.
 //
-// This is the renderer's base shading: emission plus the material colour lit by a headlight
-// (the camera as the light, two-sided), enough to tell surfaces apart and to compare the two
-// visibility modes. Matte objects emit nothing and hold out (flag 0x02).
+// Lit scenes (lights or an environment): emission, plus every light through the metallic/
+// roughness BRDF (brdf.h) with ray-traced shadows (the transmittance of the surfaces between the
+// point and the light: 1 - opacity each), plus the environment through the same BRDF's split-sum
+// reflectance, unshadowed but multiplied by ambient occlusion when it is on. Scenes without
+// lights get a headlight: emission + colour * (0.25 ao + 0.75 |N.V|). Surfaces are two-sided.
+// Matte objects emit nothing and hold out (flag 0x02).
 #pragma once
 
+#include "lights.h"
 #include "scene.h"
 
 #include <deep/channel.h>
@@ -12,46 +16,78 @@
 
 #include <glm/glm.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace render {
 
-/// Optional per-sample channels beyond R, G, B, A.
+class RayTracer;
+
+/// Optional per-sample channels beyond R, G, B, A. Colour AOVs are premultiplied like R, G, B.
 struct AovSet {
     bool id = false;       ///< "id" (UINT): the object's id
-    bool normal = false;   ///< "N.x", "N.y", "N.z": world normal, premultiplied like colour
-    bool position = false; ///< "P.x", "P.y", "P.z": world position, premultiplied like colour
+    bool normal = false;   ///< "N.x", "N.y", "N.z": world normal (facing the camera)
+    bool position = false; ///< "P.x", "P.y", "P.z": world position
+    bool diffuse =
+        false; ///< "diffuse.R/G/B": light through the diffuse lobe (direct + environment)
+    bool specular = false; ///< "specular.R/G/B"
+    bool emission = false; ///< "emission.R/G/B"
+    bool albedo = false;   ///< "albedo.R/G/B": the base colour
+    bool ao = false;       ///< "ao": ambient occlusion (1 = open), on hard-surface samples
 };
 
-/// Parses a comma-separated list of id, N, P (Error for anything else).
+/// Parses a comma-separated list of id, N, P, diffuse, specular, emission, albedo, ao.
 AovSet parseAovs(const std::string& list);
 
 /// The deep output's channels and where each hit value goes.
 struct OutputLayout {
     std::vector<deep::Channel> channels;
     deep::SampleLayout sampleLayout;
-    int valueCount = 0; ///< values per hit: R, G, B, then N (3) and P (3) when requested
+    int valueCount = 0; ///< values per hit: R, G, B, then the AOVs in the order of AovSet
 };
 
 OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColour);
 
+enum class AoMethod { Off, Ray, Hbao };
+
+struct ShadingOptions {
+    AoMethod ao = AoMethod::Ray; ///< used when the scene enables ambient occlusion
+    int aoSamples = 16;          ///< ray-traced AO: cosine-weighted rays a shading point
+};
+
 struct ShadingPoint {
     glm::vec3 position;
-    glm::vec3 normal;   ///< unit
+    glm::vec3 normal;   ///< unit; flipped to face the camera when needed
     glm::vec3 toCamera; ///< unit, from the point towards the eye
     int object;
+    float time = 0;         ///< frame time (shadow and AO rays see moving objects there)
+    std::uint32_t seed = 0; ///< decorrelates the point's AO rays from its neighbours'
+    float ao = -1;          ///< precomputed AO (HBAO) in [0, 1]; < 0: compute it here if needed
 };
 
 class Shader {
 public:
-    Shader(const Scene& scene, const AovSet& aovs) : scene_(scene), aovs_(aovs) {}
+    /// `tracer` answers shadow and AO rays; null renders without them (no shadows, AO = 1).
+    Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer = nullptr,
+           const ShadingOptions& options = {});
     /// Writes valueCount premultiplied values into `values` and returns the alpha.
     float shade(const ShadingPoint& p, float* values) const;
+    /// Ambient occlusion at p by ray tracing (1 when AO is off or there is no tracer).
+    float rayTracedAo(const glm::vec3& p, const glm::vec3& n, float time, std::uint32_t seed) const;
+    bool needsAo() const { return aoOn_; }
+    bool needsTracer() const;
 
 private:
+    float transmittance(const glm::vec3& p, const glm::vec3& n, const glm::vec3& toLight,
+                        float distance, float time) const;
+
     const Scene& scene_;
     AovSet aovs_;
+    const RayTracer* tracer_;
+    ShadingOptions options_;
+    LightSet lights_;
+    bool aoOn_ = false;
 };
 
 } // namespace render

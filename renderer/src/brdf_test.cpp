@@ -1,0 +1,141 @@
+#include "brdf.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace render {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+// Monte Carlo of int f(l, v) cos(l) dl with the half vector drawn from D(h)(n.h) (the specular
+// lobe's importance) mixed with cosine sampling (the diffuse lobe's), balance heuristic.
+glm::vec3 albedo(const SurfaceParameters& s, float mu, int samples, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    const glm::vec3 n(0, 0, 1), v(std::sqrt(1 - mu * mu), 0, mu);
+    const float alpha = std::max(1e-3f, s.roughness * s.roughness);
+    glm::dvec3 sum(0);
+    for (int i = 0; i < samples; ++i) {
+        glm::vec3 l;
+        if (i % 2 == 0) {
+            const glm::vec3 h = sampleGgxHalfVector(alpha, u(rng), u(rng));
+            l = 2.0f * glm::dot(v, h) * h - v;
+        } else {
+            const float r = std::sqrt(u(rng)), phi = 2 * kPi * u(rng);
+            l = glm::vec3(r * std::cos(phi), r * std::sin(phi),
+                          std::sqrt(std::max(0.0f, 1 - r * r)));
+        }
+        if (l.z <= 0) continue;
+        const glm::vec3 h = glm::normalize(l + v);
+        const float pdfSpec = ggxD(h.z, alpha) * h.z / (4 * glm::dot(v, h));
+        const float pdfDiff = l.z / kPi;
+        const float pdf = 0.5f * (pdfSpec + pdfDiff);
+        sum += glm::dvec3(evaluateBrdf(s, n, l, v) * l.z / pdf);
+    }
+    return glm::vec3(sum / double(samples));
+}
+
+TEST(Brdf, FresnelLimits) {
+    const glm::vec3 f0(0.04f, 0.5f, 0.9f);
+    EXPECT_EQ(fresnelSchlick(f0, 1.0f), f0);
+    EXPECT_EQ(fresnelSchlick(f0, 0.0f), glm::vec3(1.0f));
+    EXPECT_LT(fresnelSchlick(f0, 0.5f).x, fresnelSchlick(f0, 0.1f).x); // rises towards grazing
+}
+
+TEST(Brdf, GgxDistributionIntegratesToOneOverProjectedArea) {
+    for (float alpha : {0.05f, 0.3f, 1.0f}) { // int D(h) (n.h) dh = 1
+        double sum = 0;
+        const int n = 200000;
+        for (int i = 0; i < n; ++i) {
+            const float c = (i + 0.5f) / n; // cos theta, uniform: dh = 2 pi dc
+            sum += ggxD(c, alpha) * c * 2 * kPi / n;
+        }
+        EXPECT_NEAR(sum, 1.0, 2e-3) << alpha;
+    }
+}
+
+TEST(Brdf, WhiteFurnaceVanishesWithCompensation) {
+    // A white, fully reflective metal in a uniform white environment reflects all of it.
+    for (float roughness : {0.05f, 0.25f, 0.5f, 0.75f, 1.0f})
+        for (float mu : {0.1f, 0.3f, 0.6f, 1.0f}) {
+            SurfaceParameters s;
+            s.baseColor = glm::vec3(1);
+            s.metallic = 1;
+            s.roughness = roughness;
+            const glm::vec3 e = albedo(s, mu, 400000, 7);
+            EXPECT_NEAR(e.x, 1.0f, 0.015f) << "roughness " << roughness << " mu " << mu;
+            EXPECT_NEAR(environmentReflectance(s, mu).specular.x, 1.0f, 0.01f);
+        }
+}
+
+TEST(Brdf, WhiteFurnaceWithoutCompensationLosesTheTabulatedEnergy) {
+    for (float roughness : {0.05f, 0.5f, 1.0f})
+        for (float mu : {0.2f, 0.7f}) {
+            SurfaceParameters s;
+            s.baseColor = glm::vec3(1);
+            s.metallic = 1;
+            s.roughness = roughness;
+            s.energyCompensation = false;
+            const float e = albedo(s, mu, 400000, 3).x;
+            EXPECT_LE(e, 1.0f + 0.01f);
+            EXPECT_NEAR(e, specularAlbedo(mu, roughness), 0.015f) << roughness << " " << mu;
+        }
+    EXPECT_LT(specularAlbedo(0.5f, 1.0f), 0.8f); // rough single scattering loses > 20%
+    EXPECT_GT(specularAlbedo(0.5f, 0.05f), 0.97f);
+}
+
+TEST(Brdf, EnergyIsNeverCreated) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (int k = 0; k < 24; ++k) {
+        SurfaceParameters s;
+        s.baseColor = glm::vec3(1); // the worst case
+        s.metallic = u(rng) < 0.3f ? 1.0f : u(rng);
+        s.roughness = u(rng);
+        s.specular = 0.02f + 0.1f * u(rng);
+        s.energyCompensation = k % 2 == 0;
+        const float mu = 0.05f + 0.95f * u(rng);
+        const glm::vec3 e = albedo(s, mu, 200000, std::uint32_t(k));
+        EXPECT_LE(std::max({e.x, e.y, e.z}), 1.0f + 0.01f)
+            << "metallic " << s.metallic << " roughness " << s.roughness << " mu " << mu;
+    }
+}
+
+TEST(Brdf, Reciprocity) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    const glm::vec3 n(0, 0, 1);
+    for (int k = 0; k < 200; ++k) {
+        SurfaceParameters s;
+        s.baseColor = glm::vec3(0.9f, 0.5f, 0.2f);
+        s.metallic = (u(rng) + 1) / 2;
+        s.roughness = (u(rng) + 1) / 2;
+        s.energyCompensation = k % 2 == 0;
+        const glm::vec3 a = glm::normalize(glm::vec3(u(rng), u(rng), std::abs(u(rng)) + 0.05f));
+        const glm::vec3 b = glm::normalize(glm::vec3(u(rng), u(rng), std::abs(u(rng)) + 0.05f));
+        const glm::vec3 f1 = evaluateBrdf(s, n, a, b), f2 = evaluateBrdf(s, n, b, a);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(f1[c], f2[c], 1e-5f * std::max(1.0f, f1[c]));
+    }
+}
+
+TEST(Brdf, EnvironmentReflectanceMatchesTheIntegral) {
+    for (float roughness : {0.2f, 0.6f})
+        for (float metallic : {0.0f, 1.0f}) {
+            SurfaceParameters s;
+            s.baseColor = glm::vec3(0.7f, 0.4f, 0.1f);
+            s.metallic = metallic;
+            s.roughness = roughness;
+            const float mu = 0.6f;
+            const glm::vec3 mc = albedo(s, mu, 400000, 9);
+            const BrdfLobes env = environmentReflectance(s, mu);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(env.diffuse[c] + env.specular[c], mc[c], 0.01f)
+                    << roughness << " " << metallic;
+        }
+}
+
+} // namespace
+} // namespace render

@@ -1,0 +1,75 @@
+// Lights as the shader sees them: point, spot (cone, soft edge, an image projected through the
+// cone) and directional lights, and the environment (constant or a lat-long image). Images are
+// read once with OpenImageIO and looked up bilinearly.
+#pragma once
+
+#include "scene.h"
+
+#include <glm/glm.hpp>
+
+#include <vector>
+
+namespace render {
+
+/// An RGB float image, looked up with bilinear filtering.
+class LookupImage {
+public:
+    LookupImage() = default;
+    /// Reads `path` (any format OpenImageIO reads). Throws deep::Error naming the file.
+    explicit LookupImage(const std::string& path);
+    bool empty() const { return width_ == 0; }
+    int width() const { return width_; }
+    int height() const { return height_; }
+    /// (u, v) in [0, 1], v = 0 at the top row; u wraps when `wrapU`, else clamps.
+    glm::vec3 lookup(float u, float v, bool wrapU) const;
+    /// The image made from this one: for each output direction of a lat-long map, the cosine-
+    /// weighted mean radiance of the hemisphere around it (what a white Lambert surface reflects).
+    LookupImage cosineConvolved(int width, int height) const;
+
+private:
+    int width_ = 0, height_ = 0;
+    std::vector<glm::vec3> texels_;
+};
+
+/// Light arriving at a point from one light, before shadowing and the cosine.
+struct LightSample {
+    glm::vec3 toLight{0};  ///< unit
+    float distance = 0;    ///< to the light (infinite for directional)
+    glm::vec3 radiance{0}; ///< irradiance on a surface facing the light
+    bool shadows = true;
+};
+
+class LightSet {
+public:
+    explicit LightSet(const Scene& scene);
+    std::size_t size() const { return lights_.size(); }
+    /// False when light `i` does not reach p (outside a spot's cone, zero intensity).
+    bool sample(std::size_t i, const glm::vec3& p, LightSample& out) const;
+
+    bool hasEnvironment() const { return environment_; }
+    /// Radiance arriving from direction `d` (unit, towards the environment).
+    glm::vec3 environmentRadiance(const glm::vec3& d) const;
+    /// (1/pi) * integral of radiance * cos over the hemisphere around n: a white Lambert
+    /// surface's outgoing radiance, unshadowed.
+    glm::vec3 environmentDiffuse(const glm::vec3& n) const;
+    /// Radiance for the specular lobe around reflection direction r: exact for a constant
+    /// environment; for images a blend of the sharp and the cosine-convolved map by roughness.
+    glm::vec3 environmentSpecular(const glm::vec3& r, float roughness) const;
+
+    /// Lat-long mapping: u = 0.5 + atan2(d.x, -d.z) / 2pi, v = acos(d.y) / pi (+Y up, v = 0 top).
+    static glm::vec2 latLong(const glm::vec3& d);
+
+private:
+    struct Entry {
+        Light light;
+        glm::vec3 position, axis, right, up;
+        float cosOuter, cosInner, tanCone;
+        LookupImage texture;
+    };
+    std::vector<Entry> lights_;
+    bool environment_ = false;
+    glm::vec3 environmentColor_{0};
+    LookupImage environmentMap_, environmentConvolved_;
+};
+
+} // namespace render
