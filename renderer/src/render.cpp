@@ -162,9 +162,12 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
 
     std::optional<RayTracer> tracer;
     std::optional<MicropolygonRenderer> mp;
-    const Shader probe(scene, options.aovs, nullptr, options.shading);
+    ShadingOptions shading = options.shading;
+    if (shading.aoSamples <= 0)
+        shading.aoSamples = options.mode == VisibilityMode::Ray ? std::max(1, 64 / options.samplesPerPixel) : 32;
+    const Shader probe(scene, options.aovs, nullptr, shading);
     if (options.mode == VisibilityMode::Ray || probe.needsTracer()) tracer.emplace(geometry);
-    const Shader shader(scene, options.aovs, tracer ? &*tracer : nullptr, options.shading);
+    const Shader shader(scene, options.aovs, tracer ? &*tracer : nullptr, shading);
     if (options.mode == VisibilityMode::Micropolygon)
         mp.emplace(scene, geometry, cam, options.shadingRate, window, options.tileSize);
     RenderStats stats;
@@ -243,7 +246,9 @@ deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
     const SamplePattern pattern(options.samplesPerPixel, options.seed, scene.camera.shutterOpen,
                                 scene.camera.shutterClose);
     const RayTracer tracer(geometry);
-    const Shader shader(scene, AovSet{}, &tracer, options.shading);
+    ShadingOptions shading = options.shading;
+    if (shading.aoSamples <= 0) shading.aoSamples = std::max(1, 64 / options.samplesPerPixel);
+    const Shader shader(scene, AovSet{}, &tracer, shading);
     const TileGrid grid(window, options.tileSize);
     RenderStats stats;
     stats.setupSeconds = secondsSince(start);

@@ -90,6 +90,7 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
                const ShadingOptions& options)
     : scene_(scene), aovs_(aovs), tracer_(tracer), options_(options), lights_(scene) {
     aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off;
+    for (const Object& o : scene.objects) translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
 }
 
 bool Shader::needsTracer() const {
@@ -123,6 +124,10 @@ float Shader::transmittance(const glm::vec3& p, const glm::vec3& n, const glm::v
     const glm::vec3 origin = p + n * eps;
     const float far = std::isfinite(distance) ? distance * (1 - 1e-4f) - eps : 1e30f;
     if (far <= eps) return 1.0f;
+    if (!translucentOccluders_) {
+        SurfaceHit h;
+        return tracer_->nearestHit(origin, toLight, eps, far, time, h) ? 0.0f : 1.0f;
+    }
     tracer_->allHits(origin, toLight, eps, far, time, 64, hits);
     float t = 1.0f;
     for (const SurfaceHit& h : hits) {
@@ -139,7 +144,7 @@ float Shader::rayTracedAo(const glm::vec3& p, const glm::vec3& n, float time,
     frame(n, t, b);
     const float eps = rayOffset(p);
     const glm::vec3 origin = p + n * eps;
-    const int count = std::max(1, options_.aoSamples);
+    const int count = std::max(1, options_.aoSamples);  // resolved by the renderer when 0
     // Stratified cosine-weighted directions (a jittered grid mapped through sqrt).
     const int side = std::max(1, int(std::sqrt(float(count))));
     int open = 0, total = 0;

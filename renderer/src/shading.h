@@ -53,7 +53,10 @@ enum class AoMethod { Off, Ray, Hbao };
 
 struct ShadingOptions {
     AoMethod ao = AoMethod::Ray; ///< used when the scene enables ambient occlusion
-    int aoSamples = 16;          ///< ray-traced AO: cosine-weighted rays a shading point
+    /// Ray-traced AO: cosine-weighted rays a shading point. 0 = automatic: enough for 64 a
+    /// pixel (64 / camera samples in ray mode, where every camera sample is shaded; 32 for
+    /// micropolygons, shaded about once a pixel).
+    int aoSamples = 0;
 };
 
 struct ShadingPoint {
@@ -88,6 +91,7 @@ private:
     ShadingOptions options_;
     LightSet lights_;
     bool aoOn_ = false;
+    bool translucentOccluders_ = false; // else shadow rays stop at the first hit
 };
 
 } // namespace render
