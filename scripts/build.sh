@@ -12,7 +12,8 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
     { cat "$build/configure.log"; exit 1; }
 fi
 if [ -n "${BUILD_TARGET:-}" ]; then
-  cmake --build "$build" --parallel "$(nproc)" --target "$BUILD_TARGET"
+  # shellcheck disable=SC2086 # a space-separated list of targets
+  cmake --build "$build" --parallel "$(nproc)" --target $BUILD_TARGET
 else
   cmake --build "$build" --parallel "$(nproc)"
 fi

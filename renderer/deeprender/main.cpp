@@ -16,9 +16,13 @@
 namespace {
 
 struct Options {
-    std::string scene, output, preview, flat, mode = "ray", crop, resolution, aovs, collapse = "recommended",
-                                              compression = "zips";
-    int samples = 64, tileSize = 32, maxHits = 256;
+    std::string scene, output, preview, flat, mode = "ray", crop, resolution, aovs,
+                                              collapse = "recommended", compression = "zips";
+    int samples = 64, tileSize = 32, maxHits = 256, aoSamples = 0, hbaoDirections = 8,
+        hbaoSteps = 8;
+    std::string ao = "ray";
+    float hbaoBias = 10.0f;
+    bool hbaoNoBlur = false, hbaoHalf = false;
     float shadingRate = 1.0f, depthTolerance = -1.0f;
     std::uint32_t seed = 0;
     bool half = false;
@@ -58,21 +62,39 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0.01f, 1024.0f));
     app.add_option("--seed", o.seed,
                    "Jitter seed (the output depends only on the scene and the seed)");
-    app.add_option("--resolution", o.resolution, "Override the camera's resolution, WIDTHxHEIGHT (same field of view)");
+    app.add_option("--resolution", o.resolution,
+                   "Override the camera's resolution, WIDTHxHEIGHT (same field of view)");
     app.add_option("--crop", o.crop,
                    "Render only pixels X0,Y0,X1,Y1 (inclusive), e.g. one tile of a farm job");
     app.add_option("--aov", o.aovs, "Extra channels, comma-separated: id, N, P");
     app.add_option("--collapse", o.collapse,
                    "Hit collapsing: recommended (default) or exact (see docs/collapse.md)")
         ->check(CLI::IsMember({"recommended", "exact"}));
-    app.add_option("--depth-tolerance", o.depthTolerance,
-                   "recommended collapse: merge hits within this fraction of their depth (default 0.01)")
+    app.add_option(
+           "--depth-tolerance", o.depthTolerance,
+           "recommended collapse: merge hits within this fraction of their depth (default 0.01)")
         ->check(CLI::Range(0.0f, 1.0f));
     app.add_option("--max-hits", o.maxHits, "Hits kept along one ray (the nearest)")
         ->check(CLI::Range(1, 1 << 20));
     app.add_option("--tile-size", o.tileSize, "Pixels a tile side")->check(CLI::Range(1, 4096));
     app.add_option("--compression", o.compression, "Deep EXR compression: none, rle, zips")
         ->check(CLI::IsMember({"none", "rle", "zips"}));
+    app.add_option("--ao", o.ao,
+                   "Ambient occlusion (when the scene enables it): ray (traced), hbao (screen "
+                   "space) or off")
+        ->check(CLI::IsMember({"ray", "hbao", "off"}));
+    app.add_option("--ao-samples", o.aoSamples,
+                   "Ray-traced AO: rays a shading point (0 = 64 a pixel)")
+        ->check(CLI::Range(0, 4096));
+    app.add_option("--hbao-directions", o.hbaoDirections, "HBAO: directions")
+        ->check(CLI::Range(1, 64));
+    app.add_option("--hbao-steps", o.hbaoSteps, "HBAO: steps a direction")
+        ->check(CLI::Range(1, 256));
+    app.add_option("--hbao-bias", o.hbaoBias, "HBAO: angle bias, degrees")
+        ->check(CLI::Range(0.0f, 60.0f));
+    app.add_flag("--hbao-no-blur", o.hbaoNoBlur, "HBAO: skip the cross-bilateral blur");
+    app.add_flag("--hbao-half", o.hbaoHalf,
+                 "HBAO: compute at half resolution (4x4 texels a pixel)");
     app.add_flag("--half", o.half, "Store R, G, B, A as half floats (default float)");
     app.add_option("--preview", o.preview,
                    "Also write the deep image flattened (box filter) to this PNG/EXR");
@@ -89,9 +111,10 @@ int main(int argc, char** argv) {
         if (!o.resolution.empty()) {
             int w = 0, h = 0;
             char x = 0, extra = 0;
-            if (std::sscanf(o.resolution.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1 ||
-                w > 65536 || h > 65536)
-                throw deep::Error("--resolution: expected WIDTHxHEIGHT, got \"" + o.resolution + "\"");
+            if (std::sscanf(o.resolution.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 ||
+                x != 'x' || w < 1 || h < 1 || w > 65536 || h > 65536)
+                throw deep::Error("--resolution: expected WIDTHxHEIGHT, got \"" + o.resolution +
+                                  "\"");
             scene.camera.width = w;
             scene.camera.height = h;
         }
@@ -110,6 +133,15 @@ int main(int argc, char** argv) {
         ro.collapse = o.collapse == "exact" ? render::RenderOptions::exactCollapse()
                                             : render::RenderOptions::defaultCollapse();
         if (o.depthTolerance >= 0.0f) ro.collapse.depthTolerance = o.depthTolerance;
+        ro.shading.ao = o.ao == "hbao"  ? render::AoMethod::Hbao
+                        : o.ao == "off" ? render::AoMethod::Off
+                                        : render::AoMethod::Ray;
+        ro.shading.aoSamples = o.aoSamples;
+        ro.hbao.directions = o.hbaoDirections;
+        ro.hbao.steps = o.hbaoSteps;
+        ro.hbao.angleBiasDegrees = o.hbaoBias;
+        ro.hbao.blur = !o.hbaoNoBlur;
+        ro.hbao.halfResolution = o.hbaoHalf;
         ro.threads = o.common.threads;
         const deep::Box2i window = render::renderWindow(scene, ro);
         const std::string size = std::to_string(window.max.x - window.min.x + 1) + "x" +

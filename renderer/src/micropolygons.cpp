@@ -205,7 +205,8 @@ void MicropolygonRenderer::split(std::uint32_t gi, std::uint32_t prim, float u0,
 void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& tile,
                                       const std::vector<CameraSample>& samples, int raysPerPixel,
                                       const Shader& shader, Scratch& sc, deep::TileAccumulator& acc,
-                                      MicropolygonStats& stats) const {
+                                      MicropolygonStats& stats, const SubpixelBuffer* aoBuffer,
+                                      const std::vector<float>* hbao) const {
     const Camera& cam = camera_.camera();
     const bool lens = cam.apertureRadius > 0;
     const int tileWidth = tile.max.x - tile.min.x + 1;
@@ -240,6 +241,10 @@ void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& t
                 ShadingPoint sp{at, sc.n[k], glm::normalize(camera_.origin() - at), g.object};
                 sp.time = open;
                 sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
+                if (hbao) {
+                    const glm::vec3 r = camera_.project(at, 0, 0);
+                    sp.ao = aoAtRaster(*aoBuffer, *hbao, r.x, r.y);
+                }
                 sc.alpha[k] = shader.shade(sp, &sc.values[k * std::size_t(valueCount)]);
             }
         stats.diced += std::uint64_t(nu) * std::uint64_t(nv);

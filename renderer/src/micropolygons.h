@@ -11,6 +11,7 @@
 #pragma once
 
 #include "camera_model.h"
+#include "hbao.h"
 #include "sample_pattern.h"
 #include "shading.h"
 #include "world_geometry.h"
@@ -45,7 +46,8 @@ public:
     void renderTile(int tileX, int tileY, const deep::Box2i& tile,
                     const std::vector<CameraSample>& samples, int raysPerPixel,
                     const Shader& shader, Scratch& scratch, deep::TileAccumulator& acc,
-                    MicropolygonStats& stats) const;
+                    MicropolygonStats& stats, const SubpixelBuffer* aoBuffer = nullptr,
+                    const std::vector<float>* hbao = nullptr) const;
 
     std::uint64_t patchCount() const { return patches_.size(); }
     std::uint64_t micropolygonCount() const { return micropolygons_; }

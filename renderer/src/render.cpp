@@ -164,12 +164,40 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
     std::optional<MicropolygonRenderer> mp;
     ShadingOptions shading = options.shading;
     if (shading.aoSamples <= 0)
-        shading.aoSamples = options.mode == VisibilityMode::Ray ? std::max(1, 64 / options.samplesPerPixel) : 32;
+        shading.aoSamples =
+            options.mode == VisibilityMode::Ray ? std::max(1, 64 / options.samplesPerPixel) : 32;
     const Shader probe(scene, options.aovs, nullptr, shading);
     if (options.mode == VisibilityMode::Ray || probe.needsTracer()) tracer.emplace(geometry);
     const Shader shader(scene, options.aovs, tracer ? &*tracer : nullptr, shading);
+    const bool hbaoOn = scene.ambientOcclusion.enabled && shading.ao == AoMethod::Hbao;
+    if (hbaoOn && !tracer) tracer.emplace(geometry);
     if (options.mode == VisibilityMode::Micropolygon)
         mp.emplace(scene, geometry, cam, options.shadingRate, window, options.tileSize);
+    // HBAO: the subpixel buffers of the window padded by the largest screen radius, so that a crop
+    // sees the same neighbourhood as the whole frame.
+    SubpixelBuffer aoBuffer;
+    std::vector<float> hbao;
+    double aoSeconds = 0;
+    if (hbaoOn) {
+        const auto aoStart = Clock::now();
+        const int pad = int(std::ceil(options.hbao.maxRadiusPixels)) + 1;
+        const deep::Box2i padded(
+            Imath::V2i(std::max(0, window.min.x - pad), std::max(0, window.min.y - pad)),
+            Imath::V2i(std::min(scene.camera.width - 1, window.max.x + pad),
+                       std::min(scene.camera.height - 1, window.max.y + pad)));
+        const SamplePattern pattern64(64, options.seed, scene.camera.shutterOpen,
+                                      scene.camera.shutterClose);
+        aoBuffer = buildSubpixelBuffer(*tracer, cam, pattern64, padded, options.hbao.halfResolution,
+                                       options.threads);
+        HbaoOptions ho = options.hbao;
+        ho.radius = float(scene.ambientOcclusion.radius);
+        ho.seed = options.seed;
+        ho.threads = options.threads;
+        hbao = computeHbao(aoBuffer, cam, ho);
+        aoSeconds = secondsSince(aoStart);
+    }
+    const SubpixelBuffer* aoBufferPtr = hbaoOn ? &aoBuffer : nullptr;
+    const std::vector<float>* hbaoPtr = hbaoOn ? &hbao : nullptr;
     RenderStats stats;
     stats.setupSeconds = secondsSince(start);
     const auto renderStart = Clock::now();
@@ -207,7 +235,8 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
                       });
         } else {
             w.scratch.hitValues.resize(std::size_t(layout.valueCount));
-            mp->renderTile(tx, ty, tile, w.samples, rays, shader, w.scratch, *w.acc, w.mp);
+            mp->renderTile(tx, ty, tile, w.samples, rays, shader, w.scratch, *w.acc, w.mp,
+                           aoBufferPtr, hbaoPtr);
         }
         w.acc->collapse(collapsed[index]);
     });
@@ -232,6 +261,7 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
             stats.dicedMicropolygons += w.mp.diced;
     }
     if (mp) stats.patches = mp->patchCount(), stats.micropolygons = mp->micropolygonCount();
+    stats.aoSeconds = aoSeconds;
     stats.samples = image.sampleCount();
     if (statsOut) *statsOut = stats;
     return image;

@@ -2,6 +2,7 @@
 // the conventional way (ray mode, each ray composited, rays averaged with a box filter).
 #pragma once
 
+#include "hbao.h"
 #include "scene.h"
 #include "shading.h"
 
@@ -26,6 +27,7 @@ struct RenderOptions {
     std::optional<deep::Box2i> crop; ///< pixels to render (inclusive); absent = the whole frame
     AovSet aovs;
     ShadingOptions shading;
+    HbaoOptions hbao;                ///< when shading.ao == Hbao (radius comes from the scene)
     bool halfColour = false;         ///< R, G, B, A as half (default float)
     std::size_t maxHitsPerRay = 256; ///< the nearest ones are kept
     deep::CollapseOptions collapse = defaultCollapse();
@@ -45,6 +47,7 @@ struct RenderStats {
     std::uint64_t samples = 0;                  ///< deep samples written
     double setupSeconds = 0, renderSeconds = 0; ///< wall clock: geometry + BVH or split; tiles
     deep::CollapseStats collapse;
+    double aoSeconds = 0; ///< HBAO pre-pass (subpixel buffer + HBAO), wall clock
 };
 
 /// The window a render covers: the crop (checked against the frame: Error when outside) or the

@@ -90,13 +90,13 @@ struct Object {
 /// A homogeneous participating medium filling a box or a sphere (single scattering, volume.h).
 struct Medium {
     std::string name;
-    ShapeKind shape = ShapeKind::Box;   ///< Box or Sphere
-    glm::dvec3 size{1, 1, 1};           ///< box
-    double radius = 1;                  ///< sphere
-    glm::dmat4 transform{1.0};          ///< object to world (static)
+    ShapeKind shape = ShapeKind::Box;     ///< Box or Sphere
+    glm::dvec3 size{1, 1, 1};             ///< box
+    double radius = 1;                    ///< sphere
+    glm::dmat4 transform{1.0};            ///< object to world (static)
     glm::dvec3 scattering{0.1, 0.1, 0.1}; ///< sigma_s per scene unit, per channel
     glm::dvec3 absorption{0, 0, 0};       ///< sigma_a per scene unit
-    double g = 0;                       ///< Henyey-Greenstein asymmetry in (-1, 1)
+    double g = 0;                         ///< Henyey-Greenstein asymmetry in (-1, 1)
     std::uint32_t id = 0;
 };
 

@@ -90,7 +90,8 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
                const ShadingOptions& options)
     : scene_(scene), aovs_(aovs), tracer_(tracer), options_(options), lights_(scene) {
     aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off;
-    for (const Object& o : scene.objects) translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
+    for (const Object& o : scene.objects)
+        translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
 }
 
 bool Shader::needsTracer() const {
@@ -139,12 +140,12 @@ float Shader::transmittance(const glm::vec3& p, const glm::vec3& n, const glm::v
 
 float Shader::rayTracedAo(const glm::vec3& p, const glm::vec3& n, float time,
                           std::uint32_t seed) const {
-    if (!aoOn_ || !tracer_) return 1.0f;
+    if (!aoOn_ || !tracer_ || options_.ao != AoMethod::Ray) return 1.0f;
     glm::vec3 t, b;
     frame(n, t, b);
     const float eps = rayOffset(p);
     const glm::vec3 origin = p + n * eps;
-    const int count = std::max(1, options_.aoSamples);  // resolved by the renderer when 0
+    const int count = std::max(1, options_.aoSamples); // resolved by the renderer when 0
     // Stratified cosine-weighted directions (a jittered grid mapped through sqrt).
     const int side = std::max(1, int(std::sqrt(float(count))));
     int open = 0, total = 0;
