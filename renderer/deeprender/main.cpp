@@ -20,7 +20,9 @@ struct Options {
                                               collapse = "recommended", compression = "zips";
     int samples = 64, tileSize = 32, maxHits = 256, aoSamples = 0, hbaoDirections = 8,
         hbaoSteps = 8;
-    std::string ao = "ray";
+    std::string ao = "ray", shadows = "ray";
+    int shadowMapResolution = 1024;
+    float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false;
     float shadingRate = 1.0f, depthTolerance = -1.0f;
@@ -95,6 +97,14 @@ int main(int argc, char** argv) {
     app.add_flag("--hbao-no-blur", o.hbaoNoBlur, "HBAO: skip the cross-bilateral blur");
     app.add_flag("--hbao-half", o.hbaoHalf,
                  "HBAO: compute at half resolution (4x4 texels a pixel)");
+    app.add_option("--shadows", o.shadows,
+                   "Light visibility: ray (Embree shadow rays) or map (shadow maps)")
+        ->check(CLI::IsMember({"ray", "map"}));
+    app.add_option("--shadow-map-res", o.shadowMapResolution, "Shadow maps: texels a side")
+        ->check(CLI::Range(16, 16384));
+    app.add_option("--shadow-bias", o.shadowBias,
+                   "Shadow maps: depth bias, a fraction of the distance to the light")
+        ->check(CLI::Range(0.0f, 1.0f));
     app.add_flag("--half", o.half, "Store R, G, B, A as half floats (default float)");
     app.add_option("--preview", o.preview,
                    "Also write the deep image flattened (box filter) to this PNG/EXR");
@@ -137,6 +147,10 @@ int main(int argc, char** argv) {
                         : o.ao == "off" ? render::AoMethod::Off
                                         : render::AoMethod::Ray;
         ro.shading.aoSamples = o.aoSamples;
+        ro.shading.shadows =
+            o.shadows == "map" ? render::ShadowMethod::Map : render::ShadowMethod::Ray;
+        ro.shading.shadowMapResolution = o.shadowMapResolution;
+        ro.shading.shadowBias = o.shadowBias;
         ro.hbao.directions = o.hbaoDirections;
         ro.hbao.steps = o.hbaoSteps;
         ro.hbao.angleBiasDegrees = o.hbaoBias;

@@ -71,6 +71,19 @@ TEST(Brdf, WhiteFurnaceVanishesWithCompensation) {
         }
 }
 
+TEST(Brdf, WhiteDielectricFurnaceVanishesWithCompensation) {
+    // White base under a dielectric coat: what the specular leaves, the diffuse layer returns.
+    for (float roughness : {0.1f, 0.5f, 1.0f})
+        for (float mu : {0.2f, 0.8f}) {
+            SurfaceParameters s;
+            s.baseColor = glm::vec3(1);
+            s.roughness = roughness;
+            EXPECT_NEAR(albedo(s, mu, 400000, 13).x, 1.0f, 0.02f) << roughness << " " << mu;
+            const BrdfLobes env = environmentReflectance(s, mu);
+            EXPECT_NEAR(env.diffuse.x + env.specular.x, 1.0f, 0.01f);
+        }
+}
+
 TEST(Brdf, WhiteFurnaceWithoutCompensationLosesTheTabulatedEnergy) {
     for (float roughness : {0.05f, 0.5f, 1.0f})
         for (float mu : {0.2f, 0.7f}) {

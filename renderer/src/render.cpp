@@ -4,6 +4,7 @@
 #include "micropolygons.h"
 #include "ray_tracer.h"
 #include "sample_pattern.h"
+#include "shadow_map.h"
 #include "world_geometry.h"
 
 #include <deep/error.h>
@@ -168,7 +169,14 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
             options.mode == VisibilityMode::Ray ? std::max(1, 64 / options.samplesPerPixel) : 32;
     const Shader probe(scene, options.aovs, nullptr, shading);
     if (options.mode == VisibilityMode::Ray || probe.needsTracer()) tracer.emplace(geometry);
-    const Shader shader(scene, options.aovs, tracer ? &*tracer : nullptr, shading);
+    std::optional<ShadowMaps> maps;
+    if (shading.shadows == ShadowMethod::Map && !scene.lights.empty()) {
+        if (!tracer) tracer.emplace(geometry);
+        maps.emplace(scene, geometry, *tracer, shading.shadowMapResolution, shading.shadowBias,
+                     options.threads);
+    }
+    const Shader shader(scene, options.aovs, tracer ? &*tracer : nullptr, shading,
+                        maps ? &*maps : nullptr);
     const bool hbaoOn = scene.ambientOcclusion.enabled && shading.ao == AoMethod::Hbao;
     if (hbaoOn && !tracer) tracer.emplace(geometry);
     if (options.mode == VisibilityMode::Micropolygon)

@@ -3,6 +3,7 @@
 #include "brdf.h"
 #include "ray_tracer.h"
 #include "sample_pattern.h"
+#include "shadow_map.h"
 
 #include <deep/error.h>
 
@@ -87,8 +88,9 @@ OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColour) {
 }
 
 Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
-               const ShadingOptions& options)
-    : scene_(scene), aovs_(aovs), tracer_(tracer), options_(options), lights_(scene) {
+               const ShadingOptions& options, const ShadowMaps* shadowMaps)
+    : scene_(scene), aovs_(aovs), tracer_(tracer), options_(options), shadowMaps_(shadowMaps),
+      lights_(scene) {
     aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off;
     for (const Object& o : scene.objects)
         translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
@@ -96,6 +98,8 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
 
 bool Shader::needsTracer() const {
     if (aoOn_ && options_.ao == AoMethod::Ray) return true;
+    if (options_.shadows == ShadowMethod::Map)
+        return false; // the maps are built with their own tracer
     for (const Light& l : scene_.lights)
         if (l.shadows) return true;
     return false;
@@ -196,7 +200,9 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
             const float cosine = glm::dot(n, ls.toLight);
             if (cosine <= 0) continue;
             const float shadow =
-                ls.shadows ? transmittance(p.position, n, ls.toLight, ls.distance, p.time) : 1.0f;
+                !ls.shadows   ? 1.0f
+                : shadowMaps_ ? shadowMaps_->visibility(i, p.position)
+                              : transmittance(p.position, n, ls.toLight, ls.distance, p.time);
             if (shadow <= 0) continue;
             const BrdfLobes f = evaluateLobes(s, n, ls.toLight, v);
             const glm::vec3 e = ls.radiance * (cosine * shadow);

@@ -50,6 +50,9 @@ struct OutputLayout {
 OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColour);
 
 enum class AoMethod { Off, Ray, Hbao };
+enum class ShadowMethod { Ray, Map };
+
+class ShadowMaps;
 
 struct ShadingOptions {
     AoMethod ao = AoMethod::Ray; ///< used when the scene enables ambient occlusion
@@ -57,6 +60,9 @@ struct ShadingOptions {
     /// pixel (64 / camera samples in ray mode, where every camera sample is shaded; 32 for
     /// micropolygons, shaded about once a pixel).
     int aoSamples = 0;
+    ShadowMethod shadows = ShadowMethod::Ray; ///< shadow rays, or shadow maps (shadow_map.h)
+    int shadowMapResolution = 1024;           ///< texels a side
+    float shadowBias = 0.005f; ///< shadow maps: in units of the distance to the light
 };
 
 struct ShadingPoint {
@@ -72,8 +78,9 @@ struct ShadingPoint {
 class Shader {
 public:
     /// `tracer` answers shadow and AO rays; null renders without them (no shadows, AO = 1).
+    /// `shadowMaps`, when given, answers the lights' visibility instead of shadow rays.
     Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer = nullptr,
-           const ShadingOptions& options = {});
+           const ShadingOptions& options = {}, const ShadowMaps* shadowMaps = nullptr);
     /// Writes valueCount premultiplied values into `values` and returns the alpha.
     float shade(const ShadingPoint& p, float* values) const;
     /// Ambient occlusion at p by ray tracing (1 when AO is off or there is no tracer).
@@ -89,6 +96,7 @@ private:
     AovSet aovs_;
     const RayTracer* tracer_;
     ShadingOptions options_;
+    const ShadowMaps* shadowMaps_;
     LightSet lights_;
     bool aoOn_ = false;
     bool translucentOccluders_ = false; // else shadow rays stop at the first hit

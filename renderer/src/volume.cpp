@@ -3,6 +3,8 @@
 #include "ray_tracer.h"
 #include "volume_geometry.h"
 #include "volume_quadrature.h"
+#include "volume_shadows.h"
+#include "world_geometry.h"
 
 #include <deep/error.h>
 
@@ -71,8 +73,10 @@ struct Scratch {
         int medium;
     };
     std::vector<Interval> intervals;
-    std::vector<float> breaks, cuts, runCuts, subCuts, crossings;
+    std::vector<float> breaks, cuts, runCuts, subCuts, crossings, merged;
     std::vector<int> active;
+    std::vector<ShadowInterval> shadows;
+    std::vector<float> events;
     std::vector<Piece> pieces;        // every light's, one after the other
     std::vector<std::size_t> pieceAt; // per light: first piece; one past the end last
     std::vector<std::size_t> cursor;  // per light: the piece of the current segment
@@ -89,9 +93,11 @@ struct VolumeIntegrator::Impl {
     std::vector<LightGeometry> geometry;
     bool translucentOccluders = false;
     GaussLegendre gauss;
+    ShadowVolumes volumes;
 
     Impl(const Scene& s, const LightSet& l, const RayTracer& t, const VolumeOptions& o)
-        : scene(s), lights(l), tracer(t), options(o), gauss(std::clamp(o.quadratureOrder, 1, 64)) {}
+        : scene(s), lights(l), tracer(t), options(o), gauss(std::clamp(o.quadratureOrder, 1, 64)),
+          volumes(s, buildWorldGeometry(s)) {}
 
     // Per-ray state.
     struct Ray {
@@ -247,7 +253,8 @@ struct VolumeIntegrator::Impl {
     // Where the projected texture of spot j varies along [s0, s1] (cells whose four texels
     // differ), as cuts: between two cuts the texture factor is constant or one bilinear cell.
     void textureCuts(const LightGeometry& g, const Ray& r, float s0, float s1,
-                     std::vector<float>& crossings, std::vector<float>& cuts) const {
+                     std::vector<float>& crossings, std::vector<float>& merged,
+                     std::vector<float>& cuts) const {
         const glm::vec3 w = r.o - g.position;
         const float a0 = glm::dot(w, g.axis), a1 = glm::dot(r.d, g.axis);
         const float r0 = glm::dot(w, g.right), r1 = glm::dot(r.d, g.right);
@@ -273,9 +280,25 @@ struct VolumeIntegrator::Impl {
                 if (t > s0 && t < s1) crossings.push_back(t);
             }
         };
+        // Each family's crossings are monotone in t (a projective map of the line): reverse
+        // the descending ones and merge rather than sort.
         lines(X(s0), X(s1), g.texWidth - 1, W, r0, r1, 1.0f);
+        const std::size_t half = crossings.size();
         lines(Y(s0), Y(s1), g.texHeight - 1, H, u0, u1, -1.0f);
-        std::sort(crossings.begin(), crossings.end());
+        auto ascending = [&](std::size_t b, std::size_t e) {
+            if (e - b > 1 && crossings[b] > crossings[e - 1])
+                std::reverse(crossings.begin() + std::ptrdiff_t(b),
+                             crossings.begin() + std::ptrdiff_t(e));
+            if (!std::is_sorted(crossings.begin() + std::ptrdiff_t(b),
+                                crossings.begin() + std::ptrdiff_t(e)))
+                std::sort(crossings.begin() + std::ptrdiff_t(b),
+                          crossings.begin() + std::ptrdiff_t(e));
+        };
+        ascending(0, half);
+        ascending(half, crossings.size());
+        merged.resize(crossings.size());
+        std::merge(crossings.begin(), crossings.begin() + std::ptrdiff_t(half),
+                   crossings.begin() + std::ptrdiff_t(half), crossings.end(), merged.begin());
         auto constantAt = [&](float t) {
             const int ix = std::clamp(int(std::floor(X(t))), -1, g.texWidth - 1);
             const int iy = std::clamp(int(std::floor(Y(t))), -1, g.texHeight - 1);
@@ -284,8 +307,8 @@ struct VolumeIntegrator::Impl {
         };
         float prev = s0;
         bool prevConstant = true;
-        for (std::size_t i = 0; i <= crossings.size(); ++i) {
-            const float next = i < crossings.size() ? crossings[i] : s1;
+        for (std::size_t i = 0; i <= merged.size(); ++i) {
+            const float next = i < merged.size() ? merged[i] : s1;
             if (!(next > prev)) continue;
             const bool c = constantAt(0.5f * (prev + next));
             if (i > 0 && !(c && prevConstant)) cuts.push_back(prev);
@@ -304,7 +327,7 @@ struct VolumeIntegrator::Impl {
         const int n = coneIntervals(g.position, g.axis, g.cosInner, r.o, r.d, s0, s1, cone);
         for (int i = 0; i < 2 * n; ++i)
             if (cone[i] > s0 && cone[i] < s1) sc.subCuts.push_back(cone[i]);
-        if (g.texWidth > 0) textureCuts(g, r, s0, s1, sc.crossings, sc.subCuts);
+        if (g.texWidth > 0) textureCuts(g, r, s0, s1, sc.crossings, sc.merged, sc.subCuts);
         sc.subCuts.push_back(s1);
         sortUnique(sc.subCuts);
         glm::vec3 sum(0);
@@ -313,15 +336,54 @@ struct VolumeIntegrator::Impl {
         return sum;
     }
 
-    // Light j's visibility along the medium interval [r0, r1]: coarse shadow rays between the
-    // cuts (a surface is where visibility most often changes, so no piece spans one), then
-    // bisection (Analytic) or a varying piece (Hybrid) where two neighbours disagree.
+    // Visibility of light j sampled by shadow rays over [a, b] (where the shadow volumes cannot
+    // tell: inside an inexact occluder's bounding shadow): coarse samples between the cuts (a
+    // surface is where visibility most often changes), bisection where two neighbours disagree.
+    template <class Push>
+    void sampled(std::size_t j, const Ray& r, float a, float b, const std::vector<float>& cuts,
+                 float coarse, float tolerance, Push&& push) const {
+        auto next = std::upper_bound(cuts.begin(), cuts.end(), a);
+        while (a < b) {
+            const float e = next != cuts.end() && *next < b ? *next++ : b;
+            const int steps = std::max(1, int(std::ceil((e - a) / coarse)));
+            const float inset = std::min(1e-4f * (e - a), 1e-3f * coarse);
+            float tPrev = a, vPrev = visibility(j, r, a + inset);
+            for (int k = 1; k <= steps; ++k) {
+                const float t = k == steps ? e : a + (e - a) * float(k) / float(steps);
+                const float v = visibility(j, r, k == steps ? e - inset : t);
+                if (v == vPrev) {
+                    push(tPrev, t, false, v);
+                } else {
+                    float lo = tPrev, hi = t, vLo = vPrev, vHi = v;
+                    while (hi - lo > tolerance) {
+                        const float mid = 0.5f * (lo + hi);
+                        if (!(mid > lo && mid < hi)) break;
+                        const float vm = visibility(j, r, mid);
+                        if (vm == vLo)
+                            lo = mid;
+                        else
+                            hi = mid, vHi = vm;
+                    }
+                    const float edge = 0.5f * (lo + hi);
+                    push(tPrev, edge, false, vLo);
+                    push(edge, t, false, vHi);
+                }
+                tPrev = t, vPrev = v;
+            }
+            a = e;
+        }
+    }
+
+    // Light j's visibility along the medium interval [r0, r1], from the light's reach (a spot's
+    // cone) and the shadow volumes of the occluders: outside every shadow volume the light is
+    // seen; inside, Analytic knows the visibility in closed form (the product of the occluders'
+    // transmittances) and Hybrid marches, as Wyman and Ramsey march between shadow boundaries.
     void buildPieces(std::size_t j, const Ray& r, float r0, float r1,
-                     const std::vector<float>& cuts, std::vector<Piece>& out) const {
+                     const std::vector<float>& cuts, Scratch& sc, std::vector<Piece>& out) const {
         const LightGeometry& g = geometry[j];
         auto push = [&](float t0, float t1, bool varying, float v) {
             if (!(t1 > t0)) return;
-            if (!out.empty() && out.back().t1 == t0 && !out.back().varying && !varying &&
+            if (!out.empty() && out.back().t1 == t0 && out.back().varying == varying &&
                 out.back().visibility == v)
                 out.back().t1 = t1;
             else
@@ -331,50 +393,59 @@ struct VolumeIntegrator::Impl {
         int count = g.active ? 1 : 0;
         if (g.active && g.kind == LightKind::Spot)
             count = coneIntervals(g.position, g.axis, g.cosOuter, r.o, r.d, r0, r1, support);
+        sc.shadows.clear();
+        if (count > 0 && g.shadows) {
+            ShadowLight sl;
+            sl.directional = g.kind == LightKind::Directional;
+            sl.position = g.position, sl.travel = g.axis;
+            volumes.intervals(sl, r.o, r.d, r0, r1, r.time, sc.shadows);
+        }
         const float coarse = (r1 - r0) / float(std::max(1, options.coarseSteps));
         const float tolerance = std::max(1e-7f, options.boundaryTolerance) * (r1 - r0);
+        const bool hybrid = options.method == VolumeMethod::Hybrid;
         float done = r0;
         for (int s = 0; s < count; ++s) {
             const float A = support[2 * s], B = support[2 * s + 1];
             push(done, A, false, 0.0f); // outside the cone
-            // sub-intervals between the cuts
-            auto first = std::upper_bound(cuts.begin(), cuts.end(), A);
-            float a = A;
-            while (a < B) {
-                const float b = first != cuts.end() && *first < B ? *first++ : B;
-                if (!g.shadows) {
-                    push(a, b, false, 1.0f);
-                    a = b;
-                    continue;
+            sc.events.assign({A, B});
+            for (const ShadowInterval& iv : sc.shadows) {
+                if (iv.t0 > A && iv.t0 < B) sc.events.push_back(iv.t0);
+                if (iv.t1 > A && iv.t1 < B) sc.events.push_back(iv.t1);
+            }
+            sortUnique(sc.events);
+            if (hybrid) {
+                // Wyman and Ramsey: march from the first shadow boundary to the last, integrate
+                // the lit stretches before and after without marching.
+                if (sc.events.size() > 2) {
+                    const float first = sc.events[1], last = sc.events[sc.events.size() - 2];
+                    push(A, first, false, 1.0f);
+                    push(first, last, true, 0.0f);
+                    push(last, B, false, 1.0f);
+                } else {
+                    const float mid = 0.5f * (A + B);
+                    bool inside = false;
+                    for (const ShadowInterval& iv : sc.shadows)
+                        inside = inside || (iv.t0 <= mid && mid <= iv.t1);
+                    push(A, B, inside, inside ? 0.0f : 1.0f);
                 }
-                const int steps = std::max(1, int(std::ceil((b - a) / coarse)));
-                const float inset = std::min(1e-4f * (b - a), 1e-3f * coarse);
-                float tPrev = a, vPrev = visibility(j, r, a + inset);
-                for (int k = 1; k <= steps; ++k) {
-                    const float t = k == steps ? b : a + (b - a) * float(k) / float(steps);
-                    const float v = visibility(j, r, k == steps ? b - inset : t);
-                    if (v == vPrev) {
-                        push(tPrev, t, false, v);
-                    } else if (options.method == VolumeMethod::Hybrid) {
-                        push(tPrev, t, true, 0.0f);
-                    } else {
-                        float lo = tPrev, hi = t, vLo = vPrev, vHi = v;
-                        while (hi - lo > tolerance) {
-                            const float mid = 0.5f * (lo + hi);
-                            if (!(mid > lo && mid < hi)) break;
-                            const float vm = visibility(j, r, mid);
-                            if (vm == vLo)
-                                lo = mid;
-                            else
-                                hi = mid, vHi = vm;
-                        }
-                        const float edge = 0.5f * (lo + hi);
-                        push(tPrev, edge, false, vLo);
-                        push(edge, t, false, vHi);
+                done = B;
+                continue;
+            }
+            for (std::size_t e = 0; e + 1 < sc.events.size(); ++e) {
+                const float a = sc.events[e], b = sc.events[e + 1];
+                const float mid = 0.5f * (a + b);
+                float v = 1.0f;
+                bool inside = false, exact = true;
+                for (const ShadowInterval& iv : sc.shadows)
+                    if (iv.t0 <= mid && mid <= iv.t1) {
+                        inside = true;
+                        exact = exact && iv.exact;
+                        v *= iv.transmittance;
                     }
-                    tPrev = t, vPrev = v;
-                }
-                a = b;
+                if (!exact)
+                    sampled(j, r, a, b, cuts, coarse, tolerance, push);
+                else
+                    push(a, b, false, v);
             }
             done = B;
         }
@@ -413,7 +484,7 @@ struct VolumeIntegrator::Impl {
         if (!march)
             for (std::size_t j = 0; j < lightCount; ++j) {
                 sc.pieceAt[j] = sc.pieces.size();
-                buildPieces(j, r, r0, r1, sc.runCuts, sc.pieces);
+                buildPieces(j, r, r0, r1, sc.runCuts, sc, sc.pieces);
                 for (std::size_t p = sc.pieceAt[j]; p < sc.pieces.size(); ++p)
                     sc.cuts.push_back(sc.pieces[p].t0);
             }

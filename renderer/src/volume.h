@@ -10,18 +10,26 @@
 // environment does not light the media (an unshadowed ambient term would light fog inside closed
 // rooms; see docs/volumes.md). Overlapping media add their coefficients.
 //
+// Where a light is seen: a spot's cone (closed form), and the shadow volumes of the scene's
+// surfaces (volume_shadows.h: every triangle, sphere and disk's shadow region intersected with
+// the ray in closed form, at the ray's time; transmittance 1 - opacity each, as the surface
+// shader's shadow rays count them). Objects too large to trace triangle by triangle cast their
+// bounding box's shadow, inside which visibility is sampled with shadow rays.
+//
 // Three methods (VolumeMethod):
 // - RayMarch: N uniform steps across each medium interval (split where a surface or a density
 //   change cuts a step), the source taken at each step's midpoint with a shadow ray per light,
 //   integrated exactly against the extinction over the step.
-// - Hybrid (after Wyman and Ramsey): per light, coarse visibility samples (shadow rays) find the
-//   intervals where visibility varies; only those are marched (at the RayMarch step size); the
-//   intervals of constant visibility (lit, partly lit through translucent occluders, or dark) are
-//   integrated without shadow rays by the quadrature below.
-// - Analytic: the same coarse samples, then bisection locates each visibility change; every lit
-//   interval is integrated by Gauss-Legendre quadrature of the unshadowed in-scattering, in the
+// - Hybrid (Wyman and Ramsey): per light, from the first shadow-volume boundary along the ray to
+//   the last, march as RayMarch does (same step size, a shadow ray per step); before the first
+//   and after the last the light is seen, and those stretches are integrated without marching
+//   by the quadrature below.
+// - Analytic: the shadow volumes give every visibility change; each stretch of constant
+//   visibility is integrated by Gauss-Legendre quadrature of the unshadowed in-scattering, in the
 //   equiangular variable for point and spot lights (which cancels 1/r^2 exactly), cut where the
-//   spot's soft edge begins and where its projected texture varies, and graded by optical depth.
+//   spot's soft edge begins and where its projected texture varies (bilinear cells whose texels
+//   differ), and graded by optical depth. No shadow rays, except inside inexact bounding shadows
+//   (coarse samples, then bisection to `boundaryTolerance`).
 //
 // Segment alpha: the deep format has one alpha for three channel transmittances. A segment's
 // alpha is that of its most transparent channel, 1 - exp(-min_c tau_c); its colour is the exact

@@ -4,6 +4,7 @@
 
 #include "ray_tracer.h"
 #include "scene_json.h"
+#include "volume_shadows.h"
 #include "world_geometry.h"
 
 #include <deep/deep_image.h>
@@ -186,16 +187,10 @@ TEST(Volume, SegmentsAreCutAtSurfacesAndShadowBoundaries) {
         EXPECT_TRUE(has(5.6f, 0)) << name(m);
         if (m == VolumeMethod::RayMarch) {
             EXPECT_EQ(segs.size(), 3u); // one per surface-cut interval
-        } else if (m == VolumeMethod::Analytic) {
-            EXPECT_TRUE(has(5.0f, 2 * 1e-4f)) << "shadow edge at t = 5";
-            EXPECT_EQ(segs.size(), 4u);
         } else {
-            // the hybrid cuts around the edge at the coarse samples bracketing it (spacing 1/16)
-            bool bracketed = false;
-            for (const auto& seg : segs)
-                bracketed = bracketed || (seg.tFront <= 5 && seg.tBack >= 5 &&
-                                          seg.tBack - seg.tFront <= 2.0f / 32 + 1e-5f);
-            EXPECT_TRUE(bracketed);
+            // the shadow volume of the quad ends exactly at x = 0
+            EXPECT_TRUE(has(5.0f, 1e-5f)) << "shadow edge at t = 5, " << name(m);
+            EXPECT_EQ(segs.size(), 4u);
         }
         // the shadowed part sends nothing
         for (const auto& seg : segs)
@@ -221,6 +216,61 @@ std::vector<glm::vec3> cameraDirections() {
             dirs.push_back(glm::normalize(glm::vec3(-0.9f + 0.36f * i, -0.7f + 0.45f * j, -5.0f)) *
                            1.3f); // not unit: the parameter is not the distance
     return dirs;
+}
+
+TEST(Volume, ShadowVolumesAgreeWithShadowRays) {
+    // Every occluder kind (sphere, box, translucent quad, disk, a moving box) and both light
+    // kinds: along many rays, the product of the transmittances of the shadow intervals holding
+    // a point equals what a shadow ray from the point measures, away from the boundaries.
+    const FogScene s(R"({"objects": [
+        {"type": "sphere", "radius": 0.4, "transform": {"translate": [0.2, 1.6, 0.1]}},
+        {"type": "box", "size": 0.6, "transform": {"rotate": [10, 30, 0], "translate": [-0.8, 0.3, -0.2]}},
+        {"type": "quad", "size": [0.8, 0.8], "material": {"opacity": 0.5},
+         "transform": {"rotate": [90, 0, 0], "translate": [0.9, 2.2, -0.6]}},
+        {"type": "disk", "radius": 0.3, "transform": {"rotate": [60, 0, 0], "translate": [-0.2, 1.2, 0.8]}},
+        {"type": "box", "size": 0.3, "transform": {"translate": [0.6, 0.8, 0.6]},
+         "motion": {"translate": [0.9, 1.0, 0.2]}}]})",
+                     {});
+    const ShadowVolumes volumes(s.scene, s.geometry);
+    std::vector<ShadowLight> lights(2);
+    lights[0].position = {0.5f, 4.0f, 0.5f};
+    lights[1].directional = true;
+    lights[1].travel = glm::normalize(glm::vec3(0.3f, -1.0f, -0.2f));
+    int checked = 0, disagree = 0, shadowed = 0;
+    std::vector<ShadowInterval> iv;
+    std::vector<SurfaceHit> hits;
+    for (const ShadowLight& l : lights)
+        for (float time : {0.0f, 0.6f})
+            for (const glm::vec3& dir : cameraDirections()) {
+                const glm::vec3 o(0.1f, 0.9f, 5.0f);
+                iv.clear();
+                volumes.intervals(l, o, dir, 0.0f, 8.0f, time, iv);
+                for (int k = 0; k < 400; ++k) {
+                    const float t = 8.0f * (k + 0.5f) / 400;
+                    double v = 1;
+                    bool nearEdge = false;
+                    for (const auto& i : iv) {
+                        if (i.t0 <= t && t <= i.t1) v *= i.transmittance;
+                        nearEdge =
+                            nearEdge || std::min(std::abs(t - i.t0), std::abs(t - i.t1)) < 1e-3f;
+                    }
+                    if (nearEdge) continue;
+                    const glm::vec3 p = o + dir * t;
+                    const glm::vec3 toLight =
+                        l.directional ? -l.travel : glm::normalize(l.position - p);
+                    const float far =
+                        l.directional ? 1e30f : glm::length(l.position - p) * (1 - 1e-4f);
+                    s.tracer->allHits(p, toLight, 1e-4f, far, time, 64, hits);
+                    double ray = 1;
+                    for (const auto& h : hits)
+                        ray *= 1.0 - s.scene.objects[std::size_t(h.object)].material.opacity;
+                    ++checked;
+                    shadowed += ray < 1;
+                    if (std::abs(ray - v) > 1e-6) ++disagree;
+                }
+            }
+    EXPECT_GT(shadowed, 200) << "the rays must meet shadows";
+    EXPECT_LE(disagree, checked / 2000) << checked << " points checked"; // grazing edges only
 }
 
 TEST(Volume, TheThreeMethodsConvergeToOneValue) {
