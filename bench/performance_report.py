@@ -1,0 +1,141 @@
+#!/usr/bin/env python3
+"""docs/performance.md from bench/run_all.sh's results: performance_report.py RESULTS DOCS SECONDS FULL."""
+import json, os, platform, re, sys
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+results, docs, seconds, full = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
+scaling = [json.loads(l) for l in open(os.path.join(results, "scaling.jsonl"))]
+memory = [json.loads(l) for l in open(os.path.join(results, "memory.jsonl"))]
+cores = os.cpu_count()
+
+# --- scaling plots
+fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+for ax, axis, xkey, title in [(axes[0], "spp", "spp", "samples per pixel (64x64, disjoint depths)"),
+                              (axes[1], "spp_overlapping", "spp", "samples per pixel (64x64, all overlapping)"),
+                              (axes[2], "size", "width", "image side (8 samples a pixel)")]:
+    for op, colour in [("flatten", "C0"), ("merge", "C1"), ("write", "C2"), ("read", "C3")]:
+        for threads, style in [(1, "-"), (cores, "--")]:
+            pts = sorted((r[xkey], r[op]) for r in scaling if r["axis"] == axis and r["threads"] == threads)
+            if pts:
+                ax.loglog([p[0] for p in pts], [p[1] for p in pts], style, color=colour, marker="o", ms=3,
+                          label=f"{op}, {threads} thread{'s' if threads > 1 else ''}")
+    ax.set_xlabel(title)
+    ax.set_ylabel("seconds")
+    ax.grid(True, which="both", alpha=0.3)
+axes[0].legend(fontsize=7)
+fig.tight_layout()
+fig.savefig(os.path.join(docs, "performance-scaling.png"), dpi=110)
+
+def slope(axis, op, threads, xkey):
+    pts = sorted((r[xkey] * (r["height"] if xkey == "width" else 1), r[op]) for r in scaling
+                 if r["axis"] == axis and r["threads"] == threads and r[op] > 0)
+    if len(pts) < 2:
+        return float("nan")
+    import math
+    (x0, y0), (x1, y1) = pts[len(pts) // 2 - 1] if len(pts) > 3 else pts[0], pts[-1]
+    return math.log(y1 / y0) / math.log(x1 / x0)
+
+# --- trade plots from the pages that tabulate error against time
+def tables(path):
+    out, cur = [], []
+    for line in open(path):
+        if line.startswith("|"):
+            cur.append([c.strip() for c in line.strip().strip("|").split("|")])
+        elif cur:
+            out.append(cur)
+            cur = []
+    if cur:
+        out.append(cur)
+    return out
+
+def number(s):
+    m = re.match(r"^[-+]?[0-9.]+(e[-+]?[0-9]+)?", s.replace(" ms", "").replace(" s", ""))
+    return float(m.group(0)) if m else None
+
+trades = []  # (page, label, [(time, error, name)])
+for page in ["ao.md", "shadows.md", "volumes.md", "defocus.md", "collapse.md", "performance-flatten.md"]:
+    path = os.path.join(docs, page)
+    if not os.path.exists(path):
+        continue
+    for t in tables(path):
+        head = [h.lower() for h in t[0]]
+        ti = next((i for i, h in enumerate(head) if "time" in h or "seconds" in h or h.endswith("(s)") or "ms" in h), None)
+        ei = next((i for i, h in enumerate(head) if "mean" in h and "pixel" not in h), None)
+        if ti is None or ei is None:
+            continue
+        pts = []
+        for row in t[2:]:
+            if len(row) > max(ti, ei):
+                a, b = number(row[ti]), number(row[ei])
+                if a is not None and b is not None and a > 0 and b > 0:
+                    pts.append((a, b, " ".join(row[:2])))
+        if len(pts) >= 2:
+            trades.append((page, t[0][ei], pts))
+            break
+if trades:
+    fig, axes = plt.subplots(1, len(trades), figsize=(4.6 * len(trades), 4))
+    axes = axes if len(trades) > 1 else [axes]
+    for ax, (page, label, pts) in zip(axes, trades):
+        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", ms=4)
+        ax.set_title(page.replace(".md", ""))
+        ax.set_xlabel("time (as the page reports it)")
+        ax.set_ylabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(docs, "performance-trades.png"), dpi=110)
+
+def headline(page, pattern):
+    path = os.path.join(docs, page)
+    if not os.path.exists(path):
+        return "(page missing)"
+    for line in open(path):
+        if re.search(pattern, line):
+            return line.strip()
+    return "(see the page)"
+
+load = open("/proc/loadavg").read().split()[0]
+md = ["# Performance", "",
+      f"Written by `bench/run_all.sh{' --full' if full else ''}` in {seconds} s on {cores} cores ({platform.machine()}), "
+      f"load average {load} at the end. {'Full' if full else 'Quick'} settings: "
+      + ("the individual scripts' own repetitions." if full else "one repetition each, smaller inputs; `--full` for the individual scripts' settings."),
+      "Ratios are measured side by side in one run; absolute times on shared machines are noisy.", "",
+      "## Against the peers", "",
+      "| area | page | compared with |", "|---|---|---|",
+      "| read / write | [performance-io.md](performance-io.md) | OpenEXR's DeepScanLineInputFile loop, OpenImageIO, pure decode; peak memory |",
+      "| flatten | [performance-flatten.md](performance-flatten.md) | OpenImageIO's deep flatten, OpenEXR's flattening reader; numeric steps vs analytic |",
+      "| merge, holdout | [performance-compositing.md](performance-compositing.md) | `oiiotool --deepmerge`, `--deepholdout`, whole tools alternated |",
+      "| renderer | [performance-render.md](performance-render.md) | Embree's nearest-hit throughput on the same rays |", "",
+      "## Scaling with the work", "", "![scaling](performance-scaling.png)", "",
+      "Solid: one thread; dashed: all cores. Slopes on log-log axes (1 = linear), one thread:", "",
+      "| input | flatten | merge | write | read |", "|---|---|---|---|---|"]
+for axis, xkey, name in [("spp", "spp", "samples per pixel, disjoint depths"),
+                         ("spp_overlapping", "spp", "samples per pixel, all overlapping"),
+                         ("size", "width", "pixels (image size)")]:
+    md.append(f"| {name} | " + " | ".join(f"{slope(axis, op, 1, xkey):.2f}" for op in ["flatten", "merge", "write", "read"]) + " |")
+md += ["", "Disjoint samples (what a collapsed render holds) cost time linear in their number. Samples that",
+       "all overlap each other in depth cost more than linear in flatten: the exact overlap model splits every",
+       "interval at every other's ends within a subpixel (quadratic in the overlapping samples). A tidy",
+       "image (`exrdeepmerge --tidy`) or a collapse removes the overlap before flattening.", "",
+       "## Peak memory against the decoded size", "",
+       "| file | samples | decoded MB | libdeep peak / decoded | OpenEXR loop | OpenImageIO |", "|---|---|---|---|---|---|"]
+byfile = {}
+for m in memory:
+    byfile.setdefault(m["file"], {})[m["reader"]] = m
+for f, r in sorted(byfile.items(), key=lambda kv: kv[1]["libdeep"]["samples"]):
+    dec = r["libdeep"]["decoded_bytes"]
+    ratio = lambda k: f"{(r[k]['peak_kib'] - r[k]['rss_before_kib']) * 1024 / dec:.2f}" if k in r and dec else "-"
+    md.append(f"| {os.path.basename(f)} | {r['libdeep']['samples']} | {dec / 1e6:.1f} | {ratio('libdeep')} | {ratio('openexr')} | {ratio('oiio')} |")
+md += ["", "Peak is the growth of the resident set during one read, over the decoded size of the samples.", "",
+       "## Every speed/accuracy trade", ""]
+if trades:
+    md += ["![trades](performance-trades.png)", "", "Error against time, as each page tabulates it:", ""]
+    for page, label, pts in trades:
+        md.append(f"- [{page}]({page}): {len(pts)} settings, {label}")
+md += ["", "The pages: flatten steps ([performance-flatten.md](performance-flatten.md)), the collapse limit",
+       "and tolerances ([collapse.md](collapse.md)), HBAO settings ([ao.md](ao.md)), shadow maps",
+       "([shadows.md](shadows.md)), volume methods ([volumes.md](volumes.md)), defocus quality",
+       "([defocus.md](defocus.md)).", ""]
+open(os.path.join(docs, "performance.md"), "w").write("\n".join(md) + "\n")

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Every comparison on this machine in one run, then docs/performance.md (tables and plots):
+# read/write, flatten, merge and holdout against OpenEXR and oiiotool; scaling with samples per
+# pixel and image size on one thread and all cores; peak memory against the decoded size; the
+# renderer against Embree's bound; and every speed/accuracy trade of the other pages, error
+# against time. Quick settings by default (under 10 minutes on 2 cores); --full for the
+# repetitions and sizes of the individual scripts.
+#   bench/run_all.sh [BUILD_DIR] [--full]
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/.." && pwd)
+build=${1:-$root/build}
+full=0
+[ "${2:-}" = --full ] && full=1
+[ "${1:-}" = --full ] && { full=1; build=$root/build; }
+start=$(date +%s)
+cmake --build "$build" --parallel "$(nproc)" --target bench_io bench_io_memory bench_flatten bench_collapse \
+  bench_render bench_ao_compare bench_scaling deeprender exrdeepflatten exrdeepmerge exrdeepholdout > /dev/null
+results=$build/performance_results
+rm -rf "$results" && mkdir -p "$results/scratch"
+stage() { printf '%-40s' "$1"; }
+done_in() { echo "$(( $(date +%s) - $1 )) s"; }
+
+if [ $full = 1 ]; then quick=(); else quick=(--quick); fi
+stage "scaling (spp, size, threads)"; s=$(date +%s)
+"$build/bin/bench_scaling" "$results/scratch" "${quick[@]}" > "$results/scaling.jsonl"; done_in "$s"
+stage "peak memory against decoded size"; s=$(date +%s)
+for f in "$results"/scratch/scaling_*_8.exr; do
+  for reader in libdeep openexr oiio; do "$build/bin/bench_io_memory" $reader "$f" >> "$results/memory.jsonl"; done
+done; done_in "$s"
+if [ $full = 1 ]; then io_env=(); fl_env=(); runs=7; dense=256x256; else
+  io_env=(REPS=1 MIN_TIME=0.05); fl_env=(REPS=1 MIN_TIME=0.05); runs=3; dense=128x128; fi
+stage "I/O against OpenEXR and OpenImageIO"; s=$(date +%s)
+env "${io_env[@]}" bash "$here/run_io.sh" "$build" > "$results/io.log" 2>&1; done_in "$s"
+stage "flatten against OpenImageIO and OpenEXR"; s=$(date +%s)
+env "${fl_env[@]}" bash "$here/run_flatten.sh" "$build" > "$results/flatten.log" 2>&1; done_in "$s"
+stage "merge and holdout against oiiotool"; s=$(date +%s)
+bash "$here/run_compositing.sh" "$build" $runs > "$results/compositing.log" 2>&1; done_in "$s"
+stage "collapse trade"; s=$(date +%s)
+DENSE=$dense bash "$here/run_collapse.sh" "$build" > "$results/collapse.log" 2>&1; done_in "$s"
+stage "renderer against Embree"; s=$(date +%s)
+bash "$here/run_render.sh" "$build" > "$results/render.log" 2>&1; done_in "$s"
+stage "HBAO against ray-traced AO"; s=$(date +%s)
+if [ $full = 1 ]; then bash "$here/run_ao.sh" "$build" 160 256; else bash "$here/run_ao.sh" "$build" 80 64; fi > "$results/ao.log" 2>&1; done_in "$s"
+stage "shadow maps against shadow rays"; s=$(date +%s)
+if [ $full = 1 ]; then bash "$here/run_shadows.sh" "$build"; else bash "$here/run_shadows.sh" "$build" 100x56; fi > "$results/shadows.log" 2>&1; done_in "$s"
+for extra in run_volume.sh run_defocus.sh; do
+  if [ -f "$here/$extra" ] && [ $full = 1 ]; then
+    stage "$extra"; s=$(date +%s); bash "$here/$extra" "$build" > "$results/$extra.log" 2>&1 || echo "(failed, see $results/$extra.log)"; done_in "$s"
+  fi
+done
+/usr/bin/python3 "$here/performance_report.py" "$results" "$root/docs" "$(( $(date +%s) - start ))" "$full"
+echo "wrote docs/performance.md in $(( $(date +%s) - start )) s"
