@@ -21,7 +21,7 @@ foreach(script ${TOOL_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME tool.${name} COMMAND bash ${script} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
            ${DEEP_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR}/scratch/${name})
-  set_tests_properties(tool.${name} PROPERTIES TIMEOUT 600)
+  set_tests_properties(tool.${name} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77) # 77: skipped
 endforeach()
 
 # An outside project finds the installed package and links deep::deep.

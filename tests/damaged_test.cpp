@@ -185,13 +185,14 @@ std::string limitError(const std::string& path, const ReadLimits& limits) {
 
 TEST(Damaged, ReadLimitsRefuseAtTheBoundary) {
     // dcx_random: 32x32 pixels, 3060 samples, at most 6 a pixel, 4 channels besides depth and
-    // masks: 3060 * (4 + 4 + 8 + 4 + 4 * 4) = 110160 bytes in memory.
+    // masks: 3060 * (4 + 4 + 8 + 4 + 4 * 4) = 110160 bytes in memory, and 1024 * (4 + 8) = 12288
+    // for each pixel's count and offset: 122448.
     const std::string path = deeptest::sharedData("opendcx/dcx_random.exr");
     ReadLimits exact;
     exact.maxPixels = 1024;
     exact.maxSamplesPerPixel = 6;
     exact.maxTotalSamples = 3060;
-    exact.maxBytes = 110160;
+    exact.maxBytes = 122448;
     EXPECT_EQ(limitError(path, exact), "");
 
     ReadLimits l = exact;
@@ -208,11 +209,19 @@ TEST(Damaged, ReadLimitsRefuseAtTheBoundary) {
     EXPECT_NE(limitError(path, l).find("3060 samples, over the limit of 3059"), std::string::npos)
         << limitError(path, l);
     l = exact;
-    l.maxBytes = 110159;
-    EXPECT_NE(limitError(path, l).find("need 110160 bytes, over the limit of 110159 bytes"),
+    l.maxBytes = 122447;
+    EXPECT_NE(limitError(path, l).find("need 122448 bytes with the counts of its 1024 pixels, over "
+                                       "the limit of 122447 bytes"),
               std::string::npos)
         << limitError(path, l);
     for (const std::string& m : {limitError(path, l)}) EXPECT_EQ(m.find(path), 0u) << m;
+    // The window alone: 1024 pixels need 12288 bytes of counts and offsets before any sample.
+    l = exact;
+    l.maxBytes = 12287;
+    EXPECT_NE(limitError(path, l).find("data window of 32x32 pixels needs 12288 bytes of sample "
+                                       "counts and offsets, over the limit of 12287 bytes"),
+              std::string::npos)
+        << limitError(path, l);
 }
 
 // A small file whose sample count tables claim 8 billion samples (a million a pixel): refused by
@@ -268,7 +277,8 @@ TEST(Damaged, HostileSampleCountsAreRefusedBeforeAllocating) {
     ReadLimits manySamples;
     manySamples.maxTotalSamples = ~std::uint64_t(0);
     const std::string bytesMessage = limitError(path, manySamples);
-    EXPECT_NE(bytesMessage.find("8000000000 samples need 160000000000 bytes, over the limit of"),
+    EXPECT_NE(bytesMessage.find("8000000000 samples need 160000096000 bytes with the counts of its "
+                                "8000 pixels, over the limit of"),
               std::string::npos)
         << bytesMessage;
     ReadLimits perPixel;

@@ -3,6 +3,7 @@
 // Writing goes through the C++ API band by band, so the pointer tables OpenEXR needs stay small,
 // with OpenEXR's thread pool encoding the lines of a band.
 #include "exr_core_reader.h"
+#include "exr_prescan.h"
 
 #include <deep/deep_state.h>
 #include <deep/error.h>
@@ -215,6 +216,9 @@ OpenPart selectPart(Imf::MultiPartInputFile& file, const std::string& path, cons
     return p;
 }
 
+// Bytes a pixel costs while reading, whatever its samples: its count (4) and its offset (8).
+constexpr std::uint64_t kBytesPerPixel = 4 + 8;
+
 void checkWindow(const Box2i& dw, const ReadLimits& limits, const std::string& label) {
     if (dw.isEmpty()) throw Error(label + "empty data window");
     const std::int64_t w = std::int64_t(dw.max.x) - dw.min.x + 1;
@@ -222,6 +226,12 @@ void checkWindow(const Box2i& dw, const ReadLimits& limits, const std::string& l
     if (w <= 0 || h <= 0 || std::uint64_t(w) * std::uint64_t(h) > limits.maxPixels)
         throw Error(label + "data window of " + std::to_string(w) + "x" + std::to_string(h) +
                     " pixels is over the limit of " + std::to_string(limits.maxPixels) + " pixels");
+    const std::uint64_t pixels = std::uint64_t(w) * std::uint64_t(h);
+    if (pixels > limits.maxBytes / kBytesPerPixel)
+        throw Error(label + "data window of " + std::to_string(w) + "x" + std::to_string(h) +
+                    " pixels needs " + std::to_string(pixels * kBytesPerPixel) +
+                    " bytes of sample counts and offsets, over the limit of " +
+                    std::to_string(limits.maxBytes) + " bytes");
 }
 
 void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelPlan& plan,
@@ -236,11 +246,14 @@ void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelP
     if (total > limits.maxTotalSamples)
         throw Error(label + "the part claims " + std::to_string(total) +
                     " samples, over the limit of " + std::to_string(limits.maxTotalSamples));
-    // Z, ZBack, mask (8), flags and 4 bytes a channel, all held in memory whatever the file has.
+    // Z, ZBack, mask (8), flags and 4 bytes a channel, all held in memory whatever the file has,
+    // besides each pixel's count and offset (checkWindow made sure those fit).
     const std::uint64_t perSample = 4 + 4 + 8 + 4 + 4 * plan.channels.size();
-    if (total > limits.maxBytes / perSample) // not total * perSample, which can overflow
+    const std::uint64_t pixelBytes = std::uint64_t(pixels) * kBytesPerPixel;
+    if (total > (limits.maxBytes - pixelBytes) / perSample) // not total * perSample: overflow
         throw Error(label + "the part's " + std::to_string(total) + " samples need " +
-                    std::to_string(total * perSample) + " bytes, over the limit of " +
+                    std::to_string(total * perSample + pixelBytes) + " bytes with the counts of its " +
+                    std::to_string(pixels) + " pixels, over the limit of " +
                     std::to_string(limits.maxBytes) + " bytes");
 }
 
@@ -342,6 +355,7 @@ Compression parseCompression(const std::string& name) {
 std::vector<PartInfo> listParts(const std::string& path) {
     try {
         useExrThreads(0);
+        detail::prescanExrFile(path);
         Imf::MultiPartInputFile file(path.c_str());
         std::vector<PartInfo> parts;
         for (int i = 0; i < file.parts(); ++i) {
@@ -365,6 +379,7 @@ std::vector<PartInfo> listParts(const std::string& path) {
 DeepCounts readSampleCounts(const std::string& path, const ReadOptions& options) {
     int partIndex = options.part;
     try {
+        detail::prescanExrFile(path);
         Imf::MultiPartInputFile file(path.c_str(), 0);
         OpenPart part = selectPart(file, path, options);
         partIndex = part.index;
@@ -393,7 +408,9 @@ DeepCounts readSampleCounts(const std::string& path, const ReadOptions& options)
 DeepImage readDeepImage(const std::string& path, const ReadOptions& options) {
     int partIndex = options.part;
     try {
-        // The C++ API for the header only: no pixel data is read through it.
+        // The C++ API for the header only: no pixel data is read through it. Its claims are
+        // checked against the file's size first (exr_prescan.h).
+        detail::prescanExrFile(path);
         Imf::MultiPartInputFile file(path.c_str(), 0);
         OpenPart part = selectPart(file, path, options);
         partIndex = part.index;

@@ -107,6 +107,13 @@ struct PixelScratch {
     Counters counters;
 };
 
+// A flattened value as a float: a sum beyond the float range (only from inputs near FLT_MAX)
+// saturates instead of becoming infinite, so that filtering can never make inf - inf = NaN.
+float saturate(double v) {
+    constexpr double kMax = std::numeric_limits<float>::max();
+    return float(v > kMax ? kMax : v < -kMax ? -kMax : v);
+}
+
 double finiteOr0(float v, Counters& c) {
     if (std::isfinite(v)) return double(v);
     ++c.nonFinite;
@@ -140,13 +147,15 @@ public:
             return;
         }
         if (overWholePixel(r, s, outMasks, outValues)) return;
-        // Depths: drop NaN or -inf fronts, swap reversed, clamp a front-less infinite back.
+        // Depths: drop NaN or -inf fronts (after swapping), swap reversed, make an endless
+        // volume a point at its front.
         s.order.clear();
         const float* zf = image_.zFront();
         const float* zb = image_.zBack();
         for (std::uint32_t i = 0; i < r.count; ++i) {
             const std::size_t k = r.begin + i;
-            if (std::isnan(zf[k]) || std::isnan(zb[k]) || zf[k] == -std::numeric_limits<float>::infinity()) {
+            if (std::isnan(zf[k]) || std::isnan(zb[k]) ||
+                std::min(zf[k], zb[k]) == -std::numeric_limits<float>::infinity()) {
                 ++s.counters.badDepths;
                 continue;
             }
@@ -241,7 +250,7 @@ public:
                                             s.groupColor.data(), s.kernel);
                 }
                 float* v = &outValues[(firstGroup + g) * std::size_t(nout_)];
-                for (int c = 0; c < nc; ++c) v[ag.outputs[std::size_t(c)]] = float(s.groupColor[std::size_t(c)]);
+                for (int c = 0; c < nc; ++c) v[ag.outputs[std::size_t(c)]] = saturate(s.groupColor[std::size_t(c)]);
                 if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
                 if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
             }
@@ -311,7 +320,9 @@ private:
                 double a = 0.0;
                 for (std::size_t q = i; q < e; ++q) a += s.alpha[s.index[q]];
                 s.zf.push_back(s.zf[j]);
-                s.zb.push_back(s.zb[j]);
+                // Fragments summing to an opaque log volume: a point at its front, as loadGroup
+                // makes every other one (the kernel's hazard would be infinite inside it).
+                s.zb.push_back(a >= 1.0 && !(s.kind[j] & detail::kKindHard) ? s.zf[j] : s.zb[j]);
                 s.kind.push_back(s.kind[j]);
                 s.alpha.push_back(std::min(1.0, a));
                 for (int c = 0; c < nc; ++c) {
@@ -383,7 +394,7 @@ private:
                 }
                 T *= 1.0 - a;
             }
-            for (std::size_t c = 0; c < nc; ++c) v[ag.outputs[c]] = float(col[c]);
+            for (std::size_t c = 0; c < nc; ++c) v[ag.outputs[c]] = saturate(col[c]);
             if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, alpha)));
             if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, zn);
         }
@@ -477,7 +488,7 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
                     else
                         for (std::size_t g = 0; g < ng; ++g)
                             sum += double(v[g * std::size_t(nout)]) * coverage[g] / 64.0;
-                    out.plane(c)[p] = float(sum);
+                    out.plane(c)[p] = c == plan.zOutput ? float(sum) : saturate(sum);
                 }
                 row.masks.clear();
                 row.values.clear();
@@ -535,7 +546,7 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
                         }
                     }
                     const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
-                    for (int c = 0; c < nout; ++c) out.plane(c)[p] = c == plan.zOutput ? float(z) : float(acc[std::size_t(c)]);
+                    for (int c = 0; c < nout; ++c) out.plane(c)[p] = c == plan.zOutput ? float(z) : saturate(acc[std::size_t(c)]);
                 }
         });
     };

@@ -15,9 +15,12 @@ FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b, int 
     o.depth = false;
     o.threads = threads;
     o.channels = channels;
-    const FlatImage fa = flatten(a, o);
+    // The stats are not reported: a measure is no place to warn about its inputs' values (the
+    // caller does, with value_check.h), and the warning would come twice.
+    FlattenStats ignored;
+    const FlatImage fa = flatten(a, o, &ignored);
     o.channels = fa.channelNames();
-    const FlatImage fb = flatten(b, o);
+    const FlatImage fb = flatten(b, o, &ignored);
     FlattenDifference d;
     d.channels = fa.channelNames();
     d.pixels = fa.pixelCount();

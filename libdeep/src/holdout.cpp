@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <numeric>
 
@@ -86,7 +87,7 @@ public:
         if (mask_.contains(x, y)) {
             const SampleRange h = mask_.samples(x, y);
             for (std::size_t k = h.begin; k < h.end(); ++k)
-                if (!std::isnan(mask_.zFront()[k]) && !std::isnan(mask_.zBack()[k])) s.held.push_back(k);
+                if (usableDepths(mask_.zFront()[k], mask_.zBack()[k])) s.held.push_back(k);
         }
         if (s.held.empty()) {
             copyThrough(r, out);
@@ -148,7 +149,7 @@ private:
         s.pieces.clear();
         for (std::size_t k = r.begin; k < r.end(); ++k) {
             const float zf = src_.zFront()[k], zb = src_.zBack()[k];
-            if (std::isnan(zf) || std::isnan(zb)) continue;
+            if (!usableDepths(zf, zb)) continue;
             const double f = std::min(zf, zb), b = std::max(zf, zb);
             if (f == b || std::isinf(b)) {
                 s.pieces.push_back({f, f == b ? b : f, 0.0, 1.0, k});
@@ -184,6 +185,11 @@ private:
         for (std::size_t k : s.held) refine(mask_.masks()[k]);
     }
 
+    // Flatten's policy (docs/robustness.md): a NaN depth or a front at -inf drops the sample.
+    static bool usableDepths(float zf, float zb) {
+        return !std::isnan(zf) && !std::isnan(zb) &&
+               std::min(zf, zb) != -std::numeric_limits<float>::infinity();
+    }
     static double clamp01(float a) { return std::isfinite(a) ? std::min(1.0, std::max(0.0, double(a))) : 0.0; }
 
     // One alpha group in one subpixel group: exact composite with the holdout as matte, then the
@@ -271,7 +277,7 @@ private:
                        double P) {
         const std::size_t ng = s.groups.size(), nch = std::size_t(src_.channelCount());
         const int nc = int(grp.colors.size());
-        auto values = [&](std::size_t k) { return &s.values[(pieceOf[s.index[k]] * ng + g) * nch]; };
+        auto values = [&](std::size_t k) { return s.values.data() + (pieceOf[s.index[k]] * ng + g) * nch; };
         auto colour = [&](std::size_t k, int c) { return s.contribColor[k * std::size_t(nc) + std::size_t(c)]; };
         if (!(P > 0.0)) {
             for (std::size_t k : s.slot) {
@@ -372,7 +378,7 @@ private:
         double keep = 1.0;
         for (std::size_t q = 0; q < m; ++q) {
             const std::size_t k = s.slot[q];
-            float* v = &s.values[(pieceOf[s.index[k]] * ng + g) * nch];
+            float* v = s.values.data() + (pieceOf[s.index[k]] * ng + g) * nch;
             v[grp.alpha] = float(a[q]);
             const double weight = cc[q] > 0.0 ? cc[q] / col[q] : 0.0; // contribution per unit colour
             for (int c = 0; c < nc; ++c) {
@@ -395,11 +401,12 @@ private:
             const Flags f = src_.flags()[p.source];
             for (std::size_t g = 0; g < ng; ++g) {
                 if (!s.present[i * ng + g] || done[g]) continue;
-                const float* v = &s.values[(i * ng + g) * nch];
+                const float* v = s.values.data() + (i * ng + g) * nch;
                 Mask m = 0;
                 for (std::size_t h = g; h < ng; ++h)
                     if (s.present[i * ng + h] && !done[h] &&
-                        std::memcmp(v, &s.values[(i * ng + h) * nch], nch * sizeof(float)) == 0) {
+                        (nch == 0 || // no channels: no values (and memcmp may not take null)
+                         std::memcmp(v, s.values.data() + (i * ng + h) * nch, nch * sizeof(float)) == 0)) {
                         m |= s.groups[h];
                         done[h] = 1;
                     }

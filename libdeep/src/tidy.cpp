@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <numeric>
 
@@ -32,6 +33,7 @@ struct Block {
     std::vector<std::vector<float>> fvalues;
     std::vector<std::vector<std::uint32_t>> uvalues;
     std::size_t dropped = 0, swapped = 0, splits = 0, merges = 0;
+    std::size_t endless = 0, nonFinite = 0, alphaClamped = 0;
 };
 
 struct Scratch {
@@ -60,11 +62,14 @@ public:
         s.back.clear();
         for (std::uint32_t i = 0; i < r.count; ++i) {
             const std::size_t k = r.begin + i;
-            if (std::isnan(zf[k]) || std::isnan(zb[k])) {
+            // The policy of flatten (docs/robustness.md), so that the picture does not change.
+            if (std::isnan(zf[k]) || std::isnan(zb[k]) ||
+                std::min(zf[k], zb[k]) == -std::numeric_limits<float>::infinity()) {
                 ++out.dropped;
                 continue;
             }
             if (zb[k] < zf[k]) ++out.swapped;
+            countValues(k, out);
             s.order.push_back(std::uint32_t(k));
         }
         // Boundaries: every front and back in the pixel.
@@ -79,8 +84,9 @@ public:
         s.pieces.clear();
         for (std::uint32_t k : s.order) {
             const double f = std::min(zf[k], zb[k]), b = std::max(zf[k], zb[k]);
-            if (f == b) {
-                s.pieces.push_back({f, b, k, 0.0, 1.0});
+            if (f == b || std::isinf(b)) {
+                if (f != b) ++out.endless; // an endless volume: a point at its front
+                s.pieces.push_back({f, f, k, 0.0, 1.0});
                 continue;
             }
             auto it = std::upper_bound(s.depths.begin(), s.depths.end(), f);
@@ -161,7 +167,7 @@ private:
                 const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
                 if (n == 1) {
                     total = sp.alpha;
-                    colour = double(image_.channelData(c)[pc.source]) * (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
+                    colour = finiteOr0(image_.channelData(c)[pc.source]) * (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
                     break;
                 }
                 if (sp.alpha >= 1.0) ++opaque;
@@ -173,7 +179,7 @@ private:
                     const Piece& pc = s.pieces[q];
                     const double a = alphaChannel >= 0 ? clamp01(image_.channelData(alphaChannel)[pc.source]) : 0.0;
                     const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
-                    const double pieceColour = double(image_.channelData(c)[pc.source]) *
+                    const double pieceColour = finiteOr0(image_.channelData(c)[pc.source]) *
                                                (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
                     double share;
                     if (opaque) share = sp.alpha >= 1.0 ? 1.0 / double(opaque) : 0.0;
@@ -188,8 +194,20 @@ private:
     }
 
     static double clamp01(float a) {
-        if (!(a > 0.0f)) return 0.0;
+        if (!(a > 0.0f) || std::isinf(a)) return 0.0; // NaN, infinite: 0, as flatten reads them
         return a >= 1.0f ? 1.0 : double(a);
+    }
+    static double finiteOr0(float v) { return std::isfinite(v) ? double(v) : 0.0; }
+
+    // Counts a kept sample's values that the reads above repair (once a sample, not a piece).
+    void countValues(std::size_t k, Block& out) const {
+        for (int c = 0; c < image_.channelCount(); ++c) {
+            const Channel& ch = image_.channels()[std::size_t(c)];
+            if (ch.type == ChannelType::Uint) continue;
+            const float v = image_.channelData(c)[k];
+            if (!std::isfinite(v)) ++out.nonFinite;
+            else if (ch.role == ChannelRole::Alpha && (v < 0.0f || v > 1.0f)) ++out.alphaClamped;
+        }
     }
 
     const DeepImage& image_;
@@ -259,12 +277,19 @@ DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats) {
         total.swappedDepths += b.swapped;
         total.splits += b.splits;
         total.merges += b.merges;
+        total.endlessVolumes += b.endless;
+        total.nonFiniteValues += b.nonFinite;
+        total.alphaClamped += b.alphaClamped;
     }
     result.setState(measureState(result, threads).state);
     if (stats) *stats = total;
-    else if (total.droppedSamples || total.swappedDepths)
-        logWarning("tidy: dropped " + std::to_string(total.droppedSamples) + " sample(s) with a NaN depth, swapped " +
-                   std::to_string(total.swappedDepths) + " with ZBack < Z");
+    else if (total.repaired())
+        logWarning("tidy: dropped " + std::to_string(total.droppedSamples) +
+                   " sample(s) with a NaN or -inf depth, swapped " + std::to_string(total.swappedDepths) +
+                   " with ZBack < Z, made " + std::to_string(total.endlessVolumes) +
+                   " endless volume(s) points, read " + std::to_string(total.nonFiniteValues) +
+                   " NaN/infinite value(s) as 0, clamped " + std::to_string(total.alphaClamped) +
+                   " alpha(s) to [0, 1]");
     return result;
 }
 

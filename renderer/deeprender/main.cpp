@@ -20,7 +20,8 @@ struct Options {
                                               collapse = "recommended", compression = "zips";
     int samples = 64, tileSize = 32, maxHits = 256, aoSamples = 0, hbaoDirections = 8,
         hbaoSteps = 8;
-    std::string ao = "ray", shadows = "ray";
+    std::string ao = "ray", shadows = "ray", volumeMethod = "analytic";
+    int volumeSteps = 100;
     int shadowMapResolution = 1024;
     float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
@@ -68,7 +69,9 @@ int main(int argc, char** argv) {
                    "Override the camera's resolution, WIDTHxHEIGHT (same field of view)");
     app.add_option("--crop", o.crop,
                    "Render only pixels X0,Y0,X1,Y1 (inclusive), e.g. one tile of a farm job");
-    app.add_option("--aov", o.aovs, "Extra channels, comma-separated: id, N, P");
+    app.add_option("--aov", o.aovs,
+                   "Extra channels, comma-separated: id, N, P, diffuse, specular, emission, "
+                   "albedo, ao, volume");
     app.add_option("--collapse", o.collapse,
                    "Hit collapsing: recommended (default) or exact (see docs/collapse.md)")
         ->check(CLI::IsMember({"recommended", "exact"}));
@@ -105,6 +108,11 @@ int main(int argc, char** argv) {
     app.add_option("--shadow-bias", o.shadowBias,
                    "Shadow maps: depth bias, a fraction of the distance to the light")
         ->check(CLI::Range(0.0f, 1.0f));
+    app.add_option("--volume-method", o.volumeMethod,
+                   "Media (scene \"media\"): analytic (default), hybrid or march")
+        ->check(CLI::IsMember({"analytic", "hybrid", "march"}));
+    app.add_option("--volume-steps", o.volumeSteps, "Media: ray-marching steps (march, hybrid)")
+        ->check(CLI::Range(1, 1000000));
     app.add_flag("--half", o.half, "Store R, G, B, A as half floats (default float)");
     app.add_option("--preview", o.preview,
                    "Also write the deep image flattened (box filter) to this PNG/EXR");
@@ -147,6 +155,10 @@ int main(int argc, char** argv) {
                         : o.ao == "off" ? render::AoMethod::Off
                                         : render::AoMethod::Ray;
         ro.shading.aoSamples = o.aoSamples;
+        ro.volume.method = o.volumeMethod == "march"    ? render::VolumeMethod::RayMarch
+                           : o.volumeMethod == "hybrid" ? render::VolumeMethod::Hybrid
+                                                        : render::VolumeMethod::Analytic;
+        ro.volume.steps = o.volumeSteps;
         ro.shading.shadows =
             o.shadows == "map" ? render::ShadowMethod::Map : render::ShadowMethod::Ray;
         ro.shading.shadowMapResolution = o.shadowMapResolution;

@@ -5,6 +5,7 @@
 #include "ray_tracer.h"
 #include "sample_pattern.h"
 #include "shadow_map.h"
+#include "volume.h"
 #include "world_geometry.h"
 
 #include <deep/error.h>
@@ -80,7 +81,42 @@ struct Worker {
     MicropolygonRenderer::Scratch scratch;
     RenderStats stats;
     MicropolygonStats mp;
+    std::vector<float> cuts, volumeValues;
+    std::vector<VolumeSegment> segments;
+    std::vector<SurfaceHit> cutHits;
 };
+
+// The media segments along a camera ray, cut at its surface hits (w.hits, sorted).
+void volumeSegments(const VolumeIntegrator* vol, const Scene& scene, const Ray& ray, float time,
+                    Worker& w) {
+    w.segments.clear();
+    if (!vol) return;
+    w.cuts.clear();
+    for (const SurfaceHit& h : w.hits) w.cuts.push_back(h.t);
+    vol->integrate(ray.origin, ray.direction, float(scene.camera.nearDepth),
+                   float(scene.camera.farDepth), time, w.cuts, w.segments);
+}
+
+// Volume segments as deep samples: flags 0 (log interpolation), full coverage of the sample's mask.
+void addVolumeHits(const Scene& scene, const OutputLayout& layout, bool volumeAov, int x, int y,
+                   deep::Mask mask, Worker& w) {
+    for (const VolumeSegment& v : w.segments) {
+        w.volumeValues.assign(std::size_t(layout.valueCount), 0.0f);
+        for (int k = 0; k < 3; ++k) w.volumeValues[std::size_t(k)] = v.color[k];
+        if (volumeAov)
+            for (int k = 0; k < 3; ++k)
+                w.volumeValues[std::size_t(layout.valueCount - 3 + k)] = v.color[k];
+        deep::Hit hit;
+        hit.mask = mask;
+        hit.zFront = v.tFront;
+        hit.zBack = v.tBack;
+        hit.alpha = v.alpha;
+        hit.values = w.volumeValues.data();
+        hit.flags = deep::kFlagsNone;
+        hit.id = scene.media[v.medium].id;
+        w.acc->addHit(x, y, hit);
+    }
+}
 
 void tileSamples(const SamplePattern& pattern, const deep::Box2i& tile,
                  std::vector<CameraSample>& out) {
@@ -168,7 +204,8 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
         shading.aoSamples =
             options.mode == VisibilityMode::Ray ? std::max(1, 64 / options.samplesPerPixel) : 32;
     const Shader probe(scene, options.aovs, nullptr, shading);
-    if (options.mode == VisibilityMode::Ray || probe.needsTracer()) tracer.emplace(geometry);
+    if (options.mode == VisibilityMode::Ray || probe.needsTracer() || !scene.media.empty())
+        tracer.emplace(geometry);
     std::optional<ShadowMaps> maps;
     if (shading.shadows == ShadowMethod::Map && !scene.lights.empty()) {
         if (!tracer) tracer.emplace(geometry);
@@ -204,6 +241,16 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
         hbao = computeHbao(aoBuffer, cam, ho);
         aoSeconds = secondsSince(aoStart);
     }
+    std::optional<LightSet> volumeLights;
+    std::optional<VolumeIntegrator> volumes;
+    if (!scene.media.empty()) {
+        VolumeOptions vo = options.volume;
+        // Micropolygon hits are shaded before the ray is known: no folding into what lies behind.
+        if (options.mode == VisibilityMode::Micropolygon) vo.foldChromatic = false;
+        volumeLights.emplace(scene);
+        volumes.emplace(scene, *volumeLights, *tracer, vo);
+    }
+    const VolumeIntegrator* vol = volumes ? &*volumes : nullptr;
     const SubpixelBuffer* aoBufferPtr = hbaoOn ? &aoBuffer : nullptr;
     const std::vector<float>* hbaoPtr = hbaoOn ? &hbao : nullptr;
     RenderStats stats;
@@ -223,16 +270,29 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
         tileSamples(pattern, tile, w.samples);
         if (options.mode == VisibilityMode::Ray) {
             traceTile(scene, cam, *tracer, options, tile, rays, w,
-                      [&](int x, int y, int, const CameraSample& s, const Ray& ray) {
+                      [&](int x, int y, int r, const CameraSample& s, const Ray& ray) {
                           const glm::vec3 toCamera = -glm::normalize(ray.direction);
-                          for (const SurfaceHit& h : w.hits) {
+                          volumeSegments(vol, scene, ray, s.time, w);
+                          std::size_t next = 0;
+                          glm::vec3 behind(1.0f);
+                          for (std::size_t k = 0; k < w.hits.size(); ++k) {
+                              const SurfaceHit& h = w.hits[k];
+                              while (next < w.segments.size() && w.segments[next].tBack <= h.t)
+                                  behind = w.segments[next++].behind;
                               const Object& o = scene.objects[std::size_t(h.object)];
-                              const ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal,
-                                                    toCamera, h.object};
+                              ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal, toCamera,
+                                              h.object};
+                              sp.time = s.time;
+                              sp.seed = hash4(std::uint32_t(x), std::uint32_t(y), std::uint32_t(r),
+                                              std::uint32_t(k) ^ options.seed);
+                              if (hbaoPtr) sp.ao = aoUnderMask(aoBuffer, hbao, x, y, s.mask);
                               deep::Hit hit;
                               hit.mask = s.mask;
                               hit.zFront = hit.zBack = h.t;
                               hit.alpha = shader.shade(sp, w.values.data());
+                              if (behind != glm::vec3(1.0f)) // chromatic media in front: the
+                                                             // extinction one alpha cannot carry
+                                  for (int c = 0; c < 3; ++c) w.values[std::size_t(c)] *= behind[c];
                               hit.values = w.values.data();
                               hit.flags = deep::kFlagHardSurface |
                                           (o.matte ? deep::kFlagMatte : deep::Flags(0));
@@ -240,11 +300,27 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
                               hit.normal = std::array<float, 3>{h.normal.x, h.normal.y, h.normal.z};
                               w.acc->addHit(x, y, hit);
                           }
+                          addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
                       });
         } else {
             w.scratch.hitValues.resize(std::size_t(layout.valueCount));
             mp->renderTile(tx, ty, tile, w.samples, rays, shader, w.scratch, *w.acc, w.mp,
                            aoBufferPtr, hbaoPtr);
+            if (vol) { // media: the camera rays' surface crossings cut the segments
+                std::size_t k = 0;
+                for (int y = tile.min.y; y <= tile.max.y; ++y)
+                    for (int x = tile.min.x; x <= tile.max.x; ++x)
+                        for (int r = 0; r < rays; ++r, ++k) {
+                            const CameraSample& s = w.samples[k];
+                            const Ray ray = cam.ray(s.x, s.y, s.lensX, s.lensY);
+                            tracer->allHits(ray.origin, ray.direction,
+                                            float(scene.camera.nearDepth),
+                                            float(scene.camera.farDepth), s.time,
+                                            options.maxHitsPerRay, w.hits);
+                            volumeSegments(vol, scene, ray, s.time, w);
+                            addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
+                        }
+            }
         }
         w.acc->collapse(collapsed[index]);
     });
@@ -287,6 +363,11 @@ deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
     ShadingOptions shading = options.shading;
     if (shading.aoSamples <= 0) shading.aoSamples = std::max(1, 64 / options.samplesPerPixel);
     const Shader shader(scene, AovSet{}, &tracer, shading);
+    std::optional<LightSet> volumeLights;
+    std::optional<VolumeIntegrator> volumes;
+    if (!scene.media.empty())
+        volumeLights.emplace(scene), volumes.emplace(scene, *volumeLights, tracer, options.volume);
+    const VolumeIntegrator* vol = volumes ? &*volumes : nullptr;
     const TileGrid grid(window, options.tileSize);
     RenderStats stats;
     stats.setupSeconds = secondsSince(start);
@@ -303,27 +384,44 @@ deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
         w.values.resize(3);
         tileSamples(pattern, tile, w.samples);
         double sum[4] = {0, 0, 0, 0};
-        traceTile(scene, cam, tracer, options, tile, rays, w,
-                  [&](int x, int y, int r, const CameraSample&, const Ray& ray) {
-                      if (r == 0) sum[0] = sum[1] = sum[2] = sum[3] = 0;
-                      const glm::vec3 toCamera = -glm::normalize(ray.direction);
-                      double transmit = 1, c[4] = {0, 0, 0, 0};
-                      for (const SurfaceHit& h :
-                           w.hits) { // sorted near to far: "over", front to back
-                          const ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal,
-                                                toCamera, h.object};
-                          const double a = shader.shade(sp, w.values.data());
-                          if (!scene.objects[std::size_t(h.object)].matte) {
-                              for (int k = 0; k < 3; ++k)
-                                  c[k] += transmit * w.values[std::size_t(k)];
-                              c[3] += transmit * a;
-                          }
-                          transmit *= 1.0 - a;
-                      }
-                      for (int k = 0; k < 4; ++k) sum[k] += c[k];
-                      if (r == rays - 1)
-                          for (int k = 0; k < 4; ++k) flat.at(k, x, y) = float(sum[k] / rays);
-                  });
+        traceTile(
+            scene, cam, tracer, options, tile, rays, w,
+            [&](int x, int y, int r, const CameraSample& cs, const Ray& ray) {
+                if (r == 0) sum[0] = sum[1] = sum[2] = sum[3] = 0;
+                const glm::vec3 toCamera = -glm::normalize(ray.direction);
+                volumeSegments(vol, scene, ray, cs.time, w);
+                double transmit = 1, c[4] = {0, 0, 0, 0};
+                std::size_t next = 0;
+                glm::vec3 behind(1.0f);
+                auto addSegmentsBefore = [&](float t) { // media segments ending by t, front to back
+                    while (next < w.segments.size() && w.segments[next].tBack <= t) {
+                        const VolumeSegment& v = w.segments[next++];
+                        for (int k = 0; k < 3; ++k) c[k] += transmit * v.color[k];
+                        c[3] += transmit * v.alpha;
+                        transmit *= 1.0 - v.alpha;
+                        behind = v.behind;
+                    }
+                };
+                for (std::size_t k = 0; k < w.hits.size(); ++k) { // sorted near to far: "over"
+                    const SurfaceHit& h = w.hits[k];
+                    addSegmentsBefore(h.t);
+                    ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal, toCamera, h.object};
+                    sp.time = cs.time;
+                    sp.seed = hash4(std::uint32_t(x), std::uint32_t(y), std::uint32_t(r),
+                                    std::uint32_t(k) ^ options.seed);
+                    const double a = shader.shade(sp, w.values.data());
+                    if (!scene.objects[std::size_t(h.object)].matte) {
+                        for (int q = 0; q < 3; ++q)
+                            c[q] += transmit * w.values[std::size_t(q)] * behind[q];
+                        c[3] += transmit * a;
+                    }
+                    transmit *= 1.0 - a;
+                }
+                addSegmentsBefore(HUGE_VALF);
+                for (int k = 0; k < 4; ++k) sum[k] += c[k];
+                if (r == rays - 1)
+                    for (int k = 0; k < 4; ++k) flat.at(k, x, y) = float(sum[k] / rays);
+            });
     });
     stats.renderSeconds = secondsSince(renderStart);
     for (const Worker& w : workers) addStats(stats, w.stats);

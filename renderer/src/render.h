@@ -5,6 +5,7 @@
 #include "hbao.h"
 #include "scene.h"
 #include "shading.h"
+#include "volume.h"
 
 #include <deep/collapse.h>
 #include <deep/deep_image.h>
@@ -27,6 +28,7 @@ struct RenderOptions {
     std::optional<deep::Box2i> crop; ///< pixels to render (inclusive); absent = the whole frame
     AovSet aovs;
     ShadingOptions shading;
+    VolumeOptions volume;            ///< media (scene "media"): method and steps
     HbaoOptions hbao;                ///< when shading.ao == Hbao (radius comes from the scene)
     bool halfColour = false;         ///< R, G, B, A as half (default float)
     std::size_t maxHitsPerRay = 256; ///< the nearest ones are kept

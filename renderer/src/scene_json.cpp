@@ -327,7 +327,7 @@ Scene parseScene(const std::string& text, const std::string& path) {
     scene.path = path;
     const Node top(root, "", path);
     top.requireObject(
-        {"camera", "materials", "objects", "lights", "environment", "ambient_occlusion"});
+        {"camera", "materials", "objects", "lights", "environment", "ambient_occlusion", "media"});
     if (top.has("camera")) scene.camera = parseCamera(top["camera"]);
     const std::filesystem::path sceneFolder = std::filesystem::path(path).parent_path();
     if (top.has("lights")) {
@@ -335,6 +335,39 @@ Scene parseScene(const std::string& text, const std::string& path) {
         if (!ls.json().is_array()) ls.fail("expected an array");
         for (std::size_t i = 0; i < ls.json().size(); ++i)
             scene.lights.push_back(parseLight(ls.at(i), sceneFolder));
+    }
+    if (top.has("media")) {
+        const Node ms = top["media"];
+        if (!ms.json().is_array()) ms.fail("expected an array");
+        for (std::size_t i = 0; i < ms.json().size(); ++i) {
+            const Node m = ms.at(i);
+            m.requireObject({"name", "type", "size", "radius", "transform", "scattering",
+                             "absorption", "g", "id"});
+            Medium md;
+            md.name = m.has("name") ? m["name"].string() : "medium" + std::to_string(i);
+            const std::string type = m.has("type") ? m["type"].string() : "box";
+            if (type == "box")
+                md.shape = ShapeKind::Box;
+            else if (type == "sphere")
+                md.shape = ShapeKind::Sphere;
+            else
+                m["type"].fail("unknown medium type \"" + type + "\" (expected box or sphere)");
+            if (m.has("size")) {
+                if (md.shape != ShapeKind::Box) m["size"].fail("a sphere medium has no size");
+                md.size = m["size"].scalarOrVec3(1e-9, 1e9);
+            }
+            if (m.has("radius")) {
+                if (md.shape != ShapeKind::Sphere) m["radius"].fail("a box medium has no radius");
+                md.radius = m["radius"].number(1e-9, 1e9);
+            }
+            if (m.has("transform")) md.transform = parseTransform(m["transform"]);
+            if (m.has("scattering")) md.scattering = m["scattering"].scalarOrVec3(0, 1e6);
+            if (m.has("absorption")) md.absorption = m["absorption"].scalarOrVec3(0, 1e6);
+            if (m.has("g")) md.g = m["g"].number(-0.99, 0.99);
+            md.id = m.has("id") ? std::uint32_t(m["id"].integer(0, 2147483647))
+                                : std::uint32_t(1000 + i);
+            scene.media.push_back(md);
+        }
     }
     if (top.has("environment"))
         scene.environment = parseEnvironment(top["environment"], sceneFolder);

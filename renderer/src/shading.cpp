@@ -34,9 +34,12 @@ AovSet parseAovs(const std::string& list) {
             a.albedo = true;
         else if (item == "ao")
             a.ao = true;
+        else if (item == "volume")
+            a.volume = true;
         else if (!item.empty())
-            throw deep::Error("unknown AOV \"" + item +
-                              "\" (expected id, N, P, diffuse, specular, emission, albedo or ao)");
+            throw deep::Error(
+                "unknown AOV \"" + item +
+                "\" (expected id, N, P, diffuse, specular, emission, albedo, ao or volume)");
     }
     return a;
 }
@@ -56,6 +59,7 @@ std::vector<std::string> valueNames(const AovSet& a) {
     add3(a.emission, "emission", ".R", ".G", ".B");
     add3(a.albedo, "albedo", ".R", ".G", ".B");
     if (a.ao) v.push_back("ao");
+    add3(a.volume, "volume", ".R", ".G", ".B");
     return v;
 }
 
@@ -231,6 +235,7 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
     if (aovs_.emission) put3(emission);
     if (aovs_.albedo) put3(base);
     if (aovs_.ao) values[k++] = ao * w;
+    if (aovs_.volume) put3(glm::vec3(0));
     return alpha;
 }
 

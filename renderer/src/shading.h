@@ -35,6 +35,7 @@ struct AovSet {
     bool emission = false; ///< "emission.R/G/B"
     bool albedo = false;   ///< "albedo.R/G/B": the base colour
     bool ao = false;       ///< "ao": ambient occlusion (1 = open), on hard-surface samples
+    bool volume = false;   ///< "volume.R/G/B": light in-scattered by media (volume samples only)
 };
 
 /// Parses a comma-separated list of id, N, P, diffuse, specular, emission, albedo, ao.

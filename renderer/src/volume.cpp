@@ -17,7 +17,7 @@ namespace {
 constexpr float kPi = 3.14159265358979f;
 const glm::vec3 kLuma(0.2126f, 0.7152f, 0.0722f); // Rec. 709: picks the densest medium
 // Quadrature pieces span at most this optical depth (larger ones are cut geometrically) ...
-constexpr float kMaxPieceDepth = 4.0f;
+constexpr float kMaxPieceDepth = 1.0f;
 // ... and at most this angle (radians) seen from a point light, times (1 - |g|) for peaked phases.
 constexpr float kMaxPieceAngle = 0.4f;
 
@@ -97,7 +97,7 @@ struct VolumeIntegrator::Impl {
 
     Impl(const Scene& s, const LightSet& l, const RayTracer& t, const VolumeOptions& o)
         : scene(s), lights(l), tracer(t), options(o), gauss(std::clamp(o.quadratureOrder, 1, 64)),
-          volumes(s, buildWorldGeometry(s)) {}
+          volumes(s, buildWorldGeometry(s), std::size_t(std::max(0, o.maxShadowTriangles))) {}
 
     // Per-ray state.
     struct Ray {
@@ -416,17 +416,17 @@ struct VolumeIntegrator::Impl {
             if (hybrid) {
                 // Wyman and Ramsey: march from the first shadow boundary to the last, integrate
                 // the lit stretches before and after without marching.
-                if (sc.events.size() > 2) {
-                    const float first = sc.events[1], last = sc.events[sc.events.size() - 2];
+                float first = B, last = A;
+                for (const ShadowInterval& iv : sc.shadows)
+                    if (iv.t1 > A && iv.t0 < B)
+                        first = std::min(first, std::max(A, iv.t0)),
+                        last = std::max(last, std::min(B, iv.t1));
+                if (last > first) {
                     push(A, first, false, 1.0f);
                     push(first, last, true, 0.0f);
                     push(last, B, false, 1.0f);
                 } else {
-                    const float mid = 0.5f * (A + B);
-                    bool inside = false;
-                    for (const ShadowInterval& iv : sc.shadows)
-                        inside = inside || (iv.t0 <= mid && mid <= iv.t1);
-                    push(A, B, inside, inside ? 0.0f : 1.0f);
+                    push(A, B, false, 1.0f);
                 }
                 done = B;
                 continue;
@@ -435,10 +435,9 @@ struct VolumeIntegrator::Impl {
                 const float a = sc.events[e], b = sc.events[e + 1];
                 const float mid = 0.5f * (a + b);
                 float v = 1.0f;
-                bool inside = false, exact = true;
+                bool exact = true;
                 for (const ShadowInterval& iv : sc.shadows)
                     if (iv.t0 <= mid && mid <= iv.t1) {
-                        inside = true;
                         exact = exact && iv.exact;
                         v *= iv.transmittance;
                     }

@@ -60,12 +60,16 @@ enum class VolumeMethod { RayMarch, Hybrid, Analytic };
 
 struct VolumeOptions {
     VolumeMethod method = VolumeMethod::Analytic;
-    int steps = 100; ///< RayMarch, and Hybrid inside varying intervals: steps across each medium
-                     ///< interval (a run of media along the ray)
-    int coarseSteps = 32;    ///< Hybrid, Analytic: visibility samples across a medium interval
-    int quadratureOrder = 8; ///< Gauss-Legendre nodes per lit piece
+    int steps = 100;      ///< RayMarch, and Hybrid between its shadow boundaries: steps across each
+                          ///< medium interval (a run of media along the ray)
+    int coarseSteps = 32; ///< Analytic inside inexact (bounding-box) shadows: shadow-ray samples
+                          ///< across a medium interval, then bisection
+    int quadratureOrder = 4; ///< Gauss-Legendre nodes per smooth piece (4 is at float precision
+                             ///< on the measured scene, docs/volumes.md)
     float boundaryTolerance = 1e-4f; ///< Analytic: bisection stops at this fraction of the interval
     bool foldChromatic = true;       ///< fold the extinction beyond alpha into later colours
+    /// Meshes with more triangles cast their bounding box's shadow (sampled by shadow rays).
+    int maxShadowTriangles = 512;
 };
 
 /// A segment of medium along a ray, as a deep sample (flags 0: log interpolation).
@@ -88,8 +92,10 @@ struct VolumeStats {
 
 class VolumeIntegrator {
 public:
-    /// `lights` must be built from `scene`. Reads spot textures again for their geometry (the
-    /// cells where the projected image varies). Throws deep::Error for a bad medium.
+    /// `lights` must be built from `scene`; `scene`, `lights` and `tracer` must outlive the
+    /// integrator. Builds the shadow volumes from the world geometry (buildWorldGeometry again:
+    /// OBJ meshes are read again) and reads spot textures again for their geometry (the cells
+    /// where the projected image varies). Throws deep::Error for a bad medium or options.
     VolumeIntegrator(const Scene& scene, const LightSet& lights, const RayTracer& tracer,
                      const VolumeOptions& options);
     ~VolumeIntegrator();

@@ -202,6 +202,13 @@ ShadowVolumes::ShadowVolumes(const Scene& scene, const std::vector<ObjectGeometr
                 if (c.triangles[1].size() != c.triangles[0].size()) c.triangles[1] = c.triangles[0];
             }
         }
+        if (c.kind == ShapeKind::Mesh) {
+            glm::vec3 lo(HUGE_VALF), hi(-HUGE_VALF);
+            for (const auto& ts : c.triangles)
+                for (const glm::vec3& p : ts) lo = glm::min(lo, p), hi = glm::max(hi, p);
+            c.boundCentre = 0.5f * (lo + hi);
+            c.boundRadius = 0.5f * glm::length(hi - lo) * (1 + 1e-5f) + 1e-6f;
+        }
         casters_.push_back(std::move(c));
     }
 }
@@ -221,13 +228,21 @@ void ShadowVolumes::intervals(const ShadowLight& light, const glm::vec3& of, con
     for (const Caster& c : casters_) {
         const bool mix = c.moving && s > 0;
         if (c.kind == ShapeKind::Mesh) {
+            // the bounding sphere's shadow first: most rays miss it
+            thread_local std::vector<ShadowInterval> bound;
+            bound.clear();
+            sphereShadow(light, dvec3(c.boundCentre), c.boundRadius, o, d, lo, hi, 0, bound);
+            if (bound.empty()) continue;
+            double blo = hi, bhi = lo;
+            for (const ShadowInterval& b : bound)
+                blo = std::min(blo, double(b.t0)), bhi = std::max(bhi, double(b.t1));
             const auto& t0 = c.triangles[0];
             const auto& t1 = c.triangles[1];
             for (std::size_t i = 0; i + 2 < t0.size(); i += 3) {
                 dvec3 v[3];
                 for (int k = 0; k < 3; ++k)
                     v[k] = mix ? glm::mix(dvec3(t0[i + k]), dvec3(t1[i + k]), s) : dvec3(t0[i + k]);
-                double a = lo, b = hi;
+                double a = blo, b = bhi;
                 if (triangleShadow(light, v[0], v[1], v[2], o, d, a, b))
                     out.push_back({float(a), float(b), c.transmittance, c.exact});
             }

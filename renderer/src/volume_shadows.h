@@ -7,6 +7,7 @@
 // between the roots of their boundary quadrics (tangent cone or cylinder, the sphere, the disk's
 // plane and rim cone) with the exact segment test.
 //
+// A mesh's triangles are tested only where the ray crosses the shadow of its bounding sphere.
 // Objects with more than `maxTriangles` triangles are not traced triangle by triangle: their
 // bounding box's shadow stands for them, flagged inexact (visibility inside it must be sampled).
 // Moving objects are taken at the ray's time (linear motion, as Embree moves them).
@@ -38,7 +39,7 @@ struct ShadowInterval {
 class ShadowVolumes {
 public:
     ShadowVolumes(const Scene& scene, const std::vector<ObjectGeometry>& geometry,
-                  std::size_t maxTriangles = 2048);
+                  std::size_t maxTriangles = 512);
     /// Appends the intervals within [lo, hi] of o + t d inside each occluder's shadow from
     /// `light`, at frame time `time01` in [0, 1]. Unordered; intervals of different occluders
     /// may overlap.
@@ -54,6 +55,8 @@ private:
         std::array<std::vector<glm::vec3>, 2> triangles; // 3 vertices each, open and close
         std::array<glm::vec3, 2> centre{}, normal{};
         std::array<float, 2> radius{};
+        glm::vec3 boundCentre{0}; // meshes: a sphere holding every triangle over the shutter,
+        float boundRadius = 0;    // whose shadow culls the triangles' tests
     };
     std::vector<Caster> casters_;
 };

@@ -137,6 +137,26 @@ TEST(Volume, DirectionalLightsInAnUnshadowedSlabMatchTheClosedForm) {
     }
 }
 
+TEST(Volume, APointLightWithoutExtinctionGivesTheAirlightClosedForm) {
+    // Isotropic, (almost) no extinction: sigma_s I / (4 pi) * integral ds / (h^2 + s^2) over the
+    // ray, h = 0.5 the closest approach at the box's centre: (2 / h) atan(1 / h).
+    const double ss = 1e-6, intensity = 3, h = 0.5;
+    const FogScene s(R"({"lights": [{"type": "point", "position": [0, 0.5, 0], "intensity": 3}]})",
+                     {fogBox(glm::dvec3(ss), glm::dvec3(0))});
+    const double expected = ss * intensity / (4 * kPi) * (2 / h) * std::atan(1 / h);
+    for (VolumeMethod m : kMethods) {
+        const double c = composite(s.run(m, 4000, {0, 0, 5}, {0, 0, -1})).color.x;
+        EXPECT_NEAR(c, expected, (m == VolumeMethod::RayMarch ? 1e-5 : 1e-5) * expected) << name(m);
+    }
+    // the equiangular variable makes this integrand constant: one Gauss-Legendre node is exact
+    VolumeOptions one;
+    one.quadratureOrder = 1;
+    const VolumeIntegrator vi(s.scene, *s.lights, *s.tracer, one);
+    std::vector<VolumeSegment> out;
+    vi.integrate({0, 0, 5}, {0, 0, -1}, 0, 1e30f, 0, {}, out);
+    EXPECT_NEAR(composite(out).color.x, expected, 1e-5 * expected);
+}
+
 // A light from above; a quad at y = 2 covers x < 0 so the ray along +X at y = 0 is in shadow
 // for its first half through the fog.
 const char* kHalfShadow = R"({"lights": [{"type": "directional", "direction": [0, -1, 0]}],
@@ -293,13 +313,40 @@ TEST(Volume, TheThreeMethodsConvergeToOneValue) {
         }
     }
     ASSERT_GT(sumRef, 0);
-    // relative mean absolute error over the rays and channels
-    EXPECT_LT(errAnalytic / sumRef, 2e-3);
-    EXPECT_LT(errHybrid / sumRef, 2e-3);
-    EXPECT_LT(errMarch / sumRef, 2e-3);
+    // Relative mean absolute error over the rays and channels. Marching converges as 1/N (the
+    // shadow and gobo edges): measured 1.2e-5 for analytic and hybrid against 20000 steps (about
+    // the reference's own error), 8.7e-5 for 2000 steps.
+    EXPECT_LT(errAnalytic / sumRef, 4e-5);
+    EXPECT_LT(errHybrid / sumRef, 4e-5);
+    EXPECT_LT(errMarch / sumRef, 2.5e-4);
+    EXPECT_GT(errMarch, 2 * errAnalytic);
 }
 
-TEST(Volume, AnalyticGaugeSamplingMatchesTheLightSetsProjectedTexture) {
+TEST(Volume, LargeMeshesFallBackToSampledVisibilityInsideTheirBoundingShadow) {
+    // With a limit of 1 triangle every mesh is inexact: the analytic method samples visibility
+    // with shadow rays (and bisection) inside the bounding boxes' shadows, and must still agree.
+    Medium fog = fogBox(glm::dvec3(0.25, 0.3, 0.35), glm::dvec3(0.05), 0.4, 3.0);
+    const FogScene s(kSpotScene, {fog});
+    VolumeOptions exact, sampled;
+    sampled.maxShadowTriangles = 1;
+    sampled.coarseSteps = 64;
+    const VolumeIntegrator a(s.scene, *s.lights, *s.tracer, exact);
+    const VolumeIntegrator b(s.scene, *s.lights, *s.tracer, sampled);
+    VolumeStats statsA, statsB;
+    double sum = 0, err = 0;
+    std::vector<VolumeSegment> sa, sb;
+    for (const glm::vec3& d : cameraDirections()) {
+        a.integrate({0.1f, 0.2f, 6.0f}, d, 0, 1e30f, 0, {}, sa, &statsA);
+        b.integrate({0.1f, 0.2f, 6.0f}, d, 0, 1e30f, 0, {}, sb, &statsB);
+        sum += composite(sa).color.x;
+        err += std::abs(composite(sa).color.x - composite(sb).color.x);
+    }
+    EXPECT_EQ(statsA.shadowRays, 0u);
+    EXPECT_GT(statsB.shadowRays, 100u);
+    EXPECT_LT(err / sum, 2e-3); // shadows thinner than the coarse spacing can be missed
+}
+
+TEST(Volume, AnalyticTextureCellsSitWhereTheLightSetSamplesTheImage) {
     // No shadow casters: the analytic lit-interval integral alone against fine marching, through
     // the gobo's edges (the texture cells must sit where LightSet samples the image).
     const FogScene s(

@@ -2,6 +2,7 @@
 // it cost: sample counts, file sizes and the flattened error.
 #include "atomic_output.h"
 #include "cli.h"
+#include "value_warning.h"
 
 #include <deep/collapse.h>
 #include <deep/error.h>
@@ -118,6 +119,9 @@ int main(int argc, char** argv) {
         ro.threads = o.common.threads;
         deeptools::setPart(ro, o.part);
         const deep::DeepImage image = deep::readDeepImage(o.input, ro);
+        deeptools::warnHostileValues("exrdeepcollapse", o.input, image,
+                                     "those samples are copied unclustered (docs/robustness.md)",
+                                     o.common.threads);
 
         deep::CollapseStats stats;
         deep::DeepImage collapsed;

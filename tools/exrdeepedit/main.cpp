@@ -2,6 +2,7 @@
 // samples, coverage premultiplication, crop by box and by depth.
 #include "atomic_output.h"
 #include "cli.h"
+#include "value_warning.h"
 
 #include <deep/coverage.h>
 #include <deep/crop.h>
@@ -115,6 +116,8 @@ int main(int argc, char** argv) {
             far = float(z[1]);
         }
         deep::DeepImage image = deep::readDeepImage(input, readOptions(part, common.threads));
+        deeptools::warnHostileValues("exrdeepedit", input, image,
+                                     "carried through as they are (docs/robustness.md)", common.threads);
         try {
             if (!crop.empty()) {
                 const auto b = numbers(crop, 4, "--crop");

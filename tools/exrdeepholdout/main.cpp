@@ -2,6 +2,7 @@
 #include "atomic_output.h"
 #include "cli.h"
 #include "flat_output.h"
+#include "value_warning.h"
 
 #include <deep/exr_io.h>
 #include <deep/flatten.h>
@@ -33,6 +34,10 @@ int main(int argc, char** argv) {
         rh.threads = common.threads;
         deeptools::setPart(rh, holdoutPart);
         const deep::DeepImage h = deep::readDeepImage(mask, rh);
+        const char* treatment = "repaired as flatten reads them where the holdout has samples, "
+                                "kept elsewhere (docs/robustness.md)";
+        deeptools::warnHostileValues("exrdeepholdout", src, in, treatment, common.threads);
+        deeptools::warnHostileValues("exrdeepholdout", mask, h, treatment, common.threads);
         deep::HoldoutOptions ho;
         ho.threads = common.threads;
         const deep::DeepImage held = deep::holdout(in, h, ho);

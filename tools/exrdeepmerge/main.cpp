@@ -2,11 +2,13 @@
 // matte first (the paper's deferred holdout).
 #include "atomic_output.h"
 #include "cli.h"
+#include "value_warning.h"
 
 #include <deep/error.h>
 #include <deep/exr_io.h>
 #include <deep/flag_edit.h>
 #include <deep/merge.h>
+#include <deep/tidy.h>
 
 #include <string>
 #include <vector>
@@ -71,14 +73,23 @@ int main(int argc, char** argv) {
         images.reserve(inputs.size());
         for (const Input& in : inputs) {
             images.push_back(deep::readDeepImage(in.path, readOptions(part, common.threads)));
+            deeptools::warnHostileValues(
+                "exrdeepmerge", in.path, images.back(),
+                tidy ? "repaired by --tidy as flatten reads them (docs/robustness.md)"
+                     : "kept bit for bit (docs/robustness.md)",
+                common.threads);
             if (in.matte) deep::setMatte(images.back(), true, {}, common.threads);
         }
         std::vector<const deep::DeepImage*> pointers;
         for (const deep::DeepImage& im : images) pointers.push_back(&im);
         deep::MergeOptions mo;
-        mo.tidy = tidy;
         mo.threads = common.threads;
-        const deep::DeepImage merged = deep::merge(pointers, mo);
+        deep::DeepImage merged = deep::merge(pointers, mo);
+        if (tidy) {
+            // What tidy repaired is already reported per input above.
+            deep::TidyStats ts;
+            merged = deep::tidy(merged, common.threads, &ts);
+        }
 
         deep::WriteOptions wo;
         wo.threads = common.threads;

@@ -19,7 +19,8 @@ namespace deep {
 struct ReadLimits {
     std::uint64_t maxSamplesPerPixel = 1u << 20;        ///< a pixel claiming more is refused
     std::uint64_t maxTotalSamples = 1ull << 31;         ///< samples in the whole part
-    std::uint64_t maxBytes = 16ull << 30;               ///< decoded sample data, bytes
+    std::uint64_t maxBytes = 16ull << 30;               ///< decoded sample data plus 12 bytes a
+                                                        ///< pixel (its count and offset), bytes
     std::uint64_t maxPixels = 1ull << 30;               ///< data window area
 };
 

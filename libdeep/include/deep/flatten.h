@@ -5,7 +5,8 @@
 // surfaces (flag 0x01) interpolate alpha linearly through [Z, ZBack], volumes logarithmically.
 // Matte samples (0x02) hold out what lies behind them and emit nothing. The pixel is the filtered
 // sum of its subpixels. Input samples may be in any order and may overlap. NaN or infinite
-// values and alpha outside [0, 1] are sanitised (see FlattenStats) rather than poisoning a pixel.
+// values and alpha outside [0, 1] are sanitised (see FlattenStats and docs/robustness.md) rather
+// than poisoning a pixel; a flattened value beyond the float range saturates at +-FLT_MAX.
 #pragma once
 
 #include <deep/deep_image.h>
@@ -48,7 +49,8 @@ struct FlattenStats {
     std::size_t samples = 0;           ///< samples read
     std::size_t nonFiniteValues = 0;   ///< NaN or infinite colour/alpha values, treated as 0
     std::size_t alphaClamped = 0;      ///< alpha < 0 or > 1, clamped to [0, 1]
-    std::size_t badDepths = 0;         ///< NaN depth (sample dropped) or ZBack < Z (swapped)
+    std::size_t badDepths = 0;         ///< NaN depth or a front at -inf (sample dropped), ZBack < Z
+                                       ///< (swapped), infinite ZBack behind a finite Z (a point at Z)
 };
 
 /// Flattens `image`. The output keeps the data and display windows and has the requested

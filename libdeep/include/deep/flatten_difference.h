@@ -21,7 +21,8 @@ struct FlattenDifference {
 
 /// Flattens both images (analytic, box filter, no depth output) and compares them pixel by
 /// pixel over `channels` (empty: every colour and alpha channel of `a`). The images must have the
-/// same data window and both the channels (Error otherwise). `threads` 0 = all cores.
+/// same data window and both the channels (Error otherwise). `threads` 0 = all cores. Values the
+/// flatten sanitises (docs/robustness.md) are not logged here.
 FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b, int threads = 0,
                                     const std::vector<std::string>& channels = {});
 

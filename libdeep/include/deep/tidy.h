@@ -12,8 +12,10 @@
 // coincident samples remain, and claims the state it measures.
 //
 // Flattening the tidy image gives the flatten of the original (to rounding): tidy changes the
-// representation, not the picture. Samples with a NaN depth are dropped (counted in TidyStats);
-// ZBack < Z is swapped.
+// representation, not the picture. Hostile values follow flatten's policy (docs/robustness.md),
+// counted in TidyStats: samples with a NaN depth or a front at -inf are dropped, ZBack < Z is
+// swapped, a volume with an infinite back becomes a point at its front, NaN and infinite values
+// are read as 0 and alphas are clamped to [0, 1].
 #pragma once
 
 #include <deep/deep_image.h>
@@ -23,14 +25,21 @@
 namespace deep {
 
 struct TidyStats {
-    std::size_t droppedSamples = 0; ///< NaN depth
-    std::size_t swappedDepths = 0;  ///< ZBack < Z
-    std::size_t splits = 0;         ///< extra pieces created by cutting
-    std::size_t merges = 0;         ///< samples merged away
+    std::size_t droppedSamples = 0;  ///< NaN depth, or a front at -inf
+    std::size_t swappedDepths = 0;   ///< ZBack < Z
+    std::size_t endlessVolumes = 0;  ///< infinite ZBack behind a finite Z: made a point at Z
+    std::size_t nonFiniteValues = 0; ///< NaN or infinite colour/alpha values, read as 0
+    std::size_t alphaClamped = 0;    ///< finite alphas outside [0, 1], clamped
+    std::size_t splits = 0;          ///< extra pieces created by cutting
+    std::size_t merges = 0;          ///< samples merged away
+    /// Anything the policy repaired (splits and merges are the normal work of tidy).
+    bool repaired() const {
+        return droppedSamples || swappedDepths || endlessVolumes || nonFiniteValues || alphaClamped;
+    }
 };
 
 /// Returns the tidy form of `image`. Multithreaded over rows; identical bits for any `threads`
-/// (0 = all cores).
+/// (0 = all cores). Without `stats`, repairs are reported through logWarning (error.h).
 DeepImage tidy(const DeepImage& image, int threads = 0, TidyStats* stats = nullptr);
 
 } // namespace deep

@@ -1,0 +1,779 @@
+// defocus(): output driven, so that every output pixel depends on the input only (deterministic
+// for any thread count, no write conflicts). For each output pixel, the input samples within
+// reach whose footprint touches it become entries; entries are sorted and cut into layers; each
+// layer's footprints are rasterised into the pixel's 64 subpixels and summed; each layer is then
+// written as one sample per group of agreeing subpixels. Rows go to row buffers, then one copy.
+#include "defocus_footprint.h"
+#include "defocus_layout.h"
+#include "defocus_stacks.h"
+#include "op_support.h"
+
+#include <deep/defocus.h>
+#include <deep/error.h>
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace deep {
+namespace {
+
+using detail::ApertureShape;
+using detail::Footprint;
+using detail::Span;
+
+enum : std::uint8_t { kDrop, kExact, kSpread };
+enum : std::uint8_t { kCoverExact, kCoverPartial, kCoverFull };
+constexpr int kSlots = 4; // parallel layers of one run (see buildPixel)
+// Samples whose CoC is below this many subpixels stay exactly as they are (mask and all); the
+// footprints above blend continuously from a single subpixel.
+constexpr double kExactScale = 1e-3;
+
+/// One way a sample is spread: on a lattice of L x L cells a pixel, as the blend of the
+/// footprints at the two whole numbers of cells around its radius (so that the footprint, and
+/// the image, change continuously with depth instead of jumping at each lattice radius).
+struct Component {
+    double scaleA = 0, scaleB = 0; // signed scales: floor(|s|) and floor(|s|) + 1 cells
+    double wA = 0, wB = 0; // value a cell gets per covering source subpixel from each footprint
+                           // (times the partial weight): (1 - t) L^2 / (64 nA) and t L^2 / (64 nB)
+    int reachPx = 0;       // pixels an output pixel can be from this one and be reached
+    std::uint8_t lattice = 8;
+};
+
+/// What the setup pass works out for every input sample.
+struct SourceInfo {
+    float zf = 0, zb = 0; // sanitised depth range
+    std::uint8_t kind = kDrop;
+    std::uint8_t parts = 0; // spread samples: 1 component, 2 where two lattices blend
+    double exactWeight = 1; // kExact: the partial weight
+    std::array<Component, 2> part;
+};
+
+/// The value layout plus the channel separating surfaces.
+struct Layout : detail::DefocusLayout {
+    int id = -1; // image channel separating surfaces
+    bool idIsUint = false;
+    Layout(const DeepImage& image, const std::string& idChannel) : DefocusLayout(image) {
+        if (idChannel.empty()) return;
+        id = image.findChannel(idChannel);
+        if (id >= 0) idIsUint = image.channels()[std::size_t(id)].type == ChannelType::Uint;
+    }
+};
+
+/// One input sample whose footprint touches the output pixel being built.
+struct Entry {
+    float zf, zb;
+    Flags key; // flags without the additive and partial-count bits
+    std::uint32_t id;
+    std::uint32_t window; // source pixel's index in the (2R+1)^2 window around the output pixel
+    std::uint8_t cover;
+    std::uint8_t part;     // which component of the sample
+    std::int16_t dxp, dyp; // output pixel minus source pixel
+    std::size_t src;
+    Mask mask; // effective mask (0 became full)
+};
+
+bool entryLess(const Entry& a, const Entry& b) {
+    if (a.key != b.key) return a.key < b.key;
+    if (a.id != b.id) return a.id < b.id;
+    if (a.zf != b.zf) return a.zf < b.zf;
+    if (a.zb != b.zb) return a.zb < b.zb;
+    if (a.src != b.src) return a.src < b.src;
+    if (a.part != b.part) return a.part < b.part;
+    return a.window < b.window; // one sample seen again beyond the border
+}
+
+/// One output sample of a pixel before it goes to the row buffer.
+struct PixelSample {
+    float zf, zb;
+    Flags flags;
+    std::uint32_t id;
+    Mask mask;
+    std::size_t src;    // where UINT channels come from
+    std::size_t values; // offset into PixelWork::values
+};
+
+struct Output {
+    std::vector<std::uint32_t> counts; // per pixel of the row
+    std::vector<float> zf, zb;
+    std::vector<Mask> masks;
+    std::vector<Flags> flags;
+    std::vector<float> values; // nv a sample
+    std::vector<std::uint32_t> uints;
+};
+
+constexpr int bitOf(int cx, int ry) {
+    return (7 - ry) * 8 + cx;
+} // ry counted from the top
+
+// Bits set in a byte (a table: the portable build has no popcount instruction).
+constexpr std::array<std::uint8_t, 256> makePop8() {
+    std::array<std::uint8_t, 256> t{};
+    for (int i = 0; i < 256; ++i)
+        t[std::size_t(i)] = std::uint8_t((i & 1) + t[std::size_t(i >> 1)]);
+    return t;
+}
+constexpr std::array<std::uint8_t, 256> kPop8 = makePop8();
+
+struct PixelWork {
+    std::vector<Entry> entries;
+    // Per window pixel and parallel layer of the open run: masks and farthest depth of its entries
+    // (valid when stamp[pixel] == epoch).
+    std::vector<std::uint64_t> stampMask;
+    std::vector<float> stampBack;
+    std::vector<std::uint32_t> stamp;
+    std::uint32_t epoch = 0;
+    std::vector<int> layerOf;
+    std::vector<std::size_t> layerStart, fill;
+    std::vector<Entry> grouped;
+    // Layer sums: over the whole pixel (nv values, then coverage); per subpixel (acc) and per cell
+    // of the coarse lattice (coarse), channel-major with the coverage last: acc[c * 64 + cell].
+    std::vector<double> uni, acc, coarse;
+    bool fineUsed = false, coarseUsed = false;
+    std::vector<double> cell; // per subpixel values, subpixel-major, for grouping
+    std::vector<std::int64_t> keys;
+    std::array<int, 64> order{};
+    std::vector<double> groupSum;
+    std::vector<float> values; // output sample values
+    std::vector<PixelSample> out;
+};
+
+class Defocuser {
+public:
+    Defocuser(const DeepImage& image, const DefocusCamera& camera, const DefocusOptions& o)
+        : image_(image), camera_(camera), o_(o), shape_(camera.aperture),
+          layout_(image, o.idChannel), w_(image.width()), h_(image.height()) {}
+
+    void setup(DefocusStats& stats);
+    DeepImage run(DefocusStats& stats);
+
+private:
+    void buildPixel(int x, int y, PixelWork& work, Output& out) const;
+    void collect(int x, int y, PixelWork& work) const;
+    void accumulate(const Entry& e, PixelWork& work) const;
+    void emitLayer(const Entry* begin, const Entry* end, PixelWork& work) const;
+    std::uint32_t idOf(std::size_t s) const {
+        if (layout_.id < 0) return 0;
+        if (layout_.idIsUint) return image_.uintData(layout_.id)[s];
+        std::uint32_t bits;
+        const float v = image_.channelData(layout_.id)[s];
+        std::memcpy(&bits, &v, sizeof bits);
+        return bits;
+    }
+
+    const DeepImage& image_;
+    const DefocusCamera& camera_;
+    const DefocusOptions& o_;
+    ApertureShape shape_;
+    Layout layout_;
+    int w_, h_;
+    bool gather_ = false;
+    int window_ = 0; // R: pixels searched each side of an output pixel
+    std::vector<SourceInfo> info_;
+    std::vector<int> pixelReach_; // max reach over the pixel's spread samples, -1 if none
+    std::vector<float> values_;   // sanitised values, nv a sample
+    std::vector<int> popcount_;   // covered subpixels a sample (64 for mask 0)
+};
+
+void Defocuser::setup(DefocusStats& stats) {
+    gather_ = o_.method == DefocusMethod::Gather;
+    const std::size_t n = image_.sampleCount();
+    const int nv = layout_.nv();
+    info_.assign(n, {});
+    values_.assign(n * std::size_t(nv), 0.0f);
+    popcount_.assign(n, 0);
+    pixelReach_.assign(image_.pixelCount(), -1);
+    const float maxR = o_.maxRadiusPx;
+    std::atomic<std::uint64_t> inFocus{0}, clamped{0}, invalid{0}, sanitised{0};
+    std::atomic<double> maxCoc{0.0};
+    detail::parallelFor(
+        image_.pixelCount(), o_.threads, 256, [&](const tbb::blocked_range<std::size_t>& r) {
+            std::uint64_t nFocus = 0, nClamp = 0, nInvalid = 0, nSan = 0;
+            double localMax = 0.0;
+            for (std::size_t p = r.begin(); p != r.end(); ++p) {
+                const SampleRange range = image_.samples(p);
+                int reach = -1;
+                for (std::size_t s = range.begin; s < range.end(); ++s) {
+                    SourceInfo& in = info_[s];
+                    for (int v = 0; v < nv; ++v)
+                        nSan += layout_.value(image_, s, v,
+                                              values_[s * std::size_t(nv) + std::size_t(v)]);
+                    const Mask m = effectiveMask(image_.masks()[s]);
+                    popcount_[s] = bitCount(m);
+                    float zf = image_.zFront()[s], zb = image_.zBack()[s];
+                    if (std::isnan(zf) || std::isnan(zb)) {
+                        ++nInvalid;
+                        in.kind = kDrop;
+                        continue;
+                    }
+                    if (zb < zf) std::swap(zf, zb);
+                    in.zf = zf;
+                    in.zb = zb;
+                    const Flags f = image_.flags()[s];
+                    const double partial =
+                        isAdditive(f) && partialCount(f) ? partialWeight(f) : 1.0;
+                    in.kind = kExact;
+                    in.exactWeight = partial;
+                    if (!(zf > 0.0f)) {
+                        ++nInvalid;
+                        continue;
+                    }
+                    const double mid =
+                        std::isinf(zb) ? double(zb) : 0.5 * (double(zf) + double(zb));
+                    double k = camera_.cocScalePixels(mid);
+                    localMax = std::max(localMax, std::abs(k));
+                    if (std::abs(k) > maxR) {
+                        k = k < 0 ? -double(maxR) : double(maxR);
+                        ++nClamp;
+                    }
+                    if (std::abs(8.0 * k) < kExactScale) {
+                        ++nFocus;
+                        continue;
+                    }
+                    in.kind = kSpread;
+                    // Blur under a pixel keeps every subpixel, over two pixels the quality's
+                    // lattice, in between a blend of the two; the gather preview works in pixels.
+                    const double rad = std::abs(k);
+                    const int q = gather_ ? 1 : o_.quality;
+                    std::pair<int, double> use[2] = {{q, 1.0}, {q, 0.0}};
+                    if (!gather_ && q != 8 && rad < 2.0) {
+                        use[0] = {8, rad < 1.0 ? 1.0 : 2.0 - rad};
+                        use[1] = {q, rad < 1.0 ? 0.0 : rad - 1.0};
+                    }
+                    in.parts = 0;
+                    for (const auto& [L, share] : use) {
+                        if (share <= 0.0) continue;
+                        Component& c = in.part[in.parts++];
+                        const double sc = L * k, a = std::floor(std::abs(sc)), t = std::abs(sc) - a;
+                        const double sign = sc < 0 ? -1.0 : 1.0;
+                        c.lattice = std::uint8_t(L);
+                        c.scaleA = sign * a;
+                        c.scaleB = sign * (a + 1);
+                        const Footprint A(shape_, c.scaleA), B(shape_, c.scaleB);
+                        c.wA = partial * share * (1 - t) * L * L / (64.0 * double(A.count()));
+                        c.wB = partial * share * t * L * L / (64.0 * double(B.count()));
+                        c.reachPx = ((c.wB > 0 ? B : A).reach() + L - 1) / L;
+                        reach = std::max(reach, c.reachPx);
+                    }
+                }
+                pixelReach_[p] = reach;
+            }
+            inFocus += nFocus;
+            clamped += nClamp;
+            invalid += nInvalid;
+            sanitised += nSan;
+            double seen = maxCoc.load();
+            while (localMax > seen && !maxCoc.compare_exchange_weak(seen, localMax)) {
+            }
+        });
+    int maxReach = 0;
+    for (int r : pixelReach_) maxReach = std::max(maxReach, r);
+    window_ = maxReach;
+    stats.inputSamples = n;
+    stats.inFocusSamples = inFocus;
+    stats.clampedSamples = clamped;
+    stats.invalidDepthSamples = invalid;
+    stats.sanitisedValues = sanitised;
+    stats.maxCocPx = maxCoc;
+}
+
+void Defocuser::collect(int x, int y, PixelWork& work) const {
+    work.entries.clear();
+    const int R = window_, side = 2 * R + 1;
+    // With extendBorders, pixels beyond the data window repeat the nearest edge pixel.
+    const bool extend = o_.extendBorders;
+    const int y0 = extend ? y - R : std::max(0, y - R),
+              y1 = extend ? y + R : std::min(h_ - 1, y + R);
+    const int x0 = extend ? x - R : std::max(0, x - R),
+              x1 = extend ? x + R : std::min(w_ - 1, x + R);
+    for (int sy = y0; sy <= y1; ++sy) {
+        const int dyp = y - sy;
+        const int py = std::min(h_ - 1, std::max(0, sy));
+        for (int sx = x0; sx <= x1; ++sx) {
+            const int dxp = x - sx;
+            const int px = std::min(w_ - 1, std::max(0, sx));
+            const std::size_t p = std::size_t(py) * std::size_t(w_) + std::size_t(px);
+            const bool own = dxp == 0 && dyp == 0;
+            if (!own) {
+                const int reach = pixelReach_[p];
+                if (std::abs(dxp) > reach || std::abs(dyp) > reach) continue;
+            }
+            const SampleRange range = image_.samples(p);
+            for (std::size_t s = range.begin; s < range.end(); ++s) {
+                const SourceInfo& in = info_[s];
+                auto add = [&](std::uint8_t cover, std::uint8_t part) {
+                    Entry e;
+                    e.zf = in.zf;
+                    e.zb = in.zb;
+                    e.key = image_.flags()[s] & ~(kFlagAdditive | kFlagPartialCountMask);
+                    e.id = idOf(s);
+                    e.window = std::uint32_t((sy - y + R) * side + (sx - x + R));
+                    e.cover = cover;
+                    e.part = part;
+                    e.dxp = std::int16_t(dxp);
+                    e.dyp = std::int16_t(dyp);
+                    e.src = s;
+                    e.mask = effectiveMask(image_.masks()[s]);
+                    work.entries.push_back(e);
+                };
+                std::uint8_t cover;
+                if (in.kind == kDrop) continue;
+                if (in.kind == kExact) {
+                    if (!own) continue;
+                    cover = kCoverExact;
+                } else {
+                    for (int c = 0; c < in.parts; ++c) {
+                        const Component& part = in.part[std::size_t(c)];
+                        if (std::abs(dxp) > part.reachPx || std::abs(dyp) > part.reachPx) continue;
+                        // Cell offsets between the two pixels span L (dxp, dyp) +- (L - 1): empty
+                        // when the outer footprint misses them, full when the inner holds them.
+                        const int L = part.lattice;
+                        const int ox0 = L * dxp - (L - 1), ox1 = L * dxp + (L - 1);
+                        const int oy0 = L * dyp - (L - 1), oy1 = L * dyp + (L - 1);
+                        const Footprint A(shape_, part.scaleA), B(shape_, part.scaleB);
+                        if ((part.wB > 0 ? B : A).classify(ox0, ox1, oy0, oy1) == Footprint::Empty)
+                            continue;
+                        // (B holds A: full for A is full for both.)
+                        const bool full = A.classify(ox0, ox1, oy0, oy1) == Footprint::Full;
+                        add(full ? kCoverFull : kCoverPartial, std::uint8_t(c));
+                    }
+                    continue;
+                }
+                add(cover, 0);
+            }
+        }
+    }
+}
+
+/// counts[cell] for the pixel pair at pixel offset (dxp, dyp): the covered subpixels of the
+/// source pixel (`mask`) whose footprint `fp` on lattice L holds the output cell (cells from the
+/// top row, left to right).
+void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
+                std::array<std::uint8_t, 64>& counts) {
+    const int DX = L * dxp, DY = L * dyp, span = 2 * L - 1;
+    // spans[t]: the footprint's row at offset DY - (L - 1) + t, every offset a source cell row
+    // can have with an output cell row of this pixel pair.
+    std::array<Span, 15> spans;
+    fp.rows(DY - (L - 1), span, spans.data());
+    // Output cell (ro, co) sees source cells DX + co - hi .. DX + co - lo of source row rs,
+    // through the span at t = ro - rs + L - 1.
+    auto seen = [&](const Span& sp, int co, int& a, int& b) {
+        a = std::max(0, DX + co - sp.hi);
+        b = std::min(L - 1, DX + co - sp.lo);
+        return !sp.empty() && a <= b;
+    };
+    const int side = 8 / L;
+    if (mask == kMaskFull) {
+        // Every source cell holds side^2 subpixels: a sliding sum over t of the lengths seen.
+        std::array<std::array<int, 8>, 16> sum{};
+        for (int t = 0; t < span; ++t)
+            for (int co = 0; co < L; ++co) {
+                int a, b;
+                const int len = seen(spans[std::size_t(t)], co, a, b) ? b - a + 1 : 0;
+                sum[std::size_t(t) + 1][std::size_t(co)] =
+                    sum[std::size_t(t)][std::size_t(co)] + len;
+            }
+        for (int ro = 0; ro < L; ++ro)
+            for (int co = 0; co < L; ++co)
+                counts[std::size_t(ro * L + co)] =
+                    std::uint8_t(side * side *
+                                 (sum[std::size_t(ro + L)][std::size_t(co)] -
+                                  sum[std::size_t(ro)][std::size_t(co)]));
+        return;
+    }
+    // prefix[rs][cs]: covered subpixels of the source cells left of cs in cell row rs.
+    std::array<std::array<int, 9>, 8> prefix{};
+    for (int rs = 0; rs < L; ++rs)
+        for (int cs = 0; cs < L; ++cs) {
+            int n = 0;
+            for (int ry = rs * side; ry < rs * side + side; ++ry)
+                n += kPop8[(std::uint8_t(mask >> ((7 - ry) * 8)) >> (cs * side)) &
+                           ((1u << side) - 1u)];
+            prefix[std::size_t(rs)][std::size_t(cs) + 1] =
+                prefix[std::size_t(rs)][std::size_t(cs)] + n;
+        }
+    for (int ro = 0; ro < L; ++ro)
+        for (int co = 0; co < L; ++co) {
+            int n = 0;
+            for (int rs = 0; rs < L; ++rs) {
+                int a, b;
+                if (seen(spans[std::size_t(ro - rs + L - 1)], co, a, b))
+                    n += prefix[std::size_t(rs)][std::size_t(b) + 1] -
+                         prefix[std::size_t(rs)][std::size_t(a)];
+            }
+            counts[std::size_t(ro * L + co)] = std::uint8_t(n);
+        }
+}
+
+/// Adds one entry to the open layer's sums: whole pixel (full cover), per subpixel (exact
+/// entries and lattice 8), or per cell of the coarse lattice.
+void Defocuser::accumulate(const Entry& e, PixelWork& work) const {
+    const int nv = layout_.nv();
+    const SourceInfo& in = info_[e.src];
+    const Component& part = in.part[e.part];
+    const float* v = &values_[e.src * std::size_t(nv)];
+    if (e.cover == kCoverFull) {
+        const double wgt = popcount_[e.src] * (part.wA + part.wB);
+        for (int c = 0; c < nv; ++c) work.uni[std::size_t(c)] += wgt * v[c];
+        work.uni[std::size_t(nv)] += wgt; // coverage
+        return;
+    }
+    const int L = e.cover == kCoverExact ? 8 : part.lattice;
+    const int cells = L * L;
+    bool& used = L == 8 ? work.fineUsed : work.coarseUsed;
+    std::vector<double>& acc = L == 8 ? work.acc : work.coarse;
+    if (!used) {
+        std::fill(acc.begin(), acc.begin() + std::ptrdiff_t(cells) * (nv + 1), 0.0);
+        used = true;
+    }
+    alignas(32) double weight[64];
+    std::array<std::uint8_t, 64> counts{};
+    if (e.cover == kCoverExact) {
+        for (int ry = 0; ry < 8; ++ry)
+            for (int cx = 0; cx < 8; ++cx)
+                weight[ry * 8 + cx] = ((e.mask >> bitOf(cx, ry)) & 1u) ? in.exactWeight : 0.0;
+    } else {
+        std::fill(weight, weight + cells, 0.0);
+        for (int level = 0; level < 2; ++level) {
+            const double w = level ? part.wB : part.wA;
+            if (w == 0.0) continue;
+            cellCounts(Footprint(shape_, level ? part.scaleB : part.scaleA), L, e.dxp, e.dyp,
+                       e.mask, counts);
+            for (int k = 0; k < cells; ++k) weight[k] += counts[std::size_t(k)] * w;
+        }
+    }
+    double* cov = &acc[std::size_t(nv) * std::size_t(cells)];
+    for (int k = 0; k < cells; ++k) cov[k] += weight[k];
+    for (int c = 0; c < nv; ++c) {
+        double* a = &acc[std::size_t(c) * std::size_t(cells)];
+        const double x = v[c];
+        for (int k = 0; k < cells; ++k) a[k] += weight[k] * x;
+    }
+}
+
+/// The subpixels of cell u (row from the top times L plus column) of lattice L.
+Mask cellMask(int L, int u) {
+    static const auto table = [] {
+        std::array<std::array<Mask, 64>, 9> t{};
+        for (int l : {1, 2, 4, 8}) {
+            const int side = 8 / l;
+            for (int c = 0; c < l * l; ++c)
+                for (int ry = (c / l) * side; ry < (c / l) * side + side; ++ry)
+                    for (int cx = (c % l) * side; cx < (c % l) * side + side; ++cx)
+                        t[std::size_t(l)][std::size_t(c)] |= Mask(1) << bitOf(cx, ry);
+        }
+        return t;
+    }();
+    return table[std::size_t(L)][std::size_t(u)];
+}
+
+/// Sums the layer [begin, end) and appends its samples to work.out.
+void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work) const {
+    const int nv = layout_.nv();
+    std::fill(work.uni.begin(), work.uni.end(), 0.0);
+    work.fineUsed = work.coarseUsed = false;
+    float zf = begin->zf, zb = begin->zb;
+    for (const Entry* e = begin; e != end; ++e) {
+        zf = std::min(zf, e->zf);
+        zb = std::max(zb, e->zb);
+        accumulate(*e, work);
+    }
+    // Alpha above 1 (pieces of one layer overlapping) is normalised with its colour.
+    auto cap = [&](double* v) {
+        for (int c = 0; c < nv; ++c) {
+            if (!layout_.isAlpha[std::size_t(c)] || v[c] <= 1.0) continue;
+            const double f = 1.0 / v[c];
+            v[c] = 1.0;
+            for (int d = 0; d < nv; ++d)
+                if (layout_.alphaOf[std::size_t(d)] == c) v[d] *= f;
+        }
+    };
+    auto add = [&](Mask mask, const double* v, double divide) {
+        PixelSample s;
+        s.zf = zf;
+        s.zb = zb;
+        s.flags = begin->key;
+        s.id = begin->id;
+        s.mask = mask;
+        s.src = begin->src;
+        s.values = work.values.size();
+        for (int c = 0; c < nv; ++c) work.values.push_back(float(v[c] / divide));
+        work.out.push_back(s);
+    };
+    const double uniCov = work.uni[std::size_t(nv)];
+    if (!work.fineUsed && !work.coarseUsed) {
+        if (uniCov <= 0.0) return;
+        cap(work.uni.data());
+        add(kMaskFull, work.uni.data(), 1.0);
+        return;
+    }
+    // Units: subpixels when any entry went to the subpixel sums, else cells of the coarse lattice.
+    const int cL = gather_ ? 1 : o_.quality, cCells = cL * cL;
+    const int L = work.fineUsed ? 8 : cL, units = L * L, down = 8 / cL;
+    const double tol = o_.valueTolerance;
+    int covered = 0;
+    for (int u = 0; u < units; ++u) {
+        const int cell = L == 8 ? ((u / 8) / down) * cL + (u % 8) / down : u;
+        double cov = uniCov;
+        if (work.fineUsed) cov += work.acc[std::size_t(nv) * 64 + std::size_t(u)];
+        if (work.coarseUsed) cov += work.coarse[std::size_t(nv * cCells + cell)];
+        if (cov <= 0.0) continue;
+        double* v = &work.cell[std::size_t(u) * std::size_t(nv)];
+        for (int c = 0; c < nv; ++c) {
+            v[c] = work.uni[std::size_t(c)];
+            if (work.fineUsed) v[c] += work.acc[std::size_t(c) * 64 + std::size_t(u)];
+            if (work.coarseUsed) v[c] += work.coarse[std::size_t(c * cCells + cell)];
+        }
+        cap(v);
+        // Units in the same cell of a grid of the tolerance's size (in every value) share one
+        // sample, their mean. Tolerance 0: equal values only.
+        std::int64_t* k = &work.keys[std::size_t(u) * std::size_t(nv)];
+        for (int c = 0; c < nv; ++c) {
+            if (tol > 0.0)
+                k[c] = std::int64_t(std::floor(v[c] / tol));
+            else
+                std::memcpy(&k[c], &v[c], sizeof(double));
+        }
+        work.order[std::size_t(covered++)] = u;
+    }
+    auto keyLess = [&](int a, int b) {
+        const std::int64_t* ka = &work.keys[std::size_t(a) * std::size_t(nv)];
+        const std::int64_t* kb = &work.keys[std::size_t(b) * std::size_t(nv)];
+        for (int c = 0; c < nv; ++c)
+            if (ka[c] != kb[c]) return ka[c] < kb[c];
+        return a < b;
+    };
+    std::sort(work.order.begin(), work.order.begin() + covered, keyLess);
+    std::vector<double>& sum = work.groupSum;
+    for (int i = 0; i < covered;) {
+        const int first = work.order[std::size_t(i)];
+        const std::int64_t* kf = &work.keys[std::size_t(first) * std::size_t(nv)];
+        std::fill(sum.begin(), sum.end(), 0.0);
+        Mask mask = 0;
+        int n = 0;
+        for (; i < covered; ++i) {
+            const int u = work.order[std::size_t(i)];
+            if (!std::equal(kf, kf + nv, &work.keys[std::size_t(u) * std::size_t(nv)])) break;
+            const double* v = &work.cell[std::size_t(u) * std::size_t(nv)];
+            for (int c = 0; c < nv; ++c) sum[std::size_t(c)] += v[c];
+            mask |= cellMask(L, u);
+            ++n;
+        }
+        add(mask, sum.data(), double(n));
+    }
+}
+
+void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
+    collect(x, y, work);
+    std::vector<Entry>& entries = work.entries;
+    std::sort(entries.begin(), entries.end(), entryLess);
+    work.out.clear();
+    work.values.clear();
+    // Layers. Sorted by (flags, id, depth), entries chain into one run while the depth gap stays
+    // within the tolerance. Inside a run an entry strictly behind an entry of the same source
+    // pixel with an overlapping mask (two surfaces along one pinhole ray) goes to a parallel
+    // layer behind, the first of up to kSlots whose pixel it does not meet that way.
+    const float tol = o_.depthTolerance;
+    float back = 0.0f;  // the run's farthest depth
+    int slots = 0;      // parallel layers open in the run
+    int firstLayer = 0; // layer number of the run's slot 0
+    int layers = 0;
+    work.layerOf.resize(entries.size());
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+        const Entry& e = entries[i];
+        const bool chain = i > 0 && e.key == entries[i - 1].key && e.id == entries[i - 1].id &&
+                           e.zf <= back + tol * std::abs(back);
+        if (!chain) {
+            if (++work.epoch == 0) { // wrapped: forget every stamp
+                std::fill(work.stamp.begin(), work.stamp.end(), 0u);
+                work.epoch = 1;
+            }
+            firstLayer = layers;
+            slots = 0;
+            back = e.zb;
+        }
+        const std::size_t w = e.window;
+        if (work.stamp[w] != work.epoch) {
+            work.stamp[w] = work.epoch;
+            for (int k = 0; k < kSlots; ++k) {
+                work.stampMask[w * kSlots + std::size_t(k)] = 0;
+                work.stampBack[w * kSlots + std::size_t(k)] =
+                    -std::numeric_limits<float>::infinity();
+            }
+        }
+        int slot = 0;
+        while (slot < slots && (work.stampMask[w * kSlots + std::size_t(slot)] & e.mask) &&
+               e.zf > work.stampBack[w * kSlots + std::size_t(slot)])
+            ++slot;
+        if (slot == slots) {
+            if (slots < kSlots) {
+                ++slots;
+                ++layers;
+            } else {
+                slot = kSlots - 1;
+            }
+        }
+        work.stampMask[w * kSlots + std::size_t(slot)] |= e.mask;
+        float& sb = work.stampBack[w * kSlots + std::size_t(slot)];
+        sb = std::max(sb, e.zb);
+        work.layerOf[i] = firstLayer + slot;
+        back = std::max(back, e.zb);
+    }
+    // Entries grouped by layer (stable: each layer keeps the sorted order).
+    work.layerStart.assign(std::size_t(layers) + 1, 0);
+    for (int l : work.layerOf) ++work.layerStart[std::size_t(l) + 1];
+    for (int l = 0; l < layers; ++l)
+        work.layerStart[std::size_t(l) + 1] += work.layerStart[std::size_t(l)];
+    work.grouped.resize(entries.size());
+    work.fill.assign(work.layerStart.begin(), work.layerStart.end() - 1);
+    for (std::size_t i = 0; i < entries.size(); ++i)
+        work.grouped[work.fill[std::size_t(work.layerOf[i])]++] = entries[i];
+    for (int l = 0; l < layers; ++l)
+        emitLayer(work.grouped.data() + work.layerStart[std::size_t(l)],
+                  work.grouped.data() + work.layerStart[std::size_t(l) + 1], work);
+
+    std::sort(work.out.begin(), work.out.end(), [](const PixelSample& a, const PixelSample& b) {
+        if (a.zf != b.zf) return a.zf < b.zf;
+        if (a.zb != b.zb) return a.zb < b.zb;
+        if (a.flags != b.flags) return a.flags < b.flags;
+        if (a.id != b.id) return a.id < b.id;
+        if (a.src != b.src) return a.src < b.src;
+        return a.mask < b.mask;
+    });
+    const int nv = layout_.nv();
+    out.counts.push_back(std::uint32_t(work.out.size()));
+    for (const PixelSample& s : work.out) {
+        out.zf.push_back(s.zf);
+        out.zb.push_back(s.zb);
+        out.masks.push_back(s.mask);
+        out.flags.push_back(s.flags);
+        for (int c = 0; c < nv; ++c) {
+            const ChannelType t =
+                image_.channels()[std::size_t(layout_.valueChannel[std::size_t(c)])].type;
+            out.values.push_back(detail::storedValue(t, work.values[s.values + std::size_t(c)]));
+        }
+        for (int c : layout_.uintChannel) out.uints.push_back(image_.uintData(c)[s.src]);
+    }
+}
+
+DeepImage Defocuser::run(DefocusStats& stats) {
+    const int nv = layout_.nv();
+    const std::size_t nu = layout_.uintChannel.size();
+    std::vector<Output> rows(static_cast<std::size_t>(h_));
+    const std::size_t side = std::size_t(2 * window_ + 1);
+    tbb::enumerable_thread_specific<PixelWork> works([&] {
+        PixelWork w;
+        w.stamp.assign(side * side, 0u);
+        w.stampMask.assign(side * side * kSlots, 0);
+        w.stampBack.assign(side * side * kSlots, 0.0f);
+        w.uni.assign(std::size_t(nv) + 1, 0.0);
+        w.acc.assign(64 * (std::size_t(nv) + 1), 0.0);
+        w.coarse.assign(64 * (std::size_t(nv) + 1), 0.0);
+        w.cell.assign(64 * std::size_t(nv), 0.0);
+        w.keys.assign(64 * std::size_t(nv), 0);
+        w.groupSum.assign(std::size_t(nv), 0.0);
+        return w;
+    });
+    std::atomic<std::size_t> done{0};
+    detail::parallelFor(std::size_t(h_), o_.threads, 1,
+                        [&](const tbb::blocked_range<std::size_t>& r) {
+                            PixelWork& work = works.local();
+                            for (std::size_t y = r.begin(); y != r.end(); ++y) {
+                                Output& out = rows[y];
+                                for (int x = 0; x < w_; ++x) buildPixel(x, int(y), work, out);
+                                const std::size_t d = ++done;
+                                if (o_.progress) o_.progress(d, std::size_t(h_));
+                            }
+                        });
+
+    DeepImage result = detail::emptyLike(image_, image_.dataWindow());
+    std::vector<std::uint32_t> counts;
+    counts.reserve(image_.pixelCount());
+    bool thick = false;
+    for (const Output& row : rows)
+        counts.insert(counts.end(), row.counts.begin(), row.counts.end());
+    result.setSampleCounts(counts);
+    detail::parallelFor(
+        std::size_t(h_), o_.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t y = r.begin(); y != r.end(); ++y) {
+                const Output& row = rows[y];
+                const std::size_t base = result.sampleOffset(y * std::size_t(w_));
+                const std::size_t n = row.zf.size();
+                std::copy(row.zf.begin(), row.zf.end(), result.zFront() + base);
+                std::copy(row.zb.begin(), row.zb.end(), result.zBack() + base);
+                std::copy(row.masks.begin(), row.masks.end(), result.masks() + base);
+                std::copy(row.flags.begin(), row.flags.end(), result.flags() + base);
+                for (int c = 0; c < nv; ++c) {
+                    float* dst = result.channelData(layout_.valueChannel[std::size_t(c)]) + base;
+                    for (std::size_t i = 0; i < n; ++i)
+                        dst[i] = row.values[i * std::size_t(nv) + std::size_t(c)];
+                }
+                for (std::size_t c = 0; c < nu; ++c) {
+                    std::uint32_t* dst = result.uintData(layout_.uintChannel[c]) + base;
+                    for (std::size_t i = 0; i < n; ++i) dst[i] = row.uints[i * nu + c];
+                }
+            }
+        });
+    for (std::size_t i = 0; i < result.sampleCount() && !thick; ++i)
+        thick = result.zBack()[i] != result.zFront()[i];
+    result.setHasZBack(image_.hasZBack() || thick);
+    result.setHasMasks(true);
+    result.setState(DeepState::Sorted);
+    stats.outputSamples = result.sampleCount();
+    return result;
+}
+
+void checkOptions(const DefocusOptions& o) {
+    if (o.quality != 1 && o.quality != 2 && o.quality != 4 && o.quality != 8)
+        throw Error("defocus: quality must be 1, 2, 4 or 8, got " + std::to_string(o.quality));
+    if (!(o.maxRadiusPx >= 0.0f) || o.maxRadiusPx > 4096.0f)
+        throw Error("defocus: the maximum radius must be in [0, 4096] pixels");
+    if (!(o.depthTolerance >= 0.0f) || !std::isfinite(o.depthTolerance))
+        throw Error("defocus: the depth tolerance must be a non-negative number");
+    if (!(o.stackTolerancePx >= 0.0f) || !std::isfinite(o.stackTolerancePx))
+        throw Error("defocus: the stack tolerance must be a non-negative number");
+    if (!(o.valueTolerance >= 0.0f) || !std::isfinite(o.valueTolerance))
+        throw Error("defocus: the value tolerance must be a non-negative number");
+}
+
+} // namespace
+
+DeepImage defocus(const DeepImage& image, const DefocusCamera& camera,
+                  const DefocusOptions& options, DefocusStats* stats) {
+    const auto start = std::chrono::steady_clock::now();
+    checkOptions(options);
+    DefocusCamera cam = camera;
+    if (cam.imageWidthPx == 0) {
+        const Box2i& d = image.displayWindow();
+        cam.imageWidthPx = d.isEmpty() ? image.width() : d.max.x - d.min.x + 1;
+    }
+    cam.validate();
+    DefocusStats local;
+    DefocusStats& s = stats ? *stats : local;
+    s = {};
+    // Samples that move together through the lens are composited first (defocus_stacks.h).
+    DeepImage locked;
+    if (options.stackTolerancePx > 0.0f)
+        s.lockedSamples =
+            detail::lockStacks(image, cam, options.stackTolerancePx, options.threads, locked);
+    Defocuser d(options.stackTolerancePx > 0.0f ? locked : image, cam, options);
+    d.setup(s);
+    s.inputSamples = image.sampleCount();
+    DeepImage result = d.run(s);
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+}
+
+FlatImage defocusFlat(const DeepImage& image, const DefocusCamera& camera,
+                      const DefocusOptions& options, FlattenOptions flattenOptions,
+                      DefocusStats* stats) {
+    if (flattenOptions.threads == 0) flattenOptions.threads = options.threads;
+    return flatten(defocus(image, camera, options, stats), flattenOptions);
+}
+
+} // namespace deep

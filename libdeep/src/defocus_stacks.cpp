@@ -1,0 +1,261 @@
+#include "defocus_stacks.h"
+#include "defocus_layout.h"
+#include "op_support.h"
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <numeric>
+
+namespace deep::detail {
+namespace {
+
+constexpr std::size_t kMaxRun = 32; // samples a run: subpixel signatures fit in 32 bits
+
+struct Row {
+    std::vector<std::uint32_t> counts;
+    std::vector<float> zf, zb;
+    std::vector<Mask> masks;
+    std::vector<Flags> flags;
+    std::vector<float> values;
+    std::vector<std::uint32_t> uints;
+};
+
+struct Work {
+    std::vector<std::uint32_t> order;
+    std::vector<double> k;
+    std::vector<float> v; // sanitised values of the pixel's samples, nv each
+    std::vector<double> out, T;
+};
+
+class Locker {
+public:
+    Locker(const DeepImage& image, const DefocusCamera& camera, double tol)
+        : image_(image), camera_(camera), layout_(image), tol_(tol) {}
+
+    void pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) const;
+
+private:
+    void copy(std::size_t s, Row& row) const {
+        row.zf.push_back(image_.zFront()[s]);
+        row.zb.push_back(image_.zBack()[s]);
+        row.masks.push_back(image_.masks()[s]);
+        row.flags.push_back(image_.flags()[s]);
+        for (int c : layout_.valueChannel) row.values.push_back(image_.channelData(c)[s]);
+        for (int c : layout_.uintChannel) row.uints.push_back(image_.uintData(c)[s]);
+    }
+    void run(std::size_t begin, const std::uint32_t* idx, std::size_t n, Work& w, Row& row) const;
+
+    const DeepImage& image_;
+    const DefocusCamera& camera_;
+    DefocusLayout layout_;
+    double tol_;
+};
+
+void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) const {
+    const SampleRange r = image_.samples(p);
+    const std::size_t before = row.zf.size();
+    if (r.count < 2) {
+        for (std::size_t s = r.begin; s < r.end(); ++s) copy(s, row);
+        row.counts.push_back(r.count);
+        return;
+    }
+    const int nv = layout_.nv();
+    w.order.resize(r.count);
+    std::iota(w.order.begin(), w.order.end(), 0u);
+    const float* zf = image_.zFront() + r.begin;
+    const float* zb = image_.zBack() + r.begin;
+    auto front = [&](std::uint32_t i) { // NaN depths last (they never join a run)
+        const float z = std::min(zf[i], zb[i]);
+        return std::isnan(zf[i]) || std::isnan(zb[i]) ? INFINITY : z;
+    };
+    std::stable_sort(w.order.begin(), w.order.end(),
+                     [&](std::uint32_t a, std::uint32_t b) { return front(a) < front(b); });
+    w.k.resize(r.count);
+    w.v.resize(std::size_t(r.count) * std::size_t(nv));
+    for (std::uint32_t i = 0; i < r.count; ++i) {
+        const double mid =
+            std::isinf(zb[i]) ? double(zb[i]) : 0.5 * (double(zf[i]) + double(zb[i]));
+        w.k[i] = std::isnan(zf[i]) || std::isnan(zb[i]) || !(zf[i] > 0)
+                     ? NAN
+                     : camera_.cocScalePixels(mid);
+        for (int c = 0; c < nv; ++c)
+            layout_.value(image_, r.begin + i, c, w.v[i * std::size_t(nv) + std::size_t(c)]);
+    }
+    // Runs: strictly behind one another, same flags, no matte, CoC within the tolerance.
+    std::size_t start = 0;
+    float back = 0;
+    auto flush = [&](std::size_t end) {
+        if (end - start == 1)
+            copy(r.begin + w.order[start], row);
+        else {
+            run(r.begin, &w.order[start], end - start, w, row);
+            merged += end - start;
+        }
+    };
+    for (std::size_t i = 0; i < r.count; ++i) {
+        const std::uint32_t s = w.order[i];
+        const Flags f = image_.flags()[r.begin + s];
+        bool join = i > start && i - start < kMaxRun;
+        if (join) {
+            const std::uint32_t first = w.order[start];
+            join = f == image_.flags()[r.begin + first] && !isMatte(f) && !isAdditive(f) &&
+                   std::abs(w.k[s] - w.k[first]) <= tol_ && std::min(zf[s], zb[s]) > back;
+        }
+        if (!join) {
+            if (i > start) flush(i);
+            start = i;
+            back = std::max(zf[s], zb[s]);
+            continue;
+        }
+        back = std::max(back, std::max(zf[s], zb[s]));
+    }
+    flush(r.count);
+    row.counts.push_back(std::uint32_t(row.zf.size() - before));
+}
+
+/// Composites the run idx[0..n) (front to back) per group of subpixels covered by the same of
+/// its samples; groups with identical results share one sample.
+void Locker::run(std::size_t begin, const std::uint32_t* idx, std::size_t n, Work& w,
+                 Row& row) const {
+    const int nv = layout_.nv();
+    std::array<std::uint32_t, 64> sig{};
+    bool legacy = true;
+    for (std::size_t j = 0; j < n; ++j) {
+        const Mask m = image_.masks()[begin + idx[j]];
+        legacy = legacy && m == kMaskEmpty;
+        const Mask e = effectiveMask(m);
+        for (int b = 0; b < 64; ++b)
+            if ((e >> b) & 1u) sig[std::size_t(b)] |= 1u << j;
+    }
+    struct Group {
+        std::uint32_t sig;
+        Mask mask;
+        float zf, zb;
+        std::size_t values; // offset in w.out
+        std::size_t src;
+    };
+    std::vector<Group> groups;
+    for (int b = 0; b < 64; ++b) {
+        const std::uint32_t g = sig[std::size_t(b)];
+        if (!g) continue;
+        auto same =
+            std::find_if(groups.begin(), groups.end(), [&](const Group& x) { return x.sig == g; });
+        if (same != groups.end())
+            same->mask |= Mask(1) << b;
+        else
+            groups.push_back({g, Mask(1) << b, 0, 0, 0, 0});
+    }
+    w.out.assign(groups.size() * std::size_t(nv), 0.0);
+    for (std::size_t gi = 0; gi < groups.size(); ++gi) {
+        Group& grp = groups[gi];
+        grp.values = gi * std::size_t(nv);
+        w.T.assign(std::size_t(nv), 1.0);
+        double* out = &w.out[grp.values];
+        bool firstSeen = false;
+        for (std::size_t j = 0; j < n; ++j) {
+            if (!((grp.sig >> j) & 1u)) continue;
+            const std::size_t s = begin + idx[j];
+            const float* v = &w.v[std::size_t(idx[j]) * std::size_t(nv)];
+            double visible = 0.0; // largest transmittance in front of this sample
+            bool anyAlpha = false;
+            for (int c = 0; c < nv; ++c)
+                if (layout_.isAlpha[std::size_t(c)]) {
+                    anyAlpha = true;
+                    visible = std::max(visible, w.T[std::size_t(c)]);
+                }
+            if (!anyAlpha) visible = 1.0;
+            const float zf = std::min(image_.zFront()[s], image_.zBack()[s]);
+            const float zb = std::max(image_.zFront()[s], image_.zBack()[s]);
+            if (!firstSeen) {
+                grp.zf = zf;
+                grp.zb = zb;
+                grp.src = s;
+                firstSeen = true;
+            } else if (visible > 0.0) {
+                grp.zb = zb;
+            }
+            for (int c = 0; c < nv; ++c) {
+                const int a = layout_.isAlpha[std::size_t(c)] ? c : layout_.alphaOf[std::size_t(c)];
+                out[c] += (a >= 0 ? w.T[std::size_t(a)] : 1.0) * v[c];
+            }
+            for (int c = 0; c < nv; ++c)
+                if (layout_.isAlpha[std::size_t(c)]) w.T[std::size_t(c)] *= 1.0 - v[c];
+        }
+        // An earlier group with the same result (the back sample hidden everywhere): one sample.
+        for (std::size_t e = 0; e < gi; ++e) {
+            Group& x = groups[e];
+            if (x.mask && x.zf == grp.zf && x.zb == grp.zb && x.src == grp.src &&
+                std::equal(out, out + nv, &w.out[x.values])) {
+                x.mask |= grp.mask;
+                grp.mask = 0;
+                break;
+            }
+        }
+    }
+    for (const Group& g : groups) {
+        if (!g.mask) continue;
+        row.zf.push_back(g.zf);
+        row.zb.push_back(g.zb);
+        row.masks.push_back(legacy && g.mask == kMaskFull ? kMaskEmpty : g.mask);
+        row.flags.push_back(image_.flags()[g.src]);
+        for (int c = 0; c < nv; ++c) {
+            const ChannelType t =
+                image_.channels()[std::size_t(layout_.valueChannel[std::size_t(c)])].type;
+            row.values.push_back(storedValue(t, float(w.out[g.values + std::size_t(c)])));
+        }
+        for (int c : layout_.uintChannel) row.uints.push_back(image_.uintData(c)[g.src]);
+    }
+}
+
+} // namespace
+
+std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, double tolerancePx,
+                         int threads, DeepImage& out) {
+    const Locker locker(image, camera, tolerancePx);
+    const int h = image.height(), w = image.width();
+    std::vector<Row> rows(static_cast<std::size_t>(h));
+    std::atomic<std::uint64_t> merged{0};
+    tbb::enumerable_thread_specific<Work> works;
+    parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
+        Work& work = works.local();
+        std::uint64_t m = 0;
+        for (std::size_t y = r.begin(); y != r.end(); ++y)
+            for (int x = 0; x < w; ++x)
+                locker.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], m);
+        merged += m;
+    });
+    out = emptyLike(image, image.dataWindow());
+    std::vector<std::uint32_t> counts;
+    counts.reserve(image.pixelCount());
+    for (const Row& row : rows) counts.insert(counts.end(), row.counts.begin(), row.counts.end());
+    out.setSampleCounts(counts);
+    const DefocusLayout layout(image);
+    const int nv = layout.nv();
+    const std::size_t nu = layout.uintChannel.size();
+    parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t y = r.begin(); y != r.end(); ++y) {
+            const Row& row = rows[y];
+            const std::size_t base = out.sampleOffset(y * std::size_t(w)), n = row.zf.size();
+            std::copy(row.zf.begin(), row.zf.end(), out.zFront() + base);
+            std::copy(row.zb.begin(), row.zb.end(), out.zBack() + base);
+            std::copy(row.masks.begin(), row.masks.end(), out.masks() + base);
+            std::copy(row.flags.begin(), row.flags.end(), out.flags() + base);
+            for (int c = 0; c < nv; ++c) {
+                float* dst = out.channelData(layout.valueChannel[std::size_t(c)]) + base;
+                for (std::size_t i = 0; i < n; ++i)
+                    dst[i] = row.values[i * std::size_t(nv) + std::size_t(c)];
+            }
+            for (std::size_t c = 0; c < nu; ++c) {
+                std::uint32_t* dst = out.uintData(layout.uintChannel[c]) + base;
+                for (std::size_t i = 0; i < n; ++i) dst[i] = row.uints[i * nu + c];
+            }
+        }
+    });
+    return merged;
+}
+
+} // namespace deep::detail

@@ -1,0 +1,20 @@
+// The first step of defocus(): samples of one pixel whose circles of confusion are nearly the
+// same move together through the lens, so the nearer keeps hiding the farther (a card's back face
+// stays behind its front face); scattered apart, the back face would come out as an independent
+// layer and add alpha behind the front's blurred edge. Such stacks are composited front to back
+// per subpixel into single samples before scattering. Internal to the library.
+#pragma once
+
+#include <deep/defocus.h>
+
+namespace deep::detail {
+
+/// Replaces every run of samples of a pixel that are strictly behind one another in depth, have
+/// the same flags (not matte) and signed CoC scales within `tolerancePx` of the run's first by
+/// their front-to-back composite, one sample per group of subpixels the same samples cover
+/// (depth from the first to the last sample still visible). Other samples are copied. Returns
+/// the number of input samples that were merged.
+std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, double tolerancePx,
+                         int threads, DeepImage& out);
+
+} // namespace deep::detail

@@ -1,0 +1,243 @@
+#!/usr/bin/env bash
+# deepfarm through a real Slurm: installs Slurm if it is missing (Debian packages, as root),
+# starts a one-node cluster on 127.0.0.1 under a temporary folder (munged, slurmctld, slurmd),
+# renders 2 frames x 4 tiles through job arrays and dependent merge jobs, checks with scontrol that
+# every job COMPLETED and with cmp that each frame is byte for byte a whole-frame render on this
+# machine, then runs a frame whose scene names a missing mesh and checks that its merge job FAILED
+# and that deepfarm names the tiles and the reason. Every daemon it started is stopped by its PID.
+#
+#   scripts/test-slurm-farm.sh [BIN_DIR [SCRATCH]]      (default build/bin and a temporary folder)
+#   scripts/test-slurm-farm.sh --measure [BIN_DIR]      per-task overhead and tile grids, no checks
+#
+# Exit status 77 (skipped) when Slurm cannot be installed or started here: not root, no apt-get,
+# no network, ports 6817/6818 taken; DEEP_SLURM_INSTALL=0 skips instead of installing.
+# CTest runs it as tool.test_deepfarm_slurm.
+set -euo pipefail
+measure=0
+if [ "${1:-}" = --measure ]; then measure=1; shift; fi
+here=$(cd "$(dirname "$0")/.." && pwd)
+BIN=$(cd "${1:-$here/build/bin}" && pwd)
+SCRATCH=${2:-$(mktemp -d /tmp/deepfarm-test.XXXXXX)}
+set -- "$BIN" "" "$SCRATCH"
+source "$here/tests/tools/lib.sh"
+skip() { echo "SKIP: $*"; exit 77; }
+now() { date +%s.%N; }
+since() { python3 -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$1" "$(now)"; }
+t_start=$(now)
+
+# One cluster at a time on this machine (two would share the ports and apt).
+exec 9> /tmp/deepfarm-slurm-test.lock
+flock -w 600 9 || skip "another run of this test holds /tmp/deepfarm-slurm-test.lock"
+
+# --- Slurm, installed if missing --------------------------------------------------------------
+if ! command -v slurmctld > /dev/null || ! command -v slurmd > /dev/null ||
+   ! command -v sbatch > /dev/null || ! command -v munged > /dev/null; then
+  [ "${DEEP_SLURM_INSTALL:-1}" != 0 ] || skip "Slurm is not installed (DEEP_SLURM_INSTALL=0: not installing it)"
+  [ "$(id -u)" = 0 ] || skip "Slurm is not installed and installing it needs root"
+  command -v apt-get > /dev/null || skip "Slurm is not installed and there is no apt-get"
+  echo "installing Slurm (slurmctld slurmd slurm-client munge)"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get install -y --no-install-recommends slurmctld slurmd slurm-client munge > "$SCRATCH/apt.log" 2>&1 ||
+    { apt-get update > /dev/null 2>&1 &&
+      apt-get install -y --no-install-recommends slurmctld slurmd slurm-client munge > "$SCRATCH/apt.log" 2>&1; } ||
+    { tail -n 3 "$SCRATCH/apt.log"; skip "apt-get could not install Slurm"; }
+  echo "installed Slurm in $(since "$t_start") s"
+fi
+[ "$(id -u)" = 0 ] || skip "this single-node cluster runs its daemons as root"
+
+for port in 6817 6818; do
+  if (exec 3<> "/dev/tcp/127.0.0.1/$port") 2> /dev/null; then skip "port $port on 127.0.0.1 is in use"; fi
+done
+
+# --- a one-node cluster under a short temporary folder (munge's socket path has a length limit) -
+W=$(mktemp -d /tmp/slurm-farm.XXXXXX)
+pids=()
+stop_cluster() {
+  local pid
+  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
+  for pid in "${pids[@]}"; do
+    for _ in $(seq 50); do kill -0 "$pid" 2> /dev/null || break; sleep 0.1; done
+    kill -9 "$pid" 2> /dev/null || true
+    wait "$pid" 2> /dev/null || true
+  done
+  pids=()
+  rm -rf "$W"
+}
+trap stop_cluster EXIT
+t_cluster=$(now)
+mkdir -p "$W/munge" "$W/state" "$W/spool" "$W/log"
+chmod 700 "$W/munge"
+mungekey -c -k "$W/munge/key" 2> /dev/null || dd if=/dev/urandom of="$W/munge/key" bs=1024 count=1 2> /dev/null
+chmod 600 "$W/munge/key"
+munged -F --force --socket="$W/munge/sock" --key-file="$W/munge/key" --pid-file="$W/munge/pid" \
+  --seed-file="$W/munge/seed" --log-file="$W/munge/log" > "$W/log/munged.out" 2>&1 &
+pids+=($!)
+for _ in $(seq 100); do [ -S "$W/munge/sock" ] && break; sleep 0.05; done
+munge -S "$W/munge/sock" -n | unmunge -S "$W/munge/sock" > /dev/null 2>&1 ||
+  { cat "$W/log/munged.out"; skip "munged did not start"; }
+
+node=$(hostname -s)
+memory=$(( $(awk '/MemTotal/ {print int($2 / 1024)}' /proc/meminfo) * 9 / 10 ))
+cat > "$W/slurm.conf" << EOF
+ClusterName=deepfarmtest
+SlurmctldHost=localhost
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+CredType=cred/munge
+AuthInfo=socket=$W/munge/sock
+CommunicationParameters=NoCtldInAddrAny,NoInAddrAny
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+MpiDefault=none
+ReturnToService=2
+MailProg=/bin/true
+StateSaveLocation=$W/state
+SlurmdSpoolDir=$W/spool
+SlurmctldPidFile=$W/slurmctld.pid
+SlurmdPidFile=$W/slurmd.pid
+SlurmctldLogFile=$W/log/slurmctld.log
+SlurmdLogFile=$W/log/slurmd.log
+DependencyParameters=kill_invalid_depend
+SchedulerParameters=batch_sched_delay=0
+NodeName=$node NodeAddr=127.0.0.1 CPUs=$(nproc) RealMemory=$memory State=UNKNOWN
+PartitionName=farm Nodes=$node Default=YES MaxTime=INFINITE State=UP
+EOF
+export SLURM_CONF=$W/slurm.conf
+slurmctld -D -i > "$W/log/slurmctld.out" 2>&1 &
+pids+=($!)
+slurmd -D > "$W/log/slurmd.out" 2>&1 &
+pids+=($!)
+idle=0
+for _ in $(seq 200); do
+  if sinfo -h -o %t 2> /dev/null | grep -q idle; then idle=1; break; fi
+  sleep 0.1
+done
+if [ "$idle" = 0 ]; then tail -n 5 "$W/log/slurmctld.log" "$W/log/slurmd.log" 2> /dev/null; skip "the node did not become idle in 20 s"; fi
+echo "cluster up in $(since "$t_cluster") s: $(sinfo -h -o '%P %D %c CPUs %m MB %t')"
+
+# Frames: the intersection scene with the sphere moving 0.3 to the right each frame; the failing
+# frame also names a mesh file that does not exist.
+python3 - "$here/samples/scenes/intersection.json" "$SCRATCH" << 'EOF'
+import json, sys
+scene = json.load(open(sys.argv[1]))
+for frame in (1, 2):
+    scene["objects"][2]["transform"]["translate"][0] = 0.5 + 0.3 * (frame - 1)
+    json.dump(scene, open(f"{sys.argv[2]}/shot.{frame:04d}.json", "w"))
+scene["objects"].append({"type": "mesh", "file": "gone.obj"})
+json.dump(scene, open(f"{sys.argv[2]}/broken.json", "w"))
+EOF
+res=96x54
+job_state() { scontrol show job -o "$1" | grep -o 'JobState=[A-Z_]*' | sed 's/JobState=//' | sort | uniq -c | tr -s ' ' | tr '\n' ';'; }
+json_jobs() { python3 -c "import json,sys; p=json.load(open(sys.argv[1])); print(' '.join(sorted({f[k] for f in p['frames'] for k in sys.argv[2:]})))" "$@"; }
+
+if [ "$measure" = 1 ]; then
+  # Per-task overhead. Slurm's: empty tasks through an array, makespan x CPUs / tasks.
+  # deeprender's: a one-pixel crop (scene setup and start-up, paid by every tile). Then a
+  # 320x180 frame as 1x1, 2x2 and 4x4 tiles through deepfarm, locally and through Slurm.
+  printf '#!/bin/bash\ntrue\n' > "$SCRATCH/true.sh"
+  for n in 8 32; do
+    t=$(now)
+    j=$(sbatch --parsable --array=0-$((n - 1)) --cpus-per-task=1 --mem=10M -o /dev/null "$SCRATCH/true.sh")
+    while squeue -h -j "$j" | grep -q .; do sleep 0.05; done
+    s=$(since "$t")
+    echo "measure: $n empty array tasks on $(nproc) CPUs: $s s, $(python3 -c "print(f'{$s * $(nproc) / $n:.2f}')") s a task"
+  done
+  TIMEFORMAT='%R s wall, %U s user + %S s system'
+  for i in 1 2 3; do
+    echo -n "measure: deeprender of one pixel (the start-up and scene setup every tile pays): "
+    { time "$BIN/deeprender" "$SCRATCH/shot.0001.json" --resolution 320x180 --crop 0,0,0,0 --threads 1 \
+        -o "$SCRATCH/pixel.exr" --quiet --force; } 2>&1
+  done
+  echo -n "measure: deeprender of the whole 320x180 frame, one thread: "
+  { time "$BIN/deeprender" "$SCRATCH/shot.0001.json" --resolution 320x180 --threads 1 \
+      -o "$SCRATCH/frame.exr" --quiet --force; } 2>&1
+  for grid in 1x1 2x2 4x4; do
+    for mode in local slurm; do
+      flag=(); [ "$mode" = local ] && flag=(--local)
+      t=$(now)
+      "$BIN/deepfarm" submit "$SCRATCH/shot.0001.json" --resolution 320x180 --tiles $grid --mem 300M \
+        -o "$SCRATCH/m.$grid.$mode" --wait --quiet "${flag[@]}" > /dev/null
+      echo "measure: 320x180 frame, $grid tiles, $mode: $(since "$t") s wall;" \
+        "$("$BIN/deepfarm" status "$SCRATCH/m.$grid.$mode" | head -n 1 | sed 's/.*(//; s/)//')"
+    done
+  done
+  uptime
+  exit 0
+fi
+
+# Reference: each frame rendered whole on this machine.
+for f in 0001 0002; do
+  "$BIN/deeprender" "$SCRATCH/shot.$f.json" --resolution $res -o "$SCRATCH/whole.$f.exr" --quiet
+done
+
+# --- 2 frames x 4 tiles through job arrays ----------------------------------------------------
+t=$(now)
+rc=0
+"$BIN/deepfarm" submit "$SCRATCH/shot.%04d.json" --frames 1-2 --tiles 2x2 --resolution $res \
+  --mem 200M --time 5 -o "$SCRATCH/farm" --wait --quiet > "$SCRATCH/farm.report" 2> "$SCRATCH/farm.err" || rc=$?
+echo "farm: 2 frames x 4 tiles submitted and finished in $(since "$t") s"
+cat "$SCRATCH/farm.report" "$SCRATCH/farm.err"
+check "farm: --wait exits 0" [ "$rc" = 0 ]
+for f in 0001 0002; do
+  check "farm: frame $f == the whole-frame render (cmp)" cmp "$SCRATCH/whole.$f.exr" "$SCRATCH/farm/frame.$f.exr"
+done
+arrays=$(json_jobs "$SCRATCH/farm/farm.json" array_job)
+merges=$(json_jobs "$SCRATCH/farm/farm.json" merge_job)
+for j in $arrays; do
+  check "farm: array $j: all 8 tasks COMPLETED" [ "$(job_state "$j")" = " 8 COMPLETED;" ]
+done
+for j in $merges; do
+  check "farm: merge job $j COMPLETED" [ "$(job_state "$j")" = " 1 COMPLETED;" ]
+done
+check "farm: two merge jobs" [ "$(wc -w <<< "$merges")" = 2 ]
+# The dependency: each merge started after the last of its frame's tiles ended (status files).
+after_tiles() {
+  python3 - "$1" << 'EOF'
+import glob, sys
+for frame in ("0001", "0002"):
+    ends = [float(open(f).read().split()[2]) for f in glob.glob(f"{sys.argv[1]}/status/frame.{frame}.r*.rc")]
+    merge_start = float(open(f"{sys.argv[1]}/status/frame.{frame}.merge.rc").read().split()[1])
+    if len(ends) != 4 or merge_start < max(ends): sys.exit(1)
+EOF
+}
+check "farm: each merge ran after its four tiles" after_tiles "$SCRATCH/farm"
+check "farm: status reports both frames done" grep -q "2 of 2 frames done" <<< "$("$BIN/deepfarm" status "$SCRATCH/farm")"
+check "farm: a log a tile" [ "$(ls "$SCRATCH/farm/logs/" | grep -c '^frame\.000[12]\.r[01]c[01]\.log$')" = 8 ]
+
+# --- a frame whose scene names a missing mesh: its tiles fail, its merge job fails ------------
+# Submitted without --wait; `deepfarm status --wait` follows it.
+t=$(now)
+rc=0
+"$BIN/deepfarm" submit "$SCRATCH/shot.0001.json" "$SCRATCH/broken.json" --tiles 2x2 --resolution $res \
+  --mem 200M --time 5 -o "$SCRATCH/fail" > /dev/null 2> "$SCRATCH/submit.err" || rc=$?
+check "fail: submit exits 0 and names the jobs" \
+  bash -c "[ $rc = 0 ] && grep -q 'submitted 8 tile tasks (array [0-9]*) and 2 merge jobs' '$SCRATCH/submit.err'"
+rc=0
+"$BIN/deepfarm" status "$SCRATCH/fail" --wait > "$SCRATCH/fail.report" 2> "$SCRATCH/fail.err" || rc=$?
+echo "failing frame: submitted and reported in $(since "$t") s"
+cat "$SCRATCH/fail.report" "$SCRATCH/fail.err"
+check "fail: status --wait exits 1" [ "$rc" = 1 ]
+check "fail: one error line" [ "$(wc -l < "$SCRATCH/fail.err")" = 1 ]
+check "fail: the error names frame 2, a tile and the missing mesh" \
+  grep -q "frame 0002: tile r0c0 (crop 0,0,47,26): status 1: deeprender: .*broken.json: objects\[3\].file: mesh file not found" "$SCRATCH/fail.err"
+check "fail: the report names all four tiles of frame 2" [ "$(grep -c "^  tile r[01]c[01] .*mesh file not found" "$SCRATCH/fail.report")" = 4 ]
+check "fail: frame 1 is done" grep -q "^frame 0001: done" "$SCRATCH/fail.report"
+check "fail: frame 1 == the whole-frame render" cmp "$SCRATCH/whole.0001.exr" "$SCRATCH/fail/frame.0001.exr"
+check "fail: no frame 2 output" [ ! -e "$SCRATCH/fail/frame.0002.exr" ]
+read -r merge1 merge2 <<< "$(python3 -c "import json,sys; print(' '.join(f['merge_job'] for f in json.load(open(sys.argv[1]))['frames']))" "$SCRATCH/fail/farm.json")"
+array=$(json_jobs "$SCRATCH/fail/farm.json" array_job)
+check "fail: frame 1's merge job COMPLETED" [ "$(job_state "$merge1")" = " 1 COMPLETED;" ]
+check "fail: frame 2's merge job FAILED (not pending)" [ "$(job_state "$merge2")" = " 1 FAILED;" ]
+check "fail: 4 tile tasks COMPLETED, 4 FAILED" [ "$(job_state "$array")" = " 4 COMPLETED; 4 FAILED;" ]
+check "fail: the merge log names the tile" grep -q "tile r1c1 (crop 48,27,95,53) failed with status 1: .*mesh file not found" "$SCRATCH/fail/logs/frame.0002.merge.log"
+rc=0; "$BIN/deepfarm" status "$SCRATCH/fail" > "$SCRATCH/status.out" 2>&1 || rc=$?
+check "fail: deepfarm status exits 1 and names the tiles" \
+  bash -c "[ $rc = 1 ] && grep -q 'frame 0002: FAILED' '$SCRATCH/status.out' && grep -q 'tile r0c1 (crop 48,0,95,26): status 1' '$SCRATCH/status.out'"
+check "no job left in the queue" [ -z "$(squeue -h -t pending,running)" ]
+echo "test-slurm-farm: $(since "$t_start") s in all"
+finish

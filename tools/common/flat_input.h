@@ -1,0 +1,16 @@
+// Reading a flat (non-deep) image through OpenImageIO, for the tools that take one (exrdeepen,
+// exrdeeprecolor).
+#pragma once
+
+#include <deep/flat_image.h>
+
+#include <string>
+
+namespace deeptools {
+
+/// Reads subimage 0 of a flat image (EXR or any format OpenImageIO reads) as float planes, with its
+/// data and display windows and channel names. Values are as stored (EXR colour is premultiplied).
+/// Throws deep::Error naming the file when it cannot be read or is a deep image.
+deep::FlatImage readFlatImage(const std::string& path);
+
+} // namespace deeptools
