@@ -7,6 +7,8 @@
 #   set.exr, character.exr      the rendered elements (deep, masks, flags, id channel)
 #   set_holdout.png             the set cut out by the character (character marked matte, merged)
 #   comp.exr, comp.png          both elements merged; flattened with a Gaussian filter
+#   comp_defocus.png            the merge through a thin lens focused on the ball (deep defocus:
+#                               the crate shows through the blurred edges of the disk)
 #   comp_reference.png          the whole scene rendered at once, conventionally (the truth)
 #   legacy_vs_masks.png         OpenEXR 2.0 flatten | subpixel-mask flatten of the same merge,
 #                               with 6x close-ups where the ball meets the crate
@@ -38,6 +40,11 @@ step "hold the set out by the character"; s=$(now)
 step "merge the elements, flatten (Gaussian)"; s=$(now)
 "$bin/exrdeepmerge" out/set.exr out/character.exr -o out/comp.exr --force
 "$bin/exrdeepflatten" out/comp.exr -o out/comp.png --filter gaussian --force; took "$s"
+step "deep defocus (f/2, focus on the ball)"; s=$(now)
+# The camera's 38 degree view is a 52.3 mm lens on a 36 mm filmback; scene units of 10 cm make
+# the set a miniature, so f/2 gives a visible depth of field.
+"$bin/exrdeepdefocus" out/comp.exr -o out/comp_defocus.png --focal-length 52.3 --filmback 36 --fstop 2 \
+  --focus-distance 6.2 --scene-unit 0.1 --force "${quiet[@]}" > /dev/null; took "$s"
 step "reference: the whole scene in one render"; s=$(now)
 "$bin/deeprender" $scenes/comp_all.json --flat out/comp_reference.exr --force --quiet
 "$bin/exrdeepflatten" out/comp.exr -o out/.comp_box.exr --no-depth --force
@@ -61,7 +68,7 @@ echo "Merged elements against the one-render reference (box filter, linear):"
 grep -E "Mean error|Max error" <<< "$diff" | sed 's/^ */  /'
 echo
 echo "Outputs in $here/out:"
-for f in out/set.exr out/character.exr out/set_holdout.png out/comp.exr out/comp.png out/comp_reference.png \
+for f in out/set.exr out/character.exr out/set_holdout.png out/comp.exr out/comp.png out/comp_defocus.png out/comp_reference.png \
          out/legacy_vs_masks.png; do
   printf '  %-28s %s\n' "$f" "$(du -h "$f" | cut -f1)"
 done

@@ -107,6 +107,10 @@ TEST_P(TransformFile, IntegerTranslationIsUndoneBitForBit) {
 TEST_P(TransformFile, HalfPixelTranslationKeepsTheFlattenedTotal) {
     const DeepImage image = readPart(GetParam());
     if (image.sampleCount() == 0) GTEST_SKIP() << "no samples";
+    bool values = false;
+    for (const Channel& c : image.channels()) values = values || c.role != ChannelRole::Id;
+    // (flatten of an image without colour or alpha, asked for no depth, has no channels at all)
+    if (!values) GTEST_SKIP() << "no colour or alpha channel";
     const FlatImage before = flat(image),
                     after = flat(transform(image, Affine2D::translate(0.5, -0.5)));
     for (const std::string& name : before.channelNames()) {

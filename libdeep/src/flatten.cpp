@@ -249,7 +249,7 @@ public:
                     res = detail::composite(set, s.index.data(), s.index.size(), steps,
                                             s.groupColor.data(), s.kernel);
                 }
-                float* v = &outValues[(firstGroup + g) * std::size_t(nout_)];
+                float* v = outValues.data() + (firstGroup + g) * std::size_t(nout_);
                 for (int c = 0; c < nc; ++c) v[ag.outputs[std::size_t(c)]] = saturate(s.groupColor[std::size_t(c)]);
                 if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
                 if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
@@ -361,7 +361,7 @@ private:
         }
         const std::size_t firstValue = outValues.size();
         outValues.resize(firstValue + std::size_t(nout_), 0.0f);
-        float* v = &outValues[firstValue];
+        float* v = outValues.data() + firstValue; // nout_ may be 0: never index an empty vector
         double zNearest = kInf;
         for (std::size_t gi = 0; gi < plan_.groups.size(); ++gi) {
             const AlphaGroup& ag = plan_.groups[gi];

@@ -225,7 +225,8 @@ private:
             for (std::uint32_t i = 0; i < r.count; ++i) D += double(v[i]) * s.transfer[i];
             // Already the beauty's value (to float rounding): nothing changes, even where almost
             // nothing shows and the ratio would be noise.
-            if (std::fabs(C - D) <= 1e-7 * std::max(std::fabs(C), std::fabs(D)) + kTiny * 1e-6) return true;
+            if (std::fabs(C - D) <= 1e-7 * std::max(std::fabs(C), std::fabs(D)) + kTiny * 1e-6)
+                return true;
             if (std::isfinite(D) && std::fabs(D) > kTiny) {
                 const double k = C / D;
                 for (std::uint32_t i = 0; i < r.count; ++i)

@@ -3,7 +3,8 @@
 # non-EXR file, a missing file, an unwritable output folder and a full disk. Each must exit 1
 # with exactly one line on stderr naming the file, leave nothing behind in the output folder and
 # leave its inputs unchanged; a usage error exits 2.
-#   test_robustness_matrix.sh BIN DATA SCRATCH    (DAMAGED_STRIDE=N: every Nth damaged file, 30)
+#   test_robustness_matrix.sh BIN DATA SCRATCH    (DAMAGED_STRIDE=N: every Nth damaged file, 30;
+#                                                  MATRIX_JOBS=N: tools run N at a time, 2)
 source "$(dirname "$0")/lib.sh"
 start=$SECONDS
 good="$SOURCE/samples/intersection.exr"
@@ -119,7 +120,7 @@ full_fs_case() {
       cat /dev/zero > "$dir/filler" 2> /dev/null
       rc=0; "$@" > /dev/null 2> "'"$SCRATCH"'/stderr.txt" || rc=$?
       ls -A "$dir" | grep -vx filler > "$list"; exit $rc' _ "$dir" "$SCRATCH/left.txt" \
-      "$BIN/$tool" "${ARGS[@]}" || rc=$?
+      timeout 60 "$BIN/$tool" "${ARGS[@]}" || rc=$?
   else
     (trap '' XFSZ; ulimit -f 1; exec "$BIN/$tool" "${ARGS[@]}") > /dev/null 2> "$SCRATCH/stderr.txt" || rc=$?
     ls -A "$dir" > "$SCRATCH/left.txt"
@@ -141,7 +142,7 @@ readonly_case() {
       mount -t tmpfs -o ro,size=16k tmpfs "$dir" || exit 99
       rc=0; "$@" > /dev/null 2> "'"$SCRATCH"'/stderr.txt" || rc=$?
       ls -A "$dir" > "$list"; exit $rc' _ "$dir" "$SCRATCH/left.txt" \
-      "$BIN/$tool" "${ARGS[@]}" || rc=$?
+      timeout 60 "$BIN/$tool" "${ARGS[@]}" || rc=$?
     check_result "$what" "$rc" "$dir/result.exr"
     [ ! -s "$SCRATCH/left.txt" ] || fail "$what: left files behind"
     [ "$(inputs_sum "$input")" = "$before_sum" ] || fail "$what: an input changed"
@@ -154,14 +155,17 @@ readonly_case() {
   fi
 }
 
-# --- The matrix ---
-for tool in "${tools[@]}"; do
+# --- The matrix: one tool a subshell (own scratch and output folders), MATRIX_JOBS at a time ---
+matrix_for() {
+  local tool=$1 rc
+  SCRATCH="$SCRATCH/$tool" out="$out/$tool" failures=0
+  mkdir -p "$SCRATCH" "$out"
   # The tool must work on a good file in the shape used here (a new tool not in args_for fails
   # here until it is added).
   make_args "$tool" "$good" "$out/good_result.exr"
   if ! "$BIN/$tool" "${ARGS[@]}" > /dev/null 2> "$SCRATCH/stderr.txt"; then
     fail "$tool: does not run as '$tool $(args_for "$tool" | tr '\n' ' ')' on a good file: $(head -1 "$SCRATCH/stderr.txt")"
-    continue
+    return 1
   fi
   rm -f "$out/good_result.exr"
   for f in "${hostile[@]}"; do run_case "$tool" "$f" "$out" "$f"; done
@@ -173,6 +177,16 @@ for tool in "${tools[@]}"; do
     readonly_case "$tool" "$good"
     full_fs_case "$tool" "$good"
   fi
+  [ "$failures" -eq 0 ]
+}
+logs="$SCRATCH/logs"
+mkdir -p "$logs"
+for tool in "${tools[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "${MATRIX_JOBS:-2}" ]; do wait -n || true; done
+  ( matrix_for "$tool" ) > "$logs/$tool.log" 2>&1 &
 done
+wait
+for tool in "${tools[@]}"; do cat "$logs/$tool.log"; done
+failures=$(cat "$logs"/*.log | grep -c '^FAIL' || true)
 echo "info: ${#tools[@]} tools x $((${#hostile[@]} + 3)) cases in $((SECONDS - start)) s"
 finish
