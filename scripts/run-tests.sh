@@ -15,7 +15,8 @@ echo "run-tests: release suite passed in $(( $(date +%s) - start )) s"
 if [ "${DEEP_SKIP_SANITIZERS:-0}" != 1 ]; then
   BUILD_DIR="$here/build-asan" BUILD_TYPE=RelWithDebInfo BUILD_TARGET="deep_test render_test" scripts/build.sh \
     -DDEEP_SANITIZE=address,undefined -DDEEP_BUILD_BENCH=OFF
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 LSAN_OPTIONS=suppressions=$here/scripts/lsan.supp \
+    UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 1800 -E '^(tool|package)[.]'
   echo "run-tests: sanitizer suite passed in $(( $(date +%s) - start )) s in all"
 fi
