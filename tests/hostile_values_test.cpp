@@ -13,11 +13,17 @@
 #include <deep/tidy.h>
 #include <deep/value_check.h>
 
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfDeepFrameBuffer.h>
+#include <OpenEXR/ImfDeepScanLineOutputFile.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfPartType.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -67,6 +73,7 @@ enum Case {
     DenormalAlpha,
     DenormalColour,
     InfAlpha,
+    InfinitePoint,
     kCases
 };
 
@@ -85,6 +92,7 @@ DeepImage hostileImage() {
     px[DenormalAlpha] = {{1, 1, 0, 0, 0, kDenorm}};
     px[DenormalColour] = {{1, 1, kDenorm, 0, 0, 0}};
     px[InfAlpha] = {{1, 1, 0.25f, 0, 0, kInf}, kBack};
+    px[InfinitePoint] = {{kInf, kInf, 0.5f, 0, 0, 0.5f}}; // legal: a point at infinity
     return makeImage(kCases, 1, px);
 }
 
@@ -108,7 +116,7 @@ Px at(const FlatImage& f, int x) {
 
 TEST(HostileValues, CountedByKind) {
     const ValueCounts v = countValues(hostileImage());
-    EXPECT_EQ(v.samples, 24u);
+    EXPECT_EQ(v.samples, 25u);
     EXPECT_EQ(v.nonFinite, 4u); // NaN colour, inf colour, NaN alpha, inf alpha
     EXPECT_EQ(v.alphaNegative, 1u);
     EXPECT_EQ(v.alphaAboveOne, 1u);
@@ -127,7 +135,7 @@ TEST(HostileValues, CountedByKind) {
 TEST(HostileValues, FlattenSanitisesEachCaseAsDocumented) {
     FlattenStats stats;
     const FlatImage f = flatten(hostileImage(), {}, &stats);
-    EXPECT_EQ(stats.samples, 24u);
+    EXPECT_EQ(stats.samples, 25u);
     EXPECT_EQ(stats.nonFiniteValues, 4u);
     EXPECT_EQ(stats.alphaClamped, 2u);
     EXPECT_EQ(stats.badDepths, 4u); // reversed (swapped), NaN and -inf (dropped), endless (a point)
@@ -148,6 +156,9 @@ TEST(HostileValues, FlattenSanitisesEachCaseAsDocumented) {
     EXPECT_EQ(at(f, DenormalColour).r, kDenorm);
     EXPECT_EQ(at(f, DenormalColour).a, 0.0f);
     EXPECT_TRUE(std::isinf(at(f, DenormalColour).z)); // adds no alpha: no depth
+    EXPECT_EQ(at(f, InfinitePoint).r, 0.5f);          // composited like any point, at infinity
+    EXPECT_EQ(at(f, InfinitePoint).a, 0.5f);
+    EXPECT_TRUE(std::isinf(at(f, InfinitePoint).z));
 
     // The reversed sample flattens exactly as its swapped form.
     const FlatImage swapped = flatten(makeImage(1, 1, {{{2, 3, 0.5f, 0, 0, 0.5f}, kBack}}));
@@ -247,7 +258,8 @@ TEST(HostileValues, TidyRepairsAsFlattenReadsThemAndCounts) {
 
 TEST(HostileValues, HoldoutRepairsWhereItRebuilds) {
     const DeepImage img = hostileImage();
-    // A holdout behind everything in every pixel: it cuts nothing, but every pixel is rebuilt.
+    // A holdout of alpha 0.5 at depth 100 in every pixel: behind everything but the point at
+    // infinity (which it halves), so it cuts nothing else, but every pixel is rebuilt.
     const DeepImage far =
         makeImage(kCases, 1, std::vector<std::vector<S>>(kCases, {{100, 100, 0, 0, 0, 0.5f}}));
     const DeepImage held = holdout(img, far);
@@ -255,7 +267,10 @@ TEST(HostileValues, HoldoutRepairsWhereItRebuilds) {
     const FlatImage a = flatten(img), b = flatten(held);
     for (int c = 0; c < a.channelCount(); ++c)
         for (int x = 0; x < kCases; ++x)
-            expectClose(a.at(c, x, 0), b.at(c, x, 0), a.channelNames()[c], x);
+            if (x != InfinitePoint)
+                expectClose(a.at(c, x, 0), b.at(c, x, 0), a.channelNames()[c], x);
+    EXPECT_NEAR(at(b, InfinitePoint).r, 0.25, 1e-6);
+    EXPECT_NEAR(at(b, InfinitePoint).a, 0.25, 1e-6);
 }
 
 TEST(HostileValues, FilesKeepEveryBit) {
@@ -263,6 +278,54 @@ TEST(HostileValues, FilesKeepEveryBit) {
     const DeepImage img = hostileImage();
     writeDeepImage(path, img);
     EXPECT_EQ(deeptest::bitDifference(readDeepImage(path), img), "");
+}
+
+// Flags stored as floats that are not integers in [0, 65535]: NaN, negative and too large read as
+// 0 (legacy volumetric) and are counted in one warning; a fraction is read with floor (OpenDCX).
+TEST(HostileValues, DamagedFlagValuesReadAsLegacyAndAreCounted) {
+    const std::string path = deeptest::scratchDir("hostile_flags") + "/flags.exr";
+    const float flags[] = {1.0f, 2.5f, kNan, -1.0f, 70000.0f};
+    const int w = 5;
+    {
+        const Box2i dw(Imath::V2i(0, 0), Imath::V2i(w - 1, 0));
+        Imf::Header header(dw, dw);
+        header.setType(Imf::DEEPSCANLINE);
+        header.compression() = Imf::ZIPS_COMPRESSION;
+        for (const char* c : {"Z", "A", "deepabuf.sp1", "deepabuf.sp2", "deepmeta.flags"})
+            header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+        std::vector<unsigned> counts(w, 1);
+        std::vector<float> z(w, 1.0f), a(w, 0.5f), zero(w, 0.0f), f(flags, flags + w);
+        std::vector<std::vector<char*>> ptrs(5);
+        std::vector<float>* data[] = {&z, &a, &zero, &zero, &f};
+        Imf::DeepFrameBuffer fb;
+        fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts.data()),
+                                             sizeof(unsigned), sizeof(unsigned) * w));
+        const char* names[] = {"Z", "A", "deepabuf.sp1", "deepabuf.sp2", "deepmeta.flags"};
+        for (int c = 0; c < 5; ++c) {
+            for (float& v : *data[c]) ptrs[std::size_t(c)].push_back(reinterpret_cast<char*>(&v));
+            fb.insert(names[c], Imf::DeepSlice(Imf::FLOAT,
+                                               reinterpret_cast<char*>(ptrs[std::size_t(c)].data()),
+                                               sizeof(char*), sizeof(char*) * w, sizeof(float)));
+        }
+        Imf::DeepScanLineOutputFile out(path.c_str(), header);
+        out.setFrameBuffer(fb);
+        out.writePixels(1);
+    }
+    std::vector<std::string> warnings;
+    setLogHandler([&](const std::string& m) { warnings.push_back(m); });
+    const DeepImage img = readDeepImage(path);
+    setLogHandler([](const std::string& m) {
+        std::fprintf(stderr, "warning: %s\n", m.c_str());
+    }); // as before
+    ASSERT_EQ(img.sampleCount(), std::size_t(w));
+    const Flags expected[] = {kFlagHardSurface, kFlagMatte, 0, 0, 0};
+    for (int k = 0; k < w; ++k) EXPECT_EQ(img.flags()[k], expected[k]) << k;
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find(path), std::string::npos) << warnings[0];
+    EXPECT_NE(
+        warnings[0].find("3 sample(s) had a flags value that is not an integer in [0, 65535]"),
+        std::string::npos)
+        << warnings[0];
 }
 
 #ifdef DEEP_HAVE_MXCSR
