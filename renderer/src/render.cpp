@@ -203,8 +203,8 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
     if (shading.aoSamples <= 0)
         shading.aoSamples =
             options.mode == VisibilityMode::Ray ? std::max(1, 64 / options.samplesPerPixel) : 32;
-    const Shader probe(scene, options.aovs, nullptr, shading);
-    if (options.mode == VisibilityMode::Ray || probe.needsTracer() || !scene.media.empty())
+    if (options.mode == VisibilityMode::Ray || shadingNeedsTracer(scene, shading) ||
+        !scene.media.empty())
         tracer.emplace(geometry);
     std::optional<ShadowMaps> maps;
     if (shading.shadows == ShadowMethod::Map && !scene.lights.empty()) {
@@ -241,14 +241,12 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
         hbao = computeHbao(aoBuffer, cam, ho);
         aoSeconds = secondsSince(aoStart);
     }
-    std::optional<LightSet> volumeLights;
     std::optional<VolumeIntegrator> volumes;
     if (!scene.media.empty()) {
         VolumeOptions vo = options.volume;
         // Micropolygon hits are shaded before the ray is known: no folding into what lies behind.
         if (options.mode == VisibilityMode::Micropolygon) vo.foldChromatic = false;
-        volumeLights.emplace(scene);
-        volumes.emplace(scene, *volumeLights, *tracer, vo);
+        volumes.emplace(scene, shader.lights(), *tracer, vo);
     }
     const VolumeIntegrator* vol = volumes ? &*volumes : nullptr;
     const SubpixelBuffer* aoBufferPtr = hbaoOn ? &aoBuffer : nullptr;
@@ -363,10 +361,8 @@ deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
     ShadingOptions shading = options.shading;
     if (shading.aoSamples <= 0) shading.aoSamples = std::max(1, 64 / options.samplesPerPixel);
     const Shader shader(scene, AovSet{}, &tracer, shading);
-    std::optional<LightSet> volumeLights;
     std::optional<VolumeIntegrator> volumes;
-    if (!scene.media.empty())
-        volumeLights.emplace(scene), volumes.emplace(scene, *volumeLights, tracer, options.volume);
+    if (!scene.media.empty()) volumes.emplace(scene, shader.lights(), tracer, options.volume);
     const VolumeIntegrator* vol = volumes ? &*volumes : nullptr;
     const TileGrid grid(window, options.tileSize);
     RenderStats stats;

@@ -100,11 +100,11 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
         translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
 }
 
-bool Shader::needsTracer() const {
-    if (aoOn_ && options_.ao == AoMethod::Ray) return true;
-    if (options_.shadows == ShadowMethod::Map)
+bool shadingNeedsTracer(const Scene& scene, const ShadingOptions& options) {
+    if (scene.ambientOcclusion.enabled && options.ao == AoMethod::Ray) return true;
+    if (options.shadows == ShadowMethod::Map)
         return false; // the maps are built with their own tracer
-    for (const Light& l : scene_.lights)
+    for (const Light& l : scene.lights)
         if (l.shadows) return true;
     return false;
 }

@@ -76,6 +76,9 @@ struct ShadingPoint {
     float ao = -1;          ///< precomputed AO (HBAO) in [0, 1]; < 0: compute it here if needed
 };
 
+/// True when shading `scene` with `options` traces rays (ray-traced AO or shadow rays).
+bool shadingNeedsTracer(const Scene& scene, const ShadingOptions& options);
+
 class Shader {
 public:
     /// `tracer` answers shadow and AO rays; null renders without them (no shadows, AO = 1).
@@ -87,7 +90,8 @@ public:
     /// Ambient occlusion at p by ray tracing (1 when AO is off or there is no tracer).
     float rayTracedAo(const glm::vec3& p, const glm::vec3& n, float time, std::uint32_t seed) const;
     bool needsAo() const { return aoOn_; }
-    bool needsTracer() const;
+    /// The lights (textures and environment read once); volume integration shares them.
+    const LightSet& lights() const { return lights_; }
 
 private:
     float transmittance(const glm::vec3& p, const glm::vec3& n, const glm::vec3& toLight,
