@@ -263,6 +263,9 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                 S += depthOf[activePos[q]] * dz / L;
             }
         }
+        sc.steps += (std::uint64_t(active.size()) + std::uint64_t(m) * std::uint64_t(m)) *
+                    std::uint64_t(std::max(1, steps));
+        if (sc.stepLimit && sc.steps > sc.stepLimit) throw StepLimitExceeded{sc.stepLimit};
         if (steps <= 0) {
             // Analytic: integral of exp(-S t) * prod(1 - beta t) [/ (1 - beta_j t)].
             double J0 = 0.0;

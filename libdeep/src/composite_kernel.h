@@ -36,6 +36,16 @@ struct KernelScratch {
     std::vector<std::uint32_t> piecePosition, activePosition;
     std::vector<std::uint32_t> active;
     std::vector<double> opticalDepths;
+    /// Work budget (WorkLimits::maxStepsPerPixel): composite() adds its steps to `steps` and
+    /// throws StepLimitExceeded once they pass `stepLimit` (0 = no limit). Callers reset `steps`
+    /// at each pixel.
+    std::uint64_t steps = 0;
+    std::uint64_t stepLimit = 0;
+};
+
+/// Thrown by composite() when KernelScratch::stepLimit is passed; the caller names the pixel.
+struct StepLimitExceeded {
+    std::uint64_t limit;
 };
 
 /// What each sample added to the result, for callers that rebuild samples (holdout).

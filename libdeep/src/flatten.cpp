@@ -147,6 +147,8 @@ public:
             return;
         }
         if (overWholePixel(r, s, outMasks, outValues)) return;
+        s.kernel.steps = 0;
+        s.kernel.stepLimit = o_.limits.maxStepsPerPixel;
         // Depths: drop NaN or -inf fronts (after swapping), swap reversed, make an endless
         // volume a point at its front.
         s.order.clear();
@@ -246,8 +248,14 @@ public:
                     mergeAdditive(s, nc);
                     const SampleSet set{s.zf.data(),    s.zb.data(),   s.alpha.data(),
                                         s.color.data(), s.kind.data(), nc};
-                    res = detail::composite(set, s.index.data(), s.index.size(), steps,
-                                            s.groupColor.data(), s.kernel);
+                    try {
+                        res = detail::composite(set, s.index.data(), s.index.size(), steps,
+                                                s.groupColor.data(), s.kernel);
+                    } catch (const detail::StepLimitExceeded& e) {
+                        throw Error(pixelName(p) + ": " + std::to_string(r.count) +
+                                    " samples overlap and need more than " + std::to_string(e.limit) +
+                                    " compositing steps, the per-pixel work limit (WorkLimits::maxStepsPerPixel)");
+                    }
                 }
                 float* v = outValues.data() + (firstGroup + g) * std::size_t(nout_);
                 for (int c = 0; c < nc; ++c) v[ag.outputs[std::size_t(c)]] = saturate(s.groupColor[std::size_t(c)]);
@@ -261,6 +269,12 @@ public:
     }
 
     int outputCount() const { return nout_; }
+
+    std::string pixelName(std::size_t p) const {
+        const std::size_t w = std::size_t(image_.width());
+        return "pixel (" + std::to_string(image_.dataWindow().min.x + int(p % w)) + ", " +
+               std::to_string(image_.dataWindow().min.y + int(p / w)) + ")";
+    }
 
 private:
     // Depth, kind, alpha and colour of every sample for one alpha group: sanitised, additive

@@ -5,6 +5,7 @@
 #include "composite_kernel.h"
 
 #include <deep/deep_state.h>
+#include <deep/error.h>
 #include <deep/holdout.h>
 #include <deep/sample_split.h>
 
@@ -63,7 +64,8 @@ struct Scratch {
 
 class Holdout {
 public:
-    Holdout(const DeepImage& src, const DeepImage& mask) : src_(src), mask_(mask) {
+    Holdout(const DeepImage& src, const DeepImage& mask, const WorkLimits& limits)
+        : src_(src), mask_(mask), limits_(limits) {
         maskAlpha_ = mask.findChannel("A");
         if (maskAlpha_ >= 0 && mask.channels()[std::size_t(maskAlpha_)].type == ChannelType::Uint) maskAlpha_ = -1;
         // Alpha groups of src: each alpha channel with its colour channels; colour without alpha
@@ -93,9 +95,32 @@ public:
             copyThrough(r, out);
             return;
         }
-        cutPieces(r, s);
+        cutPieces(x, y, r, s);
         partition(s);
         const std::size_t np = s.pieces.size(), ng = s.groups.size(), nch = std::size_t(src_.channelCount());
+        if (limits_.maxPiecesPerPixel && std::uint64_t(np) * ng > limits_.maxPiecesPerPixel)
+            tooMuchWork(x, y, r.count + s.held.size(), "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
+                                           " pieces times subpixel groups, the per-pixel work limit "
+                                           "(WorkLimits::maxPiecesPerPixel)");
+        s.kernel.steps = 0;
+        s.kernel.stepLimit = limits_.maxStepsPerPixel;
+        try {
+            rebuildPixel(s, np, ng, nch);
+        } catch (const detail::StepLimitExceeded& e) {
+            tooMuchWork(x, y, r.count + s.held.size(), "need more than " + std::to_string(e.limit) +
+                                           " compositing steps, the per-pixel work limit "
+                                           "(WorkLimits::maxStepsPerPixel)");
+        }
+        emit(s, out);
+    }
+
+private:
+    [[noreturn]] static void tooMuchWork(int x, int y, std::size_t count, const std::string& what) {
+        throw Error("holdout: pixel (" + std::to_string(x) + ", " + std::to_string(y) + "): " +
+                    std::to_string(count) + " samples overlap and " + what);
+    }
+
+    void rebuildPixel(Scratch& s, std::size_t np, std::size_t ng, std::size_t nch) {
         s.values.assign(np * ng * nch, 0.0f);
         s.present.assign(np * ng, 0);
         for (std::size_t i = 0; i < np; ++i)
@@ -111,10 +136,8 @@ public:
                 }
         for (const Group& grp : groups_)
             for (std::size_t g = 0; g < ng; ++g) rebuild(grp, g, s);
-        emit(s, out);
     }
 
-private:
     struct Group {
         int alpha;
         std::vector<int> colors;
@@ -136,7 +159,7 @@ private:
     }
 
     // src samples cut at every boundary of either image in the pixel.
-    void cutPieces(const SampleRange& r, Scratch& s) {
+    void cutPieces(int x, int y, const SampleRange& r, Scratch& s) {
         s.depths.clear();
         auto addDepths = [&](float a, float b) {
             s.depths.push_back(std::min(a, b));
@@ -153,11 +176,20 @@ private:
             const double f = std::min(zf, zb), b = std::max(zf, zb);
             if (f == b || std::isinf(b)) {
                 s.pieces.push_back({f, f == b ? b : f, 0.0, 1.0, k});
+                if (limits_.maxPiecesPerPixel && s.pieces.size() > limits_.maxPiecesPerPixel)
+                    tooMuchWork(x, y, r.count + s.held.size(), "would be cut into more than " +
+                                                                   std::to_string(limits_.maxPiecesPerPixel) +
+                                                                   " pieces, the per-pixel work limit "
+                                                                   "(WorkLimits::maxPiecesPerPixel)");
                 continue;
             }
+            const auto first = std::upper_bound(s.depths.begin(), s.depths.end(), f);
+            const auto end = std::upper_bound(first, s.depths.end(), b);
+            if (limits_.maxPiecesPerPixel && s.pieces.size() + std::size_t(end - first) > limits_.maxPiecesPerPixel)
+                tooMuchWork(x, y, r.count + s.held.size(), "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
+                                               " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
             double u = f;
-            for (auto it = std::upper_bound(s.depths.begin(), s.depths.end(), f);
-                 it != s.depths.end() && *it <= b; ++it) {
+            for (auto it = first; it != end; ++it) {
                 s.pieces.push_back({u, *it, (u - f) / (b - f), *it == b ? 1.0 : (*it - f) / (b - f), k});
                 u = *it;
             }
@@ -440,6 +472,7 @@ private:
 
     const DeepImage& src_;
     const DeepImage& mask_;
+    WorkLimits limits_;
     int maskAlpha_ = -1;
     std::vector<Group> groups_;
     static thread_local std::vector<std::uint32_t> scratchPieceOf_;
@@ -456,7 +489,7 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
     const int rowsPerBlock = 4;
     const int blocks = (height + rowsPerBlock - 1) / rowsPerBlock;
     std::vector<Block> out(std::size_t(std::max(blocks, 0)));
-    Holdout worker(src, mask);
+    Holdout worker(src, mask, options.limits);
     tbb::enumerable_thread_specific<Scratch> scratch;
     const Box2i& dw = src.dataWindow();
     auto run = [&] {

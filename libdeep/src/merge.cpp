@@ -196,7 +196,7 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
                             }
                         });
 
-    return options.tidy ? tidy(out, options.threads) : out;
+    return options.tidy ? tidy(out, options.threads, nullptr, options.limits) : out;
 }
 
 } // namespace deep

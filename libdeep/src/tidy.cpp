@@ -46,7 +46,7 @@ struct Scratch {
 
 class Tidier {
 public:
-    explicit Tidier(const DeepImage& image) : image_(image) {
+    Tidier(const DeepImage& image, std::uint64_t maxPieces) : image_(image), maxPieces_(maxPieces) {
         for (int c = 0; c < image.channelCount(); ++c) {
             const Channel& ch = image.channels()[std::size_t(c)];
             if (ch.role == ChannelRole::Alpha) alphas_.push_back(c);
@@ -87,11 +87,14 @@ public:
             if (f == b || std::isinf(b)) {
                 if (f != b) ++out.endless; // an endless volume: a point at its front
                 s.pieces.push_back({f, f, k, 0.0, 1.0});
+                if (maxPieces_ && s.pieces.size() > maxPieces_) tooManyPieces(p, r.count);
                 continue;
             }
             auto it = std::upper_bound(s.depths.begin(), s.depths.end(), f);
+            const auto end = std::upper_bound(it, s.depths.end(), b);
+            if (maxPieces_ && s.pieces.size() + std::size_t(end - it) > maxPieces_) tooManyPieces(p, r.count);
             double u = f;
-            for (; it != s.depths.end() && *it <= b; ++it) {
+            for (; it != end; ++it) {
                 const double v = *it;
                 s.pieces.push_back({u, v, k, (u - f) / (b - f), v == b ? 1.0 : (v - f) / (b - f)});
                 u = v;
@@ -210,18 +213,27 @@ private:
         }
     }
 
+    [[noreturn]] void tooManyPieces(std::size_t p, std::uint32_t count) const {
+        const std::size_t w = std::size_t(image_.width());
+        throw Error("tidy: pixel (" + std::to_string(image_.dataWindow().min.x + int(p % w)) + ", " +
+                    std::to_string(image_.dataWindow().min.y + int(p / w)) + "): " + std::to_string(count) +
+                    " samples overlap and would be cut into more than " + std::to_string(maxPieces_) +
+                    " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
+    }
+
     const DeepImage& image_;
+    std::uint64_t maxPieces_;
     std::vector<int> alphas_;
 };
 
 } // namespace
 
-DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats) {
+DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats, const WorkLimits& limits) {
     const int width = image.width(), height = image.height();
     const int rowsPerBlock = 8;
     const int blocks = (height + rowsPerBlock - 1) / rowsPerBlock;
     std::vector<Block> out(std::size_t(std::max(blocks, 0)));
-    Tidier tidier(image);
+    Tidier tidier(image, limits.maxPiecesPerPixel);
     tbb::enumerable_thread_specific<Scratch> scratch;
 
     auto run = [&] {

@@ -44,6 +44,14 @@ for f in "$DATA"/damaged/*; do
   expect_error "damaged $(basename "$f")" "$(basename "$f")" "$tool" "$f" -o "$SCRATCH/damaged.exr"
 done
 check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"
+# The per-pixel work limit: OpenDCX's random pixel (7, 0) holds 5 overlapping samples.
+dcx="$DATA/opendcx/dcx_random.exr"
+expect_error "a pixel over --max-steps-per-pixel names the file and the pixel" \
+  "dcx_random.exr: pixel (7, 0): 5 samples overlap and need more than 20 compositing steps" \
+  "$tool" "$dcx" -o "$SCRATCH/x.exr" --max-steps-per-pixel 20
+check "the default limit flattens it" "$tool" "$dcx" -o "$SCRATCH/dcx.exr"
+check "--max-steps-per-pixel 0 (no limit) gives the same pixels" bash -c \
+  "'$tool' '$dcx' -o '$SCRATCH/dcx0.exr' --max-steps-per-pixel 0 && oiiotool '$SCRATCH/dcx.exr' '$SCRATCH/dcx0.exr' --fail 0 --diff"
 rc=0; "$tool" 2> /dev/null || rc=$?
 check "usage error exits 2" [ "$rc" -eq 2 ]
 finish

@@ -31,5 +31,8 @@ expect_error "refuses to write over an input" "also an input" "$tool" "$SCRATCH/
 check "the input is untouched" cmp -s "${W}Balls.exr" "$SCRATCH/in.exr"
 expect_error "missing holdout" "nope.exr" "$tool" "${W}Balls.exr" "$SCRATCH/nope.exr" -o "$SCRATCH/x.exr"
 expect_error "damaged holdout" "NULL_pointer" "$tool" "${W}Balls.exr" "$DATA/damaged/NULL_pointer" -o "$SCRATCH/x.exr"
+expect_error "a pixel over --max-pieces-per-pixel names the files and the pixel" \
+  "LowResLeftView_Balls.exr held out by .*LowResLeftView_Leaves.exr: holdout: pixel ([0-9]*, [0-9]*): [0-9]* samples overlap" \
+  "$tool" "${W}Balls.exr" "${W}Leaves.exr" -o "$SCRATCH/x.exr" --max-pieces-per-pixel 1
 check "nothing left behind" bash -c "[ ! -e '$SCRATCH/x.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"
 finish

@@ -27,6 +27,12 @@ grep -q -- "--matte" "$OUT/help.txt" || fail "--help does not list --matte"
 "$TOOL" "${W}Balls.exr" "${W}Leaves.exr" "${W}Trunks.exr" -o "$OUT/tidy.exr" --tidy || fail "--tidy"
 [ "$(info "$OUT/tidy.exr" state_measured)" = tidy ] || fail "--tidy result is not tidy"
 [ "$(info "$OUT/tidy.exr" samples)" = 503804 ] || fail "--tidy: expected 503804 samples"
+# The per-pixel work limit of --tidy: one error naming the pixel, nothing written.
+"$TOOL" "${W}Balls.exr" "${W}Leaves.exr" -o "$OUT/limit.exr" --tidy --max-pieces-per-pixel 1 2> "$OUT/limit.txt"
+[ $? = 1 ] || fail "--max-pieces-per-pixel 1: exit status"
+grep -qE "^exrdeepmerge: the merge of the inputs: tidy: pixel \([0-9]+, [0-9]+\): [0-9]+ samples overlap .*maxPiecesPerPixel" "$OUT/limit.txt" || fail "limit message: $(cat "$OUT/limit.txt")"
+[ "$(wc -l < "$OUT/limit.txt")" = 1 ] || fail "the limit error is not one line"
+[ -e "$OUT/limit.exr" ] && fail "output written past the limit"
 
 # Input order does not change the samples, as oiiotool reads them (small masked OpenDCX files).
 X=$DATA/opendcx/dcx_

@@ -25,6 +25,17 @@ void addCommonOptions(CLI::App& app, CommonOptions& o, bool output, bool progres
     if (progress) app.add_flag("-q,--quiet", o.quiet, "No progress on stderr");
 }
 
+void addWorkLimitOptions(CLI::App& app, deep::WorkLimits& limits) {
+    app.add_option(
+           "--max-pieces-per-pixel", limits.maxPiecesPerPixel,
+           "Refuse a pixel whose overlapping samples would be cut into more pieces (0 = no limit)")
+        ->capture_default_str();
+    app.add_option("--max-steps-per-pixel", limits.maxStepsPerPixel,
+                   "Refuse a pixel whose overlapping samples would cost more compositing steps (0 "
+                   "= no limit)")
+        ->capture_default_str();
+}
+
 void setPart(deep::ReadOptions& options, const std::string& part) {
     if (part.empty()) return;
     if (part.find_first_not_of("0123456789") == std::string::npos && part.size() < 9)
@@ -39,7 +50,8 @@ namespace {
 std::string oneLine(const std::string& s) {
     std::string out;
     for (unsigned char c : s) {
-        if (c >= 0x20 && c != 0x7f) out += char(c); // UTF-8 file names stay readable
+        if (c >= 0x20 && c != 0x7f)
+            out += char(c); // UTF-8 file names stay readable
         else {
             char buf[8];
             std::snprintf(buf, sizeof buf, "\\x%02x", c);
@@ -69,7 +81,8 @@ int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
     try {
         const int threads = common ? common->threads : 0;
         if (threads > 0) {
-            tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+            tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                      std::size_t(threads));
             tbb::task_arena arena(threads);
             int rc = 0;
             arena.execute([&] { rc = body(); });
@@ -87,7 +100,9 @@ int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
 Progress::Progress(const std::string& label, std::size_t total, bool quiet)
     : label_(label), total_(total), enabled_(!quiet && ::isatty(2) && total > 0) {}
 
-Progress::~Progress() { finish(); }
+Progress::~Progress() {
+    finish();
+}
 
 void Progress::advance(std::size_t n) {
     if (!enabled_) return;

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <deep/error.h>
 #include <deep/exr_io.h>
+#include <deep/work_limits.h>
 
 #include <atomic>
 #include <chrono>
@@ -13,7 +15,7 @@
 namespace deeptools {
 
 struct CommonOptions {
-    int threads = 0;   ///< 0 = all cores
+    int threads = 0; ///< 0 = all cores
     bool force = false;
     bool quiet = false;
 };
@@ -27,6 +29,20 @@ void addCommonOptions(CLI::App& app, CommonOptions& o, bool output = true, bool 
 
 /// Sets ReadOptions::part or partName from a --part value: digits are an index, else a name.
 void setPart(deep::ReadOptions& options, const std::string& part);
+
+/// Adds --max-pieces-per-pixel and --max-steps-per-pixel (deep::WorkLimits; 0 = no limit).
+void addWorkLimitOptions(CLI::App& app, deep::WorkLimits& limits);
+
+/// Runs `f`; a deep::Error from it comes back with "path: " in front, so that an operation's
+/// error (a pixel over a work limit) names the file it came from.
+template <class F>
+decltype(auto) namingFile(const std::string& path, F&& f) {
+    try {
+        return f();
+    } catch (const deep::Error& e) {
+        throw deep::Error(path + ": " + e.what());
+    }
+}
 
 /// Parses the command line and runs `body`. Usage errors print one line (plus "Run with --help")
 /// and return 2; a deep::Error or any other exception prints "tool: message" and returns 1.

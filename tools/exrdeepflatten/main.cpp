@@ -17,6 +17,7 @@ struct Options {
     float filterWidth = 0.0f;
     bool half = false, linear = false, legacy = false, noDepth = false;
     deeptools::CommonOptions common;
+    deep::WorkLimits limits;
 };
 
 std::vector<std::string> splitList(const std::string& s) {
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
     app.add_option("--bits", o.bits, "PNG/TIFF output bits per channel: 8 or 16")->check(CLI::IsMember({8, 16}));
     app.add_flag("--legacy", o.legacy, "Ignore masks and flags: the OpenEXR 2.0 result, for comparison");
     app.add_flag("--no-depth", o.noDepth, "Do not output a Z channel");
+    deeptools::addWorkLimitOptions(app, o.limits);
     deeptools::addCommonOptions(app, o.common);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
@@ -77,7 +79,8 @@ int main(int argc, char** argv) {
         fo.legacy = o.legacy;
         fo.threads = o.common.threads;
         deep::FlattenStats stats;
-        const deep::FlatImage flat = deep::flatten(image, fo, &stats);
+        fo.limits = o.limits;
+        const deep::FlatImage flat = deeptools::namingFile(o.input, [&] { return deep::flatten(image, fo, &stats); });
         if (stats.nonFiniteValues || stats.alphaClamped || stats.badDepths)
             std::fprintf(stderr,
                          "exrdeepflatten: warning: %s: sanitised %zu non-finite value(s) (as 0), %zu alpha(s) "

@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
     app.add_flag("--flat", flat, "Write the flattened result instead of a deep image");
     app.add_option("--part", part, "Part of SRC to read, by index or name");
     app.add_option("--holdout-part", holdoutPart, "Part of HOLDOUT to read, by index or name");
+    deep::WorkLimits limits;
+    deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common);
     return deeptools::runTool(app, argc, argv, &common, [&] {
         deeptools::checkOutput(output, {src, mask}, common.force);
@@ -40,12 +42,15 @@ int main(int argc, char** argv) {
         deeptools::warnHostileValues("exrdeepholdout", mask, h, treatment, common.threads);
         deep::HoldoutOptions ho;
         ho.threads = common.threads;
-        const deep::DeepImage held = deep::holdout(in, h, ho);
+        ho.limits = limits;
+        const deep::DeepImage held = deeptools::namingFile(src + " held out by " + mask,
+                                                           [&] { return deep::holdout(in, h, ho); });
         deeptools::writeAtomically(output, [&](const std::string& temp) {
             if (flat) {
                 deep::FlattenOptions fo;
                 fo.threads = common.threads;
                 fo.depth = !deeptools::isDisplayFormat(output);
+                fo.limits = limits;
                 deeptools::writeFlatImage(temp, deep::flatten(held, fo));
             } else {
                 deep::WriteOptions wo;

@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
     app.add_option("-o,--output", output, "Output deep EXR")->required();
     app.add_option("--part", part, "Part index or name to read from every input (default 0)");
     app.add_flag("--tidy", tidy, "Make the result tidy: overlaps split, sorted, non-overlapping");
+    deep::WorkLimits limits;
+    deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common);
 
     return deeptools::runTool(app, argc, argv, &common, [&] {
@@ -88,7 +90,8 @@ int main(int argc, char** argv) {
         if (tidy) {
             // What tidy repaired is already reported per input above.
             deep::TidyStats ts;
-            merged = deep::tidy(merged, common.threads, &ts);
+            merged = deeptools::namingFile("the merge of the inputs",
+                                           [&] { return deep::tidy(merged, common.threads, &ts, limits); });
         }
 
         deep::WriteOptions wo;

@@ -11,6 +11,7 @@
 
 #include <deep/deep_image.h>
 #include <deep/flat_image.h>
+#include <deep/work_limits.h>
 
 #include <cstddef>
 #include <string>
@@ -42,6 +43,9 @@ struct FlattenOptions {
     /// pixel and is volumetric, mattes composite like colour). For comparisons only.
     bool legacy = false;
     int threads = 0;                   ///< 0 = all cores
+    /// Per-pixel work bound: a pixel whose overlapping samples would cost more compositing steps
+    /// makes flatten throw Error naming the pixel (work_limits.h).
+    WorkLimits limits;
 };
 
 /// What flattening had to repair, so nothing is sanitised silently.

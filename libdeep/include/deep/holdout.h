@@ -24,11 +24,13 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/work_limits.h>
 
 namespace deep {
 
 struct HoldoutOptions {
-    int threads = 0; ///< 0 = all cores; the bits do not depend on it
+    int threads = 0;   ///< 0 = all cores; the bits do not depend on it
+    WorkLimits limits; ///< per-pixel bound: a pixel over it makes holdout throw Error naming it
 };
 
 DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options = {});

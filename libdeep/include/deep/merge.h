@@ -18,6 +18,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/work_limits.h>
 
 #include <vector>
 
@@ -27,6 +28,7 @@ struct MergeOptions {
     bool tidy = false; ///< make the result tidy with deep::tidy (tidy.h): overlaps split,
                        ///< mergeable coincident samples combined, sorted
     int threads = 0;   ///< 0 = all cores
+    WorkLimits limits; ///< for the tidy step
 };
 
 /// Merges `inputs` (at least one, none null). Multithreaded over rows: counts first, allocates

@@ -19,6 +19,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/work_limits.h>
 
 #include <cstddef>
 
@@ -39,7 +40,10 @@ struct TidyStats {
 };
 
 /// Returns the tidy form of `image`. Multithreaded over rows; identical bits for any `threads`
-/// (0 = all cores). Without `stats`, repairs are reported through logWarning (error.h).
-DeepImage tidy(const DeepImage& image, int threads = 0, TidyStats* stats = nullptr);
+/// (0 = all cores). Without `stats`, repairs are reported through logWarning (error.h). A pixel
+/// whose samples would be cut into more than `limits.maxPiecesPerPixel` pieces makes it throw
+/// Error naming the pixel.
+DeepImage tidy(const DeepImage& image, int threads = 0, TidyStats* stats = nullptr,
+               const WorkLimits& limits = {});
 
 } // namespace deep

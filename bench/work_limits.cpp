@@ -1,0 +1,110 @@
+// bench_work_limits: what the per-pixel work limits (deep/work_limits.h) cost and save. One pixel
+// of N samples that all overlap, as volumes or as hard surfaces with random masks (64 subpixel
+// groups): the time of tidy, flatten and holdout with the default limits (refused or done) and
+// with no limit, one thread. Prints the Markdown table of docs/robustness.md.
+//   bench_work_limits [--max-unlimited-seconds S]
+#include <deep/error.h>
+#include <deep/flags.h>
+#include <deep/flatten.h>
+#include <deep/holdout.h>
+#include <deep/tidy.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace {
+
+deep::DeepImage onePixel(int n, bool hard) {
+    deep::DeepImage image(deep::Box2i({0, 0}, {0, 0}),
+                          {{"R", deep::ChannelType::Float}, {"A", deep::ChannelType::Float}});
+    image.setSampleCounts({std::uint32_t(n)});
+    std::mt19937_64 rng(7);
+    for (int i = 0; i < n; ++i) {
+        image.zFront()[i] = float(i) / 1000.0f;
+        image.zBack()[i] = float(i) / 1000.0f + 1000.0f;
+        image.channelData(0)[i] = 0.01f;
+        image.channelData(1)[i] = 0.02f;
+        image.masks()[i] = hard ? (rng() | 1) : 0;
+        image.flags()[i] = hard ? deep::kFlagHardSurface : deep::kFlagsNone;
+    }
+    image.setHasZBack(true);
+    image.setHasMasks(hard);
+    return image;
+}
+
+// Seconds taken, and whether the limit refused it.
+std::pair<double, bool> timed(const std::function<void()>& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    bool refused = false;
+    try {
+        f();
+    } catch (const deep::Error&) {
+        refused = true;
+    }
+    return {std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), refused};
+}
+
+std::string cell(std::pair<double, bool> r) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.3f s%s", r.first, r.second ? " (refused)" : "");
+    return buf;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    double maxUnlimited = 20.0; // skip the unlimited run once a smaller N took longer than this
+    for (int i = 1; i + 1 < argc; ++i)
+        if (std::strcmp(argv[i], "--max-unlimited-seconds") == 0)
+            maxUnlimited = std::atof(argv[i + 1]);
+    deep::WorkLimits none;
+    none.maxPiecesPerPixel = none.maxStepsPerPixel = 0;
+    std::printf("| samples | kind | op | default limits | no limit |\n|---|---|---|---|---|\n");
+    for (bool hard : {false, true}) {
+        double lastUnlimited[3] = {0, 0, 0};
+        const std::vector<int> sizes =
+            hard ? std::vector<int>{100, 200, 400, 800} : std::vector<int>{500, 1000, 2000, 4000};
+        for (int n : sizes) {
+            const deep::DeepImage img = onePixel(n, hard);
+            const deep::DeepImage mask = onePixel(1, false);
+            const char* names[3] = {"tidy", "flatten", "holdout"};
+            for (int op = 0; op < 3; ++op) {
+                auto run = [&](const deep::WorkLimits& l) {
+                    return timed([&] {
+                        if (op == 0) deep::tidy(img, 1, nullptr, l);
+                        if (op == 1) {
+                            deep::FlattenOptions o;
+                            o.threads = 1;
+                            o.limits = l;
+                            deep::flatten(img, o);
+                        }
+                        if (op == 2) {
+                            deep::HoldoutOptions o;
+                            o.threads = 1;
+                            o.limits = l;
+                            deep::holdout(img, mask, o);
+                        }
+                    });
+                };
+                const auto limited = run(deep::WorkLimits{});
+                std::string unlimited = "skipped";
+                if (lastUnlimited[op] < maxUnlimited) {
+                    const auto u = run(none);
+                    lastUnlimited[op] = u.first;
+                    unlimited = cell(u);
+                }
+                std::printf("| %d | %s | %s | %s | %s |\n", n,
+                            hard ? "masked hard surfaces" : "volumes", names[op],
+                            cell(limited).c_str(), unlimited.c_str());
+                std::fflush(stdout);
+            }
+        }
+    }
+    return 0;
+}

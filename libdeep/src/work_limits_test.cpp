@@ -1,0 +1,139 @@
+// The per-pixel work limits: a pixel of many mutually overlapping samples is refused with an
+// error naming it, by tidy, merge --tidy, holdout and flatten; under the limit the result is the
+// same as without one.
+#include "compare.h"
+#include "deep_builder.h"
+
+#include <deep/error.h>
+#include <deep/flags.h>
+#include <deep/flatten.h>
+#include <deep/holdout.h>
+#include <deep/merge.h>
+#include <deep/tidy.h>
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <random>
+
+using namespace deep;
+using deeptest::S;
+
+namespace {
+
+// Pixel (1, 0) of a 2x1 image holds n volumes that all overlap, [i, i + n] (pieces ~ 2n^2);
+// pixel (0, 0) one sample.
+DeepImage overlappingVolumes(int n) {
+    std::vector<S> v;
+    for (int i = 0; i < n; ++i) v.push_back({float(i), float(i + n), 0.01f, 0.01f, 0.01f, 0.02f});
+    return deeptest::makeImage(2, 1, {{{1, 1, 0.5f, 0, 0, 0.5f}}, v});
+}
+
+// n hard-surface volumes with random masks, all overlapping (the N^3 case of flatten).
+DeepImage overlappingMaskedSurfaces(int n) {
+    std::mt19937_64 rng(7);
+    std::vector<S> v;
+    for (int i = 0; i < n; ++i)
+        v.push_back(
+            {float(i), float(i + n), 0.01f, 0.02f, 0.03f, 0.05f, rng() | 1, kFlagHardSurface});
+    return deeptest::makeImage(2, 1, {{}, v});
+}
+
+std::string thrownBy(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+} // namespace
+
+TEST(WorkLimits, TidyRefusesAPixelOverItsPieceLimitAndNamesIt) {
+    const DeepImage img = overlappingVolumes(40); // ~3,200 pieces
+    WorkLimits small;
+    small.maxPiecesPerPixel = 1000;
+    const std::string e = thrownBy([&] { tidy(img, 1, nullptr, small); });
+    EXPECT_NE(e.find("pixel (1, 0)"), std::string::npos) << e;
+    EXPECT_NE(e.find("40 samples overlap"), std::string::npos) << e;
+    EXPECT_NE(e.find("maxPiecesPerPixel"), std::string::npos) << e;
+    // Under the limit, and unlimited: the same bits.
+    WorkLimits none;
+    none.maxPiecesPerPixel = 0;
+    TidyStats stats;
+    const DeepImage a = tidy(img, 1, &stats), b = tidy(img, 1, nullptr, none);
+    EXPECT_GT(stats.splits, 1500u); // coincident pieces then merge: 80 samples
+    EXPECT_EQ(a.sampleCount(), 80u);
+    EXPECT_EQ(deeptest::bitDifference(a, b), "");
+}
+
+TEST(WorkLimits, MergeTidyPassesItsLimits) {
+    const DeepImage img = overlappingVolumes(40);
+    MergeOptions o;
+    o.tidy = true;
+    o.limits.maxPiecesPerPixel = 1000;
+    EXPECT_NE(thrownBy([&] { merge({&img}, o); }).find("pixel (1, 0)"), std::string::npos);
+    o.limits.maxPiecesPerPixel = 4000;
+    EXPECT_EQ(thrownBy([&] { merge({&img}, o); }), "");
+}
+
+TEST(WorkLimits, DefaultLimitsRefuseThousandsOfOverlappingVolumes) {
+    // 3,000 volumes overlapping each other: 18 million pieces, over the default 2^22.
+    const std::string e = thrownBy([&] { tidy(overlappingVolumes(3000), 1); });
+    EXPECT_NE(e.find("pixel (1, 0)"), std::string::npos) << e;
+    EXPECT_NE(e.find(std::to_string(WorkLimits{}.maxPiecesPerPixel)), std::string::npos) << e;
+}
+
+TEST(WorkLimits, FlattenRefusesAPixelOverItsStepLimit) {
+    const DeepImage img = overlappingMaskedSurfaces(30);
+    FlattenOptions o;
+    o.threads = 1;
+    o.limits.maxStepsPerPixel = 10000;
+    const std::string e = thrownBy([&] { flatten(img, o); });
+    EXPECT_NE(e.find("pixel (1, 0)"), std::string::npos) << e;
+    EXPECT_NE(e.find("maxStepsPerPixel"), std::string::npos) << e;
+    // The default limit lets it through, with the same values as no limit.
+    FlattenOptions d, none;
+    d.threads = none.threads = 1;
+    none.limits.maxStepsPerPixel = 0;
+    const FlatImage a = flatten(img, d), b = flatten(img, none);
+    EXPECT_GT(a.plane(3)[1], 0.5f);
+    EXPECT_EQ(a.plane(3)[1], b.plane(3)[1]);
+    EXPECT_EQ(a.plane(0)[1], b.plane(0)[1]);
+    // Numeric mode counts its slices: 64 slices an interval need 64 times the steps.
+    FlattenOptions numeric;
+    numeric.mode = FlattenMode::Numeric;
+    numeric.steps = 64;
+    numeric.limits.maxStepsPerPixel = 64 * 10000;
+    EXPECT_NE(thrownBy([&] { flatten(img, numeric); }).find("pixel (1, 0)"), std::string::npos);
+}
+
+TEST(WorkLimits, DefaultLimitsRefuseHundredsOfOverlappingMaskedSurfaces) {
+    // 300 masked hard surfaces overlapping: ~64 * 600 * 150^2 steps, over the default 2^26.
+    FlattenOptions o;
+    o.threads = 1;
+    EXPECT_NE(thrownBy([&] { flatten(overlappingMaskedSurfaces(300), o); }).find("pixel (1, 0)"),
+              std::string::npos);
+}
+
+TEST(WorkLimits, HoldoutRefusesAPixelOverEitherLimit) {
+    const DeepImage src = overlappingMaskedSurfaces(30);
+    const DeepImage mask =
+        deeptest::makeImage(2, 1, {{}, {{5, 40, 0, 0, 0, 0.5f, 0x00000000FFFFFFFFull}}});
+    HoldoutOptions o;
+    o.threads = 1;
+    o.limits.maxPiecesPerPixel = 500;
+    std::string e = thrownBy([&] { holdout(src, mask, o); });
+    EXPECT_NE(e.find("holdout: pixel (1, 0): 31 samples overlap"), std::string::npos) << e;
+    EXPECT_NE(e.find("maxPiecesPerPixel"), std::string::npos) << e;
+    o.limits.maxPiecesPerPixel = 0;
+    o.limits.maxStepsPerPixel = 10000;
+    e = thrownBy([&] { holdout(src, mask, o); });
+    EXPECT_NE(e.find("maxStepsPerPixel"), std::string::npos) << e;
+    // Default limits: done, and the same bits as without limits.
+    HoldoutOptions d, none;
+    d.threads = none.threads = 1;
+    none.limits.maxPiecesPerPixel = none.limits.maxStepsPerPixel = 0;
+    EXPECT_EQ(deeptest::bitDifference(holdout(src, mask, d), holdout(src, mask, none)), "");
+}
