@@ -1,5 +1,8 @@
 #!/usr/bin/env python3
-"""docs/performance.md from bench/run_all.sh's results: performance_report.py RESULTS DOCS SECONDS FULL."""
+"""docs/performance.md from bench/run_all.sh's results:
+performance_report.py RESULTS DOCS SECONDS FULL [PAGES]
+PAGES holds the pages this run's scripts wrote (quick runs write them beside the results, so the
+full-run pages in docs/ stay); tables and trades are taken from there, else from DOCS."""
 import json, os, platform, re, sys
 
 import matplotlib
@@ -7,6 +10,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 results, docs, seconds, full = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
+pages = sys.argv[5] if len(sys.argv) > 5 else docs
+
+def page_path(page):
+    """This run's version of a page if it wrote one, else the one in docs/."""
+    mine = os.path.join(pages, page)
+    return mine if os.path.exists(mine) else os.path.join(docs, page)
 scaling = [json.loads(l) for l in open(os.path.join(results, "scaling.jsonl"))]
 memory = [json.loads(l) for l in open(os.path.join(results, "memory.jsonl"))]
 cores = os.cpu_count()
@@ -39,14 +48,21 @@ def slope(axis, op, threads, xkey):
     return math.log(y1 / y0) / math.log(x1 / x0)
 
 # --- trade plots from the pages that tabulate error against time
-def tables(path):
-    out, cur = [], []
+def tables(path, captions=None):
+    """The Markdown tables of a page as rows of cells; with `captions`, also appends each table's
+    caption (the last line of text before it) to that list."""
+    out, cur, last = [], [], ""
     for line in open(path):
         if line.startswith("|"):
+            if not cur and captions is not None:
+                captions.append(last)
             cur.append([c.strip() for c in line.strip().strip("|").split("|")])
-        elif cur:
-            out.append(cur)
-            cur = []
+        else:
+            if cur:
+                out.append(cur)
+                cur = []
+            if line.strip():
+                last = line.strip()
     if cur:
         out.append(cur)
     return out
@@ -57,13 +73,14 @@ def number(s):
 
 trades = []  # (page, label, [(time, error, name)])
 for page in ["ao.md", "shadows.md", "volumes.md", "defocus.md", "collapse.md", "performance-flatten.md"]:
-    path = os.path.join(docs, page)
+    path = page_path(page)
     if not os.path.exists(path):
         continue
     for t in tables(path):
         head = [h.lower() for h in t[0]]
-        ti = next((i for i, h in enumerate(head) if "time" in h or "seconds" in h or h.endswith("(s)") or "ms" in h), None)
-        ei = next((i for i, h in enumerate(head) if "mean" in h and "pixel" not in h), None)
+        ti = next((i for i, h in enumerate(head) if "time" in h or "seconds" in h or h.endswith("(s)")
+                   or "ms" in h or h.endswith(" s")), None)
+        ei = next((i for i, h in enumerate(head) if ("mean" in h or "mae" in h) and "pixel" not in h), None)
         if ti is None or ei is None:
             continue
         pts = []
@@ -76,19 +93,30 @@ for page in ["ao.md", "shadows.md", "volumes.md", "defocus.md", "collapse.md", "
             trades.append((page, t[0][ei], pts))
             break
 if trades:
-    fig, axes = plt.subplots(1, len(trades), figsize=(4.6 * len(trades), 4))
-    axes = axes if len(trades) > 1 else [axes]
-    for ax, (page, label, pts) in zip(axes, trades):
-        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", ms=4)
+    cols = 3
+    rows = (len(trades) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.2 * rows), squeeze=False)
+    for ax in axes.flat[len(trades):]:
+        ax.axis("off")
+    for ax, (page, label, pts) in zip(axes.flat, trades):
+        # One series per method family (the first word of the row's name), in time order.
+        families = {}
+        for t, e, name in pts:
+            families.setdefault(name.replace("*", "").split()[0] if name.split() else "-", []).append((t, e))
+        for fam, fp in families.items():
+            fp.sort()
+            ax.loglog([p[0] for p in fp], [p[1] for p in fp], "o-", ms=4, lw=1, label=fam)
         ax.set_title(page.replace(".md", ""))
         ax.set_xlabel("time (as the page reports it)")
         ax.set_ylabel(label)
         ax.grid(True, which="both", alpha=0.3)
+        if 1 < len(families) <= 8:
+            ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(docs, "performance-trades.png"), dpi=110)
+    fig.savefig(os.path.join(docs, "performance-trades.png"), dpi=100)
 
 def headline(page, pattern):
-    path = os.path.join(docs, page)
+    path = page_path(page)
     if not os.path.exists(path):
         return "(page missing)"
     for line in open(path):
@@ -102,12 +130,24 @@ md = ["# Performance", "",
       f"load average {load} at the end. {'Full' if full else 'Quick'} settings: "
       + ("the individual scripts' own repetitions." if full else "one repetition each, smaller inputs; `--full` for the individual scripts' settings."),
       "Ratios are measured side by side in one run; absolute times on shared machines are noisy.", "",
-      "## Against the peers", "",
-      "| area | page | compared with |", "|---|---|---|",
-      "| read / write | [performance-io.md](performance-io.md) | OpenEXR's DeepScanLineInputFile loop, OpenImageIO, pure decode; peak memory |",
-      "| flatten | [performance-flatten.md](performance-flatten.md) | OpenImageIO's deep flatten, OpenEXR's flattening reader; numeric steps vs analytic |",
-      "| merge, holdout | [performance-compositing.md](performance-compositing.md) | `oiiotool --deepmerge`, `--deepholdout`, whole tools alternated |",
-      "| renderer | [performance-render.md](performance-render.md) | Embree's nearest-hit throughput on the same rays |", "",
+      "## Against the peers", ""]
+for page, title, peers in [
+        ("performance-io.md", "Read and write", "OpenEXR's DeepScanLineInputFile loop, OpenImageIO, pure decode"),
+        ("performance-flatten.md", "Flatten", "OpenImageIO's deep flatten, OpenEXR's flattening reader"),
+        ("performance-compositing.md", "Merge and holdout", "`oiiotool --deepmerge`, `--deepholdout`, whole tools alternated"),
+        ("performance-render.md", "Renderer", "Embree's nearest-hit throughput on the same rays")]:
+    md += [f"### {title}", "", f"Against {peers}; this run's table (details: [{page}]({page})):", ""]
+    path = page_path(page)
+    captions = []
+    found = tables(path, captions) if os.path.exists(path) else []
+    if found:
+        if captions[0] and not captions[0].startswith("#"):
+            md += [captions[0], ""]
+        md += ["| " + " | ".join(row) + " |" for row in found[0]]
+    else:
+        md.append("(no table: the page is missing)")
+    md.append("")
+md += [
       "## Scaling with the work", "", "![scaling](performance-scaling.png)", "",
       "Solid: one thread; dashed: all cores. Slopes on log-log axes (1 = linear), one thread:", "",
       "| input | flatten | merge | write | read |", "|---|---|---|---|---|"]

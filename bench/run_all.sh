@@ -17,7 +17,10 @@ start=$(date +%s)
 cmake --build "$build" --parallel "$(nproc)" --target bench_io bench_io_memory bench_flatten bench_collapse \
   bench_render bench_ao_compare bench_scaling deeprender exrdeepflatten exrdeepmerge exrdeepholdout > /dev/null
 results=$build/performance_results
-rm -rf "$results" && mkdir -p "$results/scratch"
+rm -rf "$results" && mkdir -p "$results/scratch" "$results/pages"
+# Quick runs write the individual pages beside the results, leaving the full-run pages in docs/;
+# docs/performance.md then carries this run's tables.
+if [ $full = 1 ]; then export DOCS_DIR=$root/docs; else export DOCS_DIR=$results/pages; fi
 stage() { printf '%-40s' "$1"; }
 done_in() { echo "$(( $(date +%s) - $1 )) s"; }
 
@@ -29,7 +32,7 @@ for f in "$results"/scratch/scaling_*_8.exr; do
   for reader in libdeep openexr oiio; do "$build/bin/bench_io_memory" $reader "$f" >> "$results/memory.jsonl"; done
 done; done_in "$s"
 if [ $full = 1 ]; then io_env=(); fl_env=(); runs=7; dense=256x256; else
-  io_env=(REPS=1 MIN_TIME=0.05); fl_env=(REPS=1 MIN_TIME=0.05); runs=3; dense=128x128; fi
+  io_env=(REPS=1 MIN_TIME=0.05); fl_env=(REPS=1 MIN_TIME=0.05); runs=3; dense=64x64; fi
 stage "I/O against OpenEXR and OpenImageIO"; s=$(date +%s)
 env "${io_env[@]}" bash "$here/run_io.sh" "$build" > "$results/io.log" 2>&1; done_in "$s"
 stage "flatten against OpenImageIO and OpenEXR"; s=$(date +%s)
@@ -37,7 +40,8 @@ env "${fl_env[@]}" bash "$here/run_flatten.sh" "$build" > "$results/flatten.log"
 stage "merge and holdout against oiiotool"; s=$(date +%s)
 bash "$here/run_compositing.sh" "$build" $runs > "$results/compositing.log" 2>&1; done_in "$s"
 stage "collapse trade"; s=$(date +%s)
-DENSE=$dense bash "$here/run_collapse.sh" "$build" > "$results/collapse.log" 2>&1; done_in "$s"
+if [ $full = 1 ]; then collapse_env=(); else collapse_env=(FILES="opendcx/dcx_random.exr openexr-images/LowResLeftView_Leaves.exr"); fi
+env "${collapse_env[@]}" DENSE=$dense bash "$here/run_collapse.sh" "$build" > "$results/collapse.log" 2>&1; done_in "$s"
 stage "renderer against Embree"; s=$(date +%s)
 bash "$here/run_render.sh" "$build" > "$results/render.log" 2>&1; done_in "$s"
 stage "HBAO against ray-traced AO"; s=$(date +%s)
@@ -49,5 +53,5 @@ for extra in run_volume.sh run_defocus.sh; do
     stage "$extra"; s=$(date +%s); bash "$here/$extra" "$build" > "$results/$extra.log" 2>&1 || echo "(failed, see $results/$extra.log)"; done_in "$s"
   fi
 done
-/usr/bin/python3 "$here/performance_report.py" "$results" "$root/docs" "$(( $(date +%s) - start ))" "$full"
+/usr/bin/python3 "$here/performance_report.py" "$results" "$root/docs" "$(( $(date +%s) - start ))" "$full" "$DOCS_DIR"
 echo "wrote docs/performance.md in $(( $(date +%s) - start )) s"

@@ -15,8 +15,8 @@ row() { oiiotool "$@" --mosaic:pad=4 "$#"x1 -o "$work/row_$(basename "$1" .png).
 r0=$(row "$work/reference.png" "$work/hbao_4x4.png" "$work/hbao_8x8.png" "$work/hbao_16x16.png")
 r1=$(row "$work/hbao_4x4_blur.png" "$work/hbao_6x6_blur.png" "$work/hbao_8x8_blur.png" "$work/hbao_16x16_blur.png")
 r2=$(row "$work/hbao_4x4_blur_half.png" "$work/hbao_6x6_blur_half.png" "$work/hbao_8x8_blur_half.png" "$work/hbao_16x16_blur_half.png")
-oiiotool "$r0" "$r1" "$r2" --mosaic:pad=4 1x3 -o "$here/../docs/ao-grid.png"
-/usr/bin/python3 - "$work/ao.tsv" "$work/log.txt" "$here/../docs/ao.md" "$width" "$rays" <<'PY'
+oiiotool "$r0" "$r1" "$r2" --mosaic:pad=4 1x3 -o "${DOCS_DIR:-$here/../docs}/ao-grid.png"
+/usr/bin/python3 - "$work/ao.tsv" "$work/log.txt" "${DOCS_DIR:-$here/../docs}/ao.md" "$width" "$rays" <<'PY'
 import csv, os, sys
 rows = list(csv.DictReader(open(sys.argv[1]), delimiter="\t"))
 log = open(sys.argv[2]).read().splitlines()[0]

@@ -2,7 +2,8 @@
 # Measures sample collapsing's size / speed / accuracy trade and writes the measurements section
 # of docs/collapse.md and the plot docs/collapse.png.
 #   bench/run_collapse.sh [BUILD_DIR]         default BUILD_DIR: build-bench beside this folder
-# Environment: DENSE (generated input size, default 256x256), THREADS (default 0 = all cores),
+# Environment: DENSE (generated input size, default 256x256), FILES (shared files to measure,
+# relative to ../shared/data, space-separated; default four), THREADS (default 0 = all cores),
 # REPS (timing repetitions, best of, default 1), OUT (default docs/collapse.md), PLOT (default
 # docs/collapse.png), RESULTS (where the raw JSON lines are kept, default a temporary file;
 # `python3 bench/collapse_report.py RESULTS OUT PLOT COMMAND` redoes the page from them).
@@ -13,8 +14,8 @@ build=${1:-$root/build-bench}
 dense=${DENSE:-256x256}
 threads=${THREADS:-0}
 reps=${REPS:-1}
-out=${OUT:-$root/docs/collapse.md}
-plot=${PLOT:-$root/docs/collapse.png}
+out=${OUT:-${DOCS_DIR:-$root/docs}/collapse.md}
+plot=${PLOT:-${DOCS_DIR:-$root/docs}/collapse.png}
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
@@ -36,8 +37,9 @@ $bench --dense "$dense" --configs exact --ks 0 >>"$results"
 # small dense input (it costs milliseconds a pixel).
 $bench --dense 32x32 --configs exact >>"$results"
 # Files written by other software.
-$bench "$data/exrflatten/sample1.exr" "$data/openexr-images/LowResLeftView_Leaves.exr" \
-       "$data/oiio/testsuite_oiiotool-deep_src_deepalpha.exr" "$data/opendcx/dcx_random.exr" >>"$results"
+files=${FILES:-exrflatten/sample1.exr openexr-images/LowResLeftView_Leaves.exr oiio/testsuite_oiiotool-deep_src_deepalpha.exr opendcx/dcx_random.exr}
+# shellcheck disable=SC2046
+$bench $(for f in $files; do echo "$data/$f"; done) >>"$results"
 set +x
 py=python3 # the first Python with matplotlib (a pyenv shim may not have the Debian packages)
 "$py" -c "import matplotlib" 2>/dev/null || py=/usr/bin/python3

@@ -28,7 +28,7 @@ for ((r = 0; r < runs; r++)); do
 done
 n_merge=$(samples "$balls" "$leaves" "$trunks")
 n_holdout=$(samples "$balls" "$leaves")
-out=$here/docs/performance-compositing.md
+out=${DOCS_DIR:-$here/docs}/performance-compositing.md
 {
   echo "# Merge and holdout against oiiotool"
   echo

@@ -12,7 +12,7 @@ build=${1:-$root/build-bench}
 reps=${REPS:-3}
 min_time=${MIN_TIME:-0.2}
 filter=${FILTER:-.}
-out_dir=${OUT_DIR:-$root/docs}
+out_dir=${OUT_DIR:-${DOCS_DIR:-$root/docs}}
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release

@@ -12,7 +12,7 @@ build=${1:-$root/build-bench}
 reps=${REPS:-5}
 min_time=${MIN_TIME:-0.3}
 filter=${FILTER:-.}
-out=${OUT:-$root/docs/performance-io.md}
+out=${OUT:-${DOCS_DIR:-$root/docs}/performance-io.md}
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release

@@ -6,7 +6,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
 json=$(mktemp)
 "$build/bin/bench_render" --benchmark_min_time=0.01 --benchmark_format=json > "$json"
-/usr/bin/python3 - "$json" "$here/../docs/performance-render.md" <<'PY'
+/usr/bin/python3 - "$json" "${DOCS_DIR:-$here/../docs}/performance-render.md" <<'PY'
 import json, os, platform, sys
 d = json.load(open(sys.argv[1]))
 rows = {}

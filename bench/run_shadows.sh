@@ -50,5 +50,5 @@ done
   echo "|---|---|---|---|---|---|"
   cat "$table"
   echo
-} > "$here/../docs/shadows.md"
+} > "${DOCS_DIR:-$here/../docs}/shadows.md"
 echo "wrote docs/shadows.md"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages libdeep needs to build, test and benchmark.
-# Idempotent: packages already present are skipped, and apt is not touched at all
-# when nothing is missing.
+# Installs the Debian 12 packages libdeep needs to build, test and benchmark, or with arguments
+# exactly those packages instead (scripts/install-fuzz-deps.sh). Idempotent: packages already
+# present are skipped, and apt is not touched at all when nothing is missing.
 set -euo pipefail
 
 packages=(
@@ -14,6 +14,8 @@ packages=(
   python3 python3-numpy python3-matplotlib
   slurmctld slurmd slurm-client munge   # deepfarm: its test runs a one-node cluster on 127.0.0.1
 )
+
+[ $# -gt 0 ] && packages=("$@")
 
 missing=()
 for p in "${packages[@]}"; do

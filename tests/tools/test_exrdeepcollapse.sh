@@ -68,8 +68,11 @@ expect_error "missing id channel" "no id channel 'objid'" "$tool" "$arnold" -o "
 expect_error "missing normal channels" "normal" "$tool" "$arnold" -o "$SCRATCH/x.exr" --normal-tolerance 30
 expect_error "missing input" "nope.exr" "$tool" "$SCRATCH/nope.exr" -o "$SCRATCH/x.exr"
 expect_error "flat EXR input" "not a deep image" "$tool" "$DATA/openexr-images/LowResLeftView_composited.exr" -o "$SCRATCH/x.exr"
+# A sample of the damaged files (test_robustness_matrix.sh runs every tool on all of them).
+i=0
 for f in "$DATA"/damaged/*; do
   case "$f" in *.rst) continue ;; esac
+  i=$((i + 1)); [ $((i % 20)) -eq 1 ] || continue
   expect_error "damaged $(basename "$f")" "$(basename "$f")" "$tool" "$f" -o "$SCRATCH/damaged.exr"
 done
 check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"

@@ -52,8 +52,11 @@ expect_error "not an image" "text.exr" "$tool" "$SCRATCH/text.exr" -o "$SCRATCH/
 expect_error "refuses to overwrite without --force" "already exists" "$tool" "$SCRATCH/flat.exr" -o "$SCRATCH/deep.exr"
 check "--force overwrites" "$tool" "$SCRATCH/flat.exr" -o "$SCRATCH/deep.exr" --force
 expect_error "refuses to write over its input" "also an input" "$tool" "$SCRATCH/flat.exr" -o "$SCRATCH/flat.exr" --force
+# A sample of the damaged files (test_robustness_matrix.sh runs every tool on all of them).
+i=0
 for f in "$DATA"/damaged/*; do
   case "$f" in *.rst) continue ;; esac
+  i=$((i + 1)); [ $((i % 20)) -eq 1 ] || continue
   expect_error "damaged $(basename "$f")" "$(basename "$f")" timeout 60 "$tool" "$f" -o "$SCRATCH/damaged.exr"
 done
 check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"

@@ -39,8 +39,11 @@ expect_error "non-EXR input" "text.exr" "$tool" "$SCRATCH/text.exr" -o "$SCRATCH
 expect_error "flat EXR input" "not a deep image" "$tool" "$DATA/openexr-images/LowResLeftView_composited.exr" -o "$SCRATCH/x.exr"
 expect_error "missing output folder" "does not exist" "$tool" "$two" -o "$SCRATCH/no/such/x.exr"
 expect_error "unknown output format" "unknown output format" "$tool" "$two" -o "$SCRATCH/x.xyz"
+# A sample of the damaged files (test_robustness_matrix.sh runs every tool on all of them).
+i=0
 for f in "$DATA"/damaged/*; do
   case "$f" in *.rst) continue ;; esac
+  i=$((i + 1)); [ $((i % 20)) -eq 1 ] || continue
   expect_error "damaged $(basename "$f")" "$(basename "$f")" "$tool" "$f" -o "$SCRATCH/damaged.exr"
 done
 check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"

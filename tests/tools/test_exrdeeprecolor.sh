@@ -60,11 +60,14 @@ expect_error "missing beauty" "nope.exr" "$tool" "$dcx" "$SCRATCH/nope.exr" -o "
 expect_error "refuses to overwrite without --force" "already exists" "$tool" "$dcx" "$SCRATCH/own.exr" -o "$SCRATCH/alpha.exr"
 check "--force overwrites" "$tool" "$dcx" "$SCRATCH/own.exr" -o "$SCRATCH/alpha.exr" --force
 expect_error "refuses to write over the beauty" "also an input" "$tool" "$dcx" "$SCRATCH/own.exr" -o "$SCRATCH/own.exr" --force
+# A sample of the damaged files (test_robustness_matrix.sh runs every tool on all of them).
+i=0
 for f in "$DATA"/damaged/*; do
   case "$f" in *.rst) continue ;; esac
+  i=$((i + 1)); [ $((i % 20)) -eq 1 ] || continue
   expect_error "damaged deep $(basename "$f")" "$(basename "$f")" "$tool" "$f" "$SCRATCH/a.exr" -o "$SCRATCH/damaged.exr"
 done
-# Damaged beauties: the flat reader is tested on every damaged file by test_exrdeepen.sh.
+# Damaged beauties: the flat reader runs on every damaged file in test_robustness_matrix.sh (exrdeepen).
 for f in NULL_pointer memory_DOS_2.1 oom_exr clusterfuzz-testcase-minimized-openexr_exrcheck_fuzzer-5539187979845632; do
   [ -e "$DATA/damaged/$f" ] || continue
   expect_error "damaged beauty $f" "$f" timeout 60 "$tool" "$small" "$DATA/damaged/$f" -o "$SCRATCH/damaged.exr"

@@ -76,8 +76,11 @@ expect_error "refuses to write over its input" "also an input" "$tool" "$SCRATCH
 check "the input is untouched" cmp -s "$dcx" "$SCRATCH/in.exr"
 expect_error "missing input" "nope.exr" "$tool" "$SCRATCH/nope.exr" -o "$SCRATCH/x.exr" --translate 1,0
 expect_error "flat EXR input" "not a deep image" "$tool" "$DATA/openexr-images/LowResLeftView_composited.exr" -o "$SCRATCH/x.exr" --translate 1,0
+# A sample of the damaged files (test_robustness_matrix.sh runs every tool on all of them).
+i=0
 for f in "$DATA"/damaged/*; do
   case "$f" in *.rst) continue ;; esac
+  i=$((i + 1)); [ $((i % 20)) -eq 1 ] || continue
   expect_error "damaged $(basename "$f")" "$(basename "$f")" "$tool" "$f" -o "$SCRATCH/damaged.exr" --translate 1,0
 done
 check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"

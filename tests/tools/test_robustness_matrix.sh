@@ -1,9 +1,8 @@
-# Every tool that reads deep EXRs (every exrdeep* in BIN) against hostile input: a sample of the
-# damaged files, a truncated and a bit-flipped copy of a good file, a flat (non-deep) EXR, a
+# Every exrdeep* tool in BIN against hostile input: every file of ../shared/data/damaged, a truncated and a bit-flipped copy of a good file, a flat (non-deep) EXR, a
 # non-EXR file, a missing file, an unwritable output folder and a full disk. Each must exit 1
 # with exactly one line on stderr naming the file, leave nothing behind in the output folder and
 # leave its inputs unchanged; a usage error exits 2.
-#   test_robustness_matrix.sh BIN DATA SCRATCH    (DAMAGED_STRIDE=N: every Nth damaged file, 30;
+#   test_robustness_matrix.sh BIN DATA SCRATCH    (DAMAGED_STRIDE=N: every Nth damaged file, 1;
 #                                                  MATRIX_JOBS=N: tools run N at a time, 2)
 source "$(dirname "$0")/lib.sh"
 start=$SECONDS
@@ -28,19 +27,18 @@ mkdir "$in/folder.exr"
 damaged=()
 i=0
 for f in "$DATA"/damaged/*; do
-  [ $((i % ${DAMAGED_STRIDE:-30})) -eq 0 ] && damaged+=("$f")
+  [ $((i % ${DAMAGED_STRIDE:-1})) -eq 0 ] && damaged+=("$f")
   i=$((i + 1))
 done
 hostile=("$in/truncated.exr" "$in/flipped.exr" "$flat" "$in/notes.exr" "$missing" "$in/pipe.exr"
          "$in/folder.exr" "${damaged[@]}")
 
 # --- How each tool is called: IN stands for the input under test, OUT for the output ---
-# exrdeepen reads flat images, not deep ones (a flat EXR is its normal input): not in the matrix.
-not_deep_readers=" exrdeepen "
+# exrdeepen reads flat images, not deep ones: its good input is a flat EXR, and the flat EXR
+# case is skipped for it.
 tools=()
 for t in "$BIN"/exrdeep*; do
-  name=$(basename "$t")
-  [ -x "$t" ] && [[ $not_deep_readers != *" $name "* ]] && tools+=("$name")
+  [ -x "$t" ] && tools+=("$(basename "$t")")
 done
 # A flat beauty of the good file, for exrdeeprecolor.
 flat_good="$in/good_flat.exr"
@@ -162,20 +160,25 @@ matrix_for() {
   mkdir -p "$SCRATCH" "$out"
   # The tool must work on a good file in the shape used here (a new tool not in args_for fails
   # here until it is added).
-  make_args "$tool" "$good" "$out/good_result.exr"
+  local good_in=$good
+  [ "$tool" = exrdeepen ] && good_in=$flat_good
+  make_args "$tool" "$good_in" "$out/good_result.exr"
   if ! "$BIN/$tool" "${ARGS[@]}" > /dev/null 2> "$SCRATCH/stderr.txt"; then
     fail "$tool: does not run as '$tool $(args_for "$tool" | tr '\n' ' ')' on a good file: $(head -1 "$SCRATCH/stderr.txt")"
     return 1
   fi
   rm -f "$out/good_result.exr"
-  for f in "${hostile[@]}"; do run_case "$tool" "$f" "$out" "$f"; done
+  for f in "${hostile[@]}"; do
+    [ "$tool" = exrdeepen ] && [ "$f" = "$flat" ] && continue
+    run_case "$tool" "$f" "$out" "$f"
+  done
   # Usage: an unknown option exits 2.
   rc=0
   "$BIN/$tool" --no-such-option > /dev/null 2> "$SCRATCH/stderr.txt" || rc=$?
   check "$tool: usage error exits 2" [ "$rc" -eq 2 ]
   if writes_output "$tool"; then
-    readonly_case "$tool" "$good"
-    full_fs_case "$tool" "$good"
+    readonly_case "$tool" "$good_in"
+    full_fs_case "$tool" "$good_in"
   fi
   [ "$failures" -eq 0 ]
 }

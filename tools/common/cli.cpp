@@ -44,6 +44,13 @@ void setPart(deep::ReadOptions& options, const std::string& part) {
         options.partName = part;
 }
 
+deep::ReadOptions readOptions(const std::string& part, int threads) {
+    deep::ReadOptions ro;
+    ro.threads = threads;
+    setPart(ro, part);
+    return ro;
+}
+
 namespace {
 
 // One printable line: damaged files put control bytes and newlines into library messages.

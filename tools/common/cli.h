@@ -30,6 +30,9 @@ void addCommonOptions(CLI::App& app, CommonOptions& o, bool output = true, bool 
 /// Sets ReadOptions::part or partName from a --part value: digits are an index, else a name.
 void setPart(deep::ReadOptions& options, const std::string& part);
 
+/// ReadOptions for a --part value and --threads.
+deep::ReadOptions readOptions(const std::string& part, int threads);
+
 /// Adds --max-pieces-per-pixel and --max-steps-per-pixel (deep::WorkLimits; 0 = no limit).
 void addWorkLimitOptions(CLI::App& app, deep::WorkLimits& limits);
 

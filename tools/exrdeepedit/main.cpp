@@ -41,13 +41,6 @@ std::vector<double> numbers(const std::string& text, std::size_t n, const char* 
     return v;
 }
 
-deep::ReadOptions readOptions(const std::string& part, int threads) {
-    deep::ReadOptions ro;
-    ro.threads = threads;
-    deeptools::setPart(ro, part);
-    return ro;
-}
-
 } // namespace
 
 int main(int argc, char** argv) {
@@ -115,7 +108,7 @@ int main(int argc, char** argv) {
             near = float(z[0]);
             far = float(z[1]);
         }
-        deep::DeepImage image = deep::readDeepImage(input, readOptions(part, common.threads));
+        deep::DeepImage image = deep::readDeepImage(input, deeptools::readOptions(part, common.threads));
         deeptools::warnHostileValues("exrdeepedit", input, image,
                                      "carried through as they are (docs/robustness.md)", common.threads);
         try {

@@ -20,13 +20,6 @@ struct Input {
     bool matte = false;
 };
 
-deep::ReadOptions readOptions(const std::string& part, int threads) {
-    deep::ReadOptions ro;
-    ro.threads = threads;
-    deeptools::setPart(ro, part);
-    return ro;
-}
-
 } // namespace
 
 int main(int argc, char** argv) {
@@ -74,7 +67,7 @@ int main(int argc, char** argv) {
         std::vector<deep::DeepImage> images;
         images.reserve(inputs.size());
         for (const Input& in : inputs) {
-            images.push_back(deep::readDeepImage(in.path, readOptions(part, common.threads)));
+            images.push_back(deep::readDeepImage(in.path, deeptools::readOptions(part, common.threads)));
             deeptools::warnHostileValues(
                 "exrdeepmerge", in.path, images.back(),
                 tidy ? "repaired by --tidy as flatten reads them (docs/robustness.md)"
