@@ -6,6 +6,7 @@
 #include "test_data.h"
 
 #include <deep/deep_state.h>
+#include <deep/error.h>
 #include <deep/exr_io.h>
 
 #include <Imath/half.h>
@@ -20,6 +21,7 @@
 #include <OpenEXR/ImfStringAttribute.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -230,6 +232,27 @@ TEST(MaskPatterns, LegacyImageWritesNoMaskChannels) {
     const DeepImage back = readDeepImage(path);
     EXPECT_FALSE(back.hasMasks());
     EXPECT_EQ(deeptest::bitDifference(image, back), "");
+
+    // A legacy-marked image whose samples do hold masks: written without them, with a warning.
+    {
+        DeepImage marked = patternImage();
+        marked.setHasMasks(false);
+        std::vector<std::string> warnings;
+        setLogHandler([&](const std::string& m) { warnings.push_back(m); });
+        writeDeepImage(dir + "/marked.exr", marked);
+        setLogHandler(
+            [](const std::string& m) { std::fprintf(stderr, "warning: %s\n", m.c_str()); });
+        ASSERT_EQ(warnings.size(), 1u);
+        EXPECT_NE(warnings[0].find("marked.exr"), std::string::npos) << warnings[0];
+        EXPECT_NE(warnings[0].find("written without them"), std::string::npos) << warnings[0];
+        EXPECT_FALSE(readDeepImage(dir + "/marked.exr").hasMasks());
+        warnings.clear();
+        setLogHandler([&](const std::string& m) { warnings.push_back(m); });
+        writeDeepImage(path, image); // all masks empty: nothing to say
+        setLogHandler(
+            [](const std::string& m) { std::fprintf(stderr, "warning: %s\n", m.c_str()); });
+        EXPECT_TRUE(warnings.empty());
+    }
 
     // Asked for, the channels are written even for a legacy image.
     WriteOptions wo;

@@ -74,7 +74,9 @@ struct ChannelPlan {
     std::vector<Channel> channels;
 };
 
-bool isRawBitsType(Imf::PixelType t) { return t == Imf::FLOAT || t == Imf::UINT; }
+bool isRawBitsType(Imf::PixelType t) {
+    return t == Imf::FLOAT || t == Imf::UINT;
+}
 
 ChannelPlan planChannels(const Imf::ChannelList& list, const std::string& label) {
     ChannelPlan plan;
@@ -107,7 +109,8 @@ ChannelPlan planChannels(const Imf::ChannelList& list, const std::string& label)
         const std::string name = it.name();
         const Imf::Channel& ch = it.channel();
         if (ch.xSampling != 1 || ch.ySampling != 1)
-            throw Error(label + "channel " + name + " is subsampled, which deep images do not allow");
+            throw Error(label + "channel " + name +
+                        " is subsampled, which deep images do not allow");
         if (ch.type != Imf::UINT && ch.type != Imf::HALF && ch.type != Imf::FLOAT)
             throw Error(label + "channel " + name + " has an unknown pixel type");
         if (name == plan.mask1 || name == plan.mask2 || name == plan.flags) continue;
@@ -132,21 +135,23 @@ ChannelPlan planChannels(const Imf::ChannelList& list, const std::string& label)
 // One per-sample destination: OpenEXR wants, per pixel, a pointer to that pixel's first sample.
 struct SliceTarget {
     std::string name;
-    Imf::PixelType type;  // type in memory
-    char* base;           // first sample of the image
-    std::size_t stride;   // bytes between samples
+    Imf::PixelType type; // type in memory
+    char* base;          // first sample of the image
+    std::size_t stride;  // bytes between samples
 };
 
 // Depth and the ordinary channels; the writer adds the mask and flag channels itself.
 std::vector<SliceTarget> sliceTargets(DeepImage& image, const ChannelPlan& plan) {
     std::vector<SliceTarget> t;
     if (plan.hasZ) t.push_back({"Z", Imf::FLOAT, reinterpret_cast<char*>(image.zFront()), 4});
-    if (plan.hasZBack) t.push_back({"ZBack", Imf::FLOAT, reinterpret_cast<char*>(image.zBack()), 4});
+    if (plan.hasZBack)
+        t.push_back({"ZBack", Imf::FLOAT, reinterpret_cast<char*>(image.zBack()), 4});
     for (int c = 0; c < image.channelCount(); ++c) {
         const Channel& ch = image.channels()[std::size_t(c)];
         if (ch.type == ChannelType::Uint)
             t.push_back({ch.name, Imf::UINT, reinterpret_cast<char*>(image.uintData(c)), 4});
-        else t.push_back({ch.name, Imf::FLOAT, reinterpret_cast<char*>(image.channelData(c)), 4});
+        else
+            t.push_back({ch.name, Imf::FLOAT, reinterpret_cast<char*>(image.channelData(c)), 4});
     }
     return t;
 }
@@ -163,10 +168,11 @@ public:
         const std::size_t rows = std::size_t(y1 - y0 + 1);
         Imf::DeepFrameBuffer fb;
         // OpenEXR addresses slices as base + x * xStride + y * yStride with absolute x and y.
-        const std::ptrdiff_t countShift = -(std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(dw.min.y) * w);
-        fb.insertSampleCountSlice(Imf::Slice(Imf::UINT,
-                                             reinterpret_cast<char*>(counts_ + countShift),
-                                             sizeof(std::uint32_t), sizeof(std::uint32_t) * std::size_t(w)));
+        const std::ptrdiff_t countShift =
+            -(std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(dw.min.y) * w);
+        fb.insertSampleCountSlice(
+            Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts_ + countShift),
+                       sizeof(std::uint32_t), sizeof(std::uint32_t) * std::size_t(w)));
         const std::size_t firstPixel = std::size_t(y0 - dw.min.y) * std::size_t(w);
         for (std::size_t s = 0; s < targets.size(); ++s) {
             auto& ptrs = pointers_[s];
@@ -176,7 +182,8 @@ public:
             const std::ptrdiff_t shift = -(std::ptrdiff_t(dw.min.x) + std::ptrdiff_t(y0) * w);
             fb.insert(targets[s].name,
                       Imf::DeepSlice(targets[s].type, reinterpret_cast<char*>(ptrs.data() + shift),
-                                     sizeof(char*), sizeof(char*) * std::size_t(w), targets[s].stride));
+                                     sizeof(char*), sizeof(char*) * std::size_t(w),
+                                     targets[s].stride));
         }
         return fb;
     }
@@ -208,8 +215,10 @@ OpenPart selectPart(Imf::MultiPartInputFile& file, const std::string& path, cons
     }
     p.header = file.header(p.index);
     const std::string type = p.header.hasType() ? p.header.type() : std::string();
-    if (type == Imf::DEEPSCANLINE) p.tiled = false;
-    else if (type == Imf::DEEPTILE) p.tiled = true;
+    if (type == Imf::DEEPSCANLINE)
+        p.tiled = false;
+    else if (type == Imf::DEEPTILE)
+        p.tiled = true;
     else
         throw Error(partLabel(path, p.index) + "not a deep image (type " +
                     (type.empty() ? std::string("flat") : type) + ")");
@@ -252,9 +261,9 @@ void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelP
     const std::uint64_t pixelBytes = std::uint64_t(pixels) * kBytesPerPixel;
     if (total > (limits.maxBytes - pixelBytes) / perSample) // not total * perSample: overflow
         throw Error(label + "the part's " + std::to_string(total) + " samples need " +
-                    std::to_string(total * perSample + pixelBytes) + " bytes with the counts of its " +
-                    std::to_string(pixels) + " pixels, over the limit of " +
-                    std::to_string(limits.maxBytes) + " bytes");
+                    std::to_string(total * perSample + pixelBytes) +
+                    " bytes with the counts of its " + std::to_string(pixels) +
+                    " pixels, over the limit of " + std::to_string(limits.maxBytes) + " bytes");
 }
 
 void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad) {
@@ -267,7 +276,8 @@ void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad) {
         if (!(v >= 0.0f && v < 65536.0f)) {
             ++bad;
             f[i] = 0;
-        } else f[i] = Flags(std::floor(v));
+        } else
+            f[i] = Flags(std::floor(v));
     }
 }
 
@@ -284,8 +294,10 @@ std::vector<detail::SampleTarget> coreTargets(DeepImage& image, const ChannelPla
     for (const detail::CoreChannel& fc : file) {
         const std::string& n = fc.name;
         const bool raw = fc.type != T::Half;
-        if (!plan.mask1.empty() && n == plan.mask1 && raw) targets.push_back({masks, 8});
-        else if (!plan.mask2.empty() && n == plan.mask2 && raw) targets.push_back({masks + 4, 8});
+        if (!plan.mask1.empty() && n == plan.mask1 && raw)
+            targets.push_back({masks, 8});
+        else if (!plan.mask2.empty() && n == plan.mask2 && raw)
+            targets.push_back({masks + 4, 8});
         else if (!plan.flags.empty() && n == plan.flags)
             targets.push_back({reinterpret_cast<char*>(image.flags()), 4});
         else if (plan.hasZ && n == "Z" && fc.type != T::Uint)
@@ -338,9 +350,12 @@ DeepState stateFromHeader(const Imf::Header& h) {
 
 const char* toString(Compression c) {
     switch (c) {
-    case Compression::None: return "none";
-    case Compression::Rle: return "rle";
-    case Compression::Zips: return "zips";
+    case Compression::None:
+        return "none";
+    case Compression::Rle:
+        return "rle";
+    case Compression::Zips:
+        return "zips";
     }
     return "?";
 }
@@ -363,8 +378,9 @@ std::vector<PartInfo> listParts(const std::string& path) {
             PartInfo p;
             p.index = i;
             p.name = h.hasName() ? h.name() : std::string();
-            p.type = h.hasType() ? h.type() : std::string(h.hasTileDescription() ? Imf::TILEDIMAGE
-                                                                                  : Imf::SCANLINEIMAGE);
+            p.type = h.hasType() ? h.type()
+                                 : std::string(h.hasTileDescription() ? Imf::TILEDIMAGE
+                                                                      : Imf::SCANLINEIMAGE);
             p.deep = Imf::isDeepData(p.type);
             parts.push_back(p);
         }
@@ -453,7 +469,8 @@ DeepImage readDeepImage(const std::string& path, const ReadOptions& options) {
             std::size_t bad = 0;
             fixUpFlags(image, plan.flagsType, bad);
             if (bad)
-                logWarning(label + std::to_string(bad) + " sample(s) had a flags value that is not "
+                logWarning(label + std::to_string(bad) +
+                           " sample(s) had a flags value that is not "
                            "an integer in [0, 65535]; set to 0 (legacy volumetric)");
         }
         return image;
@@ -470,9 +487,12 @@ namespace {
 
 Imf::Compression exrCompression(Compression c) {
     switch (c) {
-    case Compression::None: return Imf::NO_COMPRESSION;
-    case Compression::Rle: return Imf::RLE_COMPRESSION;
-    case Compression::Zips: return Imf::ZIPS_COMPRESSION;
+    case Compression::None:
+        return Imf::NO_COMPRESSION;
+    case Compression::Rle:
+        return Imf::RLE_COMPRESSION;
+    case Compression::Zips:
+        return Imf::ZIPS_COMPRESSION;
     }
     return Imf::ZIPS_COMPRESSION;
 }
@@ -499,7 +519,8 @@ void eraseAttribute(Imf::Header& header, const char* name) {
 
 void writeDeepImage(const std::string& path, const DeepImage& image, const WriteOptions& options) {
     try {
-        if (image.pixelCount() == 0) throw Error(path + ": cannot write an image with an empty data window");
+        if (image.pixelCount() == 0)
+            throw Error(path + ": cannot write an image with an empty data window");
         useExrThreads(options.threads);
         Imf::Header header = image.header();
         header.dataWindow() = image.dataWindow();
@@ -514,21 +535,34 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
         }
         header.compression() = compression;
         if (options.tiled) {
-            header.setTileDescription(Imf::TileDescription(unsigned(options.tileWidth),
-                                                           unsigned(options.tileHeight), Imf::ONE_LEVEL));
+            header.setTileDescription(Imf::TileDescription(
+                unsigned(options.tileWidth), unsigned(options.tileHeight), Imf::ONE_LEVEL));
             if (header.lineOrder() == Imf::DECREASING_Y) header.lineOrder() = Imf::INCREASING_Y;
         } else {
             eraseAttribute(header, "tiles");
             if (header.lineOrder() == Imf::RANDOM_Y) header.lineOrder() = Imf::INCREASING_Y;
         }
         // The state written is the one measured, so the attribute is never a false claim.
-        header.insert("deepImageState",
-                      Imf::DeepImageStateAttribute(Imf::DeepImageState(int(measureState(image, options.threads).state))));
+        header.insert("deepImageState", Imf::DeepImageStateAttribute(Imf::DeepImageState(
+                                            int(measureState(image, options.threads).state))));
 
         ChannelPlan plan;
         plan.hasZ = image.hasZ();
         plan.hasZBack = image.hasZ() && (image.hasZBack() || anyVolume(image));
         const bool masks = image.hasMasks() || options.writeMasks;
+        if (!masks) {
+            // Masks and flags in memory that hasMasks() says are not there: say so, they are lost.
+            std::size_t held = 0;
+            for (std::size_t k = 0; k < image.sampleCount(); ++k)
+                held += (image.masks()[k] != kMaskEmpty && image.masks()[k] != kMaskFull) ||
+                        image.flags()[k] != kFlagsNone;
+            if (held)
+                logWarning(
+                    path + ": " + std::to_string(held) +
+                    " sample(s) hold a subpixel mask or flags, but the image is marked legacy "
+                    "(hasMasks() is false): written without them (set hasMasks or "
+                    "WriteOptions::writeMasks)");
+        }
         if (masks) {
             plan.mask1 = kMaskNew1;
             plan.mask2 = kMaskNew2;
@@ -540,7 +574,8 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
         if (plan.hasZ) list.insert("Z", Imf::Channel(zType));
         if (plan.hasZBack) list.insert("ZBack", Imf::Channel(zType));
         for (const Channel& c : image.channels()) {
-            if (c.name == "Z" || c.name == "ZBack" || (masks && (c.name == kMaskNew1 || c.name == kMaskNew2 || c.name == kFlagsNew)))
+            if (c.name == "Z" || c.name == "ZBack" ||
+                (masks && (c.name == kMaskNew1 || c.name == kMaskNew2 || c.name == kFlagsNew)))
                 throw Error(path + ": channel " + c.name + " clashes with a reserved channel name");
             list.insert(c.name, Imf::Channel(Imf::PixelType(int(c.type))));
         }
@@ -560,8 +595,10 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
             targets.push_back({kMaskNew1, Imf::FLOAT, m, 8});
             targets.push_back({kMaskNew2, Imf::FLOAT, m + 4, 8});
             flagValues.resize(image.sampleCount());
-            for (std::size_t i = 0; i < flagValues.size(); ++i) flagValues[i] = float(image.flags()[i]);
-            targets.push_back({kFlagsNew, Imf::FLOAT, reinterpret_cast<char*>(flagValues.data()), 4});
+            for (std::size_t i = 0; i < flagValues.size(); ++i)
+                flagValues[i] = float(image.flags()[i]);
+            targets.push_back(
+                {kFlagsNew, Imf::FLOAT, reinterpret_cast<char*>(flagValues.data()), 4});
         }
         // Deep writers do not convert pixel types: HALF channels are written from half copies.
         std::vector<std::vector<Imath::half>> halfCopies;
