@@ -23,6 +23,15 @@ check "legacy output without masks" [ "$(info "$SCRATCH/deep.exr" has_masks)" = 
 "$BIN/exrdeepflatten" "$SCRATCH/deep.exr" -o "$SCRATCH/back.exr"
 check "flatten of the result is the flat image" grep -q PASS <(oiiotool "$SCRATCH/flat.exr" "$SCRATCH/back.exr" --diff)
 
+# EXR input is read through OpenEXR; other formats through the OpenImageIO module, on demand.
+check "the tool does not link OpenImageIO" bash -c "! ldd '$tool' | grep -q libOpenImageIO"
+check "EXR input does not load OpenImageIO" bash -c "LD_DEBUG=files '$tool' '$SCRATCH/flat.exr' -o '$SCRATCH/noload.exr' 2> '$SCRATCH/ld_debug.txt' && ! grep -q libOpenImageIO '$SCRATCH/ld_debug.txt'"
+check "EXR input through OpenEXR: the same deep image" cmp -s <(dump "$SCRATCH/deep.exr") <(dump "$SCRATCH/noload.exr")
+oiiotool --pattern fill:color=0.5,0.25,1,1 3x2 4 --chnames R,G,B,A -d uint8 -o "$SCRATCH/in.png"
+check "PNG input loads it (through the module)" bash -c "LD_DEBUG=files '$tool' '$SCRATCH/in.png' -o '$SCRATCH/png_deep.exr' --z 3 2> '$SCRATCH/ld_debug.txt' && grep -q libOpenImageIO '$SCRATCH/ld_debug.txt'"
+check "PNG input (through the module): one sample a pixel" [ "$(info "$SCRATCH/png_deep.exr" samples)" = 6 ]
+check "PNG input: its values" grep -q "Pixel (2, 1): 1 samples : R=0.5019608 G=0.2509804 B=1 A=1 Z=3" <(dump "$SCRATCH/png_deep.exr")
+
 # No Z channel: a constant depth (oiiotool --deepen fails on such an image in 2.4.7).
 "$BIN/exrdeepflatten" "$balls" -o "$SCRATCH/noz.exr" --no-depth
 "$tool" "$SCRATCH/noz.exr" -o "$SCRATCH/const.exr" --z 12.5

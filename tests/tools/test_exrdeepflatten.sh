@@ -27,6 +27,30 @@ check "PNG covers the display window" grep -q "1024 x  576" <(oiiotool --info "$
 "$tool" "$DATA/oiio/testsuite_oiiotool-deep_src_deepalpha.exr" -o "$SCRATCH/tiled.tif" --bits 16 --filter mitchell
 check "tiled input to 16-bit TIFF" grep -q "uint16" <(oiiotool --info "$SCRATCH/tiled.tif")
 
+# EXR is written through OpenEXR, PNG/TIFF/JPEG through the OpenImageIO module loaded on demand.
+balls="$DATA/openexr-images/LowResLeftView_Balls.exr"
+"$tool" "$balls" -o "$SCRATCH/balls_float.exr"
+windows() { oiiotool --info -v "$1" | grep -E "pixel data origin|full/display"; }
+check "EXR: the input's data and display windows" cmp -s <(windows "$balls") <(windows "$SCRATCH/balls_float.exr")
+check "EXR: ZIP compression" grep -q 'compression: "zip"' <(oiiotool --info -v "$SCRATCH/balls_float.exr")
+oiiotool "$SCRATCH/balls_float.exr" -o "$SCRATCH/balls_oiio.exr"
+check "EXR: the same pixels as the file rewritten by OpenImageIO" \
+  oiiotool "$SCRATCH/balls_float.exr" "$SCRATCH/balls_oiio.exr" --diff --fail 0 --failpercent 0
+check "half EXR: Z stays float" grep -q "channel list: R (half), G (half), B (half), A (half), Z (float)" \
+  <(oiiotool --info -v "$SCRATCH/balls.exr")
+oiiotool "$SCRATCH/balls_float.exr" --ch R,G,B,A -d half -o "$SCRATCH/balls_ref_half.exr"
+check "half EXR: colour rounded to half as OpenImageIO rounds it" \
+  oiiotool "$SCRATCH/balls.exr" --ch R,G,B,A "$SCRATCH/balls_ref_half.exr" --diff --fail 0 --failpercent 0
+check "half EXR: Z bit for bit the float file's" \
+  oiiotool "$SCRATCH/balls.exr" --ch Z "$SCRATCH/balls_float.exr" --ch Z --diff --fail 0 --failpercent 0
+# loads_oiio CMD...: runs CMD (which must succeed) and tells whether it mapped libOpenImageIO.
+loads_oiio() { LD_DEBUG=files "$@" > /dev/null 2> "$SCRATCH/ld_debug.txt" && grep -q libOpenImageIO "$SCRATCH/ld_debug.txt"; }
+check "the tool does not link OpenImageIO" bash -c "! ldd '$tool' | grep -q libOpenImageIO"
+check "--help does not load OpenImageIO" bash -c "LD_DEBUG=files '$tool' --help > /dev/null 2> '$SCRATCH/ld_debug.txt' && ! grep -q libOpenImageIO '$SCRATCH/ld_debug.txt'"
+check "EXR output does not load OpenImageIO" bash -c "LD_DEBUG=files '$tool' '$two' -o '$SCRATCH/noload.exr' 2> '$SCRATCH/ld_debug.txt' && ! grep -q libOpenImageIO '$SCRATCH/ld_debug.txt'"
+check "PNG output loads it (through the module)" loads_oiio "$tool" "$two" -o "$SCRATCH/load.png"
+check "the PNG is 2 x 1, RGBA, 8 bits" grep -q "2 x    1, 4 channel, uint8 png" <(oiiotool --info "$SCRATCH/load.png")
+
 # Refusals and failures: exit 1, one line naming the file, nothing left behind.
 expect_error "refuses to overwrite without --force" "already exists" "$tool" "$two" -o "$SCRATCH/two.exr"
 check "--force overwrites" "$tool" "$two" -o "$SCRATCH/two.exr" --force
@@ -39,6 +63,19 @@ expect_error "non-EXR input" "text.exr" "$tool" "$SCRATCH/text.exr" -o "$SCRATCH
 expect_error "flat EXR input" "not a deep image" "$tool" "$DATA/openexr-images/LowResLeftView_composited.exr" -o "$SCRATCH/x.exr"
 expect_error "missing output folder" "does not exist" "$tool" "$two" -o "$SCRATCH/no/such/x.exr"
 expect_error "unknown output format" "unknown output format" "$tool" "$two" -o "$SCRATCH/x.xyz"
+# A small EXR fits in a stream's buffer until it is closed: a full disk must still be reported
+# (it used to leave an empty file and exit 0). Needs a private tmpfs mount (unshare -rm).
+mkdir -p "$SCRATCH/full"
+if unshare -rm sh -c "mount -t tmpfs -o size=16k tmpfs '$SCRATCH/full'" 2> /dev/null; then
+  rc=0
+  unshare -rm bash -c 'mount -t tmpfs -o size=16k tmpfs "$1" && { cat /dev/zero > "$1/filler"; } 2> /dev/null
+    rc=0; "$2" "$3" -o "$1/small.exr" 2> "$4" || rc=$?; ls -A "$1" | grep -vx filler > "$5"; exit $rc' \
+    _ "$SCRATCH/full" "$tool" "$two" "$SCRATCH/full_err.txt" "$SCRATCH/full_left.txt" || rc=$?
+  check "full disk, small EXR: exit 1 naming the output" bash -c "[ $rc -eq 1 ] && grep -q 'small.exr: cannot write: No space left' '$SCRATCH/full_err.txt'"
+  check "full disk, small EXR: nothing left behind" [ ! -s "$SCRATCH/full_left.txt" ]
+else
+  echo "info: no private tmpfs mount here; full-disk case skipped"
+fi
 for f in "$DATA"/damaged/*; do
   case "$f" in *.rst) continue ;; esac
   expect_error "damaged $(basename "$f")" "$(basename "$f")" "$tool" "$f" -o "$SCRATCH/damaged.exr"

@@ -1,5 +1,5 @@
-// Reading a flat (non-deep) image through OpenImageIO, for the tools that take one (exrdeepen,
-// exrdeeprecolor).
+// Reading a flat (non-deep) image, for the tools that take one (exrdeepen, exrdeeprecolor): EXR
+// through OpenEXR, other formats through the OpenImageIO module (loaded on first use).
 #pragma once
 
 #include <deep/flat_image.h>
@@ -10,6 +10,7 @@ namespace deeptools {
 
 /// Reads subimage 0 of a flat image (EXR or any format OpenImageIO reads) as float planes, with its
 /// data and display windows and channel names. Values are as stored (EXR colour is premultiplied).
+/// EXR channels with sub-sampling (e.g. luminance/chroma images) are refused.
 /// Throws deep::Error naming the file when it cannot be read or is a deep image.
 deep::FlatImage readFlatImage(const std::string& path);
 
