@@ -1,19 +1,38 @@
-# One gtest binary holds the unit tests beside the library sources (libdeep/src/*_test.cpp) and
-# the file-level tests here (tests/*_test.cpp). Tool tests run the tools as processes.
+# The unit tests beside the library sources (libdeep/src/*_test.cpp) and the file-level tests
+# here (tests/*_test.cpp) go into two gtest binaries: deep_oiio_test holds the files that
+# cross-check against OpenImageIO's API (they include <OpenImageIO/...>), deep_test the rest, so
+# that its ~350 test processes do not each pay OpenImageIO's ~0.5 s of dynamic loading. Tool tests
+# run the tools as processes.
 include(GoogleTest)
-file(GLOB UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/libdeep/src/*_test.cpp
+file(GLOB ALL_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/libdeep/src/*_test.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+set(UNIT_TESTS)
+set(OIIO_TESTS)
+foreach(source ${ALL_UNIT_TESTS})
+  file(STRINGS ${source} oiio_includes REGEX "^#include <OpenImageIO/")
+  if(oiio_includes)
+    list(APPEND OIIO_TESTS ${source})
+  else()
+    list(APPEND UNIT_TESTS ${source})
+  endif()
+endforeach()
 file(GLOB TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
-add_executable(deep_test ${UNIT_TESTS} ${TEST_SUPPORT})
-target_include_directories(deep_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support
+add_library(deep_test_support STATIC ${TEST_SUPPORT})
+target_include_directories(deep_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support
   ${PROJECT_SOURCE_DIR}/libdeep/src)
-target_link_libraries(deep_test PRIVATE deep::deep deeptools GTest::gtest GTest::gtest_main
-  OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json TBB::tbb)
-target_compile_definitions(deep_test PRIVATE
+target_link_libraries(deep_test_support PUBLIC deep::deep deeptools GTest::gtest
+  nlohmann_json::nlohmann_json TBB::tbb)
+target_compile_definitions(deep_test_support PUBLIC
   DEEP_SHARED_DATA="${DEEP_SHARED_DATA}"
   DEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DEEP_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_executable(deep_test ${UNIT_TESTS})
+target_link_libraries(deep_test PRIVATE deep_test_support GTest::gtest_main)
 gtest_discover_tests(deep_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+add_executable(deep_oiio_test ${OIIO_TESTS})
+target_link_libraries(deep_oiio_test PRIVATE deep_test_support GTest::gtest_main
+  OpenImageIO::OpenImageIO)
+gtest_discover_tests(deep_oiio_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Every tool as a process: tests/tools/test_<tool>.sh BIN_DIR SHARED_DATA SCRATCH
 file(GLOB TOOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_*.sh)

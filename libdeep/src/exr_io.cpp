@@ -26,6 +26,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -35,6 +36,18 @@
 #endif
 
 namespace deep {
+
+void requireRegularFile(const std::string& path) {
+    // A folder, a pipe or a device is not a file OpenEXR can read (it seeks), and opening a pipe
+    // would wait for a writer for ever.
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::status(path, ec);
+    if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+        throw Error(path + ": not a regular file (" +
+                    (std::filesystem::is_directory(st) ? "a folder" : "a pipe, socket or device") +
+                    ")");
+}
+
 namespace {
 
 constexpr const char* kMaskNew1 = "deepabuf.sp1";

@@ -5,6 +5,7 @@
 #include "exr_prescan.h"
 
 #include <deep/error.h>
+#include <deep/exr_io.h>
 
 #include <cstdint>
 #include <cstring>
@@ -238,14 +239,7 @@ std::uint64_t minimumChunks(const PartFacts& p, bool multiPart, bool tiledFlag) 
 } // namespace
 
 void prescanExrFile(const std::string& path) {
-    // A folder, a pipe or a device is not a file OpenEXR can read (it seeks), and opening a pipe
-    // would wait for a writer for ever.
-    std::error_code ec;
-    const std::filesystem::file_status st = std::filesystem::status(path, ec);
-    if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
-        throw Error(path + ": not a regular file (" +
-                    (std::filesystem::is_directory(st) ? "a folder" : "a pipe, socket or device") +
-                    ")");
+    requireRegularFile(path);
     std::ifstream in(path, std::ios::binary);
     if (!in) return; // OpenEXR names the reason (no such file, permission)
     in.seekg(0, std::ios::end);

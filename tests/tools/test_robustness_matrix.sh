@@ -66,12 +66,22 @@ make_args() {
   done < <(args_for "$1")
 }
 
-inputs_sum() { # regular files only (reading a pipe would wait)
+# Checksums of the given regular files (reading a pipe would wait). The good inputs are summed
+# once a tool (good_sums), each hostile input before and after its case.
+inputs_sum() {
   local f files=()
-  for f in "$good" "$good2" "$flat_good" "$@"; do [ -f "$f" ] && files+=("$f"); done
-  { sha256sum "${files[@]}" 2>/dev/null || true; } | sort
+  for f in "$@"; do [ -f "$f" ] && files+=("$f"); done
+  [ ${#files[@]} -eq 0 ] || { sha256sum "${files[@]}" 2>/dev/null || true; }
 }
-listing() { ls -A "$1" | sort; }
+good_sums() { inputs_sum "$good" "$good2" "$flat_good"; }
+listing() { # the names in a folder, without a process
+  local saved f names=()
+  saved=$(shopt -p dotglob nullglob)
+  shopt -s dotglob nullglob
+  for f in "$1"/*; do names+=("${f##*/}"); done
+  eval "$saved"
+  printf '%s\n' "${names[@]}"
+}
 
 # run_case TOOL INPUT OUTDIR NAMED [WRAPPER...]: runs the tool on INPUT writing into OUTDIR and
 # checks exit status 1, one stderr line containing NAMED, OUTDIR unchanged, inputs unchanged.
@@ -89,10 +99,11 @@ run_case() {
   [ "$(inputs_sum "$input")" = "$before_sum" ] || fail "$what: an input changed"
 }
 check_result() { # WHAT RC NAMED, with the tool's stderr in $SCRATCH/stderr.txt
-  local err="$SCRATCH/stderr.txt"
-  if [ "$2" -ne 1 ]; then fail "$1: exit status $2, expected 1"; head -5 "$err"; return; fi
-  if [ "$(wc -l < "$err")" -ne 1 ]; then fail "$1: stderr has $(wc -l < "$err") lines"; head -5 "$err"; return; fi
-  if ! grep -qF -- "$3" "$err"; then fail "$1: stderr does not name $3: $(cat "$err")"; return; fi
+  local err="$SCRATCH/stderr.txt" lines
+  mapfile -t lines < "$err"
+  if [ "$2" -ne 1 ]; then fail "$1: exit status $2, expected 1"; printf '%s\n' "${lines[@]:0:5}"; return; fi
+  if [ ${#lines[@]} -ne 1 ]; then fail "$1: stderr has ${#lines[@]} lines"; printf '%s\n' "${lines[@]:0:5}"; return; fi
+  if [[ ${lines[0]} != *"$3"* ]]; then fail "$1: stderr does not name $3: ${lines[0]}"; return; fi
   pass "$1"
 }
 
@@ -168,6 +179,8 @@ matrix_for() {
     return 1
   fi
   rm -f "$out/good_result.exr"
+  local sums_before
+  sums_before=$(good_sums)
   for f in "${hostile[@]}"; do
     [ "$tool" = exrdeepen ] && [ "$f" = "$flat" ] && continue
     run_case "$tool" "$f" "$out" "$f"
@@ -176,6 +189,7 @@ matrix_for() {
   rc=0
   "$BIN/$tool" --no-such-option > /dev/null 2> "$SCRATCH/stderr.txt" || rc=$?
   check "$tool: usage error exits 2" [ "$rc" -eq 2 ]
+  [ "$(good_sums)" = "$sums_before" ] || fail "$tool: a good input changed"
   if writes_output "$tool"; then
     readonly_case "$tool" "$good_in"
     full_fs_case "$tool" "$good_in"

@@ -4,6 +4,7 @@
 #include "oiio_module.h"
 
 #include <deep/error.h>
+#include <deep/exr_io.h>
 
 #include <cstdint>
 #include <exception>
@@ -68,6 +69,7 @@ deep::FlatImage newFlatImage(const std::string& path, const deep::Box2i& dataWin
 
 deep::FlatImage readFlatImage(const std::string& path) {
     if (!std::filesystem::exists(path)) throw deep::Error(path + ": no such file");
+    deep::requireRegularFile(path);
     // EXR through OpenEXR directly; only other formats load OpenImageIO.
     if (isExrFile(path)) return readFlatExr(path);
     return readThroughModule(path);

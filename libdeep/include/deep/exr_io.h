@@ -39,6 +39,10 @@ struct PartInfo {
     bool deep = false;
 };
 
+/// Throws Error naming `path` when it exists but is not a regular file (a folder, a pipe, a
+/// socket or a device: opening a pipe would wait for a writer for ever). Every reader calls it.
+void requireRegularFile(const std::string& path);
+
 /// The parts of a file. Throws Error naming the file when it is not a readable OpenEXR file.
 std::vector<PartInfo> listParts(const std::string& path);
 
