@@ -59,28 +59,29 @@ args_for() { # tool -> arguments, one a line
 writes_output() { args_for "$1" | grep -qx OUT; }
 # Fills ARGS for tool $1 with input $2 and output $3.
 make_args() {
+  if [ "${TEMPLATE_TOOL:-}" != "$1" ]; then mapfile -t TEMPLATE < <(args_for "$1"); TEMPLATE_TOOL=$1; fi
   ARGS=()
   local a
-  while IFS= read -r a; do
+  for a in "${TEMPLATE[@]}"; do
     case $a in IN) ARGS+=("$2") ;; OUT) ARGS+=("$3") ;; *) ARGS+=("$a") ;; esac
-  done < <(args_for "$1")
+  done
 }
 
-# Checksums of the given regular files (reading a pipe would wait). The good inputs are summed
-# once a tool (good_sums), each hostile input before and after its case.
+# Checksums of the given regular files (reading a pipe would wait). The hostile and good inputs
+# are summed before and after each tool's cases (all_sums), the good one around the disk cases.
 inputs_sum() {
   local f files=()
   for f in "$@"; do [ -f "$f" ] && files+=("$f"); done
   [ ${#files[@]} -eq 0 ] || { sha256sum "${files[@]}" 2>/dev/null || true; }
 }
-good_sums() { inputs_sum "$good" "$good2" "$flat_good"; }
-listing() { # the names in a folder, without a process
-  local saved f names=()
-  saved=$(shopt -p dotglob nullglob)
+all_sums() { inputs_sum "$good" "$good2" "$flat_good" "${hostile[@]}"; }
+# LISTING=the names in folder $1, one string, without starting a process (this runs ~2,000 times).
+list_dir() {
+  local f
+  LISTING=
   shopt -s dotglob nullglob
-  for f in "$1"/*; do names+=("${f##*/}"); done
-  eval "$saved"
-  printf '%s\n' "${names[@]}"
+  for f in "$1"/*; do LISTING+="${f##*/} "; done
+  shopt -u dotglob nullglob
 }
 
 # run_case TOOL INPUT OUTDIR NAMED [WRAPPER...]: runs the tool on INPUT writing into OUTDIR and
@@ -88,15 +89,15 @@ listing() { # the names in a folder, without a process
 run_case() {
   local tool=$1 input=$2 dir=$3 named=$4
   shift 4
-  local what="$tool $(basename "$input") -> $(basename "$dir")"
+  local what="$tool ${input##*/} -> ${dir##*/}"
   make_args "$tool" "$input" "$dir/result.exr"
-  local before_sum before_list rc=0
-  before_sum=$(inputs_sum "$input")
-  before_list=$(listing "$dir")
+  local before_list rc=0
+  list_dir "$dir"
+  before_list=$LISTING
   "$@" timeout 60 "$BIN/$tool" "${ARGS[@]}" > /dev/null 2> "$SCRATCH/stderr.txt" || rc=$? # 124: a hang
   check_result "$what" "$rc" "$named"
-  [ "$(listing "$dir")" = "$before_list" ] || fail "$what: left files behind: $(listing "$dir" | tr '\n' ' ')"
-  [ "$(inputs_sum "$input")" = "$before_sum" ] || fail "$what: an input changed"
+  list_dir "$dir"
+  [ "$LISTING" = "$before_list" ] || fail "$what: left files behind: $LISTING"
 }
 check_result() { # WHAT RC NAMED, with the tool's stderr in $SCRATCH/stderr.txt
   local err="$SCRATCH/stderr.txt" lines
@@ -180,7 +181,7 @@ matrix_for() {
   fi
   rm -f "$out/good_result.exr"
   local sums_before
-  sums_before=$(good_sums)
+  sums_before=$(all_sums)
   for f in "${hostile[@]}"; do
     [ "$tool" = exrdeepen ] && [ "$f" = "$flat" ] && continue
     run_case "$tool" "$f" "$out" "$f"
@@ -189,7 +190,7 @@ matrix_for() {
   rc=0
   "$BIN/$tool" --no-such-option > /dev/null 2> "$SCRATCH/stderr.txt" || rc=$?
   check "$tool: usage error exits 2" [ "$rc" -eq 2 ]
-  [ "$(good_sums)" = "$sums_before" ] || fail "$tool: a good input changed"
+  [ "$(all_sums)" = "$sums_before" ] || fail "$tool: an input changed: $(diff <(echo "$sums_before") <(all_sums) | grep '^>' | head -3)"
   if writes_output "$tool"; then
     readonly_case "$tool" "$good_in"
     full_fs_case "$tool" "$good_in"
