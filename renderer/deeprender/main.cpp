@@ -25,8 +25,8 @@ struct Options {
     int shadowMapResolution = 1024;
     float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
-    bool hbaoNoBlur = false, hbaoHalf = false;
-    float shadingRate = 1.0f, depthTolerance = -1.0f;
+    bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
+    float shadingRate = 1.0f, depthTolerance = -1.0f, normalTolerance = -1.0f;
     std::uint32_t seed = 0;
     bool half = false;
     deeptools::CommonOptions common;
@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
            "--depth-tolerance", o.depthTolerance,
            "recommended collapse: merge hits within this fraction of their depth (default 0.01)")
         ->check(CLI::Range(0.0f, 1.0f));
+    app.add_option("--normal-tolerance", o.normalTolerance,
+                   "recommended collapse: merge hits whose normals are within this angle, degrees")
+        ->check(CLI::Range(0.0f, 180.0f));
     app.add_option("--max-hits", o.maxHits, "Hits kept along one ray (the nearest)")
         ->check(CLI::Range(1, 1 << 20));
     app.add_option("--tile-size", o.tileSize, "Pixels a tile side")->check(CLI::Range(1, 4096));
@@ -113,6 +116,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"analytic", "hybrid", "march"}));
     app.add_option("--volume-steps", o.volumeSteps, "Media: ray-marching steps (march, hybrid)")
         ->check(CLI::Range(1, 1000000));
+    app.add_flag("--no-volume-grid", o.noVolumeGrid,
+                 "Media: keep every ray's own volume segments (default: one depth grid a pixel, "
+                 "merged by the collapse; the exact collapse never uses it)");
     app.add_flag("--half", o.half, "Store R, G, B, A as half floats (default float)");
     app.add_option("--preview", o.preview,
                    "Also write the deep image flattened (box filter) to this PNG/EXR");
@@ -151,6 +157,7 @@ int main(int argc, char** argv) {
         ro.collapse = o.collapse == "exact" ? render::RenderOptions::exactCollapse()
                                             : render::RenderOptions::defaultCollapse();
         if (o.depthTolerance >= 0.0f) ro.collapse.depthTolerance = o.depthTolerance;
+        if (o.normalTolerance >= 0.0f) ro.collapse.normalTolerance = o.normalTolerance;
         ro.shading.ao = o.ao == "hbao"  ? render::AoMethod::Hbao
                         : o.ao == "off" ? render::AoMethod::Off
                                         : render::AoMethod::Ray;
@@ -159,6 +166,7 @@ int main(int argc, char** argv) {
                            : o.volumeMethod == "hybrid" ? render::VolumeMethod::Hybrid
                                                         : render::VolumeMethod::Analytic;
         ro.volume.steps = o.volumeSteps;
+        ro.volumeGrid = !o.noVolumeGrid;
         ro.shading.shadows =
             o.shadows == "map" ? render::ShadowMethod::Map : render::ShadowMethod::Ray;
         ro.shading.shadowMapResolution = o.shadowMapResolution;

@@ -67,6 +67,7 @@ Pixel pixelOf(const CameraModel& cam, const glm::vec3& p) {
 // Mean and largest |a - b| over the pixels, for one channel of two flat images.
 struct Difference {
     double mean = 0, max = 0;
+    double relativeMax = 0; ///< the largest |a - b| / max(1, |b|)
 };
 Difference difference(const deep::FlatImage& a, const deep::FlatImage& b, const char* channel) {
     const float* pa = a.plane(a.findChannel(channel));
@@ -75,6 +76,7 @@ Difference difference(const deep::FlatImage& a, const deep::FlatImage& b, const 
     for (std::size_t i = 0; i < a.pixelCount(); ++i) {
         const double e = std::abs(double(pa[i]) - double(pb[i]));
         d.mean += e, d.max = std::max(d.max, e);
+        d.relativeMax = std::max(d.relativeMax, e / std::max(1.0, std::abs(double(pb[i]))));
     }
     d.mean /= double(a.pixelCount());
     return d;
@@ -134,38 +136,74 @@ TEST_P(EverythingScene, DeepFlattensToTheFlatRenderAndEveryEffectIsThere) {
     const deep::DeepImage image = deep::readDeepImage(path);
     ASSERT_EQ(image.sampleCount(), rendered.sampleCount());
     const deep::FlatImage flat = deep::flatten(image);
-    // The same render with the exact collapse (flatten(collapse(x)) == flatten(x)), and the
-    // conventional render (ray mode: every ray's hits composited, rays averaged).
+    // The same render with the exact collapse (flatten(collapse(x)) == flatten(x); the volume
+    // segments stay on each ray's own cuts), and the conventional render (ray mode: every ray's
+    // hits composited, rays averaged; renderFlat has no micropolygon mode).
     RenderOptions exactOptions = options;
     exactOptions.collapse = RenderOptions::exactCollapse();
     const deep::DeepImage exactImage = renderDeep(scene, exactOptions);
     const deep::FlatImage exact = deep::flatten(exactImage);
     const deep::FlatImage reference = renderFlat(scene, options);
-    std::printf("%s: %.1f samples a pixel (exact collapse %.1f)\n", name,
-                double(image.sampleCount()) / double(image.pixelCount()),
-                double(exactImage.sampleCount()) / double(image.pixelCount()));
+    const double pixels = double(image.pixelCount());
+    std::size_t volumeSamples = 0;
+    for (std::size_t i = 0; i < image.sampleCount(); ++i)
+        volumeSamples += (image.flags()[i] & deep::kFlagHardSurface) ? 0 : 1;
+    std::printf("%s: %.2f samples a pixel (%.2f volumetric; exact collapse %.1f)\n", name,
+                double(image.sampleCount()) / pixels, double(volumeSamples) / pixels,
+                double(exactImage.sampleCount()) / pixels);
+    // The media's segments on one depth grid a pixel (volume_grid.h) merge across rays: 3.3
+    // volumetric samples a pixel here, 34 on each ray's own cuts.
+    EXPECT_LT(double(volumeSamples) / pixels, 6.0);
+    EXPECT_LT(double(image.sampleCount()) / pixels, 10.0);
+
     for (const char* c : {"R", "G", "B", "A"}) {
+        const bool alpha = c[0] == 'A';
         const Difference collapse = difference(flat, exact, c), d = difference(flat, reference, c),
                          e = difference(exact, reference, c);
-        std::printf("  %s: default vs exact collapse mean %.3g max %.3g; vs flat: default mean "
-                    "%.3g max %.3g, exact mean %.3g max %.3g\n",
-                    c, collapse.mean, collapse.max, d.mean, d.max, e.mean, e.max);
-        // What the default collapse costs (docs/collapse.md): hits merge within 1% of depth and
-        // 0.01 of alpha, colour averaged; the bound on one merged layer is one alpha tolerance,
-        // 0.01. Measured: mean 2e-6 (ray) and 2e-5 (reyes), max 6e-3.
-        EXPECT_LT(collapse.mean, 1e-4) << c;
-        EXPECT_LT(collapse.max, 1e-2) << c;
+        std::printf("  %s: default vs exact collapse mean %.3g max %.3g (relative %.3g); vs flat: "
+                    "default mean %.3g max %.3g, exact mean %.3g max %.3g\n",
+                    c, collapse.mean, collapse.max, collapse.relativeMax, d.mean, d.max, e.mean,
+                    e.max);
+        // What the default collapse costs (docs/collapse.md): hits within 1% of depth and 0.01 of
+        // alpha merge, colour averaged. Alpha is bounded by one alpha tolerance a merged layer
+        // (0.01; measured 9e-4). The averaged colour is exact where the transmittance in front
+        // is the same over the merged subpixels, and unbounded where it is not: at the gold
+        // box's corners a ray's entry and exit hits lie within 1% and a hidden face merges with
+        // a visible one (max 0.07 there with the fog taken out of the scene; with the fog 0.035),
+        // and the chrome ball's highlight (27) moves by 0.2%. So colour: mean 2e-4 (measured
+        // 5.6e-5), max 10% of max(1, value).
+        EXPECT_LT(collapse.mean, alpha ? 1e-4 : 2e-4) << c;
+        if (alpha)
+            EXPECT_LT(collapse.max, 1e-2);
+        else
+            EXPECT_LT(collapse.relativeMax, 0.1) << c;
         if (mode == VisibilityMode::Ray) {
-            // Ray mode renders the reference's own hits: exact collapse matches to float rounding
-            // (2e-6, as on the other scenes), the default collapse within its cost above.
-            EXPECT_LT(e.max, 2e-6) << c;
-            EXPECT_LT(d.mean, 1e-4) << c;
-            EXPECT_LT(d.max, 1e-2) << c;
+            // Ray mode renders the reference's own hits: the exact collapse matches to float
+            // rounding (2e-6 of max(1, value), as on the other scenes; measured 1.2e-7), so the
+            // default collapse differs from the reference by the cost above.
+            EXPECT_LT(e.relativeMax, 2e-6) << c;
         } else {
             // Micropolygons against ray tracing: shading at grid vertices, interpolated, misses
-            // part of the chrome ball's highlight of the spot and blurs the gobo's edges on the
-            // floor (max about 14 at the highlight); the mean is the measure.
-            EXPECT_LT(d.mean, 1e-2) << c;
+            // most of the chrome ball's highlight of the spot (max 14 there) and blurs the gobo's
+            // edges on the floor; mean measured 6e-3 in red.
+            EXPECT_LT(e.mean, 1e-2) << c;
+        }
+    }
+    if (mode == VisibilityMode::Ray) {
+        // The depth grid alone: with it on but a collapse that merges only equal values (alpha
+        // and colour tolerance 0), the flatten is the reference's within 1e-4 of colour (the
+        // per-ray segments composited per bin, in float) and 2e-3 of alpha (hits of equal value
+        // merged across depth into thick samples, e.g. the matte's, which the event bin's
+        // volume overlaps; measured 4e-5 and 8.4e-4).
+        RenderOptions tight = exactOptions;
+        tight.collapse.depthTolerance = 0.01f;
+        tight.collapse.depthRelative = true;
+        const deep::FlatImage gridOnly = deep::flatten(renderDeep(scene, tight));
+        for (const char* c : {"R", "G", "B", "A"}) {
+            const Difference d = difference(gridOnly, reference, c);
+            std::printf("  %s: depth grid, equal-value collapse vs flat: mean %.3g max %.3g\n", c,
+                        d.mean, d.max);
+            EXPECT_LT(d.relativeMax, c[0] == 'A' ? 2e-3 : 1e-4) << c;
         }
     }
 

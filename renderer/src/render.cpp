@@ -6,6 +6,7 @@
 #include "sample_pattern.h"
 #include "shadow_map.h"
 #include "volume.h"
+#include "volume_grid.h"
 #include "world_geometry.h"
 
 #include <deep/error.h>
@@ -82,9 +83,27 @@ struct Worker {
     RenderStats stats;
     MicropolygonStats mp;
     std::vector<float> cuts, volumeValues;
-    std::vector<VolumeSegment> segments;
+    std::vector<VolumeSegment> segments, binned;
     std::vector<SurfaceHit> cutHits;
+    std::vector<std::vector<SurfaceHit>> pixelHits; // per ray of the current pixel
+    std::vector<float> depths, grid;                // the pixel's depth grid (volume_grid.h)
 };
+
+// The depth grid of the pixel whose rays' hits are in w.pixelHits (empty when off).
+void buildPixelGrid(const VolumeGridOptions* grid, Worker& w) {
+    w.grid.clear();
+    if (!grid) return;
+    w.depths.clear();
+    for (const auto& hits : w.pixelHits)
+        for (const SurfaceHit& h : hits) w.depths.push_back(h.t);
+    pixelDepthGrid(w.depths, *grid, w.grid);
+}
+
+float firstOpaqueHit(const Scene& scene, const std::vector<SurfaceHit>& hits) {
+    for (const SurfaceHit& h : hits)
+        if (scene.objects[std::size_t(h.object)].material.opacity >= 1.0) return h.t;
+    return HUGE_VALF;
+}
 
 // The media segments along a camera ray, cut at its surface hits (w.hits, sorted).
 void volumeSegments(const VolumeIntegrator* vol, const Scene& scene, const Ray& ray, float time,
@@ -93,14 +112,21 @@ void volumeSegments(const VolumeIntegrator* vol, const Scene& scene, const Ray& 
     if (!vol) return;
     w.cuts.clear();
     for (const SurfaceHit& h : w.hits) w.cuts.push_back(h.t);
+    w.cuts.insert(w.cuts.end(), w.grid.begin(), w.grid.end()); // empty unless the grid is on
     vol->integrate(ray.origin, ray.direction, float(scene.camera.nearDepth),
                    float(scene.camera.farDepth), time, w.cuts, w.segments);
 }
 
-// Volume segments as deep samples: flags 0 (log interpolation), full coverage of the sample's mask.
+// The ray's volume segments (w.segments; on the pixel's grid when it has one) as deep samples:
+// flags 0 (log interpolation), full coverage of the sample's mask.
 void addVolumeHits(const Scene& scene, const OutputLayout& layout, bool volumeAov, int x, int y,
                    deep::Mask mask, Worker& w) {
-    for (const VolumeSegment& v : w.segments) {
+    const std::vector<VolumeSegment>* segments = &w.segments;
+    if (!w.grid.empty()) {
+        binSegments(w.segments, w.grid, firstOpaqueHit(scene, w.hits), w.binned);
+        segments = &w.binned;
+    }
+    for (const VolumeSegment& v : *segments) {
         w.volumeValues.assign(std::size_t(layout.valueCount), 0.0f);
         for (int k = 0; k < 3; ++k) w.volumeValues[std::size_t(k)] = v.color[k];
         if (volumeAov)
@@ -160,26 +186,36 @@ void addCollapse(deep::CollapseStats& into, const deep::CollapseStats& s) {
     into.maxMergeCost = std::max(into.maxMergeCost, s.maxMergeCost);
 }
 
-// Ray mode: every hit along each camera ray of the tile.
-template <class HitFn>
+// Ray mode: every hit along each camera ray of the tile. A pixel's rays are all traced (into
+// w.pixelHits) before `onPixel(x, y)`, then `onHit` sees each ray with its hits in w.hits.
+template <class PixelFn, class HitFn>
 void traceTile(const Scene& scene, const CameraModel& cam, const RayTracer& tracer,
                const RenderOptions& options, const deep::Box2i& tile, int rays, Worker& w,
-               HitFn&& onHit) {
+               PixelFn&& onPixel, HitFn&& onHit) {
     const float nearDepth = float(scene.camera.nearDepth), farDepth = float(scene.camera.farDepth);
+    w.pixelHits.resize(std::size_t(rays));
     std::size_t k = 0;
     for (int y = tile.min.y; y <= tile.max.y; ++y)
-        for (int x = tile.min.x; x <= tile.max.x; ++x)
-            for (int r = 0; r < rays; ++r, ++k) {
-                const CameraSample& s = w.samples[k];
+        for (int x = tile.min.x; x <= tile.max.x; ++x, k += std::size_t(rays)) {
+            for (int r = 0; r < rays; ++r) {
+                const CameraSample& s = w.samples[k + std::size_t(r)];
                 const Ray ray = cam.ray(s.x, s.y, s.lensX, s.lensY);
+                std::vector<SurfaceHit>& hits = w.pixelHits[std::size_t(r)];
                 const std::size_t found =
                     tracer.allHits(ray.origin, ray.direction, nearDepth, farDepth, s.time,
-                                   options.maxHitsPerRay, w.hits);
+                                   options.maxHitsPerRay, hits);
                 ++w.stats.rays;
-                w.stats.hits += w.hits.size();
-                if (found > w.hits.size()) ++w.stats.truncatedRays;
-                onHit(x, y, r, s, ray);
+                w.stats.hits += hits.size();
+                if (found > hits.size()) ++w.stats.truncatedRays;
             }
+            onPixel(x, y);
+            for (int r = 0; r < rays; ++r) {
+                const CameraSample& s = w.samples[k + std::size_t(r)];
+                std::swap(w.hits, w.pixelHits[std::size_t(r)]);
+                onHit(x, y, r, s, cam.ray(s.x, s.y, s.lensX, s.lensY));
+                std::swap(w.hits, w.pixelHits[std::size_t(r)]);
+            }
+        }
 }
 
 } // namespace
@@ -249,6 +285,16 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
         volumes.emplace(scene, shader.lights(), *tracer, vo);
     }
     const VolumeIntegrator* vol = volumes ? &*volumes : nullptr;
+    // Media on one depth grid a pixel, so that the collapse can merge them across rays; only
+    // when the collapse merges within a depth tolerance (never for the exact collapse).
+    std::optional<VolumeGridOptions> gridOptions;
+    if (vol && options.volumeGrid && options.collapse.depthTolerance &&
+        *options.collapse.depthTolerance > 0) {
+        gridOptions.emplace();
+        if (options.collapse.depthRelative)
+            gridOptions->tolerance = *options.collapse.depthTolerance;
+    }
+    const VolumeGridOptions* depthGrid = gridOptions ? &*gridOptions : nullptr;
     const SubpixelBuffer* aoBufferPtr = hbaoOn ? &aoBuffer : nullptr;
     const std::vector<float>* hbaoPtr = hbaoOn ? &hbao : nullptr;
     RenderStats stats;
@@ -267,57 +313,68 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
         w.values.resize(std::size_t(layout.valueCount));
         tileSamples(pattern, tile, w.samples);
         if (options.mode == VisibilityMode::Ray) {
-            traceTile(scene, cam, *tracer, options, tile, rays, w,
-                      [&](int x, int y, int r, const CameraSample& s, const Ray& ray) {
-                          const glm::vec3 toCamera = -glm::normalize(ray.direction);
-                          volumeSegments(vol, scene, ray, s.time, w);
-                          std::size_t next = 0;
-                          glm::vec3 behind(1.0f);
-                          for (std::size_t k = 0; k < w.hits.size(); ++k) {
-                              const SurfaceHit& h = w.hits[k];
-                              while (next < w.segments.size() && w.segments[next].tBack <= h.t)
-                                  behind = w.segments[next++].behind;
-                              const Object& o = scene.objects[std::size_t(h.object)];
-                              ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal, toCamera,
-                                              h.object};
-                              sp.time = s.time;
-                              sp.seed = hash4(std::uint32_t(x), std::uint32_t(y), std::uint32_t(r),
-                                              std::uint32_t(k) ^ options.seed);
-                              if (hbaoPtr) sp.ao = aoUnderMask(aoBuffer, hbao, x, y, s.mask);
-                              deep::Hit hit;
-                              hit.mask = s.mask;
-                              hit.zFront = hit.zBack = h.t;
-                              hit.alpha = shader.shade(sp, w.values.data());
-                              if (behind != glm::vec3(1.0f)) // chromatic media in front: the
-                                                             // extinction one alpha cannot carry
-                                  for (int c = 0; c < 3; ++c) w.values[std::size_t(c)] *= behind[c];
-                              hit.values = w.values.data();
-                              hit.flags = deep::kFlagHardSurface |
-                                          (o.matte ? deep::kFlagMatte : deep::Flags(0));
-                              hit.id = o.id;
-                              hit.normal = std::array<float, 3>{h.normal.x, h.normal.y, h.normal.z};
-                              w.acc->addHit(x, y, hit);
-                          }
-                          addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
-                      });
+            traceTile(
+                scene, cam, *tracer, options, tile, rays, w,
+                [&](int, int) { buildPixelGrid(depthGrid, w); },
+                [&](int x, int y, int r, const CameraSample& s, const Ray& ray) {
+                    const glm::vec3 toCamera = -glm::normalize(ray.direction);
+                    volumeSegments(vol, scene, ray, s.time, w);
+                    std::size_t next = 0;
+                    glm::vec3 behind(1.0f);
+                    for (std::size_t k = 0; k < w.hits.size(); ++k) {
+                        const SurfaceHit& h = w.hits[k];
+                        while (next < w.segments.size() && w.segments[next].tBack <= h.t)
+                            behind = w.segments[next++].behind;
+                        const Object& o = scene.objects[std::size_t(h.object)];
+                        ShadingPoint sp{ray.origin + ray.direction * h.t, h.normal, toCamera,
+                                        h.object};
+                        sp.time = s.time;
+                        sp.seed = hash4(std::uint32_t(x), std::uint32_t(y), std::uint32_t(r),
+                                        std::uint32_t(k) ^ options.seed);
+                        if (hbaoPtr) sp.ao = aoUnderMask(aoBuffer, hbao, x, y, s.mask);
+                        deep::Hit hit;
+                        hit.mask = s.mask;
+                        hit.zFront = hit.zBack = h.t;
+                        hit.alpha = shader.shade(sp, w.values.data());
+                        if (behind != glm::vec3(1.0f)) // chromatic media in front: the
+                                                       // extinction one alpha cannot carry
+                            for (int c = 0; c < 3; ++c) w.values[std::size_t(c)] *= behind[c];
+                        hit.values = w.values.data();
+                        hit.flags =
+                            deep::kFlagHardSurface | (o.matte ? deep::kFlagMatte : deep::Flags(0));
+                        hit.id = o.id;
+                        hit.normal = std::array<float, 3>{h.normal.x, h.normal.y, h.normal.z};
+                        w.acc->addHit(x, y, hit);
+                    }
+                    addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
+                });
         } else {
             w.scratch.hitValues.resize(std::size_t(layout.valueCount));
             mp->renderTile(tx, ty, tile, w.samples, rays, shader, w.scratch, *w.acc, w.mp,
                            aoBufferPtr, hbaoPtr);
             if (vol) { // media: the camera rays' surface crossings cut the segments
                 std::size_t k = 0;
+                w.pixelHits.resize(std::size_t(rays));
                 for (int y = tile.min.y; y <= tile.max.y; ++y)
-                    for (int x = tile.min.x; x <= tile.max.x; ++x)
-                        for (int r = 0; r < rays; ++r, ++k) {
-                            const CameraSample& s = w.samples[k];
+                    for (int x = tile.min.x; x <= tile.max.x; ++x, k += std::size_t(rays)) {
+                        for (int r = 0; r < rays; ++r) {
+                            const CameraSample& s = w.samples[k + std::size_t(r)];
                             const Ray ray = cam.ray(s.x, s.y, s.lensX, s.lensY);
                             tracer->allHits(ray.origin, ray.direction,
                                             float(scene.camera.nearDepth),
                                             float(scene.camera.farDepth), s.time,
-                                            options.maxHitsPerRay, w.hits);
-                            volumeSegments(vol, scene, ray, s.time, w);
-                            addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
+                                            options.maxHitsPerRay, w.pixelHits[std::size_t(r)]);
                         }
+                        buildPixelGrid(depthGrid, w);
+                        for (int r = 0; r < rays; ++r) {
+                            const CameraSample& s = w.samples[k + std::size_t(r)];
+                            std::swap(w.hits, w.pixelHits[std::size_t(r)]);
+                            volumeSegments(vol, scene, cam.ray(s.x, s.y, s.lensX, s.lensY), s.time,
+                                           w);
+                            addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
+                            std::swap(w.hits, w.pixelHits[std::size_t(r)]);
+                        }
+                    }
             }
         }
         w.acc->collapse(collapsed[index]);
@@ -381,7 +438,7 @@ deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
         tileSamples(pattern, tile, w.samples);
         double sum[4] = {0, 0, 0, 0};
         traceTile(
-            scene, cam, tracer, options, tile, rays, w,
+            scene, cam, tracer, options, tile, rays, w, [](int, int) {},
             [&](int x, int y, int r, const CameraSample& cs, const Ray& ray) {
                 if (r == 0) sum[0] = sum[1] = sum[2] = sum[3] = 0;
                 const glm::vec3 toCamera = -glm::normalize(ray.direction);

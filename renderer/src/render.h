@@ -33,6 +33,10 @@ struct RenderOptions {
     bool halfColour = false;         ///< R, G, B, A as half (default float)
     std::size_t maxHitsPerRay = 256; ///< the nearest ones are kept
     deep::CollapseOptions collapse = defaultCollapse();
+    /// Media: put every ray's volume segments on one depth grid a pixel (volume_grid.h) so that
+    /// the collapse merges them across rays. Only with a collapse depth tolerance > 0 (the
+    /// default collapse, not the exact one); its relative tolerance chains the grid's depths.
+    bool volumeGrid = true;
     int threads = 0; ///< 0 = all cores; the output does not depend on it
     std::function<void(std::size_t tilesDone, std::size_t tiles)>
         progress; ///< called from any thread

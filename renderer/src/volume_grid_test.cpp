@@ -1,0 +1,168 @@
+// The per-pixel depth grid for volume segments: its bins, and that a ray's segments put on it
+// flatten with the ray's surfaces exactly as the ray's own segments do.
+#include "volume_grid.h"
+
+#include "lights.h"
+#include "ray_tracer.h"
+#include "scene_json.h"
+#include "world_geometry.h"
+
+#include <deep/deep_image.h>
+#include <deep/flatten.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace render {
+namespace {
+
+TEST(VolumeGrid, ChainsSurfaceDepthsIntoPaddedEventBins) {
+    std::vector<float> depths = {7.0f, 5.04f, 5.0f, 5.02f}, grid;
+    pixelDepthGrid(depths, {}, grid); // chain within 1% of the depth, pad 0.25%
+    ASSERT_EQ(grid.size(), 4u);
+    EXPECT_FLOAT_EQ(grid[0], 5.0f * (1 - 0.0025f));
+    EXPECT_FLOAT_EQ(grid[1], 5.04f * (1 + 0.0025f));
+    EXPECT_FLOAT_EQ(grid[2], 7.0f * (1 - 0.0025f));
+    EXPECT_FLOAT_EQ(grid[3], 7.0f * (1 + 0.0025f));
+    depths = {1.0f, 1.0105f}; // further apart than 1% of 1.0: two chains
+    pixelDepthGrid(depths, {}, grid);
+    EXPECT_EQ(grid.size(), 4u);
+    depths.clear();
+    pixelDepthGrid(depths, {}, grid);
+    EXPECT_TRUE(grid.empty());
+}
+
+// A pixel of one subpixel's samples (every mask full): segments, then opaque surfaces.
+deep::DeepImage pixel(const std::vector<VolumeSegment>& segs, const std::vector<SurfaceHit>& hits) {
+    std::vector<deep::Channel> ch = {{"A", deep::ChannelType::Float},
+                                     {"B", deep::ChannelType::Float},
+                                     {"G", deep::ChannelType::Float},
+                                     {"R", deep::ChannelType::Float}};
+    deep::assignRoles(ch);
+    deep::DeepImage im(deep::Box2i(Imath::V2i(0, 0), Imath::V2i(0, 0)), ch);
+    im.setSampleCounts(std::vector<std::uint32_t>{std::uint32_t(segs.size() + hits.size())});
+    im.setHasZBack(true);
+    im.setHasMasks(true);
+    std::size_t i = 0;
+    for (const VolumeSegment& s : segs) {
+        im.zFront()[i] = s.tFront, im.zBack()[i] = s.tBack;
+        im.masks()[i] = deep::kMaskFull;
+        im.flags()[i] = deep::kFlagsNone;
+        im.channelData(0)[i] = s.alpha;
+        im.channelData(1)[i] = s.color.z, im.channelData(2)[i] = s.color.y;
+        im.channelData(3)[i] = s.color.x;
+        ++i;
+    }
+    for (const SurfaceHit& h : hits) {
+        im.zFront()[i] = im.zBack()[i] = h.t;
+        im.masks()[i] = deep::kMaskFull;
+        im.flags()[i] = deep::kFlagHardSurface;
+        im.channelData(0)[i] = 1.0f;
+        im.channelData(1)[i] = im.channelData(2)[i] = im.channelData(3)[i] = 0.5f;
+        ++i;
+    }
+    return im;
+}
+
+std::array<float, 4> flattenPixel(const deep::DeepImage& im) {
+    deep::FlattenOptions fo;
+    fo.channels = {"R", "G", "B", "A"};
+    fo.depth = false;
+    fo.threads = 1;
+    const deep::FlatImage f = deep::flatten(im, fo);
+    return {f.plane(0)[0], f.plane(1)[0], f.plane(2)[0], f.plane(3)[0]};
+}
+
+TEST(VolumeGrid, BinnedSegmentsFlattenAsTheRaysOwnSegments) {
+    // A spot projecting the gobo through fog onto a floor and a wall at the fog's faces, a ball
+    // in the fog casting a shadow: every kind of cut (shadow, cone, texture, surfaces).
+    Scene scene = parseScene(R"({
+      "lights": [{"type": "spot", "position": [0.5, 4, 1], "look_at": [0, 0, 0], "cone_angle": 30,
+                  "texture": "../textures/gobo.png", "intensity": 40}],
+      "objects": [
+        {"type": "quad", "size": [12, 12], "transform": {"rotate": [-90, 0, 0]}},
+        {"type": "quad", "size": [12, 6], "transform": {"translate": [0, 3, -3]}},
+        {"type": "sphere", "radius": 0.5, "transform": {"translate": [0.2, 1.6, 0]}}],
+      "media": [{"type": "box", "size": [8, 4, 6], "transform": {"translate": [0, 2, 0]},
+                 "scattering": 0.3, "absorption": 0.05, "g": 0.3}]})",
+                             std::string(DEEP_SOURCE_DIR) + "/samples/scenes/test.json");
+    const std::vector<ObjectGeometry> geometry = buildWorldGeometry(scene);
+    const RayTracer tracer(geometry);
+    const LightSet lights(scene);
+    const VolumeIntegrator vol(scene, lights, tracer, {});
+    // One "pixel": 16 rays from the camera through a small patch across the ball's silhouette
+    // (some rays hit the ball, the others the wall behind it or the floor).
+    const glm::vec3 eye(0, 2, 8);
+    std::vector<glm::vec3> dirs;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            dirs.push_back(
+                glm::normalize(glm::vec3(0.2f + 0.5f + 0.03f * i, 1.6f + 0.03f * j, 0) - eye));
+    std::vector<std::vector<SurfaceHit>> hits(dirs.size());
+    std::vector<float> depths, grid;
+    for (std::size_t r = 0; r < dirs.size(); ++r) {
+        tracer.allHits(eye, dirs[r], 0, 1e30f, 0, 64, hits[r]);
+        for (const SurfaceHit& h : hits[r]) depths.push_back(h.t);
+    }
+    pixelDepthGrid(depths, {}, grid);
+    ASSERT_GE(grid.size(), 4u);
+    std::set<std::pair<float, float>> own, binned; // distinct depth ranges over the rays
+    std::vector<std::pair<float, float>> gapRanges;
+    for (std::size_t r = 0; r < dirs.size(); ++r) {
+        std::vector<float> cuts;
+        for (const SurfaceHit& h : hits[r]) cuts.push_back(h.t);
+        std::vector<VolumeSegment> raw, cut, bins;
+        vol.integrate(eye, dirs[r], 0, 1e30f, 0, cuts, raw);
+        cuts.insert(cuts.end(), grid.begin(), grid.end());
+        vol.integrate(eye, dirs[r], 0, 1e30f, 0, cuts, cut);
+        const float firstOpaque = hits[r].empty() ? HUGE_VALF : hits[r].front().t;
+        binSegments(cut, grid, firstOpaque, bins);
+        for (const VolumeSegment& s : raw) own.emplace(s.tFront, s.tBack);
+        for (const VolumeSegment& s : bins) binned.emplace(s.tFront, s.tBack);
+        // What the ray shows is unchanged: its segments and surfaces flatten the same.
+        const auto want = flattenPixel(pixel(raw, hits[r])),
+                   got = flattenPixel(pixel(bins, hits[r]));
+        for (int c = 0; c < 4; ++c)
+            EXPECT_NEAR(got[c], want[c], 2e-6 + 2e-6 * want[c]) << r << "," << c;
+        // Every binned segment is one bin: an event bin exactly, or inside a gap bin.
+        for (const VolumeSegment& s : bins) {
+            const auto at = std::upper_bound(grid.begin(), grid.end(), 0.5f * (s.tFront + s.tBack));
+            const std::size_t k = std::size_t(at - grid.begin());
+            if (k % 2 == 1) {
+                EXPECT_EQ(s.tFront, grid[k - 1]);
+                EXPECT_EQ(s.tBack, grid[k]);
+            } else {
+                EXPECT_GE(s.tFront, k == 0 ? 0.0f : grid[k - 1]);
+                EXPECT_LE(s.tBack, k == grid.size() ? HUGE_VALF : grid[k]);
+                if (k > 0 && k < grid.size()) gapRanges.emplace_back(s.tFront, s.tBack);
+            }
+        }
+        // Every surface hit lies strictly inside an event bin.
+        for (const SurfaceHit& h : hits[r]) {
+            const std::size_t k =
+                std::size_t(std::upper_bound(grid.begin(), grid.end(), h.t) - grid.begin());
+            EXPECT_EQ(k % 2, 1u) << h.t;
+            if (k % 2 == 1) EXPECT_GT(h.t, grid[k - 1]);
+        }
+    }
+    // Gap bins between two event bins (fog on both sides) have the same depths on every ray.
+    ASSERT_FALSE(gapRanges.empty());
+    for (const auto& g : gapRanges) {
+        const bool known =
+            std::any_of(grid.begin(), grid.end(), [&](float v) { return v == g.first; }) &&
+            std::any_of(grid.begin(), grid.end(), [&](float v) { return v == g.second; });
+        EXPECT_TRUE(known) << g.first << ".." << g.second;
+    }
+    // What the collapse can merge: segments of equal depths. Only the fog's entry (the box's
+    // face, at slightly different depths on each ray) stays apart.
+    std::printf("distinct segment depths: %zu on the rays' own cuts, %zu on the grid (%zu rays)\n",
+                own.size(), binned.size(), dirs.size());
+    EXPECT_LE(binned.size(), dirs.size() + grid.size()); // entries + one a bin
+    EXPECT_LT(2 * binned.size(), own.size());
+}
+
+} // namespace
+} // namespace render
