@@ -3,9 +3,9 @@
 //
 // Each camera ray's media segments are cut where that ray's lights change visibility and at its
 // own surface hits, so no two rays of a pixel have segments with the same depths, and the
-// collapse's layering rule (collapse.h) keeps every one apart: about 2 segments a ray, 130 deep
-// samples a pixel with 64 rays. Worse, a surface inside the fog cannot merge across rays either,
-// since every ray's fog ends exactly at its own hit.
+// collapse's layering rule (collapse.h) keeps every one apart: about 2 segments a ray, 120 deep
+// samples a pixel with 64 rays (fog_spot.json). Worse, a surface inside the fog cannot merge
+// across rays either, since every ray's fog ends exactly at its own hit.
 //
 // The grid: the depths of every surface hit of every ray of the pixel, sorted, are chained where
 // consecutive ones are within `tolerance` times their depth (the collapse's depth tolerance), and
