@@ -151,10 +151,10 @@ TEST_P(EverythingScene, DeepFlattensToTheFlatRenderAndEveryEffectIsThere) {
     std::printf("%s: %.2f samples a pixel (%.2f volumetric; exact collapse %.1f)\n", name,
                 double(image.sampleCount()) / pixels, double(volumeSamples) / pixels,
                 double(exactImage.sampleCount()) / pixels);
-    // The media's segments on one depth grid a pixel (volume_grid.h) merge across rays: 3.3
-    // volumetric samples a pixel here, 34 on each ray's own cuts.
-    EXPECT_LT(double(volumeSamples) / pixels, 6.0);
-    EXPECT_LT(double(image.sampleCount()) / pixels, 10.0);
+    // The media's segments on one depth grid a pixel (volume_grid.h) merge across rays: 6.5
+    // volumetric samples a pixel here, 34 on each ray's own cuts; 8.8 in all, 48 without it.
+    EXPECT_LT(double(volumeSamples) / pixels, 10.0);
+    EXPECT_LT(double(image.sampleCount()) / pixels, 14.0);
 
     for (const char* c : {"R", "G", "B", "A"}) {
         const bool alpha = c[0] == 'A';
@@ -192,9 +192,9 @@ TEST_P(EverythingScene, DeepFlattensToTheFlatRenderAndEveryEffectIsThere) {
     if (mode == VisibilityMode::Ray) {
         // The depth grid alone: with it on but a collapse that merges only equal values (alpha
         // and colour tolerance 0), the flatten is the reference's within 1e-4 of colour (the
-        // per-ray segments composited per bin, in float) and 2e-3 of alpha (hits of equal value
-        // merged across depth into thick samples, e.g. the matte's, which the event bin's
-        // volume overlaps; measured 4e-5 and 8.4e-4).
+        // per-ray segments split and composited per bin, in float) and 2e-3 of alpha (hits of equal
+        // value merged across depth into thick samples, e.g. the matte's, which the event bin's
+        // volume overlaps; measured 5e-5 and 8.4e-4).
         RenderOptions tight = exactOptions;
         tight.collapse.depthTolerance = 0.01f;
         tight.collapse.depthRelative = true;

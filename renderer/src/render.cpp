@@ -85,18 +85,37 @@ struct Worker {
     std::vector<float> cuts, volumeValues;
     std::vector<VolumeSegment> segments, binned;
     std::vector<SurfaceHit> cutHits;
-    std::vector<std::vector<SurfaceHit>> pixelHits; // per ray of the current pixel
-    std::vector<float> depths, grid;                // the pixel's depth grid (volume_grid.h)
+    std::vector<std::vector<SurfaceHit>> pixelHits;        // per ray of the current pixel
+    std::vector<std::vector<VolumeSegment>> pixelSegments; // per ray of the current pixel
+    std::vector<float> depths, grid;                       // the pixel's depth grid (volume_grid.h)
 };
 
-// The depth grid of the pixel whose rays' hits are in w.pixelHits (empty when off).
-void buildPixelGrid(const VolumeGridOptions* grid, Worker& w) {
+// The media segments of every ray of a pixel (cut at its hits, w.pixelHits) into
+// w.pixelSegments and, with the grid on, the pixel's depth grid from all their hits and segment
+// ends (w.grid; empty when off).
+void pixelVolumes(const VolumeIntegrator* vol, const VolumeGridOptions* grid, const Scene& scene,
+                  const CameraModel& cam, const CameraSample* samples, int rays, Worker& w) {
     w.grid.clear();
-    if (!grid) return;
+    if (!vol) return;
+    w.pixelSegments.resize(std::size_t(rays));
     w.depths.clear();
-    for (const auto& hits : w.pixelHits)
+    for (int r = 0; r < rays; ++r) {
+        const CameraSample& s = samples[r];
+        const Ray ray = cam.ray(s.x, s.y, s.lensX, s.lensY);
+        const std::vector<SurfaceHit>& hits = w.pixelHits[std::size_t(r)];
+        std::vector<VolumeSegment>& segments = w.pixelSegments[std::size_t(r)];
+        w.cuts.clear();
+        for (const SurfaceHit& h : hits) w.cuts.push_back(h.t);
+        vol->integrate(ray.origin, ray.direction, float(scene.camera.nearDepth),
+                       float(scene.camera.farDepth), s.time, w.cuts, segments);
+        if (!grid) continue;
         for (const SurfaceHit& h : hits) w.depths.push_back(h.t);
-    pixelDepthGrid(w.depths, *grid, w.grid);
+        for (const VolumeSegment& v : segments) {
+            w.depths.push_back(v.tFront);
+            w.depths.push_back(v.tBack);
+        }
+    }
+    if (grid) pixelDepthGrid(w.depths, *grid, w.grid);
 }
 
 float firstOpaqueHit(const Scene& scene, const std::vector<SurfaceHit>& hits) {
@@ -112,7 +131,6 @@ void volumeSegments(const VolumeIntegrator* vol, const Scene& scene, const Ray& 
     if (!vol) return;
     w.cuts.clear();
     for (const SurfaceHit& h : w.hits) w.cuts.push_back(h.t);
-    w.cuts.insert(w.cuts.end(), w.grid.begin(), w.grid.end()); // empty unless the grid is on
     vol->integrate(ray.origin, ray.direction, float(scene.camera.nearDepth),
                    float(scene.camera.farDepth), time, w.cuts, w.segments);
 }
@@ -187,7 +205,8 @@ void addCollapse(deep::CollapseStats& into, const deep::CollapseStats& s) {
 }
 
 // Ray mode: every hit along each camera ray of the tile. A pixel's rays are all traced (into
-// w.pixelHits) before `onPixel(x, y)`, then `onHit` sees each ray with its hits in w.hits.
+// w.pixelHits) before `onPixel(x, y, samples)`, then `onHit` sees each ray with its hits in
+// w.hits.
 template <class PixelFn, class HitFn>
 void traceTile(const Scene& scene, const CameraModel& cam, const RayTracer& tracer,
                const RenderOptions& options, const deep::Box2i& tile, int rays, Worker& w,
@@ -208,7 +227,7 @@ void traceTile(const Scene& scene, const CameraModel& cam, const RayTracer& trac
                 w.stats.hits += hits.size();
                 if (found > hits.size()) ++w.stats.truncatedRays;
             }
-            onPixel(x, y);
+            onPixel(x, y, &w.samples[k]);
             for (int r = 0; r < rays; ++r) {
                 const CameraSample& s = w.samples[k + std::size_t(r)];
                 std::swap(w.hits, w.pixelHits[std::size_t(r)]);
@@ -315,10 +334,13 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
         if (options.mode == VisibilityMode::Ray) {
             traceTile(
                 scene, cam, *tracer, options, tile, rays, w,
-                [&](int, int) { buildPixelGrid(depthGrid, w); },
+                [&](int, int, const CameraSample* samples) {
+                    pixelVolumes(vol, depthGrid, scene, cam, samples, rays, w);
+                },
                 [&](int x, int y, int r, const CameraSample& s, const Ray& ray) {
                     const glm::vec3 toCamera = -glm::normalize(ray.direction);
-                    volumeSegments(vol, scene, ray, s.time, w);
+                    w.segments.clear();
+                    if (vol) std::swap(w.segments, w.pixelSegments[std::size_t(r)]);
                     std::size_t next = 0;
                     glm::vec3 behind(1.0f);
                     for (std::size_t k = 0; k < w.hits.size(); ++k) {
@@ -347,6 +369,7 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
                         w.acc->addHit(x, y, hit);
                     }
                     addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
+                    if (vol) std::swap(w.segments, w.pixelSegments[std::size_t(r)]);
                 });
         } else {
             w.scratch.hitValues.resize(std::size_t(layout.valueCount));
@@ -365,13 +388,13 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
                                             float(scene.camera.farDepth), s.time,
                                             options.maxHitsPerRay, w.pixelHits[std::size_t(r)]);
                         }
-                        buildPixelGrid(depthGrid, w);
+                        pixelVolumes(vol, depthGrid, scene, cam, &w.samples[k], rays, w);
                         for (int r = 0; r < rays; ++r) {
                             const CameraSample& s = w.samples[k + std::size_t(r)];
                             std::swap(w.hits, w.pixelHits[std::size_t(r)]);
-                            volumeSegments(vol, scene, cam.ray(s.x, s.y, s.lensX, s.lensY), s.time,
-                                           w);
+                            std::swap(w.segments, w.pixelSegments[std::size_t(r)]);
                             addVolumeHits(scene, layout, options.aovs.volume, x, y, s.mask, w);
+                            std::swap(w.segments, w.pixelSegments[std::size_t(r)]);
                             std::swap(w.hits, w.pixelHits[std::size_t(r)]);
                         }
                     }
@@ -438,7 +461,7 @@ deep::FlatImage renderFlat(const Scene& scene, const RenderOptions& options,
         tileSamples(pattern, tile, w.samples);
         double sum[4] = {0, 0, 0, 0};
         traceTile(
-            scene, cam, tracer, options, tile, rays, w, [](int, int) {},
+            scene, cam, tracer, options, tile, rays, w, [](int, int, const CameraSample*) {},
             [&](int x, int y, int r, const CameraSample& cs, const Ray& ray) {
                 if (r == 0) sum[0] = sum[1] = sum[2] = sum[3] = 0;
                 const glm::vec3 toCamera = -glm::normalize(ray.direction);

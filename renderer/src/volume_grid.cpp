@@ -44,40 +44,47 @@ float minTau(const VolumeSegment& s) {
     return std::min({s.opticalDepth.x, s.opticalDepth.y, s.opticalDepth.z});
 }
 
+// The part of `s` between depths u < v by the log law (deep-semantics section 2): alpha
+// 1 - (1 - a)^(fraction of the depth), colour in proportion to alpha (for alpha 0, to depth). The
+// parts of a segment composited front to back give the segment back.
+VolumeSegment part(const VolumeSegment& s, float u, float v) {
+    const double fraction = double(v - u) / double(s.tBack - s.tFront);
+    VolumeSegment p = s;
+    p.tFront = u, p.tBack = v;
+    p.opticalDepth = s.opticalDepth * float(fraction);
+    p.transmittance = glm::vec3(std::exp(-p.opticalDepth.x), std::exp(-p.opticalDepth.y),
+                                std::exp(-p.opticalDepth.z));
+    const double a = s.alpha;
+    if (a >= 1.0) { // all of it at the front
+        const bool first = u == s.tFront;
+        p.alpha = first ? 1.0f : 0.0f;
+        p.color = first ? s.color : glm::vec3(0);
+    } else if (a > 0.0) {
+        p.alpha = float(-std::expm1(fraction * std::log1p(-a)));
+        p.color = s.color * float(double(p.alpha) / a);
+    } else {
+        p.color = s.color * float(fraction);
+    }
+    return p;
+}
+
 } // namespace
 
 void binSegments(const std::vector<VolumeSegment>& segments, const std::vector<float>& grid,
                  float firstOpaque, std::vector<VolumeSegment>& out) {
     out.clear();
-    auto binOf = [&](const VolumeSegment& s) {
-        const float mid = 0.5f * (s.tFront + s.tBack);
-        return std::size_t(std::upper_bound(grid.begin(), grid.end(), mid) - grid.begin());
-    };
-    for (std::size_t i = 0; i < segments.size();) {
-        const std::size_t bin = binOf(segments[i]);
-        const bool event = bin % 2 == 1;
-        const float lo = event ? grid[bin - 1] : 0.0f, hi = event ? grid[bin] : 0.0f;
-        // In an event bin holding the first opaque hit only the fog in front of it is seen.
-        const bool cutAtOpaque = event && firstOpaque > lo && firstOpaque < hi;
-        std::size_t j = i;
-        VolumeSegment sum;
-        bool any = false;
-        float densest = -1.0f;
-        for (; j < segments.size() && binOf(segments[j]) == bin; ++j) {
-            const VolumeSegment& s = segments[j];
-            if (cutAtOpaque && 0.5f * (s.tFront + s.tBack) > firstOpaque) continue;
-            if (!any)
-                sum = s, any = true;
-            else
-                over(sum, s);
-            if (minTau(s) > densest) densest = minTau(s), sum.medium = s.medium;
-        }
-        i = j;
-        if (!any) continue;
-        if (event) {
-            if (cutAtOpaque) {
-                // The alpha whose log-law share of [lo, firstOpaque] is the fog's own alpha there;
-                // the colour scales with it (the log law splits colour in proportion to alpha).
+    std::size_t bin = 0;
+    VolumeSegment sum;
+    bool any = false;
+    float densest = -1.0f;
+    auto finish = [&] {
+        if (!any) return;
+        any = false;
+        if (bin % 2 == 1) { // an event bin: stretched over all of it
+            const float lo = grid[bin - 1], hi = grid[bin];
+            if (firstOpaque > lo && firstOpaque < hi) {
+                // The alpha whose log-law share of [lo, firstOpaque] is the fog's own alpha
+                // there; the colour scales with it.
                 const double f = double(firstOpaque - lo) / double(hi - lo);
                 const double a = sum.alpha;
                 const double stretched = a >= 1.0 ? 1.0 : -std::expm1(std::log1p(-a) / f);
@@ -91,7 +98,33 @@ void binSegments(const std::vector<VolumeSegment>& segments, const std::vector<f
             sum.tFront = lo, sum.tBack = hi;
         }
         out.push_back(sum);
+    };
+    auto add = [&](std::size_t b, const VolumeSegment& p) {
+        if (any && b != bin) finish();
+        // In an event bin holding the first opaque hit only the fog in front of it is seen
+        // (the ray's own cut there, so no part straddles it).
+        if (b % 2 == 1 && firstOpaque > grid[b - 1] && firstOpaque < grid[b] &&
+            0.5f * (p.tFront + p.tBack) > firstOpaque)
+            return;
+        if (!any) {
+            sum = p, any = true, bin = b, densest = minTau(p);
+        } else {
+            over(sum, p);
+            if (minTau(p) > densest) densest = minTau(p), sum.medium = p.medium;
+        }
+    };
+    for (const VolumeSegment& s : segments) {
+        if (!(s.tBack > s.tFront)) continue;
+        // Bin b holds [grid[b - 1], grid[b]] (bin 0 everything before grid[0]).
+        std::size_t b =
+            std::size_t(std::upper_bound(grid.begin(), grid.end(), s.tFront) - grid.begin());
+        for (float u = s.tFront; u < s.tBack; ++b) {
+            const float v = b < grid.size() ? std::min(s.tBack, grid[b]) : s.tBack;
+            add(b, u == s.tFront && v == s.tBack ? s : part(s, u, v));
+            u = v;
+        }
     }
+    finish();
 }
 
 } // namespace render

@@ -102,43 +102,54 @@ TEST(VolumeGrid, BinnedSegmentsFlattenAsTheRaysOwnSegments) {
             dirs.push_back(
                 glm::normalize(glm::vec3(0.2f + 0.5f + 0.03f * i, 1.6f + 0.03f * j, 0) - eye));
     std::vector<std::vector<SurfaceHit>> hits(dirs.size());
+    std::vector<std::vector<VolumeSegment>> raw(dirs.size());
     std::vector<float> depths, grid;
     for (std::size_t r = 0; r < dirs.size(); ++r) {
         tracer.allHits(eye, dirs[r], 0, 1e30f, 0, 64, hits[r]);
-        for (const SurfaceHit& h : hits[r]) depths.push_back(h.t);
-    }
-    pixelDepthGrid(depths, {}, grid);
-    ASSERT_GE(grid.size(), 4u);
-    std::set<std::pair<float, float>> own, binned; // distinct depth ranges over the rays
-    std::vector<std::pair<float, float>> gapRanges;
-    for (std::size_t r = 0; r < dirs.size(); ++r) {
         std::vector<float> cuts;
         for (const SurfaceHit& h : hits[r]) cuts.push_back(h.t);
-        std::vector<VolumeSegment> raw, cut, bins;
-        vol.integrate(eye, dirs[r], 0, 1e30f, 0, cuts, raw);
-        cuts.insert(cuts.end(), grid.begin(), grid.end());
-        vol.integrate(eye, dirs[r], 0, 1e30f, 0, cuts, cut);
+        vol.integrate(eye, dirs[r], 0, 1e30f, 0, cuts, raw[r]);
+        depths.insert(depths.end(), cuts.begin(), cuts.end());
+        for (const VolumeSegment& s : raw[r]) depths.insert(depths.end(), {s.tFront, s.tBack});
+    }
+    pixelDepthGrid(depths, {}, grid);
+    ASSERT_GE(grid.size(), 6u);
+    std::set<std::pair<float, float>> own, binned; // distinct depth ranges over the rays
+    std::size_t insertions = 0;
+    for (std::size_t r = 0; r < dirs.size(); ++r) {
+        std::vector<VolumeSegment> bins;
         const float firstOpaque = hits[r].empty() ? HUGE_VALF : hits[r].front().t;
-        binSegments(cut, grid, firstOpaque, bins);
-        for (const VolumeSegment& s : raw) own.emplace(s.tFront, s.tBack);
+        binSegments(raw[r], grid, firstOpaque, bins);
+        for (const VolumeSegment& s : raw[r]) own.emplace(s.tFront, s.tBack);
         for (const VolumeSegment& s : bins) binned.emplace(s.tFront, s.tBack);
         // What the ray shows is unchanged: its segments and surfaces flatten the same.
-        const auto want = flattenPixel(pixel(raw, hits[r])),
+        const auto want = flattenPixel(pixel(raw[r], hits[r])),
                    got = flattenPixel(pixel(bins, hits[r]));
         for (int c = 0; c < 4; ++c)
             EXPECT_NEAR(got[c], want[c], 2e-6 + 2e-6 * want[c]) << r << "," << c;
-        // Every binned segment is one bin: an event bin exactly, or inside a gap bin.
+        // Every binned segment is one bin: an event bin exactly, or inside a gap bin. A surface
+        // of another element merged into a gap bin later splits it as it would have split the
+        // ray's own segment there (the log law is consistent), so the flatten is the same.
         for (const VolumeSegment& s : bins) {
             const auto at = std::upper_bound(grid.begin(), grid.end(), 0.5f * (s.tFront + s.tBack));
             const std::size_t k = std::size_t(at - grid.begin());
             if (k % 2 == 1) {
                 EXPECT_EQ(s.tFront, grid[k - 1]);
                 EXPECT_EQ(s.tBack, grid[k]);
-            } else {
-                EXPECT_GE(s.tFront, k == 0 ? 0.0f : grid[k - 1]);
-                EXPECT_LE(s.tBack, k == grid.size() ? HUGE_VALF : grid[k]);
-                if (k > 0 && k < grid.size()) gapRanges.emplace_back(s.tFront, s.tBack);
+                continue;
             }
+            EXPECT_GE(s.tFront, k == 0 ? 0.0f : grid[k - 1]);
+            EXPECT_LE(s.tBack, k == grid.size() ? HUGE_VALF : grid[k]);
+            std::vector<SurfaceHit> merged = hits[r];
+            SurfaceHit inserted;
+            inserted.t = 0.5f * (s.tFront + s.tBack);
+            merged.push_back(inserted);
+            const auto a = flattenPixel(pixel(raw[r], merged)),
+                       b = flattenPixel(pixel(bins, merged));
+            for (int c = 0; c < 4; ++c)
+                EXPECT_NEAR(b[c], a[c], 2e-6 + 2e-6 * a[c])
+                    << r << "," << c << " at " << inserted.t;
+            ++insertions;
         }
         // Every surface hit lies strictly inside an event bin.
         for (const SurfaceHit& h : hits[r]) {
@@ -148,19 +159,12 @@ TEST(VolumeGrid, BinnedSegmentsFlattenAsTheRaysOwnSegments) {
             if (k % 2 == 1) EXPECT_GT(h.t, grid[k - 1]);
         }
     }
-    // Gap bins between two event bins (fog on both sides) have the same depths on every ray.
-    ASSERT_FALSE(gapRanges.empty());
-    for (const auto& g : gapRanges) {
-        const bool known =
-            std::any_of(grid.begin(), grid.end(), [&](float v) { return v == g.first; }) &&
-            std::any_of(grid.begin(), grid.end(), [&](float v) { return v == g.second; });
-        EXPECT_TRUE(known) << g.first << ".." << g.second;
-    }
-    // What the collapse can merge: segments of equal depths. Only the fog's entry (the box's
-    // face, at slightly different depths on each ray) stays apart.
-    std::printf("distinct segment depths: %zu on the rays' own cuts, %zu on the grid (%zu rays)\n",
-                own.size(), binned.size(), dirs.size());
-    EXPECT_LE(binned.size(), dirs.size() + grid.size()); // entries + one a bin
+    EXPECT_GT(insertions, dirs.size());
+    // What the collapse can merge: segments of equal depths, one a bin of the grid here.
+    std::printf("distinct segment depths: %zu on the rays' own cuts, %zu on the grid (%zu bins, "
+                "%zu rays)\n",
+                own.size(), binned.size(), grid.size() + 1, dirs.size());
+    EXPECT_LE(binned.size(), grid.size() + 1);
     EXPECT_LT(2 * binned.size(), own.size());
 }
 
