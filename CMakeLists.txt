@@ -30,6 +30,10 @@ find_package(Imath 3.1 REQUIRED CONFIG)
 find_package(OpenEXR 3.1 REQUIRED CONFIG)
 find_package(TBB REQUIRED CONFIG)
 
+# Before any add_subdirectory: a folder added earlier would register no tests with CTest.
+if(DEEP_BUILD_TESTS)
+  enable_testing()
+endif()
 add_subdirectory(libdeep)
 
 if(DEEP_BUILD_TOOLS OR DEEP_BUILD_TESTS)
@@ -46,7 +50,6 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/renderer/CMakeLists.txt)
   add_subdirectory(renderer)
 endif()
 if(DEEP_BUILD_TESTS)
-  enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
