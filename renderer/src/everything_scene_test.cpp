@@ -171,7 +171,7 @@ TEST_P(EverythingScene, DeepFlattensToTheFlatRenderAndEveryEffectIsThere) {
         // box's corners a ray's entry and exit hits lie within 1% and a hidden face merges with
         // a visible one (max 0.07 there with the fog taken out of the scene; with the fog 0.035),
         // and the chrome ball's highlight (27) moves by 0.2%. So colour: mean 2e-4 (measured
-        // 5.6e-5), max 10% of max(1, value).
+        // 5.8e-5), max 10% of max(1, value).
         EXPECT_LT(collapse.mean, alpha ? 1e-4 : 2e-4) << c;
         if (alpha)
             EXPECT_LT(collapse.max, 1e-2);
