@@ -4,6 +4,7 @@
 
 #include "lights.h"
 #include "ray_tracer.h"
+#include "render.h"
 #include "scene_json.h"
 #include "world_geometry.h"
 
@@ -14,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <set>
 
 namespace render {
@@ -166,6 +168,43 @@ TEST(VolumeGrid, BinnedSegmentsFlattenAsTheRaysOwnSegments) {
                 own.size(), binned.size(), grid.size() + 1, dirs.size());
     EXPECT_LE(binned.size(), grid.size() + 1);
     EXPECT_LT(2 * binned.size(), own.size());
+}
+
+// The grid is built from one pixel's rays only: crops, tiles and threads give the same bits.
+TEST(VolumeGrid, RenderDoesNotDependOnCropsTilesOrThreads) {
+    Scene scene = loadScene(std::string(DEEP_SOURCE_DIR) + "/samples/scenes/fog_spot.json");
+    scene.camera.width = 48;
+    scene.camera.height = 27;
+    for (VisibilityMode mode : {VisibilityMode::Ray, VisibilityMode::Micropolygon}) {
+        RenderOptions whole, crop;
+        whole.mode = crop.mode = mode;
+        whole.samplesPerPixel = crop.samplesPerPixel = 4;
+        whole.threads = 2, whole.tileSize = 7;
+        crop.threads = 1;
+        crop.crop = deep::Box2i(Imath::V2i(17, 5), Imath::V2i(35, 20));
+        const deep::DeepImage a = renderDeep(scene, whole), b = renderDeep(scene, crop);
+        std::size_t volumes = 0, mismatches = 0;
+        for (int y = 5; y <= 20; ++y)
+            for (int x = 17; x <= 35; ++x) {
+                const deep::SampleRange ra = a.samples(x, y), rb = b.samples(x, y);
+                if (ra.count != rb.count) {
+                    ++mismatches;
+                    continue;
+                }
+                auto same = [&](const auto* pa, const auto* pb) {
+                    return std::memcmp(pa + ra.begin, pb + rb.begin, ra.count * sizeof(*pa)) == 0;
+                };
+                bool ok = same(a.zFront(), b.zFront()) && same(a.zBack(), b.zBack()) &&
+                          same(a.masks(), b.masks()) && same(a.flags(), b.flags());
+                for (int c = 0; c < a.channelCount(); ++c)
+                    ok = ok && same(a.channelData(c), b.channelData(c));
+                mismatches += ok ? 0 : 1;
+                for (std::size_t i = ra.begin; i < ra.end(); ++i)
+                    volumes += a.flags()[i] == deep::kFlagsNone ? 1 : 0;
+            }
+        EXPECT_EQ(mismatches, 0u) << int(mode);
+        EXPECT_GT(volumes, 0u);
+    }
 }
 
 } // namespace
