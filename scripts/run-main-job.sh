@@ -21,7 +21,10 @@ step() { printf '%-52s' "$1"; }
 took() { local ms=$(( ($(now) - $1) / 1000000 )); printf '%4d.%01d s\n' $((ms / 1000)) $(((ms % 1000) / 100)); }
 
 step "install dependencies"; s=$(now); scripts/install-deps.sh > out.install.log 2>&1 || { cat out.install.log; exit 1; }; took "$s"
-step "build (Release)"; s=$(now); BUILD_DIR="$here/build" scripts/build.sh > out.build.log 2>&1 || { tail -50 out.build.log; exit 1; }; took "$s"
+# Only what the job runs (the tests and benchmarks build with scripts/run-tests.sh, in the same folder).
+step "build (Release: the renderer and five tools)"; s=$(now)
+BUILD_DIR="$here/build" BUILD_TARGET="deeprender exrdeepedit exrdeepmerge exrdeepflatten exrdeepdefocus deeptools_oiio" \
+  scripts/build.sh > out.build.log 2>&1 || { tail -50 out.build.log; exit 1; }; took "$s"
 rm -f out.install.log out.build.log
 bin="$here/build/bin"
 scenes=samples/scenes
