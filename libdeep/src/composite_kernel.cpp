@@ -12,11 +12,17 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // accuracy to cancellation; the interval is then integrated by Gauss-Legendre quadrature.
 constexpr int kMaxClosedFormDegree = 12;
 
-bool isHard(std::uint8_t k) { return k & kKindHard; }
-bool isMatte(std::uint8_t k) { return k & kKindMatte; }
+bool isHard(std::uint8_t k) {
+    return k & kKindHard;
+}
+bool isMatte(std::uint8_t k) {
+    return k & kKindMatte;
+}
 
 // -log(1 - a), the optical depth of a log sample of alpha a (infinite for a == 1).
-double opticalDepth(double a) { return a >= 1.0 ? kInf : -std::log1p(-a); }
+double opticalDepth(double a) {
+    return a >= 1.0 ? kInf : -std::log1p(-a);
+}
 
 // State of a front-to-back composite.
 struct Accum {
@@ -33,9 +39,10 @@ void noteFront(Accum& acc, double zf, double a, std::uint8_t kind) {
 // merge rule: total alpha 1 - prod(1 - a_i); each piece's share of it is u_i / U with
 // u_i = -log(1 - a_i); colour c_i / a_i per unit of share (c_i itself for a_i == 0, the limit).
 // pieceAlpha/pieceColor hold n pieces; matte pieces absorb but add nothing.
-void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha, const double* pieceColor,
-                         const std::uint8_t* pieceKind, int nc, double* colorOut,
-                         const SampleContributions* out = nullptr, const std::uint32_t* position = nullptr) {
+void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha,
+                         const double* pieceColor, const std::uint8_t* pieceKind, int nc,
+                         double* colorOut, const SampleContributions* out = nullptr,
+                         const std::uint32_t* position = nullptr) {
     if (n == 0) return;
     if (n == 1) {
         const double a = pieceAlpha[0];
@@ -43,7 +50,9 @@ void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha, co
             for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * pieceColor[c];
             acc.alpha += acc.T * a;
             if (out) {
-                for (int c = 0; c < nc; ++c) out->color[position[0] * std::size_t(nc) + std::size_t(c)] += acc.T * pieceColor[c];
+                for (int c = 0; c < nc; ++c)
+                    out->color[position[0] * std::size_t(nc) + std::size_t(c)] +=
+                        acc.T * pieceColor[c];
                 out->alpha[position[0]] += acc.T * a;
             }
         }
@@ -53,24 +62,32 @@ void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha, co
     std::size_t opaque = 0;
     double U = 0.0, keep = 1.0;
     for (std::size_t i = 0; i < n; ++i) {
-        if (pieceAlpha[i] >= 1.0) ++opaque;
-        else U += -std::log1p(-pieceAlpha[i]);
+        if (pieceAlpha[i] >= 1.0)
+            ++opaque;
+        else
+            U += -std::log1p(-pieceAlpha[i]);
         keep *= 1.0 - pieceAlpha[i];
     }
     const double total = opaque ? 1.0 : -std::expm1(-U); // == 1 - keep, without cancellation
     for (std::size_t i = 0; i < n; ++i) {
         const double a = pieceAlpha[i];
         double share; // this piece's part of `total`, divided by its own alpha where a > 0
-        if (opaque) share = a >= 1.0 ? 1.0 / double(opaque) : 0.0;
-        else if (U <= 0.0) share = 1.0; // every piece transparent: pure emission adds
-        else if (a > 0.0) share = (-std::log1p(-a) / a) * total / U;
-        else share = total / U;
+        if (opaque)
+            share = a >= 1.0 ? 1.0 / double(opaque) : 0.0;
+        else if (U <= 0.0)
+            share = 1.0; // every piece transparent: pure emission adds
+        else if (a > 0.0)
+            share = (-std::log1p(-a) / a) * total / U;
+        else
+            share = total / U;
         if (isMatte(pieceKind[i])) continue;
-        for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
+        for (int c = 0; c < nc; ++c)
+            colorOut[c] += acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
         acc.alpha += acc.T * (a > 0.0 ? a * share : 0.0);
         if (out) {
             for (int c = 0; c < nc; ++c)
-                out->color[position[i] * std::size_t(nc) + std::size_t(c)] += acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
+                out->color[position[i] * std::size_t(nc) + std::size_t(c)] +=
+                    acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
             out->alpha[position[i]] += acc.T * (a > 0.0 ? a * share : 0.0);
         }
     }
@@ -85,7 +102,8 @@ void productPoly(const double* beta, int m, int skip, double* poly) {
     int deg = 0;
     for (int j = 0; j < m; ++j) {
         if (j == skip) continue;
-        for (int k = deg + 1; k >= 1; --k) poly[std::size_t(k)] -= beta[j] * poly[std::size_t(k - 1)];
+        for (int k = deg + 1; k >= 1; --k)
+            poly[std::size_t(k)] -= beta[j] * poly[std::size_t(k - 1)];
         ++deg;
     }
 }
@@ -151,7 +169,8 @@ CompositeResult compositeDisjoint(const SampleSet& set, const std::uint64_t* mas
 }
 
 CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
-                          int steps, double* colorOut, KernelScratch& sc, const SampleContributions* out) {
+                          int steps, double* colorOut, KernelScratch& sc,
+                          const SampleContributions* out) {
     const int nc = set.colorCount;
     for (int c = 0; c < nc; ++c) colorOut[c] = 0.0;
     if (out)
@@ -170,14 +189,15 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
     bool disjoint = true;
     for (std::size_t k = 1; k < count && disjoint; ++k) {
         const std::uint32_t i = index[k], p = index[k - 1];
-        if (set.zf[i] < set.zb[p] || (set.zf[i] == set.zf[p] && set.zb[i] == set.zb[p])) disjoint = false;
+        if (set.zf[i] < set.zb[p] || (set.zf[i] == set.zf[p] && set.zb[i] == set.zb[p]))
+            disjoint = false;
     }
     if (disjoint) {
         for (std::size_t k = 0; k < count && acc.T > 0.0; ++k) {
             const std::uint32_t i = index[k], position = std::uint32_t(k);
             noteFront(acc, set.zf[i], set.alpha[i], set.kind[i]);
-            compositeCoincident(acc, 1, &set.alpha[i], &set.color[i * std::size_t(nc)], &set.kind[i], nc, colorOut,
-                                out, &position);
+            compositeCoincident(acc, 1, &set.alpha[i], &set.color[i * std::size_t(nc)],
+                                &set.kind[i], nc, colorOut, out, &position);
         }
         result.alpha = acc.alpha;
         result.zNearest = acc.zNearest;
@@ -233,7 +253,8 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                 pieceAlpha.push_back(set.alpha[i]);
                 pieceKind.push_back(set.kind[i]);
                 piecePos.push_back(std::uint32_t(next));
-                pieceColor.insert(pieceColor.end(), &set.color[i * std::size_t(nc)], &set.color[(i + 1) * std::size_t(nc)]);
+                pieceColor.insert(pieceColor.end(), &set.color[i * std::size_t(nc)],
+                                  &set.color[(i + 1) * std::size_t(nc)]);
             } else {
                 active.push_back(i);
                 activePos.push_back(std::uint32_t(next));
@@ -297,7 +318,8 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                             const double f = 1.0 - betaCopy[std::size_t(j)] * t;
                             // q / f without dividing by a zero factor
                             double qo = std::exp(-S * t);
-                            if (f > 1e-300) qo = q / f;
+                            if (f > 1e-300)
+                                qo = q / f;
                             else
                                 for (int k = 0; k < m; ++k)
                                     if (k != j) qo *= 1.0 - betaCopy[std::size_t(k)] * t;
@@ -328,7 +350,8 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                 acc.alpha += acc.T * rate * J;
                 if (out) {
                     const std::size_t k = activePos[q];
-                    for (int c = 0; c < nc; ++c) out->color[k * std::size_t(nc) + std::size_t(c)] += acc.T * col[c] * e * J;
+                    for (int c = 0; c < nc; ++c)
+                        out->color[k * std::size_t(nc) + std::size_t(c)] += acc.T * col[c] * e * J;
                     out->alpha[k] += acc.T * rate * J;
                 }
             }

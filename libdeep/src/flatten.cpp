@@ -27,10 +27,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Which input feeds each output channel, and how the outputs group by alpha.
 struct AlphaGroup {
-    int alphaChannel = -1;        // input channel index, -1 = no alpha (pure emission)
-    std::vector<int> inputs;      // colour inputs composited under this alpha
-    std::vector<int> outputs;     // their output channel indices
-    int alphaOutput = -1;         // output index of the alpha itself, or -1
+    int alphaChannel = -1;    // input channel index, -1 = no alpha (pure emission)
+    std::vector<int> inputs;  // colour inputs composited under this alpha
+    std::vector<int> outputs; // their output channel indices
+    int alphaOutput = -1;     // output index of the alpha itself, or -1
 };
 
 struct Plan {
@@ -93,8 +93,8 @@ struct Counters {
 // One pixel's samples prepared for the kernel: sanitised, in (zf, zb) order, per alpha group.
 struct PixelScratch {
     std::vector<std::uint32_t> order, index;
-    std::vector<double> zf0, zb0;      // sanitised depths in sorted order
-    std::vector<std::uint8_t> kind0;   // kinds in sorted order
+    std::vector<double> zf0, zb0;             // sanitised depths in sorted order
+    std::vector<std::uint8_t> kind0;          // kinds in sorted order
     std::vector<double> zf, zb, alpha, color; // per alpha group, plus merged additive entries
     std::vector<std::uint8_t> kind;
     std::vector<Mask> mask;
@@ -139,7 +139,8 @@ public:
     const Plan& plan() const { return plan_; }
 
     // Flattens pixel p; appends (mask, values) groups to the out arrays.
-    void pixel(std::size_t p, PixelScratch& s, std::vector<Mask>& outMasks, std::vector<float>& outValues) {
+    void pixel(std::size_t p, PixelScratch& s, std::vector<Mask>& outMasks,
+               std::vector<float>& outValues) {
         const SampleRange r = image_.samples(p);
         s.counters.samples += r.count;
         if (r.count == 0) {
@@ -197,7 +198,7 @@ public:
             s.mask[j] = o_.legacy ? kMaskFull : effectiveMask(image_.masks()[k]);
             uniform = uniform && s.mask[j] == kMaskFull;
             s.kind0[j] = std::uint8_t((isHardSurface(f) ? detail::kKindHard : 0) |
-                                     (isMatte(f) ? detail::kKindMatte : 0));
+                                      (isMatte(f) ? detail::kKindMatte : 0));
             s.additive[j] = isAdditive(f);
             const int count = partialCount(f);
             s.weight[j] = isAdditive(f) && count > 0 ? count / 256.0 : 1.0;
@@ -253,19 +254,24 @@ public:
                                                 s.groupColor.data(), s.kernel);
                     } catch (const detail::StepLimitExceeded& e) {
                         throw Error(pixelName(p) + ": " + std::to_string(r.count) +
-                                    " samples overlap and need more than " + std::to_string(e.limit) +
-                                    " compositing steps, the per-pixel work limit (WorkLimits::maxStepsPerPixel)");
+                                    " samples overlap and need more than " +
+                                    std::to_string(e.limit) +
+                                    " compositing steps, the per-pixel work limit "
+                                    "(WorkLimits::maxStepsPerPixel)");
                     }
                 }
                 float* v = outValues.data() + (firstGroup + g) * std::size_t(nout_);
-                for (int c = 0; c < nc; ++c) v[ag.outputs[std::size_t(c)]] = saturate(s.groupColor[std::size_t(c)]);
-                if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
+                for (int c = 0; c < nc; ++c)
+                    v[ag.outputs[std::size_t(c)]] = saturate(s.groupColor[std::size_t(c)]);
+                if (ag.alphaOutput >= 0)
+                    v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
                 if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
             }
         }
         if (plan_.zOutput >= 0)
             for (std::size_t g = 0; g < s.groups.size(); ++g)
-                outValues[(firstGroup + g) * std::size_t(nout_) + std::size_t(plan_.zOutput)] = float(zNearest);
+                outValues[(firstGroup + g) * std::size_t(nout_) + std::size_t(plan_.zOutput)] =
+                    float(zNearest);
     }
 
     int outputCount() const { return nout_; }
@@ -324,8 +330,9 @@ private:
             const std::uint32_t j = s.index[i];
             std::size_t e = i + 1;
             if (s.additive[j])
-                while (e < s.index.size() && s.additive[s.index[e]] && s.zf[s.index[e]] == s.zf[j] &&
-                       s.zb[s.index[e]] == s.zb[j] && s.kind[s.index[e]] == s.kind[j])
+                while (e < s.index.size() && s.additive[s.index[e]] &&
+                       s.zf[s.index[e]] == s.zf[j] && s.zb[s.index[e]] == s.zb[j] &&
+                       s.kind[s.index[e]] == s.kind[j])
                     ++e;
             if (e == i + 1) {
                 s.index[w++] = j;
@@ -341,7 +348,8 @@ private:
                 s.alpha.push_back(std::min(1.0, a));
                 for (int c = 0; c < nc; ++c) {
                     double v = 0.0;
-                    for (std::size_t q = i; q < e; ++q) v += s.color[s.index[q] * std::size_t(nc) + std::size_t(c)];
+                    for (std::size_t q = i; q < e; ++q)
+                        v += s.color[s.index[q] * std::size_t(nc) + std::size_t(c)];
                     s.color.push_back(v);
                 }
                 s.additive.push_back(0);
@@ -455,7 +463,8 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
     const int width = image.width(), height = image.height();
     if (width == 0 || height == 0) return out;
 
-    const double filterWidth = options.filterWidth > 0.0f ? options.filterWidth : defaultFilterWidth(options.filter);
+    const double filterWidth =
+        options.filterWidth > 0.0f ? options.filterWidth : defaultFilterWidth(options.filter);
     const bool box = options.filter == PixelFilter::Box && filterWidth <= 1.0;
     tbb::enumerable_thread_specific<PixelScratch> scratch;
 
@@ -526,46 +535,55 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
             for (int b = 0; b < 64; ++b)
                 if (w.weights[std::size_t(k * 64 + b)] != 0.0)
                     nonzero[std::size_t(k)] |= Mask(1) << b;
-        tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), [&](const tbb::blocked_range<int>& range) {
-            std::vector<double> acc(static_cast<std::size_t>(nout), 0.0);
-            for (int y = range.begin(); y != range.end(); ++y)
-                for (int x = 0; x < width; ++x) {
-                    std::fill(acc.begin(), acc.end(), 0.0);
-                    double z = kInf;
-                    for (int oy = -w.radius; oy <= w.radius; ++oy) {
-                        const int ny = y + oy;
-                        if (ny < 0 || ny >= height) continue;
-                        const Row& row = rows[std::size_t(ny)];
-                        for (int ox = -w.radius; ox <= w.radius; ++ox) {
-                            const int nx = x + ox;
-                            if (nx < 0 || nx >= width) continue;
-                            const double* wt = w.at(ox, oy);
-                            const Mask live =
-                                nonzero[std::size_t((oy + w.radius) * side + ox + w.radius)];
-                            // Finite values under zero weight add exact zeros: skip them.
-                            if (!live && row.finite) continue;
-                            for (std::uint32_t g = row.first[std::size_t(nx)]; g < row.first[std::size_t(nx) + 1]; ++g) {
-                                const Mask m = row.masks[g];
-                                double gw = 0.0;
-                                if (m == kMaskFull) gw = w.total(ox, oy);
-                                else
-                                    for (Mask b = m & live; b; b &= b - 1)
-                                        gw += wt[__builtin_ctzll(b)];
-                                if (gw == 0.0 && row.finite) continue;
-                                const float* v = &row.values[std::size_t(g) * std::size_t(nout)];
-                                for (int c = 0; c < nout; ++c)
-                                    if (c != plan.zOutput) acc[std::size_t(c)] += gw * v[c];
-                                if (plan.zOutput >= 0 && gw != 0.0 && ox == 0 && oy == 0) z = v[plan.zOutput];
+        tbb::parallel_for(
+            tbb::blocked_range<int>(0, height, 4), [&](const tbb::blocked_range<int>& range) {
+                std::vector<double> acc(static_cast<std::size_t>(nout), 0.0);
+                for (int y = range.begin(); y != range.end(); ++y)
+                    for (int x = 0; x < width; ++x) {
+                        std::fill(acc.begin(), acc.end(), 0.0);
+                        double z = kInf;
+                        for (int oy = -w.radius; oy <= w.radius; ++oy) {
+                            const int ny = y + oy;
+                            if (ny < 0 || ny >= height) continue;
+                            const Row& row = rows[std::size_t(ny)];
+                            for (int ox = -w.radius; ox <= w.radius; ++ox) {
+                                const int nx = x + ox;
+                                if (nx < 0 || nx >= width) continue;
+                                const double* wt = w.at(ox, oy);
+                                const Mask live =
+                                    nonzero[std::size_t((oy + w.radius) * side + ox + w.radius)];
+                                // Finite values under zero weight add exact zeros: skip them.
+                                if (!live && row.finite) continue;
+                                for (std::uint32_t g = row.first[std::size_t(nx)];
+                                     g < row.first[std::size_t(nx) + 1]; ++g) {
+                                    const Mask m = row.masks[g];
+                                    double gw = 0.0;
+                                    if (m == kMaskFull)
+                                        gw = w.total(ox, oy);
+                                    else
+                                        for (Mask b = m & live; b; b &= b - 1)
+                                            gw += wt[__builtin_ctzll(b)];
+                                    if (gw == 0.0 && row.finite) continue;
+                                    const float* v =
+                                        &row.values[std::size_t(g) * std::size_t(nout)];
+                                    for (int c = 0; c < nout; ++c)
+                                        if (c != plan.zOutput) acc[std::size_t(c)] += gw * v[c];
+                                    if (plan.zOutput >= 0 && gw != 0.0 && ox == 0 && oy == 0)
+                                        z = v[plan.zOutput];
+                                }
                             }
                         }
+                        const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                        for (int c = 0; c < nout; ++c)
+                            out.plane(c)[p] =
+                                c == plan.zOutput ? float(z) : saturate(acc[std::size_t(c)]);
                     }
-                    const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
-                    for (int c = 0; c < nout; ++c) out.plane(c)[p] = c == plan.zOutput ? float(z) : saturate(acc[std::size_t(c)]);
-                }
-        });
+            });
     };
-    if (options.threads > 0) tbb::task_arena(options.threads).execute(run);
-    else run();
+    if (options.threads > 0)
+        tbb::task_arena(options.threads).execute(run);
+    else
+        run();
 
     Counters total;
     for (const auto& s : scratch) {
@@ -580,9 +598,9 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
         stats->alphaClamped = total.alphaClamped;
         stats->badDepths = total.badDepths;
     } else if (total.nonFinite || total.alphaClamped || total.badDepths) {
-        logWarning("flatten: sanitised " + std::to_string(total.nonFinite) + " non-finite value(s), " +
-                   std::to_string(total.alphaClamped) + " alpha(s) outside [0,1], " +
-                   std::to_string(total.badDepths) + " bad depth(s)");
+        logWarning("flatten: sanitised " + std::to_string(total.nonFinite) +
+                   " non-finite value(s), " + std::to_string(total.alphaClamped) +
+                   " alpha(s) outside [0,1], " + std::to_string(total.badDepths) + " bad depth(s)");
     }
     return out;
 }

@@ -16,8 +16,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstring>
+#include <limits>
 #include <numeric>
 
 namespace deep {
@@ -57,7 +57,7 @@ struct Scratch {
     std::vector<std::uint8_t> skind;
     std::vector<std::uint32_t> sidx;
     // Rebuilt values per (piece, group): all channels of src.
-    std::vector<float> values; // pieces * groups * channels
+    std::vector<float> values;         // pieces * groups * channels
     std::vector<std::uint8_t> present; // pieces * groups: the piece covers the group
     detail::KernelScratch kernel;
 };
@@ -67,14 +67,16 @@ public:
     Holdout(const DeepImage& src, const DeepImage& mask, const WorkLimits& limits)
         : src_(src), mask_(mask), limits_(limits) {
         maskAlpha_ = mask.findChannel("A");
-        if (maskAlpha_ >= 0 && mask.channels()[std::size_t(maskAlpha_)].type == ChannelType::Uint) maskAlpha_ = -1;
+        if (maskAlpha_ >= 0 && mask.channels()[std::size_t(maskAlpha_)].type == ChannelType::Uint)
+            maskAlpha_ = -1;
         // Alpha groups of src: each alpha channel with its colour channels; colour without alpha
         // is emission only.
         for (int c = 0; c < src.channelCount(); ++c) {
             const Channel& ch = src.channels()[std::size_t(c)];
             if (ch.type == ChannelType::Uint) continue;
             const int a = ch.role == ChannelRole::Alpha ? c : ch.alpha;
-            auto it = std::find_if(groups_.begin(), groups_.end(), [&](const Group& g) { return g.alpha == a; });
+            auto it = std::find_if(groups_.begin(), groups_.end(),
+                                   [&](const Group& g) { return g.alpha == a; });
             if (it == groups_.end()) {
                 groups_.push_back({a, {}});
                 it = groups_.end() - 1;
@@ -97,27 +99,30 @@ public:
         }
         cutPieces(x, y, r, s);
         partition(s);
-        const std::size_t np = s.pieces.size(), ng = s.groups.size(), nch = std::size_t(src_.channelCount());
+        const std::size_t np = s.pieces.size(), ng = s.groups.size(),
+                          nch = std::size_t(src_.channelCount());
         if (limits_.maxPiecesPerPixel && std::uint64_t(np) * ng > limits_.maxPiecesPerPixel)
-            tooMuchWork(x, y, r.count + s.held.size(), "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
-                                           " pieces times subpixel groups, the per-pixel work limit "
-                                           "(WorkLimits::maxPiecesPerPixel)");
+            tooMuchWork(x, y, r.count + s.held.size(),
+                        "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
+                            " pieces times subpixel groups, the per-pixel work limit "
+                            "(WorkLimits::maxPiecesPerPixel)");
         s.kernel.steps = 0;
         s.kernel.stepLimit = limits_.maxStepsPerPixel;
         try {
             rebuildPixel(s, np, ng, nch);
         } catch (const detail::StepLimitExceeded& e) {
-            tooMuchWork(x, y, r.count + s.held.size(), "need more than " + std::to_string(e.limit) +
-                                           " compositing steps, the per-pixel work limit "
-                                           "(WorkLimits::maxStepsPerPixel)");
+            tooMuchWork(x, y, r.count + s.held.size(),
+                        "need more than " + std::to_string(e.limit) +
+                            " compositing steps, the per-pixel work limit "
+                            "(WorkLimits::maxStepsPerPixel)");
         }
         emit(s, out);
     }
 
 private:
     [[noreturn]] static void tooMuchWork(int x, int y, std::size_t count, const std::string& what) {
-        throw Error("holdout: pixel (" + std::to_string(x) + ", " + std::to_string(y) + "): " +
-                    std::to_string(count) + " samples overlap and " + what);
+        throw Error("holdout: pixel (" + std::to_string(x) + ", " + std::to_string(y) +
+                    "): " + std::to_string(count) + " samples overlap and " + what);
     }
 
     void rebuildPixel(Scratch& s, std::size_t np, std::size_t ng, std::size_t nch) {
@@ -125,7 +130,8 @@ private:
         s.present.assign(np * ng, 0);
         for (std::size_t i = 0; i < np; ++i)
             for (std::size_t g = 0; g < ng; ++g)
-                s.present[i * ng + g] = (effectiveMask(src_.masks()[s.pieces[i].source]) & s.groups[g]) != 0;
+                s.present[i * ng + g] =
+                    (effectiveMask(src_.masks()[s.pieces[i].source]) & s.groups[g]) != 0;
         // Ids and other channels untouched by compositing are copied.
         for (std::size_t i = 0; i < np; ++i)
             for (std::size_t c = 0; c < nch; ++c)
@@ -152,7 +158,8 @@ private:
             for (int c = 0; c < src_.channelCount(); ++c) {
                 if (src_.channels()[std::size_t(c)].type == ChannelType::Uint)
                     out.uvalues[std::size_t(c)].push_back(src_.uintData(c)[k]);
-                else out.fvalues[std::size_t(c)].push_back(src_.channelData(c)[k]);
+                else
+                    out.fvalues[std::size_t(c)].push_back(src_.channelData(c)[k]);
             }
         }
         out.counts.push_back(r.count);
@@ -165,7 +172,8 @@ private:
             s.depths.push_back(std::min(a, b));
             s.depths.push_back(std::max(a, b));
         };
-        for (std::size_t k = r.begin; k < r.end(); ++k) addDepths(src_.zFront()[k], src_.zBack()[k]);
+        for (std::size_t k = r.begin; k < r.end(); ++k)
+            addDepths(src_.zFront()[k], src_.zBack()[k]);
         for (std::size_t k : s.held) addDepths(mask_.zFront()[k], mask_.zBack()[k]);
         std::sort(s.depths.begin(), s.depths.end());
         s.depths.erase(std::unique(s.depths.begin(), s.depths.end()), s.depths.end());
@@ -177,20 +185,25 @@ private:
             if (f == b || std::isinf(b)) {
                 s.pieces.push_back({f, f == b ? b : f, 0.0, 1.0, k});
                 if (limits_.maxPiecesPerPixel && s.pieces.size() > limits_.maxPiecesPerPixel)
-                    tooMuchWork(x, y, r.count + s.held.size(), "would be cut into more than " +
-                                                                   std::to_string(limits_.maxPiecesPerPixel) +
-                                                                   " pieces, the per-pixel work limit "
-                                                                   "(WorkLimits::maxPiecesPerPixel)");
+                    tooMuchWork(x, y, r.count + s.held.size(),
+                                "would be cut into more than " +
+                                    std::to_string(limits_.maxPiecesPerPixel) +
+                                    " pieces, the per-pixel work limit "
+                                    "(WorkLimits::maxPiecesPerPixel)");
                 continue;
             }
             const auto first = std::upper_bound(s.depths.begin(), s.depths.end(), f);
             const auto end = std::upper_bound(first, s.depths.end(), b);
-            if (limits_.maxPiecesPerPixel && s.pieces.size() + std::size_t(end - first) > limits_.maxPiecesPerPixel)
-                tooMuchWork(x, y, r.count + s.held.size(), "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
-                                               " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
+            if (limits_.maxPiecesPerPixel &&
+                s.pieces.size() + std::size_t(end - first) > limits_.maxPiecesPerPixel)
+                tooMuchWork(
+                    x, y, r.count + s.held.size(),
+                    "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
+                        " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
             double u = f;
             for (auto it = first; it != end; ++it) {
-                s.pieces.push_back({u, *it, (u - f) / (b - f), *it == b ? 1.0 : (*it - f) / (b - f), k});
+                s.pieces.push_back(
+                    {u, *it, (u - f) / (b - f), *it == b ? 1.0 : (*it - f) / (b - f), k});
                 u = *it;
             }
         }
@@ -222,19 +235,23 @@ private:
         return !std::isnan(zf) && !std::isnan(zb) &&
                std::min(zf, zb) != -std::numeric_limits<float>::infinity();
     }
-    static double clamp01(float a) { return std::isfinite(a) ? std::min(1.0, std::max(0.0, double(a))) : 0.0; }
+    static double clamp01(float a) {
+        return std::isfinite(a) ? std::min(1.0, std::max(0.0, double(a))) : 0.0;
+    }
 
     // One alpha group in one subpixel group: exact composite with the holdout as matte, then the
     // src pieces' new alpha and colour from their contributions.
     void rebuild(const Group& grp, std::size_t g, Scratch& s) {
-        const std::size_t np = s.pieces.size(), ng = s.groups.size(), nch = std::size_t(src_.channelCount());
+        const std::size_t np = s.pieces.size(), ng = s.groups.size(),
+                          nch = std::size_t(src_.channelCount());
         const int nc = int(grp.colors.size());
         s.kzf.clear();
         s.kzb.clear();
         s.ka.clear();
         s.kc.clear();
         s.kkind.clear();
-        std::vector<std::uint32_t>& pieceOf = scratchPieceOf_; // kernel entry -> piece, or ~0 for holdout
+        std::vector<std::uint32_t>& pieceOf =
+            scratchPieceOf_; // kernel entry -> piece, or ~0 for holdout
         pieceOf.clear();
         for (std::size_t i = 0; i < np; ++i) {
             if (!s.present[i * ng + g]) continue;
@@ -244,7 +261,8 @@ private:
             const SplitAlpha sp = splitFraction(a, isHardSurface(f), p.xu, p.xv);
             s.kzf.push_back(p.zf);
             s.kzb.push_back(!isHardSurface(f) && sp.alpha >= 1.0 ? p.zf : p.zb);
-            if (&grp == &groups_.front() && !isHardSurface(f) && sp.alpha >= 1.0) s.pieces[i].point = true;
+            if (&grp == &groups_.front() && !isHardSurface(f) && sp.alpha >= 1.0)
+                s.pieces[i].point = true;
             s.ka.push_back(sp.alpha);
             // Matte src pieces absorb like any sample here (their share of absorption becomes
             // their rebuilt alpha) and emit nothing; the matte flag stays on the output.
@@ -265,7 +283,8 @@ private:
             s.kzf.push_back(zf);
             s.kzb.push_back(!isHardSurface(f) && a >= 1.0 ? zf : (std::isinf(zb) ? zf : zb));
             s.ka.push_back(a);
-            s.kkind.push_back(std::uint8_t(detail::kKindMatte | (isHardSurface(f) ? detail::kKindHard : 0)));
+            s.kkind.push_back(
+                std::uint8_t(detail::kKindMatte | (isHardSurface(f) ? detail::kKindHard : 0)));
             for (int c = 0; c < nc; ++c) s.kc.push_back(0.0);
             pieceOf.push_back(~std::uint32_t(0));
         }
@@ -278,13 +297,14 @@ private:
         s.contribAlpha.resize(n);
         s.contribColor.resize(n * std::size_t(nc));
         s.out.resize(std::size_t(nc));
-        const SampleSet set{s.kzf.data(), s.kzb.data(), s.ka.data(), s.kc.data(), s.kkind.data(), nc};
+        const SampleSet set{s.kzf.data(), s.kzb.data(),   s.ka.data(),
+                            s.kc.data(),  s.kkind.data(), nc};
         const SampleContributions contrib{s.contribAlpha.data(), s.contribColor.data()};
         detail::composite(set, s.index.data(), n, 0, s.out.data(), s.kernel, &contrib);
 
         // In depth order, each piece must add its contribution under the transmittance P of the
-        // rebuilt pieces in front of it. A lone piece: alpha' = alpha_k / P, colour' = colour_k / P.
-        // Coincident pieces (one depth slot) composite together by the merge rule, so the slot's
+        // rebuilt pieces in front of it. A lone piece: alpha' = alpha_k / P, colour' = colour_k /
+        // P. Coincident pieces (one depth slot) composite together by the merge rule, so the slot's
         // absorption A' = sum alpha_k / P is shared out as optical depth in proportion to alpha_k.
         double P = 1.0;
         s.slot.clear();
@@ -305,12 +325,16 @@ private:
     }
 
     // Writes the rebuilt values of the coincident pieces in s.slot; returns P behind them.
-    double rebuildSlot(const Group& grp, std::size_t g, Scratch& s, const std::vector<std::uint32_t>& pieceOf,
-                       double P) {
+    double rebuildSlot(const Group& grp, std::size_t g, Scratch& s,
+                       const std::vector<std::uint32_t>& pieceOf, double P) {
         const std::size_t ng = s.groups.size(), nch = std::size_t(src_.channelCount());
         const int nc = int(grp.colors.size());
-        auto values = [&](std::size_t k) { return s.values.data() + (pieceOf[s.index[k]] * ng + g) * nch; };
-        auto colour = [&](std::size_t k, int c) { return s.contribColor[k * std::size_t(nc) + std::size_t(c)]; };
+        auto values = [&](std::size_t k) {
+            return s.values.data() + (pieceOf[s.index[k]] * ng + g) * nch;
+        };
+        auto colour = [&](std::size_t k, int c) {
+            return s.contribColor[k * std::size_t(nc) + std::size_t(c)];
+        };
         if (!(P > 0.0)) {
             for (std::size_t k : s.slot) {
                 float* v = values(k);
@@ -325,7 +349,8 @@ private:
                 float* v = values(k);
                 const float a = float(std::min(1.0, std::max(0.0, s.contribAlpha[k] / P)));
                 if (grp.alpha >= 0) v[grp.alpha] = a;
-                for (int c = 0; c < nc; ++c) v[grp.colors[std::size_t(c)]] = float(colour(k, c) / P);
+                for (int c = 0; c < nc; ++c)
+                    v[grp.colors[std::size_t(c)]] = float(colour(k, c) / P);
                 keep *= 1.0 - double(a); // what flattening the stored value will see
             }
             return grp.alpha >= 0 ? P * keep : P;
@@ -349,11 +374,15 @@ private:
             const double a = -std::expm1(-u);
             // The merge rule gives piece k the share (u / a) * A / U of its colour per unit.
             double share;
-            if (U <= 0.0) share = 1.0;
-            else if (a > 0.0) share = (u / a) * A / U;
-            else share = A / U;
+            if (U <= 0.0)
+                share = 1.0;
+            else if (a > 0.0)
+                share = (u / a) * A / U;
+            else
+                share = A / U;
             v[grp.alpha] = float(a);
-            for (int c = 0; c < nc; ++c) v[grp.colors[std::size_t(c)]] = float(colour(k, c) / (P * share));
+            for (int c = 0; c < nc; ++c)
+                v[grp.colors[std::size_t(c)]] = float(colour(k, c) / (P * share));
             keep *= 1.0 - double(float(a));
         }
         return P * keep;
@@ -363,14 +392,16 @@ private:
     // composites them by the linear overlap model, so their alphas are solved for numerically
     // (multiplicative fixed point: each piece's contribution rises with its own alpha) until
     // each adds its target under P; colours then follow from each piece's emission weight.
-    double solveSlot(const Group& grp, std::size_t g, Scratch& s, const std::vector<std::uint32_t>& pieceOf,
-                     double P) {
-        const std::size_t ng = s.groups.size(), nch = std::size_t(src_.channelCount()), m = s.slot.size();
+    double solveSlot(const Group& grp, std::size_t g, Scratch& s,
+                     const std::vector<std::uint32_t>& pieceOf, double P) {
+        const std::size_t ng = s.groups.size(), nch = std::size_t(src_.channelCount()),
+                          m = s.slot.size();
         const int nc = int(grp.colors.size());
-        auto& zf = s.sz, &zb = s.szb, &a = s.sa, &col = s.sc, &ca = s.sca, &cc = s.scc;
+        auto &zf = s.sz, &zb = s.szb, &a = s.sa, &col = s.sc, &ca = s.sca, &cc = s.scc;
         auto& kind = s.skind;
         auto& idx = s.sidx;
-        zf.resize(m), zb.resize(m), a.resize(m), col.resize(m), ca.resize(m), cc.resize(m), kind.resize(m), idx.resize(m);
+        zf.resize(m), zb.resize(m), a.resize(m), col.resize(m), ca.resize(m), cc.resize(m),
+            kind.resize(m), idx.resize(m);
         std::vector<double>& target = s.starget;
         std::vector<double>& limit = s.slimit;
         target.resize(m);
@@ -412,7 +443,8 @@ private:
             const std::size_t k = s.slot[q];
             float* v = s.values.data() + (pieceOf[s.index[k]] * ng + g) * nch;
             v[grp.alpha] = float(a[q]);
-            const double weight = cc[q] > 0.0 ? cc[q] / col[q] : 0.0; // contribution per unit colour
+            const double weight =
+                cc[q] > 0.0 ? cc[q] / col[q] : 0.0; // contribution per unit colour
             for (int c = 0; c < nc; ++c) {
                 const double t = s.contribColor[k * std::size_t(nc) + std::size_t(c)];
                 v[grp.colors[std::size_t(c)]] = weight > 0.0 ? float(t / (P * weight)) : 0.0f;
@@ -424,7 +456,8 @@ private:
 
     // One output sample per piece and run of groups with identical values (masks OR'd).
     void emit(Scratch& s, Block& out) {
-        const std::size_t np = s.pieces.size(), ng = s.groups.size(), nch = std::size_t(src_.channelCount());
+        const std::size_t np = s.pieces.size(), ng = s.groups.size(),
+                          nch = std::size_t(src_.channelCount());
         std::uint32_t written = 0;
         std::vector<std::uint8_t>& done = scratchDone_;
         for (std::size_t i = 0; i < np; ++i) {
@@ -438,7 +471,8 @@ private:
                 for (std::size_t h = g; h < ng; ++h)
                     if (s.present[i * ng + h] && !done[h] &&
                         (nch == 0 || // no channels: no values (and memcmp may not take null)
-                         std::memcmp(v, s.values.data() + (i * ng + h) * nch, nch * sizeof(float)) == 0)) {
+                         std::memcmp(v, s.values.data() + (i * ng + h) * nch,
+                                     nch * sizeof(float)) == 0)) {
                         m |= s.groups[h];
                         done[h] = 1;
                     }
@@ -462,7 +496,8 @@ private:
                         std::uint32_t u;
                         std::memcpy(&u, &v[c], sizeof u);
                         out.uvalues[c].push_back(u);
-                    } else out.fvalues[c].push_back(v[c]);
+                    } else
+                        out.fvalues[c].push_back(v[c]);
                 }
                 ++written;
             }
@@ -493,19 +528,24 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
     tbb::enumerable_thread_specific<Scratch> scratch;
     const Box2i& dw = src.dataWindow();
     auto run = [&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, blocks), [&](const tbb::blocked_range<int>& r) {
-            Scratch& s = scratch.local();
-            for (int b = r.begin(); b != r.end(); ++b) {
-                Block& blk = out[std::size_t(b)];
-                blk.fvalues.resize(std::size_t(src.channelCount()));
-                blk.uvalues.resize(std::size_t(src.channelCount()));
-                for (int y = b * rowsPerBlock; y < std::min(height, (b + 1) * rowsPerBlock); ++y)
-                    for (int x = 0; x < width; ++x) worker.pixel(dw.min.x + x, dw.min.y + y, s, blk);
-            }
-        });
+        tbb::parallel_for(tbb::blocked_range<int>(0, blocks),
+                          [&](const tbb::blocked_range<int>& r) {
+                              Scratch& s = scratch.local();
+                              for (int b = r.begin(); b != r.end(); ++b) {
+                                  Block& blk = out[std::size_t(b)];
+                                  blk.fvalues.resize(std::size_t(src.channelCount()));
+                                  blk.uvalues.resize(std::size_t(src.channelCount()));
+                                  for (int y = b * rowsPerBlock;
+                                       y < std::min(height, (b + 1) * rowsPerBlock); ++y)
+                                      for (int x = 0; x < width; ++x)
+                                          worker.pixel(dw.min.x + x, dw.min.y + y, s, blk);
+                              }
+                          });
     };
-    if (options.threads > 0) tbb::task_arena(options.threads).execute(run);
-    else run();
+    if (options.threads > 0)
+        tbb::task_arena(options.threads).execute(run);
+    else
+        run();
 
     // Rebuilt alphas and colours are not half-representable: half channels become float.
     std::vector<Channel> channels = src.channels();
@@ -523,7 +563,8 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
     bool masks = src.hasMasks();
     for (std::size_t b = 0; b < out.size(); ++b) {
         const Block& blk = out[b];
-        const std::size_t at = result.sampleOffset(b * std::size_t(rowsPerBlock) * std::size_t(width));
+        const std::size_t at =
+            result.sampleOffset(b * std::size_t(rowsPerBlock) * std::size_t(width));
         std::copy(blk.zf.begin(), blk.zf.end(), result.zFront() + at);
         std::copy(blk.zb.begin(), blk.zb.end(), result.zBack() + at);
         std::copy(blk.mask.begin(), blk.mask.end(), result.masks() + at);
@@ -531,9 +572,11 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
         for (Mask m : blk.mask) masks = masks || m != 0;
         for (int c = 0; c < src.channelCount(); ++c) {
             if (src.channels()[std::size_t(c)].type == ChannelType::Uint)
-                std::copy(blk.uvalues[std::size_t(c)].begin(), blk.uvalues[std::size_t(c)].end(), result.uintData(c) + at);
+                std::copy(blk.uvalues[std::size_t(c)].begin(), blk.uvalues[std::size_t(c)].end(),
+                          result.uintData(c) + at);
             else
-                std::copy(blk.fvalues[std::size_t(c)].begin(), blk.fvalues[std::size_t(c)].end(), result.channelData(c) + at);
+                std::copy(blk.fvalues[std::size_t(c)].begin(), blk.fvalues[std::size_t(c)].end(),
+                          result.channelData(c) + at);
         }
     }
     result.setHasMasks(masks);

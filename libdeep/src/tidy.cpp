@@ -10,8 +10,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstring>
+#include <limits>
 #include <numeric>
 
 namespace deep {
@@ -42,7 +42,6 @@ struct Scratch {
     std::vector<Piece> pieces;
     std::vector<double> alpha, value; // per piece: per alpha channel, per channel
 };
-
 
 class Tidier {
 public:
@@ -92,7 +91,8 @@ public:
             }
             auto it = std::upper_bound(s.depths.begin(), s.depths.end(), f);
             const auto end = std::upper_bound(it, s.depths.end(), b);
-            if (maxPieces_ && s.pieces.size() + std::size_t(end - it) > maxPieces_) tooManyPieces(p, r.count);
+            if (maxPieces_ && s.pieces.size() + std::size_t(end - it) > maxPieces_)
+                tooManyPieces(p, r.count);
             double u = f;
             for (; it != end; ++it) {
                 const double v = *it;
@@ -108,7 +108,8 @@ public:
             if (a.zb != b.zb) return a.zb < b.zb;
             const Flags fa = image_.flags()[a.source], fb = image_.flags()[b.source];
             if (fa != fb) return fa < fb;
-            const Mask ma = effectiveMask(image_.masks()[a.source]), mb = effectiveMask(image_.masks()[b.source]);
+            const Mask ma = effectiveMask(image_.masks()[a.source]),
+                       mb = effectiveMask(image_.masks()[b.source]);
             if (ma != mb) return ma < mb;
             return a.source < b.source;
         });
@@ -132,7 +133,8 @@ private:
         if (f != image_.flags()[b.source]) return false;
         if (a.zf != a.zb && isHardSurface(f)) return false;
         if (isAdditive(f)) return false; // fragments sum at flatten time
-        if (effectiveMask(image_.masks()[a.source]) != effectiveMask(image_.masks()[b.source])) return false;
+        if (effectiveMask(image_.masks()[a.source]) != effectiveMask(image_.masks()[b.source]))
+            return false;
         for (int c = 0; c < image_.channelCount(); ++c)
             if (image_.channels()[std::size_t(c)].type == ChannelType::Uint &&
                 image_.uintData(c)[a.source] != image_.uintData(c)[b.source])
@@ -166,33 +168,45 @@ private:
             const std::size_t n = e - i;
             for (std::size_t q = i; q < e; ++q) {
                 const Piece& pc = s.pieces[q];
-                const double a = alphaChannel >= 0 ? clamp01(image_.channelData(alphaChannel)[pc.source]) : 0.0;
+                const double a =
+                    alphaChannel >= 0 ? clamp01(image_.channelData(alphaChannel)[pc.source]) : 0.0;
                 const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
                 if (n == 1) {
                     total = sp.alpha;
-                    colour = finiteOr0(image_.channelData(c)[pc.source]) * (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
+                    colour = finiteOr0(image_.channelData(c)[pc.source]) *
+                             (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
                     break;
                 }
-                if (sp.alpha >= 1.0) ++opaque;
-                else U += -std::log1p(-sp.alpha);
+                if (sp.alpha >= 1.0)
+                    ++opaque;
+                else
+                    U += -std::log1p(-sp.alpha);
             }
             if (n > 1) {
                 total = opaque ? 1.0 : -std::expm1(-U);
                 for (std::size_t q = i; q < e; ++q) {
                     const Piece& pc = s.pieces[q];
-                    const double a = alphaChannel >= 0 ? clamp01(image_.channelData(alphaChannel)[pc.source]) : 0.0;
+                    const double a = alphaChannel >= 0
+                                         ? clamp01(image_.channelData(alphaChannel)[pc.source])
+                                         : 0.0;
                     const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
-                    const double pieceColour = finiteOr0(image_.channelData(c)[pc.source]) *
-                                               (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
+                    const double pieceColour =
+                        finiteOr0(image_.channelData(c)[pc.source]) *
+                        (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
                     double share;
-                    if (opaque) share = sp.alpha >= 1.0 ? 1.0 / double(opaque) : 0.0;
-                    else if (U <= 0.0) share = 1.0;
-                    else if (sp.alpha > 0.0) share = (-std::log1p(-sp.alpha) / sp.alpha) * total / U;
-                    else share = total / U;
+                    if (opaque)
+                        share = sp.alpha >= 1.0 ? 1.0 / double(opaque) : 0.0;
+                    else if (U <= 0.0)
+                        share = 1.0;
+                    else if (sp.alpha > 0.0)
+                        share = (-std::log1p(-sp.alpha) / sp.alpha) * total / U;
+                    else
+                        share = total / U;
                     colour += pieceColour * share;
                 }
             }
-            out.fvalues[std::size_t(c)].push_back(float(ch.role == ChannelRole::Alpha ? total : colour));
+            out.fvalues[std::size_t(c)].push_back(
+                float(ch.role == ChannelRole::Alpha ? total : colour));
         }
     }
 
@@ -208,17 +222,20 @@ private:
             const Channel& ch = image_.channels()[std::size_t(c)];
             if (ch.type == ChannelType::Uint) continue;
             const float v = image_.channelData(c)[k];
-            if (!std::isfinite(v)) ++out.nonFinite;
-            else if (ch.role == ChannelRole::Alpha && (v < 0.0f || v > 1.0f)) ++out.alphaClamped;
+            if (!std::isfinite(v))
+                ++out.nonFinite;
+            else if (ch.role == ChannelRole::Alpha && (v < 0.0f || v > 1.0f))
+                ++out.alphaClamped;
         }
     }
 
     [[noreturn]] void tooManyPieces(std::size_t p, std::uint32_t count) const {
         const std::size_t w = std::size_t(image_.width());
-        throw Error("tidy: pixel (" + std::to_string(image_.dataWindow().min.x + int(p % w)) + ", " +
-                    std::to_string(image_.dataWindow().min.y + int(p / w)) + "): " + std::to_string(count) +
-                    " samples overlap and would be cut into more than " + std::to_string(maxPieces_) +
-                    " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
+        throw Error(
+            "tidy: pixel (" + std::to_string(image_.dataWindow().min.x + int(p % w)) + ", " +
+            std::to_string(image_.dataWindow().min.y + int(p / w)) + "): " + std::to_string(count) +
+            " samples overlap and would be cut into more than " + std::to_string(maxPieces_) +
+            " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
     }
 
     const DeepImage& image_;
@@ -237,21 +254,25 @@ DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats, const Work
     tbb::enumerable_thread_specific<Scratch> scratch;
 
     auto run = [&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, blocks), [&](const tbb::blocked_range<int>& r) {
-            Scratch& s = scratch.local();
-            for (int b = r.begin(); b != r.end(); ++b) {
-                Block& blk = out[std::size_t(b)];
-                blk.fvalues.resize(std::size_t(image.channelCount()));
-                blk.uvalues.resize(std::size_t(image.channelCount()));
-                const int y1 = std::min(height, (b + 1) * rowsPerBlock);
-                for (int y = b * rowsPerBlock; y < y1; ++y)
-                    for (int x = 0; x < width; ++x)
-                        tidier.pixel(std::size_t(y) * std::size_t(width) + std::size_t(x), s, blk);
-            }
-        });
+        tbb::parallel_for(
+            tbb::blocked_range<int>(0, blocks), [&](const tbb::blocked_range<int>& r) {
+                Scratch& s = scratch.local();
+                for (int b = r.begin(); b != r.end(); ++b) {
+                    Block& blk = out[std::size_t(b)];
+                    blk.fvalues.resize(std::size_t(image.channelCount()));
+                    blk.uvalues.resize(std::size_t(image.channelCount()));
+                    const int y1 = std::min(height, (b + 1) * rowsPerBlock);
+                    for (int y = b * rowsPerBlock; y < y1; ++y)
+                        for (int x = 0; x < width; ++x)
+                            tidier.pixel(std::size_t(y) * std::size_t(width) + std::size_t(x), s,
+                                         blk);
+                }
+            });
     };
-    if (threads > 0) tbb::task_arena(threads).execute(run);
-    else run();
+    if (threads > 0)
+        tbb::task_arena(threads).execute(run);
+    else
+        run();
 
     DeepImage result(image.dataWindow(), image.displayWindow(), image.channels());
     result.header() = image.header();
@@ -276,14 +297,18 @@ DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats, const Work
             std::copy(blk.flags.begin(), blk.flags.end(), result.flags() + at);
             for (int c = 0; c < image.channelCount(); ++c) {
                 if (image.channels()[std::size_t(c)].type == ChannelType::Uint)
-                    std::copy(blk.uvalues[std::size_t(c)].begin(), blk.uvalues[std::size_t(c)].end(), result.uintData(c) + at);
+                    std::copy(blk.uvalues[std::size_t(c)].begin(),
+                              blk.uvalues[std::size_t(c)].end(), result.uintData(c) + at);
                 else
-                    std::copy(blk.fvalues[std::size_t(c)].begin(), blk.fvalues[std::size_t(c)].end(), result.channelData(c) + at);
+                    std::copy(blk.fvalues[std::size_t(c)].begin(),
+                              blk.fvalues[std::size_t(c)].end(), result.channelData(c) + at);
             }
         });
     };
-    if (threads > 0) tbb::task_arena(threads).execute(copy);
-    else copy();
+    if (threads > 0)
+        tbb::task_arena(threads).execute(copy);
+    else
+        copy();
     for (const Block& b : out) {
         total.droppedSamples += b.dropped;
         total.swappedDepths += b.swapped;
@@ -294,14 +319,15 @@ DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats, const Work
         total.alphaClamped += b.alphaClamped;
     }
     result.setState(measureState(result, threads).state);
-    if (stats) *stats = total;
+    if (stats)
+        *stats = total;
     else if (total.repaired())
         logWarning("tidy: dropped " + std::to_string(total.droppedSamples) +
-                   " sample(s) with a NaN or -inf depth, swapped " + std::to_string(total.swappedDepths) +
-                   " with ZBack < Z, made " + std::to_string(total.endlessVolumes) +
-                   " endless volume(s) points, read " + std::to_string(total.nonFiniteValues) +
-                   " NaN/infinite value(s) as 0, clamped " + std::to_string(total.alphaClamped) +
-                   " alpha(s) to [0, 1]");
+                   " sample(s) with a NaN or -inf depth, swapped " +
+                   std::to_string(total.swappedDepths) + " with ZBack < Z, made " +
+                   std::to_string(total.endlessVolumes) + " endless volume(s) points, read " +
+                   std::to_string(total.nonFiniteValues) + " NaN/infinite value(s) as 0, clamped " +
+                   std::to_string(total.alphaClamped) + " alpha(s) to [0, 1]");
     return result;
 }
 

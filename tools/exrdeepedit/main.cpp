@@ -108,9 +108,11 @@ int main(int argc, char** argv) {
             near = float(z[0]);
             far = float(z[1]);
         }
-        deep::DeepImage image = deep::readDeepImage(input, deeptools::readOptions(part, common.threads));
+        deep::DeepImage image =
+            deep::readDeepImage(input, deeptools::readOptions(part, common.threads));
         deeptools::warnHostileValues("exrdeepedit", input, image,
-                                     "carried through as they are (docs/robustness.md)", common.threads);
+                                     "carried through as they are (docs/robustness.md)",
+                                     common.threads);
         try {
             if (!crop.empty()) {
                 const auto b = numbers(crop, 4, "--crop");

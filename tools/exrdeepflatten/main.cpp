@@ -25,7 +25,8 @@ std::vector<std::string> splitList(const std::string& s) {
     std::size_t start = 0;
     while (start <= s.size()) {
         const std::size_t comma = s.find(',', start);
-        const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        const std::string item =
+            s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
         if (!item.empty()) out.push_back(item);
         if (comma == std::string::npos) break;
         start = comma + 1;
@@ -37,27 +38,34 @@ std::vector<std::string> splitList(const std::string& s) {
 
 int main(int argc, char** argv) {
     Options o;
-    CLI::App app{"Flatten a deep OpenEXR image to a flat one, resolving overlaps per subpixel.\n"
-                 "Samples with 8x8 subpixel masks (deepabuf.sp1/sp2, deepmeta.flags) are composited\n"
-                 "per subpixel; legacy deep files flatten as OpenEXR 2.0 defines.",
-                 "exrdeepflatten"};
+    CLI::App app{
+        "Flatten a deep OpenEXR image to a flat one, resolving overlaps per subpixel.\n"
+        "Samples with 8x8 subpixel masks (deepabuf.sp1/sp2, deepmeta.flags) are composited\n"
+        "per subpixel; legacy deep files flatten as OpenEXR 2.0 defines.",
+        "exrdeepflatten"};
     deeptools::setUpApp(app, "exrdeepflatten shot.exr -o shot.png --filter gaussian");
     app.add_option("input", o.input, "Deep OpenEXR file")->required();
-    app.add_option("-o,--output", o.output, "Output: .exr (float, or --half), .png/.tif/.jpg (display-referred)")
+    app.add_option("-o,--output", o.output,
+                   "Output: .exr (float, or --half), .png/.tif/.jpg (display-referred)")
         ->required();
     app.add_option("--mode", o.mode, "analytic (exact, default) or numeric (slices per interval)")
         ->check(CLI::IsMember({"analytic", "numeric"}));
-    app.add_option("--steps", o.steps, "Slices per depth interval in numeric mode")->check(CLI::Range(1, 100000));
+    app.add_option("--steps", o.steps, "Slices per depth interval in numeric mode")
+        ->check(CLI::Range(1, 100000));
     app.add_option("--filter", o.filter, "Pixel filter: box, gaussian, blackman-harris, mitchell")
         ->check(CLI::IsMember({"box", "gaussian", "blackman-harris", "mitchell"}));
-    app.add_option("--filter-width", o.filterWidth, "Filter diameter in pixels (0 = the filter's default)")
+    app.add_option("--filter-width", o.filterWidth,
+                   "Filter diameter in pixels (0 = the filter's default)")
         ->check(CLI::Range(0.0f, 64.0f));
-    app.add_option("--channels", o.channels, "Comma-separated channels to output (default: colour and alpha)");
+    app.add_option("--channels", o.channels,
+                   "Comma-separated channels to output (default: colour and alpha)");
     app.add_option("--part", o.part, "Part to read, by index or name (default 0)");
     app.add_flag("--half", o.half, "EXR output: half-float channels (Z stays float)");
     app.add_flag("--linear", o.linear, "PNG/TIFF/JPEG output: no sRGB transfer");
-    app.add_option("--bits", o.bits, "PNG/TIFF output bits per channel: 8 or 16")->check(CLI::IsMember({8, 16}));
-    app.add_flag("--legacy", o.legacy, "Ignore masks and flags: the OpenEXR 2.0 result, for comparison");
+    app.add_option("--bits", o.bits, "PNG/TIFF output bits per channel: 8 or 16")
+        ->check(CLI::IsMember({8, 16}));
+    app.add_flag("--legacy", o.legacy,
+                 "Ignore masks and flags: the OpenEXR 2.0 result, for comparison");
     app.add_flag("--no-depth", o.noDepth, "Do not output a Z channel");
     deeptools::addWorkLimitOptions(app, o.limits);
     deeptools::addCommonOptions(app, o.common);
@@ -80,20 +88,22 @@ int main(int argc, char** argv) {
         fo.threads = o.common.threads;
         deep::FlattenStats stats;
         fo.limits = o.limits;
-        const deep::FlatImage flat = deeptools::namingFile(o.input, [&] { return deep::flatten(image, fo, &stats); });
+        const deep::FlatImage flat =
+            deeptools::namingFile(o.input, [&] { return deep::flatten(image, fo, &stats); });
         if (stats.nonFiniteValues || stats.alphaClamped || stats.badDepths)
             std::fprintf(stderr,
-                         "exrdeepflatten: warning: %s: sanitised %zu non-finite value(s) (as 0), %zu alpha(s) "
+                         "exrdeepflatten: warning: %s: sanitised %zu non-finite value(s) (as 0), "
+                         "%zu alpha(s) "
                          "outside [0,1] (clamped), %zu bad depth(s)\n",
-                         o.input.c_str(), stats.nonFiniteValues, stats.alphaClamped, stats.badDepths);
+                         o.input.c_str(), stats.nonFiniteValues, stats.alphaClamped,
+                         stats.badDepths);
 
         deeptools::FlatOutputOptions wo;
         wo.half = o.half;
         wo.linear = o.linear;
         wo.bits = o.bits;
-        deeptools::writeAtomically(o.output, [&](const std::string& temp) {
-            deeptools::writeFlatImage(temp, flat, wo);
-        });
+        deeptools::writeAtomically(
+            o.output, [&](const std::string& temp) { deeptools::writeFlatImage(temp, flat, wo); });
         return 0;
     });
 }

@@ -12,14 +12,17 @@ int main(int argc, char** argv) {
     std::string src, mask, output, part, holdoutPart;
     bool flat = false;
     deeptools::CommonOptions common;
-    CLI::App app{"Hold SRC out by HOLDOUT: every sample of SRC is attenuated by what HOLDOUT absorbs in\n"
-                 "front of it, per subpixel, with depth overlaps split exactly. The result holds no\n"
-                 "holdout samples, and flattens like SRC merged with HOLDOUT marked matte.",
-                 "exrdeepholdout"};
+    CLI::App app{
+        "Hold SRC out by HOLDOUT: every sample of SRC is attenuated by what HOLDOUT absorbs in\n"
+        "front of it, per subpixel, with depth overlaps split exactly. The result holds no\n"
+        "holdout samples, and flattens like SRC merged with HOLDOUT marked matte.",
+        "exrdeepholdout"};
     deeptools::setUpApp(app, "exrdeepholdout character.exr set.exr -o character_held.exr");
     app.add_option("src", src, "Deep image to hold out")->required();
     app.add_option("holdout", mask, "Deep image that holds it out (its alpha is used)")->required();
-    app.add_option("-o,--output", output, "Output: deep .exr, or with --flat a flat .exr/.png/.tif/.jpg")->required();
+    app.add_option("-o,--output", output,
+                   "Output: deep .exr, or with --flat a flat .exr/.png/.tif/.jpg")
+        ->required();
     app.add_flag("--flat", flat, "Write the flattened result instead of a deep image");
     app.add_option("--part", part, "Part of SRC to read, by index or name");
     app.add_option("--holdout-part", holdoutPart, "Part of HOLDOUT to read, by index or name");
@@ -43,8 +46,8 @@ int main(int argc, char** argv) {
         deep::HoldoutOptions ho;
         ho.threads = common.threads;
         ho.limits = limits;
-        const deep::DeepImage held = deeptools::namingFile(src + " held out by " + mask,
-                                                           [&] { return deep::holdout(in, h, ho); });
+        const deep::DeepImage held = deeptools::namingFile(
+            src + " held out by " + mask, [&] { return deep::holdout(in, h, ho); });
         deeptools::writeAtomically(output, [&](const std::string& temp) {
             if (flat) {
                 deep::FlattenOptions fo;

@@ -67,7 +67,8 @@ int main(int argc, char** argv) {
         std::vector<deep::DeepImage> images;
         images.reserve(inputs.size());
         for (const Input& in : inputs) {
-            images.push_back(deep::readDeepImage(in.path, deeptools::readOptions(part, common.threads)));
+            images.push_back(
+                deep::readDeepImage(in.path, deeptools::readOptions(part, common.threads)));
             deeptools::warnHostileValues(
                 "exrdeepmerge", in.path, images.back(),
                 tidy ? "repaired by --tidy as flatten reads them (docs/robustness.md)"
@@ -83,8 +84,9 @@ int main(int argc, char** argv) {
         if (tidy) {
             // What tidy repaired is already reported per input above.
             deep::TidyStats ts;
-            merged = deeptools::namingFile("the merge of the inputs",
-                                           [&] { return deep::tidy(merged, common.threads, &ts, limits); });
+            merged = deeptools::namingFile("the merge of the inputs", [&] {
+                return deep::tidy(merged, common.threads, &ts, limits);
+            });
         }
 
         deep::WriteOptions wo;

@@ -17,18 +17,18 @@ namespace deep {
 
 /// Guards against hostile or damaged files: checked before anything is allocated.
 struct ReadLimits {
-    std::uint64_t maxSamplesPerPixel = 1u << 20;        ///< a pixel claiming more is refused
-    std::uint64_t maxTotalSamples = 1ull << 31;         ///< samples in the whole part
-    std::uint64_t maxBytes = 16ull << 30;               ///< decoded sample data plus 12 bytes a
-                                                        ///< pixel (its count and offset), bytes
-    std::uint64_t maxPixels = 1ull << 30;               ///< data window area
+    std::uint64_t maxSamplesPerPixel = 1u << 20; ///< a pixel claiming more is refused
+    std::uint64_t maxTotalSamples = 1ull << 31;  ///< samples in the whole part
+    std::uint64_t maxBytes = 16ull << 30;        ///< decoded sample data plus 12 bytes a
+                                                 ///< pixel (its count and offset), bytes
+    std::uint64_t maxPixels = 1ull << 30;        ///< data window area
 };
 
 struct ReadOptions {
-    int part = 0;             ///< part index, used when partName is empty
-    std::string partName;     ///< part by name (the `name` attribute), overrides `part`
+    int part = 0;         ///< part index, used when partName is empty
+    std::string partName; ///< part by name (the `name` attribute), overrides `part`
     ReadLimits limits;
-    int threads = 0;          ///< decoding threads; 0 = all cores
+    int threads = 0; ///< decoding threads; 0 = all cores
 };
 
 /// One part of a file, as exrdeepinfo lists it.
@@ -65,15 +65,17 @@ Compression parseCompression(const std::string& name);
 
 struct WriteOptions {
     Compression compression = Compression::Zips;
-    bool keepCompression = false; ///< reuse the compression recorded in image.header() when deep-legal
-    bool tiled = false;           ///< deep tiled instead of deep scanline
+    bool keepCompression =
+        false;          ///< reuse the compression recorded in image.header() when deep-legal
+    bool tiled = false; ///< deep tiled instead of deep scanline
     int tileWidth = 64, tileHeight = 64;
-    bool writeMasks = false;      ///< write mask and flag channels even when !image.hasMasks()
-    int threads = 0;              ///< encoding threads; 0 = all cores
+    bool writeMasks = false; ///< write mask and flag channels even when !image.hasMasks()
+    int threads = 0;         ///< encoding threads; 0 = all cores
 };
 
 /// Writes the image as a single-part deep file at `path` (overwriting it). Callers that must not
 /// lose data write to a temporary name and rename (see atomic_file.h).
-void writeDeepImage(const std::string& path, const DeepImage& image, const WriteOptions& options = {});
+void writeDeepImage(const std::string& path, const DeepImage& image,
+                    const WriteOptions& options = {});
 
 } // namespace deep

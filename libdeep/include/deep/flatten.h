@@ -33,16 +33,16 @@ enum class PixelFilter {
 
 struct FlattenOptions {
     FlattenMode mode = FlattenMode::Analytic;
-    int steps = 4;                     ///< slices per depth interval in Numeric mode (>= 1)
+    int steps = 4; ///< slices per depth interval in Numeric mode (>= 1)
     PixelFilter filter = PixelFilter::Box;
-    float filterWidth = 0.0f;          ///< filter diameter in pixels; 0 = the filter's default
+    float filterWidth = 0.0f; ///< filter diameter in pixels; 0 = the filter's default
     /// Channels to output, in order; empty = every Color and Alpha channel of the input.
     std::vector<std::string> channels;
-    bool depth = true;                 ///< add a "Z" channel (see flatten() for the rule)
+    bool depth = true; ///< add a "Z" channel (see flatten() for the rule)
     /// Legacy OpenEXR 2.0 flatten: masks and flags are ignored (every sample covers the whole
     /// pixel and is volumetric, mattes composite like colour). For comparisons only.
     bool legacy = false;
-    int threads = 0;                   ///< 0 = all cores
+    int threads = 0; ///< 0 = all cores
     /// Per-pixel work bound: a pixel whose overlapping samples would cost more compositing steps
     /// makes flatten throw Error naming the pixel (work_limits.h).
     WorkLimits limits;
@@ -50,11 +50,11 @@ struct FlattenOptions {
 
 /// What flattening had to repair, so nothing is sanitised silently.
 struct FlattenStats {
-    std::size_t samples = 0;           ///< samples read
-    std::size_t nonFiniteValues = 0;   ///< NaN or infinite colour/alpha values, treated as 0
-    std::size_t alphaClamped = 0;      ///< alpha < 0 or > 1, clamped to [0, 1]
-    std::size_t badDepths = 0;         ///< NaN depth or a front at -inf (sample dropped), ZBack < Z
-                                       ///< (swapped), infinite ZBack behind a finite Z (a point at Z)
+    std::size_t samples = 0;         ///< samples read
+    std::size_t nonFiniteValues = 0; ///< NaN or infinite colour/alpha values, treated as 0
+    std::size_t alphaClamped = 0;    ///< alpha < 0 or > 1, clamped to [0, 1]
+    std::size_t badDepths = 0;       ///< NaN depth or a front at -inf (sample dropped), ZBack < Z
+                                     ///< (swapped), infinite ZBack behind a finite Z (a point at Z)
 };
 
 /// Flattens `image`. The output keeps the data and display windows and has the requested
@@ -62,6 +62,7 @@ struct FlattenStats {
 /// some subpixel where it is visible (transmittance in front of it > 0); +inf where none does.
 /// Pixels where every mask is 0 or full are flattened once, not 64 times; subpixels that see the
 /// same samples are flattened once. Multithreaded over rows; identical bits for any thread count.
-FlatImage flatten(const DeepImage& image, const FlattenOptions& options = {}, FlattenStats* stats = nullptr);
+FlatImage flatten(const DeepImage& image, const FlattenOptions& options = {},
+                  FlattenStats* stats = nullptr);
 
 } // namespace deep
