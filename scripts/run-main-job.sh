@@ -11,7 +11,7 @@
 #                               the crate shows through the blurred edges of the disk)
 #   comp_reference.png          the whole scene rendered at once, conventionally (the truth)
 #   legacy_vs_masks.png         OpenEXR 2.0 flatten | subpixel-mask flatten of the same merge,
-#                               with 6x close-ups where the ball meets the crate
+#                               labelled, with 8x close-ups where the ball meets the crate
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
@@ -57,12 +57,29 @@ step "legacy vs subpixel-mask flatten (box)"; s=$(now)
 "$bin/exrdeepedit" out/comp.exr -o out/.comp_coverage.exr --premult-coverage --force
 "$bin/exrdeepflatten" out/.comp_coverage.exr -o out/comp_legacy.png --legacy --force
 "$bin/exrdeepflatten" out/comp.exr -o out/.comp_box.png --force
-oiiotool out/comp_legacy.png --cut 48x64+118+72 --resample 288x384 -o out/.legacy_zoom.png
-oiiotool out/.comp_box.png --cut 48x64+118+72 --resample 288x384 -o out/.masks_zoom.png
-oiiotool out/comp_legacy.png out/.comp_box.png --mosaic:pad=8 2x1 -o out/.top.png
+# Close-ups as wide as the frames above them (48x64 pixels where the ball meets the crate, 8.3x,
+# unfiltered), each panel labelled when the DejaVu font (scripts/install-deps.sh) is there.
+font=/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
+label() { # IMAGE TEXT
+  [ -f "$font" ] || return 0
+  oiiotool "$1" --text:x=10:y=26:size=18:color=0,0,0,1:font="$font" "$2" -o "$1"
+}
+oiiotool out/comp_legacy.png --cut 48x64+118+72 --resample 400x533 -o out/.legacy_zoom.png
+oiiotool out/.comp_box.png --cut 48x64+118+72 --resample 400x533 -o out/.masks_zoom.png
+cp out/comp_legacy.png out/.legacy_frame.png
+label out/.legacy_frame.png "OpenEXR 2.0 flatten (no masks)"
+cp out/.comp_box.png out/.masks_frame.png
+label out/.masks_frame.png "subpixel-mask flatten"
+oiiotool out/.legacy_frame.png out/.masks_frame.png --mosaic:pad=8 2x1 -o out/.top.png
 oiiotool out/.legacy_zoom.png out/.masks_zoom.png --mosaic:pad=8 2x1 -o out/.bottom.png
-oiiotool out/.top.png out/.bottom.png --mosaic:pad=8 1x2 -o out/legacy_vs_masks.png
-rm -f out/.legacy_zoom.png out/.masks_zoom.png out/.top.png out/.bottom.png out/.comp_box.png out/.comp_box.exr \
+# The frames above the close-ups on a white sheet, 8 pixels apart (a 1x2 mosaic would pad the
+# frames' row to the close-ups' height).
+top_h=$(oiiotool --info out/.top.png | sed -E 's/.*: +[0-9]+ x +([0-9]+),.*/\1/')
+wide=$(oiiotool --info out/.top.png | sed -E 's/.*: +([0-9]+) x .*/\1/')
+tall=$(( top_h + 8 + $(oiiotool --info out/.bottom.png | sed -E 's/.*: +[0-9]+ x +([0-9]+),.*/\1/') ))
+oiiotool out/.top.png --pattern constant:color=1,1,1,1 "${wide}x${tall}" 4 --paste +0+0 \
+  out/.bottom.png --swap --paste "+0+$(( top_h + 8 ))" -o out/legacy_vs_masks.png
+rm -f out/.legacy_zoom.png out/.masks_zoom.png out/.legacy_frame.png out/.masks_frame.png out/.top.png out/.bottom.png out/.comp_box.png out/.comp_box.exr \
       out/.comp_coverage.exr out/character_matte.exr out/set_holdout.exr
 took "$s"
 
