@@ -88,7 +88,7 @@ check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATC
 dcx="$DATA/opendcx/dcx_random.exr"
 expect_error "a pixel over --max-steps-per-pixel names the file and the pixel" \
   "dcx_random.exr: pixel (7, 0): 5 samples overlap and need more than 20 compositing steps" \
-  "$tool" "$dcx" -o "$SCRATCH/x.exr" --max-steps-per-pixel 20
+  "$tool" "$dcx" -o "$SCRATCH/x.exr" --max-steps-per-pixel 20 --threads 1 # the first such pixel in row order
 check "the default limit flattens it" "$tool" "$dcx" -o "$SCRATCH/dcx.exr"
 check "--max-steps-per-pixel 0 (no limit) gives the same pixels" bash -c \
   "'$tool' '$dcx' -o '$SCRATCH/dcx0.exr' --max-steps-per-pixel 0 && oiiotool '$SCRATCH/dcx.exr' '$SCRATCH/dcx0.exr' --fail 0 --diff"
