@@ -1,6 +1,7 @@
 // flatten(): per pixel, sanitise and sort the samples, partition the 64 subpixels into groups
 // that see the same samples, composite each group once (composite_kernel), then filter.
 #include "composite_kernel.h"
+#include "op_support.h"
 
 #include <deep/error.h>
 #include <deep/flatten.h>
@@ -253,11 +254,10 @@ public:
                         res = detail::composite(set, s.index.data(), s.index.size(), steps,
                                                 s.groupColor.data(), s.kernel);
                     } catch (const detail::StepLimitExceeded& e) {
-                        throw Error(pixelName(p) + ": " + std::to_string(r.count) +
-                                    " samples overlap and need more than " +
-                                    std::to_string(e.limit) +
-                                    " compositing steps, the per-pixel work limit "
-                                    "(WorkLimits::maxStepsPerPixel)");
+                        const std::size_t w = std::size_t(image_.width());
+                        detail::throwOverWorkLimit("", image_.dataWindow().min.x + int(p % w),
+                                                   image_.dataWindow().min.y + int(p / w), r.count,
+                                                   detail::stepsOverLimit(e.limit));
                     }
                 }
                 float* v = outValues.data() + (firstGroup + g) * std::size_t(nout_);
@@ -275,12 +275,6 @@ public:
     }
 
     int outputCount() const { return nout_; }
-
-    std::string pixelName(std::size_t p) const {
-        const std::size_t w = std::size_t(image_.width());
-        return "pixel (" + std::to_string(image_.dataWindow().min.x + int(p % w)) + ", " +
-               std::to_string(image_.dataWindow().min.y + int(p / w)) + ")";
-    }
 
 private:
     // Depth, kind, alpha and colour of every sample for one alpha group: sanitised, additive

@@ -3,6 +3,7 @@
 // (composite_kernel, with per-sample contributions), and rebuild src's pieces so that they add
 // the same amounts when composited on their own.
 #include "composite_kernel.h"
+#include "op_support.h"
 
 #include <deep/deep_state.h>
 #include <deep/error.h>
@@ -102,27 +103,22 @@ public:
         const std::size_t np = s.pieces.size(), ng = s.groups.size(),
                           nch = std::size_t(src_.channelCount());
         if (limits_.maxPiecesPerPixel && std::uint64_t(np) * ng > limits_.maxPiecesPerPixel)
-            tooMuchWork(x, y, r.count + s.held.size(),
-                        "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
-                            " pieces times subpixel groups, the per-pixel work limit "
-                            "(WorkLimits::maxPiecesPerPixel)");
+            tooMuchWork(
+                x, y, r.count + s.held.size(),
+                detail::piecesOverLimit(limits_.maxPiecesPerPixel, " times subpixel groups"));
         s.kernel.steps = 0;
         s.kernel.stepLimit = limits_.maxStepsPerPixel;
         try {
             rebuildPixel(s, np, ng, nch);
         } catch (const detail::StepLimitExceeded& e) {
-            tooMuchWork(x, y, r.count + s.held.size(),
-                        "need more than " + std::to_string(e.limit) +
-                            " compositing steps, the per-pixel work limit "
-                            "(WorkLimits::maxStepsPerPixel)");
+            tooMuchWork(x, y, r.count + s.held.size(), detail::stepsOverLimit(e.limit));
         }
         emit(s, out);
     }
 
 private:
     [[noreturn]] static void tooMuchWork(int x, int y, std::size_t count, const std::string& what) {
-        throw Error("holdout: pixel (" + std::to_string(x) + ", " + std::to_string(y) +
-                    "): " + std::to_string(count) + " samples overlap and " + what);
+        detail::throwOverWorkLimit("holdout: ", x, y, count, what);
     }
 
     void rebuildPixel(Scratch& s, std::size_t np, std::size_t ng, std::size_t nch) {
@@ -182,24 +178,18 @@ private:
             const float zf = src_.zFront()[k], zb = src_.zBack()[k];
             if (!usableDepths(zf, zb)) continue;
             const double f = std::min(zf, zb), b = std::max(zf, zb);
-            if (f == b || std::isinf(b)) {
+            const bool point = f == b || std::isinf(b);
+            const auto first =
+                point ? s.depths.end() : std::upper_bound(s.depths.begin(), s.depths.end(), f);
+            const auto end = point ? first : std::upper_bound(first, s.depths.end(), b);
+            const std::size_t n = point ? 1 : std::size_t(end - first);
+            if (limits_.maxPiecesPerPixel && s.pieces.size() + n > limits_.maxPiecesPerPixel)
+                tooMuchWork(x, y, r.count + s.held.size(),
+                            detail::piecesOverLimit(limits_.maxPiecesPerPixel));
+            if (point) {
                 s.pieces.push_back({f, f == b ? b : f, 0.0, 1.0, k});
-                if (limits_.maxPiecesPerPixel && s.pieces.size() > limits_.maxPiecesPerPixel)
-                    tooMuchWork(x, y, r.count + s.held.size(),
-                                "would be cut into more than " +
-                                    std::to_string(limits_.maxPiecesPerPixel) +
-                                    " pieces, the per-pixel work limit "
-                                    "(WorkLimits::maxPiecesPerPixel)");
                 continue;
             }
-            const auto first = std::upper_bound(s.depths.begin(), s.depths.end(), f);
-            const auto end = std::upper_bound(first, s.depths.end(), b);
-            if (limits_.maxPiecesPerPixel &&
-                s.pieces.size() + std::size_t(end - first) > limits_.maxPiecesPerPixel)
-                tooMuchWork(
-                    x, y, r.count + s.held.size(),
-                    "would be cut into more than " + std::to_string(limits_.maxPiecesPerPixel) +
-                        " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
             double u = f;
             for (auto it = first; it != end; ++it) {
                 s.pieces.push_back(
@@ -242,8 +232,7 @@ private:
     // One alpha group in one subpixel group: exact composite with the holdout as matte, then the
     // src pieces' new alpha and colour from their contributions.
     void rebuild(const Group& grp, std::size_t g, Scratch& s) {
-        const std::size_t np = s.pieces.size(), ng = s.groups.size(),
-                          nch = std::size_t(src_.channelCount());
+        const std::size_t np = s.pieces.size(), ng = s.groups.size();
         const int nc = int(grp.colors.size());
         s.kzf.clear();
         s.kzb.clear();
@@ -551,11 +540,8 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
     std::vector<Channel> channels = src.channels();
     for (Channel& c : channels)
         if (c.type == ChannelType::Half) c.type = ChannelType::Float;
-    DeepImage result(src.dataWindow(), src.displayWindow(), channels);
-    result.header() = src.header();
-    result.setHasZ(src.hasZ());
+    DeepImage result = detail::emptyLike(src, src.dataWindow(), channels);
     result.setHasZBack(src.hasZBack() || mask.hasZBack());
-    result.setDepthType(src.depthType());
     std::vector<std::uint32_t> counts;
     counts.reserve(src.pixelCount());
     for (const Block& b : out) counts.insert(counts.end(), b.counts.begin(), b.counts.end());

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/error.h>
 
 #include <Imath/half.h>
 #include <tbb/blocked_range.h>
@@ -9,6 +10,8 @@
 #include <tbb/task_arena.h>
 
 #include <cstddef>
+#include <cstdint>
+#include <string>
 #include <utility>
 
 namespace deep::detail {
@@ -25,6 +28,22 @@ void parallelFor(std::size_t n, int threads, std::size_t grain, Body&& body) {
         run();
 }
 
+/// A pixel over a WorkLimits bound (work_limits.h): throws "<op>pixel (x, y): N samples overlap
+/// and <what>", `what` from piecesOverLimit or stepsOverLimit.
+[[noreturn]] inline void throwOverWorkLimit(const std::string& op, int x, int y, std::size_t count,
+                                            const std::string& what) {
+    throw Error(op + "pixel (" + std::to_string(x) + ", " + std::to_string(y) +
+                "): " + std::to_string(count) + " samples overlap and " + what);
+}
+inline std::string piecesOverLimit(std::uint64_t limit, const char* per = "") {
+    return "would be cut into more than " + std::to_string(limit) + " pieces" + per +
+           ", the per-pixel work limit (WorkLimits::maxPiecesPerPixel)";
+}
+inline std::string stepsOverLimit(std::uint64_t limit) {
+    return "need more than " + std::to_string(limit) +
+           " compositing steps, the per-pixel work limit (WorkLimits::maxStepsPerPixel)";
+}
+
 /// A computed value as a channel of type `t` holds it: HALF channels hold only half values (what
 /// the file will store), so memory and file agree bit for bit.
 inline float storedValue(ChannelType t, float v) {
@@ -33,8 +52,9 @@ inline float storedValue(ChannelType t, float v) {
 
 /// An image with `src`'s channels, display window, header and file facts (Z, ZBack, depth type,
 /// masks, state) over `dataWindow`, every pixel empty.
-inline DeepImage emptyLike(const DeepImage& src, const Box2i& dataWindow) {
-    DeepImage out(dataWindow, src.displayWindow(), src.channels());
+inline DeepImage emptyLike(const DeepImage& src, const Box2i& dataWindow,
+                           const std::vector<Channel>& channels) {
+    DeepImage out(dataWindow, src.displayWindow(), channels);
     out.header() = src.header();
     out.setHasZ(src.hasZ());
     out.setHasZBack(src.hasZBack());
@@ -42,6 +62,11 @@ inline DeepImage emptyLike(const DeepImage& src, const Box2i& dataWindow) {
     out.setHasMasks(src.hasMasks());
     out.setState(src.state());
     return out;
+}
+
+/// The same with `src`'s own channels.
+inline DeepImage emptyLike(const DeepImage& src, const Box2i& dataWindow) {
+    return emptyLike(src, dataWindow, src.channels());
 }
 
 } // namespace deep::detail

@@ -266,13 +266,7 @@ private:
 DeepImage recolor(const DeepImage& deep, const FlatImage& beauty, const RecolorOptions& o,
                   RecolorStats* stats) {
     const Plan plan = makePlan(deep, beauty, o);
-    DeepImage out(deep.dataWindow(), deep.displayWindow(), plan.channels);
-    out.header() = deep.header();
-    out.setHasZ(deep.hasZ());
-    out.setHasZBack(deep.hasZBack());
-    out.setDepthType(deep.depthType());
-    out.setHasMasks(deep.hasMasks());
-    out.setState(deep.state());
+    DeepImage out = detail::emptyLike(deep, deep.dataWindow(), plan.channels);
     out.setSampleCounts(deep.sampleCounts());
     const std::size_t n = deep.sampleCount();
     std::copy(deep.zFront(), deep.zFront() + n, out.zFront());

@@ -3,6 +3,8 @@
 #include <deep/sample_split.h>
 #include <deep/tidy.h>
 
+#include "op_support.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -83,16 +85,17 @@ public:
         s.pieces.clear();
         for (std::uint32_t k : s.order) {
             const double f = std::min(zf[k], zb[k]), b = std::max(zf[k], zb[k]);
-            if (f == b || std::isinf(b)) {
+            const bool point = f == b || std::isinf(b);
+            auto it =
+                point ? s.depths.end() : std::upper_bound(s.depths.begin(), s.depths.end(), f);
+            const auto end = point ? it : std::upper_bound(it, s.depths.end(), b);
+            if (maxPieces_ && s.pieces.size() + (point ? 1 : std::size_t(end - it)) > maxPieces_)
+                tooManyPieces(p, r.count);
+            if (point) {
                 if (f != b) ++out.endless; // an endless volume: a point at its front
                 s.pieces.push_back({f, f, k, 0.0, 1.0});
-                if (maxPieces_ && s.pieces.size() > maxPieces_) tooManyPieces(p, r.count);
                 continue;
             }
-            auto it = std::upper_bound(s.depths.begin(), s.depths.end(), f);
-            const auto end = std::upper_bound(it, s.depths.end(), b);
-            if (maxPieces_ && s.pieces.size() + std::size_t(end - it) > maxPieces_)
-                tooManyPieces(p, r.count);
             double u = f;
             for (; it != end; ++it) {
                 const double v = *it;
@@ -231,11 +234,9 @@ private:
 
     [[noreturn]] void tooManyPieces(std::size_t p, std::uint32_t count) const {
         const std::size_t w = std::size_t(image_.width());
-        throw Error(
-            "tidy: pixel (" + std::to_string(image_.dataWindow().min.x + int(p % w)) + ", " +
-            std::to_string(image_.dataWindow().min.y + int(p / w)) + "): " + std::to_string(count) +
-            " samples overlap and would be cut into more than " + std::to_string(maxPieces_) +
-            " pieces, the per-pixel work limit (WorkLimits::maxPiecesPerPixel)");
+        detail::throwOverWorkLimit("tidy: ", image_.dataWindow().min.x + int(p % w),
+                                   image_.dataWindow().min.y + int(p / w), count,
+                                   detail::piecesOverLimit(maxPieces_));
     }
 
     const DeepImage& image_;
@@ -274,12 +275,7 @@ DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats, const Work
     else
         run();
 
-    DeepImage result(image.dataWindow(), image.displayWindow(), image.channels());
-    result.header() = image.header();
-    result.setHasZ(image.hasZ());
-    result.setHasZBack(image.hasZBack());
-    result.setDepthType(image.depthType());
-    result.setHasMasks(image.hasMasks());
+    DeepImage result = detail::emptyLike(image, image.dataWindow());
     std::vector<std::uint32_t> counts;
     counts.reserve(image.pixelCount());
     for (const Block& b : out) counts.insert(counts.end(), b.counts.begin(), b.counts.end());
