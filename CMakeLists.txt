@@ -16,6 +16,7 @@ option(DEEP_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OF
 set(DEEP_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined or thread")
 set(DEEP_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of third-party deep EXR files used by the tests")
+include(cmake/PythonBindings.cmake) # DEEP_BUILD_PYTHON: on when Python 3, NumPy and pybind11 are found
 
 if(DEEP_SANITIZE)
   add_compile_options(-fsanitize=${DEEP_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -44,6 +45,9 @@ if(DEEP_BUILD_TOOLS OR DEEP_BUILD_TESTS)
   find_package(CLI11 REQUIRED CONFIG)
   find_package(nlohmann_json 3 REQUIRED CONFIG)
   add_subdirectory(tools)
+endif()
+if(DEEP_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 add_subdirectory(samples)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/renderer/CMakeLists.txt)

@@ -12,6 +12,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
+  pybind11-dev python3-dev python3-pytest python3-openimageio   # the Python module and its tests
   fonts-dejavu-core   # the main job's labels (oiiotool --text)
   slurmctld slurmd slurm-client munge   # deepfarm: its test runs a one-node cluster on 127.0.0.1
 )
