@@ -225,13 +225,14 @@ ImagePtr fromArrays(py::object countsArg, py::object z, py::object zback, py::ob
     auto image = std::make_shared<deep::DeepImage>(dw, disp, chans);
     image->setSampleCounts(countValues);
     if (n) {
-        if (zv) std::memcpy(image->zFront(), zv.data(), n * 4);
-        if (zbv)
+        // (A default-constructed array_t is an empty array, not a null one: test the arguments.)
+        if (!z.is_none()) std::memcpy(image->zFront(), zv.data(), n * 4);
+        if (!zback.is_none())
             std::memcpy(image->zBack(), zbv.data(), n * 4);
-        else if (zv)
+        else if (!z.is_none())
             std::memcpy(image->zBack(), zv.data(), n * 4);
-        if (mv) std::memcpy(image->masks(), mv.data(), n * 8);
-        if (fv) std::memcpy(image->flags(), fv.data(), n * 4);
+        if (!masks.is_none()) std::memcpy(image->masks(), mv.data(), n * 8);
+        if (!flags.is_none()) std::memcpy(image->flags(), fv.data(), n * 4);
         for (std::size_t c = 0; c < inputs.size(); ++c) {
             if (inputs[c].channel.type == deep::ChannelType::Uint) {
                 std::memcpy(image->uintData(int(c)), converted[c].data(), n * 4);

@@ -10,6 +10,7 @@
 #include <pybind11/stl.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <sstream>
 
 namespace pydeep {
@@ -67,9 +68,36 @@ int boxHeight(const deep::Box2i& b) {
 } // namespace
 
 void bindErrors(py::module_& m) {
-    py::register_exception<deep::Error>(m, "Error", PyExc_RuntimeError).doc() =
-        "Every failure the library reports (a bad or damaged file, a limit, a bad argument): "
-        "the same one-line message the tools print, naming the file where one is involved.";
+    py::exception<deep::Error> error(m, "Error", PyExc_RuntimeError);
+    error.doc() = "Every failure the library reports (a bad or damaged file, a limit, a bad "
+                  "argument): the same one-line message the tools print, naming the file where "
+                  "one is involved.";
+    // Held for the life of the process (translators outlive any module object).
+    static PyObject* type = error.inc_ref().ptr();
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const deep::Error& e) {
+            // A damaged file's message can quote raw bytes (an attribute name): control bytes
+            // and bytes that are not UTF-8 become backslash escapes, so the message stays one
+            // line and loses nothing.
+            std::string what;
+            for (const char* c = e.what(); *c; ++c) {
+                const unsigned char u = static_cast<unsigned char>(*c);
+                if (u < 0x20 || u == 0x7f) {
+                    char esc[8];
+                    std::snprintf(esc, sizeof esc, "\\x%02x", u);
+                    what += esc;
+                } else {
+                    what += *c;
+                }
+            }
+            PyObject* message =
+                PyUnicode_DecodeUTF8(what.data(), py::ssize_t(what.size()), "backslashreplace");
+            PyErr_SetObject(type, message);
+            Py_XDECREF(message);
+        }
+    });
 }
 
 void bindTypes(py::module_& m) {
