@@ -20,6 +20,7 @@ FLAG_PARTIAL_COUNT_SHIFT: int
 MASK_FULL: int
 
 class Error(RuntimeError): ...
+class Cancelled(KeyboardInterrupt): ...
 
 class Box:
     """Integer pixel box, inclusive at both ends; unpacks as (x_min, y_min, x_max, y_max)."""

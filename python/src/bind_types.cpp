@@ -1,6 +1,7 @@
 // The small value types: Box (Imath's Box2i), Channel, ReadLimits, WorkLimits, PartInfo, and the
 // error type.
 #include "bindings.h"
+#include "long_call.h"
 
 #include <deep/channel.h>
 #include <deep/error.h>
@@ -98,6 +99,7 @@ void bindErrors(py::module_& m) {
             Py_XDECREF(message);
         }
     });
+    bindCancelled(m);
 }
 
 void bindTypes(py::module_& m) {
