@@ -149,9 +149,9 @@ void run(const std::string& name, const deep::DeepImage& in, const Selection& se
             deep::CollapseStats stats;
             const Timing collapseTime = bestOf(reps, [&] { out = deep::collapse(in, o, &stats); });
             const Timing flattenOut = bestOf(reps, [&] { deep::flatten(out, fo); });
-            const deep::FlattenDifference d = deep::flattenDifference(in, out, threads, rgba);
+            const deep::FlattenDifference d = deep::flattenDifference(in, out, {rgba, threads});
             const deep::FlattenDifference dp =
-                deep::flattenDifference(inProbed, withProbe(out, probe), threads, rgba);
+                deep::flattenDifference(inProbed, withProbe(out, probe), {rgba, threads});
             const unsigned long long outBytes = writtenSize(out, temp);
             std::printf("{\"input\":\"%s\",\"config\":\"%s\",\"k\":%d,\"pixels\":%zu,",
                         name.c_str(), c.name.c_str(), k, in.pixelCount());

@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
             for (int op = 0; op < 3; ++op) {
                 auto run = [&](const deep::WorkLimits& l) {
                     return timed([&] {
-                        if (op == 0) deep::tidy(img, 1, nullptr, l);
+                        if (op == 0) deep::tidy(img, {1, l, {}}, nullptr);
                         if (op == 1) {
                             deep::FlattenOptions o;
                             o.threads = 1;

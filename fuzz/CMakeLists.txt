@@ -1,7 +1,8 @@
 # libFuzzer targets (clang only, not part of the default build or test command). Configure a
 # separate build, e.g.
 #   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DDEEP_BUILD_FUZZERS=ON \
-#     -DDEEP_SANITIZE=address,undefined -DDEEP_BUILD_TESTS=OFF -DDEEP_BUILD_TOOLS=OFF -DDEEP_BUILD_BENCH=OFF
+#     -DDEEP_SANITIZE=address,undefined -DDEEP_BUILD_TESTS=OFF -DDEEP_BUILD_TOOLS=OFF -DDEEP_BUILD_BENCH=OFF \
+#     -DDEEP_BUILD_RENDERER=OFF -DDEEP_BUILD_SAMPLES=OFF
 # or let scripts/run-fuzzers.sh SECONDS do it. libclang_rt.fuzzer comes with clang's runtime
 # (Debian: libclang-rt-14-dev, see scripts/install-fuzz-deps.sh).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")

@@ -10,11 +10,11 @@ bin=$(cd "$1" && pwd)
 mkdir -p "$2"
 out=$(cd "$2" && pwd)
 here=$(cd "$(dirname "$0")/.." && pwd)
-data=${DEEP_SHARED_DATA:-$here/../shared/data}
+data=$(realpath "${DEEP_SHARED_DATA:-$here/../shared/data}") # one spelling of the path, whatever the clone
 scenes=$here/samples/scenes
 cd "$out"
 rm -f ./*.exr ./*.png ./*.txt ./*.json
-q=(--quiet --force --threads 2)
+q=(--force --threads 2) # stderr is not a terminal here: no progress is drawn
 
 run() { # NAME COMMAND...: runs the command; its stdout is kept as NAME.txt
   local name=$1; shift
@@ -60,7 +60,9 @@ run c_weta "$bin/exrdeepcollapse" weta.exr -o weta_collapsed.exr --preset recomm
 run c_set "$bin/exrdeepcollapse" set.exr -o set_collapsed.exr --max-samples 4 "${q[@]}"
 run x_weta "$bin/exrdeeptransform" "$weta/LowResLeftView_Balls.exr" -o balls_rot.exr --rotate 7.5 "${q[@]}"
 run x_set "$bin/exrdeeptransform" set.exr -o set_box.exr --scale 0.75 --filter box "${q[@]}"
-run e_crop "$bin/exrdeepedit" comp.exr -o comp_crop.exr --crop 20,20,120,80 --crop-depth 2,8 "${q[@]}"
+run e_crop "$bin/exrdeepedit" comp.exr -o comp_crop.exr --crop 20,20,120,80 "${q[@]}"
+run e_zrange "$bin/exrdeepedit" comp.exr -o comp_zrange.exr --zrange 2,8 "${q[@]}"
+run e_matte_z "$bin/exrdeepedit" comp.exr -o comp_matte_z.exr --zrange 0,6 --outside --set-matte "${q[@]}"
 run e_hard "$bin/exrdeepedit" "$data/openexr/objectid.deep.exr" -o objectid_hard.exr --set-hard-surface "${q[@]}"
 run n_flat "$bin/exrdeepen" comp.exr.flat.exr -o comp_deepened.exr --z-channel Z "${q[@]}"
 run rc_comp "$bin/exrdeeprecolor" comp.exr comp_defocus.exr -o comp_recolored.exr "${q[@]}"

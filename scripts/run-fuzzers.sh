@@ -21,7 +21,7 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   mkdir -p "$build"
   CC=clang CXX=clang++ cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DDEEP_BUILD_FUZZERS=ON -DDEEP_SANITIZE=address,undefined -DDEEP_BUILD_TESTS=OFF \
-    -DDEEP_BUILD_TOOLS=OFF -DDEEP_BUILD_BENCH=OFF > "$build/configure.log" 2>&1 ||
+    -DDEEP_BUILD_TOOLS=OFF -DDEEP_BUILD_BENCH=OFF -DDEEP_BUILD_RENDERER=OFF -DDEEP_BUILD_SAMPLES=OFF > "$build/configure.log" 2>&1 ||
     { cat "$build/configure.log"; exit 1; }
 fi
 # FUZZ_NO_BUILD=1 runs the binaries as they are.

@@ -47,3 +47,15 @@ endforeach()
 add_test(NAME package.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh
          ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/scratch/consumer)
 set_tests_properties(package.consumer PROPERTIES TIMEOUT 600)
+
+# Dependencies point one way (tools and bindings -> renderer -> libdeep), and the library builds
+# alone with only OpenEXR, Imath and oneTBB.
+find_program(DEEP_PYTHON3 NAMES python3 REQUIRED)
+add_test(NAME layering.includes
+         COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py ${PROJECT_SOURCE_DIR})
+add_test(NAME layering.includes_self_test
+         COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_includes.py --self-test)
+add_test(NAME layering.library_alone
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/library_alone.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/scratch/library_alone)
+set_tests_properties(layering.library_alone PROPERTIES TIMEOUT 900)

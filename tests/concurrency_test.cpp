@@ -73,7 +73,7 @@ Results compute(const std::vector<DeepImage>& images, std::size_t i, int threads
     MergeOptions mo;
     mo.threads = threads;
     r.merged = merge({&a, &b}, mo);
-    r.tidied = tidy(a, threads);
+    r.tidied = tidy(a, {threads, {}, {}});
     HoldoutOptions ho;
     ho.threads = threads;
     r.held = holdout(a, b, ho);

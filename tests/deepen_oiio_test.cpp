@@ -107,11 +107,11 @@ TEST_P(DeepenOiio, AgreesWithImageBufAlgoDeepen) {
     // and colour at a NaN depth (OpenImageIO keeps a NaN sample, we drop it).
     const int z = flat.findChannel("Z");
     const Box2i& w = flat.dataWindow();
-    auto plant = [&](int x, float zValue, float colour, float alpha) {
+    auto plant = [&](int x, float zValue, float color, float alpha) {
         for (int c = 0; c < flat.channelCount(); ++c)
             flat.at(c, x, w.min.y) = c == z                                       ? zValue
                                      : flat.channelNames()[std::size_t(c)] == "A" ? alpha
-                                                                                  : colour;
+                                                                                  : color;
     };
     const float inf = std::numeric_limits<float>::infinity(),
                 nan = std::numeric_limits<float>::quiet_NaN();

@@ -44,7 +44,7 @@ TEST(FuzzFindings, AdditiveFragmentsSummingToAnOpaqueVolume) {
 
 // Colours near FLT_MAX summed past the float range became +inf; a wide filter then multiplied the
 // infinity by the zero weights of far subpixels: NaN. Flattened values now saturate at FLT_MAX.
-TEST(FuzzFindings, HugeColoursSaturateInsteadOfOverflowing) {
+TEST(FuzzFindings, HugeColorsSaturateInsteadOfOverflowing) {
     const float big = std::numeric_limits<float>::max();
     const DeepImage img = makeImage(
         3, 1,
@@ -89,7 +89,7 @@ TEST(FuzzFindings, ReversedDepthToMinusInfinityIsDropped) {
     EXPECT_EQ(channel(f, "R"), 0.0f);
     EXPECT_EQ(channel(f, "G"), 1.0f);
     TidyStats ts;
-    const DeepImage t = tidy(img, 0, &ts);
+    const DeepImage t = tidy(img, {0, {}, {}}, &ts);
     EXPECT_EQ(ts.droppedSamples, 1u);
     EXPECT_EQ(t.sampleCount(), 1u);
     const DeepImage far = makePixel({{100, 100, 0, 0, 0, 0.5f}});

@@ -60,8 +60,8 @@ float payloadNan() {
 const S kBack{10, 10, 1, 0, 0, 1};
 
 enum Case {
-    NanColour,
-    InfColour,
+    NanColor,
+    InfColor,
     NanAlpha,
     NegativeAlpha,
     AlphaAboveOne,
@@ -71,7 +71,7 @@ enum Case {
     EndlessVolume,
     NegativeDepth,
     DenormalAlpha,
-    DenormalColour,
+    DenormalColor,
     InfAlpha,
     InfinitePoint,
     kCases
@@ -79,8 +79,8 @@ enum Case {
 
 DeepImage hostileImage() {
     std::vector<std::vector<S>> px(kCases);
-    px[NanColour] = {{1, 1, payloadNan(), 0.25f, 0, 0.5f}, kBack};
-    px[InfColour] = {{1, 1, 0, kInf, 0, 0.5f}, kBack};
+    px[NanColor] = {{1, 1, payloadNan(), 0.25f, 0, 0.5f}, kBack};
+    px[InfColor] = {{1, 1, 0, kInf, 0, 0.5f}, kBack};
     px[NanAlpha] = {{1, 1, 0.25f, 0, 0, kNan}, kBack};
     px[NegativeAlpha] = {{1, 1, 0.1f, 0, 0, -0.5f}, kBack};
     px[AlphaAboveOne] = {{1, 1, 0.5f, 0, 0, 2.0f}, kBack};
@@ -90,7 +90,7 @@ DeepImage hostileImage() {
     px[EndlessVolume] = {{1, kInf, 0.5f, 0, 0, 0.5f}, kBack};
     px[NegativeDepth] = {{-2, -2, 0, 0.5f, 0, 0.5f}, kBack};
     px[DenormalAlpha] = {{1, 1, 0, 0, 0, kDenorm}};
-    px[DenormalColour] = {{1, 1, kDenorm, 0, 0, 0}};
+    px[DenormalColor] = {{1, 1, kDenorm, 0, 0, 0}};
     px[InfAlpha] = {{1, 1, 0.25f, 0, 0, kInf}, kBack};
     px[InfinitePoint] = {{kInf, kInf, 0.5f, 0, 0, 0.5f}}; // legal: a point at infinity
     return makeImage(kCases, 1, px);
@@ -139,8 +139,8 @@ TEST(HostileValues, FlattenSanitisesEachCaseAsDocumented) {
     EXPECT_EQ(stats.nonFiniteValues, 4u);
     EXPECT_EQ(stats.alphaClamped, 2u);
     EXPECT_EQ(stats.badDepths, 4u); // reversed (swapped), NaN and -inf (dropped), endless (a point)
-    EXPECT_PX(at(f, NanColour), 0.5, 0.25, 0, 1, 1); // NaN read as 0
-    EXPECT_PX(at(f, InfColour), 0.5, 0, 0, 1, 1);    // inf read as 0
+    EXPECT_PX(at(f, NanColor), 0.5, 0.25, 0, 1, 1);  // NaN read as 0
+    EXPECT_PX(at(f, InfColor), 0.5, 0, 0, 1, 1);     // inf read as 0
     EXPECT_PX(at(f, NanAlpha), 1.25, 0, 0, 1, 10);   // alpha 0: pure emission, adds no alpha
     EXPECT_PX(at(f, InfAlpha), 1.25, 0, 0, 1, 10);
     EXPECT_PX(at(f, NegativeAlpha), 1.1, 0, 0, 1, 10);   // clamped to 0
@@ -153,9 +153,9 @@ TEST(HostileValues, FlattenSanitisesEachCaseAsDocumented) {
     // Denormals are values like any other: kept exactly, never flushed.
     EXPECT_EQ(at(f, DenormalAlpha).a, kDenorm);
     EXPECT_EQ(at(f, DenormalAlpha).z, 1.0f);
-    EXPECT_EQ(at(f, DenormalColour).r, kDenorm);
-    EXPECT_EQ(at(f, DenormalColour).a, 0.0f);
-    EXPECT_TRUE(std::isinf(at(f, DenormalColour).z)); // adds no alpha: no depth
+    EXPECT_EQ(at(f, DenormalColor).r, kDenorm);
+    EXPECT_EQ(at(f, DenormalColor).a, 0.0f);
+    EXPECT_TRUE(std::isinf(at(f, DenormalColor).z));  // adds no alpha: no depth
     EXPECT_EQ(at(f, InfinitePoint).r, 0.5f);          // composited like any point, at infinity
     EXPECT_EQ(at(f, InfinitePoint).a, 0.5f);
     EXPECT_TRUE(std::isinf(at(f, InfinitePoint).z));
@@ -216,7 +216,7 @@ TEST(HostileValues, MergeKeepsEveryBit) {
         EXPECT_EQ(pixelBits(two, p), both) << p;
     }
     // The NaN payload itself survives.
-    const SampleRange r = one.samples(std::size_t(NanColour));
+    const SampleRange r = one.samples(std::size_t(NanColor));
     bool payload = false;
     for (std::size_t k = r.begin; k < r.end(); ++k) {
         std::uint32_t b;
@@ -235,7 +235,7 @@ void expectClose(float a, float b, const std::string& channel, int x) {
 TEST(HostileValues, TidyRepairsAsFlattenReadsThemAndCounts) {
     const DeepImage img = hostileImage();
     TidyStats ts;
-    const DeepImage t = tidy(img, 0, &ts);
+    const DeepImage t = tidy(img, {0, {}, {}}, &ts);
     EXPECT_EQ(ts.droppedSamples, 2u); // NaN depth, -inf front
     EXPECT_EQ(ts.swappedDepths, 1u);
     EXPECT_EQ(ts.endlessVolumes, 1u);
@@ -356,7 +356,7 @@ TEST(HostileValues, MasksSurviveFlushToZeroAndDenormalsAreZero) {
     fo.threads = 1;
     writeDeepImage(path, merge({&img}, mo), wo);
     const DeepImage back = readDeepImage(path, ro);
-    const DeepImage tidied = tidy(img, 1);
+    const DeepImage tidied = tidy(img, {1, {}, {}});
     const FlatImage during = flatten(img, fo);
     _mm_setcsr(saved);
 

@@ -75,8 +75,8 @@ TEST_P(OpenDcxRead, EveryListedSampleIsReadExactly) {
             const Mask mask = std::stoull(s["mask"].get<std::string>(), nullptr, 16);
             EXPECT_EQ(image.masks()[i], mask) << where << std::hex << " 0x" << image.masks()[i];
             EXPECT_EQ(image.flags()[i], s["flags"].get<Flags>()) << where;
-            const std::pair<int, const char*> colour[] = {{R, "R"}, {G, "G"}, {B, "B"}, {A, "A"}};
-            for (const auto& [c, name] : colour) {
+            const std::pair<int, const char*> color[] = {{R, "R"}, {G, "G"}, {B, "B"}, {A, "A"}};
+            for (const auto& [c, name] : color) {
                 const float v = image.channelData(c)[i];
                 EXPECT_EQ(v, s[name].get<float>()) << where << " " << name;
                 EXPECT_EQ(float(Imath::half(v)), v)

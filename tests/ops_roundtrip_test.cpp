@@ -69,9 +69,9 @@ TEST(OpsRoundTrip, CropDepthKeepsMaskBits) {
     const DeepImage image = dcxRandom();
     const float inf = std::numeric_limits<float>::infinity();
     EXPECT_EQ(deeptest::bitDifference(cropDepth(image, -inf, inf), image), "");
-    EXPECT_EQ(deeptest::bitDifference(cropDepth(image, 20, 30, true), image), "");
+    EXPECT_EQ(deeptest::bitDifference(cropDepth(image, 20, 30, {true}), image), "");
     for (bool outside : {false, true}) {
-        const DeepImage out = cropDepth(image, 3.0f, 6.5f, outside);
+        const DeepImage out = cropDepth(image, 3.0f, 6.5f, {outside});
         EXPECT_GT(out.sampleCount(), 0u);
         for (std::size_t p = 0; p < image.pixelCount(); ++p) {
             std::vector<Tag> in = tags(image, p);
@@ -90,7 +90,7 @@ TEST(OpsRoundTrip, FlagEditsTouchOnlyTheirBit) {
     const DeepImage image = dcxRandom();
     DeepImage edited = image;
     setMatte(edited, true);
-    setHardSurface(edited, false, SampleSelection::byDepth(2, 5));
+    setHardSurface(edited, false, {SampleSelection::byDepth(2, 5)});
     for (std::size_t i = 0; i < image.sampleCount(); ++i) {
         EXPECT_EQ(edited.masks()[i], image.masks()[i]);
         EXPECT_EQ(edited.flags()[i] | kFlagHardSurface,

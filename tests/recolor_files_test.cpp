@@ -30,10 +30,10 @@ TEST_P(RecolorFile, WithItsOwnFlattenNothingChanges) {
     const DeepImage deep = readDeepImage(deeptest::sharedData(GetParam()));
     const FlatImage own = flat(deep);
     for (bool target : {false, true}) {
-        RecolorOptions byColour;
-        byColour.distribution = RecolorDistribution::Color;
-        byColour.targetAlpha = target;
-        const DeepImage same = recolor(deep, own, byColour);
+        RecolorOptions byColor;
+        byColor.distribution = RecolorDistribution::Color;
+        byColor.targetAlpha = target;
+        const DeepImage same = recolor(deep, own, byColor);
         double worst = 0;
         for (int c = 0; c < deep.channelCount(); ++c) {
             if (deep.channels()[std::size_t(c)].type == ChannelType::Uint) continue;
@@ -70,7 +70,7 @@ INSTANTIATE_TEST_SUITE_P(SharedData, RecolorFile,
                              return n;
                          });
 
-TEST(RecolorFiles, AnAlphaOnlyRenderTakesTheBeautysColour) {
+TEST(RecolorFiles, AnAlphaOnlyRenderTakesTheBeautysColor) {
     const DeepImage deep =
         readDeepImage(deeptest::sharedData("oiio/testsuite_oiiotool-deep_src_deepalpha.exr"));
     ASSERT_EQ(deep.findChannel("R"), -1);

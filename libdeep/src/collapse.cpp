@@ -1,13 +1,15 @@
-// collapse(image): every sample is a hit over its mask bits. Rows in parallel, each pixel through
-// one PixelCollapser per thread; counts first, then one allocation, then the copy.
+// collapse(image): every sample is a hit over its mask bits. Rows in parallel (image_builder.h),
+// each pixel through one PixelCollapser per thread.
 #include "cluster.h"
 #include "op_support.h"
 
 #include <deep/collapse.h>
 #include <deep/error.h>
+#include <deep/image_builder.h>
 
 #include <tbb/enumerable_thread_specific.h>
 
+#include <algorithm>
 #include <cstring>
 #include <memory>
 
@@ -66,17 +68,38 @@ ChannelMap mapChannels(const DeepImage& image, const CollapseOptions& o) {
     return m;
 }
 
-struct Row {
-    std::vector<std::uint32_t> counts;
-    PixelSamples samples;
-    PixelStats stats;
-};
-
 struct Worker {
     Worker(const HitLayout& layout, const CollapseOptions& o) : collapser(layout, o) {}
     PixelCollapser collapser;
     PixelHits hits;
+    PixelSamples samples;
+    PixelStats stats;
+    bool thick = false; // a sample with ZBack != Z was made
 };
+
+// Appends one collapsed pixel; carried channels (UINT, the id) come from each sample's source
+// hit, an index in its pixel.
+void appendPixel(const DeepImage& image, const ChannelMap& map, std::size_t p,
+                 const PixelSamples& s, SampleBlock& out, bool& thick) {
+    const std::size_t na = map.alphaChannel.size(), nv = map.valueChannel.size();
+    const std::size_t in = image.sampleOffset(p);
+    for (std::size_t k = 0; k < s.size(); ++k) {
+        const std::size_t i = out.addSample(s.zf[k], s.zb[k], s.mask[k], s.flags[k]);
+        thick = thick || s.zb[k] != s.zf[k];
+        for (std::size_t a = 0; a < na; ++a)
+            out.floatValues[std::size_t(map.alphaChannel[a])][i] = s.alpha[k * na + a];
+        for (std::size_t v = 0; v < nv; ++v)
+            out.floatValues[std::size_t(map.valueChannel[v])][i] = s.value[k * nv + v];
+        const std::size_t from = in + s.source[k];
+        for (int c : map.carried) {
+            if (image.channels()[std::size_t(c)].type == ChannelType::Uint)
+                out.uintValues[std::size_t(c)][i] = image.uintData(c)[from];
+            else
+                out.floatValues[std::size_t(c)][i] = image.channelData(c)[from];
+        }
+    }
+    out.endPixel();
+}
 
 std::uint64_t idOf(const DeepImage& image, int c, std::size_t k) {
     if (image.channels()[std::size_t(c)].type == ChannelType::Uint) return image.uintData(c)[k];
@@ -104,77 +127,43 @@ void loadPixel(const DeepImage& image, const ChannelMap& m, std::size_t p, Pixel
 
 DeepImage collapse(const DeepImage& image, const CollapseOptions& options, CollapseStats* stats) {
     const ChannelMap map = mapChannels(image, options);
-    const int width = image.width(), height = image.height();
-    DeepImage out = detail::emptyLike(image, image.dataWindow());
-    std::vector<Row> rows(static_cast<std::size_t>(height));
+    const int width = image.width();
+    const int y0 = image.dataWindow().min.y;
     tbb::enumerable_thread_specific<std::unique_ptr<Worker>> workers;
-    detail::parallelFor(
-        std::size_t(height), options.threads, 1, [&](const tbb::blocked_range<std::size_t>& range) {
+    BuildOptions build;
+    build.rowsPerBlock = 1;
+    build.threads = options.threads;
+    build.progress = options.progress;
+    build.operation = "collapse";
+    DeepImage out = buildImage(
+        detail::emptyLike(image, image.dataWindow()),
+        [&](int first, int last, SampleBlock& block) {
             auto& worker = workers.local();
             if (!worker) worker = std::make_unique<Worker>(map.layout, options);
-            for (std::size_t y = range.begin(); y != range.end(); ++y) {
-                Row& row = rows[y];
+            for (int y = first; y < last; ++y)
                 for (int x = 0; x < width; ++x) {
-                    const std::size_t p = y * std::size_t(width) + std::size_t(x);
+                    const std::size_t p = std::size_t(y - y0) * std::size_t(width) + std::size_t(x);
                     loadPixel(image, map, p, worker->hits);
-                    row.counts.push_back(
-                        worker->collapser.collapse(worker->hits, row.samples, row.stats));
+                    worker->samples.clear();
+                    worker->collapser.collapse(worker->hits, worker->samples, worker->stats);
+                    appendPixel(image, map, p, worker->samples, block, worker->thick);
                 }
-            }
-        });
+        },
+        build);
 
-    std::vector<std::uint32_t> counts;
-    counts.reserve(image.pixelCount());
     CollapseStats total;
-    bool masks = image.hasMasks(), thick = image.hasZBack();
-    for (const Row& row : rows) {
-        counts.insert(counts.end(), row.counts.begin(), row.counts.end());
-        total.copiedSamples += row.stats.copied;
-        total.layeringRepairs += row.stats.repairs;
-        total.limitMerges += row.stats.merges;
-        total.pixelsOverLimit += row.stats.overLimit;
-        total.maxMergeCost = std::max(total.maxMergeCost, row.stats.maxMergeCost);
-        for (std::size_t k = 0; k < row.samples.size(); ++k) {
-            masks = masks || row.samples.mask[k] != 0 || row.samples.flags[k] != 0;
-            thick = thick || row.samples.zb[k] != row.samples.zf[k];
-        }
+    bool thick = image.hasZBack();
+    for (const auto& worker : workers) {
+        if (!worker) continue;
+        total.copiedSamples += worker->stats.copied;
+        total.layeringRepairs += worker->stats.repairs;
+        total.limitMerges += worker->stats.merges;
+        total.pixelsOverLimit += worker->stats.overLimit;
+        total.maxMergeCost = std::max(total.maxMergeCost, worker->stats.maxMergeCost);
+        thick = thick || worker->thick;
     }
-    out.setSampleCounts(counts);
-    out.setHasMasks(masks);
     out.setHasZBack(thick);
     out.setState(total.copiedSamples ? DeepState::Messy : DeepState::Sorted);
-
-    // Carried channels (UINT, the id) come from each sample's source hit, an index in its pixel.
-    const std::size_t na = map.alphaChannel.size(), nv = map.valueChannel.size();
-    detail::parallelFor(
-        std::size_t(height), options.threads, 4, [&](const tbb::blocked_range<std::size_t>& range) {
-            for (std::size_t y = range.begin(); y != range.end(); ++y) {
-                const PixelSamples& s = rows[y].samples;
-                std::size_t k = 0;
-                for (int x = 0; x < width; ++x) {
-                    const std::size_t p = y * std::size_t(width) + std::size_t(x);
-                    const std::size_t in = image.sampleOffset(p), first = out.sampleOffset(p);
-                    for (std::uint32_t j = 0; j < out.sampleCount(p); ++j, ++k) {
-                        const std::size_t i = first + j, from = in + s.source[k];
-                        out.zFront()[i] = s.zf[k];
-                        out.zBack()[i] = s.zb[k];
-                        out.masks()[i] = s.mask[k];
-                        out.flags()[i] = s.flags[k];
-                        for (std::size_t a = 0; a < na; ++a)
-                            out.channelData(map.alphaChannel[a])[i] = s.alpha[k * na + a];
-                        for (std::size_t v = 0; v < nv; ++v)
-                            out.channelData(map.valueChannel[v])[i] = s.value[k * nv + v];
-                        for (int c : map.carried) {
-                            if (out.channels()[std::size_t(c)].type == ChannelType::Uint)
-                                out.uintData(c)[i] = image.uintData(c)[from];
-                            else
-                                out.channelData(c)[i] = image.channelData(c)[from];
-                        }
-                    }
-                }
-            }
-        });
-
     if (stats) {
         total.inputSamples = image.sampleCount();
         total.outputSamples = out.sampleCount();

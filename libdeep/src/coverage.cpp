@@ -27,12 +27,12 @@ void scaleByCoverage(DeepImage& image, bool divide, int threads) {
 
 } // namespace
 
-void premultiplyCoverage(DeepImage& image, int threads) {
-    scaleByCoverage(image, false, threads);
+void premultiplyCoverage(DeepImage& image, const RunOptions& options) {
+    scaleByCoverage(image, false, options.threads);
 }
 
-void unpremultiplyCoverage(DeepImage& image, int threads) {
-    scaleByCoverage(image, true, threads);
+void unpremultiplyCoverage(DeepImage& image, const RunOptions& options) {
+    scaleByCoverage(image, true, options.threads);
 }
 
 } // namespace deep

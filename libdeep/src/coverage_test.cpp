@@ -28,7 +28,7 @@ DeepImage coverageImage() {
 
 } // namespace
 
-TEST(Coverage, PremultiplyScalesColourAndAlphaByTheMaskedFraction) {
+TEST(Coverage, PremultiplyScalesColorAndAlphaByTheMaskedFraction) {
     const DeepImage original = coverageImage();
     DeepImage image = original;
     premultiplyCoverage(image);
@@ -67,11 +67,11 @@ TEST(Coverage, SameBitsForAnyThreadCount) {
     const DeepImage image =
         deeptest::randomImage(box(0, 0, 300, 200), {channel("R"), channel("A")}, 8);
     DeepImage one = image, two = image;
-    premultiplyCoverage(one, 1);
-    premultiplyCoverage(two, 2);
+    premultiplyCoverage(one, {1, {}});
+    premultiplyCoverage(two, {2, {}});
     EXPECT_EQ(deeptest::bitDifference(one, two), "");
     EXPECT_NE(deeptest::bitDifference(one, image), "");
-    unpremultiplyCoverage(one, 1);
-    unpremultiplyCoverage(two, 2);
+    unpremultiplyCoverage(one, {1, {}});
+    unpremultiplyCoverage(two, {2, {}});
     EXPECT_EQ(deeptest::bitDifference(one, two), "");
 }

@@ -51,7 +51,8 @@ int keptPieces(float zf, float zb, float near, float far, bool outside, Piece ou
 
 } // namespace
 
-DeepImage cropBox(const DeepImage& image, const Box2i& box, int threads) {
+DeepImage cropBox(const DeepImage& image, const Box2i& box, const RunOptions& options) {
+    const int threads = options.threads;
     const Box2i& dw = image.dataWindow();
     const Box2i cut(Imath::V2i(std::max(dw.min.x, box.min.x), std::max(dw.min.y, box.min.y)),
                     Imath::V2i(std::min(dw.max.x, box.max.x), std::min(dw.max.y, box.max.y)));
@@ -91,7 +92,10 @@ DeepImage cropBox(const DeepImage& image, const Box2i& box, int threads) {
     return out;
 }
 
-DeepImage cropDepth(const DeepImage& image, float near, float far, bool keepOutside, int threads) {
+DeepImage cropDepth(const DeepImage& image, float near, float far,
+                    const CropDepthOptions& options) {
+    const int threads = options.threads;
+    const bool keepOutside = options.keepOutside;
     if (std::isnan(near) || std::isnan(far) || near > far)
         throw Error("depth range " + std::to_string(near) + "," + std::to_string(far) +
                     " is not a range (near must be <= far)");
@@ -151,7 +155,7 @@ DeepImage cropDepth(const DeepImage& image, float near, float far, bool keepOuts
                                                             hard, zf[i], zb[i], piece.zf, piece.zb);
                         out.channelData(c)[d] = detail::storedValue(
                             image.channels()[c].type,
-                            a == c ? float(part.alpha) : float(v * part.colourFactor));
+                            a == c ? float(part.alpha) : float(v * part.colorFactor));
                     }
                 }
             }

@@ -68,8 +68,8 @@ TEST(CropBox, ABoxOutsideIsAnError) {
 
 TEST(CropBox, SameBitsForAnyThreadCount) {
     const DeepImage image = deeptest::randomImage(box(0, 0, 63, 40), rgbaId(), 5);
-    EXPECT_EQ(deeptest::bitDifference(cropBox(image, box(3, 2, 50, 37), 1),
-                                      cropBox(image, box(3, 2, 50, 37), 2)),
+    EXPECT_EQ(deeptest::bitDifference(cropBox(image, box(3, 2, 50, 37), {1, {}}),
+                                      cropBox(image, box(3, 2, 50, 37), {2, {}})),
               "");
 }
 
@@ -83,7 +83,7 @@ TEST(CropDepth, PointSamplesInclusiveInsideExclusiveOutside) {
     ASSERT_EQ(in.sampleCount(0, 0), 2u);
     EXPECT_EQ(sampleAt(in, 0, 0, 0).values[2], 2);
     EXPECT_EQ(sampleAt(in, 0, 0, 1).values[2], 3);
-    const DeepImage out = cropDepth(image, 2, 3, true);
+    const DeepImage out = cropDepth(image, 2, 3, {true});
     ASSERT_EQ(out.sampleCount(0, 0), 2u);
     EXPECT_EQ(sampleAt(out, 0, 0, 0).values[2], 1);
     EXPECT_EQ(sampleAt(out, 0, 0, 1).values[2], 4);
@@ -119,7 +119,7 @@ TEST(CropDepth, VolumeSplitAtTheBoundaryLinear) {
 }
 
 TEST(CropDepth, OutsideKeepsBothEndsOfAStraddlingVolume) {
-    const DeepImage out = cropDepth(oneSample(0, 4, 0.75, 0.6, 0, kMaskFull), 1, 3, true);
+    const DeepImage out = cropDepth(oneSample(0, 4, 0.75, 0.6, 0, kMaskFull), 1, 3, {true});
     ASSERT_EQ(out.sampleCount(0, 0), 2u);
     const auto front = sampleAt(out, 0, 0, 0), back = sampleAt(out, 0, 0, 1);
     EXPECT_EQ(front.zf, 0.0f);
@@ -137,26 +137,26 @@ TEST(CropDepth, OutsideKeepsBothEndsOfAStraddlingVolume) {
 TEST(CropDepth, InsideAndOutsidePartsCompositeBackToTheSample) {
     for (Flags flags : {Flags(0), kFlagHardSurface}) {
         const DeepImage image = oneSample(0, 4, 0.8, 0.5, flags);
-        const DeepImage in = cropDepth(image, 1.5, 2.5), out = cropDepth(image, 1.5, 2.5, true);
+        const DeepImage in = cropDepth(image, 1.5, 2.5), out = cropDepth(image, 1.5, 2.5, {true});
         ASSERT_EQ(in.sampleCount(0, 0), 1u);
         ASSERT_EQ(out.sampleCount(0, 0), 2u);
         const auto parts = {sampleAt(out, 0, 0, 0), sampleAt(in, 0, 0, 0), sampleAt(out, 0, 0, 1)};
-        double alpha = 0, colour = 0;
+        double alpha = 0, color = 0;
         for (const auto& p : parts) {
-            colour += (1 - alpha) * p.values[0];
+            color += (1 - alpha) * p.values[0];
             alpha += (1 - alpha) * p.values[1];
         }
         EXPECT_NEAR(alpha, 0.8, 1e-6) << flags;
-        EXPECT_NEAR(colour, 0.5, 1e-6) << flags;
+        EXPECT_NEAR(color, 0.5, 1e-6) << flags;
     }
 }
 
 TEST(CropDepth, TouchingIsNotInside) {
     const DeepImage image = oneSample(0, 1, 0.5, 0.4);
     EXPECT_EQ(cropDepth(image, 1, 2).sampleCount(), 0u);
-    EXPECT_EQ(deeptest::bitDifference(cropDepth(image, 1, 2, true), image), "");
+    EXPECT_EQ(deeptest::bitDifference(cropDepth(image, 1, 2, {true}), image), "");
     EXPECT_EQ(deeptest::bitDifference(cropDepth(image, -1, 1), image), "");
-    EXPECT_EQ(cropDepth(image, -1, 1, true).sampleCount(), 0u);
+    EXPECT_EQ(cropDepth(image, -1, 1, {true}).sampleCount(), 0u);
 }
 
 TEST(CropDepth, WholeSamplesKeepEveryBit) {
@@ -194,15 +194,15 @@ TEST(CropDepth, BadRangeIsAnError) {
 TEST(CropDepth, SameBitsForAnyThreadCount) {
     const DeepImage image = deeptest::randomImage(box(0, 0, 63, 40), rgbaId(), 9);
     for (bool outside : {false, true})
-        EXPECT_EQ(deeptest::bitDifference(cropDepth(image, 2.2f, 3.7f, outside, 1),
-                                          cropDepth(image, 2.2f, 3.7f, outside, 2)),
+        EXPECT_EQ(deeptest::bitDifference(cropDepth(image, 2.2f, 3.7f, {outside, 1}),
+                                          cropDepth(image, 2.2f, 3.7f, {outside, 2})),
                   "");
 }
 
 TEST(CropDepth, InsidePlusOutsideCountsEverySample) {
     // A point sample lands on one side; a volume on one side or both.
     const DeepImage image = deeptest::randomImage(box(0, 0, 31, 31), rgbaId(), 21);
-    const DeepImage in = cropDepth(image, 2.0f, 3.0f), out = cropDepth(image, 2.0f, 3.0f, true);
+    const DeepImage in = cropDepth(image, 2.0f, 3.0f), out = cropDepth(image, 2.0f, 3.0f, {true});
     EXPECT_GE(in.sampleCount() + out.sampleCount(), image.sampleCount());
     std::size_t points = 0;
     for (std::size_t i = 0; i < image.sampleCount(); ++i)
@@ -227,7 +227,7 @@ TEST(CropDepth, StateClaimStaysTrue) {
                                 {{0, 0, 0, 2, 0, 0, {.1, .5, 1}}, {0, 0, 3, 6, 0, 0, {.1, .5, 2}}});
     tidy.setState(DeepState::Tidy);
     for (bool outside : {false, true}) {
-        const DeepImage t = cropDepth(tidy, 1, 4, outside);
+        const DeepImage t = cropDepth(tidy, 1, 4, {outside});
         EXPECT_EQ(t.state(), DeepState::Tidy);
         EXPECT_EQ(measureState(t).state, DeepState::Tidy);
     }

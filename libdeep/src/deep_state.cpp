@@ -18,7 +18,8 @@ bool lessDepth(float zfa, float zba, float zfb, float zbb) {
 
 } // namespace
 
-StateReport measureState(const DeepImage& image, int threads) {
+StateReport measureState(const DeepImage& image, const RunOptions& options) {
+    const int threads = options.threads;
     const float* zf = image.zFront();
     const float* zb = image.zBack();
     tbb::enumerable_thread_specific<std::vector<std::uint32_t>> scratch;

@@ -10,6 +10,7 @@
 
 #include <deep/defocus.h>
 #include <deep/error.h>
+#include <deep/image_builder.h>
 
 #include <tbb/enumerable_thread_specific.h>
 
@@ -664,10 +665,15 @@ void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
 DeepImage Defocuser::run(DefocusStats& stats) {
     const int nv = layout_.nv();
     const std::size_t nu = layout_.uintChannel.size();
-    std::vector<Output> rows(static_cast<std::size_t>(h_));
     const std::size_t side = std::size_t(2 * window_ + 1);
-    tbb::enumerable_thread_specific<PixelWork> works([&] {
-        PixelWork w;
+    struct RowWork {
+        PixelWork pixel;
+        Output row;
+        bool thick = false;
+    };
+    tbb::enumerable_thread_specific<RowWork> works([&] {
+        RowWork r;
+        PixelWork& w = r.pixel;
         w.stamp.assign(side * side, 0u);
         w.stampMask.assign(side * side * kSlots, 0);
         w.stampBack.assign(side * side * kSlots, 0.0f);
@@ -677,51 +683,51 @@ DeepImage Defocuser::run(DefocusStats& stats) {
         w.cell.assign(64 * std::size_t(nv), 0.0);
         w.keys.assign(64 * std::size_t(nv), 0);
         w.groupSum.assign(std::size_t(nv), 0.0);
-        return w;
+        return r;
     });
-    std::atomic<std::size_t> done{0};
-    detail::parallelFor(std::size_t(h_), o_.threads, 1,
-                        [&](const tbb::blocked_range<std::size_t>& r) {
-                            PixelWork& work = works.local();
-                            for (std::size_t y = r.begin(); y != r.end(); ++y) {
-                                Output& out = rows[y];
-                                for (int x = 0; x < w_; ++x) buildPixel(x, int(y), work, out);
-                                const std::size_t d = ++done;
-                                if (o_.progress) o_.progress(d, std::size_t(h_));
-                            }
-                        });
-
-    DeepImage result = detail::emptyLike(image_, image_.dataWindow());
-    std::vector<std::uint32_t> counts;
-    counts.reserve(image_.pixelCount());
-    bool thick = false;
-    for (const Output& row : rows)
-        counts.insert(counts.end(), row.counts.begin(), row.counts.end());
-    result.setSampleCounts(counts);
-    detail::parallelFor(
-        std::size_t(h_), o_.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t y = r.begin(); y != r.end(); ++y) {
-                const Output& row = rows[y];
-                const std::size_t base = result.sampleOffset(y * std::size_t(w_));
-                const std::size_t n = row.zf.size();
-                std::copy(row.zf.begin(), row.zf.end(), result.zFront() + base);
-                std::copy(row.zb.begin(), row.zb.end(), result.zBack() + base);
-                std::copy(row.masks.begin(), row.masks.end(), result.masks() + base);
-                std::copy(row.flags.begin(), row.flags.end(), result.flags() + base);
-                for (int c = 0; c < nv; ++c) {
-                    float* dst = result.channelData(layout_.valueChannel[std::size_t(c)]) + base;
-                    for (std::size_t i = 0; i < n; ++i)
-                        dst[i] = row.values[i * std::size_t(nv) + std::size_t(c)];
-                }
-                for (std::size_t c = 0; c < nu; ++c) {
-                    std::uint32_t* dst = result.uintData(layout_.uintChannel[c]) + base;
-                    for (std::size_t i = 0; i < n; ++i) dst[i] = row.uints[i * nu + c];
+    BuildOptions build;
+    build.rowsPerBlock = 1;
+    build.threads = o_.threads;
+    build.progress = o_.progress;
+    build.operation = "defocus";
+    const int top = image_.dataWindow().min.y;
+    DeepImage result = buildImage(
+        detail::emptyLike(image_, image_.dataWindow()),
+        [&](int y0, int y1, SampleBlock& block) {
+            RowWork& work = works.local();
+            Output& out = work.row;
+            for (int y = y0; y < y1; ++y) {
+                out.counts.clear();
+                out.zf.clear();
+                out.zb.clear();
+                out.masks.clear();
+                out.flags.clear();
+                out.values.clear();
+                out.uints.clear();
+                for (int x = 0; x < w_; ++x) buildPixel(x, y - top, work.pixel, out);
+                // Values come interleaved (nv, nu a sample): into the block's columns.
+                std::size_t k = 0;
+                for (std::uint32_t n : out.counts) {
+                    for (std::uint32_t j = 0; j < n; ++j, ++k) {
+                        const std::size_t i =
+                            block.addSample(out.zf[k], out.zb[k], out.masks[k], out.flags[k]);
+                        work.thick = work.thick || out.zb[k] != out.zf[k];
+                        for (int c = 0; c < nv; ++c)
+                            block
+                                .floatValues[std::size_t(layout_.valueChannel[std::size_t(c)])][i] =
+                                out.values[k * std::size_t(nv) + std::size_t(c)];
+                        for (std::size_t c = 0; c < nu; ++c)
+                            block.uintValues[std::size_t(layout_.uintChannel[c])][i] =
+                                out.uints[k * nu + c];
+                    }
+                    block.endPixel();
                 }
             }
-        });
-    for (std::size_t i = 0; i < result.sampleCount() && !thick; ++i)
-        thick = result.zBack()[i] != result.zFront()[i];
-    result.setHasZBack(image_.hasZBack() || thick);
+        },
+        build);
+    bool thick = image_.hasZBack();
+    for (const RowWork& w : works) thick = thick || w.thick;
+    result.setHasZBack(thick);
     result.setHasMasks(true);
     result.setState(DeepState::Sorted);
     stats.outputSamples = result.sampleCount();

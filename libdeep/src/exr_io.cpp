@@ -556,8 +556,8 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
             if (header.lineOrder() == Imf::RANDOM_Y) header.lineOrder() = Imf::INCREASING_Y;
         }
         // The state written is the one measured, so the attribute is never a false claim.
-        header.insert("deepImageState", Imf::DeepImageStateAttribute(Imf::DeepImageState(
-                                            int(measureState(image, options.threads).state))));
+        header.insert("deepImageState", Imf::DeepImageStateAttribute(Imf::DeepImageState(int(
+                                            measureState(image, {options.threads, {}}).state))));
 
         ChannelPlan plan;
         plan.hasZ = image.hasZ();

@@ -6,9 +6,9 @@
 
 namespace deep {
 
-std::size_t setFlagBits(DeepImage& image, Flags bits, bool on, const SampleSelection& selection,
-                        int threads) {
-    const SampleSelector selected(image, selection);
+std::size_t setFlagBits(DeepImage& image, Flags bits, bool on, const FlagEditOptions& options) {
+    const int threads = options.threads;
+    const SampleSelector selected(image, options.selection);
     Flags* flags = image.flags();
     std::atomic<std::size_t> total{0};
     detail::parallelFor(image.sampleCount(), threads, 1 << 14,

@@ -71,17 +71,17 @@ TEST(FlagEdit, OtherFlagBitsSurvive) {
 
 TEST(FlagEdit, SelectByUintAndRoundedFloatId) {
     DeepImage image = legacyImage();
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byId("id", 3)), 1u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byId("id", 3)}), 1u);
     EXPECT_EQ(matteFlags(image), (std::vector<bool>{false, false, true, false, false}));
     image = legacyImage();
     // fid 1.4 -> 1, 1.6 -> 2, -2.2 -> -2, 2.5 -> 3 (half away from zero), 3.0 -> 3.
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byId("fid", 2)), 1u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byId("fid", 2)}), 1u);
     EXPECT_EQ(matteFlags(image), (std::vector<bool>{false, true, false, false, false}));
     image = legacyImage();
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byId("fid", 3)), 2u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byId("fid", 3)}), 2u);
     EXPECT_EQ(matteFlags(image), (std::vector<bool>{false, false, false, true, true}));
     image = legacyImage();
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byId("fid", -2)), 1u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byId("fid", -2)}), 1u);
     EXPECT_EQ(matteFlags(image), (std::vector<bool>{false, false, true, false, false}));
 }
 
@@ -89,13 +89,13 @@ TEST(FlagEdit, SelectByDepth) {
     // [1, 2.5]: point 1 and 2 are in (inclusive), [2.5, 3] only touches, [3, 4] is out, [0, 1]
     // touches.
     DeepImage image = legacyImage();
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byDepth(1, 2.5f)), 2u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byDepth(1, 2.5f)}), 2u);
     EXPECT_EQ(matteFlags(image), (std::vector<bool>{true, true, false, false, false}));
     image = legacyImage();
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byDepth(1, 2.5f, true)), 3u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byDepth(1, 2.5f, true)}), 3u);
     EXPECT_EQ(matteFlags(image), (std::vector<bool>{false, false, true, true, true}));
     image = legacyImage();
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byDepth(2.9f, 3.1f)), 2u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byDepth(2.9f, 3.1f)}), 2u);
     EXPECT_EQ(matteFlags(image), (std::vector<bool>{false, false, true, true, false}));
 }
 
@@ -104,17 +104,17 @@ TEST(FlagEdit, CombineAndInvert) {
     SampleSelection sel = SampleSelection::byDepth(0, 10);
     sel.idChannel = "id";
     sel.idValue = 4;
-    EXPECT_EQ(setHardSurface(image, true, sel), 1u);
+    EXPECT_EQ(setHardSurface(image, true, {sel}), 1u);
     sel.invert = true;
     image = legacyImage();
-    EXPECT_EQ(setHardSurface(image, true, sel), 4u);
+    EXPECT_EQ(setHardSurface(image, true, {sel}), 4u);
     for (std::size_t i = 0; i < image.sampleCount(); ++i)
         EXPECT_EQ(isHardSurface(image.flags()[i]), image.uintData(2)[i] != 4);
 }
 
 TEST(FlagEdit, NothingSelectedKeepsALegacyImageLegacy) {
     DeepImage image = legacyImage();
-    EXPECT_EQ(setMatte(image, true, SampleSelection::byId("id", 99)), 0u);
+    EXPECT_EQ(setMatte(image, true, {SampleSelection::byId("id", 99)}), 0u);
     EXPECT_FALSE(image.hasMasks());
     EXPECT_EQ(setMatte(image, false), 5u);
     EXPECT_FALSE(image.hasMasks());
@@ -122,8 +122,8 @@ TEST(FlagEdit, NothingSelectedKeepsALegacyImageLegacy) {
 
 TEST(FlagEdit, BadSelectionsAreErrors) {
     DeepImage image = legacyImage();
-    EXPECT_THROW(setMatte(image, true, SampleSelection::byId("objectId", 1)), Error);
-    EXPECT_THROW(setMatte(image, true, SampleSelection::byDepth(3, 2)), Error);
+    EXPECT_THROW(setMatte(image, true, {SampleSelection::byId("objectId", 1)}), Error);
+    EXPECT_THROW(setMatte(image, true, {SampleSelection::byDepth(3, 2)}), Error);
 }
 
 TEST(FlagEdit, SameBitsForAnyThreadCount) {
@@ -133,8 +133,8 @@ TEST(FlagEdit, SameBitsForAnyThreadCount) {
     SampleSelection sel = SampleSelection::byDepth(2, 3);
     sel.idChannel = "id";
     sel.idValue = 1;
-    EXPECT_EQ(setMatte(one, true, sel, 1), setMatte(two, true, sel, 2));
-    setHardSurface(one, false, {}, 1);
-    setHardSurface(two, false, {}, 2);
+    EXPECT_EQ(setMatte(one, true, {sel, 1}), setMatte(two, true, {sel, 2}));
+    setHardSurface(one, false, {{}, 1});
+    setHardSurface(two, false, {{}, 2});
     EXPECT_EQ(deeptest::bitDifference(one, two), "");
 }

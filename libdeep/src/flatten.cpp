@@ -471,11 +471,13 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
     };
     std::vector<Row> rows(box ? 0 : std::size_t(height));
 
+    detail::ProgressReporter progress(options.progress, std::size_t(height));
     auto flattenRows = [&](const tbb::blocked_range<int>& range) {
         PixelScratch& s = scratch.local();
         Row local;
         std::vector<double> coverage;
         for (int y = range.begin(); y != range.end(); ++y) {
+            if (!progress.step()) return;
             Row& row = box ? local : rows[std::size_t(y)];
             row.masks.clear();
             row.values.clear();
@@ -520,7 +522,7 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
 
     auto run = [&] {
         tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), flattenRows);
-        if (box) return;
+        if (box || progress.cancelled()) return;
         const SubpixelWeights w = subpixelWeights(options.filter, filterWidth);
         // Per neighbour, the subpixels of nonzero weight: adding a zero weight changes no sum.
         const int side = 2 * w.radius + 1;
@@ -578,6 +580,7 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
         tbb::task_arena(options.threads).execute(run);
     else
         run();
+    progress.throwIfCancelled("flatten");
 
     Counters total;
     for (const auto& s : scratch) {

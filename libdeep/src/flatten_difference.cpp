@@ -7,14 +7,14 @@
 
 namespace deep {
 
-FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b, int threads,
-                                    const std::vector<std::string>& channels) {
+FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b,
+                                    const FlattenDifferenceOptions& options) {
     if (a.dataWindow() != b.dataWindow())
         throw Error("flattenDifference: the images have different data windows");
     FlattenOptions o;
     o.depth = false;
-    o.threads = threads;
-    o.channels = channels;
+    o.threads = options.threads;
+    o.channels = options.channels;
     // The stats are not reported: a measure is no place to warn about its inputs' values (the
     // caller does, with value_check.h), and the warning would come twice.
     FlattenStats ignored;

@@ -108,7 +108,7 @@ TEST(Flatten, FogWithAnOpaqueSurfaceInside) {
     EXPECT_NEAR(p.a, 1.0, 1e-7);
 }
 
-TEST(Flatten, MatteHoldsOutWithoutLeakingColour) {
+TEST(Flatten, MatteHoldsOutWithoutLeakingColor) {
     // A matte of alpha 0.5 (with colour, as OpenDCX's test file) in front of opaque red.
     const DeepImage img = makePixel({{1, 2, 0.3f, 0, 0, 0.5, kMaskFull, kFlagMatte | kHard},
                                      {3, 3, 1, 0, 0, 1, kMaskFull, kHard}});

@@ -8,6 +8,7 @@
 #include <deep/deep_state.h>
 #include <deep/error.h>
 #include <deep/holdout.h>
+#include <deep/image_builder.h>
 #include <deep/sample_split.h>
 
 #include <tbb/blocked_range.h>
@@ -26,15 +27,6 @@ namespace {
 
 using detail::SampleContributions;
 using detail::SampleSet;
-
-struct Block {
-    std::vector<std::uint32_t> counts;
-    std::vector<float> zf, zb;
-    std::vector<Mask> mask;
-    std::vector<Flags> flags;
-    std::vector<std::vector<float>> fvalues;
-    std::vector<std::vector<std::uint32_t>> uvalues;
-};
 
 // One src piece: a source sample cut to [zf, zb] (fractions xu..xv of it).
 struct Piece {
@@ -86,7 +78,7 @@ public:
         }
     }
 
-    void pixel(int x, int y, Scratch& s, Block& out) {
+    void pixel(int x, int y, Scratch& s, SampleBlock& out) {
         const SampleRange r = src_.samples(x, y);
         s.held.clear();
         if (mask_.contains(x, y)) {
@@ -145,20 +137,20 @@ private:
         std::vector<int> colors;
     };
 
-    void copyThrough(const SampleRange& r, Block& out) {
+    void copyThrough(const SampleRange& r, SampleBlock& out) {
         for (std::size_t k = r.begin; k < r.end(); ++k) {
-            out.zf.push_back(src_.zFront()[k]);
-            out.zb.push_back(src_.zBack()[k]);
-            out.mask.push_back(src_.masks()[k]);
+            out.zFront.push_back(src_.zFront()[k]);
+            out.zBack.push_back(src_.zBack()[k]);
+            out.masks.push_back(src_.masks()[k]);
             out.flags.push_back(src_.flags()[k]);
             for (int c = 0; c < src_.channelCount(); ++c) {
                 if (src_.channels()[std::size_t(c)].type == ChannelType::Uint)
-                    out.uvalues[std::size_t(c)].push_back(src_.uintData(c)[k]);
+                    out.uintValues[std::size_t(c)].push_back(src_.uintData(c)[k]);
                 else
-                    out.fvalues[std::size_t(c)].push_back(src_.channelData(c)[k]);
+                    out.floatValues[std::size_t(c)].push_back(src_.channelData(c)[k]);
             }
         }
-        out.counts.push_back(r.count);
+        out.endPixel();
     }
 
     // src samples cut at every boundary of either image in the pixel.
@@ -258,7 +250,7 @@ private:
             s.kkind.push_back(isHardSurface(f) ? detail::kKindHard : 0);
             for (int c : grp.colors) {
                 const double v = src_.channelData(c)[p.source];
-                const double factor = grp.alpha >= 0 ? sp.colourFactor : p.xv - p.xu;
+                const double factor = grp.alpha >= 0 ? sp.colorFactor : p.xv - p.xu;
                 s.kc.push_back(isMatte(f) || !std::isfinite(v) ? 0.0 : v * factor);
             }
             pieceOf.push_back(std::uint32_t(i));
@@ -321,7 +313,7 @@ private:
         auto values = [&](std::size_t k) {
             return s.values.data() + (pieceOf[s.index[k]] * ng + g) * nch;
         };
-        auto colour = [&](std::size_t k, int c) {
+        auto color = [&](std::size_t k, int c) {
             return s.contribColor[k * std::size_t(nc) + std::size_t(c)];
         };
         if (!(P > 0.0)) {
@@ -338,8 +330,7 @@ private:
                 float* v = values(k);
                 const float a = float(std::min(1.0, std::max(0.0, s.contribAlpha[k] / P)));
                 if (grp.alpha >= 0) v[grp.alpha] = a;
-                for (int c = 0; c < nc; ++c)
-                    v[grp.colors[std::size_t(c)]] = float(colour(k, c) / P);
+                for (int c = 0; c < nc; ++c) v[grp.colors[std::size_t(c)]] = float(color(k, c) / P);
                 keep *= 1.0 - double(a); // what flattening the stored value will see
             }
             return grp.alpha >= 0 ? P * keep : P;
@@ -371,7 +362,7 @@ private:
                 share = A / U;
             v[grp.alpha] = float(a);
             for (int c = 0; c < nc; ++c)
-                v[grp.colors[std::size_t(c)]] = float(colour(k, c) / (P * share));
+                v[grp.colors[std::size_t(c)]] = float(color(k, c) / (P * share));
             keep *= 1.0 - double(float(a));
         }
         return P * keep;
@@ -444,10 +435,9 @@ private:
     }
 
     // One output sample per piece and run of groups with identical values (masks OR'd).
-    void emit(Scratch& s, Block& out) {
+    void emit(Scratch& s, SampleBlock& out) {
         const std::size_t np = s.pieces.size(), ng = s.groups.size(),
                           nch = std::size_t(src_.channelCount());
-        std::uint32_t written = 0;
         std::vector<std::uint8_t>& done = scratchDone_;
         for (std::size_t i = 0; i < np; ++i) {
             done.assign(ng, 0);
@@ -476,22 +466,21 @@ private:
                 if (empty) continue;
                 const Mask srcMask = src_.masks()[p.source];
                 m &= effectiveMask(srcMask);
-                out.zf.push_back(float(p.zf));
-                out.zb.push_back(float(p.point ? p.zf : p.zb));
-                out.mask.push_back(m == kMaskFull && srcMask == 0 ? 0 : m);
+                out.zFront.push_back(float(p.zf));
+                out.zBack.push_back(float(p.point ? p.zf : p.zb));
+                out.masks.push_back(m == kMaskFull && srcMask == 0 ? 0 : m);
                 out.flags.push_back(f);
                 for (std::size_t c = 0; c < nch; ++c) {
                     if (src_.channels()[c].type == ChannelType::Uint) {
                         std::uint32_t u;
                         std::memcpy(&u, &v[c], sizeof u);
-                        out.uvalues[c].push_back(u);
+                        out.uintValues[c].push_back(u);
                     } else
-                        out.fvalues[c].push_back(v[c]);
+                        out.floatValues[c].push_back(v[c]);
                 }
-                ++written;
             }
         }
-        out.counts.push_back(written);
+        out.endPixel();
     }
 
     const DeepImage& src_;
@@ -509,64 +498,32 @@ thread_local std::vector<std::uint8_t> Holdout::scratchDone_;
 } // namespace
 
 DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options) {
-    const int width = src.width(), height = src.height();
-    const int rowsPerBlock = 4;
-    const int blocks = (height + rowsPerBlock - 1) / rowsPerBlock;
-    std::vector<Block> out(std::size_t(std::max(blocks, 0)));
+    const int width = src.width();
     Holdout worker(src, mask, options.limits);
     tbb::enumerable_thread_specific<Scratch> scratch;
-    const Box2i& dw = src.dataWindow();
-    auto run = [&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, blocks),
-                          [&](const tbb::blocked_range<int>& r) {
-                              Scratch& s = scratch.local();
-                              for (int b = r.begin(); b != r.end(); ++b) {
-                                  Block& blk = out[std::size_t(b)];
-                                  blk.fvalues.resize(std::size_t(src.channelCount()));
-                                  blk.uvalues.resize(std::size_t(src.channelCount()));
-                                  for (int y = b * rowsPerBlock;
-                                       y < std::min(height, (b + 1) * rowsPerBlock); ++y)
-                                      for (int x = 0; x < width; ++x)
-                                          worker.pixel(dw.min.x + x, dw.min.y + y, s, blk);
-                              }
-                          });
-    };
-    if (options.threads > 0)
-        tbb::task_arena(options.threads).execute(run);
-    else
-        run();
-
-    // Rebuilt alphas and colours are not half-representable: half channels become float.
+    // Rebuilt alphas and colors are not half-representable: half channels become float.
     std::vector<Channel> channels = src.channels();
     for (Channel& c : channels)
         if (c.type == ChannelType::Half) c.type = ChannelType::Float;
-    DeepImage result = detail::emptyLike(src, src.dataWindow(), channels);
-    result.setHasZBack(src.hasZBack() || mask.hasZBack());
-    std::vector<std::uint32_t> counts;
-    counts.reserve(src.pixelCount());
-    for (const Block& b : out) counts.insert(counts.end(), b.counts.begin(), b.counts.end());
-    result.setSampleCounts(counts);
+    DeepImage shape = detail::emptyLike(src, src.dataWindow(), channels);
+    shape.setHasZBack(src.hasZBack() || mask.hasZBack());
+    shape.setHasMasks(false); // masks when src has them or a cut made one (buildImage)
+    BuildOptions build;
+    build.threads = options.threads;
+    build.progress = options.progress;
+    build.operation = "holdout";
+    DeepImage result = buildImage(
+        shape,
+        [&](int y0, int y1, SampleBlock& out) {
+            Scratch& s = scratch.local();
+            for (int y = y0; y < y1; ++y)
+                for (int x = 0; x < width; ++x) worker.pixel(src.dataWindow().min.x + x, y, s, out);
+        },
+        build);
     bool masks = src.hasMasks();
-    for (std::size_t b = 0; b < out.size(); ++b) {
-        const Block& blk = out[b];
-        const std::size_t at =
-            result.sampleOffset(b * std::size_t(rowsPerBlock) * std::size_t(width));
-        std::copy(blk.zf.begin(), blk.zf.end(), result.zFront() + at);
-        std::copy(blk.zb.begin(), blk.zb.end(), result.zBack() + at);
-        std::copy(blk.mask.begin(), blk.mask.end(), result.masks() + at);
-        std::copy(blk.flags.begin(), blk.flags.end(), result.flags() + at);
-        for (Mask m : blk.mask) masks = masks || m != 0;
-        for (int c = 0; c < src.channelCount(); ++c) {
-            if (src.channels()[std::size_t(c)].type == ChannelType::Uint)
-                std::copy(blk.uvalues[std::size_t(c)].begin(), blk.uvalues[std::size_t(c)].end(),
-                          result.uintData(c) + at);
-            else
-                std::copy(blk.fvalues[std::size_t(c)].begin(), blk.fvalues[std::size_t(c)].end(),
-                          result.channelData(c) + at);
-        }
-    }
+    for (std::size_t i = 0; i < result.sampleCount() && !masks; ++i) masks = result.masks()[i] != 0;
     result.setHasMasks(masks);
-    result.setState(measureState(result, options.threads).state);
+    result.setState(measureState(result, {options.threads, {}}).state);
     return result;
 }
 

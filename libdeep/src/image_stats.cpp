@@ -35,7 +35,8 @@ struct Partial {
 
 } // namespace
 
-ImageStats computeStats(const DeepImage& image, int threads) {
+ImageStats computeStats(const DeepImage& image, const RunOptions& options) {
+    const int threads = options.threads;
     const float* zf = image.zFront();
     const float* zb = image.zBack();
     const Mask* masks = image.masks();
@@ -74,7 +75,7 @@ ImageStats computeStats(const DeepImage& image, int threads) {
     auto run = [&] {
         total = tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, image.pixelCount(), 4096),
                                      Partial{}, body, join);
-        stats.measured = measureState(image, threads);
+        stats.measured = measureState(image, {threads, {}});
     };
     if (threads > 0)
         tbb::task_arena(threads).execute(run);

@@ -141,14 +141,14 @@ TEST(ImageStats, SameResultForAnyThreadCount) {
         point += image.zFront()[i] == image.zBack()[i];
         ++coverage[std::size_t(bitCount(image.masks()[i]))];
     }
-    const ImageStats one = computeStats(image, 1);
+    const ImageStats one = computeStats(image, {1, {}});
     EXPECT_EQ(one.samples, image.sampleCount());
     EXPECT_EQ(one.hardSurface, hard);
     EXPECT_EQ(one.pointSamples, point);
     EXPECT_EQ(one.maskCoverage, coverage);
     EXPECT_GT(one.measured.unsortedPixels, 0u);
     for (int threads : {2, 0}) {
-        const ImageStats s = computeStats(image, threads);
+        const ImageStats s = computeStats(image, {threads, {}});
         EXPECT_EQ(s.samples, one.samples);
         EXPECT_EQ(s.pixelsWithSamples, one.pixelsWithSamples);
         EXPECT_EQ(s.maxSamplesPerPixel, one.maxSamplesPerPixel);

@@ -158,10 +158,14 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
         return false;
     };
     tbb::enumerable_thread_specific<std::vector<Ref>> scratch;
+    // With tidy, the fill is the first half of the work and tidy the second.
+    const std::size_t rows = std::size_t(out.height()), total = options.tidy ? 2 * rows : rows;
+    detail::ProgressReporter progress(options.progress, total);
     detail::parallelFor(std::size_t(out.height()), options.threads, 4,
                         [&](const tbb::blocked_range<std::size_t>& r) {
                             std::vector<Ref>& refs = scratch.local();
                             for (std::size_t row = r.begin(); row != r.end(); ++row) {
+                                if (!progress.step()) return;
                                 const int y = dataWindow.min.y + int(row);
                                 for (int x = dataWindow.min.x; x <= dataWindow.max.x; ++x) {
                                     const std::size_t p = out.pixelIndex(x, y);
@@ -196,7 +200,20 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
                             }
                         });
 
-    return options.tidy ? tidy(out, options.threads, nullptr, options.limits) : out;
+    progress.throwIfCancelled("merge");
+    if (!options.tidy) return out;
+    TidyOptions t;
+    t.threads = options.threads;
+    t.limits = options.limits;
+    if (options.progress)
+        t.progress = [&](std::size_t done, std::size_t blocks) {
+            return options.progress(rows + done * rows / blocks, total);
+        };
+    try {
+        return tidy(out, t);
+    } catch (const Cancelled&) {
+        throw Cancelled("merge");
+    }
 }
 
 } // namespace deep

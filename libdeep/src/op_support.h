@@ -3,14 +3,17 @@
 
 #include <deep/deep_image.h>
 #include <deep/error.h>
+#include <deep/run_options.h>
 
 #include <Imath/half.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <utility>
 
@@ -27,6 +30,34 @@ void parallelFor(std::size_t n, int threads, std::size_t grain, Body&& body) {
     else
         run();
 }
+
+/// An operation's progress: units counted from worker threads, the callback called one call at a
+/// time. Once it returns false, step() returns false (the caller stops its loop) and
+/// throwIfCancelled() throws Cancelled.
+class ProgressReporter {
+public:
+    ProgressReporter(const ProgressCallback& callback, std::size_t total)
+        : callback_(callback), total_(total) {}
+    bool step(std::size_t n = 1) {
+        if (cancelled_.load(std::memory_order_relaxed)) return false;
+        const std::size_t done = done_ += n;
+        if (!callback_) return true;
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!cancelled_ && !callback_(done, total_)) cancelled_ = true;
+        return !cancelled_;
+    }
+    bool cancelled() const { return cancelled_.load(std::memory_order_relaxed); }
+    void throwIfCancelled(const std::string& operation) const {
+        if (cancelled()) throw Cancelled(operation);
+    }
+
+private:
+    const ProgressCallback& callback_;
+    std::size_t total_;
+    std::atomic<std::size_t> done_{0};
+    std::atomic<bool> cancelled_{false};
+    std::mutex mutex_;
+};
 
 /// A pixel over a WorkLimits bound (work_limits.h): throws "<op>pixel (x, y): N samples overlap
 /// and <what>", `what` from piecesOverLimit or stepsOverLimit.

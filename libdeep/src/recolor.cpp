@@ -136,7 +136,7 @@ public:
                 std::fabs(F - std::min(1.0, std::max(0.0, target))) > kAlphaCheck)
                 ++unreached;
             for (std::size_t i = 0; i < g.recolor.size(); ++i)
-                lostHere = !recolour(g.recolor[i], r, beautyValue(g.beautyOf[i]), F, s) || lostHere;
+                lostHere = !recolor(g.recolor[i], r, beautyValue(g.beautyOf[i]), F, s) || lostHere;
         }
         if (lostHere) ++lost;
     }
@@ -218,7 +218,7 @@ private:
     }
 
     // New values of channel c; false when the beauty has colour that no sample can show.
-    bool recolour(int c, const SampleRange& r, double C, double F, Scratch& s) {
+    bool recolor(int c, const SampleRange& r, double C, double F, Scratch& s) {
         float* v = out_.channelData(c) + r.begin;
         if (o_.distribution == RecolorDistribution::Color) {
             double D = 0.0;

@@ -43,7 +43,7 @@ FlatImage randomBeauty(const Box2i& window, unsigned seed, const FlatImage* alph
 
 } // namespace
 
-TEST(Recolor, AlphaDistributionGivesEverySampleTheBeautysColour) {
+TEST(Recolor, AlphaDistributionGivesEverySampleTheBeautysColor) {
     const DeepImage deep = makePixel({{1, 1, 0.5f, 0, 0, 0.5f}, {2, 2, 0, 0, 0.5f, 0.5f}});
     FlatImage beauty(deep.dataWindow(), deep.dataWindow(), {"R", "G", "B", "A"});
     beauty.at(0, 0, 0) = 0.3f, beauty.at(1, 0, 0) = 0.15f, beauty.at(2, 0, 0) = 0.6f,
@@ -94,10 +94,10 @@ TEST(Recolor, WithItsOwnFlattenNothingChanges) {
     const DeepImage deep = deeptest::randomImage(box(0, 0, 23, 17), rgba(), 13);
     const FlatImage own = flat(deep);
     for (bool target : {false, true}) {
-        RecolorOptions byColour;
-        byColour.distribution = RecolorDistribution::Color;
-        byColour.targetAlpha = target;
-        const DeepImage same = recolor(deep, own, byColour);
+        RecolorOptions byColor;
+        byColor.distribution = RecolorDistribution::Color;
+        byColor.targetAlpha = target;
+        const DeepImage same = recolor(deep, own, byColor);
         for (int c = 0; c < 4; ++c)
             for (std::size_t k = 0; k < deep.sampleCount(); ++k)
                 EXPECT_NEAR(same.channelData(c)[k], deep.channelData(c)[k],
@@ -173,7 +173,7 @@ TEST(Recolor, TargetAlphaOnAnOpaqueSurfaceAndUncoveredSubpixels) {
     EXPECT_EQ(more.channelData(3)[0], 1.0f);
 }
 
-TEST(Recolor, AddsTheBeautysColourChannelsToAnAlphaOnlyImage) {
+TEST(Recolor, AddsTheBeautysColorChannelsToAnAlphaOnlyImage) {
     const DeepImage deep = deeptest::buildImage(
         box(0, 0, 1, 0), {channel("A", ChannelType::Half)},
         {{0, 0, 1, 1, 0, 0, {0.5}}, {0, 0, 2, 2, 0, 0, {1}}, {1, 0, 1, 1, 0, 0, {0.5}}});
@@ -198,7 +198,7 @@ TEST(Recolor, AddsTheBeautysColourChannelsToAnAlphaOnlyImage) {
     EXPECT_NEAR(f.at(f.findChannel("B"), 0, 0), 0.75, 1e-7);
 }
 
-TEST(Recolor, LostColourAndErrors) {
+TEST(Recolor, LostColorAndErrors) {
     const DeepImage deep =
         deeptest::buildImage(box(0, 0, 1, 0), rgba(), {{0, 0, 1, 1, 0, 0, {0.1, 0, 0, 0.5}}});
     FlatImage beauty(deep.dataWindow(), deep.dataWindow(), {"R"});

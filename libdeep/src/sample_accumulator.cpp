@@ -252,7 +252,9 @@ void CollapsedTile::writeSamples(DeepImage& image, const SampleLayout& layout) c
 
 DeepImage assembleDeepImage(const Box2i& dataWindow, std::vector<Channel> channels,
                             const SampleLayout& layout,
-                            const std::vector<const CollapsedTile*>& tiles, int threads) {
+                            const std::vector<const CollapsedTile*>& tiles,
+                            const RunOptions& options) {
+    const int threads = options.threads;
     for (std::size_t i = 0; i < tiles.size(); ++i)
         for (std::size_t j = i + 1; j < tiles.size(); ++j)
             if (!tiles[i]->tile().isEmpty() && !tiles[j]->tile().isEmpty() &&

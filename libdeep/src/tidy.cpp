@@ -1,5 +1,6 @@
 #include <deep/deep_state.h>
 #include <deep/error.h>
+#include <deep/image_builder.h>
 #include <deep/sample_split.h>
 #include <deep/tidy.h>
 
@@ -26,14 +27,8 @@ struct Piece {
     double xu, xv;        // the piece as depth fractions of its source
 };
 
-// Samples produced for a block of rows, as SoA, plus each pixel's count.
-struct Block {
-    std::vector<std::uint32_t> counts;
-    std::vector<float> zf, zb;
-    std::vector<Mask> mask;
-    std::vector<Flags> flags;
-    std::vector<std::vector<float>> fvalues;
-    std::vector<std::vector<std::uint32_t>> uvalues;
+// What one thread's pixels repaired and did.
+struct Repairs {
     std::size_t dropped = 0, swapped = 0, splits = 0, merges = 0;
     std::size_t endless = 0, nonFinite = 0, alphaClamped = 0;
 };
@@ -54,7 +49,7 @@ public:
         }
     }
 
-    void pixel(std::size_t p, Scratch& s, Block& out) {
+    void pixel(std::size_t p, Scratch& s, SampleBlock& out, Repairs& rep) {
         const SampleRange r = image_.samples(p);
         const float* zf = image_.zFront();
         const float* zb = image_.zBack();
@@ -66,11 +61,11 @@ public:
             // The policy of flatten (docs/robustness.md), so that the picture does not change.
             if (std::isnan(zf[k]) || std::isnan(zb[k]) ||
                 std::min(zf[k], zb[k]) == -std::numeric_limits<float>::infinity()) {
-                ++out.dropped;
+                ++rep.dropped;
                 continue;
             }
-            if (zb[k] < zf[k]) ++out.swapped;
-            countValues(k, out);
+            if (zb[k] < zf[k]) ++rep.swapped;
+            countValues(k, rep);
             s.order.push_back(std::uint32_t(k));
         }
         // Boundaries: every front and back in the pixel.
@@ -92,7 +87,7 @@ public:
             if (maxPieces_ && s.pieces.size() + (point ? 1 : std::size_t(end - it)) > maxPieces_)
                 tooManyPieces(p, r.count);
             if (point) {
-                if (f != b) ++out.endless; // an endless volume: a point at its front
+                if (f != b) ++rep.endless; // an endless volume: a point at its front
                 s.pieces.push_back({f, f, k, 0.0, 1.0});
                 continue;
             }
@@ -103,7 +98,7 @@ public:
                 u = v;
             }
         }
-        out.splits += s.pieces.size() - s.order.size();
+        rep.splits += s.pieces.size() - s.order.size();
 
         // Depth order, then a total order on the rest so that runs of mergeable pieces meet.
         std::sort(s.pieces.begin(), s.pieces.end(), [&](const Piece& a, const Piece& b) {
@@ -117,16 +112,14 @@ public:
             return a.source < b.source;
         });
 
-        std::uint32_t written = 0;
         for (std::size_t i = 0; i < s.pieces.size();) {
             std::size_t e = i + 1;
             while (e < s.pieces.size() && mergeable(s.pieces[i], s.pieces[e])) ++e;
             emit(s, i, e, out);
-            out.merges += e - i - 1;
-            ++written;
+            rep.merges += e - i - 1;
             i = e;
         }
-        out.counts.push_back(written);
+        out.endPixel();
     }
 
 private:
@@ -146,27 +139,27 @@ private:
     }
 
     // Values of pieces [i, e) (one piece, or coincident pieces merged by the merge rule).
-    void emit(Scratch& s, std::size_t i, std::size_t e, Block& out) {
+    void emit(Scratch& s, std::size_t i, std::size_t e, SampleBlock& out) {
         const Piece& first = s.pieces[i];
         const std::uint32_t k0 = first.source;
         const Flags flags = image_.flags()[k0];
         const bool hard = isHardSurface(flags);
-        out.zf.push_back(float(first.zf));
-        out.zb.push_back(float(first.zb));
-        out.mask.push_back(image_.masks()[k0]);
+        out.zFront.push_back(float(first.zf));
+        out.zBack.push_back(float(first.zb));
+        out.masks.push_back(image_.masks()[k0]);
         out.flags.push_back(flags);
         const int nch = image_.channelCount();
         // Each piece's alpha per alpha channel, and colour factor per alpha channel.
         for (int c = 0; c < nch; ++c) {
             const Channel& ch = image_.channels()[std::size_t(c)];
             if (ch.type == ChannelType::Uint) {
-                out.uvalues[std::size_t(c)].push_back(image_.uintData(c)[k0]);
+                out.uintValues[std::size_t(c)].push_back(image_.uintData(c)[k0]);
                 continue;
             }
             const int alphaChannel = ch.role == ChannelRole::Alpha ? c : ch.alpha;
             // Merge rule over the pieces: total alpha 1 - prod(1 - a_i); colour c_i / a_i
             // weighted by u_i / U (OpenEXR's rule, in double with log1p/expm1).
-            double U = 0.0, colour = 0.0, total = 0.0;
+            double U = 0.0, color = 0.0, total = 0.0;
             std::size_t opaque = 0;
             const std::size_t n = e - i;
             for (std::size_t q = i; q < e; ++q) {
@@ -176,8 +169,8 @@ private:
                 const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
                 if (n == 1) {
                     total = sp.alpha;
-                    colour = finiteOr0(image_.channelData(c)[pc.source]) *
-                             (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
+                    color = finiteOr0(image_.channelData(c)[pc.source]) *
+                            (alphaChannel >= 0 ? sp.colorFactor : pc.xv - pc.xu);
                     break;
                 }
                 if (sp.alpha >= 1.0)
@@ -193,9 +186,8 @@ private:
                                          ? clamp01(image_.channelData(alphaChannel)[pc.source])
                                          : 0.0;
                     const SplitAlpha sp = splitFraction(a, hard, pc.xu, pc.xv);
-                    const double pieceColour =
-                        finiteOr0(image_.channelData(c)[pc.source]) *
-                        (alphaChannel >= 0 ? sp.colourFactor : pc.xv - pc.xu);
+                    const double pieceColor = finiteOr0(image_.channelData(c)[pc.source]) *
+                                              (alphaChannel >= 0 ? sp.colorFactor : pc.xv - pc.xu);
                     double share;
                     if (opaque)
                         share = sp.alpha >= 1.0 ? 1.0 / double(opaque) : 0.0;
@@ -205,11 +197,11 @@ private:
                         share = (-std::log1p(-sp.alpha) / sp.alpha) * total / U;
                     else
                         share = total / U;
-                    colour += pieceColour * share;
+                    color += pieceColor * share;
                 }
             }
-            out.fvalues[std::size_t(c)].push_back(
-                float(ch.role == ChannelRole::Alpha ? total : colour));
+            out.floatValues[std::size_t(c)].push_back(
+                float(ch.role == ChannelRole::Alpha ? total : color));
         }
     }
 
@@ -220,15 +212,15 @@ private:
     static double finiteOr0(float v) { return std::isfinite(v) ? double(v) : 0.0; }
 
     // Counts a kept sample's values that the reads above repair (once a sample, not a piece).
-    void countValues(std::size_t k, Block& out) const {
+    void countValues(std::size_t k, Repairs& rep) const {
         for (int c = 0; c < image_.channelCount(); ++c) {
             const Channel& ch = image_.channels()[std::size_t(c)];
             if (ch.type == ChannelType::Uint) continue;
             const float v = image_.channelData(c)[k];
             if (!std::isfinite(v))
-                ++out.nonFinite;
+                ++rep.nonFinite;
             else if (ch.role == ChannelRole::Alpha && (v < 0.0f || v > 1.0f))
-                ++out.alphaClamped;
+                ++rep.alphaClamped;
         }
     }
 
@@ -246,75 +238,41 @@ private:
 
 } // namespace
 
-DeepImage tidy(const DeepImage& image, int threads, TidyStats* stats, const WorkLimits& limits) {
-    const int width = image.width(), height = image.height();
-    const int rowsPerBlock = 8;
-    const int blocks = (height + rowsPerBlock - 1) / rowsPerBlock;
-    std::vector<Block> out(std::size_t(std::max(blocks, 0)));
-    Tidier tidier(image, limits.maxPiecesPerPixel);
+DeepImage tidy(const DeepImage& image, const TidyOptions& options, TidyStats* stats) {
+    const int width = image.width();
+    const Box2i& dw = image.dataWindow();
+    Tidier tidier(image, options.limits.maxPiecesPerPixel);
     tbb::enumerable_thread_specific<Scratch> scratch;
-
-    auto run = [&] {
-        tbb::parallel_for(
-            tbb::blocked_range<int>(0, blocks), [&](const tbb::blocked_range<int>& r) {
-                Scratch& s = scratch.local();
-                for (int b = r.begin(); b != r.end(); ++b) {
-                    Block& blk = out[std::size_t(b)];
-                    blk.fvalues.resize(std::size_t(image.channelCount()));
-                    blk.uvalues.resize(std::size_t(image.channelCount()));
-                    const int y1 = std::min(height, (b + 1) * rowsPerBlock);
-                    for (int y = b * rowsPerBlock; y < y1; ++y)
-                        for (int x = 0; x < width; ++x)
-                            tidier.pixel(std::size_t(y) * std::size_t(width) + std::size_t(x), s,
-                                         blk);
-                }
-            });
-    };
-    if (threads > 0)
-        tbb::task_arena(threads).execute(run);
-    else
-        run();
-
-    DeepImage result = detail::emptyLike(image, image.dataWindow());
-    std::vector<std::uint32_t> counts;
-    counts.reserve(image.pixelCount());
-    for (const Block& b : out) counts.insert(counts.end(), b.counts.begin(), b.counts.end());
-    result.setSampleCounts(counts);
+    tbb::enumerable_thread_specific<Repairs> repairs;
+    BuildOptions build;
+    build.rowsPerBlock = 8;
+    build.threads = options.threads;
+    build.progress = options.progress;
+    build.operation = "tidy";
+    DeepImage result = buildImage(
+        detail::emptyLike(image, dw),
+        [&](int y0, int y1, SampleBlock& out) {
+            Scratch& s = scratch.local();
+            Repairs& rep = repairs.local();
+            for (int y = y0; y < y1; ++y)
+                for (int x = 0; x < width; ++x)
+                    tidier.pixel(std::size_t(y - dw.min.y) * std::size_t(width) + std::size_t(x), s,
+                                 out, rep);
+        },
+        build);
 
     TidyStats total;
-    auto copy = [&] {
-        tbb::parallel_for(std::size_t(0), out.size(), [&](std::size_t b) {
-            const Block& blk = out[b];
-            const std::size_t firstPixel = b * std::size_t(rowsPerBlock) * std::size_t(width);
-            const std::size_t at = result.sampleOffset(firstPixel);
-            std::copy(blk.zf.begin(), blk.zf.end(), result.zFront() + at);
-            std::copy(blk.zb.begin(), blk.zb.end(), result.zBack() + at);
-            std::copy(blk.mask.begin(), blk.mask.end(), result.masks() + at);
-            std::copy(blk.flags.begin(), blk.flags.end(), result.flags() + at);
-            for (int c = 0; c < image.channelCount(); ++c) {
-                if (image.channels()[std::size_t(c)].type == ChannelType::Uint)
-                    std::copy(blk.uvalues[std::size_t(c)].begin(),
-                              blk.uvalues[std::size_t(c)].end(), result.uintData(c) + at);
-                else
-                    std::copy(blk.fvalues[std::size_t(c)].begin(),
-                              blk.fvalues[std::size_t(c)].end(), result.channelData(c) + at);
-            }
-        });
-    };
-    if (threads > 0)
-        tbb::task_arena(threads).execute(copy);
-    else
-        copy();
-    for (const Block& b : out) {
-        total.droppedSamples += b.dropped;
-        total.swappedDepths += b.swapped;
-        total.splits += b.splits;
-        total.merges += b.merges;
-        total.endlessVolumes += b.endless;
-        total.nonFiniteValues += b.nonFinite;
-        total.alphaClamped += b.alphaClamped;
+    for (const Repairs& r : repairs) {
+        total.droppedSamples += r.dropped;
+        total.swappedDepths += r.swapped;
+        total.splits += r.splits;
+        total.merges += r.merges;
+        total.endlessVolumes += r.endless;
+        total.nonFiniteValues += r.nonFinite;
+        total.alphaClamped += r.alphaClamped;
     }
-    result.setState(measureState(result, threads).state);
+    result.setHasMasks(image.hasMasks());
+    result.setState(measureState(result, {options.threads, {}}).state);
     if (stats)
         *stats = total;
     else if (total.repaired())

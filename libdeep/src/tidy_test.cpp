@@ -73,7 +73,7 @@ TEST(Tidy, PreservesTheFlattenedPicture) {
     }
     const DeepImage img = makeImage(20, 20, pixels);
     TidyStats stats;
-    const DeepImage t = tidy(img, 0, &stats);
+    const DeepImage t = tidy(img, {0, {}, {}}, &stats);
     EXPECT_GT(stats.splits, 0u);
     EXPECT_GT(stats.merges, 0u);
     EXPECT_GE(int(measureState(t).state), int(DeepState::Sorted));
@@ -87,7 +87,7 @@ TEST(Tidy, PreservesTheFlattenedPicture) {
     for (std::size_t i = 0; i < t.sampleCount(); ++i)
         EXPECT_TRUE(std::find(std::begin(masks), std::end(masks), t.masks()[i]) != std::end(masks));
     // Same bits for any thread count.
-    const DeepImage t1 = tidy(img, 1);
+    const DeepImage t1 = tidy(img, {1, {}, {}});
     ASSERT_EQ(t1.sampleCount(), t.sampleCount());
     EXPECT_EQ(std::memcmp(t1.channelData(0), t.channelData(0), 4 * t.sampleCount()), 0);
 }

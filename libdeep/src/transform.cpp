@@ -4,6 +4,7 @@
 // recorded as (source sample, mask, flags) per block of rows; the values are copied at the end.
 #include <deep/deep_state.h>
 #include <deep/error.h>
+#include <deep/image_builder.h>
 #include <deep/transform.h>
 
 #include "op_support.h"
@@ -100,11 +101,6 @@ struct Frag {
     bool legacy; // every input sample it came from had mask 0
 };
 
-struct Block {
-    std::vector<std::uint32_t> counts;
-    std::vector<Frag> frags;
-};
-
 // What the points of one output subpixel found in one input pixel: c points in input subpixel b.
 struct Entry {
     std::uint8_t o, b;
@@ -161,11 +157,17 @@ public:
         }
     }
 
-    void pixel(int x, int y, Scratch& s, Block& out) {
+    // `changed`: set when a fragment has a mask or flags its input sample did not have.
+    void pixel(int x, int y, Scratch& s, SampleBlock& out, bool& changed) {
         s.pixel.clear();
         if (gather(x, y, s)) emit(s);
-        out.counts.push_back(std::uint32_t(s.pixel.size()));
-        out.frags.insert(out.frags.end(), s.pixel.begin(), s.pixel.end());
+        for (const Frag& f : s.pixel) {
+            const std::size_t i = out.addSample(in_, f.src);
+            out.masks[i] = f.mask;
+            out.flags[i] = f.flags;
+            changed = changed || f.mask != kMaskEmpty || f.flags != in_.flags()[f.src];
+        }
+        out.endPixel();
     }
 
 private:
@@ -430,66 +432,29 @@ DeepImage transform(const DeepImage& image, const Affine2D& m, const TransformOp
         throw Error("transform: the output would have " + std::to_string(area) +
                     " pixels, more than the limit of " + std::to_string(options.maxPixels));
 
-    DeepImage out = detail::emptyLike(image, window);
-    const int width = out.width(), height = out.height();
-    const int rowsPerBlock = 4;
-    const std::size_t blocks = std::size_t((height + rowsPerBlock - 1) / rowsPerBlock);
-    std::vector<Block> parts(blocks);
+    const int width = window.max.x - window.min.x + 1;
     Transformer worker(image, inv, options);
     tbb::enumerable_thread_specific<Scratch> scratch;
-    detail::parallelFor(blocks, options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
-        Scratch& s = scratch.local();
-        for (std::size_t b = r.begin(); b != r.end(); ++b) {
-            Block& blk = parts[b];
-            blk.counts.reserve(std::size_t(width) * rowsPerBlock);
-            const int y0 = int(b) * rowsPerBlock, y1 = std::min(height, y0 + rowsPerBlock);
+    tbb::enumerable_thread_specific<char> changed(0);
+    BuildOptions build;
+    build.threads = options.threads;
+    build.progress = options.progress;
+    build.operation = "transform";
+    DeepImage out = buildImage(
+        detail::emptyLike(image, window),
+        [&](int y0, int y1, SampleBlock& blk) {
+            Scratch& s = scratch.local();
+            bool any = false;
             for (int y = y0; y < y1; ++y)
-                for (int x = 0; x < width; ++x)
-                    worker.pixel(window.min.x + x, window.min.y + y, s, blk);
-        }
-    });
-
-    std::vector<std::uint32_t> counts;
-    counts.reserve(out.pixelCount());
-    for (const Block& b : parts) counts.insert(counts.end(), b.counts.begin(), b.counts.end());
-    out.setSampleCounts(counts);
-
-    const int nch = image.channelCount();
+                for (int x = 0; x < width; ++x) worker.pixel(window.min.x + x, y, s, blk, any);
+            if (any) changed.local() = 1;
+        },
+        build);
     // A legacy image stays legacy unless a mask or a partial-coverage flag appeared.
-    const bool masks =
-        image.hasMasks() || std::any_of(parts.begin(), parts.end(), [&](const Block& b) {
-            return std::any_of(b.frags.begin(), b.frags.end(), [&](const Frag& f) {
-                return f.mask != kMaskEmpty || f.flags != image.flags()[f.src];
-            });
-        });
-    detail::parallelFor(blocks, options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t b = r.begin(); b != r.end(); ++b) {
-            const Block& blk = parts[b];
-            const std::size_t at = out.sampleOffset(b * rowsPerBlock * std::size_t(width));
-            for (std::size_t i = 0; i < blk.frags.size(); ++i) {
-                const Frag& f = blk.frags[i];
-                out.zFront()[at + i] = image.zFront()[f.src];
-                out.zBack()[at + i] = image.zBack()[f.src];
-                out.masks()[at + i] = f.mask;
-                out.flags()[at + i] = f.flags;
-            }
-            for (int c = 0; c < nch; ++c) {
-                if (image.channels()[std::size_t(c)].type == ChannelType::Uint) {
-                    const std::uint32_t* src = image.uintData(c);
-                    std::uint32_t* dst = out.uintData(c) + at;
-                    for (std::size_t i = 0; i < blk.frags.size(); ++i)
-                        dst[i] = src[blk.frags[i].src];
-                } else {
-                    const float* src = image.channelData(c);
-                    float* dst = out.channelData(c) + at;
-                    for (std::size_t i = 0; i < blk.frags.size(); ++i)
-                        std::memcpy(dst + i, src + blk.frags[i].src, sizeof(float));
-                }
-            }
-        }
-    });
+    bool masks = image.hasMasks();
+    for (char c : changed) masks = masks || c;
     out.setHasMasks(masks);
-    out.setState(measureState(out, options.threads).state);
+    out.setState(measureState(out, {options.threads, {}}).state);
     return out;
 }
 

@@ -25,12 +25,13 @@ std::string ValueCounts::describe() const {
     return s;
 }
 
-ValueCounts countValues(const DeepImage& image, int threads) {
-    std::vector<const float*> alphas, colours;
+ValueCounts countValues(const DeepImage& image, const RunOptions& options) {
+    const int threads = options.threads;
+    std::vector<const float*> alphas, colors;
     for (int c = 0; c < image.channelCount(); ++c) {
         const Channel& ch = image.channels()[std::size_t(c)];
         if (ch.type == ChannelType::Uint) continue;
-        (ch.role == ChannelRole::Alpha ? alphas : colours).push_back(image.channelData(c));
+        (ch.role == ChannelRole::Alpha ? alphas : colors).push_back(image.channelData(c));
     }
     const float* zf = image.zFront();
     const float* zb = image.zBack();
@@ -55,7 +56,7 @@ ValueCounts countValues(const DeepImage& image, int threads) {
                     else if (a[k] > 1.0f)
                         ++v.alphaAboveOne;
                 }
-                for (const float* c : colours) value(c[k]);
+                for (const float* c : colors) value(c[k]);
                 if (!image.hasZ()) continue;
                 if (std::isnan(zf[k]) || std::isnan(zb[k])) {
                     ++v.nanDepth;

@@ -1,7 +1,14 @@
 #include <deep/version.h>
 
+#include <string>
+
 namespace deep {
 
-const char* versionString() { return "0.1.0"; }
+const char* versionString() {
+    static const std::string v = std::to_string(kVersionMajor) + "." +
+                                 std::to_string(kVersionMinor) + "." +
+                                 std::to_string(kVersionPatch);
+    return v.c_str();
+}
 
 } // namespace deep

@@ -54,7 +54,7 @@ TEST(WorkLimits, TidyRefusesAPixelOverItsPieceLimitAndNamesIt) {
     const DeepImage img = overlappingVolumes(40); // ~3,200 pieces
     WorkLimits small;
     small.maxPiecesPerPixel = 1000;
-    const std::string e = thrownBy([&] { tidy(img, 1, nullptr, small); });
+    const std::string e = thrownBy([&] { tidy(img, {1, small, {}}, nullptr); });
     EXPECT_NE(e.find("pixel (1, 0)"), std::string::npos) << e;
     EXPECT_NE(e.find("40 samples overlap"), std::string::npos) << e;
     EXPECT_NE(e.find("maxPiecesPerPixel"), std::string::npos) << e;
@@ -62,7 +62,7 @@ TEST(WorkLimits, TidyRefusesAPixelOverItsPieceLimitAndNamesIt) {
     WorkLimits none;
     none.maxPiecesPerPixel = 0;
     TidyStats stats;
-    const DeepImage a = tidy(img, 1, &stats), b = tidy(img, 1, nullptr, none);
+    const DeepImage a = tidy(img, {1, {}, {}}, &stats), b = tidy(img, {1, none, {}}, nullptr);
     EXPECT_GT(stats.splits, 1500u); // coincident pieces then merge: 80 samples
     EXPECT_EQ(a.sampleCount(), 80u);
     EXPECT_EQ(deeptest::bitDifference(a, b), "");
@@ -80,7 +80,7 @@ TEST(WorkLimits, MergeTidyPassesItsLimits) {
 
 TEST(WorkLimits, DefaultLimitsRefuseThousandsOfOverlappingVolumes) {
     // 3,000 volumes overlapping each other: 18 million pieces, over the default 2^22.
-    const std::string e = thrownBy([&] { tidy(overlappingVolumes(3000), 1); });
+    const std::string e = thrownBy([&] { tidy(overlappingVolumes(3000), {1, {}, {}}); });
     EXPECT_NE(e.find("pixel (1, 0)"), std::string::npos) << e;
     EXPECT_NE(e.find(std::to_string(WorkLimits{}.maxPiecesPerPixel)), std::string::npos) << e;
 }

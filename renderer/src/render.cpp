@@ -406,7 +406,7 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
     std::vector<const deep::CollapsedTile*> pointers;
     for (const auto& t : collapsed) pointers.push_back(&t);
     deep::DeepImage image = deep::assembleDeepImage(window, layout.channels, layout.sampleLayout,
-                                                    pointers, options.threads);
+                                                    pointers, {options.threads, {}});
     image.setDisplayWindow(
         deep::Box2i(Imath::V2i(0, 0), Imath::V2i(scene.camera.width - 1, scene.camera.height - 1)));
     image.setHasZBack(true);

@@ -5,6 +5,7 @@
 //   intersection.exr   a red and a blue opaque disc tilted in depth and crossing each other along
 //                      a diagonal, over a grey card: where masks matter (the intersection line)
 #include <deep/exr_io.h>
+#include <deep/image_builder.h>
 
 #include <cmath>
 #include <cstdio>
@@ -22,29 +23,27 @@ struct Sample {
 };
 
 DeepImage build(int w, int h, const std::vector<std::vector<Sample>>& pixels) {
-    DeepImage img(Box2i({0, 0}, {w - 1, h - 1}),
-                  {{"R", ChannelType::Half}, {"G", ChannelType::Half}, {"B", ChannelType::Half}, {"A", ChannelType::Half}});
-    std::vector<std::uint32_t> counts;
-    for (const auto& p : pixels) counts.push_back(std::uint32_t(p.size()));
-    img.setSampleCounts(counts);
-    const int R = img.findChannel("R"), G = img.findChannel("G"), B = img.findChannel("B"), A = img.findChannel("A");
-    for (std::size_t p = 0; p < pixels.size(); ++p) {
-        std::size_t k = img.sampleOffset(p);
-        for (const Sample& s : pixels[p]) {
-            img.zFront()[k] = s.zf;
-            img.zBack()[k] = s.zb;
-            img.channelData(R)[k] = s.r;
-            img.channelData(G)[k] = s.g;
-            img.channelData(B)[k] = s.b;
-            img.channelData(A)[k] = s.a;
-            img.masks()[k] = s.mask;
-            img.flags()[k] = s.flags;
-            ++k;
+    DeepImage shape(Box2i({0, 0}, {w - 1, h - 1}), {{"R", ChannelType::Half},
+                                                    {"G", ChannelType::Half},
+                                                    {"B", ChannelType::Half},
+                                                    {"A", ChannelType::Half}});
+    shape.setHasMasks(true);
+    shape.setHasZBack(true);
+    const int R = shape.findChannel("R"), G = shape.findChannel("G"), B = shape.findChannel("B"),
+              A = shape.findChannel("A");
+    return buildImage(shape, [&](int y0, int y1, SampleBlock& block) {
+        for (std::size_t p = std::size_t(y0) * std::size_t(w); p < std::size_t(y1) * std::size_t(w);
+             ++p) {
+            for (const Sample& s : pixels[p]) {
+                const std::size_t k = block.addSample(s.zf, s.zb, s.mask, s.flags);
+                block.floatValues[std::size_t(R)][k] = s.r;
+                block.floatValues[std::size_t(G)][k] = s.g;
+                block.floatValues[std::size_t(B)][k] = s.b;
+                block.floatValues[std::size_t(A)][k] = s.a;
+            }
+            block.endPixel();
         }
-    }
-    img.setHasMasks(true);
-    img.setHasZBack(true);
-    return img;
+    });
 }
 
 // A disc tilted in depth: z varies linearly across it, so two such discs intersect along a line.

@@ -100,7 +100,7 @@ std::string checkReading(const std::string& path, const deep::ReadLimits& limits
             ro.threads = 1;
             try {
                 const deep::DeepImage image = deep::readDeepImage(path, ro);
-                if (deep::computeStats(image, 1).samples != image.sampleCount())
+                if (deep::computeStats(image, {1, {}}).samples != image.sampleCount())
                     return "stats disagree with the image";
                 const std::string rt = roundTrip(image, ro, scratch);
                 if (!rt.empty()) return rt;

@@ -1,7 +1,10 @@
 #include "ops_fixtures.h"
 
+#include <deep/image_builder.h>
+
 #include <Imath/half.h>
 
+#include <algorithm>
 #include <random>
 
 using namespace deep;
@@ -17,32 +20,36 @@ Channel channel(const char* name, ChannelType type) {
 
 DeepImage buildImage(const Box2i& dataWindow, std::vector<Channel> channels,
                      const std::vector<TestSample>& samples) {
-    DeepImage image(dataWindow, std::move(channels));
-    std::vector<std::uint32_t> counts(image.pixelCount(), 0);
-    for (const auto& s : samples) ++counts[image.pixelIndex(s.x, s.y)];
-    image.setSampleCounts(counts);
-    std::vector<std::uint32_t> filled(image.pixelCount(), 0);
-    bool masks = false;
-    for (const auto& s : samples) {
-        const std::size_t p = image.pixelIndex(s.x, s.y);
-        const std::size_t i = image.sampleOffset(p) + filled[p]++;
-        image.zFront()[i] = s.zf;
-        image.zBack()[i] = s.zb;
-        image.masks()[i] = s.mask;
-        image.flags()[i] = s.flags;
-        masks |= s.mask != 0 || s.flags != 0;
-        for (int c = 0; c < image.channelCount() && std::size_t(c) < s.values.size(); ++c) {
-            if (image.channels()[c].type == ChannelType::Uint)
-                image.uintData(c)[i] = std::uint32_t(s.values[c]);
-            else if (image.channels()[c].type == ChannelType::Half)
-                image.channelData(c)[i] = float(Imath::half(float(s.values[c])));
-            else
-                image.channelData(c)[i] = float(s.values[c]);
-        }
-    }
-    image.setHasMasks(masks);
-    image.setHasZBack(true);
-    return image;
+    DeepImage shape(dataWindow, std::move(channels));
+    shape.setHasZBack(true);
+    // The samples of each pixel, in the order given.
+    std::vector<std::vector<std::size_t>> of(shape.pixelCount());
+    for (std::size_t k = 0; k < samples.size(); ++k)
+        of[shape.pixelIndex(samples[k].x, samples[k].y)].push_back(k);
+    deep::BuildOptions one;
+    one.rowsPerBlock = std::max(shape.height(), 1);
+    return deep::buildImage(
+        shape,
+        [&](int, int, deep::SampleBlock& block) {
+            for (const std::vector<std::size_t>& pixel : of) {
+                for (std::size_t k : pixel) {
+                    const TestSample& s = samples[k];
+                    const std::size_t i = block.addSample(s.zf, s.zb, s.mask, s.flags);
+                    for (std::size_t c = 0; c < shape.channels().size() && c < s.values.size();
+                         ++c) {
+                        const ChannelType t = shape.channels()[c].type;
+                        if (t == ChannelType::Uint)
+                            block.uintValues[c][i] = std::uint32_t(s.values[c]);
+                        else if (t == ChannelType::Half)
+                            block.floatValues[c][i] = float(Imath::half(float(s.values[c])));
+                        else
+                            block.floatValues[c][i] = float(s.values[c]);
+                    }
+                }
+                block.endPixel();
+            }
+        },
+        one);
 }
 
 TestSample sampleAt(const DeepImage& image, int x, int y, std::uint32_t k) {

@@ -105,7 +105,7 @@ int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
 }
 
 Progress::Progress(const std::string& label, std::size_t total, bool quiet)
-    : label_(label), total_(total), enabled_(!quiet && ::isatty(2) && total > 0) {}
+    : label_(label), total_(total), enabled_(!quiet && ::isatty(2)) {}
 
 Progress::~Progress() {
     finish();
@@ -116,8 +116,20 @@ void Progress::advance(std::size_t n) {
     draw(done_ += n);
 }
 
+deep::ProgressCallback Progress::callback() {
+    return [this](std::size_t done, std::size_t total) {
+        if (enabled_ && total > 0) {
+            total_ = total;
+            draw(done);
+        }
+        return true;
+    };
+}
+
 void Progress::draw(std::size_t done) {
-    const int percent = int(100 * std::min(done, total_) / total_);
+    const std::size_t total = total_;
+    if (total == 0) return;
+    const int percent = int(100 * std::min(done, total) / total);
     int last = lastPercent_.load();
     if (percent <= last || !lastPercent_.compare_exchange_strong(last, percent)) return;
     const int width = 30, filled = percent * width / 100;
@@ -129,6 +141,7 @@ void Progress::draw(std::size_t done) {
 void Progress::finish() {
     if (!enabled_ || finished_) return;
     finished_ = true;
+    if (total_ == 0) return; // nothing was drawn
     draw(total_);
     std::fprintf(stderr, "\n");
 }

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <deep/error.h>
 #include <deep/exr_io.h>
+#include <deep/run_options.h>
 #include <deep/work_limits.h>
 
 #include <atomic>
@@ -57,15 +58,19 @@ int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
 /// Safe to advance from many threads.
 class Progress {
 public:
+    /// `total` 0: taken from the operation through callback().
     Progress(const std::string& label, std::size_t total, bool quiet);
     ~Progress();
     void advance(std::size_t n = 1);
+    /// The hook a library operation's options take (deep/run_options.h): draws the operation's
+    /// done / total; never cancels.
+    deep::ProgressCallback callback();
     void finish();
 
 private:
     void draw(std::size_t done);
     std::string label_;
-    std::size_t total_;
+    std::atomic<std::size_t> total_;
     bool enabled_;
     std::atomic<std::size_t> done_{0};
     std::atomic<int> lastPercent_{-1};

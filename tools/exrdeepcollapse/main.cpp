@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
     app.add_option("--alpha-tolerance", o.alphaTolerance,
                    "Spread of the per-subpixel alpha in a cluster, or 'off'");
     app.add_option("--part", o.part, "Part to read, by index or name (default 0)");
-    deeptools::addCommonOptions(app, o.common);
+    deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
         deep::CollapseOptions co = o.preset == "recommended" ? deep::CollapseOptions::recommended()
@@ -125,8 +125,11 @@ int main(int argc, char** argv) {
 
         deep::CollapseStats stats;
         deep::DeepImage collapsed;
+        deeptools::Progress progress("exrdeepcollapse", 0, o.common.quiet);
+        co.progress = progress.callback();
         try {
             collapsed = deep::collapse(image, co, &stats);
+            progress.finish();
         } catch (const deep::Error& e) {
             throw deep::Error(o.input + ": " + e.what());
         }
@@ -137,7 +140,7 @@ int main(int argc, char** argv) {
             o.output, [&](const std::string& temp) { deep::writeDeepImage(temp, collapsed, wo); });
 
         const deep::FlattenDifference d =
-            deep::flattenDifference(image, collapsed, o.common.threads);
+            deep::flattenDifference(image, collapsed, {{}, o.common.threads});
         const double inSize = double(std::filesystem::file_size(o.input));
         const double outSize = double(std::filesystem::file_size(o.output));
         std::printf("samples:         %llu -> %llu (%.1f%%)\n",

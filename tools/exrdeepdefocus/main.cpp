@@ -133,8 +133,8 @@ int main(int argc, char** argv) {
         opt.valueTolerance = o.valueTolerance;
         opt.idChannel = o.idChannel;
         opt.threads = o.common.threads;
-        deeptools::Progress progress("exrdeepdefocus", std::size_t(image.height()), o.common.quiet);
-        opt.progress = [&](std::size_t, std::size_t) { progress.advance(); };
+        deeptools::Progress progress("exrdeepdefocus", 0, o.common.quiet);
+        opt.progress = progress.callback();
         if (!o.common.quiet) {
             std::string from;
             for (const std::string& u : used) from += (from.empty() ? "" : ", ") + u;

@@ -121,10 +121,10 @@ int main(int argc, char** argv) {
                         throw deep::Error("--crop: pixel coordinates must be integers");
                 image = deep::cropBox(image,
                                       deep::Box2i({int(b[0]), int(b[1])}, {int(b[2]), int(b[3])}),
-                                      common.threads);
+                                      {common.threads, {}});
             }
             if (!zrange.empty() && !flagOps)
-                image = deep::cropDepth(image, near, far, outside, common.threads);
+                image = deep::cropDepth(image, near, far, {outside, common.threads});
             if (!zrange.empty() && flagOps) {
                 sel.useDepth = true;
                 sel.near = near;
@@ -132,10 +132,10 @@ int main(int argc, char** argv) {
                 sel.depthOutside = outside;
             }
             sel.invert = invert;
-            if (setMatte || clearMatte) deep::setMatte(image, setMatte, sel, common.threads);
-            if (setHard || clearHard) deep::setHardSurface(image, setHard, sel, common.threads);
-            if (premult) deep::premultiplyCoverage(image, common.threads);
-            if (unpremult) deep::unpremultiplyCoverage(image, common.threads);
+            if (setMatte || clearMatte) deep::setMatte(image, setMatte, {sel, common.threads});
+            if (setHard || clearHard) deep::setHardSurface(image, setHard, {sel, common.threads});
+            if (premult) deep::premultiplyCoverage(image, {common.threads, {}});
+            if (unpremult) deep::unpremultiplyCoverage(image, {common.threads, {}});
         } catch (const deep::Error& e) {
             throw deep::Error(input + ": " + e.what());
         }

@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
                  "Ignore masks and flags: the OpenEXR 2.0 result, for comparison");
     app.add_flag("--no-depth", o.noDepth, "Do not output a Z channel");
     deeptools::addWorkLimitOptions(app, o.limits);
-    deeptools::addCommonOptions(app, o.common);
+    deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
         deeptools::checkOutput(o.output, {o.input}, o.common.force);
@@ -86,10 +86,13 @@ int main(int argc, char** argv) {
         fo.depth = !o.noDepth && !deeptools::isDisplayFormat(o.output);
         fo.legacy = o.legacy;
         fo.threads = o.common.threads;
+        deeptools::Progress progress("exrdeepflatten", 0, o.common.quiet);
+        fo.progress = progress.callback();
         deep::FlattenStats stats;
         fo.limits = o.limits;
         const deep::FlatImage flat =
             deeptools::namingFile(o.input, [&] { return deep::flatten(image, fo, &stats); });
+        progress.finish();
         if (stats.nonFiniteValues || stats.alphaClamped || stats.badDepths)
             std::fprintf(stderr,
                          "exrdeepflatten: warning: %s: sanitised %zu non-finite value(s) (as 0), "

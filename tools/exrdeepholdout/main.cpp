@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
     app.add_option("--holdout-part", holdoutPart, "Part of HOLDOUT to read, by index or name");
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);
-    deeptools::addCommonOptions(app, common);
+    deeptools::addCommonOptions(app, common, true, true);
     return deeptools::runTool(app, argc, argv, &common, [&] {
         deeptools::checkOutput(output, {src, mask}, common.force);
         deep::ReadOptions ro;
@@ -46,8 +46,11 @@ int main(int argc, char** argv) {
         deep::HoldoutOptions ho;
         ho.threads = common.threads;
         ho.limits = limits;
+        deeptools::Progress progress("exrdeepholdout", 0, common.quiet);
+        ho.progress = progress.callback();
         const deep::DeepImage held = deeptools::namingFile(
             src + " held out by " + mask, [&] { return deep::holdout(in, h, ho); });
+        progress.finish();
         deeptools::writeAtomically(output, [&](const std::string& temp) {
             if (flat) {
                 deep::FlattenOptions fo;

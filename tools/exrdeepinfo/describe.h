@@ -56,7 +56,7 @@ inline Json describe(const std::string& file, const Json& parts, const deep::Par
     ro.part = part.index;
     ro.threads = threads;
     const deep::DeepImage image = deep::readDeepImage(file, ro);
-    const deep::ImageStats s = deep::computeStats(image, threads);
+    const deep::ImageStats s = deep::computeStats(image, {threads, {}});
     const bool sorted = s.measured.unsortedPixels == 0,
                disjoint = s.measured.overlappingPixels == 0;
     return {{"file", file},

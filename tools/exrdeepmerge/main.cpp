@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
     app.add_flag("--tidy", tidy, "Make the result tidy: overlaps split, sorted, non-overlapping");
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);
-    deeptools::addCommonOptions(app, common);
+    deeptools::addCommonOptions(app, common, true, true);
 
     return deeptools::runTool(app, argc, argv, &common, [&] {
         // The inputs in command-line order: the first one gives the header.
@@ -74,19 +74,27 @@ int main(int argc, char** argv) {
                 tidy ? "repaired by --tidy as flatten reads them (docs/robustness.md)"
                      : "kept bit for bit (docs/robustness.md)",
                 common.threads);
-            if (in.matte) deep::setMatte(images.back(), true, {}, common.threads);
+            if (in.matte) deep::setMatte(images.back(), true, {{}, common.threads});
         }
         std::vector<const deep::DeepImage*> pointers;
         for (const deep::DeepImage& im : images) pointers.push_back(&im);
         deep::MergeOptions mo;
         mo.threads = common.threads;
+        deeptools::Progress progress(tidy ? "exrdeepmerge (merge)" : "exrdeepmerge", 0,
+                                     common.quiet);
+        mo.progress = progress.callback();
         deep::DeepImage merged = deep::merge(pointers, mo);
+        progress.finish();
         if (tidy) {
             // What tidy repaired is already reported per input above.
+            deeptools::Progress tidying("exrdeepmerge (tidy)", 0, common.quiet);
+            deep::TidyOptions t;
+            t.threads = common.threads;
+            t.limits = limits;
+            t.progress = tidying.callback();
             deep::TidyStats ts;
-            merged = deeptools::namingFile("the merge of the inputs", [&] {
-                return deep::tidy(merged, common.threads, &ts, limits);
-            });
+            merged = deeptools::namingFile("the merge of the inputs",
+                                           [&] { return deep::tidy(merged, t, &ts); });
         }
 
         deep::WriteOptions wo;

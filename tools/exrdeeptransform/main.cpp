@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
                    "box: sample points per subpixel side (1, 2, 4, 8, 16)")
         ->check(CLI::IsMember({1, 2, 4, 8, 16}));
     app.add_option("--part", part, "Part to read, by index or name (default 0)");
-    deeptools::addCommonOptions(app, common);
+    deeptools::addCommonOptions(app, common, true, true);
 
     return deeptools::runTool(app, argc, argv, &common, [&] {
         if (translate.empty() && scale.empty() && matrix.empty() && r->count() == 0)
@@ -116,7 +116,10 @@ int main(int argc, char** argv) {
         to.filter = deep::parseTransformFilter(filter);
         to.boxPoints = boxPoints;
         to.threads = common.threads;
+        deeptools::Progress progress("exrdeeptransform", 0, common.quiet);
+        to.progress = progress.callback();
         const deep::DeepImage moved = deep::transform(image, xf, to);
+        progress.finish();
 
         deep::WriteOptions wo;
         wo.threads = common.threads;

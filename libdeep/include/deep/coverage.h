@@ -18,18 +18,18 @@
 // channels are not. Results in HALF channels are rounded to half, as the file stores them. A
 // premultiply/unpremultiply round trip is exact for FLOAT values when the coverage is a power of
 // two (k = 1, 2, 4, ..., 64) and within an ulp of the channel's type otherwise (for half values
-// scaled into half's denormal range, within that range's spacing). Multithreaded over samples;
-// `threads` 0 = all cores.
+// scaled into half's denormal range, within that range's spacing). Multithreaded over samples.
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 
 namespace deep {
 
 /// Multiplies every colour and alpha value of each sample by its mask coverage.
-void premultiplyCoverage(DeepImage& image, int threads = 0);
+void premultiplyCoverage(DeepImage& image, const RunOptions& options = {});
 
 /// Divides every colour and alpha value of each sample by its mask coverage.
-void unpremultiplyCoverage(DeepImage& image, int threads = 0);
+void unpremultiplyCoverage(DeepImage& image, const RunOptions& options = {});
 
 } // namespace deep

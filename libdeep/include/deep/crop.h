@@ -3,17 +3,24 @@
 // Both keep every surviving sample's mask, flags and channels (ids and unknown channels
 // included) bit for bit, except for the alpha and colour of volume samples that a depth
 // boundary cuts, which follow the split rule of sample_split.h. Sample order within a pixel is
-// kept. Multithreaded; `threads` 0 = all cores; identical bits for any thread count.
+// kept. Multithreaded; identical bits for any thread count.
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 
 namespace deep {
 
 /// The part of `image` inside `box` (inclusive, like every Box2i): the data window becomes the
 /// intersection of the two, samples of pixels outside are dropped, the display window and
 /// header are kept. Throws Error when the box does not overlap the data window.
-DeepImage cropBox(const DeepImage& image, const Box2i& box, int threads = 0);
+DeepImage cropBox(const DeepImage& image, const Box2i& box, const RunOptions& options = {});
+
+struct CropDepthOptions {
+    /// Keep what lies outside [near, far] instead (see cropDepth).
+    bool keepOutside = false;
+    int threads = 0; ///< 0 = all cores
+};
 
 /// Keeps the samples inside the depth range [near, far] (both ends inclusive), or with
 /// `keepOutside` the samples outside it. A point sample (ZBack == Z) is inside when
@@ -28,7 +35,7 @@ DeepImage cropBox(const DeepImage& image, const Box2i& box, int threads = 0);
 /// becomes Messy (clipping overlapping samples can reorder them: [0,10], [1,3] cut at 2 give
 /// [2,10], [2,3]); non-overlapping and tidy images stay so. Throws Error when near > far or either
 /// is NaN.
-DeepImage cropDepth(const DeepImage& image, float near, float far, bool keepOutside = false,
-                    int threads = 0);
+DeepImage cropDepth(const DeepImage& image, float near, float far,
+                    const CropDepthOptions& options = {});
 
 } // namespace deep

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 
 namespace deep {
 
@@ -16,6 +17,6 @@ struct StateReport {
 /// Sorted: increasing Z, ties by increasing ZBack. Non-overlapping: for every pair of samples,
 /// one ends at or before the other begins, and no two have the same Z and ZBack. Tidy: both.
 /// Multithreaded; `threads` 0 = all cores.
-StateReport measureState(const DeepImage& image, int threads = 0);
+StateReport measureState(const DeepImage& image, const RunOptions& options = {});
 
 } // namespace deep

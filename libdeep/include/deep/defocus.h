@@ -1,71 +1,17 @@
-// Deep camera defocus (the paper's DeepCamDefocus): thin-lens depth of field applied to a deep
-// image, so that a blurred foreground edge reveals the background samples it hid.
-//
-// Camera. A thin lens of focal length f (mm) at f-number N focused at depth F (scene units, the
-// deep image's Z: distance along the view axis). With one scene unit = u metres the lens radius
-// is A = f * 1e-3 / (2 N) / u scene units, and the image has P = W * f / w pixels per unit of
-// the screen plane at depth 1 (W the image width in pixels, w the filmback width in mm: the
-// horizontal field of view is 2 atan(w / 2f)). A point at depth z is seen from lens point L
-// (on the unit aperture) shifted on screen by A (1/F - 1/z) P L pixels, so its circle of
-// confusion has radius
-//
-//     r(z) = A * |1/F - 1/z| * P   pixels,
-//
-// exactly the renderer's CameraModel::confusionRadiusPixels (docs/renderer.md), which is why
-// defocusing a pinhole deep render can be checked against the renderer's own thin-lens render.
-// The signed scale k(z) = A (1/F - 1/z) P is positive behind the focus plane and negative in
-// front: there the aperture's image is turned by 180 degrees (matters for odd polygons).
-//
-// Aperture: a disk, or a regular polygon of N >= 3 blades inscribed in the disk (vertices on the
-// lens radius), `rotationDegrees` counter-clockwise on screen, 0 putting a vertex straight up in
-// the bokeh of points behind the focus plane. No aperture image (left out).
-//
-// Scatter (the default). Every sample is spread over its circle of confusion, with its subpixel
-// coverage, on a lattice of L x L cells a pixel, L = `quality` (8: the subpixel grid). Each cell
-// of the sample's pixel it covers (its subpixels counted) is a point; the point's footprint of
-// radius s = L r(z) cells is the blend, by t = s - floor(s), of the lattice footprints of radius
-// floor(s) and floor(s) + 1 (the cell centres inside the aperture shape at that scale), each
-// cell of a footprint of n getting 1/n of the point's share: energy normalised (a point of
-// colour c keeps total c), and continuous in depth (no seams where a tilted surface crosses a
-// lattice radius). Samples blurred by less than 1/1000 subpixel stay exactly as they were, with
-// their mask; samples blurred by less than a pixel use L = 8, by more than two pixels L =
-// quality, in between a blend of the two. Lower quality rasterises the wider footprints in 2x2,
-// 4x4 or whole-pixel blocks of subpixels: less work a piece, coarser masks.
-//
-// Stacks. Two samples of one pixel, one behind the other, whose circles of confusion are nearly
-// the same (signed scales within `stackTolerancePx`) move together through the lens: from every
-// lens point the nearer keeps hiding the farther (a card's back face behind its front face).
-// Such runs are composited front to back per subpixel into one sample first; scattered apart,
-// the farther one would come out as an independent layer behind the nearer's blurred edge.
-//
-// Occlusion. In each output pixel the scattered pieces are grouped into layers: pieces of one
-// surface add up (they see disjoint parts of the lens), distinct surfaces occlude by depth.
-// Sorted by (flags, id, depth), pieces chain into one run while the depth gap stays within
-// `depthTolerance` times the depth; pieces of different flags (hard surface, volume, matte;
-// additive fragments are baked with their partial weight) or ids (the `idChannel`, when the
-// image has it) never share a layer. Inside a run, a piece strictly behind a piece of the same
-// source pixel with an overlapping mask (two surfaces along one pinhole ray) goes to a parallel
-// layer behind. A layer's pieces are summed per subpixel (alpha above 1 is normalised to 1 with
-// its colour), and each layer becomes deep samples: subpixels whose values all fall in one cell
-// of a grid of `valueTolerance` share one sample (mask = those subpixels, values = their mean,
-// Z and ZBack = the layer's depth range, so volumes keep their extent). Flattening then resolves
-// the layers against each other by depth, per subpixel, exactly as flatten() does.
-//
-// Gather (previews). Each sample is one point at its pixel centre, its footprint counted in whole
-// pixels; each layer of an output pixel is one whole-pixel sample. Several times faster, and
-// blocky at subpixel scale; in-focus samples still keep their masks.
-//
-// The CoC used for a thick sample is the one at its middle depth. Samples with a NaN depth are
-// dropped (flatten drops them too), samples at depth <= 0 are kept in place, and samples at
-// +inf get the CoC of infinity. The output has the input's windows; what would scatter in from
-// beyond the border comes from the edge pixels repeated (`extendBorders`), else borders darken.
-// Multithreaded over output rows; every output pixel depends on the input only, so the result
-// is identical for any thread count. Cost grows with the square of the largest CoC.
+// Deep camera defocus (the paper's DeepCamDefocus): thin-lens depth of field on a deep image, so
+// that a blurred foreground edge reveals the background samples it hid. A sample at depth z is
+// spread over its circle of confusion r(z) = A |1/F - 1/z| P pixels (lens radius A, focus
+// distance F, P pixels per unit at depth 1; DefocusCamera), a disk or an N-blade polygon, on the
+// subpixel lattice, energy conserved; the scattered pieces become deep samples with masks whose
+// occlusion flatten() resolves by depth. The result does not depend on the thread count; cost
+// grows with the square of the largest CoC. The rules (lattice footprints, stacks, layers,
+// gather previews, borders) and the validation against a thin-lens render: docs/defocus.md.
 #pragma once
 
 #include <deep/deep_image.h>
 #include <deep/flat_image.h>
 #include <deep/flatten.h>
+#include <deep/run_options.h>
 
 #include <OpenEXR/ImfHeader.h>
 
@@ -138,8 +84,7 @@ struct DefocusOptions {
     /// get what the scene outside would scatter in (else they darken, and energy is conserved).
     bool extendBorders = true;
     int threads = 0; ///< 0 = all cores; the result does not depend on it
-    /// Called after each output row (from worker threads): rows done, total rows.
-    std::function<void(std::size_t done, std::size_t total)> progress;
+    ProgressCallback progress; ///< in output rows (run_options.h)
 };
 
 struct DefocusStats {

@@ -14,6 +14,12 @@ public:
     explicit Error(const std::string& message) : std::runtime_error(message) {}
 };
 
+/// Thrown by an operation whose progress callback (run_options.h) returned false.
+class Cancelled : public Error {
+public:
+    explicit Cancelled(const std::string& operation) : Error(operation + ": cancelled") {}
+};
+
 /// Warnings (sanitised values, ignored channels) go to one handler; the default prints them to
 /// stderr prefixed with "warning: ". Pass an empty function to silence them. Thread-safe.
 using LogHandler = std::function<void(const std::string& message)>;

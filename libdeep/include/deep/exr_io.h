@@ -74,7 +74,7 @@ struct WriteOptions {
 };
 
 /// Writes the image as a single-part deep file at `path` (overwriting it). Callers that must not
-/// lose data write to a temporary name and rename (see atomic_file.h).
+/// lose data write to a temporary name in the target folder and rename it into place.
 void writeDeepImage(const std::string& path, const DeepImage& image,
                     const WriteOptions& options = {});
 

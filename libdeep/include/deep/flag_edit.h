@@ -9,32 +9,36 @@
 //
 // Setting a flag on any sample of a legacy image makes hasMasks() true, so the flag channel is
 // written (masks stay 0 = whole pixel). Clearing leaves hasMasks() as it is. Multithreaded over
-// samples; `threads` 0 = all cores.
+// samples.
 #pragma once
 
 #include <deep/deep_image.h>
 #include <deep/flags.h>
+#include <deep/run_options.h>
 #include <deep/selection.h>
 
 #include <cstddef>
 
 namespace deep {
 
+struct FlagEditOptions {
+    SampleSelection selection; ///< the samples to edit (default: all)
+    int threads = 0;           ///< 0 = all cores
+};
+
 /// Sets (`on`) or clears the bits `bits` of the selected samples. Returns how many samples the
 /// selection chose.
-std::size_t setFlagBits(DeepImage& image, Flags bits, bool on,
-                        const SampleSelection& selection = {}, int threads = 0);
+std::size_t setFlagBits(DeepImage& image, Flags bits, bool on, const FlagEditOptions& options = {});
 
 /// Marks the selected samples matte (flag 0x02), or clears the mark.
-inline std::size_t setMatte(DeepImage& image, bool matte, const SampleSelection& selection = {},
-                            int threads = 0) {
-    return setFlagBits(image, kFlagMatte, matte, selection, threads);
+inline std::size_t setMatte(DeepImage& image, bool matte, const FlagEditOptions& options = {}) {
+    return setFlagBits(image, kFlagMatte, matte, options);
 }
 
 /// Marks the selected samples hard surface (flag 0x01, linear interpolation), or volumetric.
 inline std::size_t setHardSurface(DeepImage& image, bool hard,
-                                  const SampleSelection& selection = {}, int threads = 0) {
-    return setFlagBits(image, kFlagHardSurface, hard, selection, threads);
+                                  const FlagEditOptions& options = {}) {
+    return setFlagBits(image, kFlagHardSurface, hard, options);
 }
 
 } // namespace deep

@@ -11,6 +11,7 @@
 
 #include <deep/deep_image.h>
 #include <deep/flat_image.h>
+#include <deep/run_options.h>
 #include <deep/work_limits.h>
 
 #include <cstddef>
@@ -42,7 +43,8 @@ struct FlattenOptions {
     /// Legacy OpenEXR 2.0 flatten: masks and flags are ignored (every sample covers the whole
     /// pixel and is volumetric, mattes composite like colour). For comparisons only.
     bool legacy = false;
-    int threads = 0; ///< 0 = all cores
+    int threads = 0;           ///< 0 = all cores
+    ProgressCallback progress; ///< in rows (run_options.h)
     /// Per-pixel work bound: a pixel whose overlapping samples would cost more compositing steps
     /// makes flatten throw Error naming the pixel (work_limits.h).
     WorkLimits limits;

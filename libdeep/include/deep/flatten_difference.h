@@ -2,6 +2,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 
 #include <cstddef>
 #include <string>
@@ -19,11 +20,16 @@ struct FlattenDifference {
     std::vector<std::string> channels; ///< the channels compared
 };
 
+struct FlattenDifferenceOptions {
+    std::vector<std::string> channels; ///< empty: every color and alpha channel of `a`
+    int threads = 0;                   ///< 0 = all cores
+};
+
 /// Flattens both images (analytic, box filter, no depth output) and compares them pixel by
-/// pixel over `channels` (empty: every colour and alpha channel of `a`). The images must have the
-/// same data window and both the channels (Error otherwise). `threads` 0 = all cores. Values the
-/// flatten sanitises (docs/robustness.md) are not logged here.
-FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b, int threads = 0,
-                                    const std::vector<std::string>& channels = {});
+/// pixel over the options' channels. The images must have the same data window and both the
+/// channels (Error otherwise). Values the flatten sanitises (docs/robustness.md) are not logged
+/// here.
+FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b,
+                                    const FlattenDifferenceOptions& options = {});
 
 } // namespace deep

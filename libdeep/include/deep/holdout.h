@@ -24,12 +24,14 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 #include <deep/work_limits.h>
 
 namespace deep {
 
 struct HoldoutOptions {
     int threads = 0;   ///< 0 = all cores; the bits do not depend on it
+    ProgressCallback progress; ///< in row blocks (run_options.h)
     WorkLimits limits; ///< per-pixel bound: a pixel over it makes holdout throw Error naming it
 };
 

@@ -4,6 +4,7 @@
 
 #include <deep/deep_image.h>
 #include <deep/deep_state.h>
+#include <deep/run_options.h>
 
 #include <array>
 #include <cstdint>
@@ -46,6 +47,6 @@ struct ImageStats {
 
 /// Computes every figure of ImageStats. Multithreaded over pixels with oneTBB (`threads` 0 = all
 /// cores); the result is the same for any thread count.
-ImageStats computeStats(const DeepImage& image, int threads = 0);
+ImageStats computeStats(const DeepImage& image, const RunOptions& options = {});
 
 } // namespace deep

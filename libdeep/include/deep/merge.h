@@ -18,6 +18,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 #include <deep/work_limits.h>
 
 #include <vector>
@@ -28,6 +29,7 @@ struct MergeOptions {
     bool tidy = false; ///< make the result tidy with deep::tidy (tidy.h): overlaps split,
                        ///< mergeable coincident samples combined, sorted
     int threads = 0;   ///< 0 = all cores
+    ProgressCallback progress; ///< in rows, then the tidy's row blocks (run_options.h)
     WorkLimits limits; ///< for the tidy step
 };
 

@@ -27,6 +27,7 @@
 
 #include <deep/collapse.h>
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 
 #include <array>
 #include <cstdint>
@@ -122,9 +123,10 @@ private:
 };
 
 /// An image over `dataWindow` holding the samples of `tiles` (which must not overlap; pixels no
-/// tile covers stay empty). Has masks, ZBack and DeepState::Sorted. `threads` 0 = all cores.
+/// tile covers stay empty). Has masks, ZBack and DeepState::Sorted.
 DeepImage assembleDeepImage(const Box2i& dataWindow, std::vector<Channel> channels,
                             const SampleLayout& layout,
-                            const std::vector<const CollapsedTile*>& tiles, int threads = 0);
+                            const std::vector<const CollapsedTile*>& tiles,
+                            const RunOptions& options = {});
 
 } // namespace deep

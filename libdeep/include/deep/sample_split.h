@@ -29,7 +29,7 @@ namespace deep {
 /// sample's colour c into the part's colour (colour(u, v) = c * colourFactor).
 struct SplitAlpha {
     double alpha = 0.0;
-    double colourFactor = 0.0;
+    double colorFactor = 0.0;
 };
 
 /// x(z): where depth z falls in [zf, zb], in [0, 1]; for a point sample 0 before zf, 1 from zf on.

@@ -19,11 +19,20 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 #include <deep/work_limits.h>
 
 #include <cstddef>
 
 namespace deep {
+
+struct TidyOptions {
+    int threads = 0; ///< 0 = all cores; the bits do not depend on it
+    /// A pixel whose samples would be cut into more than `limits.maxPiecesPerPixel` pieces makes
+    /// tidy throw Error naming the pixel.
+    WorkLimits limits;
+    ProgressCallback progress; ///< in row blocks (run_options.h)
+};
 
 struct TidyStats {
     std::size_t droppedSamples = 0;  ///< NaN depth, or a front at -inf
@@ -39,11 +48,8 @@ struct TidyStats {
     }
 };
 
-/// Returns the tidy form of `image`. Multithreaded over rows; identical bits for any `threads`
-/// (0 = all cores). Without `stats`, repairs are reported through logWarning (error.h). A pixel
-/// whose samples would be cut into more than `limits.maxPiecesPerPixel` pieces makes it throw
-/// Error naming the pixel.
-DeepImage tidy(const DeepImage& image, int threads = 0, TidyStats* stats = nullptr,
-               const WorkLimits& limits = {});
+/// Returns the tidy form of `image`. Without `stats`, repairs are reported through logWarning
+/// (error.h).
+DeepImage tidy(const DeepImage& image, const TidyOptions& options = {}, TidyStats* stats = nullptr);
 
 } // namespace deep

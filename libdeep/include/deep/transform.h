@@ -41,6 +41,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 
 namespace deep {
 
@@ -75,7 +76,8 @@ struct TransformOptions {
     TransformFilter filter = TransformFilter::Nearest;
     /// Box: points per output subpixel side, 1, 2, 4, 8 or 16 (so counts are exact in 1/256).
     int boxPoints = 4;
-    int threads = 0; ///< 0 = all cores
+    int threads = 0;           ///< 0 = all cores
+    ProgressCallback progress; ///< in row blocks of the output (run_options.h)
     /// Refuse (Error) an output data window larger than this many pixels.
     std::uint64_t maxPixels = 1ull << 30;
 };

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/run_options.h>
 
 #include <cstddef>
 #include <string>
@@ -34,6 +35,6 @@ struct ValueCounts {
 };
 
 /// Counts every kind over the whole image. Multithreaded over pixels (`threads` 0 = all cores).
-ValueCounts countValues(const DeepImage& image, int threads = 0);
+ValueCounts countValues(const DeepImage& image, const RunOptions& options = {});
 
 } // namespace deep
