@@ -1,6 +1,6 @@
-# deeprender: the toolkit's own renderer (Embree ray mode and micropolygon mode) emitting deep
-# EXRs with subpixel masks. renderer/src is a static library (namespace render) so that tests and
-# benchmarks link the same code as the tool; renderer/deeprender holds the command-line main.
+# The toolkit's own renderer (Embree ray mode and micropolygon mode) emitting deep EXRs with
+# subpixel masks: a static library (namespace render) over libdeep alone, and its tests. The
+# command-line tool is tools/deeprender, so that tests, benchmarks and the tool link the same code.
 find_package(embree 3 REQUIRED CONFIG)
 find_package(glm REQUIRED CONFIG)
 find_package(tinyobjloader REQUIRED CONFIG)
@@ -21,13 +21,6 @@ target_include_directories(deeprender_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sr
 target_link_libraries(deeprender_core PUBLIC deep::deep glm::glm TBB::tbb
   PRIVATE embree nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader OpenImageIO::OpenImageIO)
 target_compile_options(deeprender_core PRIVATE -Wall -Wextra)
-
-if(DEEP_BUILD_TOOLS)
-  add_executable(deeprender deeprender/main.cpp)
-  target_link_libraries(deeprender PRIVATE deeprender_core deeptools)
-  target_compile_options(deeprender PRIVATE -Wall -Wextra)
-  install(TARGETS deeprender RUNTIME DESTINATION bin)
-endif()
 
 if(DEEP_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -38,6 +38,10 @@ gtest_discover_tests(deep_oiio_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 file(GLOB TOOL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_*.sh)
 foreach(script ${TOOL_TESTS})
   get_filename_component(name ${script} NAME_WE)
+  file(STRINGS ${script} renders REGEX "deeprender|deepfarm") # scripts that run the renderer
+  if(renders AND NOT TARGET deeprender) # need it built (DEEP_BUILD_RENDERER)
+    continue()
+  endif()
   add_test(NAME tool.${name} COMMAND bash ${script} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
            ${DEEP_SHARED_DATA} ${CMAKE_CURRENT_BINARY_DIR}/scratch/${name})
   set_tests_properties(tool.${name} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77) # 77: skipped

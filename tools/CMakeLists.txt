@@ -1,5 +1,6 @@
 # Shared tool plumbing (options, atomic output, flat image input and output), then one
-# executable per folder holding a main.cpp.
+# executable per folder holding a main.cpp. deeprender also links the renderer and is skipped
+# when the renderer is not built (DEEP_BUILD_RENDERER).
 include(GNUInstallDirs)
 
 # The only tool code that links OpenImageIO (PNG/TIFF/JPEG output, non-EXR flat input): a module
@@ -33,8 +34,14 @@ file(GLOB TOOL_MAINS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/main.cpp)
 foreach(main ${TOOL_MAINS})
   get_filename_component(dir ${main} DIRECTORY)
   get_filename_component(tool ${dir} NAME)
+  if(tool STREQUAL "deeprender" AND NOT TARGET deeprender_core)
+    continue()
+  endif()
   add_executable(${tool} ${main})
   target_link_libraries(${tool} PRIVATE deeptools)
+  if(tool STREQUAL "deeprender")
+    target_link_libraries(${tool} PRIVATE deeprender_core)
+  endif()
   target_compile_options(${tool} PRIVATE -Wall -Wextra)
   install(TARGETS ${tool} RUNTIME DESTINATION bin)
 endforeach()
