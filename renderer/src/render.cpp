@@ -249,7 +249,7 @@ deep::DeepImage renderDeep(const Scene& scene, const RenderOptions& options,
     const CameraModel cam(scene.camera);
     const SamplePattern pattern(options.samplesPerPixel, options.seed, scene.camera.shutterOpen,
                                 scene.camera.shutterClose);
-    const OutputLayout layout = makeOutputLayout(options.aovs, options.halfColour);
+    const OutputLayout layout = makeOutputLayout(options.aovs, options.halfColor);
     const TileGrid grid(window, options.tileSize);
 
     std::optional<RayTracer> tracer;

@@ -30,7 +30,7 @@ struct RenderOptions {
     ShadingOptions shading;
     VolumeOptions volume;            ///< media (scene "media"): method and steps
     HbaoOptions hbao;                ///< when shading.ao == Hbao (radius comes from the scene)
-    bool halfColour = false;         ///< R, G, B, A as half (default float)
+    bool halfColor = false;          ///< R, G, B, A as half (default float)
     std::size_t maxHitsPerRay = 256; ///< the nearest ones are kept
     deep::CollapseOptions collapse = defaultCollapse();
     /// Media: put every ray's volume segments on one depth grid a pixel (volume_grid.h) so that

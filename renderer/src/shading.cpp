@@ -67,10 +67,10 @@ constexpr float kPi = 3.14159265358979f;
 
 } // namespace
 
-OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColour) {
+OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColor) {
     OutputLayout l;
-    const deep::ChannelType colour =
-        halfColour ? deep::ChannelType::Half : deep::ChannelType::Float;
+    const deep::ChannelType colorType =
+        halfColor ? deep::ChannelType::Half : deep::ChannelType::Float;
     const std::vector<std::string> values = valueNames(aovs);
     std::vector<std::string> names = values;
     names.push_back("A");
@@ -79,7 +79,7 @@ OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColour) {
     for (const std::string& n : names) {
         const bool beauty = n == "R" || n == "G" || n == "B" || n == "A";
         l.channels.push_back({n, n == "id" ? deep::ChannelType::Uint
-                                 : beauty  ? colour
+                                 : beauty  ? colorType
                                            : deep::ChannelType::Float});
     }
     deep::assignRoles(l.channels);

@@ -48,7 +48,7 @@ struct OutputLayout {
     int valueCount = 0; ///< values per hit: R, G, B, then the AOVs in the order of AovSet
 };
 
-OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColour);
+OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColor);
 
 enum class AoMethod { Off, Ray, Hbao };
 enum class ShadowMethod { Ray, Map };

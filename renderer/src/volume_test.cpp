@@ -93,7 +93,7 @@ const char* name(VolumeMethod m) {
                                        : "analytic";
 }
 
-TEST(Volume, WithoutLightsColourIsZeroAndTransmittanceIsBeerLambert) {
+TEST(Volume, WithoutLightsColorIsZeroAndTransmittanceIsBeerLambert) {
     const glm::dvec3 ss(0.3, 0.5, 0.7), sa(0.1, 0.0, 0.2);
     const FogScene s("{}", {fogBox(ss, sa)});
     for (VolumeMethod m : kMethods) {

@@ -152,7 +152,7 @@ int main(int argc, char** argv) {
         ro.tileSize = o.tileSize;
         if (!o.crop.empty()) ro.crop = parseCrop(o.crop);
         ro.aovs = render::parseAovs(o.aovs);
-        ro.halfColour = o.half;
+        ro.halfColor = o.half;
         ro.maxHitsPerRay = std::size_t(o.maxHits);
         ro.collapse = o.collapse == "exact" ? render::RenderOptions::exactCollapse()
                                             : render::RenderOptions::defaultCollapse();
