@@ -75,14 +75,21 @@ bool barycentric(const glm::vec2& a, const glm::vec2& b, const glm::vec2& c, con
     return true;
 }
 
+// A micropolygon's raster bound over the shutter, grown by its circle of confusion: per time
+// slice (cuts + 1 bounds) when it moves, and over all of them.
+struct SliceBound {
+    glm::vec2 lo[kSlices + 1], hi[kSlices + 1];
+    int cuts = 0;
+    float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
+};
+
 } // namespace
 
-MicropolygonRenderer::MicropolygonRenderer(const Scene& scene,
-                                           const std::vector<ObjectGeometry>& geometry,
+MicropolygonRenderer::MicropolygonRenderer(const std::vector<ObjectGeometry>& geometry,
                                            const CameraModel& camera, float shadingRate,
                                            const deep::Box2i& window, int tileSize)
-    : scene_(scene), geometry_(geometry), camera_(camera), shadingRate_(shadingRate),
-      window_(window), tileSize_(tileSize) {
+    : geometry_(geometry), camera_(camera), shadingRate_(shadingRate), window_(window),
+      tileSize_(tileSize) {
     tilesX_ = (window.max.x - window.min.x + tileSize) / tileSize;
     tilesY_ = (window.max.y - window.min.y + tileSize) / tileSize;
     for (std::uint32_t gi = 0; gi < geometry.size(); ++gi) {
@@ -202,159 +209,197 @@ void MicropolygonRenderer::split(std::uint32_t gi, std::uint32_t prim, float u0,
     }
 }
 
-void MicropolygonRenderer::renderTile(int tileX, int tileY, const deep::Box2i& tile,
-                                      const std::vector<CameraSample>& samples, int raysPerPixel,
-                                      const Shader& shader, Scratch& sc, deep::TileAccumulator& acc,
-                                      MicropolygonStats& stats, const SubpixelBuffer* aoBuffer,
-                                      const std::vector<float>* hbao) const {
-    const Camera& cam = camera_.camera();
-    const bool lens = cam.apertureRadius > 0;
-    const int tileWidth = tile.max.x - tile.min.x + 1;
-    const auto& list = tilePatches_[std::size_t(tileY) * std::size_t(tilesX_) + std::size_t(tileX)];
-    for (const std::uint32_t pi : list) {
-        const Patch& pa = patches_[pi];
-        const ObjectGeometry& g = geometry_[pa.geometry];
-        const Object& obj = scene_.objects[std::size_t(g.object)];
+// One renderTile call: each patch bucketed to the tile diced and shaded at its grid vertices,
+// then every micropolygon of the grid tested at the camera samples its bound covers.
+class MicropolygonRenderer::TileRun {
+public:
+    TileRun(const MicropolygonRenderer& mp, const MicropolygonTile& tile,
+            const VertexShading& shading, Scratch& sc, TileSamples& out)
+        : mp_(mp), cam_(mp.camera_.camera()), tile_(tile), shading_(shading), sc_(sc), out_(out),
+          lens_(cam_.apertureRadius > 0) {}
+
+    void run() {
+        const auto& list = mp_.tilePatches_[std::size_t(tile_.row) * std::size_t(mp_.tilesX_) +
+                                            std::size_t(tile_.column)];
+        for (const std::uint32_t pi : list) {
+            const Patch& pa = mp_.patches_[pi];
+            const ObjectGeometry& g = mp_.geometry_[pa.geometry];
+            dice(pi);
+            const int cols = pa.nu + 1;
+            for (int j = 0; j < pa.nv; ++j)
+                for (int i = 0; i < pa.nu; ++i) {
+                    const std::size_t c[4] = {
+                        std::size_t(j * cols + i), std::size_t(j * cols + i + 1),
+                        std::size_t((j + 1) * cols + i + 1), std::size_t((j + 1) * cols + i)};
+                    SliceBound b;
+                    if (bound(g, c, b)) sample(g, c, b);
+                }
+        }
+    }
+
+private:
+    // The grid vertices of patch `pi`: world positions at both shutter ends, raster positions,
+    // shaded values and alpha.
+    void dice(std::uint32_t pi) {
+        const Patch& pa = mp_.patches_[pi];
+        const ObjectGeometry& g = mp_.geometry_[pa.geometry];
+        const CameraModel& camera = mp_.camera_;
         const int nu = pa.nu, nv = pa.nv, cols = nu + 1, nVerts = (nu + 1) * (nv + 1);
-        const int valueCount = int(sc.hitValues.size());
-        sc.p0.resize(std::size_t(nVerts)), sc.p1.resize(std::size_t(nVerts)),
-            sc.n.resize(std::size_t(nVerts));
-        sc.r0.resize(std::size_t(nVerts)), sc.r1.resize(std::size_t(nVerts));
-        sc.values.resize(std::size_t(nVerts) * std::size_t(valueCount)),
-            sc.alpha.resize(std::size_t(nVerts));
+        const int valueCount = int(sc_.hitValues.size());
+        sc_.p0.resize(std::size_t(nVerts)), sc_.p1.resize(std::size_t(nVerts)),
+            sc_.n.resize(std::size_t(nVerts));
+        sc_.r0.resize(std::size_t(nVerts)), sc_.r1.resize(std::size_t(nVerts));
+        sc_.values.resize(std::size_t(nVerts) * std::size_t(valueCount)),
+            sc_.alpha.resize(std::size_t(nVerts));
         for (int j = 0; j <= nv; ++j)
             for (int i = 0; i <= nu; ++i) {
                 const std::size_t k = std::size_t(j * cols + i);
                 const float u = pa.u0 + (pa.u1 - pa.u0) * float(i) / float(nu);
                 const float v = pa.v0 + (pa.v1 - pa.v0) * float(j) / float(nv);
                 glm::vec3 n1;
-                evaluate(g, pa.primitive, u, v, 0, sc.p0[k], sc.n[k]);
+                evaluate(g, pa.primitive, u, v, 0, sc_.p0[k], sc_.n[k]);
                 if (g.moving)
-                    evaluate(g, pa.primitive, u, v, 1, sc.p1[k], n1);
+                    evaluate(g, pa.primitive, u, v, 1, sc_.p1[k], n1);
                 else
-                    sc.p1[k] = sc.p0[k];
-                sc.r0[k] = camera_.project(sc.p0[k], 0, 0);
-                sc.r1[k] = g.moving ? camera_.project(sc.p1[k], 0, 0) : sc.r0[k];
+                    sc_.p1[k] = sc_.p0[k];
+                sc_.r0[k] = camera.project(sc_.p0[k], 0, 0);
+                sc_.r1[k] = g.moving ? camera.project(sc_.p1[k], 0, 0) : sc_.r0[k];
                 // Shaded where the vertex is when the shutter opens.
-                const float open = float(cam.shutterOpen);
-                const glm::vec3 at = g.moving ? glm::mix(sc.p0[k], sc.p1[k], open) : sc.p0[k];
-                ShadingPoint sp{at, sc.n[k], glm::normalize(camera_.origin() - at), g.object};
+                const float open = float(cam_.shutterOpen);
+                const glm::vec3 at = g.moving ? glm::mix(sc_.p0[k], sc_.p1[k], open) : sc_.p0[k];
+                ShadingPoint sp{at, sc_.n[k], glm::normalize(camera.origin() - at), g.object};
                 sp.time = open;
                 sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
-                if (hbao) {
-                    const glm::vec3 r = camera_.project(at, 0, 0);
-                    sp.ao = aoAtRaster(*aoBuffer, *hbao, r.x, r.y);
+                if (shading_.hbao) {
+                    const glm::vec3 r = camera.project(at, 0, 0);
+                    sp.ao = aoAtRaster(*shading_.aoBuffer, *shading_.hbao, r.x, r.y);
                 }
-                sc.alpha[k] = shader.shade(sp, &sc.values[k * std::size_t(valueCount)]);
+                sc_.alpha[k] = shading_.shader->shade(sp, &sc_.values[k * std::size_t(valueCount)]);
             }
-        stats.diced += std::uint64_t(nu) * std::uint64_t(nv);
-        deep::Flags flags =
-            deep::kFlagHardSurface | (obj.matte ? deep::kFlagMatte : deep::Flags(0));
+        sc_.stats.diced += std::uint64_t(nu) * std::uint64_t(nv);
+    }
 
-        for (int j = 0; j < nv; ++j)
-            for (int i = 0; i < nu; ++i) {
-                const std::size_t c[4] = {std::size_t(j * cols + i), std::size_t(j * cols + i + 1),
-                                          std::size_t((j + 1) * cols + i + 1),
-                                          std::size_t((j + 1) * cols + i)};
-                // Bounds over the shutter. A vertex moving linearly projects to a monotonic
-                // function of time (a ratio of linear functions), so the bound of its positions
-                // at two times bounds it in between: per time slice for moving micropolygons,
-                // which culls most samples before the exact test.
-                glm::vec2 lo[kSlices + 1], hi[kSlices + 1];
-                const int cuts = g.moving ? kSlices : 0;
-                float coc = 0;
-                bool clipped = false;
-                for (int t = 0; t <= cuts; ++t) {
-                    lo[t] = glm::vec2(HUGE_VALF), hi[t] = glm::vec2(-HUGE_VALF);
-                    for (std::size_t k : c) {
-                        const glm::vec3 rv =
-                            t == 0      ? sc.r0[k]
-                            : t == cuts ? sc.r1[k]
-                                        : camera_.project(
-                                              glm::mix(sc.p0[k], sc.p1[k], float(t) / cuts), 0, 0);
-                        if (rv.z <= cam.nearDepth) clipped = true;
-                        lo[t] = glm::min(lo[t], glm::vec2(rv)),
-                        hi[t] = glm::max(hi[t], glm::vec2(rv));
-                        coc = std::max(coc, camera_.confusionRadiusPixels(rv.z));
+    // The bound of the micropolygon with corners c; false when it crosses the near plane.
+    bool bound(const ObjectGeometry& g, const std::size_t (&c)[4], SliceBound& b) const {
+        // A vertex moving linearly projects to a monotonic function of time (a ratio of linear
+        // functions), so the bound of its positions at two times bounds it in between: per
+        // time slice for moving micropolygons, which culls most samples before the exact test.
+        const CameraModel& camera = mp_.camera_;
+        b.cuts = g.moving ? kSlices : 0;
+        const int cuts = b.cuts;
+        float coc = 0;
+        bool clipped = false;
+        for (int t = 0; t <= cuts; ++t) {
+            b.lo[t] = glm::vec2(HUGE_VALF), b.hi[t] = glm::vec2(-HUGE_VALF);
+            for (std::size_t k : c) {
+                const glm::vec3 rv =
+                    t == 0 ? sc_.r0[k]
+                    : t == cuts
+                        ? sc_.r1[k]
+                        : camera.project(glm::mix(sc_.p0[k], sc_.p1[k], float(t) / cuts), 0, 0);
+                if (rv.z <= cam_.nearDepth) clipped = true;
+                b.lo[t] = glm::min(b.lo[t], glm::vec2(rv)),
+                b.hi[t] = glm::max(b.hi[t], glm::vec2(rv));
+                coc = std::max(coc, camera.confusionRadiusPixels(rv.z));
+            }
+        }
+        if (clipped) return false;
+        for (int t = 0; t <= cuts; ++t) {
+            b.lo[t] -= coc, b.hi[t] += coc;
+            b.x0 = std::min(b.x0, b.lo[t].x), b.y0 = std::min(b.y0, b.lo[t].y),
+            b.x1 = std::max(b.x1, b.hi[t].x), b.y1 = std::max(b.y1, b.hi[t].y);
+        }
+        return true;
+    }
+
+    // The camera samples of the tile's pixels under bound b that the micropolygon covers.
+    void sample(const ObjectGeometry& g, const std::size_t (&c)[4], const SliceBound& b) {
+        const deep::Box2i& tile = tile_.pixels;
+        const int tileWidth = tile.max.x - tile.min.x + 1;
+        const int px0 = std::max(tile.min.x, int(std::floor(b.x0))),
+                  px1 = std::min(tile.max.x, int(std::floor(b.x1)));
+        const int py0 = std::max(tile.min.y, int(std::floor(b.y0))),
+                  py1 = std::min(tile.max.y, int(std::floor(b.y1)));
+        const int cuts = b.cuts;
+        for (int py = py0; py <= py1; ++py)
+            for (int px = px0; px <= px1; ++px) {
+                const CameraSample* row =
+                    &tile_.samples[(std::size_t(py - tile.min.y) * std::size_t(tileWidth) +
+                                    std::size_t(px - tile.min.x)) *
+                                   std::size_t(tile_.raysPerPixel)];
+                for (int r = 0; r < tile_.raysPerPixel; ++r) {
+                    const CameraSample& s = row[r];
+                    if (s.x < b.x0 || s.x > b.x1 || s.y < b.y0 || s.y > b.y1) continue;
+                    if (cuts) {
+                        const int k = std::min(cuts - 1, int(s.time * float(cuts)));
+                        const glm::vec2 l = glm::min(b.lo[k], b.lo[k + 1]),
+                                        h = glm::max(b.hi[k], b.hi[k + 1]);
+                        if (s.x < l.x || s.x > h.x || s.y < l.y || s.y > h.y) continue;
                     }
+                    ++sc_.stats.sampleTests;
+                    test(g, c, s, {px, py, s.mask});
                 }
-                if (clipped) continue;
-                float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
-                for (int t = 0; t <= cuts; ++t) {
-                    lo[t] -= coc, hi[t] += coc;
-                    x0 = std::min(x0, lo[t].x), y0 = std::min(y0, lo[t].y),
-                    x1 = std::max(x1, hi[t].x), y1 = std::max(y1, hi[t].y);
-                }
-                const int px0 = std::max(tile.min.x, int(std::floor(x0))),
-                          px1 = std::min(tile.max.x, int(std::floor(x1)));
-                const int py0 = std::max(tile.min.y, int(std::floor(y0))),
-                          py1 = std::min(tile.max.y, int(std::floor(y1)));
-                for (int py = py0; py <= py1; ++py)
-                    for (int px = px0; px <= px1; ++px) {
-                        const CameraSample* row =
-                            &samples[(std::size_t(py - tile.min.y) * std::size_t(tileWidth) +
-                                      std::size_t(px - tile.min.x)) *
-                                     std::size_t(raysPerPixel)];
-                        for (int r = 0; r < raysPerPixel; ++r) {
-                            const CameraSample& s = row[r];
-                            if (s.x < x0 || s.x > x1 || s.y < y0 || s.y > y1) continue;
-                            if (cuts) {
-                                const int k = std::min(cuts - 1, int(s.time * float(cuts)));
-                                const glm::vec2 l = glm::min(lo[k], lo[k + 1]),
-                                                h = glm::max(hi[k], hi[k + 1]);
-                                if (s.x < l.x || s.x > h.x || s.y < l.y || s.y > h.y) continue;
-                            }
-                            ++stats.sampleTests;
-                            glm::vec3 q[4];
-                            if (!g.moving && !lens) {
-                                for (int k = 0; k < 4; ++k) q[k] = sc.r0[c[k]];
-                            } else {
-                                for (int k = 0; k < 4; ++k)
-                                    q[k] = camera_.project(
-                                        g.moving ? glm::mix(sc.p0[c[k]], sc.p1[c[k]], s.time)
-                                                 : sc.p0[c[k]],
-                                        s.lensX, s.lensY);
-                            }
-                            const glm::vec2 sp(s.x, s.y);
-                            float w[3];
-                            std::size_t tri[3];
-                            if (barycentric(glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2]), sp,
-                                            w))
-                                tri[0] = 0, tri[1] = 1, tri[2] = 2;
-                            else if (barycentric(glm::vec2(q[0]), glm::vec2(q[2]), glm::vec2(q[3]),
-                                                 sp, w))
-                                tri[0] = 0, tri[1] = 2, tri[2] = 3;
-                            else
-                                continue;
-                            const float invZ =
-                                w[0] / q[tri[0]].z + w[1] / q[tri[1]].z + w[2] / q[tri[2]].z;
-                            const float z = 1.0f / invZ;
-                            if (!(z >= cam.nearDepth && z <= cam.farDepth)) continue;
-                            float alpha = 0;
-                            std::fill(sc.hitValues.begin(), sc.hitValues.end(), 0.0f);
-                            glm::vec3 normal(0);
-                            for (int k = 0; k < 3; ++k) {
-                                const std::size_t vtx = c[tri[k]];
-                                alpha += w[k] * sc.alpha[vtx];
-                                const float* vv = &sc.values[vtx * std::size_t(valueCount)];
-                                for (int ch = 0; ch < valueCount; ++ch)
-                                    sc.hitValues[std::size_t(ch)] += w[k] * vv[ch];
-                                normal += w[k] * sc.n[vtx];
-                            }
-                            deep::Hit h;
-                            h.mask = s.mask;
-                            h.zFront = h.zBack = z;
-                            h.alpha = std::clamp(alpha, 0.0f, 1.0f);
-                            h.values = sc.hitValues.data();
-                            h.flags = flags;
-                            h.id = obj.id;
-                            h.normal = std::array<float, 3>{normal.x, normal.y, normal.z};
-                            acc.addHit(px, py, h);
-                            ++stats.hits;
-                        }
-                    }
             }
     }
+
+    // The exact test of camera sample s against the micropolygon's two triangles at the
+    // sample's time and lens point; a hit interpolates depth (1/z), alpha, values and normal.
+    void test(const ObjectGeometry& g, const std::size_t (&c)[4], const CameraSample& s,
+              const SampleSite& at) {
+        const CameraModel& camera = mp_.camera_;
+        glm::vec3 q[4];
+        if (!g.moving && !lens_) {
+            for (int k = 0; k < 4; ++k) q[k] = sc_.r0[c[k]];
+        } else {
+            for (int k = 0; k < 4; ++k)
+                q[k] = camera.project(g.moving ? glm::mix(sc_.p0[c[k]], sc_.p1[c[k]], s.time)
+                                               : sc_.p0[c[k]],
+                                      s.lensX, s.lensY);
+        }
+        const glm::vec2 sp(s.x, s.y);
+        float w[3];
+        std::size_t tri[3];
+        if (barycentric(glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2]), sp, w))
+            tri[0] = 0, tri[1] = 1, tri[2] = 2;
+        else if (barycentric(glm::vec2(q[0]), glm::vec2(q[2]), glm::vec2(q[3]), sp, w))
+            tri[0] = 0, tri[1] = 2, tri[2] = 3;
+        else
+            return;
+        const float invZ = w[0] / q[tri[0]].z + w[1] / q[tri[1]].z + w[2] / q[tri[2]].z;
+        const float z = 1.0f / invZ;
+        if (!(z >= cam_.nearDepth && z <= cam_.farDepth)) return;
+        const int valueCount = int(sc_.hitValues.size());
+        float alpha = 0;
+        std::fill(sc_.hitValues.begin(), sc_.hitValues.end(), 0.0f);
+        glm::vec3 normal(0);
+        for (int k = 0; k < 3; ++k) {
+            const std::size_t vtx = c[tri[k]];
+            alpha += w[k] * sc_.alpha[vtx];
+            const float* vv = &sc_.values[vtx * std::size_t(valueCount)];
+            for (int ch = 0; ch < valueCount; ++ch) sc_.hitValues[std::size_t(ch)] += w[k] * vv[ch];
+            normal += w[k] * sc_.n[vtx];
+        }
+        SurfaceSample hit;
+        hit.depth = z;
+        hit.alpha = std::clamp(alpha, 0.0f, 1.0f);
+        hit.values = sc_.hitValues.data();
+        hit.normal = normal;
+        out_.addSurface(at, g.object, hit);
+        ++sc_.stats.hits;
+    }
+
+    const MicropolygonRenderer& mp_;
+    const Camera& cam_;
+    const MicropolygonTile& tile_;
+    const VertexShading& shading_;
+    Scratch& sc_;
+    TileSamples& out_;
+    const bool lens_;
+};
+
+void MicropolygonRenderer::renderTile(const MicropolygonTile& tile, const VertexShading& shading,
+                                      Scratch& scratch, TileSamples& out) const {
+    TileRun(*this, tile, shading, scratch, out).run();
 }
 
 } // namespace render

@@ -14,9 +14,8 @@
 #include "hbao.h"
 #include "sample_pattern.h"
 #include "shading.h"
+#include "tile_samples.h"
 #include "world_geometry.h"
-
-#include <deep/sample_accumulator.h>
 
 #include <cstdint>
 #include <vector>
@@ -31,23 +30,36 @@ struct MicropolygonStats {
     std::uint64_t hits = 0;
 };
 
+/// One tile of the window's grid (tiles of `tileSize` pixels from window.min, row by row): its
+/// column and row, its pixels, and their camera samples (row by row, raysPerPixel a pixel).
+struct MicropolygonTile {
+    int column = 0, row = 0;
+    deep::Box2i pixels;
+    const CameraSample* samples = nullptr;
+    int raysPerPixel = 1;
+};
+
+/// How grid vertices are shaded: the shader, and HBAO read at the vertex's raster position
+/// (aoBuffer and hbao both set, or both null for none).
+struct VertexShading {
+    const Shader* shader = nullptr;
+    const SubpixelBuffer* aoBuffer = nullptr;
+    const std::vector<float>* hbao = nullptr;
+};
+
 class MicropolygonRenderer {
 public:
     /// Splits every object of `geometry` against `window` (the pixels to render), bucketing the
     /// resulting patches into tiles of `tileSize` pixels starting at window.min.
-    MicropolygonRenderer(const Scene& scene, const std::vector<ObjectGeometry>& geometry,
-                         const CameraModel& camera, float shadingRate, const deep::Box2i& window,
-                         int tileSize);
+    MicropolygonRenderer(const std::vector<ObjectGeometry>& geometry, const CameraModel& camera,
+                         float shadingRate, const deep::Box2i& window, int tileSize);
 
-    struct Scratch; ///< per-thread buffers
+    struct Scratch; ///< per-thread buffers and counters
 
-    /// Renders the tile with grid position (tileX, tileY): `samples` holds its camera samples
-    /// (tile pixels row by row, rays-per-pixel each), hits go to `acc` (reset to the tile).
-    void renderTile(int tileX, int tileY, const deep::Box2i& tile,
-                    const std::vector<CameraSample>& samples, int raysPerPixel,
-                    const Shader& shader, Scratch& scratch, deep::TileAccumulator& acc,
-                    MicropolygonStats& stats, const SubpixelBuffer* aoBuffer = nullptr,
-                    const std::vector<float>* hbao = nullptr) const;
+    /// Renders one tile of the window's grid: hits go to `out` (started on the tile), counts to
+    /// scratch.stats.
+    void renderTile(const MicropolygonTile& tile, const VertexShading& shading, Scratch& scratch,
+                    TileSamples& out) const;
 
     std::uint64_t patchCount() const { return patches_.size(); }
     std::uint64_t micropolygonCount() const { return micropolygons_; }
@@ -60,10 +72,11 @@ public:
     };
 
 private:
+    class TileRun;
+
     void split(std::uint32_t geometry, std::uint32_t primitive, float u0, float u1, float v0,
                float v1);
 
-    const Scene& scene_;
     const std::vector<ObjectGeometry>& geometry_;
     const CameraModel& camera_;
     float shadingRate_;
@@ -79,6 +92,7 @@ struct MicropolygonRenderer::Scratch {
     std::vector<glm::vec3> r0, r1;    // raster x, y and depth at open/close (pinhole)
     std::vector<float> values, alpha; // shaded at the vertices
     std::vector<float> hitValues;     // one hit's values: the caller sizes it to the layout
+    MicropolygonStats stats;          // diced, sample tests, hits (summed over the tiles)
 };
 
 } // namespace render

@@ -1,0 +1,60 @@
+// The one place where the renderer's hits become deep samples, for both visibility modes: surface
+// hits and media segments go into a tile's deep::TileAccumulator with their flags, ids, normals
+// and channel values (R, G, B, then the AOVs of the output layout).
+#pragma once
+
+#include "render.h"
+#include "scene.h"
+#include "shading.h"
+#include "volume.h"
+
+#include <deep/sample_accumulator.h>
+
+#include <glm/glm.hpp>
+
+#include <optional>
+#include <vector>
+
+namespace render {
+
+/// Where a camera sample's deep samples go: its pixel and its subpixels.
+struct SampleSite {
+    int x = 0, y = 0;
+    deep::Mask mask = 0;
+};
+
+/// A shaded surface crossing: a point sample.
+struct SurfaceSample {
+    float depth = 0;
+    float alpha = 0;
+    const float* values = nullptr; ///< the layout's valueCount values, premultiplied
+    glm::vec3 normal{0};           ///< world normal (the collapse's normal key)
+};
+
+/// Per-thread: the accumulator, reset tile after tile, and the scratch of the media samples.
+class TileSamples {
+public:
+    /// Starts `tile` of a render of `scene` in `layout` with `options` (collapse, volume AOV);
+    /// the arguments must outlive the tile.
+    void start(const Scene& scene, const OutputLayout& layout, const RenderOptions& options,
+               const deep::Box2i& tile);
+    /// A hit of scene object `object`: hard-surface flag, the matte flag for a matte object, the
+    /// object's id, `s`'s normal and values.
+    void addSurface(const SampleSite& at, int object, const SurfaceSample& s);
+    /// Media segments: flags 0 (log interpolation) over [tFront, tBack], the medium's id, the
+    /// segment's color in R, G, B and, with the volume AOV, in volume.R/G/B; the other values 0.
+    void addVolume(const SampleSite& at, const std::vector<VolumeSegment>& segments);
+    /// Collapses the tile into `out`.
+    void collapse(deep::CollapsedTile& out) { acc_->collapse(out); }
+    /// The accumulator's collapse statistics; null before the first tile.
+    const deep::CollapseStats* stats() const { return acc_ ? &acc_->stats() : nullptr; }
+
+private:
+    const Scene* scene_ = nullptr;
+    int valueCount_ = 0;
+    bool volumeAov_ = false;
+    std::optional<deep::TileAccumulator> acc_;
+    std::vector<float> volumeValues_;
+};
+
+} // namespace render
