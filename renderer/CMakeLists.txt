@@ -25,8 +25,10 @@ target_compile_options(deeprender_core PRIVATE -Wall -Wextra)
 if(DEEP_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  file(GLOB RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*_test.cpp)
+  file(GLOB RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*_test.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/test_support/*.cpp)
   add_executable(render_test ${RENDER_TESTS})
+  target_include_directories(render_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/test_support)
   target_link_libraries(render_test PRIVATE deeprender_core embree GTest::gtest GTest::gtest_main)
   target_compile_definitions(render_test PRIVATE DEEP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(render_test TEST_PREFIX "render." DISCOVERY_TIMEOUT 60

@@ -3,17 +3,18 @@
 #include "volume_grid.h"
 
 #include "lights.h"
+#include "one_pixel.h"
 #include "ray_tracer.h"
 #include "render.h"
 #include "scene_json.h"
 #include "world_geometry.h"
 
 #include <deep/deep_image.h>
-#include <deep/flatten.h>
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <set>
@@ -37,45 +38,12 @@ TEST(VolumeGrid, ChainsSurfaceDepthsIntoPaddedEventBins) {
     EXPECT_TRUE(grid.empty());
 }
 
-// A pixel of one subpixel's samples (every mask full): segments, then opaque surfaces.
-deep::DeepImage pixel(const std::vector<VolumeSegment>& segs, const std::vector<SurfaceHit>& hits) {
-    std::vector<deep::Channel> ch = {{"A", deep::ChannelType::Float},
-                                     {"B", deep::ChannelType::Float},
-                                     {"G", deep::ChannelType::Float},
-                                     {"R", deep::ChannelType::Float}};
-    deep::assignRoles(ch);
-    deep::DeepImage im(deep::Box2i(Imath::V2i(0, 0), Imath::V2i(0, 0)), ch);
-    im.setSampleCounts(std::vector<std::uint32_t>{std::uint32_t(segs.size() + hits.size())});
-    im.setHasZBack(true);
-    im.setHasMasks(true);
-    std::size_t i = 0;
-    for (const VolumeSegment& s : segs) {
-        im.zFront()[i] = s.tFront, im.zBack()[i] = s.tBack;
-        im.masks()[i] = deep::kMaskFull;
-        im.flags()[i] = deep::kFlagsNone;
-        im.channelData(0)[i] = s.alpha;
-        im.channelData(1)[i] = s.color.z, im.channelData(2)[i] = s.color.y;
-        im.channelData(3)[i] = s.color.x;
-        ++i;
-    }
-    for (const SurfaceHit& h : hits) {
-        im.zFront()[i] = im.zBack()[i] = h.t;
-        im.masks()[i] = deep::kMaskFull;
-        im.flags()[i] = deep::kFlagHardSurface;
-        im.channelData(0)[i] = 1.0f;
-        im.channelData(1)[i] = im.channelData(2)[i] = im.channelData(3)[i] = 0.5f;
-        ++i;
-    }
-    return im;
-}
-
-std::array<float, 4> flattenPixel(const deep::DeepImage& im) {
-    deep::FlattenOptions fo;
-    fo.channels = {"R", "G", "B", "A"};
-    fo.depth = false;
-    fo.threads = 1;
-    const deep::FlatImage f = deep::flatten(im, fo);
-    return {f.plane(0)[0], f.plane(1)[0], f.plane(2)[0], f.plane(3)[0]};
+// The ray's segments in front of its hits as opaque grey surfaces, flattened.
+std::array<float, 4> flattenPixel(const std::vector<VolumeSegment>& segs,
+                                  const std::vector<SurfaceHit>& hits) {
+    std::vector<testing::OpaqueSurface> surfaces;
+    for (const SurfaceHit& h : hits) surfaces.push_back({h.t, glm::vec3(0.5f)});
+    return testing::flattenOnePixel(testing::onePixel(segs, surfaces));
 }
 
 TEST(VolumeGrid, BinnedSegmentsFlattenAsTheRaysOwnSegments) {
@@ -125,8 +93,7 @@ TEST(VolumeGrid, BinnedSegmentsFlattenAsTheRaysOwnSegments) {
         for (const VolumeSegment& s : raw[r]) own.emplace(s.tFront, s.tBack);
         for (const VolumeSegment& s : bins) binned.emplace(s.tFront, s.tBack);
         // What the ray shows is unchanged: its segments and surfaces flatten the same.
-        const auto want = flattenPixel(pixel(raw[r], hits[r])),
-                   got = flattenPixel(pixel(bins, hits[r]));
+        const auto want = flattenPixel(raw[r], hits[r]), got = flattenPixel(bins, hits[r]);
         for (int c = 0; c < 4; ++c)
             EXPECT_NEAR(got[c], want[c], 2e-6 + 2e-6 * want[c]) << r << "," << c;
         // Every binned segment is one bin: an event bin exactly, or inside a gap bin. A surface
@@ -146,8 +113,7 @@ TEST(VolumeGrid, BinnedSegmentsFlattenAsTheRaysOwnSegments) {
             SurfaceHit inserted;
             inserted.t = 0.5f * (s.tFront + s.tBack);
             merged.push_back(inserted);
-            const auto a = flattenPixel(pixel(raw[r], merged)),
-                       b = flattenPixel(pixel(bins, merged));
+            const auto a = flattenPixel(raw[r], merged), b = flattenPixel(bins, merged);
             for (int c = 0; c < 4; ++c)
                 EXPECT_NEAR(b[c], a[c], 2e-6 + 2e-6 * a[c])
                     << r << "," << c << " at " << inserted.t;

@@ -2,16 +2,15 @@
 // other, segment cuts, energy, extreme densities, and the segments through libdeep's flatten.
 #include "volume.h"
 
+#include "one_pixel.h"
 #include "ray_tracer.h"
 #include "scene_json.h"
 #include "volume_shadows.h"
 #include "world_geometry.h"
 
-#include <deep/deep_image.h>
-#include <deep/flatten.h>
-
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <memory>
 
@@ -419,37 +418,12 @@ TEST(Volume, ExtremeDensitiesStayFinite) {
     }
 }
 
-// One pixel holding `segs` as volume samples and an opaque surface at depth zSurface.
-deep::DeepImage pixel(const std::vector<VolumeSegment>& segs, float zSurface, glm::vec3 surface) {
-    std::vector<deep::Channel> ch = {{"A", deep::ChannelType::Float},
-                                     {"B", deep::ChannelType::Float},
-                                     {"G", deep::ChannelType::Float},
-                                     {"R", deep::ChannelType::Float}};
-    deep::assignRoles(ch);
-    deep::DeepImage im(deep::Box2i(Imath::V2i(0, 0), Imath::V2i(0, 0)), ch);
-    im.setSampleCounts(std::vector<std::uint32_t>{std::uint32_t(segs.size() + 1)});
-    im.setHasZBack(true);
-    im.setHasMasks(true);
-    for (std::size_t i = 0; i <= segs.size(); ++i) {
-        const bool surf = i == segs.size();
-        im.zFront()[i] = surf ? zSurface : segs[i].tFront;
-        im.zBack()[i] = surf ? zSurface : segs[i].tBack;
-        im.masks()[i] = deep::kMaskFull;
-        im.flags()[i] = surf ? deep::kFlagHardSurface : deep::kFlagsNone;
-        const glm::vec3 c = surf ? surface : segs[i].color;
-        im.channelData(0)[i] = surf ? 1.0f : segs[i].alpha;
-        im.channelData(1)[i] = c.z, im.channelData(2)[i] = c.y, im.channelData(3)[i] = c.x;
-    }
-    return im;
-}
-
-glm::dvec3 flattenRgb(const deep::DeepImage& im) {
-    deep::FlattenOptions fo;
-    fo.channels = {"R", "G", "B"};
-    fo.depth = false;
-    fo.threads = 1;
-    const deep::FlatImage f = deep::flatten(im, fo);
-    return {f.plane(0)[0], f.plane(1)[0], f.plane(2)[0]};
+// R, G, B of one pixel holding `segs` as volume samples and an opaque surface at depth
+// zSurface, flattened.
+glm::dvec3 flattenRgb(const std::vector<VolumeSegment>& segs, float zSurface, glm::vec3 surface) {
+    const std::array<float, 4> f =
+        testing::flattenOnePixel(testing::onePixel(segs, {{zSurface, surface}}));
+    return {f[0], f[1], f[2]};
 }
 
 TEST(Volume, SegmentsFlattenWithTheSurfacesBehindToTheIntegral) {
@@ -464,7 +438,7 @@ TEST(Volume, SegmentsFlattenWithTheSurfacesBehindToTheIntegral) {
                 if (seg.tBack <= zs) front.push_back(seg);
             const Composite c = composite(front);
             const glm::dvec3 want = c.color + c.transmittance * glm::dvec3(surface);
-            expectNear3(flattenRgb(pixel(segs, zs, surface)), want, 2e-6, "grey");
+            expectNear3(flattenRgb(segs, zs, surface), want, 2e-6, "grey");
         }
     }
     // A surface of another element lands inside a segment that was not cut there: flatten splits
@@ -479,7 +453,7 @@ TEST(Volume, SegmentsFlattenWithTheSurfacesBehindToTheIntegral) {
         const double source = 0.6 * hg(0, 0) * std::exp(-st);
         const glm::dvec3 want = glm::dvec3(source * (1 - std::exp(-st * x)) / st) +
                                 std::exp(-st * x) * glm::dvec3(surface);
-        expectNear3(flattenRgb(pixel(segs, 4.0f + float(x), surface)), want, 1e-5, "split");
+        expectNear3(flattenRgb(segs, 4.0f + float(x), surface), want, 1e-5, "split");
     }
     // Chromatic fog: the segments alone flatten to the exact per-channel integral (the excess
     // over the alpha is folded into the later segments); a surface behind is exact once its
@@ -500,12 +474,12 @@ TEST(Volume, SegmentsFlattenWithTheSurfacesBehindToTheIntegral) {
             exact += t * glm::dvec3(seg.color);
             t *= glm::dvec3(seg.transmittance);
         }
-        expectNear3(flattenRgb(pixel(segs, 1e9f, glm::vec3(0))), exact, 2e-6, "alone");
+        expectNear3(flattenRgb(segs, 1e9f, glm::vec3(0)), exact, 2e-6, "alone");
         const glm::vec3 corrected = surface * segs.back().behind;
-        expectNear3(flattenRgb(pixel(segs, 7.0f, corrected)), exact + t * glm::dvec3(surface), 2e-6,
+        expectNear3(flattenRgb(segs, 7.0f, corrected), exact + t * glm::dvec3(surface), 2e-6,
                     "corrected surface");
         const glm::dvec3 single = exact + std::exp(-2 * 0.1) * glm::dvec3(surface);
-        expectNear3(flattenRgb(pixel(segs, 7.0f, surface)), single, 2e-6, "single alpha");
+        expectNear3(flattenRgb(segs, 7.0f, surface), single, 2e-6, "single alpha");
         EXPECT_GT(single.x - (exact + t * glm::dvec3(surface)).x, 0.1); // the error is real
     }
 }
