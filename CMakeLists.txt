@@ -62,6 +62,7 @@ endif()
 if(DEEP_BUILD_RENDERER)
   add_subdirectory(renderer)
 endif()
+# The renderer before the tools: tools/deeprender is built only when deeprender_core exists.
 if(DEEP_BUILD_TOOLS)
   find_package(CLI11 REQUIRED CONFIG)
   find_package(nlohmann_json 3 REQUIRED CONFIG)
