@@ -1,5 +1,6 @@
 // Reading a flat (non-deep) image, for the tools that take one (exrdeepen, exrdeeprecolor): EXR
-// through OpenEXR, other formats through the OpenImageIO module (loaded on first use).
+// through the library (deep/flat_io.h), other formats through the OpenImageIO module (loaded on
+// first use) with the library's size limits.
 #pragma once
 
 #include <deep/flat_image.h>

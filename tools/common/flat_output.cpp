@@ -1,9 +1,9 @@
 #include "flat_output.h"
 
-#include "flat_exr.h"
 #include "oiio_module.h"
 
 #include <deep/error.h>
+#include <deep/flat_io.h>
 
 #include <algorithm>
 #include <cctype>
@@ -59,7 +59,11 @@ bool isDisplayFormat(const std::string& path) {
 void writeFlatImage(const std::string& path, const deep::FlatImage& image,
                     const FlatOutputOptions& o) {
     const std::string ext = extension(path);
-    if (ext == ".exr") return writeFlatExr(path, image, o.half);
+    if (ext == ".exr") {
+        deep::FlatWriteOptions exr;
+        exr.half = o.half;
+        return deep::writeFlatImage(path, image, exr);
+    }
     if (!isDisplayFormat(path))
         throw deep::Error(path + ": unknown output format '" + ext +
                           "' (use .exr, .png, .tif or .jpg)");

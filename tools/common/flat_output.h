@@ -1,6 +1,6 @@
-// Writing a flattened image: float/half EXR keeping the data and display windows (through
-// OpenEXR), or a display-referred PNG/TIFF/JPEG of the display window (through the OpenImageIO
-// module, loaded on first use).
+// Writing a flattened image: float/half EXR keeping the data and display windows (through the
+// library, deep/flat_io.h), or a display-referred PNG/TIFF/JPEG of the display window (through the
+// OpenImageIO module, loaded on first use).
 #pragma once
 
 #include <deep/flat_image.h>
