@@ -1,13 +1,15 @@
-// The tools' flat image I/O (tools/common flat_input.h, flat_output.h) against OpenImageIO: EXR
-// goes through OpenEXR directly and must read exactly what OpenImageIO reads (channel order,
-// windows, values bit for bit, UINT scaling) and write what it reads back; PNG and non-EXR
-// input go through the dlopen'ed deeptools_oiio module; refusals are one-line deep::Errors.
+// Flat image I/O against OpenImageIO: the library's flat EXR reader (deep/flat_io.h) must read
+// exactly what OpenImageIO reads (channel order, windows, values bit for bit, UINT scaling) and
+// its writer write what OpenImageIO reads back; the tools' flat I/O (tools/common flat_input.h,
+// flat_output.h) hands EXR to the library and PNG and non-EXR input to the dlopen'ed
+// deeptools_oiio module; refusals are one-line deep::Errors.
 #include "test_data.h"
 
 #include "flat_input.h"
 #include "flat_output.h"
 
 #include <deep/error.h>
+#include <deep/flat_io.h>
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -25,6 +27,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 
 using deep::Box2i;
 using deep::FlatImage;
@@ -120,9 +123,8 @@ std::uint32_t bits(float f) {
     return b;
 }
 
-// readFlatImage gives exactly what OpenImageIO reads.
-void expectSameAsOiio(const std::string& path) {
-    const FlatImage mine = deeptools::readFlatImage(path);
+// `mine`, read from `path`, is exactly what OpenImageIO reads.
+void expectSameAsOiio(const std::string& path, const FlatImage& mine) {
     const OiioImage theirs = readWithOiio(path);
     ASSERT_EQ(mine.channelNames(), theirs.names) << path;
     EXPECT_EQ(mine.dataWindow(), theirs.data) << path;
@@ -176,20 +178,23 @@ TEST(FlatIo, ExrReadMatchesOpenImageIO) {
     const Box2i data(Imath::V2i(-3, 5), Imath::V2i(9, 11));
     const Box2i display(Imath::V2i(0, 0), Imath::V2i(15, 9));
     writeExr(dir + "/scan.exr", kMixed, data, display, false);
-    expectSameAsOiio(dir + "/scan.exr");
     writeExr(dir + "/tiled.exr", kMixed, data, display, true);
-    expectSameAsOiio(dir + "/tiled.exr");
     writeExr(dir + "/decreasing.exr", {{"R", Imf::HALF}, {"G", Imf::HALF}}, data, display, false,
              Imf::DECREASING_Y);
-    expectSameAsOiio(dir + "/decreasing.exr");
-    expectSameAsOiio(deeptest::sharedData("openexr-images/LowResLeftView_composited.exr"));
+    for (const std::string& path :
+         {dir + "/scan.exr", dir + "/tiled.exr", dir + "/decreasing.exr",
+          deeptest::sharedData("openexr-images/LowResLeftView_composited.exr")}) {
+        expectSameAsOiio(path, deep::readFlatImage(path));
+        // The tools' reader hands EXR to the library.
+        expectSameAsOiio(path, deeptools::readFlatImage(path));
+    }
 }
 
 TEST(FlatIo, ExrReadScalesUintLikeOpenImageIO) {
     const std::string dir = deeptest::scratchDir("FlatIoUint");
     const Box2i box(Imath::V2i(0, 0), Imath::V2i(1, 0));
     writeExr(dir + "/id.exr", {{"id", Imf::UINT}}, box, box, false);
-    const FlatImage f = deeptools::readFlatImage(dir + "/id.exr");
+    const FlatImage f = deep::readFlatImage(dir + "/id.exr");
     ASSERT_EQ(f.channelCount(), 1);
     // Pixel 1 holds 2654435761 + 0: 2654435761 / (2^32 - 1).
     EXPECT_FLOAT_EQ(f.plane(0)[1], float(2654435761.0 / 4294967295.0));
@@ -199,10 +204,10 @@ TEST(FlatIo, ExrReadScalesUintLikeOpenImageIO) {
 TEST(FlatIo, ExrWriteKeepsWindowsValuesAndFloatZ) {
     const std::string dir = deeptest::scratchDir("FlatIoWrite");
     const FlatImage f = sampleImage({"R", "G", "B", "A", "Z", "extra.X"});
-    deeptools::writeFlatImage(dir + "/float.exr", f);
-    deeptools::FlatOutputOptions half;
+    deep::writeFlatImage(dir + "/float.exr", f);
+    deep::FlatWriteOptions half;
     half.half = true;
-    deeptools::writeFlatImage(dir + "/half.exr", f, half);
+    deep::writeFlatImage(dir + "/half.exr", f, half);
     for (const bool isHalf : {false, true}) {
         const OiioImage r = readWithOiio(dir + (isHalf ? "/half.exr" : "/float.exr"));
         EXPECT_EQ(r.data, f.dataWindow());
@@ -224,10 +229,33 @@ TEST(FlatIo, ExrWriteKeepsWindowsValuesAndFloatZ) {
         }
     }
     // And our own reader reads back the float file exactly.
-    const FlatImage back = deeptools::readFlatImage(dir + "/float.exr");
+    const FlatImage back = deep::readFlatImage(dir + "/float.exr");
     const int z = back.findChannel("Z");
     ASSERT_GE(z, 0);
     EXPECT_EQ(std::memcmp(back.plane(z), f.plane(f.findChannel("Z")), f.pixelCount() * 4), 0);
+}
+
+std::string fileBytes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The tools write EXR through the library: ZIP compression, float or half, byte for byte.
+TEST(FlatIo, ToolsExrOutputIsTheLibrarys) {
+    const std::string dir = deeptest::scratchDir("FlatIoToolsExr");
+    const FlatImage f = sampleImage({"R", "G", "B", "A", "Z"});
+    for (const bool half : {false, true}) {
+        deeptools::FlatOutputOptions tools;
+        tools.half = half;
+        deeptools::writeFlatImage(dir + "/tools.exr", f, tools);
+        deep::FlatWriteOptions library;
+        library.half = half;
+        library.compression = deep::FlatCompression::Zip;
+        deep::writeFlatImage(dir + "/library.exr", f, library);
+        const std::string a = fileBytes(dir + "/tools.exr"), b = fileBytes(dir + "/library.exr");
+        EXPECT_GT(a.size(), 400u);
+        EXPECT_TRUE(a == b) << (half ? "half" : "float");
+    }
 }
 
 // The 8-bit values of a PNG as stored (alpha not associated), channel-interleaved.
@@ -301,7 +329,7 @@ TEST(FlatIo, PngThroughTheModule) {
     int rw = 0, rh = 0;
     EXPECT_EQ(pngValues(dir + "/reference.png", rw, rh), v);
     // Non-EXR input goes through the module too: the same values as OpenImageIO reads.
-    expectSameAsOiio(dir + "/out.png");
+    expectSameAsOiio(dir + "/out.png", deeptools::readFlatImage(dir + "/out.png"));
 }
 
 TEST(FlatIo, RefusalsAreOneLineErrors) {
