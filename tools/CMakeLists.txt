@@ -1,5 +1,6 @@
 # Shared tool plumbing (options, atomic output, flat image input and output), then one
-# executable per folder holding a main.cpp.
+# executable per folder holding a main.cpp. A tool whose code is more than its main.cpp (deepfarm)
+# keeps that code and its unit tests in its folder's own CMakeLists.txt, which links them into it.
 include(GNUInstallDirs)
 
 # The only tool code that links OpenImageIO (PNG/TIFF/JPEG output, non-EXR flat input): a module
@@ -37,4 +38,7 @@ foreach(main ${TOOL_MAINS})
   target_link_libraries(${tool} PRIVATE deeptools)
   target_compile_options(${tool} PRIVATE -Wall -Wextra)
   install(TARGETS ${tool} RUNTIME DESTINATION bin)
+  if(EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
 endforeach()

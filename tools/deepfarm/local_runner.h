@@ -4,70 +4,14 @@
 #pragma once
 
 #include "farm_plan.h"
-#include "processes.h"
-
-#include "cli.h"
-
-#include <deque>
-#include <map>
-#include <string>
-#include <vector>
 
 namespace deepfarm {
 
-/// Runs every task and merge of `plan` with at most `slots` processes at once, each given
-/// `threadsPerTask` threads. Each process's own output goes to logs/local.*.out.
-inline void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet) {
-    struct Job {
-        std::vector<std::string> args;
-        std::string log;
-        std::size_t frame;
-        bool merge;
-    };
-    std::deque<Job> ready;
-    std::vector<int> tilesLeft;
-    const std::string threads = std::to_string(threadsPerTask);
-    for (std::size_t i = 0; i < plan.frames.size(); ++i) {
-        const Frame& f = plan.frames[i];
-        tilesLeft.push_back(int(f.tiles.size()));
-        for (const Tile& t : f.tiles)
-            ready.push_back({{plan.out + "/scripts/tile.sh", std::to_string(t.task), threads},
-                             plan.out + "/logs/local.tile." + std::to_string(t.task) + ".out",
-                             i,
-                             false});
-    }
-    std::size_t total = ready.size() + plan.frames.size();
-    deeptools::Progress progress("deepfarm", total, quiet);
-    std::map<pid_t, Job> running;
-    auto startNext = [&] {
-        Job job = std::move(ready.front());
-        ready.pop_front();
-        const pid_t pid = startLogged(job.args, job.log);
-        running.emplace(pid, std::move(job));
-    };
-    while (!ready.empty() || !running.empty()) {
-        while (!ready.empty() && int(running.size()) < slots) startNext();
-        int wstatus = 0;
-        const pid_t pid = ::waitpid(-1, &wstatus, 0);
-        if (pid < 0) {
-            if (errno == EINTR) continue;
-            throw deep::Error(std::string("waitpid: ") + std::strerror(errno));
-        }
-        const auto it = running.find(pid);
-        if (it == running.end()) continue;
-        const Job job = std::move(it->second);
-        running.erase(it);
-        progress.advance();
-        if (!job.merge && --tilesLeft[job.frame] == 0) {
-            // A frame's merge goes first in the queue: it finishes the frame sooner.
-            const Frame& f = plan.frames[job.frame];
-            ready.push_front({{plan.out + "/scripts/merge.sh", f.label, threads},
-                              plan.out + "/logs/local.merge." + f.label + ".out",
-                              job.frame,
-                              true});
-        }
-    }
-    progress.finish();
-}
+/// Runs every task and merge of `plan` (OUT/scripts/tile.sh TASK THREADS, then
+/// OUT/scripts/merge.sh LABEL THREADS) with at most `slots` processes at once, each given
+/// `threadsPerTask` threads, tiles in task order; a frame's merge goes before the tiles still
+/// waiting. Each process's own output goes to logs/local.tile.TASK.out or
+/// logs/local.merge.LABEL.out. Returns when all have ended, whatever their status.
+void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet);
 
 } // namespace deepfarm

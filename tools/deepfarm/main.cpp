@@ -1,41 +1,36 @@
 // deepfarm: render frames as tiles on a Slurm cluster (or on this machine with --local) and merge
-// each frame's tiles into one deep EXR, identical byte for byte to a one-machine render.
+// each frame's tiles into one deep EXR, identical byte for byte to a one-machine render. This file
+// is the command line; the job's plan, scripts, submission and status are deepfarm_core's.
 #include "farm_plan.h"
 #include "farm_status.h"
+#include "job_folder.h"
 #include "job_scripts.h"
 #include "local_runner.h"
 #include "slurm.h"
 
-#include "atomic_output.h"
 #include "cli.h"
 
 #include <deep/error.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 #include <thread>
-#include <unistd.h>
 
 namespace {
 
 using namespace deepfarm;
+namespace fs = std::filesystem;
 
 struct Options {
-    std::vector<std::string> scenes;
-    std::string out, frames, tiles = "2x2", resolution, renderArgs, binDir, statusDir;
+    PlanRequest request;
+    std::string renderArgs, binDir, statusDir;
     Pipeline pipe;
     SlurmOptions slurm;
-    bool local = false, wait = false;
+    bool wait = false;
     deeptools::CommonOptions common;
 };
-
-std::string absoluteFolder(const std::string& path) {
-    std::string s = fs::absolute(path).lexically_normal().string();
-    while (s.size() > 1 && s.back() == '/') s.pop_back();
-    return s;
-}
 
 // The folder this program is in: deeprender and the exrdeep tools are installed beside it.
 std::string ownFolder() {
@@ -49,164 +44,6 @@ std::vector<std::string> splitWords(const std::string& s) {
     std::vector<std::string> words;
     for (std::string w; in >> w;) words.push_back(w);
     return words;
-}
-
-Frame frameOf(int number, const std::string& scene) {
-    Frame f;
-    f.number = number;
-    f.label = frameLabel(number);
-    f.scene = scene;
-    return f;
-}
-
-// The frames: a printf pattern over --frames, or a list of scene files numbered from --frames'
-// first frame (default 1).
-std::vector<Frame> framesOf(const Options& o) {
-    std::vector<Frame> frames;
-    const bool pattern = o.scenes.size() == 1 && isPattern(o.scenes[0]);
-    if (pattern && o.frames.empty())
-        throw deep::Error(o.scenes[0] + ": a scene pattern needs --frames FIRST-LAST");
-    if (pattern) {
-        for (int n : parseFrameRange(o.frames))
-            frames.push_back(frameOf(n, expandPattern(o.scenes[0], n)));
-    } else {
-        std::vector<int> numbers;
-        if (!o.frames.empty()) numbers = parseFrameRange(o.frames);
-        if (!numbers.empty() && numbers.size() != o.scenes.size())
-            throw deep::Error("--frames " + o.frames + " names " + std::to_string(numbers.size()) +
-                              " frames but " + std::to_string(o.scenes.size()) +
-                              " scene files are given");
-        for (std::size_t i = 0; i < o.scenes.size(); ++i) {
-            const int n = numbers.empty() ? int(i) + 1 : numbers[i];
-            if (isPattern(o.scenes[i]))
-                throw deep::Error(o.scenes[i] + ": a scene pattern must be the only scene given");
-            frames.push_back(frameOf(n, o.scenes[i]));
-        }
-    }
-    for (Frame& f : frames) {
-        if (f.scene.find_first_of("\t\n") != std::string::npos)
-            throw deep::Error(f.scene + ": a scene path with a tab or newline cannot be farmed");
-        std::error_code ec;
-        if (!fs::is_regular_file(f.scene, ec))
-            throw deep::Error(f.scene + ": scene not found (frame " + std::to_string(f.number) +
-                              ")");
-        f.scene = fs::absolute(f.scene).lexically_normal().string();
-    }
-    return frames;
-}
-
-Plan makePlan(const Options& o) {
-    Plan plan;
-    plan.out = absoluteFolder(o.out);
-    plan.mode = o.local ? "local" : "slurm";
-    parseTileGrid(o.tiles, plan.columns, plan.rows);
-    int w = 0, h = 0;
-    if (!o.resolution.empty()) parseResolution(o.resolution, w, h);
-    int task = 0;
-    for (Frame f : framesOf(o)) {
-        if (o.resolution.empty()) sceneResolution(f.scene, w, h);
-        f.width = w;
-        f.height = h;
-        f.tiles = splitFrame(w, h, plan.columns, plan.rows);
-        for (Tile& t : f.tiles) t.task = task++;
-        plan.frames.push_back(f);
-    }
-    return plan;
-}
-
-void checkTools(const Pipeline& pipe) {
-    std::vector<std::string> tools = {"deeprender", "exrdeepmerge"};
-    if (!pipe.collapse.empty()) tools.push_back("exrdeepcollapse");
-    if (!pipe.flatten.empty()) tools.push_back("exrdeepflatten");
-    for (const std::string& t : tools) {
-        const std::string path = pipe.binDir + "/" + t;
-        if (::access(path.c_str(), X_OK) != 0)
-            throw deep::Error(path +
-                              ": not found (--bin-dir names the folder of the toolkit's tools)");
-    }
-}
-
-void checkRenderArgs(const std::vector<std::string>& args) {
-    for (const std::string& a : args)
-        for (const char* own : {"-o", "--output", "--crop", "--threads", "--force", "--resolution"})
-            if (a == own || a.rfind(std::string(own) + "=", 0) == 0)
-                throw deep::Error("--render-args: " + a + " is set by deepfarm itself");
-}
-
-// Makes the output folder ready: a previous job there is replaced only with --force, and never
-// while its Slurm jobs are still queued or running.
-void prepareFolder(const Plan& plan, bool force) {
-    const fs::path out(plan.out);
-    std::error_code ec;
-    if (fs::exists(out / "farm.json", ec)) {
-        if (!force)
-            throw deep::Error(plan.out +
-                              ": already holds a deepfarm job (farm.json); --force replaces it");
-        const Plan old = readPlan(plan.out);
-        if (old.mode == "slurm") {
-            std::vector<std::string> ids;
-            for (const Frame& f : old.frames) {
-                ids.push_back(f.arrayJob);
-                ids.push_back(f.mergeJob);
-            }
-            const JobStates jobs = queryJobs(ids);
-            std::vector<std::string> active;
-            for (const auto& [id, state] : jobs.state) {
-                const std::string job = id.substr(0, id.find('_'));
-                if (!isFinalState(state) &&
-                    std::find(active.begin(), active.end(), job) == active.end())
-                    active.push_back(job);
-            }
-            if (!active.empty()) {
-                std::string list;
-                for (const std::string& id : active) list += (list.empty() ? "" : ", ") + id;
-                throw deep::Error(plan.out + ": jobs " + list +
-                                  " of the previous submission are still queued or running; "
-                                  "scancel them first");
-            }
-        }
-        for (const char* dir : {"tiles", "logs", "status", "scripts"})
-            fs::remove_all(out / dir, ec);
-        fs::remove(out / "tasks.tsv", ec);
-    }
-    fs::create_directories(out, ec);
-    if (ec) throw deep::Error(plan.out + ": cannot create the folder: " + ec.message());
-    for (const Frame& f : plan.frames)
-        deeptools::checkOutput((out / framePath(f)).string(), {}, force);
-}
-
-void savePlan(const Plan& plan) {
-    deeptools::writeAtomically(plan.out + "/farm.json", [&](const std::string& temp) {
-        writeFile(temp, toJson(plan).dump(1) + "\n", false);
-    });
-}
-
-// Polls until every frame is final: status files twice a second, squeue (which a busy cluster
-// should not be asked too often) every 2 s at first and every 30 s at most.
-FarmReport waitFor(const Plan& plan, bool quiet) {
-    using Clock = std::chrono::steady_clock;
-    const auto start = Clock::now();
-    auto nextQuery = start;
-    deeptools::Progress progress("deepfarm frames", plan.frames.size(), quiet);
-    std::size_t shown = 0;
-    for (;;) {
-        std::size_t merged = 0;
-        for (const Frame& f : plan.frames)
-            merged += readStatus(plan.out + "/" + mergeStatus(f)).present;
-        if (merged > shown) progress.advance(merged - shown), shown = merged;
-        const auto now = Clock::now();
-        if (merged == plan.frames.size() || now >= nextQuery) {
-            FarmReport report = farmReport(plan);
-            if (report.final()) {
-                progress.finish();
-                return report;
-            }
-            const double elapsed = std::chrono::duration<double>(now - start).count();
-            nextQuery =
-                now + std::chrono::milliseconds(int(1000 * std::clamp(elapsed / 10, 2.0, 30.0)));
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    }
 }
 
 // Prints the report and turns a failed frame into the one-line error.
@@ -228,15 +65,15 @@ std::string idList(const std::vector<std::string>& ids) {
 int submitCommand(Options& o) {
     o.pipe.binDir = o.binDir.empty() ? ownFolder() : absoluteFolder(o.binDir);
     o.pipe.renderArgs = splitWords(o.renderArgs);
-    if (!o.resolution.empty()) {
+    if (!o.request.resolution.empty()) {
         int w = 0, h = 0;
-        parseResolution(o.resolution, w, h);
-        o.pipe.renderArgs.insert(o.pipe.renderArgs.begin(), {"--resolution", o.resolution});
+        parseResolution(o.request.resolution, w, h);
+        o.pipe.renderArgs.insert(o.pipe.renderArgs.begin(), {"--resolution", o.request.resolution});
     }
     checkRenderArgs(splitWords(o.renderArgs));
     checkTools(o.pipe);
-    Plan plan = makePlan(o);
-    if (!o.local) {
+    Plan plan = makePlan(o.request);
+    if (!o.request.local) {
         const Captured probe = capture({"sbatch", "--version"});
         if (probe.status != 0)
             throw deep::Error("sbatch: cannot run it (is Slurm installed here? --local runs the "
@@ -248,7 +85,7 @@ int submitCommand(Options& o) {
     std::size_t tasks = 0;
     for (const Frame& f : plan.frames) tasks += f.tiles.size();
 
-    if (o.local) {
+    if (o.request.local) {
         const int cores = o.common.threads > 0
                               ? o.common.threads
                               : int(std::max(1u, std::thread::hardware_concurrency()));
@@ -307,16 +144,17 @@ int main(int argc, char** argv) {
         "Example:\n  deepfarm submit shot.%04d.json --frames 1-2 --tiles 2x2 -o out --local\n"
         "  deepfarm submit a.json b.json -o /shared/out --cpus-per-task 8 --mem 16G --wait");
     sub->add_option(
-           "scenes", o.scenes,
+           "scenes", o.request.scenes,
            "Scene files, one a frame, or one printf pattern (shot.%04d.json) with --frames")
         ->required();
-    sub->add_option("-o,--output", o.out, "Output folder (on a filesystem every node shares)")
+    sub->add_option("-o,--output", o.request.out,
+                    "Output folder (on a filesystem every node shares)")
         ->required();
-    sub->add_option("--frames", o.frames,
+    sub->add_option("--frames", o.request.frames,
                     "FIRST-LAST: the pattern's frames, or the list's numbers (default 1-N)");
-    sub->add_option("--tiles", o.tiles,
+    sub->add_option("--tiles", o.request.tiles,
                     "Tile grid COLUMNSxROWS: one task a tile a frame (default 2x2)");
-    sub->add_option("--resolution", o.resolution,
+    sub->add_option("--resolution", o.request.resolution,
                     "WIDTHxHEIGHT for every frame (default: each scene's)");
     sub->add_option("--render-args", o.renderArgs,
                     "More deeprender options, e.g. \"--mode reyes --samples 16\"");
@@ -342,7 +180,7 @@ int main(int argc, char** argv) {
         ->allow_extra_args(false);
     sub->add_option("--bin-dir", o.binDir,
                     "Folder of deeprender and exrdeepmerge on the nodes (default: deepfarm's)");
-    sub->add_flag("--local", o.local,
+    sub->add_flag("--local", o.request.local,
                   "Run here without Slurm: tiles in parallel on this machine's cores");
     sub->add_flag("--wait", o.wait,
                   "Wait for the Slurm jobs and report (exit 1 if a frame failed)");

@@ -1,0 +1,177 @@
+#include "slurm.h"
+
+#include <deep/error.h>
+
+#include <filesystem>
+#include <sstream>
+
+namespace deepfarm {
+
+namespace fs = std::filesystem;
+
+int parseMaxArraySize(const std::string& config) {
+    std::istringstream lines(config);
+    for (std::string line; std::getline(lines, line);)
+        if (line.rfind("MaxArraySize", 0) == 0) {
+            const std::size_t eq = line.find('=');
+            if (eq != std::string::npos) {
+                try {
+                    const int n = std::stoi(line.substr(eq + 1));
+                    if (n > 1) return n;
+                } catch (const std::exception&) {
+                }
+            }
+        }
+    return 1001;
+}
+
+int maxArraySize() {
+    return parseMaxArraySize(capture({"scontrol", "show", "config"}).out);
+}
+
+std::string submittedJobId(const Captured& c) {
+    const std::string id = firstLine(c.out).substr(0, firstLine(c.out).find(';'));
+    if (c.status != 0 || id.empty() || id.find_first_not_of("0123456789") != std::string::npos) {
+        const std::string why = firstLine(c.err).empty() ? firstLine(c.out) : firstLine(c.err);
+        throw deep::Error(
+            "sbatch failed" +
+            (c.status > 0 ? " (status " + std::to_string(c.status) + ")" : std::string()) + ": " +
+            (why.empty() ? "no message" : why));
+    }
+    return id;
+}
+
+std::string sbatch(const std::vector<std::string>& args) {
+    std::vector<std::string> command = {"sbatch", "--parsable"};
+    command.insert(command.end(), args.begin(), args.end());
+    return submittedJobId(capture(command));
+}
+
+std::vector<std::string> resourceArgs(const SlurmOptions& o) {
+    std::vector<std::string> a = {"--cpus-per-task=" + std::to_string(o.cpusPerTask),
+                                  "--mem=" + o.memory, "--time=" + o.time};
+    if (!o.partition.empty()) a.push_back("--partition=" + o.partition);
+    if (!o.account.empty()) a.push_back("--account=" + o.account);
+    a.insert(a.end(), o.sbatchArgs.begin(), o.sbatchArgs.end());
+    return a;
+}
+
+std::vector<TaskArray> taskArrays(const Plan& plan, int limit) {
+    std::vector<TaskArray> arrays;
+    std::size_t first = 0;
+    while (first < plan.frames.size()) {
+        // Whole frames into one array while the task count fits.
+        std::size_t last = first;
+        std::size_t tasks = plan.frames[first].tiles.size();
+        if (int(tasks) > limit)
+            throw deep::Error("a frame has " + std::to_string(tasks) +
+                              " tiles, more than the cluster's MaxArraySize " +
+                              std::to_string(limit) + ": use a coarser --tiles grid");
+        while (last + 1 < plan.frames.size() &&
+               int(tasks + plan.frames[last + 1].tiles.size()) <= limit)
+            tasks += plan.frames[++last].tiles.size();
+        arrays.push_back({first, last, tasks, plan.frames[first].tiles.front().task});
+        first = last + 1;
+    }
+    return arrays;
+}
+
+namespace {
+
+std::string jobName(const Plan& plan) {
+    return "deepfarm." + fs::path(plan.out).filename().string();
+}
+
+} // namespace
+
+std::vector<std::string> arrayArgs(const Plan& plan, const TaskArray& a, const SlurmOptions& o) {
+    std::string array = "--array=0-" + std::to_string(a.tasks - 1);
+    if (o.maxRunning > 0) array += "%" + std::to_string(o.maxRunning);
+    std::vector<std::string> args = {array, "--job-name=" + jobName(plan) + ".tiles",
+                                     "--output=" + plan.out + "/logs/slurm.tiles.%A_%a.out",
+                                     "--chdir=" + plan.out};
+    const std::vector<std::string> resources = resourceArgs(o);
+    args.insert(args.end(), resources.begin(), resources.end());
+    args.push_back(plan.out + "/scripts/tile.sh");
+    args.push_back(std::to_string(a.offset));
+    return args;
+}
+
+std::vector<std::string> mergeArgs(const Plan& plan, const Frame& f, const SlurmOptions& o) {
+    std::string dependency = "--dependency=afterany";
+    for (const Tile& t : f.tiles)
+        dependency += ":" + f.arrayJob + "_" + std::to_string(t.task - f.arrayOffset);
+    std::vector<std::string> args = {
+        dependency, "--job-name=" + jobName(plan) + ".merge." + f.label,
+        "--output=" + plan.out + "/logs/slurm.merge." + f.label + ".%j.out", "--chdir=" + plan.out};
+    const std::vector<std::string> resources = resourceArgs(o);
+    args.insert(args.end(), resources.begin(), resources.end());
+    args.push_back(plan.out + "/scripts/merge.sh");
+    args.push_back(f.label);
+    return args;
+}
+
+void submit(Plan& plan, const SlurmOptions& o) {
+    const int limit = maxArraySize();
+    std::vector<std::string> submitted;
+    try {
+        for (const TaskArray& a : taskArrays(plan, limit)) {
+            const std::string arrayJob = sbatch(arrayArgs(plan, a, o));
+            submitted.push_back(arrayJob);
+            for (std::size_t i = a.first; i <= a.last; ++i) {
+                Frame& f = plan.frames[i];
+                f.arrayJob = arrayJob;
+                f.arrayOffset = a.offset;
+                f.mergeJob = sbatch(mergeArgs(plan, f, o));
+                submitted.push_back(f.mergeJob);
+            }
+        }
+    } catch (...) {
+        if (!submitted.empty()) {
+            std::vector<std::string> cancel = {"scancel"};
+            cancel.insert(cancel.end(), submitted.begin(), submitted.end());
+            capture(cancel);
+        }
+        throw;
+    }
+}
+
+std::string JobStates::of(const std::string& id) const {
+    const auto it = state.find(id);
+    return it == state.end() ? "" : it->second;
+}
+
+JobStates parseJobStates(const std::string& squeueOutput) {
+    JobStates s;
+    s.known = true;
+    std::istringstream lines(squeueOutput);
+    std::string id, state;
+    while (lines >> id >> state) {
+        const std::size_t bracket = id.find("_[");
+        if (bracket != std::string::npos)
+            s.state[id.substr(0, bracket) + "_pending"] = state;
+        else
+            s.state[id] = state;
+    }
+    return s;
+}
+
+JobStates queryJobs(const std::vector<std::string>& ids) {
+    if (ids.empty()) return {};
+    std::string list;
+    for (const std::string& id : ids) list += (list.empty() ? "" : ",") + id;
+    const Captured c = capture({"squeue", "-h", "-t", "all", "-j", list, "-o", "%i %T"});
+    if (c.status < 0) return {}; // no squeue here
+    // squeue exits 1 with "Invalid job id" when it knows none of them: all have been purged.
+    if (c.status != 0 && c.err.find("Invalid job id") == std::string::npos) return {};
+    return parseJobStates(c.out);
+}
+
+bool isFinalState(const std::string& state) {
+    return state == "COMPLETED" || state == "FAILED" || state == "CANCELLED" ||
+           state == "TIMEOUT" || state == "NODE_FAIL" || state == "OUT_OF_MEMORY" ||
+           state == "PREEMPTED" || state == "BOOT_FAIL" || state == "DEADLINE" ||
+           state == "SPECIAL_EXIT";
+}
+
+} // namespace deepfarm
