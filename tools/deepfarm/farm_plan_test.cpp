@@ -1,6 +1,6 @@
 #include "farm_plan.h"
 
-#include "test_folder.h"
+#include "test_support.h"
 
 #include <deep/error.h>
 
@@ -11,19 +11,10 @@
 namespace deepfarm {
 namespace {
 
+using testing::errorOf;
 using testing::readText;
 using testing::TestFolder;
 using testing::writeText;
-
-template <class F>
-std::string errorOf(F&& f) {
-    try {
-        f();
-    } catch (const deep::Error& e) {
-        return e.what();
-    }
-    return "no error";
-}
 
 TEST(FarmPlan, FrameLabelsHaveAtLeastFourDigits) {
     EXPECT_EQ(frameLabel(0), "0000");

@@ -1,5 +1,7 @@
 #include "frame_range.h"
 
+#include "test_support.h"
+
 #include <deep/error.h>
 
 #include <gtest/gtest.h>
@@ -7,16 +9,7 @@
 namespace deepfarm {
 namespace {
 
-template <class F>
-std::string errorOf(F&& f) {
-    try {
-        f();
-    } catch (const deep::Error& e) {
-        return e.what();
-    }
-    return "no error";
-}
-
+using testing::errorOf;
 TEST(FrameRange, RangesAndSingleFrames) {
     EXPECT_EQ(parseFrameRange("1-3"), (std::vector<int>{1, 2, 3}));
     EXPECT_EQ(parseFrameRange("7"), (std::vector<int>{7}));

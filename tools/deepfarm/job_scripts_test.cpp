@@ -2,7 +2,7 @@
 
 #include "farm_status.h"
 #include "processes.h"
-#include "test_folder.h"
+#include "test_support.h"
 
 #include <deep/error.h>
 
@@ -15,21 +15,12 @@
 namespace deepfarm {
 namespace {
 
+using testing::errorOf;
 using testing::readText;
 using testing::TestFolder;
 using testing::writeScript;
 using testing::writeText;
 namespace fs = std::filesystem;
-
-template <class F>
-std::string errorOf(F&& f) {
-    try {
-        f();
-    } catch (const deep::Error& e) {
-        return e.what();
-    }
-    return "no error";
-}
 
 bool hasLine(const std::string& text, const std::string& line) {
     std::istringstream in(text);
