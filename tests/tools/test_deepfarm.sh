@@ -2,7 +2,7 @@
 # deepfarm --local as a process: 2 frames x 4 tiles equal the whole-frame renders byte for byte,
 # uneven grids, frame numbering and names, the optional collapse and flatten, a frame with a
 # missing mesh failing with the tile named, `deepfarm status`, and every way it must refuse.
-# The same job through Slurm is scripts/test-slurm-farm.sh (ctest tool.test_deepfarm_slurm).
+# The same job through Slurm is tests/farm/test-slurm-farm.sh (ctest tool.test_deepfarm_slurm).
 source "$(dirname "$0")/lib.sh"
 tool="$BIN/deepfarm"
 res=96x54

@@ -6,8 +6,8 @@
 # machine, then runs a frame whose scene names a missing mesh and checks that its merge job FAILED
 # and that deepfarm names the tiles and the reason. Every daemon it started is stopped by its PID.
 #
-#   scripts/test-slurm-farm.sh [BIN_DIR [SCRATCH]]      (default build/bin and a temporary folder)
-#   scripts/test-slurm-farm.sh --measure [BIN_DIR]      per-task overhead and tile grids, no checks
+#   tests/farm/test-slurm-farm.sh [BIN_DIR [SCRATCH]]   (default build/bin and a temporary folder)
+#   tests/farm/test-slurm-farm.sh --measure [BIN_DIR]   per-task overhead and tile grids, no checks
 #
 # Exit status 77 (skipped) when Slurm cannot be installed or started here: not root, no apt-get,
 # no network, ports 6817/6818 taken; DEEP_SLURM_INSTALL=0 skips instead of installing.
@@ -15,7 +15,7 @@
 set -euo pipefail
 measure=0
 if [ "${1:-}" = --measure ]; then measure=1; shift; fi
-here=$(cd "$(dirname "$0")/.." && pwd)
+here=$(cd "$(dirname "$0")/../.." && pwd)
 BIN=$(cd "${1:-$here/build/bin}" && pwd)
 SCRATCH=${2:-$(mktemp -d /tmp/deepfarm-test.XXXXXX)}
 set -- "$BIN" "" "$SCRATCH"
