@@ -1,6 +1,7 @@
 # Shared tool plumbing (options, atomic output, flat image input and output), then one
 # executable per folder holding a main.cpp. deeprender also links the renderer and is skipped
-# when the renderer is not built (DEEP_BUILD_RENDERER).
+# when the renderer is not built (DEEP_BUILD_RENDERER). A tool whose code is more than its
+# main.cpp (deepfarm) keeps that code and its unit tests in its folder's own CMakeLists.txt.
 include(GNUInstallDirs)
 
 # The only tool code that links OpenImageIO (PNG/TIFF/JPEG output, non-EXR flat input): a module
@@ -44,4 +45,7 @@ foreach(main ${TOOL_MAINS})
   endif()
   target_compile_options(${tool} PRIVATE -Wall -Wextra)
   install(TARGETS ${tool} RUNTIME DESTINATION bin)
+  if(EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
 endforeach()
