@@ -2,7 +2,7 @@
 # are the C++ options' field names in snake_case; python/tests/test_stubs.py checks that every
 # name and parameter here matches the module.
 import os
-from typing import Any, Iterator, Mapping, Sequence, overload
+from typing import Any, Callable, Iterator, Mapping, Sequence, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -11,6 +11,8 @@ __version__: str
 
 PathLike = str | os.PathLike[str]
 BoxLike = Box | tuple[int, int, int, int] | Sequence[int]
+# (done, total) on the calling thread; False cancels (Cancelled), None or True continues.
+Progress = Callable[[int, int], bool | None]
 
 FLAG_HARD_SURFACE: int
 FLAG_MATTE: int
@@ -71,6 +73,11 @@ class WorkLimits:
     max_pieces_per_pixel: int
     max_steps_per_pixel: int
     def __init__(self, max_pieces_per_pixel: int = ..., max_steps_per_pixel: int = ...) -> None: ...
+
+class FlatReadLimits:
+    max_pixels: int
+    max_values: int
+    def __init__(self, max_pixels: int = ..., max_values: int = ...) -> None: ...
 
 class PartInfo:
     @property
@@ -373,6 +380,10 @@ def write(path: PathLike, image: DeepImage, *, compression: str = "zips",
           tile_height: int = 64, write_masks: bool = False, half: bool = False,
           threads: int = 0) -> None: ...
 def list_parts(path: PathLike) -> list[PartInfo]: ...
+def read_flat(path: PathLike, *, limits: FlatReadLimits | Mapping[str, int] | None = None
+              ) -> FlatImage: ...
+def write_flat(path: PathLike, image: FlatImage, *, compression: str = "zip",
+               half: bool = False) -> None: ...
 
 def stats(image: DeepImage, *, threads: int = 0) -> ImageStats: ...
 def measure_state(image: DeepImage, *, threads: int = 0) -> StateReport: ...
@@ -384,43 +395,49 @@ def info(path: PathLike, part: int | str | None = None, *, threads: int = 0) -> 
 def flatten(image: DeepImage, *, mode: str = "analytic", steps: int = 4, filter: str = "box",
             filter_width: float = 0.0, channels: Sequence[str] | None = None, depth: bool = True,
             legacy: bool = False, threads: int = 0, limits: LimitsLike = None,
-            return_stats: bool = False) -> FlatImage: ...
+            progress: Progress | None = None, return_stats: bool = False) -> FlatImage: ...
 @overload
 def flatten(image: DeepImage, *, mode: str = "analytic", steps: int = 4, filter: str = "box",
             filter_width: float = 0.0, channels: Sequence[str] | None = None, depth: bool = True,
             legacy: bool = False, threads: int = 0, limits: LimitsLike = None,
-            return_stats: bool = True) -> tuple[FlatImage, FlattenStats]: ...
+            progress: Progress | None = None, return_stats: bool = True
+            ) -> tuple[FlatImage, FlattenStats]: ...
 def flatten_difference(a: DeepImage, b: DeepImage, *, channels: Sequence[str] | None = None,
                        threads: int = 0) -> FlattenDifference: ...
 
 def merge(images: Sequence[DeepImage], *, mattes: Sequence[DeepImage] | None = None,
-          tidy: bool = False, threads: int = 0, limits: LimitsLike = None) -> DeepImage: ...
+          tidy: bool = False, threads: int = 0, limits: LimitsLike = None,
+          progress: Progress | None = None) -> DeepImage: ...
 def holdout(image: DeepImage, holdout: DeepImage, *, threads: int = 0,
-            limits: LimitsLike = None) -> DeepImage: ...
+            limits: LimitsLike = None, progress: Progress | None = None) -> DeepImage: ...
 @overload
 def tidy(image: DeepImage, *, threads: int = 0, limits: LimitsLike = None,
-         return_stats: bool = False) -> DeepImage: ...
+         progress: Progress | None = None, return_stats: bool = False) -> DeepImage: ...
 @overload
 def tidy(image: DeepImage, *, threads: int = 0, limits: LimitsLike = None,
-         return_stats: bool = True) -> tuple[DeepImage, TidyStats]: ...
+         progress: Progress | None = None, return_stats: bool = True
+         ) -> tuple[DeepImage, TidyStats]: ...
 
 def collapse(image: DeepImage, *, preset: str = "exact", depth_tolerance: float | None = ...,
              depth_relative: bool = ..., by_id: bool = ..., normal_tolerance: float | None = ...,
              color_tolerance: float | None = ..., alpha_tolerance: float | None = ...,
              max_samples: int = ..., id_channel: str = ..., normal_channels: Sequence[str] = ...,
-             threads: int = 0) -> tuple[DeepImage, CollapseStats]:
+             threads: int = 0, progress: Progress | None = None
+             ) -> tuple[DeepImage, CollapseStats]:
     """keywords left at ... keep the preset's value; a tolerance of None is absent"""
 
 def defocus(image: DeepImage, camera: DefocusCamera | Mapping[str, Any], *, method: str = "scatter",
             quality: int = 8, max_radius_px: float = 32.0, depth_tolerance: float = 0.01,
             stack_tolerance_px: float = 1.0, value_tolerance: float = 0.02, id_channel: str = "id",
-            extend_borders: bool = True, threads: int = 0, return_stats: bool = False) -> DeepImage | tuple[DeepImage, DefocusStats]: ...
+            extend_borders: bool = True, threads: int = 0, progress: Progress | None = None,
+            return_stats: bool = False) -> DeepImage | tuple[DeepImage, DefocusStats]: ...
 
 def transform(image: DeepImage, matrix: AffineLike | None = None, *,
               translate: Sequence[float] | None = None,
               scale: float | Sequence[float] | None = None, rotate: float | None = None,
               center: Sequence[float] | None = None, filter: str = "nearest", box_points: int = 4,
-              threads: int = 0, max_pixels: int = ...) -> DeepImage: ...
+              threads: int = 0, max_pixels: int = ..., progress: Progress | None = None
+              ) -> DeepImage: ...
 def transformed_window(window: BoxLike, matrix: AffineLike) -> Box: ...
 
 def select(image: DeepImage, selection: SelectionLike = None) -> npt.NDArray[np.bool_]: ...

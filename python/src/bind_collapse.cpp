@@ -1,5 +1,6 @@
 // collapse: samples clustered into fewer, returning the image and its CollapseStats.
 #include "bindings.h"
+#include "long_call.h"
 #include "stats_class.h"
 
 #include <deep/collapse.h>
@@ -39,7 +40,8 @@ void setTolerance(const py::object& v, std::optional<float>& field, const char* 
 py::tuple collapse(const ImagePtr& image, const std::string& preset, py::object depthTolerance,
                    py::object depthRelative, py::object byId, py::object normalTolerance,
                    py::object colorTolerance, py::object alphaTolerance, py::object maxSamples,
-                   py::object idChannel, py::object normalChannels, int threads) {
+                   py::object idChannel, py::object normalChannels, int threads,
+                   py::object progress) {
     deep::CollapseOptions o =
         choose<bool>("preset", preset, {{"exact", false}, {"recommended", true}})
             ? deep::CollapseOptions::recommended()
@@ -63,11 +65,11 @@ py::tuple collapse(const ImagePtr& image, const std::string& preset, py::object 
     }
     o.threads = threads;
     deep::CollapseStats stats;
-    ImagePtr out;
-    {
-        py::gil_scoped_release release;
-        out = std::make_shared<deep::DeepImage>(deep::collapse(*image, o, &stats));
-    }
+    const ImagePtr out = runLong<ImagePtr>(progress, [&](const ProgressHook& hook) {
+        deep::CollapseOptions run = o;
+        run.progress = hook;
+        return std::make_shared<deep::DeepImage>(deep::collapse(*image, run, &stats));
+    });
     return py::make_tuple(out, stats);
 }
 
@@ -95,6 +97,7 @@ void bindCollapse(py::module_& m) {
           py::arg("color_tolerance") = keep, py::arg("alpha_tolerance") = keep,
           py::arg("max_samples") = keep, py::arg("id_channel") = keep,
           py::arg("normal_channels") = keep, py::arg("threads") = 0,
+          py::arg("progress") = py::none(),
           "Clusters the samples of every pixel and makes each cluster one sample "
           "(exrdeepcollapse). Returns (image, CollapseStats).\n\n"
           "preset: 'exact' (flatten(collapse(x)) == flatten(x): depth, colour and alpha "
@@ -103,8 +106,8 @@ void bindCollapse(py::module_& m) {
           "tolerance of None is absent (that key does not separate samples). depth_tolerance "
           "(with depth_relative: times the depth), normal_tolerance (degrees, from "
           "normal_channels), color_tolerance, alpha_tolerance, by_id (equal values of "
-          "id_channel), max_samples: K, at most K samples a pixel (0 = no limit). Runs without "
-          "the GIL.");
+          "id_channel), max_samples: K, at most K samples a pixel (0 = no "
+          "limit). " PYDEEP_PROGRESS_DOC);
 }
 
 } // namespace pydeep

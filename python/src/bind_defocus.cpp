@@ -1,5 +1,6 @@
 // Thin-lens defocus: DefocusCamera (with Aperture), defocus, DefocusStats.
 #include "bindings.h"
+#include "long_call.h"
 #include "stats_class.h"
 
 #include <deep/defocus.h>
@@ -100,7 +101,7 @@ void bindDefocus(py::module_& m) {
         "defocus",
         [](const ImagePtr& image, py::object camera, const std::string& method, int quality,
            float maxRadius, float depthTolerance, float stackTolerance, float valueTolerance,
-           const std::string& idChannel, bool extendBorders, int threads,
+           const std::string& idChannel, bool extendBorders, int threads, py::object progress,
            bool returnStats) -> py::object {
             if (camera.is_none()) argError("camera", "a DefocusCamera (or a dict of its fields)");
             const deep::DefocusCamera cam = toOptions<deep::DefocusCamera>(camera, "camera");
@@ -117,11 +118,11 @@ void bindDefocus(py::module_& m) {
             o.extendBorders = extendBorders;
             o.threads = threads;
             deep::DefocusStats stats;
-            ImagePtr out;
-            {
-                py::gil_scoped_release release;
-                out = std::make_shared<deep::DeepImage>(deep::defocus(*image, cam, o, &stats));
-            }
+            const ImagePtr out = runLong<ImagePtr>(progress, [&](const ProgressHook& hook) {
+                deep::DefocusOptions run = o;
+                run.progress = hook;
+                return std::make_shared<deep::DeepImage>(deep::defocus(*image, cam, run, &stats));
+            });
             if (returnStats) return py::make_tuple(out, stats);
             return py::cast(out);
         },
@@ -131,14 +132,14 @@ void bindDefocus(py::module_& m) {
         py::arg("stack_tolerance_px") = d.stackTolerancePx,
         py::arg("value_tolerance") = d.valueTolerance, py::arg("id_channel") = d.idChannel,
         py::arg("extend_borders") = d.extendBorders, py::arg("threads") = 0,
-        py::arg("return_stats") = false,
+        py::arg("progress") = py::none(), py::arg("return_stats") = false,
         "Thin-lens depth of field on a deep image (exrdeepdefocus --deep): every sample spread "
         "over its circle of confusion with its subpixel coverage, so blurred edges reveal what "
         "they hid. camera: DefocusCamera or a dict of its fields (DefocusCamera.from_header "
         "reads the file's). method: 'scatter' (exact) or 'gather' (fast preview); quality: "
         "lattice cells a pixel side (1, 2, 4, 8); max_radius_px clamps the circle of confusion. "
         "Returns the deep image (flatten it for the picture), or (image, DefocusStats) with "
-        "return_stats. Runs without the GIL.");
+        "return_stats. " PYDEEP_PROGRESS_DOC);
 }
 
 } // namespace pydeep

@@ -39,10 +39,10 @@ ImagePtr crop(const ImagePtr& image, py::object box, py::object depth, bool keep
     }
     py::gil_scoped_release release;
     ImagePtr out =
-        b ? std::make_shared<deep::DeepImage>(deep::cropBox(*image, *b, threads)) : image;
+        b ? std::make_shared<deep::DeepImage>(deep::cropBox(*image, *b, {threads, {}})) : image;
     if (!depth.is_none())
         out = std::make_shared<deep::DeepImage>(
-            deep::cropDepth(*out, near, far, keepOutside, threads));
+            deep::cropDepth(*out, near, far, deep::CropDepthOptions{keepOutside, threads}));
     return out;
 }
 
@@ -128,7 +128,7 @@ void bindEdit(py::module_& m) {
         [](const ImagePtr& image, deep::Flags bits, bool on, py::object selection, int threads) {
             const deep::SampleSelection s = selectionArg(selection);
             py::gil_scoped_release release;
-            return deep::setFlagBits(*image, bits, on, s, threads);
+            return deep::setFlagBits(*image, bits, on, {s, threads});
         },
         py::arg("image"), py::arg("bits"), py::arg("on") = true, py::kw_only(),
         py::arg("selection") = py::none(), py::arg("threads") = 0,
@@ -140,7 +140,7 @@ void bindEdit(py::module_& m) {
         [](const ImagePtr& image, bool matte, py::object selection, int threads) {
             const deep::SampleSelection s = selectionArg(selection);
             py::gil_scoped_release release;
-            return deep::setMatte(*image, matte, s, threads);
+            return deep::setMatte(*image, matte, {s, threads});
         },
         py::arg("image"), py::arg("matte") = true, py::kw_only(), py::arg("selection") = py::none(),
         py::arg("threads") = 0,
@@ -151,7 +151,7 @@ void bindEdit(py::module_& m) {
         [](const ImagePtr& image, bool hard, py::object selection, int threads) {
             const deep::SampleSelection s = selectionArg(selection);
             py::gil_scoped_release release;
-            return deep::setHardSurface(*image, hard, s, threads);
+            return deep::setHardSurface(*image, hard, {s, threads});
         },
         py::arg("image"), py::arg("hard") = true, py::kw_only(), py::arg("selection") = py::none(),
         py::arg("threads") = 0,
@@ -161,7 +161,7 @@ void bindEdit(py::module_& m) {
         "premultiply_coverage",
         [](const ImagePtr& image, int threads) {
             py::gil_scoped_release release;
-            deep::premultiplyCoverage(*image, threads);
+            deep::premultiplyCoverage(*image, {threads, {}});
         },
         py::arg("image"), py::kw_only(), py::arg("threads") = 0,
         "Multiplies every colour and alpha value of each sample by its mask coverage, in place "
@@ -170,7 +170,7 @@ void bindEdit(py::module_& m) {
         "unpremultiply_coverage",
         [](const ImagePtr& image, int threads) {
             py::gil_scoped_release release;
-            deep::unpremultiplyCoverage(*image, threads);
+            deep::unpremultiplyCoverage(*image, {threads, {}});
         },
         py::arg("image"), py::kw_only(), py::arg("threads") = 0,
         "Divides every colour and alpha value of each sample by its mask coverage, in place.");

@@ -1,5 +1,6 @@
 // flatten and flatten_difference, with their stats.
 #include "bindings.h"
+#include "long_call.h"
 #include "stats_class.h"
 
 #include <deep/error.h>
@@ -13,7 +14,8 @@ namespace {
 
 py::object flatten(const ImagePtr& image, const std::string& mode, int steps,
                    const std::string& filter, float filterWidth, py::object channels, bool depth,
-                   bool legacy, int threads, py::object limits, bool returnStats) {
+                   bool legacy, int threads, py::object limits, py::object progress,
+                   bool returnStats) {
     deep::FlattenOptions o;
     o.mode = choose<deep::FlattenMode>(
         "mode", mode,
@@ -36,12 +38,12 @@ py::object flatten(const ImagePtr& image, const std::string& mode, int steps,
     o.threads = threads;
     o.limits = toOptions<deep::WorkLimits>(limits, "limits");
     deep::FlattenStats stats;
-    FlatPtr flat;
-    {
-        py::gil_scoped_release release;
-        flat = std::make_shared<deep::FlatImage>(
-            deep::flatten(*image, o, returnStats ? &stats : nullptr));
-    }
+    const FlatPtr flat = runLong<FlatPtr>(progress, [&](const ProgressHook& hook) {
+        deep::FlattenOptions run = o;
+        run.progress = hook;
+        return std::make_shared<deep::FlatImage>(
+            deep::flatten(*image, run, returnStats ? &stats : nullptr));
+    });
     if (returnStats) return py::make_tuple(flat, stats);
     return py::cast(flat);
 }
@@ -73,7 +75,8 @@ void bindFlatten(py::module_& m) {
     m.def("flatten", &flatten, py::arg("image"), py::kw_only(), py::arg("mode") = "analytic",
           py::arg("steps") = 4, py::arg("filter") = "box", py::arg("filter_width") = 0.0f,
           py::arg("channels") = py::none(), py::arg("depth") = true, py::arg("legacy") = false,
-          py::arg("threads") = 0, py::arg("limits") = py::none(), py::arg("return_stats") = false,
+          py::arg("threads") = 0, py::arg("limits") = py::none(), py::arg("progress") = py::none(),
+          py::arg("return_stats") = false,
           "Flattens a deep image per subpixel (exact overlaps, masks, mattes) to a FlatImage.\n\n"
           "mode: 'analytic' (exact, default) or 'numeric' (`steps` slices per depth interval, "
           "OpenDCX's way). filter: 'box', 'gaussian', 'blackman-harris' or 'mitchell'; "
@@ -83,7 +86,7 @@ void bindFlatten(py::module_& m) {
           "and flags (OpenEXR 2.0's flatten, for comparisons). threads: 0 = all cores; the bits "
           "do not depend on it. limits: WorkLimits (or a dict) bounding one pixel's work. "
           "return_stats: return (FlatImage, FlattenStats) (without it, values the flatten "
-          "sanitised are reported as a warning on stderr). Runs without the GIL.");
+          "sanitised are reported as a warning on stderr). " PYDEEP_PROGRESS_DOC);
 
     m.def(
         "flatten_difference",
@@ -91,7 +94,7 @@ void bindFlatten(py::module_& m) {
             std::vector<std::string> names;
             if (!channels.is_none()) names = channels.cast<std::vector<std::string>>();
             py::gil_scoped_release release;
-            return deep::flattenDifference(*a, *b, threads, names);
+            return deep::flattenDifference(*a, *b, {names, threads});
         },
         py::arg("a"), py::arg("b"), py::kw_only(), py::arg("channels") = py::none(),
         py::arg("threads") = 0,

@@ -67,7 +67,7 @@ py::dict describe(const std::string& file, const py::list& parts, const deep::Pa
     {
         py::gil_scoped_release release;
         image = deep::readDeepImage(file, ro);
-        s = deep::computeStats(image, threads);
+        s = deep::computeStats(image, {threads, {}});
     }
     const bool sorted = s.measured.unsortedPixels == 0,
                disjoint = s.measured.overlappingPixels == 0;
@@ -223,7 +223,7 @@ void bindStats(py::module_& m) {
         "stats",
         [](const ImagePtr& image, int threads) {
             py::gil_scoped_release release;
-            return deep::computeStats(*image, threads);
+            return deep::computeStats(*image, {threads, {}});
         },
         py::arg("image"), py::kw_only(), py::arg("threads") = 0,
         "Every figure of ImageStats (sample counts, flags, mask coverage, depth kinds, sample "
@@ -232,7 +232,7 @@ void bindStats(py::module_& m) {
         "measure_state",
         [](const ImagePtr& image, int threads) {
             py::gil_scoped_release release;
-            return deep::measureState(*image, threads);
+            return deep::measureState(*image, {threads, {}});
         },
         py::arg("image"), py::kw_only(), py::arg("threads") = 0,
         "The sample order the samples actually have (StateReport).");
@@ -240,7 +240,7 @@ void bindStats(py::module_& m) {
         "count_values",
         [](const ImagePtr& image, int threads) {
             py::gil_scoped_release release;
-            return deep::countValues(*image, threads);
+            return deep::countValues(*image, {threads, {}});
         },
         py::arg("image"), py::kw_only(), py::arg("threads") = 0,
         "Counts NaN/infinite values, alphas outside [0, 1] and bad depths (ValueCounts).");

@@ -1,6 +1,7 @@
 // 2D affine transforms: Affine2D, transform (with exrdeeptransform's translate / scale / rotate
 // / matrix choices), transformed_window.
 #include "bindings.h"
+#include "long_call.h"
 
 #include <deep/transform.h>
 
@@ -43,7 +44,7 @@ std::vector<double> numbers(py::handle value, const char* arg, std::size_t n1, s
 
 ImagePtr transform(const ImagePtr& image, py::object matrix, py::object translate, py::object scale,
                    py::object rotate, py::object center, const std::string& filter, int boxPoints,
-                   int threads, std::uint64_t maxPixels) {
+                   int threads, std::uint64_t maxPixels, py::object progress) {
     const int given =
         !matrix.is_none() + !translate.is_none() + !scale.is_none() + !rotate.is_none();
     if (given != 1) argError("matrix", "give exactly one of matrix, translate, scale or rotate");
@@ -72,8 +73,11 @@ ImagePtr transform(const ImagePtr& image, py::object matrix, py::object translat
     o.boxPoints = boxPoints;
     o.threads = threads;
     o.maxPixels = maxPixels;
-    py::gil_scoped_release release;
-    return std::make_shared<deep::DeepImage>(deep::transform(*image, xf, o));
+    return runLong<ImagePtr>(progress, [&](const ProgressHook& hook) {
+        deep::TransformOptions run = o;
+        run.progress = hook;
+        return std::make_shared<deep::DeepImage>(deep::transform(*image, xf, run));
+    });
 }
 
 } // namespace
@@ -119,11 +123,12 @@ void bindTransform(py::module_& m) {
           py::arg("rotate") = py::none(), py::arg("center") = py::none(),
           py::arg("filter") = "nearest", py::arg("box_points") = d.boxPoints,
           py::arg("threads") = 0, py::arg("max_pixels") = d.maxPixels,
+          py::arg("progress") = py::none(),
           "A new image transformed by one of: matrix (Affine2D or six numbers), translate=(x, y) "
           "pixels (y down), scale=s or (sx, sy) about `center`, rotate=degrees "
           "counter-clockwise about `center` (default: the display window's centre), as "
           "exrdeeptransform. filter: 'nearest' (exact masks) or 'box' (area coverage with "
-          "box_points^2 points a subpixel). Runs without the GIL.");
+          "box_points^2 points a subpixel). " PYDEEP_PROGRESS_DOC);
 
     m.def(
         "transformed_window",

@@ -31,6 +31,7 @@ void bindImage(py::module_& m);         // DeepImage, Pixel, masks
 void bindFromArrays(py::module_& m);    // DeepImage.from_arrays
 void bindFlatImage(py::module_& m);     // FlatImage
 void bindIo(py::module_& m);            // read, write, list_parts
+void bindFlatIo(py::module_& m);        // read_flat, write_flat
 void bindStats(py::module_& m);         // stats, info, measure_state, count_values
 void bindFlatten(py::module_& m);       // flatten, flatten_difference
 void bindComposite(py::module_& m);     // merge, holdout, tidy

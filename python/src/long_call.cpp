@@ -74,7 +74,7 @@ void runLongVoid(py::handle progress, const std::function<void(const ProgressHoo
                 py::gil_scoped_acquire acquire;
                 if (PyErr_CheckSignals() != 0) {
                     pythonError.emplace();
-                } else if (report) {
+                } else if (report && shared->total.load() > 0) {
                     try {
                         py::object r = py::reinterpret_borrow<py::object>(progress)(
                             shared->done.load(), shared->total.load());
@@ -96,10 +96,8 @@ void runLongVoid(py::handle progress, const std::function<void(const ProgressHoo
         throw py::error_already_set();
     }
     if (shared->error) std::rethrow_exception(shared->error);
-    if (report) {
-        const std::size_t total = shared->total.load();
-        py::reinterpret_borrow<py::object>(progress)(total, total);
-    }
+    const std::size_t total = shared->total.load();
+    if (report && total > 0) py::reinterpret_borrow<py::object>(progress)(total, total);
 }
 
 } // namespace pydeep

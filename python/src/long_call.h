@@ -7,7 +7,8 @@
 // total)` with the operation's latest counts. Either way of stopping sets a flag that the
 // operation's progress hook returns (false: cancel), and the operation throws deep::Cancelled at
 // its next check, returning nothing. So callbacks and signals are handled on the calling thread
-// whatever threads the library reports progress from, within a fraction of a second.
+// whatever threads the library reports progress from, within a fraction of a second. The
+// callable is called only once the operation has reported its total (never with total 0).
 //
 // After the operation: a Python exception met while waiting (KeyboardInterrupt, or one the
 // callback raised) is raised; a callback that returned False raises libdeep.Cancelled (a
@@ -16,13 +17,21 @@
 
 #include "bindings.h"
 
-#include <cstddef>
+#include <deep/run_options.h>
+
 #include <functional>
 
 namespace pydeep {
 
 /// The hook an operation calls with (done, total); false asks it to stop.
-using ProgressHook = std::function<bool(std::size_t done, std::size_t total)>;
+using ProgressHook = deep::ProgressCallback;
+
+/// The docstring sentence of every operation that takes progress=.
+#define PYDEEP_PROGRESS_DOC                                                                        \
+    "progress: None or a callable (done, total), called on the calling thread about 50 times a "   \
+    "second once the operation has reported its total, and once at the end; returning False "      \
+    "stops the operation (libdeep.Cancelled), Ctrl-C too (KeyboardInterrupt), and nothing is "     \
+    "returned. Runs without the GIL."
 
 /// Registers libdeep.Cancelled (called from bindErrors).
 void bindCancelled(py::module_& m);

@@ -12,6 +12,7 @@ PYBIND11_MODULE(_libdeep, m) {
     pydeep::bindFromArrays(m);
     pydeep::bindFlatImage(m);
     pydeep::bindIo(m);
+    pydeep::bindFlatIo(m);
     pydeep::bindStats(m);
     pydeep::bindFlatten(m);
     pydeep::bindComposite(m);

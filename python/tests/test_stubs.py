@@ -12,7 +12,8 @@ import pytest
 import libdeep
 
 STUB = pathlib.Path(libdeep.__file__).with_name("__init__.pyi")
-STUB_ONLY = {"PathLike", "BoxLike", "SelectionLike", "LimitsLike", "AffineLike", "_Stats"}
+STUB_ONLY = {"PathLike", "BoxLike", "Progress", "SelectionLike", "LimitsLike", "AffineLike",
+             "_Stats"}
 
 
 def stub_tree():
