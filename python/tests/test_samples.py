@@ -52,6 +52,14 @@ def test_held_out_comp_equals_the_tools_png(tmp_path):
     size, pixels = png_pixels(ours)
     assert size == (1024, 576) and pixels.shape == (576, 1024, 4)
     np.testing.assert_array_equal(pixels, png_pixels(theirs)[1])
+    exr, tool_exr = tmp_path / "comp.exr", tmp_path / "tools.exr"
+    run("comp_held_out.py", folder, exr, "--holdout", "Balls")
+    subprocess.run([tool("exrdeepflatten"), merged, "-o", tool_exr, "--filter", "gaussian",
+                    "--no-depth"], check=True)
+    ours_exr, theirs_exr = libdeep.read_flat(exr), libdeep.read_flat(tool_exr)
+    assert ours_exr.channel_names == theirs_exr.channel_names == ["R", "G", "B", "A"]
+    np.testing.assert_array_equal(ours_exr.to_array().view(np.uint32),
+                                  theirs_exr.to_array().view(np.uint32))
     # The balls cut holes: somewhere the leaves alone are opaque, the comp is transparent.
     leaves = libdeep.flatten(libdeep.read(folder / "LowResLeftView_Leaves.exr"))
     assert (pixels[:, :, 3] == 0).sum() > 1000 and leaves["A"].max() == 1.0

@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """Merge the three Weta passes with one of them held out, flatten with a Gaussian filter, and
-write a display-referred PNG (through OpenImageIO's Python module).
+write a display-referred PNG (through OpenImageIO's Python module), or a float EXR.
 
     PYTHONPATH=build/python python3 samples/python/comp_held_out.py \\
         ../shared/data/openexr-images comp.png --holdout Balls
 
 The held-out pass is merged as a matte: it cuts the other passes out wherever it lies in front
 of them and shows nothing itself (exrdeepmerge --matte). The PNG covers the display window,
-unpremultiplied and sRGB encoded, as exrdeepflatten writes one.
+unpremultiplied and sRGB encoded, as exrdeepflatten writes one; an output ending in .exr is
+written by the library (libdeep.write_flat: linear, premultiplied, both windows).
 """
 
 import argparse
@@ -55,12 +56,15 @@ def write_png(path, flat):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("folder", help="folder holding LowResLeftView_{Balls,Leaves,Trunks}.exr")
-    parser.add_argument("output", help="PNG to write")
+    parser.add_argument("output", help="PNG (or .exr) to write")
     parser.add_argument("--holdout", choices=PASSES, default="Balls", help="pass held out")
     args = parser.parse_args(argv)
     try:
         flat = composite(args.folder, args.holdout)
-        write_png(args.output, flat)
+        if args.output.lower().endswith(".exr"):
+            libdeep.write_flat(args.output, flat)
+        else:
+            write_png(args.output, flat)
     except libdeep.Error as e:
         sys.exit(f"comp_held_out: {e}")
     print(f"{args.output}: {flat.width}x{flat.height} data window, {args.holdout} held out")
