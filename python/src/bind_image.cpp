@@ -66,7 +66,7 @@ Pixel pixelAt(const ImagePtr& im, int x, int y) {
 }
 
 /// The pixel's samples as a structured numpy array (a copy): z, zback, mask, flags, then one
-/// field a channel.
+/// field a channel (under "channel:<name>" for a channel named like one of the four).
 py::array pixelRecords(const Pixel& p) {
     const deep::DeepImage& im = *p.image;
     py::list fields;
@@ -74,8 +74,14 @@ py::array pixelRecords(const Pixel& p) {
     fields.append(py::make_tuple("zback", "<f4"));
     fields.append(py::make_tuple("mask", "<u8"));
     fields.append(py::make_tuple("flags", "<u4"));
-    for (const deep::Channel& c : im.channels())
-        fields.append(py::make_tuple(c.name, c.type == deep::ChannelType::Uint ? "<u4" : "<f4"));
+    for (const deep::Channel& c : im.channels()) {
+        // A channel named like a fixed field ("z", "mask", ...) keeps its values under
+        // "channel:<name>".
+        const bool taken =
+            c.name == "z" || c.name == "zback" || c.name == "mask" || c.name == "flags";
+        fields.append(py::make_tuple(taken ? "channel:" + c.name : c.name,
+                                     c.type == deep::ChannelType::Uint ? "<u4" : "<f4"));
+    }
     py::dtype dt = py::dtype::from_args(fields);
     py::array out(dt, std::vector<py::ssize_t>{py::ssize_t(p.count)});
     if (p.count == 0) return out;

@@ -117,6 +117,14 @@ def test_pixel_views_and_records():
     assert image.pixel(11, 21).records().shape == (0,)
 
 
+def test_records_of_a_channel_named_like_a_fixed_field():
+    image = libdeep.DeepImage.from_arrays(np.array([[1]]), z=[2.0],
+                                          channels={"z": np.array([7.0], np.float32)})
+    rec = image.pixel(0, 0).records()
+    assert rec.dtype.names == ("z", "zback", "mask", "flags", "channel:z")
+    assert rec["z"][0] == 2.0 and rec["channel:z"][0] == 7.0
+
+
 def test_pixel_outside_the_data_window():
     image = small_image()
     with pytest.raises(IndexError, match=r"pixel \(9, 20\) is outside the data window"):
