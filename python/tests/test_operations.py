@@ -114,6 +114,17 @@ def test_collapse_exact_keeps_the_flatten_and_returns_stats():
     assert no_depth.output_samples <= stats.output_samples or no_depth.output_samples > 0
 
 
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="collapse's exact preset stores a combined alpha in a HALF channel "
+                          "rounded to half: two coincident volumes of alpha 0.992 combine to "
+                          "0.99994, stored as 1 (an opaque volume), and the flatten moves by 0.19")
+def test_collapse_exact_with_half_channels():
+    image = libdeep.read(shared_file("opendcx/dcx_random.exr"))
+    doubled = libdeep.merge([image, image])
+    collapsed, _ = libdeep.collapse(doubled)
+    assert libdeep.flatten_difference(doubled, collapsed).max < 2e-3  # half rounding
+
+
 def test_collapse_arguments():
     image = small_image()
     with pytest.raises(ValueError, match="^preset:"):
