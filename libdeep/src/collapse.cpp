@@ -130,11 +130,7 @@ DeepImage collapse(const DeepImage& image, const CollapseOptions& options, Colla
     const int width = image.width();
     const int y0 = image.dataWindow().min.y;
     tbb::enumerable_thread_specific<std::unique_ptr<Worker>> workers;
-    BuildOptions build;
-    build.rowsPerBlock = 1;
-    build.threads = options.threads;
-    build.progress = options.progress;
-    build.operation = "collapse";
+    const BuildOptions build{1, options.threads, options.progress, "collapse"};
     DeepImage out = buildImage(
         detail::emptyLike(image, image.dataWindow()),
         [&](int first, int last, SampleBlock& block) {

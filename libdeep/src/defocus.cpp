@@ -685,11 +685,7 @@ DeepImage Defocuser::run(DefocusStats& stats) {
         w.groupSum.assign(std::size_t(nv), 0.0);
         return r;
     });
-    BuildOptions build;
-    build.rowsPerBlock = 1;
-    build.threads = o_.threads;
-    build.progress = o_.progress;
-    build.operation = "defocus";
+    const BuildOptions build{1, o_.threads, o_.progress, "defocus"};
     const int top = image_.dataWindow().min.y;
     DeepImage result = buildImage(
         detail::emptyLike(image_, image_.dataWindow()),

@@ -508,10 +508,7 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
     DeepImage shape = detail::emptyLike(src, src.dataWindow(), channels);
     shape.setHasZBack(src.hasZBack() || mask.hasZBack());
     shape.setHasMasks(false); // masks when src has them or a cut made one (buildImage)
-    BuildOptions build;
-    build.threads = options.threads;
-    build.progress = options.progress;
-    build.operation = "holdout";
+    const BuildOptions build{4, options.threads, options.progress, "holdout"};
     DeepImage result = buildImage(
         shape,
         [&](int y0, int y1, SampleBlock& out) {

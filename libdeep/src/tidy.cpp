@@ -244,11 +244,7 @@ DeepImage tidy(const DeepImage& image, const TidyOptions& options, TidyStats* st
     Tidier tidier(image, options.limits.maxPiecesPerPixel);
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::enumerable_thread_specific<Repairs> repairs;
-    BuildOptions build;
-    build.rowsPerBlock = 8;
-    build.threads = options.threads;
-    build.progress = options.progress;
-    build.operation = "tidy";
+    const BuildOptions build{8, options.threads, options.progress, "tidy"};
     DeepImage result = buildImage(
         detail::emptyLike(image, dw),
         [&](int y0, int y1, SampleBlock& out) {

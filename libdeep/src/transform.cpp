@@ -436,10 +436,7 @@ DeepImage transform(const DeepImage& image, const Affine2D& m, const TransformOp
     Transformer worker(image, inv, options);
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::enumerable_thread_specific<char> changed(0);
-    BuildOptions build;
-    build.threads = options.threads;
-    build.progress = options.progress;
-    build.operation = "transform";
+    const BuildOptions build{4, options.threads, options.progress, "transform"};
     DeepImage out = buildImage(
         detail::emptyLike(image, window),
         [&](int y0, int y1, SampleBlock& blk) {
