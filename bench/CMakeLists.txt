@@ -54,7 +54,7 @@ if(TARGET deeprender_core)
   target_link_libraries(bench_ao_compare PRIVATE deeprender_core OpenImageIO::OpenImageIO)
   target_compile_options(bench_ao_compare PRIVATE -Wall -Wextra)
   # bench_volume: the volume integrator's methods, error against a converged reference and time
-  # (bench/run_volume.sh runs it and writes the plot of docs/volumes.md)
+  # (bench/run_volume.sh runs it and writes docs/results/volumes.png, the plot of docs/volumes.md)
   if(NOT TARGET nlohmann_json::nlohmann_json)
     find_package(nlohmann_json 3 REQUIRED CONFIG)
   endif()

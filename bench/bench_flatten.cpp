@@ -11,7 +11,7 @@
 // core; t1 work runs on the calling thread, so its cpu_time holds on a busy machine. Counters:
 // samples/s; on peers "max_err" = max |peer - libdeep| over RGBA; on accuracy runs max and mean
 // |numeric - analytic| per pixel subset, and against an N=4096 reference. bench/run_flatten.sh
-// turns a run into docs/performance-flatten.md.
+// turns a run into docs/results/performance-flatten.md.
 #include "flatten_inputs.h"
 
 #include <deep/exr_io.h>

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Turns bench_defocus's JSON lines into the measurements section of docs/defocus.md (between
 the BEGIN/END MEASUREMENTS markers; the rest of the page is left alone).
-   defocus_report.py RESULTS.jsonl DEFOCUS.md COMMAND"""
+   defocus_report.py RESULTS.jsonl DEFOCUS.md COMMAND [FIGURES_DIR]
+FIGURES_DIR is where bench_defocus --png-dir wrote the figures (default: beside DEFOCUS.md); the
+page links them relative to its own folder."""
 import datetime
 import json
 import os
@@ -77,6 +79,9 @@ def tolerance_table(rows):
 
 def main():
     results, page, command = sys.argv[1], sys.argv[2], sys.argv[3]
+    here = os.path.dirname(os.path.abspath(page))
+    figures = os.path.relpath(os.path.abspath(sys.argv[4]), here) if len(sys.argv) > 4 else "."
+    prefix = "" if figures == "." else figures.replace(os.sep, "/") + "/"
     rows = [json.loads(line) for line in open(results) if line.strip()]
     labels = []
     for r in rows:
@@ -105,10 +110,10 @@ def main():
                  quality_table(lr), "",
                  "Output samples against the value tolerance (quality 8; the default is 0.02):", "",
                  tolerance_table(timed), "",
-                 f"![{label}](defocus-{label}.png)", "",
+                 f"![{label}]({prefix}defocus-{label}.png)", "",
                  f"Top: ground truth, deep defocus (quality 8), 2D depth-sliced with holes filled. Bottom: the "
                  f"pinhole input, |deep - truth| x 4, |2D - truth| x 4.", "",
-                 f"![{label} edge](defocus-{label}-edge.png)", "",
+                 f"![{label} edge]({prefix}defocus-{label}-edge.png)", "",
                  "Edge, 3x: ground truth, deep defocus, 2D depth-sliced with holes filled, 2D depth-sliced plain.", ""]
     text.append(END)
     body = open(page).read() if os.path.exists(page) else f"# Deep defocus\n\n{BEGIN}\n{END}\n"

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Turns a bench_flatten JSON run (medians of repetitions) into docs/performance-flatten.md and
-the plot docs/flatten-numeric-error.png.
+"""Turns a bench_flatten JSON run (medians of repetitions) into docs/results/performance-flatten.md
+and the plot docs/results/flatten-numeric-error.png (the page links the plot by its name: keep the
+two in one folder).
 Usage: flatten_report.py BENCH_JSON OUT.md OUT.png COMMAND"""
 import datetime
 import json

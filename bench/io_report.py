@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Turns a bench_io JSON run (medians of repetitions) and bench_io_memory lines into
-docs/performance-io.md. Usage: io_report.py BENCH_JSON MEMORY_JSONL OUT.md COMMAND [NOTES.md]
+docs/results/performance-io.md.
+Usage: io_report.py BENCH_JSON MEMORY_JSONL OUT.md COMMAND [NOTES.md]
 NOTES.md (hand-written analysis) is appended after the generated tables."""
 import collections
 import datetime

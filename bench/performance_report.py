@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
-"""docs/performance.md from bench/run_all.sh's results:
+"""docs/results/performance.md from bench/run_all.sh's results:
 performance_report.py RESULTS DOCS SECONDS FULL [PAGES]
-PAGES holds the pages this run's scripts wrote (quick runs write them beside the results, so the
-full-run pages in docs/ stay); tables and trades are taken from there, else from DOCS."""
+DOCS is the docs folder: the report and its plots go to DOCS/results beside the other generated
+pages; the guides are in DOCS. PAGES holds the pages this run's scripts wrote (quick runs write
+them beside the results, so the full-run pages stay); tables and trades are taken from there,
+else from where the pages are kept."""
 import json, os, platform, re, sys
 
 import matplotlib
@@ -10,12 +12,21 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 results, docs, seconds, full = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
-pages = sys.argv[5] if len(sys.argv) > 5 else docs
+out = os.path.join(docs, "results")
+pages = sys.argv[5] if len(sys.argv) > 5 else out
+GUIDES = {"collapse.md", "defocus.md", "volumes.md"}  # in DOCS; every other page is in DOCS/results
+
+def kept_path(page):
+    return os.path.join(docs if page in GUIDES else out, page)
 
 def page_path(page):
-    """This run's version of a page if it wrote one, else the one in docs/."""
+    """This run's version of a page if it wrote one, else the kept one."""
     mine = os.path.join(pages, page)
-    return mine if os.path.exists(mine) else os.path.join(docs, page)
+    return mine if os.path.exists(mine) else kept_path(page)
+
+def link(page):
+    """A Markdown link to the kept page, from the report's folder."""
+    return f"[{page}]({os.path.relpath(kept_path(page), out)})"
 scaling = [json.loads(l) for l in open(os.path.join(results, "scaling.jsonl"))]
 memory = [json.loads(l) for l in open(os.path.join(results, "memory.jsonl"))]
 cores = os.cpu_count()
@@ -36,7 +47,8 @@ for ax, axis, xkey, title in [(axes[0], "spp", "spp", "samples per pixel (64x64,
     ax.grid(True, which="both", alpha=0.3)
 axes[0].legend(fontsize=7)
 fig.tight_layout()
-fig.savefig(os.path.join(docs, "performance-scaling.png"), dpi=110)
+os.makedirs(out, exist_ok=True)
+fig.savefig(os.path.join(out, "performance-scaling.png"), dpi=110)
 
 def slope(axis, op, threads, xkey):
     pts = sorted((r[xkey] * (r["height"] if xkey == "width" else 1), r[op]) for r in scaling
@@ -113,7 +125,7 @@ if trades:
         if 1 < len(families) <= 8:
             ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(docs, "performance-trades.png"), dpi=100)
+    fig.savefig(os.path.join(out, "performance-trades.png"), dpi=100)
 
 def headline(page, pattern):
     path = page_path(page)
@@ -136,7 +148,7 @@ for page, title, peers in [
         ("performance-flatten.md", "Flatten", "OpenImageIO's deep flatten, OpenEXR's flattening reader"),
         ("performance-compositing.md", "Merge and holdout", "`oiiotool --deepmerge`, `--deepholdout`, whole tools alternated"),
         ("performance-render.md", "Renderer", "Embree's nearest-hit throughput on the same rays")]:
-    md += [f"### {title}", "", f"Against {peers}; this run's table (details: [{page}]({page})):", ""]
+    md += [f"### {title}", "", f"Against {peers}; this run's table (details: {link(page)}):", ""]
     path = page_path(page)
     captions = []
     found = tables(path, captions) if os.path.exists(path) else []
@@ -173,9 +185,9 @@ md += ["", "Peak is the growth of the resident set during one read, over the dec
 if trades:
     md += ["![trades](performance-trades.png)", "", "Error against time, as each page tabulates it:", ""]
     for page, label, pts in trades:
-        md.append(f"- [{page}]({page}): {len(pts)} settings, {label}")
-md += ["", "The pages: flatten steps ([performance-flatten.md](performance-flatten.md)), the collapse limit",
-       "and tolerances ([collapse.md](collapse.md)), HBAO settings ([ao.md](ao.md)), shadow maps",
-       "([shadows.md](shadows.md)), volume methods ([volumes.md](volumes.md)), defocus quality",
-       "([defocus.md](defocus.md)).", ""]
-open(os.path.join(docs, "performance.md"), "w").write("\n".join(md) + "\n")
+        md.append(f"- {link(page)}: {len(pts)} settings, {label}")
+md += ["", f"The pages: flatten steps ({link('performance-flatten.md')}), the collapse limit",
+       f"and tolerances ({link('collapse.md')}), HBAO settings ({link('ao.md')}), shadow maps",
+       f"({link('shadows.md')}), volume methods ({link('volumes.md')}), defocus quality",
+       f"({link('defocus.md')}).", ""]
+open(os.path.join(out, "performance.md"), "w").write("\n".join(md) + "\n")

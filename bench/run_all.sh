@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every comparison on this machine in one run, then docs/performance.md (tables and plots):
+# Every comparison on this machine in one run, then docs/results/performance.md (tables and plots):
 # read/write, flatten, merge and holdout against OpenEXR and oiiotool; scaling with samples per
 # pixel and image size on one thread and all cores; peak memory against the decoded size; the
 # renderer against Embree's bound; and every speed/accuracy trade of the other pages, error
@@ -18,9 +18,10 @@ cmake --build "$build" --parallel "$(nproc)" --target bench_io bench_io_memory b
   bench_render bench_ao_compare bench_scaling deeprender exrdeepflatten exrdeepmerge exrdeepholdout > /dev/null
 results=$build/performance_results
 rm -rf "$results" && mkdir -p "$results/scratch" "$results/pages"
-# Quick runs write the individual pages beside the results, leaving the full-run pages in docs/;
-# docs/performance.md then carries this run's tables.
-if [ $full = 1 ]; then export DOCS_DIR=$root/docs; else export DOCS_DIR=$results/pages; fi
+# Full runs write every page where it is kept (results in docs/results/, the measurements sections
+# of the guides in docs/); quick runs write the individual pages beside the results (DOCS_DIR),
+# leaving the full-run pages in place; docs/results/performance.md then carries this run's tables.
+if [ $full = 1 ]; then unset DOCS_DIR; else export DOCS_DIR=$results/pages; fi
 stage() { printf '%-40s' "$1"; }
 done_in() { echo "$(( $(date +%s) - $1 )) s"; }
 
@@ -53,5 +54,6 @@ for extra in run_volume.sh run_defocus.sh; do
     stage "$extra"; s=$(date +%s); bash "$here/$extra" "$build" > "$results/$extra.log" 2>&1 || echo "(failed, see $results/$extra.log)"; done_in "$s"
   fi
 done
-/usr/bin/python3 "$here/performance_report.py" "$results" "$root/docs" "$(( $(date +%s) - start ))" "$full" "$DOCS_DIR"
-echo "wrote docs/performance.md in $(( $(date +%s) - start )) s"
+/usr/bin/python3 "$here/performance_report.py" "$results" "$root/docs" "$(( $(date +%s) - start ))" "$full" \
+  "${DOCS_DIR:-$root/docs/results}"
+echo "wrote docs/results/performance.md in $(( $(date +%s) - start )) s"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # HBAO against ray-traced AO on samples/scenes/pbr_sweep.json: error (mean, 95th percentile) and
-# time per setting, a table in docs/ao.md and an image grid docs/ao-grid.png.
+# time per setting, a table in docs/results/ao.md and an image grid docs/results/ao-grid.png
+# (DOCS_DIR: both there instead).
 # Usage: bench/run_ao.sh [BUILD_DIR] [WIDTH] [REFERENCE_RAYS]   (defaults: build 160 256)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -15,8 +16,8 @@ row() { oiiotool "$@" --mosaic:pad=4 "$#"x1 -o "$work/row_$(basename "$1" .png).
 r0=$(row "$work/reference.png" "$work/hbao_4x4.png" "$work/hbao_8x8.png" "$work/hbao_16x16.png")
 r1=$(row "$work/hbao_4x4_blur.png" "$work/hbao_6x6_blur.png" "$work/hbao_8x8_blur.png" "$work/hbao_16x16_blur.png")
 r2=$(row "$work/hbao_4x4_blur_half.png" "$work/hbao_6x6_blur_half.png" "$work/hbao_8x8_blur_half.png" "$work/hbao_16x16_blur_half.png")
-oiiotool "$r0" "$r1" "$r2" --mosaic:pad=4 1x3 -o "${DOCS_DIR:-$here/../docs}/ao-grid.png"
-/usr/bin/python3 - "$work/ao.tsv" "$work/log.txt" "${DOCS_DIR:-$here/../docs}/ao.md" "$width" "$rays" <<'PY'
+oiiotool "$r0" "$r1" "$r2" --mosaic:pad=4 1x3 -o "${DOCS_DIR:-$here/../docs/results}/ao-grid.png"
+/usr/bin/python3 - "$work/ao.tsv" "$work/log.txt" "${DOCS_DIR:-$here/../docs/results}/ao.md" "$width" "$rays" <<'PY'
 import csv, os, sys
 rows = list(csv.DictReader(open(sys.argv[1]), delimiter="\t"))
 log = open(sys.argv[2]).read().splitlines()[0]
@@ -50,4 +51,4 @@ out += ["", "![AO grid](ao-grid.png)", "",
         "bottom: the same at half resolution.", ""]
 open(sys.argv[3], "w").write("\n".join(out) + "\n")
 PY
-echo "wrote docs/ao.md and docs/ao-grid.png"
+echo "wrote ${DOCS_DIR:-docs/results}/ao.md and ao-grid.png"

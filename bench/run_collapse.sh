@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Measures sample collapsing's size / speed / accuracy trade and writes the measurements section
-# of docs/collapse.md and the plot docs/collapse.png.
+# of docs/collapse.md and the plot docs/results/collapse.png.
 #   bench/run_collapse.sh [BUILD_DIR]         default BUILD_DIR: build-bench beside this folder
 # Environment: DENSE (generated input size, default 256x256), FILES (shared files to measure,
 # relative to ../shared/data, space-separated; default four), THREADS (default 0 = all cores),
 # REPS (timing repetitions, best of, default 1), OUT (default docs/collapse.md), PLOT (default
-# docs/collapse.png), RESULTS (where the raw JSON lines are kept, default a temporary file;
-# `python3 bench/collapse_report.py RESULTS OUT PLOT COMMAND` redoes the page from them).
+# docs/results/collapse.png), DOCS_DIR (both there instead, side by side), RESULTS (where the raw
+# JSON lines are kept, default a temporary file; the committed ones are
+# docs/results/collapse-results.jsonl; `python3 bench/collapse_report.py RESULTS OUT PLOT COMMAND`
+# redoes the page from them).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -15,7 +17,7 @@ dense=${DENSE:-256x256}
 threads=${THREADS:-0}
 reps=${REPS:-1}
 out=${OUT:-${DOCS_DIR:-$root/docs}/collapse.md}
-plot=${PLOT:-${DOCS_DIR:-$root/docs}/collapse.png}
+plot=${PLOT:-${DOCS_DIR:-$root/docs/results}/collapse.png}
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Times exrdeepmerge and exrdeepholdout against oiiotool --deepmerge and --deepholdout on the
-# same inputs, alternating the two in one run, and writes docs/performance-compositing.md with
-# the medians and their ratios. Usage: bench/run_compositing.sh [BUILD_DIR] [RUNS]
+# same inputs, alternating the two in one run, and writes docs/results/performance-compositing.md
+# (DOCS_DIR: there instead) with the medians and their ratios.
+# Usage: bench/run_compositing.sh [BUILD_DIR] [RUNS]
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$here/build}
@@ -28,7 +29,7 @@ for ((r = 0; r < runs; r++)); do
 done
 n_merge=$(samples "$balls" "$leaves" "$trunks")
 n_holdout=$(samples "$balls" "$leaves")
-out=${DOCS_DIR:-$here/docs}/performance-compositing.md
+out=${DOCS_DIR:-$here/docs/results}/performance-compositing.md
 {
   echo "# Merge and holdout against oiiotool"
   echo

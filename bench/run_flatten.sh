@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# Builds bench_flatten if needed, runs it with repetitions and writes docs/performance-flatten.md
-# (ratios of medians against OpenImageIO and OpenEXR, machine, date, command) and the plot
-# docs/flatten-numeric-error.png (error and time of numeric mode against N).
+# Builds bench_flatten if needed, runs it with repetitions and writes
+# docs/results/performance-flatten.md (ratios of medians against OpenImageIO and OpenEXR, machine,
+# date, command) and the plot docs/results/flatten-numeric-error.png (error and time of numeric
+# mode against N).
 #   bench/run_flatten.sh [BUILD_DIR]     default BUILD_DIR: build-bench beside this folder
 # Environment: REPS (default 3), MIN_TIME seconds a repetition (default 0.2), FILTER (a
-# --benchmark_filter regex, default all), OUT_DIR (default docs/). About 3 minutes on 2 cores.
+# --benchmark_filter regex, default all), OUT_DIR (default DOCS_DIR, else
+# docs/results/; the page links the plot beside it). About 3 minutes on 2 cores.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -12,7 +14,7 @@ build=${1:-$root/build-bench}
 reps=${REPS:-3}
 min_time=${MIN_TIME:-0.2}
 filter=${FILTER:-.}
-out_dir=${OUT_DIR:-${DOCS_DIR:-$root/docs}}
+out_dir=${OUT_DIR:-${DOCS_DIR:-$root/docs/results}}
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release

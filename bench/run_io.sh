@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Builds the I/O benchmarks if needed, runs them with repetitions and writes
-# docs/performance-io.md (ratios of medians, machine, date, command, peak memory).
+# docs/results/performance-io.md (ratios of medians, machine, date, command, peak memory).
 #   bench/run_io.sh [BUILD_DIR]         default BUILD_DIR: build-bench beside this folder
 # Environment: REPS (default 5), MIN_TIME seconds a repetition (default 0.3), FILTER (a
-# --benchmark_filter regex, default all), OUT (default docs/performance-io.md). The raw JSON
-# stays in BUILD_DIR/bench_io_results (render again: bench/io_report.py, see its usage).
+# --benchmark_filter regex, default all), OUT (default DOCS_DIR/performance-io.md, DOCS_DIR
+# default docs/results). The raw JSON stays in BUILD_DIR/bench_io_results (render again:
+# bench/io_report.py, see its usage).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -12,7 +13,7 @@ build=${1:-$root/build-bench}
 reps=${REPS:-5}
 min_time=${MIN_TIME:-0.3}
 filter=${FILTER:-.}
-out=${OUT:-${DOCS_DIR:-$root/docs}/performance-io.md}
+out=${OUT:-${DOCS_DIR:-$root/docs/results}/performance-io.md}
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release

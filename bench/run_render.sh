@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The renderer's throughput beside Embree's own primary-ray bound, one run, one machine:
-# writes docs/performance-render.md. Usage: bench/run_render.sh [BUILD_DIR] (default build).
+# writes docs/results/performance-render.md (DOCS_DIR: there instead).
+# Usage: bench/run_render.sh [BUILD_DIR] (default build).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build}
 json=$(mktemp)
 "$build/bin/bench_render" --benchmark_min_time=0.01 --benchmark_format=json > "$json"
-/usr/bin/python3 - "$json" "${DOCS_DIR:-$here/../docs}/performance-render.md" <<'PY'
+/usr/bin/python3 - "$json" "${DOCS_DIR:-$here/../docs/results}/performance-render.md" <<'PY'
 import json, os, platform, sys
 d = json.load(open(sys.argv[1]))
 rows = {}

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Shadow maps against shadow rays on samples/scenes/pbr_sweep.json (spot with a gobo and a
 # directional light): render time and the flattened error against the ray-traced shadows, per
-# map resolution and bias, in both visibility modes; writes docs/shadows.md.
+# map resolution and bias, in both visibility modes; writes docs/results/shadows.md (DOCS_DIR:
+# there instead).
 # Usage: bench/run_shadows.sh [BUILD_DIR] [WxH]   (defaults: build 200x112)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -50,5 +51,5 @@ done
   echo "|---|---|---|---|---|---|"
   cat "$table"
   echo
-} > "${DOCS_DIR:-$here/../docs}/shadows.md"
-echo "wrote docs/shadows.md"
+} > "${DOCS_DIR:-$here/../docs/results}/shadows.md"
+echo "wrote ${DOCS_DIR:-docs/results}/shadows.md"

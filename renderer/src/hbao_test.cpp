@@ -84,7 +84,7 @@ TEST(Hbao, OcclusionGrowsTowardsAnOccluderLikeTheReference) {
     EXPECT_LT(h[0], h[1]);
     EXPECT_LT(h[1], h[2] + 1e-6);
     EXPECT_NEAR(h[2], 1.0, 0.02);
-    EXPECT_LT(h[0], 0.95); // HBAO sees the contact; it is lighter than the reference (docs/ao.md)
+    EXPECT_LT(h[0], 0.95); // HBAO sees the contact; lighter than the reference (docs/results/ao.md)
     EXPECT_GE(h[0], r[0] - 0.05);
 }
 

@@ -1,6 +1,6 @@
 // Shadow maps: per light, the distance to the nearest surface seen from the light, looked up
 // with a bias and 2x2 percentage-closer filtering. The cheap alternative to a shadow ray per
-// shading point (the micropolygon renderer's classic choice); measured in docs/shadows.md.
+// shading point (the micropolygon renderer's classic choice); measured in docs/results/shadows.md.
 //
 // Maps are filled by casting one ray per texel from the light with Embree (the same depths a
 // rasterizer would store) at shutter open: spot lights get one perspective map over their cone,
