@@ -65,6 +65,7 @@ add_test(NAME layering.library_alone
 set_tests_properties(layering.library_alone PROPERTIES TIMEOUT 900)
 
 # Every relative link in the tracked Markdown resolves (docs/ guides, docs/results/ generated pages).
-add_test(NAME docs.links COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
+add_test(NAME docs.links
+         COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
 add_test(NAME docs.links_self_test
          COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py --self-test)
