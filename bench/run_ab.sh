@@ -4,6 +4,7 @@
 # changes that must not cost speed (a refactoring): build the commit before into another folder,
 # then
 #   bench/run_ab.sh OLD_BUILD/bin build/bin [REPEATS]      (default 5 repeats, one thread)
+# ONLY=REGEX runs only the runs whose name matches.
 # Inputs are rendered and merged first with B's tools into a scratch folder (not committed).
 set -euo pipefail
 [ $# -ge 2 ] || { echo "usage: $0 BIN_A BIN_B [REPEATS]" >&2; exit 2; }
@@ -46,6 +47,7 @@ median() { sort -n | awk '{v[NR]=$1} END {print v[int((NR+1)/2)]}'; }
 printf '| run | A median (ms) | B median (ms) | B / A |\n|---|---|---|---|\n'
 for r in "${runs[@]}"; do
   name=${r%%|*} cmd=${r#*|}
+  [[ -z "${ONLY:-}" || "$name" =~ ${ONLY:-} ]] || continue
   # shellcheck disable=SC2086 # the command's words
   set -- $cmd
   ta=() tb=()

@@ -72,33 +72,52 @@ struct Worker {
     Worker(const HitLayout& layout, const CollapseOptions& o) : collapser(layout, o) {}
     PixelCollapser collapser;
     PixelHits hits;
-    PixelSamples samples;
+    PixelSamples samples;              // one row's
+    std::vector<std::uint32_t> counts; // a pixel of the row
     PixelStats stats;
     bool thick = false; // a sample with ZBack != Z was made
 };
 
-// Appends one collapsed pixel; carried channels (UINT, the id) come from each sample's source
+// Appends a row's collapsed pixels (their samples in `s`, `counts` a pixel, the row's first pixel
+// `first`) column by column; carried channels (UINT, the id) come from each sample's source
 // hit, an index in its pixel.
-void appendPixel(const DeepImage& image, const ChannelMap& map, std::size_t p,
-                 const PixelSamples& s, SampleBlock& out, bool& thick) {
+void appendRow(const DeepImage& image, const ChannelMap& map, std::size_t first,
+               const std::vector<std::uint32_t>& counts, const PixelSamples& s, SampleBlock& out,
+               bool& thick) {
     const std::size_t na = map.alphaChannel.size(), nv = map.valueChannel.size();
-    const std::size_t in = image.sampleOffset(p);
-    for (std::size_t k = 0; k < s.size(); ++k) {
-        const std::size_t i = out.addSample(s.zf[k], s.zb[k], s.mask[k], s.flags[k]);
-        thick = thick || s.zb[k] != s.zf[k];
-        for (std::size_t a = 0; a < na; ++a)
-            out.floatValues[std::size_t(map.alphaChannel[a])][i] = s.alpha[k * na + a];
-        for (std::size_t v = 0; v < nv; ++v)
-            out.floatValues[std::size_t(map.valueChannel[v])][i] = s.value[k * nv + v];
-        const std::size_t from = in + s.source[k];
-        for (int c : map.carried) {
-            if (image.channels()[std::size_t(c)].type == ChannelType::Uint)
-                out.uintValues[std::size_t(c)][i] = image.uintData(c)[from];
-            else
-                out.floatValues[std::size_t(c)][i] = image.channelData(c)[from];
+    const std::size_t base = out.sampleCount(), n = s.size();
+    out.zFront.insert(out.zFront.end(), s.zf.begin(), s.zf.end());
+    out.zBack.insert(out.zBack.end(), s.zb.begin(), s.zb.end());
+    out.masks.insert(out.masks.end(), s.mask.begin(), s.mask.end());
+    out.flags.insert(out.flags.end(), s.flags.begin(), s.flags.end());
+    for (std::size_t k = 0; k < n && !thick; ++k) thick = s.zb[k] != s.zf[k];
+    auto strided = [&](int channel, const std::vector<float>& from, std::size_t stride,
+                       std::size_t at) {
+        std::vector<float>& column = out.floatValues[std::size_t(channel)];
+        column.resize(base + n);
+        for (std::size_t k = 0; k < n; ++k) column[base + k] = from[k * stride + at];
+    };
+    for (std::size_t a = 0; a < na; ++a) strided(map.alphaChannel[a], s.alpha, na, a);
+    for (std::size_t v = 0; v < nv; ++v) strided(map.valueChannel[v], s.value, nv, v);
+    for (int c : map.carried) {
+        const bool isUint = image.channels()[std::size_t(c)].type == ChannelType::Uint;
+        if (isUint)
+            out.uintValues[std::size_t(c)].resize(base + n);
+        else
+            out.floatValues[std::size_t(c)].resize(base + n);
+        std::size_t k = 0;
+        for (std::size_t p = 0; p < counts.size(); ++p) {
+            const std::size_t in = image.sampleOffset(first + p);
+            for (std::uint32_t j = 0; j < counts[p]; ++j, ++k) {
+                const std::size_t from = in + s.source[k];
+                if (isUint)
+                    out.uintValues[std::size_t(c)][base + k] = image.uintData(c)[from];
+                else
+                    out.floatValues[std::size_t(c)][base + k] = image.channelData(c)[from];
+            }
         }
     }
-    out.endPixel();
+    out.endPixels(counts.data(), counts.size());
 }
 
 std::uint64_t idOf(const DeepImage& image, int c, std::size_t k) {
@@ -136,14 +155,17 @@ DeepImage collapse(const DeepImage& image, const CollapseOptions& options, Colla
         [&](int first, int last, SampleBlock& block) {
             auto& worker = workers.local();
             if (!worker) worker = std::make_unique<Worker>(map.layout, options);
-            for (int y = first; y < last; ++y)
+            for (int y = first; y < last; ++y) {
+                const std::size_t row = std::size_t(y - y0) * std::size_t(width);
+                worker->samples.clear();
+                worker->counts.clear();
                 for (int x = 0; x < width; ++x) {
-                    const std::size_t p = std::size_t(y - y0) * std::size_t(width) + std::size_t(x);
-                    loadPixel(image, map, p, worker->hits);
-                    worker->samples.clear();
-                    worker->collapser.collapse(worker->hits, worker->samples, worker->stats);
-                    appendPixel(image, map, p, worker->samples, block, worker->thick);
+                    loadPixel(image, map, row + std::size_t(x), worker->hits);
+                    worker->counts.push_back(
+                        worker->collapser.collapse(worker->hits, worker->samples, worker->stats));
                 }
+                appendRow(image, map, row, worker->counts, worker->samples, block, worker->thick);
+            }
         },
         build);
 

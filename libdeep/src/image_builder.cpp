@@ -49,6 +49,17 @@ void SampleBlock::endPixel() {
     pixelStart_ = zFront.size();
 }
 
+void SampleBlock::endPixels(const std::uint32_t* n, std::size_t pixels) {
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < pixels; ++i) total += n[i];
+    if (total != zFront.size() - pixelStart_)
+        throw Error("SampleBlock: " + std::to_string(pixels) + " pixels of " +
+                    std::to_string(total) + " samples ended, but " +
+                    std::to_string(zFront.size() - pixelStart_) + " were added");
+    counts.insert(counts.end(), n, n + pixels);
+    pixelStart_ = zFront.size();
+}
+
 void SampleBlock::clear() {
     counts.clear();
     zFront.clear();

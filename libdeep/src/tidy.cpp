@@ -200,8 +200,9 @@ private:
                     color += pieceColor * share;
                 }
             }
+            // A HALF channel holds what the file will store (op_support.h).
             out.floatValues[std::size_t(c)].push_back(
-                float(ch.role == ChannelRole::Alpha ? total : color));
+                detail::storedValue(ch.type, float(ch.role == ChannelRole::Alpha ? total : color)));
         }
     }
 

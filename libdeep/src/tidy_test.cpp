@@ -4,6 +4,7 @@
 #include <deep/flatten.h>
 #include <deep/tidy.h>
 
+#include <Imath/half.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -96,4 +97,27 @@ TEST(Tidy, LegacyVolumesBecomeTidy) {
     const DeepImage t = tidy(makePixel({{0, 4, 0.2f, 0, 0, 0.6f}, {1, 3, 0, 0.5f, 0, 0.7f}, {2, 2, 0, 0, 0.3f, 0.4f},
                                         {2, 5, 0.1f, 0.1f, 0.1f, 0.9f}}));
     EXPECT_EQ(measureState(t).state, DeepState::Tidy);
+}
+
+TEST(Tidy, HalfChannelsHoldHalfValuesAfterASplit) {
+    // A volume of alpha 0.3 cut at 1/3 and 2/3 of its depth by two points: its pieces' alphas
+    // and colours are not half values unless rounded, and a HALF channel must hold what the
+    // file will store (else flattening the tidy image and its written file differ).
+    DeepImage image(Box2i({0, 0}, {0, 0}), {{"R", ChannelType::Half}, {"A", ChannelType::Half}});
+    image.setSampleCounts(std::vector<std::uint32_t>{3});
+    const float zf[] = {0, 1, 2}, zb[] = {3, 1, 2}, a[] = {0.3f, 0.5f, 0.25f};
+    for (std::size_t i = 0; i < 3; ++i) {
+        image.zFront()[i] = zf[i];
+        image.zBack()[i] = zb[i];
+        image.channelData(1)[i] = float(Imath::half(a[i]));
+        image.channelData(0)[i] = float(Imath::half(a[i] * 0.7f));
+    }
+    image.setHasZBack(true);
+    const DeepImage t = tidy(image);
+    ASSERT_EQ(t.sampleCount(), 5u); // three volume pieces and the two points
+    for (int c = 0; c < 2; ++c)
+        for (std::size_t i = 0; i < t.sampleCount(); ++i) {
+            const float v = t.channelData(c)[i];
+            EXPECT_EQ(v, float(Imath::half(v))) << "channel " << c << " sample " << i;
+        }
 }

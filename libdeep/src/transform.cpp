@@ -123,6 +123,7 @@ struct TableSlot {
 };
 
 struct Scratch {
+    std::vector<std::size_t> sources; // the input sample of each output sample of the block
     std::vector<Slot> slots;
     std::size_t used = 0;
     std::vector<std::uint32_t> order;
@@ -161,13 +162,35 @@ public:
     void pixel(int x, int y, Scratch& s, SampleBlock& out, bool& changed) {
         s.pixel.clear();
         if (gather(x, y, s)) emit(s);
+        // Depth, mask and flags now; the channel values, column by column, in copyValues().
         for (const Frag& f : s.pixel) {
-            const std::size_t i = out.addSample(in_, f.src);
-            out.masks[i] = f.mask;
-            out.flags[i] = f.flags;
+            out.zFront.push_back(in_.zFront()[f.src]);
+            out.zBack.push_back(in_.zBack()[f.src]);
+            out.masks.push_back(f.mask);
+            out.flags.push_back(f.flags);
+            s.sources.push_back(f.src);
             changed = changed || f.mask != kMaskEmpty || f.flags != in_.flags()[f.src];
         }
         out.endPixel();
+    }
+
+    // The channel values of the block's samples, from their input samples `sources`.
+    void copyValues(const std::vector<std::size_t>& sources, SampleBlock& out) const {
+        const std::size_t n = sources.size();
+        for (int c = 0; c < in_.channelCount(); ++c) {
+            if (in_.channels()[std::size_t(c)].type == ChannelType::Uint) {
+                std::vector<std::uint32_t>& dst = out.uintValues[std::size_t(c)];
+                const std::uint32_t* src = in_.uintData(c);
+                dst.resize(n);
+                for (std::size_t i = 0; i < n; ++i) dst[i] = src[sources[i]];
+            } else {
+                std::vector<float>& dst = out.floatValues[std::size_t(c)];
+                const float* src = in_.channelData(c);
+                dst.resize(n);
+                for (std::size_t i = 0; i < n; ++i)
+                    std::memcpy(&dst[i], src + sources[i], sizeof(float));
+            }
+        }
     }
 
 private:
@@ -441,9 +464,11 @@ DeepImage transform(const DeepImage& image, const Affine2D& m, const TransformOp
         detail::emptyLike(image, window),
         [&](int y0, int y1, SampleBlock& blk) {
             Scratch& s = scratch.local();
+            s.sources.clear();
             bool any = false;
             for (int y = y0; y < y1; ++y)
                 for (int x = 0; x < width; ++x) worker.pixel(window.min.x + x, y, s, blk, any);
+            worker.copyValues(s.sources, blk);
             if (any) changed.local() = 1;
         },
         build);

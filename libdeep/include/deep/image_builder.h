@@ -30,6 +30,9 @@ public:
     std::size_t addSample(const DeepImage& image, std::size_t i);
     /// Ends the current pixel: the samples added since the last endPixel() are its samples.
     void endPixel();
+    /// Ends `n` pixels at once whose samples (`counts[i]` each, in order) were appended column by
+    /// column since the last end; Error when the counts do not add up to those samples.
+    void endPixels(const std::uint32_t* counts, std::size_t n);
 
     std::size_t sampleCount() const { return zFront.size(); }
     std::size_t pixelCount() const { return counts.size(); }
