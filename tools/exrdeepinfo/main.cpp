@@ -2,6 +2,7 @@
 // whether its samples are in the order the file claims.
 #include "cli.h"
 #include "describe.h"
+#include "pixel_dump.h"
 
 #include <deep/error.h>
 
@@ -61,6 +62,35 @@ void printText(const Json& d) {
                 d["state_attribute"].get<bool>() ? "" : " (attribute absent)");
 }
 
+// Dumps one pixel of the chosen deep part (the first deep part by default).
+void pixel(const std::string& file, const std::string& partArg, const Imath::V2i& xy, bool json,
+           int threads) {
+    deep::ReadOptions ro = deeptools::readOptions(partArg, threads);
+    if (partArg.empty()) {
+        ro.part = -1;
+        for (const auto& p : deep::listParts(file))
+            if (p.deep) {
+                ro.part = p.index;
+                break;
+            }
+        if (ro.part < 0) throw deep::Error(file + ": not a deep image (no deep part)");
+    }
+    const deep::DeepImage image = deep::readDeepImage(file, ro);
+    deeptools::PixelJson d = deeptools::namingFile(
+        file, [&] { return deeptools::pixelDump(image, xy.x, xy.y, threads); });
+    if (json) {
+        deeptools::PixelJson head = {{"file", file},
+                                     {"part", ro.partName.empty()
+                                                  ? deeptools::PixelJson(ro.part)
+                                                  : deeptools::PixelJson(ro.partName)}};
+        head.update(d);
+        std::printf("%s\n", head.dump().c_str());
+    } else {
+        std::printf("%s: %s", file.c_str(), deeptools::pixelText(d).c_str());
+    }
+    std::fflush(stdout);
+}
+
 // Describes the chosen deep parts of one file; throws deep::Error on the first failure.
 void info(const std::string& file, const std::string& partArg, bool json, int threads) {
     const std::vector<deep::PartInfo> parts = deep::listParts(file);
@@ -103,22 +133,39 @@ void info(const std::string& file, const std::string& partArg, bool json, int th
 int main(int argc, char** argv) {
     CLI::App app{"Shows the parts, channels, sample counts, flags, mask coverage and sample order\n"
                  "of deep OpenEXR files. With --json, prints one JSON object per line for each\n"
-                 "deep part described (see docs/exrdeepinfo.md).",
+                 "deep part described (see docs/exrdeepinfo.md). With --pixel X,Y, dumps that\n"
+                 "pixel's samples instead.",
                  "exrdeepinfo"};
-    deeptools::setUpApp(app, "exrdeepinfo shot.exr --part 1 --json");
+    deeptools::setUpApp(
+        app, "exrdeepinfo shot.exr --part 1 --json\n  exrdeepinfo shot.exr --pixel 80,60");
     deeptools::CommonOptions common;
     std::vector<std::string> files;
     std::string part;
     bool json = false;
+    std::string pixelArg;
     app.add_option("files", files, "Deep EXR files")->required();
     app.add_option("--part", part, "Part index or name (default: every deep part)");
     app.add_flag("--json", json, "One JSON object per line per part");
+    app.add_option("--pixel", pixelArg,
+                   "X,Y: that pixel's samples in depth order, masks drawn 8x8, and its flattened "
+                   "value (with --json one object per file)")
+        ->check([](const std::string& v) {
+            try {
+                deeptools::parsePixel(v);
+                return std::string();
+            } catch (const deep::Error& e) {
+                return std::string(e.what());
+            }
+        });
     deeptools::addCommonOptions(app, common, false);
     return deeptools::runTool(app, argc, argv, &common, [&] {
         int rc = 0;
         for (const auto& f : files) {
             try {
-                info(f, part, json, common.threads);
+                if (pixelArg.empty())
+                    info(f, part, json, common.threads);
+                else
+                    pixel(f, part, deeptools::parsePixel(pixelArg), json, common.threads);
             } catch (const std::exception& e) {
                 std::string m = e.what();
                 if (m.compare(0, f.size(), f) != 0) m = f + ": " + m;
