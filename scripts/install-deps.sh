@@ -10,6 +10,8 @@ packages=(
   libopenimageio-dev openimageio-tools
   libembree-dev libglm-dev libtbb-dev
   libcli11-dev nlohmann-json3-dev libtinyobjloader-dev
+  libcpp-httplib-dev zlib1g-dev libjs-three   # exrdeepview: its server, PNG encoding, the 3D view
+  chromium chromium-driver python3-selenium   # exrdeepview's browser test (headless)
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
   fonts-dejavu-core   # the main job's labels (oiiotool --text)

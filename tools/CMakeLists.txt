@@ -1,6 +1,6 @@
 # Shared tool plumbing (options, atomic output, flat image input and output), then one
 # executable per folder holding a main.cpp. deeprender also links the renderer and is skipped
-# when the renderer is not built (DEEP_BUILD_RENDERER). A tool whose code is more than its
+# when the renderer is not built (DEEP_BUILD_RENDERER), exrdeepview when cpp-httplib is missing. A tool whose code is more than its
 # main.cpp (deepfarm) keeps that code and its unit tests in its folder's own CMakeLists.txt.
 include(GNUInstallDirs)
 
@@ -31,11 +31,23 @@ target_compile_definitions(deeptools PRIVATE
 target_compile_options(deeptools PRIVATE -Wall -Wextra)
 add_dependencies(deeptools deeptools_oiio) # every tool that can write a PNG needs it built
 
+# exrdeepview needs cpp-httplib (Debian's libcpp-httplib-dev) and zlib; without them it is skipped.
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(HTTPLIB QUIET IMPORTED_TARGET cpp-httplib)
+endif()
+find_package(ZLIB QUIET)
+find_package(Threads REQUIRED)
+
 file(GLOB TOOL_MAINS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/main.cpp)
 foreach(main ${TOOL_MAINS})
   get_filename_component(dir ${main} DIRECTORY)
   get_filename_component(tool ${dir} NAME)
   if(tool STREQUAL "deeprender" AND NOT TARGET deeprender_core)
+    continue()
+  endif()
+  if(tool STREQUAL "exrdeepview" AND NOT (HTTPLIB_FOUND AND ZLIB_FOUND))
+    message(STATUS "exrdeepview skipped: cpp-httplib or zlib not found")
     continue()
   endif()
   add_executable(${tool} ${main})
