@@ -47,7 +47,8 @@ async function loadImage(img, url, caption, label) {
   await new Promise((done) => { img.onload = done; img.src = URL.createObjectURL(blob); });
   if (old.startsWith('blob:')) URL.revokeObjectURL(old);
   const max = r.headers.get('X-Map-Max');
-  caption.textContent = label + ($('view').value === 'flat' || !max ? '' : ' (top of scale: ' + fmt(Number(max)) + ')');
+  const scaled = img.id === 'image-diff' || $('view').value !== 'flat';
+  caption.textContent = label + (scaled && max ? ' (top of scale: ' + fmt(Number(max)) + ')' : '');
   const f = state.files[Number(img.dataset.file)];
   if (f && f.data_window) {
     const w = f.data_window.max[0] - f.data_window.min[0] + 1;
@@ -93,7 +94,7 @@ function hover(img, ev) {
   hoverTimer = setTimeout(async () => {
     try {
       const d = await getJson('api/file/' + img.dataset.file + '/pixel?' + params({ x: xy[0], y: xy[1] }));
-      const vals = Object.entries(d.flattened).map(([k, v]) => k + ' ' + fmt(v)).join('  ');
+      const vals = Object.entries($('legacy').checked ? d.flattened_legacy : d.flattened).map(([k, v]) => k + ' ' + fmt(v)).join('  ');
       $('hover').textContent = '(' + xy[0] + ', ' + xy[1] + ')  ' + d.sample_count + ' samples  ' + vals;
     } catch (e) { $('hover').textContent = '(' + xy[0] + ', ' + xy[1] + ')  ' + e.message; }
   }, 40);
@@ -148,7 +149,9 @@ function fillTable(table, dump, other) {
 function flatText(el, label, dump) {
   const line = (d) => Object.entries(d).map(([k, v]) => k + ' ' + fmt(v)).join('  ');
   el.innerHTML = '';
-  for (const [name, d] of [['flattened', dump.flattened], ['legacy', dump.flattened_legacy]]) {
+  // "shown": the value the image shows with the current settings (legacy or not).
+  const shown = $('legacy').checked ? dump.flattened_legacy : dump.flattened;
+  for (const [name, d] of [['shown', shown], ['flattened', dump.flattened], ['legacy', dump.flattened_legacy]]) {
     const div = document.createElement('div');
     div.textContent = label + ' ' + name + ': ' + line(d);
     div.dataset.kind = name;
@@ -280,7 +283,13 @@ async function start() {
   $('file-a').value = state.a; $('file-b').value = state.b;
   const f = state.files[state.a];
   if (f && f.depth_range) { $('near').value = f.depth_range[0]; $('far').value = f.depth_range[1]; }
-  const redo = () => { refreshImages(); if (state.pin) pin(state.pin); };
+  const inside = (f, xy) => f && f.data_window && xy[0] >= f.data_window.min[0] && xy[0] <= f.data_window.max[0] &&
+    xy[1] >= f.data_window.min[1] && xy[1] <= f.data_window.max[1];
+  const redo = () => {
+    refreshImages();
+    if (state.pin && !inside(state.files[state.a], state.pin)) state.pin = null;
+    if (state.pin) pin(state.pin);
+  };
   for (const id of ['view', 'filter', 'legacy', 'slice', 'near', 'far', 'compare']) $(id).onchange = redo;
   $('exposure').oninput = () => { $('exposure-value').textContent = $('exposure').value; refreshImages(); };
   $('file-a').onchange = () => { state.a = Number($('file-a').value); redo(); };
