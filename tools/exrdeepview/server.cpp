@@ -395,6 +395,7 @@ bool Server::run() {
     Impl& s = *impl_;
     s.http.new_task_queue = [] { return new httplib::ThreadPool(kWorkers); };
     s.http.set_payload_max_length(kMaxBody);
+    s.http.set_tcp_nodelay(true); // else small replies wait 40 ms for a delayed ACK
     s.http.set_read_timeout(5, 0);
     s.http.set_write_timeout(10, 0);
     s.http.set_keep_alive_max_count(100);
