@@ -46,6 +46,7 @@ flat_good="$in/good_flat.exr"
 args_for() { # tool -> arguments, one a line
   case $1 in
     exrdeepinfo) printf '%s\n' IN ;;
+    exrdeepview) printf '%s\n' IN --check ;; # a server: --check opens the file and exits
     exrdeepmerge) printf '%s\n' "$good2" IN -o OUT ;; # the bad input second: it must be named
     exrdeepholdout) printf '%s\n' IN "$good2" -o OUT ;;
     exrdeepedit) printf '%s\n' IN -o OUT --set-matte ;;

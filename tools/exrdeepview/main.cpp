@@ -63,12 +63,16 @@ int main(int argc, char** argv) {
     std::vector<std::string> files;
     std::string part, bind = "127.0.0.1";
     int port = 0;
+    bool check = false;
     app.add_option("files", files, "Deep EXR files (served by their index, 0 first)")->required();
     app.add_option("--part", part, "Part index or name in each file (default: 0)");
     app.add_option("--port", port, "TCP port (default: a free one)")->check(CLI::Range(0, 65535));
     app.add_option("--bind", bind,
                    "Address to listen on (default 127.0.0.1; any other is "
                    "reachable by others on the network)");
+    app.add_flag("--check", check,
+                 "Open the files and exit without serving: 1 with the error of the first "
+                 "that cannot be read (for scripts, before handing files to a browser)");
     deeptools::addCommonOptions(app, common, false);
     return deeptools::runTool(app, argc, argv, &common, [&] {
         // Ctrl-C and SIGTERM go to one thread that stops the server; block them everywhere else
@@ -92,10 +96,13 @@ int main(int argc, char** argv) {
             if (l.image)
                 std::fprintf(stderr, "exrdeepview: %s: %zu samples, opened in %.0f ms\n", f.c_str(),
                              l.image->sampleCount(), l.openMs);
+            else if (check)
+                throw deep::Error(l.error); // one line, as every tool reports an error
             else
-                std::fprintf(stderr, "exrdeepview: %s: %s (shown as an error in the page)\n",
-                             f.c_str(), l.error.c_str());
+                std::fprintf(stderr, "exrdeepview: %s (shown as an error in the page)\n",
+                             l.error.c_str());
         }
+        if (check) return 0;
         exrdeepview::ServerOptions so;
         so.bind = bind;
         so.port = port;
