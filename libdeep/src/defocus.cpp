@@ -5,6 +5,7 @@
 // written as one sample per group of agreeing subpixels. Rows go to row buffers, then one copy.
 #include "defocus_footprint.h"
 #include "defocus_layout.h"
+#include "defocus_slices.h"
 #include "defocus_stacks.h"
 #include "op_support.h"
 
@@ -17,6 +18,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -52,6 +54,7 @@ struct SourceInfo {
     std::uint8_t kind = kDrop;
     std::uint8_t parts = 0; // spread samples: 1 component, 2 where two lattices blend
     double exactWeight = 1; // kExact: the partial weight
+    int slice = INT_MIN;    // thick volume samples: their slice of the blur grid
     std::array<Component, 2> part;
 };
 
@@ -71,6 +74,7 @@ struct Entry {
     float zf, zb;
     Flags key; // flags without the additive and partial-count bits
     std::uint32_t id;
+    int slice;            // layers never join two slices of a volume
     std::uint32_t window; // source pixel's index in the (2R+1)^2 window around the output pixel
     std::uint8_t cover;
     std::uint8_t part;     // which component of the sample
@@ -82,6 +86,7 @@ struct Entry {
 bool entryLess(const Entry& a, const Entry& b) {
     if (a.key != b.key) return a.key < b.key;
     if (a.id != b.id) return a.id < b.id;
+    if (a.slice != b.slice) return a.slice < b.slice;
     if (a.zf != b.zf) return a.zf < b.zf;
     if (a.zb != b.zb) return a.zb < b.zb;
     if (a.src != b.src) return a.src < b.src;
@@ -146,9 +151,10 @@ struct PixelWork {
 
 class Defocuser {
 public:
-    Defocuser(const DeepImage& image, const DefocusCamera& camera, const DefocusOptions& o)
+    Defocuser(const DeepImage& image, const DefocusCamera& camera, const DefocusOptions& o,
+              const detail::VolumeSlices& slices)
         : image_(image), camera_(camera), o_(o), shape_(camera.aperture),
-          layout_(image, o.idChannel), w_(image.width()), h_(image.height()) {}
+          layout_(image, o.idChannel), slices_(slices), w_(image.width()), h_(image.height()) {}
 
     void setup(DefocusStats& stats);
     DeepImage run(DefocusStats& stats);
@@ -172,6 +178,7 @@ private:
     const DefocusOptions& o_;
     ApertureShape shape_;
     Layout layout_;
+    const detail::VolumeSlices& slices_;
     int w_, h_;
     bool gather_ = false;
     int window_ = 0; // R: pixels searched each side of an output pixel
@@ -227,6 +234,9 @@ void Defocuser::setup(DefocusStats& stats) {
                     const double mid =
                         std::isinf(zb) ? double(zb) : 0.5 * (double(zf) + double(zb));
                     double k = camera_.cocScalePixels(mid);
+                    if (slices_.slicePx > 0 && !isHardSurface(image_.flags()[s]) && zb > zf &&
+                        std::isfinite(zb))
+                        in.slice = slices_.sliceOfScale(k);
                     localMax = std::max(localMax, std::abs(k));
                     if (std::abs(k) > maxR) {
                         k = k < 0 ? -double(maxR) : double(maxR);
@@ -313,6 +323,7 @@ void Defocuser::collect(int x, int y, PixelWork& work) const {
                     e.zb = in.zb;
                     e.key = image_.flags()[s] & ~(kFlagAdditive | kFlagPartialCountMask);
                     e.id = idOf(s);
+                    e.slice = in.slice;
                     e.window = std::uint32_t((sy - y + R) * side + (sx - x + R));
                     e.cover = cover;
                     e.part = part;
@@ -588,7 +599,7 @@ void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
     for (std::size_t i = 0; i < entries.size(); ++i) {
         const Entry& e = entries[i];
         const bool chain = i > 0 && e.key == entries[i - 1].key && e.id == entries[i - 1].id &&
-                           e.zf <= back + tol * std::abs(back);
+                           e.slice == entries[i - 1].slice && e.zf <= back + tol * std::abs(back);
         if (!chain) {
             if (++work.epoch == 0) { // wrapped: forget every stamp
                 std::fill(work.stamp.begin(), work.stamp.end(), 0u);
@@ -741,6 +752,8 @@ void checkOptions(const DefocusOptions& o) {
         throw Error("defocus: the stack tolerance must be a non-negative number");
     if (!(o.valueTolerance >= 0.0f) || !std::isfinite(o.valueTolerance))
         throw Error("defocus: the value tolerance must be a non-negative number");
+    if (!(o.volumeSlicePx >= 0.0f) || !std::isfinite(o.volumeSlicePx))
+        throw Error("defocus: the volume slice must be a non-negative number of pixels");
 }
 
 } // namespace
@@ -763,7 +776,12 @@ DeepImage defocus(const DeepImage& image, const DefocusCamera& camera,
     if (options.stackTolerancePx > 0.0f)
         s.lockedSamples =
             detail::lockStacks(image, cam, options.stackTolerancePx, options.threads, locked);
-    Defocuser d(options.stackTolerancePx > 0.0f ? locked : image, cam, options);
+    const DeepImage& stacked = options.stackTolerancePx > 0.0f ? locked : image;
+    // Thick volume samples cut on the blur grid (defocus_slices.h).
+    const detail::VolumeSlices slices(cam, options.volumeSlicePx, options.maxRadiusPx);
+    DeepImage sliced;
+    const bool cut = detail::sliceVolumes(stacked, slices, options.threads, sliced, s.volumePieces);
+    Defocuser d(cut ? sliced : stacked, cam, options, slices);
     d.setup(s);
     s.inputSamples = image.sampleCount();
     DeepImage result = d.run(s);

@@ -1,6 +1,7 @@
 #include <deep/defocus.h>
 #include <deep/error.h>
 #include <deep/flatten.h>
+#include <deep/sample_split.h>
 
 #include "deep_builder.h"
 
@@ -250,7 +251,10 @@ TEST(Defocus, OutOfFocusPointSpreadsOverTheAnalyticDiskWithItsEnergy) {
 TEST(Defocus, VolumesKeepTheirDepthExtent) {
     const DefocusCamera cam = cameraFor(12, 10.0, 5.0, 2.0);
     const DeepImage img = onePoint(12, 12, 6, 6, {4, 6, 0.3f, 0.3f, 0.3f, 0.5f, 0, kFlagsNone});
-    const DeepImage out = defocus(img, cam);
+    // Not cut into slices of blur, every piece spans the sample's range.
+    DefocusOptions whole;
+    whole.volumeSlicePx = 0;
+    const DeepImage out = defocus(img, cam, whole);
     ASSERT_GT(out.sampleCount(), 20u);
     for (std::size_t s = 0; s < out.sampleCount(); ++s) {
         EXPECT_EQ(out.zFront()[s], 4.0f);
@@ -258,6 +262,22 @@ TEST(Defocus, VolumesKeepTheirDepthExtent) {
         EXPECT_EQ(out.flags()[s], kFlagsNone);
     }
     EXPECT_TRUE(out.hasZBack());
+    // Cut (the CoC runs from 3 px at depth 4 to 1.33 px at 6: 4 slices of 0.5 px), the pieces
+    // stay volumes inside the range and together span it.
+    DefocusStats stats;
+    const DeepImage cut = defocus(img, cam, {}, &stats);
+    EXPECT_EQ(stats.volumePieces, 4u);
+    float front = INFINITY, back = -INFINITY;
+    for (std::size_t s = 0; s < cut.sampleCount(); ++s) {
+        EXPECT_GE(cut.zFront()[s], 4.0f);
+        EXPECT_LE(cut.zBack()[s], 6.0f);
+        EXPECT_LT(cut.zFront()[s], cut.zBack()[s]);
+        EXPECT_EQ(cut.flags()[s], kFlagsNone);
+        front = std::min(front, cut.zFront()[s]);
+        back = std::max(back, cut.zBack()[s]);
+    }
+    EXPECT_EQ(front, 4.0f);
+    EXPECT_EQ(back, 6.0f);
 }
 
 TEST(Defocus, OneSurfaceStaysOpaque) {
@@ -511,4 +531,70 @@ TEST(Defocus, MaxRadiusClampsTheBlur) {
         EXPECT_LE(std::abs(p.first / 8 - 16), 3);
         EXPECT_LE(std::abs(p.second / 8 - 16), 3);
     }
+}
+
+namespace {
+
+// A fog slab from depth 3 to 12 (alpha 0.6, same everywhere) over a grey wall at 12.5, split in
+// depth differently in neighbouring columns as a renderer's volume segments are (one sample, two
+// or three contiguous ones with the same composite, by the log law): its flattened image is
+// uniform, and so must be its defocus.
+DeepImage splitFogSlab(int w, int h) {
+    const double zf = 3, zb = 12, alpha = 0.6;
+    const double colour[3] = {0.3, 0.2, 0.1}; // premultiplied by alpha
+    std::vector<std::vector<S>> px(std::size_t(w * h));
+    for (int x = 0; x < w; ++x) {
+        std::vector<double> cuts = {zf};
+        if (x % 3 == 1) cuts.push_back(5.0 + 0.05 * x);
+        if (x % 3 == 2) {
+            cuts.push_back(4.5 + 0.03 * x);
+            cuts.push_back(7.0 + 0.02 * x);
+        }
+        cuts.push_back(zb);
+        std::vector<S> samples;
+        for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+            const SplitAlpha p = splitSample(alpha, false, zf, zb, cuts[i], cuts[i + 1]);
+            samples.push_back({float(cuts[i]), float(cuts[i + 1]), float(colour[0] * p.colorFactor),
+                               float(colour[1] * p.colorFactor), float(colour[2] * p.colorFactor),
+                               float(p.alpha), 0, kFlagsNone});
+        }
+        samples.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
+        for (int y = 0; y < h; ++y) px[std::size_t(y * w + x)] = samples;
+    }
+    return makeImage(w, h, px);
+}
+
+// Largest step between neighbouring columns of row y over R, G, B and A.
+double largestColumnJump(const FlatImage& f, int y) {
+    double jump = 0;
+    for (const char* name : {"R", "G", "B", "A"}) {
+        const int c = f.findChannel(name);
+        for (int x = 0; x + 1 < f.width(); ++x)
+            jump = std::max(jump, double(std::abs(f.at(c, x + 1, y) - f.at(c, x, y))));
+    }
+    return jump;
+}
+
+} // namespace
+
+TEST(Defocus, SplitFogSlabAcrossTheFocusHasNoSeam) {
+    // Focus at 6, inside the slab: its CoC runs from 3 px in front to about 3 px behind. The
+    // exact answer is the uniform input, so what is left is float rounding of the split samples
+    // and of the layer sums (about 1e-7 a value): 1e-5 is the noise bound. Without the volume
+    // slices, pieces of one and of three samples a pixel add up as one layer next to each
+    // other and the columns jump by a few percent.
+    const int w = 30, h = 6;
+    const DeepImage fog = splitFogSlab(w, h);
+    const DefocusCamera cam = cameraFor(w, 6.0, 3.0, 3.0);
+    const FlatImage pinhole = flatten(fog);
+    ASSERT_LT(largestColumnJump(pinhole, 3), 1e-6);
+    const FlatImage dof = defocusFlat(fog, cam);
+    EXPECT_LT(largestColumnJump(dof, 3), 1e-5);
+    for (const char* name : {"R", "A"})
+        EXPECT_NEAR(dof.at(dof.findChannel(name), 10, 3),
+                    pinhole.at(pinhole.findChannel(name), 10, 3), 1e-5)
+            << name;
+    DefocusOptions unsliced;
+    unsliced.volumeSlicePx = 0;
+    EXPECT_GT(largestColumnJump(defocusFlat(fog, cam, unsliced), 3), 0.01);
 }

@@ -79,11 +79,15 @@ struct DefocusOptions {
     /// Subpixels of one layer whose alpha and values (premultiplied) all agree within this share
     /// one output sample (their mean). 0: only equal values share a sample.
     float valueTolerance = 0.02f;
+    /// Thick volume samples are cut in depth wherever their signed CoC scale crosses a multiple
+    /// of this (pixels), on one grid for the whole image; pieces of one slice add up as a layer,
+    /// slices composite front to back (docs/defocus.md, "Volumes"). 0: not cut.
+    float volumeSlicePx = 0.5f;
     std::string idChannel = "id"; ///< UINT channel separating surfaces, when the image has it
     /// The image continues beyond its data window by repeating its edge pixels, so that borders
     /// get what the scene outside would scatter in (else they darken, and energy is conserved).
     bool extendBorders = true;
-    int threads = 0; ///< 0 = all cores; the result does not depend on it
+    int threads = 0;           ///< 0 = all cores; the result does not depend on it
     ProgressCallback progress; ///< in output rows (run_options.h)
 };
 
@@ -91,6 +95,7 @@ struct DefocusStats {
     std::uint64_t inputSamples = 0;
     std::uint64_t outputSamples = 0;
     std::uint64_t lockedSamples = 0;       ///< input samples composited into stacks first
+    std::uint64_t volumePieces = 0;        ///< samples thick volume samples became, cut into slices
     std::uint64_t inFocusSamples = 0;      ///< footprint of one subpixel: kept as they were
     std::uint64_t clampedSamples = 0;      ///< CoC above maxRadiusPx, clamped
     std::uint64_t invalidDepthSamples = 0; ///< NaN depth (dropped) or depth <= 0 (kept in place)

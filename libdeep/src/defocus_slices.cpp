@@ -1,0 +1,234 @@
+#include "defocus_slices.h"
+#include "defocus_layout.h"
+#include "op_support.h"
+
+#include <deep/sample_split.h>
+
+#include <tbb/enumerable_thread_specific.h>
+
+#include <algorithm>
+#include <atomic>
+#include <climits>
+#include <cmath>
+
+namespace deep::detail {
+
+VolumeSlices::VolumeSlices(const DefocusCamera& camera, double slice, double maxRadiusPx)
+    : slicePx(slice), lensScale(camera.lensRadius() * camera.pixelsPerUnit()),
+      focus(camera.focusDistance) {
+    limit = slicePx > 0 ? int(std::min(std::ceil(maxRadiusPx / slicePx), 1e6)) : 0;
+}
+
+int VolumeSlices::sliceOfScale(double k) const {
+    if (!(slicePx > 0)) return 0;
+    const double j = std::floor(k / slicePx);
+    return int(std::clamp(j, double(-limit), double(limit)));
+}
+
+float VolumeSlices::boundary(int j) const {
+    const double inv = 1.0 / focus - double(j) * slicePx / lensScale;
+    return inv > 0 ? float(1.0 / inv) : INFINITY;
+}
+
+namespace {
+
+bool sliceable(const DeepImage& image, std::size_t s) {
+    const float zf = image.zFront()[s], zb = image.zBack()[s];
+    return !isHardSurface(image.flags()[s]) && zf > 0.0f && zb > zf && std::isfinite(zb);
+}
+
+struct Piece {
+    int slice;
+    float zf, zb;
+    Mask mask;
+    Flags flags;
+    std::size_t src;    // input sample (flags, UINT values)
+    std::size_t values; // offset into Work::v
+};
+
+struct Work {
+    std::vector<Piece> pieces;
+    std::vector<double> v;
+    std::vector<float> raw;
+};
+
+struct Row {
+    std::vector<std::uint32_t> counts;
+    std::vector<float> zf, zb;
+    std::vector<Mask> masks;
+    std::vector<Flags> flags;
+    std::vector<float> values;
+    std::vector<std::uint32_t> uints;
+};
+
+class Slicer {
+public:
+    Slicer(const DeepImage& image, const VolumeSlices& slices)
+        : image_(image), slices_(slices), layout_(image) {}
+
+    void pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) const;
+
+private:
+    bool sameUints(std::size_t a, std::size_t b) const {
+        for (int c : layout_.uintChannel)
+            if (image_.uintData(c)[a] != image_.uintData(c)[b]) return false;
+        return true;
+    }
+    bool uintLess(std::size_t a, std::size_t b) const {
+        for (int c : layout_.uintChannel)
+            if (image_.uintData(c)[a] != image_.uintData(c)[b])
+                return image_.uintData(c)[a] < image_.uintData(c)[b];
+        return false;
+    }
+    double scale(double z) const { return slices_.lensScale * (1.0 / slices_.focus - 1.0 / z); }
+
+    const DeepImage& image_;
+    const VolumeSlices& slices_;
+    DefocusLayout layout_;
+};
+
+void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) const {
+    const SampleRange r = image_.samples(p);
+    const int nv = layout_.nv();
+    const std::size_t before = row.zf.size();
+    w.pieces.clear();
+    w.v.clear();
+    w.raw.resize(std::size_t(nv));
+    for (std::size_t s = r.begin; s < r.end(); ++s) {
+        if (!sliceable(image_, s)) { // copied as it is
+            row.zf.push_back(image_.zFront()[s]);
+            row.zb.push_back(image_.zBack()[s]);
+            row.masks.push_back(image_.masks()[s]);
+            row.flags.push_back(image_.flags()[s]);
+            for (int c : layout_.valueChannel) row.values.push_back(image_.channelData(c)[s]);
+            for (int c : layout_.uintChannel) row.uints.push_back(image_.uintData(c)[s]);
+            continue;
+        }
+        for (int c = 0; c < nv; ++c) layout_.value(image_, s, c, w.raw[std::size_t(c)]);
+        const double zf = image_.zFront()[s], zb = image_.zBack()[s];
+        const int j0 = slices_.sliceOfScale(scale(zf)), j1 = slices_.sliceOfScale(scale(zb));
+        float u = float(zf);
+        for (int j = j0; j <= j1; ++j) {
+            float v = float(zb);
+            if (j < j1) {
+                const float b = slices_.boundary(j + 1);
+                if (!(b > u) || !(b < float(zb))) continue; // no cut inside the sample here
+                v = b;
+            }
+            Piece piece{j, u, v, image_.masks()[s], image_.flags()[s], s, w.v.size()};
+            // The part (u, v] by the log law, per alpha; colours follow their alpha, values with
+            // no alpha the depth fraction.
+            SplitAlpha none;
+            none.colorFactor = (double(v) - double(u)) / (zb - zf);
+            for (int c = 0; c < nv; ++c) {
+                const int a = layout_.isAlpha[std::size_t(c)] ? c : layout_.alphaOf[std::size_t(c)];
+                const SplitAlpha part =
+                    a >= 0 ? splitSample(w.raw[std::size_t(a)], false, zf, zb, u, v) : none;
+                w.v.push_back(layout_.isAlpha[std::size_t(c)]
+                                  ? part.alpha
+                                  : double(w.raw[std::size_t(c)]) * part.colorFactor);
+            }
+            w.pieces.push_back(piece);
+            u = v;
+        }
+    }
+    // Pieces of one slice, flags, mask and UINT values one behind the other: front over back.
+    std::sort(w.pieces.begin(), w.pieces.end(), [&](const Piece& a, const Piece& b) {
+        if (a.flags != b.flags) return a.flags < b.flags;
+        if (a.mask != b.mask) return a.mask < b.mask;
+        if (!sameUints(a.src, b.src)) return uintLess(a.src, b.src);
+        if (a.slice != b.slice) return a.slice < b.slice;
+        if (a.zf != b.zf) return a.zf < b.zf;
+        if (a.zb != b.zb) return a.zb < b.zb;
+        return a.src < b.src;
+    });
+    for (std::size_t i = 0; i < w.pieces.size();) {
+        Piece cur = w.pieces[i];
+        double* out = &w.v[cur.values];
+        std::size_t j = i + 1;
+        for (; j < w.pieces.size(); ++j) {
+            const Piece& next = w.pieces[j];
+            if (next.flags != cur.flags || next.mask != cur.mask || next.slice != cur.slice ||
+                !sameUints(next.src, cur.src) || next.zf < cur.zb)
+                break;
+            const double* add = &w.v[next.values];
+            // Colours first, under the front alphas; then the alphas.
+            for (int c = 0; c < nv; ++c)
+                if (!layout_.isAlpha[std::size_t(c)]) {
+                    const int a = layout_.alphaOf[std::size_t(c)];
+                    out[c] += (a >= 0 ? 1.0 - out[a] : 1.0) * add[c];
+                }
+            for (int c = 0; c < nv; ++c)
+                if (layout_.isAlpha[std::size_t(c)]) out[c] += (1.0 - out[c]) * add[c];
+            cur.zb = next.zb;
+        }
+        row.zf.push_back(cur.zf);
+        row.zb.push_back(cur.zb);
+        row.masks.push_back(cur.mask);
+        row.flags.push_back(cur.flags);
+        for (int c = 0; c < nv; ++c) {
+            const ChannelType t =
+                image_.channels()[std::size_t(layout_.valueChannel[std::size_t(c)])].type;
+            row.values.push_back(storedValue(t, float(out[c])));
+        }
+        for (int c : layout_.uintChannel) row.uints.push_back(image_.uintData(c)[cur.src]);
+        ++pieces;
+        i = j;
+    }
+    row.counts.push_back(std::uint32_t(row.zf.size() - before));
+}
+
+} // namespace
+
+bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads, DeepImage& out,
+                  std::uint64_t& pieces) {
+    pieces = 0;
+    if (!(slices.slicePx > 0)) return false;
+    bool any = false;
+    for (std::size_t s = 0; s < image.sampleCount() && !any; ++s) any = sliceable(image, s);
+    if (!any) return false;
+    const Slicer slicer(image, slices);
+    const int h = image.height(), w = image.width();
+    std::vector<Row> rows(static_cast<std::size_t>(h));
+    std::atomic<std::uint64_t> total{0};
+    tbb::enumerable_thread_specific<Work> works;
+    parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
+        Work& work = works.local();
+        std::uint64_t n = 0;
+        for (std::size_t y = r.begin(); y != r.end(); ++y)
+            for (int x = 0; x < w; ++x)
+                slicer.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], n);
+        total += n;
+    });
+    pieces = total;
+    out = emptyLike(image, image.dataWindow());
+    std::vector<std::uint32_t> counts;
+    counts.reserve(image.pixelCount());
+    for (const Row& row : rows) counts.insert(counts.end(), row.counts.begin(), row.counts.end());
+    out.setSampleCounts(counts);
+    const DefocusLayout layout(image);
+    const int nv = layout.nv();
+    const std::size_t nu = layout.uintChannel.size();
+    parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t y = r.begin(); y != r.end(); ++y) {
+            const Row& row = rows[y];
+            const std::size_t base = out.sampleOffset(y * std::size_t(w)), n = row.zf.size();
+            std::copy(row.zf.begin(), row.zf.end(), out.zFront() + base);
+            std::copy(row.zb.begin(), row.zb.end(), out.zBack() + base);
+            std::copy(row.masks.begin(), row.masks.end(), out.masks() + base);
+            std::copy(row.flags.begin(), row.flags.end(), out.flags() + base);
+            for (int c = 0; c < nv; ++c) {
+                float* dst = out.channelData(layout.valueChannel[std::size_t(c)]) + base;
+                for (std::size_t i = 0; i < n; ++i)
+                    dst[i] = row.values[i * std::size_t(nv) + std::size_t(c)];
+            }
+            for (std::size_t c = 0; c < nu; ++c) {
+                std::uint32_t* dst = out.uintData(layout.uintChannel[c]) + base;
+                for (std::size_t i = 0; i < n; ++i) dst[i] = row.uints[i * nu + c];
+            }
+        }
+    });
+    return true;
+}
+
+} // namespace deep::detail

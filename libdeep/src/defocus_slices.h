@@ -1,0 +1,39 @@
+// A step of defocus(): thick volume samples cut in depth on one grid of blur for the whole image.
+// The grid's slice j holds the depths whose signed CoC scale k(z) lies in [j d, (j + 1) d) pixels
+// (d = DefocusOptions::volumeSlicePx). Each piece is then scattered with its own blur (a fog slab
+// spanning the focus plane is sharp only where it is near it), and pieces of neighbouring pixels
+// that share a slice add up as one layer while slices composite front to back, whatever depth
+// boundaries the renderer gave each pixel. Internal to the library.
+#pragma once
+
+#include <deep/defocus.h>
+
+#include <cstdint>
+
+namespace deep::detail {
+
+/// The slices of the grid of `slicePx` pixels of signed CoC that defocus() distinguishes (beyond
+/// maxRadiusPx the CoC is clamped, so the outer slices are merged).
+struct VolumeSlices {
+    double slicePx = 0;   ///< 0: no slicing
+    double lensScale = 0; ///< A P: k(z) = A P (1/F - 1/z)
+    double focus = 1;
+    int limit = 0; ///< slice indices are clamped to [-limit, limit]
+
+    VolumeSlices(const DefocusCamera& camera, double slicePx, double maxRadiusPx);
+    /// Slice of signed CoC scale k (pixels).
+    int sliceOfScale(double k) const;
+    /// The depth where slice j begins (k(z) = j d), as a float so that every cut agrees.
+    float boundary(int j) const;
+};
+
+/// Cuts every thick volumetric sample (flags without the hard-surface bit, 0 < Z < ZBack < inf)
+/// at the slice boundaries inside it (deep-semantics log law: sample_split.h), then composites
+/// front to back the pieces of one pixel that share a slice, flags, mask and UINT values and lie
+/// one behind the other. Other samples are copied. Returns false (and leaves `out` alone) when the
+/// image has no sample to cut or merge; `pieces` gets the number of output samples cut from
+/// input samples.
+bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads, DeepImage& out,
+                  std::uint64_t& pieces);
+
+} // namespace deep::detail
