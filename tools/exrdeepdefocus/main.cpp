@@ -25,7 +25,7 @@ struct Options {
     double sceneUnit = 1.0;
     int blades = 0, quality = 8, width = 0;
     double rotation = 0;
-    float maxRadius = 32.0f, depthTolerance = 0.01f, valueTolerance = 0.02f;
+    float maxRadius = 32.0f, depthTolerance = 0.01f, valueTolerance = 0.02f, volumeSlice = 0.5f;
     bool deep = false, half = false;
     deeptools::CommonOptions common;
 };
@@ -86,6 +86,10 @@ int main(int argc, char** argv) {
     app.add_option("--value-tolerance", o.valueTolerance,
                    "Subpixels of a layer within this share one output sample (0 = equal only)")
         ->check(CLI::Range(0.0f, 1.0f));
+    app.add_option(
+           "--volume-slice", o.volumeSlice,
+           "Cut thick volume samples where their CoC crosses a multiple of this (px; 0 = never)")
+        ->check(CLI::Range(0.0f, 64.0f));
     app.add_option("--id-channel", o.idChannel,
                    "UINT channel separating surfaces when present (default id; '' for none)");
     app.add_flag("--deep", o.deep, "Write the defocused deep image instead of flattening it");
@@ -131,6 +135,7 @@ int main(int argc, char** argv) {
         opt.maxRadiusPx = o.maxRadius;
         opt.depthTolerance = o.depthTolerance;
         opt.valueTolerance = o.valueTolerance;
+        opt.volumeSlicePx = o.volumeSlice;
         opt.idChannel = o.idChannel;
         opt.threads = o.common.threads;
         deeptools::Progress progress("exrdeepdefocus", 0, o.common.quiet);
