@@ -200,8 +200,9 @@ private:
                     color += pieceColor * share;
                 }
             }
+            // A HALF channel holds what the file will store (op_support.h).
             out.floatValues[std::size_t(c)].push_back(
-                float(ch.role == ChannelRole::Alpha ? total : color));
+                detail::storedValue(ch.type, float(ch.role == ChannelRole::Alpha ? total : color)));
         }
     }
 
@@ -244,11 +245,7 @@ DeepImage tidy(const DeepImage& image, const TidyOptions& options, TidyStats* st
     Tidier tidier(image, options.limits.maxPiecesPerPixel);
     tbb::enumerable_thread_specific<Scratch> scratch;
     tbb::enumerable_thread_specific<Repairs> repairs;
-    BuildOptions build;
-    build.rowsPerBlock = 8;
-    build.threads = options.threads;
-    build.progress = options.progress;
-    build.operation = "tidy";
+    const BuildOptions build{8, options.threads, options.progress, "tidy"};
     DeepImage result = buildImage(
         detail::emptyLike(image, dw),
         [&](int y0, int y1, SampleBlock& out) {
