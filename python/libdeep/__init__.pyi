@@ -282,6 +282,7 @@ class DefocusStats(_Stats):
     input_samples: int
     output_samples: int
     locked_samples: int
+    volume_pieces: int
     in_focus_samples: int
     clamped_samples: int
     invalid_depth_samples: int
@@ -428,7 +429,8 @@ def collapse(image: DeepImage, *, preset: str = "exact", depth_tolerance: float 
 
 def defocus(image: DeepImage, camera: DefocusCamera | Mapping[str, Any], *, method: str = "scatter",
             quality: int = 8, max_radius_px: float = 32.0, depth_tolerance: float = 0.01,
-            stack_tolerance_px: float = 1.0, value_tolerance: float = 0.02, id_channel: str = "id",
+            stack_tolerance_px: float = 1.0, value_tolerance: float = 0.02,
+            volume_slice_px: float = 0.5, id_channel: str = "id",
             extend_borders: bool = True, threads: int = 0, progress: Progress | None = None,
             return_stats: bool = False) -> DeepImage | tuple[DeepImage, DefocusStats]: ...
 

@@ -63,10 +63,8 @@ def test_merge_with_a_matte(tmp_path, tidy):
     assert_same_samples(ours, out)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="tidy stores merged (and split) values in HALF channels "
-                   "without rounding them to half, so the image in memory differs from the file "
-                   "it writes (tidy.cpp emit(): no storedValue)")
 def test_half_channels_hold_half_values_after_tidy():
+    # What tidy stores in HALF channels is rounded to half, so memory and file agree.
     merged = libdeep.merge([libdeep.read(shared_file(f)) for f in (BALLS, LEAVES, TRUNKS)],
                            tidy=True)
     for name in merged.channel_names:
@@ -142,18 +140,20 @@ def test_edit_coverage(tmp_path):
     assert_same_samples(image, out)
 
 
-def test_defocus(tmp_path):
+@pytest.mark.parametrize("flags, kwargs", [([], {}),
+                                           (["--volume-slice", "0"], dict(volume_slice_px=0))])
+def test_defocus(tmp_path, flags, kwargs):
     source = shared_file(BALLS)
     image = libdeep.crop(libdeep.read(source), (300, 250, 427, 377))
     cropped = tmp_path / "crop.exr"
     libdeep.write(cropped, image)
     out = tmp_path / "defocused.exr"
     run("exrdeepdefocus", cropped, "-o", out, "--deep", "--focal-length", "35", "--fstop", "2",
-        "--focus-distance", "300", "--blades", "6", "--quality", "4", "--quiet")
+        "--focus-distance", "300", "--blades", "6", "--quality", "4", "--quiet", *flags)
     camera, _ = libdeep.DefocusCamera.from_header(image)
     camera.focal_length_mm, camera.f_stop, camera.focus_distance = 35, 2, 300
     camera.aperture.blades = 6
-    assert_same_samples(libdeep.defocus(image, camera, quality=4), out)
+    assert_same_samples(libdeep.defocus(image, camera, quality=4, **kwargs), out)
 
 
 def test_deepen(tmp_path):
