@@ -4,6 +4,8 @@
 #include "bindings.h"
 #include "numpy_views.h"
 
+#include <deep/flat_io.h>
+
 #include <pybind11/stl.h>
 
 #include <cstring>
@@ -73,7 +75,8 @@ FlatPtr fromArray(py::object arrayArg, std::vector<std::string> names, py::objec
     }
     const deep::Box2i disp = displayWindow.is_none() ? dw : toBox(displayWindow, "display_window");
     const py::array_t<float, py::array::c_style | py::array::forcecast> v(a);
-    auto out = std::make_shared<deep::FlatImage>(dw, disp, names);
+    auto out =
+        std::make_shared<deep::FlatImage>(deep::allocateFlatImage("FlatImage", dw, disp, names));
     const std::size_t n = std::size_t(h * w);
     for (py::ssize_t c = 0; c < nc; ++c) {
         float* p = out->plane(int(c));
@@ -93,9 +96,11 @@ void bindFlatImage(py::module_& m) {
         .def(py::init([](py::object dataWindow, std::vector<std::string> names,
                          py::object displayWindow) {
                  const deep::Box2i dw = toBox(dataWindow, "data_window");
+                 const deep::Box2i disp =
+                     displayWindow.is_none() ? dw : toBox(displayWindow, "display_window");
+                 // Within the flat readers' limits (2^30 pixels, 2^32 values): Error beyond.
                  return std::make_shared<deep::FlatImage>(
-                     dw, displayWindow.is_none() ? dw : toBox(displayWindow, "display_window"),
-                     names);
+                     deep::allocateFlatImage("FlatImage", dw, disp, names));
              }),
              py::arg("data_window"), py::arg("channel_names"),
              py::arg("display_window") = py::none(), "An image with every value 0.")

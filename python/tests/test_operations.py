@@ -314,5 +314,7 @@ def test_flat_image_from_array_checks():
         libdeep.FlatImage.from_array(np.zeros((2, 2), np.float32), ["R"], data_window=(0, 0, 2, 2))
     single = libdeep.FlatImage.from_array(np.ones((2, 3)), ["Y"])
     assert single.channel("Y").shape == (2, 3) and single.width == 3
+    with pytest.raises(libdeep.Error, match="FlatImage"):
+        libdeep.FlatImage((0, 0, 99999, 99999), ["R", "G", "B", "A"])  # 4e10 values
     empty = libdeep.FlatImage((0, 0, 3, 1), ["R", "A"])
     assert empty.to_array().shape == (2, 4, 2) and not empty.to_array().any()
