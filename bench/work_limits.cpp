@@ -1,12 +1,16 @@
 // bench_work_limits: what the per-pixel work limits (deep/work_limits.h) cost and save. One pixel
 // of N samples that all overlap, as volumes or as hard surfaces with random masks (64 subpixel
-// groups): the time of tidy, flatten and holdout with the default limits (refused or done) and
-// with no limit, one thread. Prints the Markdown table of docs/robustness.md.
+// groups): the time of tidy, flatten, holdout and recolor (with --target-alpha) with the default
+// limits (refused or done) and with no limit, one thread; then collapse to K = 4 of masked volumes
+// (random masks, the slow case of the sample limit). Prints the Markdown table of
+// docs/robustness.md.
 //   bench_work_limits [--max-unlimited-seconds S]
+#include <deep/collapse.h>
 #include <deep/error.h>
 #include <deep/flags.h>
 #include <deep/flatten.h>
 #include <deep/holdout.h>
+#include <deep/recolor.h>
 #include <deep/tidy.h>
 
 #include <chrono>
@@ -20,7 +24,7 @@
 
 namespace {
 
-deep::DeepImage onePixel(int n, bool hard) {
+deep::DeepImage onePixel(int n, bool hard, bool masked = false) {
     deep::DeepImage image(deep::Box2i({0, 0}, {0, 0}),
                           {{"R", deep::ChannelType::Float}, {"A", deep::ChannelType::Float}});
     image.setSampleCounts({std::uint32_t(n)});
@@ -30,11 +34,11 @@ deep::DeepImage onePixel(int n, bool hard) {
         image.zBack()[i] = float(i) / 1000.0f + 1000.0f;
         image.channelData(0)[i] = 0.01f;
         image.channelData(1)[i] = 0.02f;
-        image.masks()[i] = hard ? (rng() | 1) : 0;
+        image.masks()[i] = hard || masked ? (rng() | 1) : 0;
         image.flags()[i] = hard ? deep::kFlagHardSurface : deep::kFlagsNone;
     }
     image.setHasZBack(true);
-    image.setHasMasks(hard);
+    image.setHasMasks(hard || masked);
     return image;
 }
 
@@ -67,14 +71,17 @@ int main(int argc, char** argv) {
     none.maxPiecesPerPixel = none.maxStepsPerPixel = 0;
     std::printf("| samples | kind | op | default limits | no limit |\n|---|---|---|---|---|\n");
     for (bool hard : {false, true}) {
-        double lastUnlimited[3] = {0, 0, 0};
+        double lastUnlimited[4] = {0, 0, 0, 0};
         const std::vector<int> sizes =
             hard ? std::vector<int>{100, 200, 400, 800} : std::vector<int>{500, 1000, 2000, 4000};
         for (int n : sizes) {
             const deep::DeepImage img = onePixel(n, hard);
             const deep::DeepImage mask = onePixel(1, false);
-            const char* names[3] = {"tidy", "flatten", "holdout"};
-            for (int op = 0; op < 3; ++op) {
+            deep::FlatImage beauty(img.dataWindow(), img.dataWindow(), {"R", "A"});
+            beauty.at(0, 0, 0) = 0.25f;
+            beauty.at(1, 0, 0) = 0.5f;
+            const char* names[4] = {"tidy", "flatten", "holdout", "recolor --target-alpha"};
+            for (int op = 0; op < 4; ++op) {
                 auto run = [&](const deep::WorkLimits& l) {
                     return timed([&] {
                         if (op == 0) deep::tidy(img, {1, l, {}}, nullptr);
@@ -89,6 +96,13 @@ int main(int argc, char** argv) {
                             o.threads = 1;
                             o.limits = l;
                             deep::holdout(img, mask, o);
+                        }
+                        if (op == 3) {
+                            deep::RecolorOptions o;
+                            o.threads = 1;
+                            o.targetAlpha = true;
+                            o.limits = l;
+                            deep::recolor(img, beauty, o);
                         }
                     });
                 };
@@ -105,6 +119,29 @@ int main(int argc, char** argv) {
                 std::fflush(stdout);
             }
         }
+    }
+    double lastUnlimited = 0.0;
+    for (int n : {50, 100, 200, 400, 800, 1600}) {
+        const deep::DeepImage img = onePixel(n, false, true);
+        auto run = [&](const deep::WorkLimits& l) {
+            return timed([&] {
+                deep::CollapseOptions o;
+                o.threads = 1;
+                o.maxSamples = 4;
+                o.limits = l;
+                deep::collapse(img, o);
+            });
+        };
+        const auto limited = run(deep::WorkLimits{});
+        std::string unlimited = "skipped";
+        if (lastUnlimited < maxUnlimited) {
+            const auto u = run(none);
+            lastUnlimited = u.first;
+            unlimited = cell(u);
+        }
+        std::printf("| %d | masked volumes | collapse --max-samples 4 | %s | %s |\n", n,
+                    cell(limited).c_str(), unlimited.c_str());
+        std::fflush(stdout);
     }
     return 0;
 }

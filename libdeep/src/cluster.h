@@ -66,6 +66,33 @@ struct PixelStats {
 
 // --- Shared by the engine's files ---
 
+/// The work one pixel has cost so far, in the kernel's steps (WorkLimits::maxStepsPerPixel): the
+/// kernel adds its compositing steps to the same count, the engine adds its comparisons and
+/// subpixel visits. Past the limit, add() (or the kernel) throws StepLimitExceeded.
+class WorkMeter {
+public:
+    explicit WorkMeter(KernelScratch& kernel) : kernel_(kernel) {}
+    void start(std::uint64_t limit) {
+        kernel_.steps = 0;
+        kernel_.stepLimit = limit;
+    }
+    void add(std::uint64_t n) {
+        kernel_.steps += n;
+        if (kernel_.stepLimit && kernel_.steps > kernel_.stepLimit)
+            throw StepLimitExceeded{kernel_.stepLimit};
+    }
+    std::uint64_t steps() const { return kernel_.steps; }
+
+private:
+    KernelScratch& kernel_;
+};
+
+/// Thrown by PixelCollapser::collapse when the hits' covered subpixels pass
+/// WorkLimits::maxPiecesPerPixel (before any work).
+struct PieceLimitExceeded {
+    std::uint64_t limit;
+};
+
 /// Alpha groups for the kernel: each alpha with the values composited under it, and one group
 /// for values without alpha.
 struct GroupPlan {
@@ -173,6 +200,10 @@ public:
     /// Rounds a mean of composites as channel c stores it.
     float stored(int c, double v) const;
 
+    /// The kernel scratch every composite of this object uses (its step count is the pixel's
+    /// WorkMeter).
+    KernelScratch& kernelScratch() { return scratch_; }
+
 private:
     void storeMean(SampleTable& out, std::size_t i);
     const HitLayout& layout_;
@@ -190,10 +221,11 @@ private:
 /// Forms clusters from the ordered hits `positions` (ascending) by the keys and the layering rule.
 class ClusterFormer {
 public:
-    void form(const OrderedHits& hits, const CollapseOptions& options, ClusterList& out);
+    void form(const OrderedHits& hits, const CollapseOptions& options, ClusterList& out,
+              WorkMeter& meter);
     /// Splits every pair of clusters that breaks the layering rule back into single members,
     /// until none does; returns the number of clusters split.
-    std::uint64_t enforceLayering(const OrderedHits& hits, ClusterList& clusters);
+    std::uint64_t enforceLayering(const OrderedHits& hits, ClusterList& clusters, WorkMeter& meter);
 
 private:
     std::vector<float> subLo_, subHi_;   // 64 per cluster: member depth range per subpixel
@@ -221,7 +253,7 @@ public:
     /// `samples` are the clusters' stored samples (same order as `clusters`); both are updated.
     /// Returns the sum of the measured costs; `merges` counts them.
     double merge(const OrderedHits& hits, ClusterValues& values, ClusterList& clusters,
-                 SampleTable& samples, long limit, std::uint64_t& merges);
+                 SampleTable& samples, long limit, std::uint64_t& merges, WorkMeter& meter);
 
 private:
     struct Candidate {
@@ -253,6 +285,7 @@ private:
     int nout_;
     std::vector<int> groupOf_; // output channel -> its alpha group
     SampleTable* samples_ = nullptr;
+    WorkMeter* meter_ = nullptr;
     std::uint32_t slot_ = 0; // kernel slot of the candidate merged sample
     std::vector<std::uint8_t> alive_;
     KernelInput kernel_;
@@ -278,6 +311,12 @@ private:
     std::vector<double> seenResults_, delta_, cell_;
 };
 
+/// Runs collapser.collapse(hits, out, stats) and turns its work-limit exceptions into the Error
+/// that names pixel (x, y) ("collapse: pixel (x, y): N samples overlap and ...").
+class PixelCollapser;
+std::uint32_t collapsePixel(PixelCollapser& collapser, const PixelHits& hits, PixelSamples& out,
+                            PixelStats& stats, int x, int y);
+
 /// The whole pipeline for one pixel.
 class PixelCollapser {
 public:
@@ -285,6 +324,8 @@ public:
     PixelCollapser(const PixelCollapser&) = delete; // members refer to each other
     PixelCollapser& operator=(const PixelCollapser&) = delete;
     /// Collapses `hits`, appends the samples to `out` sorted by (Z, ZBack), returns their number.
+    /// Over the options' WorkLimits: throws PieceLimitExceeded or StepLimitExceeded (the caller
+    /// names the pixel); `out` may then hold part of the pixel.
     std::uint32_t collapse(const PixelHits& hits, PixelSamples& out, PixelStats& stats);
 
 private:
@@ -295,6 +336,7 @@ private:
     GroupPlan plan_;
     OrderedHits ordered_;
     ClusterValues values_;
+    WorkMeter meter_;
     ClusterFormer former_;
     LimitMerger merger_;
     ClusterList formed_, refined_;

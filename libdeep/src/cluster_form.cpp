@@ -26,7 +26,8 @@ int lowestBit(Mask m) {
 
 } // namespace
 
-void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, ClusterList& out) {
+void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, ClusterList& out,
+                         WorkMeter& meter) {
     const std::size_t n = hits.size();
     mask_.clear();
     lo_.clear();
@@ -74,6 +75,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
     auto badMeeting = [&](std::size_t k, std::uint32_t p, bool pOpaque) {
         const float zf = hits.zf[p], zb = hits.zb[p];
         const bool hard = isHardSurface(hits.flags[p]);
+        meter.add(std::uint64_t(bitCount(hits.mask[p] & mask_[k])));
         for (Mask b = hits.mask[p] & mask_[k]; b; b &= b - 1) {
             const int s = lowestBit(b);
             const float lo = sub(subLo_, k, s), hi = sub(subHi_, k, s);
@@ -88,10 +90,12 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         const float zf = hits.zf[p], zb = hits.zb[p];
         const Mask m = hits.mask[p], newMask = mask_[k] | m;
         const float newLo = std::min(lo_[k], zf), newHi = std::max(hi_[k], zb);
+        meter.add(mask_.size());
         for (std::size_t d = 0; d < mask_.size(); ++d) {
             if (d == k) continue;
             const Mask shared = mask_[d] & newMask;
             if (!shared || hi_[d] < newLo || lo_[d] > newHi) continue;
+            meter.add(std::uint64_t(bitCount(shared)));
             const bool meet = interacts(newLo, newHi, lo_[d], hi_[d]);
             for (Mask b = shared; b; b &= b - 1) {
                 const int s = lowestBit(b);
@@ -117,6 +121,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         const float zf = hits.zf[p], zb = hits.zb[p];
         const Flags f = hits.flags[p];
         const bool pOpaque = opaque(p);
+        meter.add(1 + open_.size());
         if (depthKey) {
             std::size_t w = 0;
             for (std::uint32_t k : open_)
@@ -180,10 +185,12 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
     for (std::uint32_t p = 0; p < n; ++p) out.pool[count_[assign_[p]]++] = {p, hits.mask[p]};
 }
 
-std::uint64_t ClusterFormer::enforceLayering(const OrderedHits& hits, ClusterList& clusters) {
+std::uint64_t ClusterFormer::enforceLayering(const OrderedHits& hits, ClusterList& clusters,
+                                             WorkMeter& meter) {
     std::uint64_t splits = 0;
     for (;;) {
         const std::size_t nc = clusters.clusters.size();
+        meter.add(clusters.pool.size() + nc);
         mask_.assign(nc, 0);
         lo_.assign(nc, kInf);
         hi_.assign(nc, -kInf);
@@ -224,10 +231,12 @@ std::uint64_t ClusterFormer::enforceLayering(const OrderedHits& hits, ClusterLis
             for (std::size_t jj = ii + 1; jj < nc && lo_[order_[jj]] <= hi_[i]; ++jj) {
                 const std::uint32_t j = order_[jj];
                 const Mask shared = mask_[i] & mask_[j];
+                meter.add(1);
                 if (!shared) continue;
                 if (clusters.clusters[i].count < 2 && clusters.clusters[j].count < 2) continue;
                 fill(i);
                 fill(j);
+                meter.add(std::uint64_t(bitCount(shared)));
                 const bool meet = interacts(lo_[i], hi_[i], lo_[j], hi_[j]);
                 for (Mask b = shared; b; b &= b - 1) {
                     const std::size_t s = std::size_t(lowestBit(b));

@@ -75,6 +75,7 @@ bool LimitMerger::before(std::uint32_t a, std::uint32_t b) const {
 
 // The composite of index_ (one subpixel's samples), shared by subpixels that see the same list.
 const double* LimitMerger::lookup(std::size_t& seen) {
+    meter_->add(index_.size() + seen);
     std::uint64_t h = 0xCBF29CE484222325ULL;
     for (std::uint32_t k : index_) h = (h ^ k) * 0x100000001B3ULL;
     for (std::size_t j = 0; j < seen; ++j)
@@ -101,6 +102,7 @@ void LimitMerger::rebuildSubpixel(ClusterValues& values, int s) {
     const SampleTable& t = *samples_;
     const std::vector<std::uint32_t>& list = cover_[s];
     const std::size_t n = list.size(), ng = plan_.alpha.size(), no = std::size_t(nout_);
+    meter_->add(n + 1);
     bool layered = true;
     for (std::size_t q = 1; q < n && layered; ++q)
         layered = !interacts(t.zf[list[q - 1]], t.zb[list[q - 1]], t.zf[list[q]], t.zb[list[q]]);
@@ -145,6 +147,7 @@ bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags f
     const SampleTable& t = *samples_;
     const std::vector<std::uint32_t>& list = cover_[s];
     const std::ptrdiff_t n = std::ptrdiff_t(list.size());
+    meter_->add(list.size());
     std::ptrdiff_t i = -1, j = -1;
     for (std::ptrdiff_t q = 0; q < n; ++q)
         if (list[std::size_t(q)] == a || list[std::size_t(q)] == b) {
@@ -193,6 +196,7 @@ void LimitMerger::buildMerged(const OrderedHits& hits, ClusterValues& values,
     const std::size_t no = std::size_t(nout_), stride = 2 + no;
     const Mask ma = effectiveMask(t.mask[a]), mb = effectiveMask(t.mask[b]);
     mergedSub_.clear();
+    meter_->add(std::uint64_t(bitCount(ma | mb)));
     for (Mask bits = ma | mb; bits; bits &= bits - 1) {
         const int s = lowestBit(bits);
         const bool inA = (ma >> s) & 1u, inB = (mb >> s) & 1u;
@@ -216,6 +220,7 @@ void LimitMerger::buildMerged(const OrderedHits& hits, ClusterValues& values,
                 out[2 + c] = f[2 + c] + (1.0 - fa) * k[2 + c];
             }
         } else { // their hits meet here: composite them
+            meter_->add(clusters.clusters[a].count + clusters.clusters[b].count);
             index_.clear();
             for (std::uint32_t cl : {a, b}) {
                 const Member* m = clusters.members(cl);
@@ -261,6 +266,7 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
         const int sp = lowestBit(bits);
         double* d = cell_.data();
         if (!layered_[sp] || !layeredChange(sp, a, b, flags, d)) {
+            meter_->add(cover_[sp].size());
             index_.clear();
             bool placed = false;
             for (std::uint32_t k : cover_[sp]) {
@@ -295,6 +301,7 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
 void LimitMerger::makeCandidates(bool mixed) {
     const SampleTable& s = *samples_;
     std::swap(previous_, candidates_);
+    meter_->add(alive_.size() + previous_.size());
     candidates_.clear();
     order_.clear();
     for (std::uint32_t k = 0; k < alive_.size(); ++k)
@@ -318,10 +325,12 @@ void LimitMerger::makeCandidates(bool mixed) {
             const std::uint32_t i = order_[ii];
             const auto cls = std::find_if(classes_.begin(), classes_.end(),
                                           [&](const auto& c) { return c.first == s.flags[i]; });
+            meter_->add(classes_.size() + 1);
             const bool all = cls->second <= kAllPairsUpTo;
             std::size_t taken = 0;
             for (std::size_t jj = ii + 1; jj < order_.size() && (all || taken < kWindow); ++jj) {
                 const std::uint32_t j = order_[jj];
+                meter_->add(1);
                 if (s.flags[j] != s.flags[i]) continue;
                 add(i, j);
                 ++taken;
@@ -329,6 +338,7 @@ void LimitMerger::makeCandidates(bool mixed) {
         }
     } else {
         // Only when each flags value has one sample left: volumetric with hard surface.
+        meter_->add(order_.size() * order_.size());
         for (std::size_t ii = 0; ii < order_.size(); ++ii)
             for (std::size_t jj = ii + 1; jj < order_.size(); ++jj)
                 if ((s.flags[order_[ii]] ^ s.flags[order_[jj]]) == kFlagHardSurface)
@@ -351,6 +361,7 @@ void LimitMerger::makeCandidates(bool mixed) {
 bool LimitMerger::stale(const Candidate& c) const {
     if (c.epoch == 0) return true;
     const SampleTable& s = *samples_;
+    meter_->add(1);
     for (Mask b = effectiveMask(s.mask[c.a]) | effectiveMask(s.mask[c.b]); b; b &= b - 1)
         if (changed_[std::size_t(lowestBit(b))] > c.epoch) return true;
     return false;
@@ -406,6 +417,7 @@ double LimitMerger::accept(const OrderedHits& hits, ClusterValues& values, Clust
     const Mask old = effectiveMask(samples.mask[a]) | effectiveMask(samples.mask[b]);
     for (Mask m = old; m; m &= m - 1) {
         auto& list = cover_[lowestBit(m)];
+        meter_->add(list.size());
         list.erase(std::remove_if(list.begin(), list.end(),
                                   [&](std::uint32_t k) { return k == a || k == b; }),
                    list.end());
@@ -442,6 +454,7 @@ void LimitMerger::pushNeighbours(const OrderedHits& hits, ClusterValues& values,
         for (std::ptrdiff_t i = at + dir;
              i >= 0 && i < std::ptrdiff_t(depthOrder_.size()) && taken < kLazyWindow; i += dir) {
             const std::uint32_t j = depthOrder_[std::size_t(i)];
+            meter_->add(1);
             if (s.flags[j] != s.flags[k]) continue;
             ++taken;
             // A pair is pushed by the later of its two samples in depth order (no duplicates),
@@ -457,8 +470,10 @@ void LimitMerger::pushNeighbours(const OrderedHits& hits, ClusterValues& values,
 }
 
 double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, ClusterList& clusters,
-                          SampleTable& samples, long limit, std::uint64_t& merges) {
+                          SampleTable& samples, long limit, std::uint64_t& merges,
+                          WorkMeter& meter) {
     samples_ = &samples;
+    meter_ = &meter;
     const std::size_t n = samples.size();
     slot_ = std::uint32_t(n);
     alive_.assign(n, 1);
@@ -498,6 +513,7 @@ double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, Cluste
         for (std::size_t i = 0; i < depthOrder_.size(); ++i)
             pushNeighbours(hits, values, clusters, i, epoch);
         while (aliveCount > kExactBelow && long(aliveCount) > limit && !heap_.empty()) {
+            meter_->add(1);
             std::pop_heap(heap_.begin(), heap_.end(), heapLess);
             Candidate c = heap_.back();
             heap_.pop_back();
@@ -511,6 +527,7 @@ double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, Cluste
             total += accept(hits, values, clusters, c, epoch);
             ++merges;
             --aliveCount;
+            meter_->add(depthOrder_.size());
             depthOrder_.erase(std::find(depthOrder_.begin(), depthOrder_.end(), c.b));
             depthOrder_.erase(std::find(depthOrder_.begin(), depthOrder_.end(), c.a));
             const auto at =

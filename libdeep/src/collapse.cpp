@@ -141,7 +141,8 @@ DeepImage collapse(const DeepImage& image, const CollapseOptions& options, Colla
                     const std::size_t p = std::size_t(y - y0) * std::size_t(width) + std::size_t(x);
                     loadPixel(image, map, p, worker->hits);
                     worker->samples.clear();
-                    worker->collapser.collapse(worker->hits, worker->samples, worker->stats);
+                    detail::collapsePixel(worker->collapser, worker->hits, worker->samples,
+                                          worker->stats, image.dataWindow().min.x + x, y);
                     appendPixel(image, map, p, worker->samples, block, worker->thick);
                 }
         },

@@ -2,6 +2,7 @@
 // clusters, refine them by value, enforce layering, compute the stored samples, apply the limit,
 // and append everything in depth order.
 #include "cluster.h"
+#include "op_support.h"
 
 #include <algorithm>
 #include <cmath>
@@ -33,7 +34,7 @@ int compareFloats(const float* a, const float* b, std::size_t n) {
 
 PixelCollapser::PixelCollapser(const HitLayout& layout, const CollapseOptions& options)
     : layout_(layout), options_(options), plan_(layout_), values_(layout_, plan_),
-      merger_(layout_, plan_) {
+      meter_(values_.kernelScratch()), merger_(layout_, plan_) {
     samples_.alphaCount = layout_.alphaCount;
     samples_.valueCount = layout_.valueCount();
 }
@@ -65,7 +66,8 @@ void PixelCollapser::order(const PixelHits& hits) {
         if (int c = compare(hits.id[a], hits.id[b])) return c < 0;
         if (int c = compare(hits.mask[a], hits.mask[b])) return c < 0;
         if (int c = compareFloats(&hits.alpha[a * na], &hits.alpha[b * na], na)) return c < 0;
-        if (int c = compareFloats(hits.value.data() + a * nv, hits.value.data() + b * nv, nv)) return c < 0;
+        if (int c = compareFloats(hits.value.data() + a * nv, hits.value.data() + b * nv, nv))
+            return c < 0;
         if (int c = compareFloats(&hits.normal[3 * std::size_t(a)],
                                   &hits.normal[3 * std::size_t(b)], 3))
             return c < 0;
@@ -101,21 +103,28 @@ void PixelCollapser::order(const PixelHits& hits) {
         // data() + offset: with no colour channels (an alpha-only file) the arrays are empty.
         std::copy_n(hits.alpha.data() + i * na, na, o.alpha.data() + p * na);
         std::copy_n(hits.value.data() + i * nv, nv, o.value.data() + p * nv);
-        o.kernel.set(plan_, p, o.zf[p], o.zb[p], o.flags[p], o.alpha.data() + p * na, o.value.data() + p * nv,
-                     false);
+        o.kernel.set(plan_, p, o.zf[p], o.zb[p], o.flags[p], o.alpha.data() + p * na,
+                     o.value.data() + p * nv, false);
     }
 }
 
 std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
                                        PixelStats& stats) {
+    const std::uint64_t maxPieces = options_.limits.maxPiecesPerPixel;
+    if (maxPieces) {
+        std::uint64_t pieces = 0;
+        for (Mask m : hits.mask) pieces += std::uint64_t(bitCount(effectiveMask(m)));
+        if (pieces > maxPieces) throw PieceLimitExceeded{maxPieces};
+    }
+    meter_.start(options_.limits.maxStepsPerPixel);
     order(hits);
-    former_.form(ordered_, options_, formed_);
+    former_.form(ordered_, options_, formed_, meter_);
     ClusterList* clusters = &formed_;
     if (options_.colorTolerance || options_.alphaTolerance) {
         refineByValue(ordered_, options_, layout_, values_, formed_, refined_, refine_);
         clusters = &refined_;
     }
-    stats.repairs += former_.enforceLayering(ordered_, *clusters);
+    stats.repairs += former_.enforceLayering(ordered_, *clusters, meter_);
     const std::size_t nc = clusters->clusters.size();
     samples_.resize(nc);
     for (std::size_t c = 0; c < nc; ++c)
@@ -124,7 +133,7 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
     const long limit = options_.maxSamples;
     if (limit > 0 && long(nc + copied_.size()) > limit) {
         const double cost = merger_.merge(ordered_, values_, *clusters, samples_,
-                                          limit - long(copied_.size()), stats.merges);
+                                          limit - long(copied_.size()), stats.merges, meter_);
         stats.maxMergeCost = std::max(stats.maxMergeCost, cost);
         if (long(samples_.size() + copied_.size()) > limit) ++stats.overLimit;
     }
@@ -160,10 +169,23 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
             out.mask.push_back(hits.mask[i]);
             out.flags.push_back(hits.flags[i]);
             out.alpha.insert(out.alpha.end(), &hits.alpha[i * na], &hits.alpha[i * na] + na);
-            out.value.insert(out.value.end(), hits.value.data() + i * nv, hits.value.data() + i * nv + nv);
+            out.value.insert(out.value.end(), hits.value.data() + i * nv,
+                             hits.value.data() + i * nv + nv);
         }
     }
     return std::uint32_t(total);
+}
+
+std::uint32_t collapsePixel(PixelCollapser& collapser, const PixelHits& hits, PixelSamples& out,
+                            PixelStats& stats, int x, int y) {
+    try {
+        return collapser.collapse(hits, out, stats);
+    } catch (const PieceLimitExceeded& e) {
+        throwOverWorkLimit("collapse: ", x, y, hits.size(),
+                           piecesOverLimit(e.limit, " (a sample's subpixels)"));
+    } catch (const StepLimitExceeded& e) {
+        throwOverWorkLimit("collapse: ", x, y, hits.size(), stepsOverLimit(e.limit));
+    }
 }
 
 } // namespace deep::detail

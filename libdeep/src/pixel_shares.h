@@ -26,6 +26,15 @@ public:
     double compute(const double* alpha, std::vector<double>& alphaShare,
                    std::vector<double>& transfer);
 
+    /// Subpixel groups of the prepared pixel (each compute() composites every one).
+    std::size_t groupCount() const { return groups_.size(); }
+    /// Starts counting the kernel's steps (compute() throws StepLimitExceeded past `limit`, over
+    /// all its calls since; 0 = no limit).
+    void startWork(std::uint64_t limit) {
+        kernel_.steps = 0;
+        kernel_.stepLimit = limit;
+    }
+
 private:
     std::size_t count_ = 0;                // samples of the pixel
     std::vector<std::uint32_t> order_;     // valid samples in (Z, ZBack) order

@@ -124,6 +124,25 @@ public:
             return;
         }
         s.shares.prepare(out_, r);
+        const WorkLimits& limits = o_.limits;
+        if (limits.maxPiecesPerPixel &&
+            std::uint64_t(r.count) * s.shares.groupCount() > limits.maxPiecesPerPixel)
+            detail::throwOverWorkLimit(
+                "recolor: ", x, y, r.count,
+                detail::piecesOverLimit(limits.maxPiecesPerPixel, " times subpixel groups"));
+        s.shares.startWork(limits.maxStepsPerPixel);
+        try {
+            recolorPixel(r, inBeauty, bp, s);
+        } catch (const detail::StepLimitExceeded& e) {
+            detail::throwOverWorkLimit("recolor: ", x, y, r.count, detail::stepsOverLimit(e.limit));
+        }
+    }
+
+private:
+    void recolorPixel(const SampleRange& r, bool inBeauty, std::size_t bp, Scratch& s) {
+        auto beautyValue = [&](int plane) {
+            return inBeauty ? double(beauty_.plane(plane)[bp]) : 0.0;
+        };
         bool lostHere = false;
         for (const Group& g : plan_.groups) {
             float* a = out_.channelData(g.alpha) + r.begin;
@@ -141,7 +160,6 @@ public:
         if (lostHere) ++lost;
     }
 
-private:
     bool matte(const SampleRange& r, std::uint32_t i) const {
         return isMatte(out_.flags()[r.begin + i]);
     }

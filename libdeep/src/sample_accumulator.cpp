@@ -151,7 +151,9 @@ void TileAccumulator::collapse(CollapsedTile& out) {
                            m.values.begin() + std::ptrdiff_t((i + 1) * nc));
         }
         m.samples.clear();
-        m.collapser.collapse(h, m.samples, ps);
+        const std::size_t tw = std::size_t(tile_.max.x - tile_.min.x + 1);
+        detail::collapsePixel(m.collapser, h, m.samples, ps, tile_.min.x + int(p % tw),
+                              tile_.min.y + int(p / tw));
         const detail::PixelSamples& s = m.samples;
         out.zf_.insert(out.zf_.end(), s.zf.begin(), s.zf.end());
         out.zb_.insert(out.zb_.end(), s.zb.begin(), s.zb.end());

@@ -1,18 +1,22 @@
 // The per-pixel work limits: a pixel of many mutually overlapping samples is refused with an
-// error naming it, by tidy, merge --tidy, holdout and flatten; under the limit the result is the
-// same as without one.
+// error naming it, by tidy, merge --tidy, holdout, flatten, collapse (and TileAccumulator) and
+// recolor; under the limit the result is the same as without one.
 #include "compare.h"
 #include "deep_builder.h"
 
+#include <deep/collapse.h>
 #include <deep/error.h>
 #include <deep/flags.h>
 #include <deep/flatten.h>
 #include <deep/holdout.h>
 #include <deep/merge.h>
+#include <deep/recolor.h>
+#include <deep/sample_accumulator.h>
 #include <deep/tidy.h>
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <functional>
 #include <random>
 
@@ -37,6 +41,23 @@ DeepImage overlappingMaskedSurfaces(int n) {
         v.push_back(
             {float(i), float(i + n), 0.01f, 0.02f, 0.03f, 0.05f, rng() | 1, kFlagHardSurface});
     return deeptest::makeImage(2, 1, {{}, v});
+}
+
+// n log volumes with random masks that all overlap, at distinct depths (the slow case of the
+// sample limit K: every candidate merge is measured with the kernel in ~32 subpixels).
+DeepImage overlappingMaskedVolumes(int n) {
+    std::mt19937_64 rng(11);
+    std::vector<S> v;
+    for (int i = 0; i < n; ++i)
+        v.push_back({float(i) / 1000.0f, float(i) / 1000.0f + 10.0f, 0.01f, 0.02f, 0.03f, 0.05f,
+                     rng() | 1, kFlagsNone});
+    return deeptest::makeImage(2, 1, {{{1, 1, 0.5f, 0, 0, 0.5f}}, v});
+}
+
+double secondsOf(const std::function<void()>& f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::string thrownBy(const std::function<void()>& f) {
@@ -136,4 +157,99 @@ TEST(WorkLimits, HoldoutRefusesAPixelOverEitherLimit) {
     d.threads = none.threads = 1;
     none.limits.maxPiecesPerPixel = none.limits.maxStepsPerPixel = 0;
     EXPECT_EQ(deeptest::bitDifference(holdout(src, mask, d), holdout(src, mask, none)), "");
+}
+
+TEST(WorkLimits, CollapseRefusesAPixelOverItsStepLimitQuickly) {
+    const DeepImage img = overlappingMaskedVolumes(200);
+    CollapseOptions o;
+    o.threads = 1;
+    o.maxSamples = 4;
+    o.limits.maxStepsPerPixel = 200000;
+    std::string e;
+    const double seconds = secondsOf([&] { e = thrownBy([&] { collapse(img, o); }); });
+    EXPECT_NE(e.find("collapse: pixel (1, 0): 200 samples overlap and need more than 200000"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("maxStepsPerPixel"), std::string::npos) << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+    EXPECT_LT(seconds, 1.0); // ~200,000 steps: milliseconds
+}
+
+TEST(WorkLimits, CollapseRefusesAPixelOverItsPieceLimit) {
+    // 200 random masks cover ~32 subpixels each: ~6,400 pieces.
+    CollapseOptions o;
+    o.limits.maxPiecesPerPixel = 1000;
+    const std::string e = thrownBy([&] { collapse(overlappingMaskedVolumes(200), o); });
+    EXPECT_NE(e.find("collapse: pixel (1, 0): 200 samples overlap"), std::string::npos) << e;
+    EXPECT_NE(e.find("maxPiecesPerPixel"), std::string::npos) << e;
+    o.limits.maxPiecesPerPixel = 64 * 200;
+    EXPECT_EQ(thrownBy([&] { collapse(overlappingMaskedVolumes(200), o); }), "");
+}
+
+TEST(WorkLimits, CollapseUnderTheLimitsGivesTheBitsOfNoLimit) {
+    const DeepImage img = overlappingMaskedVolumes(60);
+    WorkLimits none;
+    none.maxPiecesPerPixel = none.maxStepsPerPixel = 0;
+    for (CollapseOptions o : {CollapseOptions::exact(), CollapseOptions::recommended()}) {
+        for (int k : {0, 4}) {
+            o.maxSamples = k ? k : o.maxSamples;
+            CollapseOptions u = o;
+            u.limits = none;
+            CollapseStats stats;
+            const DeepImage a = collapse(img, o, &stats), b = collapse(img, u);
+            if (k) EXPECT_GT(stats.limitMerges, 40u);
+            EXPECT_EQ(deeptest::bitDifference(a, b), "") << k;
+        }
+    }
+}
+
+TEST(WorkLimits, TileAccumulatorRefusesAPixelOverItsStepLimitAndNamesIt) {
+    CollapseOptions o;
+    o.maxSamples = 4;
+    o.limits.maxStepsPerPixel = 100000;
+    TileAccumulator acc(Box2i({10, 20}, {11, 21}), 3, o);
+    std::mt19937_64 rng(3);
+    const float rgb[3] = {0.01f, 0.02f, 0.03f};
+    for (int i = 0; i < 200; ++i) {
+        Hit h;
+        h.mask = rng() | 1;
+        h.zFront = float(i) / 1000.0f;
+        h.zBack = h.zFront + 10.0f;
+        h.alpha = 0.05f;
+        h.values = rgb;
+        h.flags = kFlagsNone;
+        acc.addHit(11, 21, h);
+    }
+    CollapsedTile tile;
+    const std::string e = thrownBy([&] { acc.collapse(tile); });
+    EXPECT_NE(e.find("collapse: pixel (11, 21): 200 samples overlap"), std::string::npos) << e;
+    EXPECT_NE(e.find("maxStepsPerPixel"), std::string::npos) << e;
+}
+
+TEST(WorkLimits, RecolorRefusesAPixelOverEitherLimit) {
+    const DeepImage deepImg = overlappingMaskedSurfaces(30);
+    FlatImage beauty(deepImg.dataWindow(), deepImg.dataWindow(), {"R", "G", "B", "A"});
+    for (int c = 0; c < 4; ++c) beauty.at(c, 1, 0) = 0.2f * float(c + 1);
+    RecolorOptions o;
+    o.threads = 1;
+    o.targetAlpha = true;
+    o.limits.maxStepsPerPixel = 20000;
+    std::string e;
+    const double seconds = secondsOf([&] { e = thrownBy([&] { recolor(deepImg, beauty, o); }); });
+    EXPECT_NE(e.find("recolor: pixel (1, 0): 30 samples overlap and need more than 20000"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("maxStepsPerPixel"), std::string::npos) << e;
+    EXPECT_LT(seconds, 1.0);
+    o.limits.maxStepsPerPixel = 0;
+    o.limits.maxPiecesPerPixel = 100; // 30 samples times their subpixel groups
+    e = thrownBy([&] { recolor(deepImg, beauty, o); });
+    EXPECT_NE(e.find("recolor: pixel (1, 0): 30 samples overlap"), std::string::npos) << e;
+    EXPECT_NE(e.find("maxPiecesPerPixel"), std::string::npos) << e;
+    // Default limits: done, with the bits of no limit.
+    RecolorOptions d = o, none = o;
+    d.limits = {};
+    none.limits.maxPiecesPerPixel = none.limits.maxStepsPerPixel = 0;
+    EXPECT_EQ(deeptest::bitDifference(recolor(deepImg, beauty, d), recolor(deepImg, beauty, none)),
+              "");
 }

@@ -75,6 +75,17 @@ for f in "$DATA"/damaged/*; do
   i=$((i + 1)); [ $((i % 20)) -eq 1 ] || continue
   expect_error "damaged $(basename "$f")" "$(basename "$f")" "$tool" "$f" -o "$SCRATCH/damaged.exr"
 done
+# The per-pixel work limits: OpenDCX's random pixel (0, 0) holds 4 samples.
+dcx="$DATA/opendcx/dcx_random.exr"
+expect_error "a pixel over --max-steps-per-pixel names the file and the pixel" \
+  "dcx_random.exr: collapse: pixel (0, 0): 4 samples overlap and need more than 20 compositing steps" \
+  "$tool" "$dcx" -o "$SCRATCH/x.exr" --max-samples 1 --max-steps-per-pixel 20 --threads 1
+expect_error "a pixel over --max-pieces-per-pixel names the file and the pixel" \
+  "dcx_random.exr: collapse: pixel (0, 0): 4 samples overlap and would be cut into more than 100 pieces" \
+  "$tool" "$dcx" -o "$SCRATCH/x.exr" --max-pieces-per-pixel 100 --threads 1
+"$tool" "$dcx" -o "$SCRATCH/dcx.exr" --max-samples 1 -q > /dev/null
+"$tool" "$dcx" -o "$SCRATCH/dcx0.exr" --max-samples 1 -q --max-steps-per-pixel 0 --max-pieces-per-pixel 0 > /dev/null
+check "under the default limits the file is the one of no limit" cmp -s "$SCRATCH/dcx.exr" "$SCRATCH/dcx0.exr"
 check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"
 rc=0; "$tool" 2> /dev/null || rc=$?
 check "usage error exits 2" [ "$rc" -eq 2 ]

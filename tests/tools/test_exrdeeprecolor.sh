@@ -72,6 +72,13 @@ for f in NULL_pointer memory_DOS_2.1 oom_exr clusterfuzz-testcase-minimized-open
   [ -e "$DATA/damaged/$f" ] || continue
   expect_error "damaged beauty $f" "$f" timeout 60 "$tool" "$small" "$DATA/damaged/$f" -o "$SCRATCH/damaged.exr"
 done
+# The per-pixel work limits: OpenDCX's random pixel (4, 0) holds 3 samples.
+expect_error "a pixel over --max-steps-per-pixel names the file and the pixel" \
+  "dcx_random.exr: recolor: pixel (4, 0): 3 samples overlap and need more than 5 compositing steps" \
+  "$tool" "$dcx" "$SCRATCH/own.exr" -o "$SCRATCH/x.exr" --max-steps-per-pixel 5 --threads 1
+"$tool" "$dcx" "$SCRATCH/own.exr" -o "$SCRATCH/limit0.exr" --target-alpha --max-steps-per-pixel 0 --max-pieces-per-pixel 0
+"$tool" "$dcx" "$SCRATCH/own.exr" -o "$SCRATCH/limitd.exr" --target-alpha
+check "under the default limits the file is the one of no limit" cmp -s "$SCRATCH/limitd.exr" "$SCRATCH/limit0.exr"
 check "no output or temporary file left after failures" bash -c "[ ! -e '$SCRATCH/x.exr' ] && [ ! -e '$SCRATCH/damaged.exr' ] && ! ls -A '$SCRATCH' | grep -q tmp"
 rc=0; "$tool" "$dcx" -o "$SCRATCH/x.exr" 2> /dev/null || rc=$?
 check "a missing argument is a usage error (exit 2)" [ "$rc" -eq 2 ]

@@ -22,6 +22,7 @@ struct Options {
     std::string zTolerance, colorTolerance, alphaTolerance, normalTolerance; // "": the preset's
     int maxSamples = -1;                                                     // -1: the preset's
     bool zRelative = false;
+    deep::WorkLimits limits;
     deeptools::CommonOptions common;
 };
 
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
     app.add_option("--alpha-tolerance", o.alphaTolerance,
                    "Spread of the per-subpixel alpha in a cluster, or 'off'");
     app.add_option("--part", o.part, "Part to read, by index or name (default 0)");
+    deeptools::addWorkLimitOptions(app, o.limits);
     deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
@@ -114,6 +116,7 @@ int main(int argc, char** argv) {
         co.idChannel = o.idChannel;
         if (o.maxSamples >= 0) co.maxSamples = o.maxSamples;
         co.threads = o.common.threads;
+        co.limits = o.limits;
         deeptools::checkOutput(o.output, {o.input}, o.common.force);
         deep::ReadOptions ro;
         ro.threads = o.common.threads;

@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
     app.add_option("--distribute", distribute, "alpha (DeepRecolor, default) or colour")
         ->check(CLI::IsMember({"alpha", "colour", "color"}));
     app.add_option("--part", part, "Part of the deep file to read, by index or name (default 0)");
+    deep::WorkLimits limits;
+    deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common);
 
     return deeptools::runTool(app, argc, argv, &common, [&] {
@@ -49,8 +51,10 @@ int main(int argc, char** argv) {
         o.distribution = distribute == "alpha" ? deep::RecolorDistribution::Alpha
                                                : deep::RecolorDistribution::Color;
         o.threads = common.threads;
+        o.limits = limits;
         deep::RecolorStats stats;
-        const deep::DeepImage out = deep::recolor(deepImage, beauty, o, &stats);
+        const deep::DeepImage out = deeptools::namingFile(
+            deepPath, [&] { return deep::recolor(deepImage, beauty, o, &stats); });
         if (stats.lostPixels)
             std::fprintf(stderr,
                          "exrdeeprecolor: warning: %s: %zu pixel(s) of the beauty have colour "

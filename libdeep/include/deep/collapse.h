@@ -11,6 +11,7 @@
 
 #include <deep/deep_image.h>
 #include <deep/run_options.h>
+#include <deep/work_limits.h>
 
 #include <array>
 #include <cstdint>
@@ -28,11 +29,16 @@ struct CollapseOptions {
     std::optional<float> colorTolerance = 0.0f; ///< premultiplied, per channel; absent: averaged
     std::optional<float> alphaTolerance = 0.0f; ///< per alpha channel; absent: averaged
     int maxSamples = 0;                         ///< K; 0 = no limit
+    /// Per-pixel bounds (work_limits.h): pieces = the hits' covered subpixels (a hit counts once
+    /// per subpixel of its mask), checked before any work; steps = the kernel's compositing steps
+    /// plus every comparison and subpixel visit of clustering and of the limit K. A pixel over
+    /// either makes collapse() (and TileAccumulator::collapse) throw Error naming it.
+    WorkLimits limits;
 
     // --- collapse(image) only ---
     std::string idChannel; ///< channel holding the id (byId needs one)
     std::array<std::string, 3> normalChannels{"N.x", "N.y", "N.z"}; ///< for normalTolerance
-    int threads = 0; ///< 0 = all cores; the bits do not depend on it
+    int threads = 0;           ///< 0 = all cores; the bits do not depend on it
     ProgressCallback progress; ///< in rows (run_options.h)
 
     /// The defaults above: exact (flatten(collapse(x)) == flatten(x)).
@@ -63,7 +69,8 @@ struct CollapseStats {
 
 /// Collapses every pixel of `image`. The result has `image`'s windows, channels and header, masks
 /// when the input has them, and claims DeepState::Sorted (Messy when samples were copied).
-/// Throws Error when a key needs a channel the image lacks (`idChannel`, `normalChannels`).
+/// Throws Error when a key needs a channel the image lacks (`idChannel`, `normalChannels`), or
+/// when a pixel is over `limits` ("collapse: pixel (x, y): N samples overlap and ...").
 /// Multithreaded over rows: counts first, allocates once, fills.
 DeepImage collapse(const DeepImage& image, const CollapseOptions& options = {},
                    CollapseStats* stats = nullptr);

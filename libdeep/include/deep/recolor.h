@@ -40,6 +40,7 @@
 
 #include <deep/deep_image.h>
 #include <deep/flat_image.h>
+#include <deep/work_limits.h>
 
 #include <cstddef>
 
@@ -51,6 +52,10 @@ struct RecolorOptions {
     bool targetAlpha = false;
     RecolorDistribution distribution = RecolorDistribution::Alpha;
     int threads = 0; ///< 0 = all cores
+    /// Per-pixel bounds (work_limits.h): pieces = samples times subpixel groups, checked before
+    /// compositing; steps = the kernel's steps over every flatten of the pixel (targetAlpha's
+    /// solver flattens it up to ~100 times). A pixel over either makes recolor throw Error.
+    WorkLimits limits;
 };
 
 struct RecolorStats {
@@ -58,7 +63,8 @@ struct RecolorStats {
     std::size_t unreachedAlpha = 0; ///< targetAlpha: pixels left more than 1e-6 from the target
 };
 
-/// Throws Error when a colour channel to recolour has no alpha channel in the deep image.
+/// Throws Error when a colour channel to recolour has no alpha channel in the deep image, or when
+/// a pixel is over `limits` ("recolor: pixel (x, y): N samples overlap and ...").
 DeepImage recolor(const DeepImage& deep, const FlatImage& beauty,
                   const RecolorOptions& options = {}, RecolorStats* stats = nullptr);
 
