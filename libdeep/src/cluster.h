@@ -298,6 +298,8 @@ private:
     std::vector<std::uint32_t> cover_[kSubpixelCount];
     std::vector<double> front_[kSubpixelCount], back_[kSubpixelCount];
     bool layered_[kSubpixelCount] = {};
+    std::vector<std::uint32_t> rank_; // per subpixel and sample: its position in cover_ there
+    std::size_t rankStride_ = 0;
     std::vector<double> result_;         // 64 * nout
     std::vector<std::uint32_t> changed_; // per subpixel: epoch of its last change
     std::vector<Candidate> candidates_, previous_, heap_;

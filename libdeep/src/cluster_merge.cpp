@@ -107,6 +107,8 @@ void LimitMerger::rebuildSubpixel(ClusterValues& values, int s) {
     for (std::size_t q = 1; q < n && layered; ++q)
         layered = !interacts(t.zf[list[q - 1]], t.zb[list[q - 1]], t.zf[list[q]], t.zb[list[q]]);
     layered_[s] = layered;
+    std::uint32_t* rank = &rank_[std::size_t(s) * rankStride_];
+    for (std::size_t q = 0; q < n; ++q) rank[list[q]] = std::uint32_t(q);
     double* res = &result_[std::size_t(s) * no];
     if (!layered) {
         index_ = list;
@@ -147,26 +149,35 @@ bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags f
     const SampleTable& t = *samples_;
     const std::vector<std::uint32_t>& list = cover_[s];
     const std::ptrdiff_t n = std::ptrdiff_t(list.size());
-    meter_->add(list.size());
-    std::ptrdiff_t i = -1, j = -1;
-    for (std::ptrdiff_t q = 0; q < n; ++q)
-        if (list[std::size_t(q)] == a || list[std::size_t(q)] == b) {
-            if (i < 0) i = q;
-            j = q;
-        }
-    const bool both = ((effectiveMask(t.mask[a]) & effectiveMask(t.mask[b])) >> s) & 1u;
-    if (i < 0 || (both && j != i + 1)) return false;
+    // Positions of a and b in the list (the first and the last of them), from the ranks that
+    // rebuildSubpixel keeps: no scan of the list.
+    const bool inA = (effectiveMask(t.mask[a]) >> s) & 1u,
+               inB = (effectiveMask(t.mask[b]) >> s) & 1u;
+    if (!inA && !inB) return false;
+    const std::uint32_t* rank = &rank_[std::size_t(s) * rankStride_];
+    const std::ptrdiff_t ra = inA ? std::ptrdiff_t(rank[a]) : -1,
+                         rb = inB ? std::ptrdiff_t(rank[b]) : -1;
+    const std::ptrdiff_t i = !inA ? rb : !inB ? ra : std::min(ra, rb), j = std::max(ra, rb);
+    if (inA && inB && j != i + 1) return false;
     const double lo = mergedSample_.zf[0], hi = mergedSample_.zb[0];
-    for (std::ptrdiff_t q = i - 1; q >= 0; --q) {
+    std::uint64_t visited = 1;
+    for (std::ptrdiff_t q = i - 1; q >= 0; --q, ++visited) {
         const std::uint32_t k = list[std::size_t(q)];
-        if (interacts(lo, hi, t.zf[k], t.zb[k])) return false;
+        if (interacts(lo, hi, t.zf[k], t.zb[k])) {
+            meter_->add(visited);
+            return false;
+        }
         if (t.zb[k] <= lo) break;
     }
-    for (std::ptrdiff_t q = j + 1; q < n; ++q) {
+    for (std::ptrdiff_t q = j + 1; q < n; ++q, ++visited) {
         const std::uint32_t k = list[std::size_t(q)];
-        if (interacts(lo, hi, t.zf[k], t.zb[k])) return false;
+        if (interacts(lo, hi, t.zf[k], t.zb[k])) {
+            meter_->add(visited);
+            return false;
+        }
         if (t.zf[k] >= hi) break;
     }
+    meter_->add(visited);
     const std::size_t ng = plan_.alpha.size(), no = std::size_t(nout_);
     const std::vector<double>& front = front_[s];
     const std::vector<double>& back = back_[s];
@@ -497,6 +508,8 @@ double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, Cluste
         values.subpixels(hits, clusters.members(k), clusters.clusters[k].count, subPool_);
     }
     result_.assign(kSubpixelCount * std::size_t(nout_), 0.0);
+    rankStride_ = n;
+    rank_.resize(kSubpixelCount * n);
     for (int s = 0; s < kSubpixelCount; ++s) rebuildSubpixel(values, s);
     changed_.assign(kSubpixelCount, 0);
     std::uint32_t epoch = 1;
