@@ -271,6 +271,7 @@ private:
     void pushNeighbours(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
                         std::size_t position, std::uint32_t epoch);
     void rebuildSubpixel(ClusterValues& values, int s);
+    void classifySubpixels(ClusterValues& values);
     const double* subpixelEntry(std::uint32_t k, int s) const;
     double evaluate(const OrderedHits& hits, ClusterValues& values, const ClusterList& clusters,
                     std::uint32_t a, std::uint32_t b, Flags flags, double& tie);
@@ -300,6 +301,12 @@ private:
     bool layered_[kSubpixelCount] = {};
     std::vector<std::uint32_t> rank_; // per subpixel and sample: its position in cover_ there
     std::size_t rankStride_ = 0;
+    // Subpixels with equal cover lists have equal states and equal changes for any candidate:
+    // each is measured once, at its class's first subpixel.
+    std::uint64_t coverHash_[kSubpixelCount] = {};
+    std::uint8_t coverClass_[kSubpixelCount] = {};
+    bool stale_[kSubpixelCount] = {}; // cover list changed since its state was built
+    std::vector<double> classDelta_;
     std::vector<double> result_;         // 64 * nout
     std::vector<std::uint32_t> changed_; // per subpixel: epoch of its last change
     std::vector<Candidate> candidates_, previous_, heap_;
@@ -310,7 +317,7 @@ private:
     std::vector<std::pair<Flags, std::uint32_t>> classes_;
     std::vector<std::vector<std::uint32_t>> seenLists_;
     std::vector<std::uint64_t> seenHash_;
-    std::vector<double> seenResults_, delta_, cell_;
+    std::vector<double> seenResults_, delta_;
 };
 
 /// Runs collapser.collapse(hits, out, stats) and turns its work-limit exceptions into the Error

@@ -141,6 +141,33 @@ void LimitMerger::rebuildSubpixel(ClusterValues& values, int s) {
     std::copy_n(back.begin(), no, res);
 }
 
+// Classes of subpixels with equal cover lists, then the state of every class's first subpixel
+// where it is out of date (the other members are read through it).
+void LimitMerger::classifySubpixels(ClusterValues& values) {
+    for (int s = 0; s < kSubpixelCount; ++s) {
+        if (!stale_[s]) continue;
+        std::uint64_t hash = 0xCBF29CE484222325ULL;
+        for (std::uint32_t k : cover_[s]) hash = (hash ^ k) * 0x100000001B3ULL;
+        coverHash_[s] = hash;
+        meter_->add(cover_[s].size() + 1);
+    }
+    for (int s = 0; s < kSubpixelCount; ++s) {
+        coverClass_[s] = std::uint8_t(s);
+        for (int r = 0; r < s; ++r) {
+            if (coverClass_[r] != r || coverHash_[r] != coverHash_[s]) continue;
+            meter_->add(cover_[s].size());
+            if (cover_[r] != cover_[s]) continue;
+            coverClass_[s] = std::uint8_t(r);
+            break;
+        }
+    }
+    for (int s = 0; s < kSubpixelCount; ++s)
+        if (coverClass_[s] == s && stale_[s]) {
+            rebuildSubpixel(values, s);
+            stale_[s] = false;
+        }
+}
+
 // The change of layered subpixel s when a and b become the merged sample, from the transmittance
 // in front and the composite behind; false when the merged sample would meet another sample there
 // (or a and b are not neighbours there), for the kernel to handle.
@@ -154,7 +181,8 @@ bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags f
     const bool inA = (effectiveMask(t.mask[a]) >> s) & 1u,
                inB = (effectiveMask(t.mask[b]) >> s) & 1u;
     if (!inA && !inB) return false;
-    const std::uint32_t* rank = &rank_[std::size_t(s) * rankStride_];
+    const int r = coverClass_[s]; // the state of s is that of its class's first subpixel
+    const std::uint32_t* rank = &rank_[std::size_t(r) * rankStride_];
     const std::ptrdiff_t ra = inA ? std::ptrdiff_t(rank[a]) : -1,
                          rb = inB ? std::ptrdiff_t(rank[b]) : -1;
     const std::ptrdiff_t i = !inA ? rb : !inB ? ra : std::min(ra, rb), j = std::max(ra, rb);
@@ -179,8 +207,8 @@ bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags f
     }
     meter_->add(visited);
     const std::size_t ng = plan_.alpha.size(), no = std::size_t(nout_);
-    const std::vector<double>& front = front_[s];
-    const std::vector<double>& back = back_[s];
+    const std::vector<double>& front = front_[r];
+    const std::vector<double>& back = back_[r];
     const bool matte = isMatte(flags);
     for (std::size_t c = 0; c < no; ++c) {
         const int cc = int(c);
@@ -270,13 +298,18 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
     const SampleTable& s = *samples_;
     const Mask covered = effectiveMask(s.mask[a]) | effectiveMask(s.mask[b]);
     delta_.assign(std::size_t(nout_), 0.0);
-    cell_.resize(std::size_t(nout_));
     tie = 0.0;
     std::size_t seen = 0;
+    int measured[kSubpixelCount];
+    std::fill(std::begin(measured), std::end(measured), 0);
+    classDelta_.resize(kSubpixelCount * std::size_t(nout_));
     for (Mask bits = covered; bits; bits &= bits - 1) {
         const int sp = lowestBit(bits);
-        double* d = cell_.data();
-        if (!layered_[sp] || !layeredChange(sp, a, b, flags, d)) {
+        const int rep = coverClass_[sp];
+        double* d = &classDelta_[std::size_t(rep) * std::size_t(nout_)];
+        if (measured[rep]) {
+            // Same cover list as an earlier subpixel: the same change (a, b cover both or neither).
+        } else if (!layered_[rep] || !layeredChange(sp, a, b, flags, d)) {
             meter_->add(cover_[sp].size());
             index_.clear();
             bool placed = false;
@@ -293,9 +326,10 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
             const double* after = lookup(seen);
             if (seen != was)
                 values.composite(kernel_, index_.data(), index_.size(), const_cast<double*>(after));
-            const double* now = &result_[std::size_t(sp) * std::size_t(nout_)];
+            const double* now = &result_[std::size_t(rep) * std::size_t(nout_)];
             for (int c = 0; c < nout_; ++c) d[c] = after[c] - now[c];
         }
+        measured[rep] = 1;
         double largest = 0.0;
         for (int c = 0; c < nout_; ++c) {
             delta_[std::size_t(c)] += d[c];
@@ -445,8 +479,9 @@ double LimitMerger::accept(const OrderedHits& hits, ClusterValues& values, Clust
         auto& list = cover_[s];
         list.insert(std::lower_bound(list.begin(), list.end(), a, less), a);
         changed_[std::size_t(s)] = epoch;
-        rebuildSubpixel(values, s);
+        stale_[s] = true;
     }
+    classifySubpixels(values);
     return c.cost;
 }
 
@@ -510,7 +545,8 @@ double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, Cluste
     result_.assign(kSubpixelCount * std::size_t(nout_), 0.0);
     rankStride_ = n;
     rank_.resize(kSubpixelCount * n);
-    for (int s = 0; s < kSubpixelCount; ++s) rebuildSubpixel(values, s);
+    std::fill(std::begin(stale_), std::end(stale_), true);
+    classifySubpixels(values);
     changed_.assign(kSubpixelCount, 0);
     std::uint32_t epoch = 1;
     candidates_.clear();
