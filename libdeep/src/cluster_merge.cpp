@@ -75,6 +75,7 @@ bool LimitMerger::before(std::uint32_t a, std::uint32_t b) const {
 
 // The composite of index_ (one subpixel's samples), shared by subpixels that see the same list.
 const double* LimitMerger::lookup(std::size_t& seen) {
+    meter_->add(index_.size() + seen);
     std::uint64_t h = 0xCBF29CE484222325ULL;
     for (std::uint32_t k : index_) h = (h ^ k) * 0x100000001B3ULL;
     for (std::size_t j = 0; j < seen; ++j)
@@ -101,10 +102,13 @@ void LimitMerger::rebuildSubpixel(ClusterValues& values, int s) {
     const SampleTable& t = *samples_;
     const std::vector<std::uint32_t>& list = cover_[s];
     const std::size_t n = list.size(), ng = plan_.alpha.size(), no = std::size_t(nout_);
+    meter_->add(n + 1);
     bool layered = true;
     for (std::size_t q = 1; q < n && layered; ++q)
         layered = !interacts(t.zf[list[q - 1]], t.zb[list[q - 1]], t.zf[list[q]], t.zb[list[q]]);
     layered_[s] = layered;
+    std::uint32_t* rank = &rank_[std::size_t(s) * rankStride_];
+    for (std::size_t q = 0; q < n; ++q) rank[list[q]] = std::uint32_t(q);
     double* res = &result_[std::size_t(s) * no];
     if (!layered) {
         index_ = list;
@@ -137,6 +141,33 @@ void LimitMerger::rebuildSubpixel(ClusterValues& values, int s) {
     std::copy_n(back.begin(), no, res);
 }
 
+// Classes of subpixels with equal cover lists, then the state of every class's first subpixel
+// where it is out of date (the other members are read through it).
+void LimitMerger::classifySubpixels(ClusterValues& values) {
+    for (int s = 0; s < kSubpixelCount; ++s) {
+        if (!stale_[s]) continue;
+        std::uint64_t hash = 0xCBF29CE484222325ULL;
+        for (std::uint32_t k : cover_[s]) hash = (hash ^ k) * 0x100000001B3ULL;
+        coverHash_[s] = hash;
+        meter_->add(cover_[s].size() + 1);
+    }
+    for (int s = 0; s < kSubpixelCount; ++s) {
+        coverClass_[s] = std::uint8_t(s);
+        for (int r = 0; r < s; ++r) {
+            if (coverClass_[r] != r || coverHash_[r] != coverHash_[s]) continue;
+            meter_->add(cover_[s].size());
+            if (cover_[r] != cover_[s]) continue;
+            coverClass_[s] = std::uint8_t(r);
+            break;
+        }
+    }
+    for (int s = 0; s < kSubpixelCount; ++s)
+        if (coverClass_[s] == s && stale_[s]) {
+            rebuildSubpixel(values, s);
+            stale_[s] = false;
+        }
+}
+
 // The change of layered subpixel s when a and b become the merged sample, from the transmittance
 // in front and the composite behind; false when the merged sample would meet another sample there
 // (or a and b are not neighbours there), for the kernel to handle.
@@ -145,28 +176,39 @@ bool LimitMerger::layeredChange(int s, std::uint32_t a, std::uint32_t b, Flags f
     const SampleTable& t = *samples_;
     const std::vector<std::uint32_t>& list = cover_[s];
     const std::ptrdiff_t n = std::ptrdiff_t(list.size());
-    std::ptrdiff_t i = -1, j = -1;
-    for (std::ptrdiff_t q = 0; q < n; ++q)
-        if (list[std::size_t(q)] == a || list[std::size_t(q)] == b) {
-            if (i < 0) i = q;
-            j = q;
-        }
-    const bool both = ((effectiveMask(t.mask[a]) & effectiveMask(t.mask[b])) >> s) & 1u;
-    if (i < 0 || (both && j != i + 1)) return false;
+    // Positions of a and b in the list (the first and the last of them), from the ranks that
+    // rebuildSubpixel keeps: no scan of the list.
+    const bool inA = (effectiveMask(t.mask[a]) >> s) & 1u,
+               inB = (effectiveMask(t.mask[b]) >> s) & 1u;
+    if (!inA && !inB) return false;
+    const int r = coverClass_[s]; // the state of s is that of its class's first subpixel
+    const std::uint32_t* rank = &rank_[std::size_t(r) * rankStride_];
+    const std::ptrdiff_t ra = inA ? std::ptrdiff_t(rank[a]) : -1,
+                         rb = inB ? std::ptrdiff_t(rank[b]) : -1;
+    const std::ptrdiff_t i = !inA ? rb : !inB ? ra : std::min(ra, rb), j = std::max(ra, rb);
+    if (inA && inB && j != i + 1) return false;
     const double lo = mergedSample_.zf[0], hi = mergedSample_.zb[0];
-    for (std::ptrdiff_t q = i - 1; q >= 0; --q) {
+    std::uint64_t visited = 1;
+    for (std::ptrdiff_t q = i - 1; q >= 0; --q, ++visited) {
         const std::uint32_t k = list[std::size_t(q)];
-        if (interacts(lo, hi, t.zf[k], t.zb[k])) return false;
+        if (interacts(lo, hi, t.zf[k], t.zb[k])) {
+            meter_->add(visited);
+            return false;
+        }
         if (t.zb[k] <= lo) break;
     }
-    for (std::ptrdiff_t q = j + 1; q < n; ++q) {
+    for (std::ptrdiff_t q = j + 1; q < n; ++q, ++visited) {
         const std::uint32_t k = list[std::size_t(q)];
-        if (interacts(lo, hi, t.zf[k], t.zb[k])) return false;
+        if (interacts(lo, hi, t.zf[k], t.zb[k])) {
+            meter_->add(visited);
+            return false;
+        }
         if (t.zf[k] >= hi) break;
     }
+    meter_->add(visited);
     const std::size_t ng = plan_.alpha.size(), no = std::size_t(nout_);
-    const std::vector<double>& front = front_[s];
-    const std::vector<double>& back = back_[s];
+    const std::vector<double>& front = front_[r];
+    const std::vector<double>& back = back_[r];
     const bool matte = isMatte(flags);
     for (std::size_t c = 0; c < no; ++c) {
         const int cc = int(c);
@@ -193,6 +235,7 @@ void LimitMerger::buildMerged(const OrderedHits& hits, ClusterValues& values,
     const std::size_t no = std::size_t(nout_), stride = 2 + no;
     const Mask ma = effectiveMask(t.mask[a]), mb = effectiveMask(t.mask[b]);
     mergedSub_.clear();
+    meter_->add(std::uint64_t(bitCount(ma | mb)));
     for (Mask bits = ma | mb; bits; bits &= bits - 1) {
         const int s = lowestBit(bits);
         const bool inA = (ma >> s) & 1u, inB = (mb >> s) & 1u;
@@ -216,6 +259,7 @@ void LimitMerger::buildMerged(const OrderedHits& hits, ClusterValues& values,
                 out[2 + c] = f[2 + c] + (1.0 - fa) * k[2 + c];
             }
         } else { // their hits meet here: composite them
+            meter_->add(clusters.clusters[a].count + clusters.clusters[b].count);
             index_.clear();
             for (std::uint32_t cl : {a, b}) {
                 const Member* m = clusters.members(cl);
@@ -254,13 +298,19 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
     const SampleTable& s = *samples_;
     const Mask covered = effectiveMask(s.mask[a]) | effectiveMask(s.mask[b]);
     delta_.assign(std::size_t(nout_), 0.0);
-    cell_.resize(std::size_t(nout_));
     tie = 0.0;
     std::size_t seen = 0;
+    int measured[kSubpixelCount];
+    std::fill(std::begin(measured), std::end(measured), 0);
+    classDelta_.resize(kSubpixelCount * std::size_t(nout_));
     for (Mask bits = covered; bits; bits &= bits - 1) {
         const int sp = lowestBit(bits);
-        double* d = cell_.data();
-        if (!layered_[sp] || !layeredChange(sp, a, b, flags, d)) {
+        const int rep = coverClass_[sp];
+        double* d = &classDelta_[std::size_t(rep) * std::size_t(nout_)];
+        if (measured[rep]) {
+            // Same cover list as an earlier subpixel: the same change (a, b cover both or neither).
+        } else if (!layered_[rep] || !layeredChange(sp, a, b, flags, d)) {
+            meter_->add(cover_[sp].size());
             index_.clear();
             bool placed = false;
             for (std::uint32_t k : cover_[sp]) {
@@ -276,9 +326,10 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
             const double* after = lookup(seen);
             if (seen != was)
                 values.composite(kernel_, index_.data(), index_.size(), const_cast<double*>(after));
-            const double* now = &result_[std::size_t(sp) * std::size_t(nout_)];
+            const double* now = &result_[std::size_t(rep) * std::size_t(nout_)];
             for (int c = 0; c < nout_; ++c) d[c] = after[c] - now[c];
         }
+        measured[rep] = 1;
         double largest = 0.0;
         for (int c = 0; c < nout_; ++c) {
             delta_[std::size_t(c)] += d[c];
@@ -295,6 +346,7 @@ double LimitMerger::evaluate(const OrderedHits& hits, ClusterValues& values,
 void LimitMerger::makeCandidates(bool mixed) {
     const SampleTable& s = *samples_;
     std::swap(previous_, candidates_);
+    meter_->add(alive_.size() + previous_.size());
     candidates_.clear();
     order_.clear();
     for (std::uint32_t k = 0; k < alive_.size(); ++k)
@@ -318,10 +370,12 @@ void LimitMerger::makeCandidates(bool mixed) {
             const std::uint32_t i = order_[ii];
             const auto cls = std::find_if(classes_.begin(), classes_.end(),
                                           [&](const auto& c) { return c.first == s.flags[i]; });
+            meter_->add(classes_.size() + 1);
             const bool all = cls->second <= kAllPairsUpTo;
             std::size_t taken = 0;
             for (std::size_t jj = ii + 1; jj < order_.size() && (all || taken < kWindow); ++jj) {
                 const std::uint32_t j = order_[jj];
+                meter_->add(1);
                 if (s.flags[j] != s.flags[i]) continue;
                 add(i, j);
                 ++taken;
@@ -329,6 +383,7 @@ void LimitMerger::makeCandidates(bool mixed) {
         }
     } else {
         // Only when each flags value has one sample left: volumetric with hard surface.
+        meter_->add(order_.size() * order_.size());
         for (std::size_t ii = 0; ii < order_.size(); ++ii)
             for (std::size_t jj = ii + 1; jj < order_.size(); ++jj)
                 if ((s.flags[order_[ii]] ^ s.flags[order_[jj]]) == kFlagHardSurface)
@@ -351,6 +406,7 @@ void LimitMerger::makeCandidates(bool mixed) {
 bool LimitMerger::stale(const Candidate& c) const {
     if (c.epoch == 0) return true;
     const SampleTable& s = *samples_;
+    meter_->add(1);
     for (Mask b = effectiveMask(s.mask[c.a]) | effectiveMask(s.mask[c.b]); b; b &= b - 1)
         if (changed_[std::size_t(lowestBit(b))] > c.epoch) return true;
     return false;
@@ -406,6 +462,7 @@ double LimitMerger::accept(const OrderedHits& hits, ClusterValues& values, Clust
     const Mask old = effectiveMask(samples.mask[a]) | effectiveMask(samples.mask[b]);
     for (Mask m = old; m; m &= m - 1) {
         auto& list = cover_[lowestBit(m)];
+        meter_->add(list.size());
         list.erase(std::remove_if(list.begin(), list.end(),
                                   [&](std::uint32_t k) { return k == a || k == b; }),
                    list.end());
@@ -422,8 +479,9 @@ double LimitMerger::accept(const OrderedHits& hits, ClusterValues& values, Clust
         auto& list = cover_[s];
         list.insert(std::lower_bound(list.begin(), list.end(), a, less), a);
         changed_[std::size_t(s)] = epoch;
-        rebuildSubpixel(values, s);
+        stale_[s] = true;
     }
+    classifySubpixels(values);
     return c.cost;
 }
 
@@ -442,6 +500,7 @@ void LimitMerger::pushNeighbours(const OrderedHits& hits, ClusterValues& values,
         for (std::ptrdiff_t i = at + dir;
              i >= 0 && i < std::ptrdiff_t(depthOrder_.size()) && taken < kLazyWindow; i += dir) {
             const std::uint32_t j = depthOrder_[std::size_t(i)];
+            meter_->add(1);
             if (s.flags[j] != s.flags[k]) continue;
             ++taken;
             // A pair is pushed by the later of its two samples in depth order (no duplicates),
@@ -457,8 +516,10 @@ void LimitMerger::pushNeighbours(const OrderedHits& hits, ClusterValues& values,
 }
 
 double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, ClusterList& clusters,
-                          SampleTable& samples, long limit, std::uint64_t& merges) {
+                          SampleTable& samples, long limit, std::uint64_t& merges,
+                          WorkMeter& meter) {
     samples_ = &samples;
+    meter_ = &meter;
     const std::size_t n = samples.size();
     slot_ = std::uint32_t(n);
     alive_.assign(n, 1);
@@ -482,7 +543,10 @@ double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, Cluste
         values.subpixels(hits, clusters.members(k), clusters.clusters[k].count, subPool_);
     }
     result_.assign(kSubpixelCount * std::size_t(nout_), 0.0);
-    for (int s = 0; s < kSubpixelCount; ++s) rebuildSubpixel(values, s);
+    rankStride_ = n;
+    rank_.resize(kSubpixelCount * n);
+    std::fill(std::begin(stale_), std::end(stale_), true);
+    classifySubpixels(values);
     changed_.assign(kSubpixelCount, 0);
     std::uint32_t epoch = 1;
     candidates_.clear();
@@ -498,6 +562,7 @@ double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, Cluste
         for (std::size_t i = 0; i < depthOrder_.size(); ++i)
             pushNeighbours(hits, values, clusters, i, epoch);
         while (aliveCount > kExactBelow && long(aliveCount) > limit && !heap_.empty()) {
+            meter_->add(1);
             std::pop_heap(heap_.begin(), heap_.end(), heapLess);
             Candidate c = heap_.back();
             heap_.pop_back();
@@ -511,6 +576,7 @@ double LimitMerger::merge(const OrderedHits& hits, ClusterValues& values, Cluste
             total += accept(hits, values, clusters, c, epoch);
             ++merges;
             --aliveCount;
+            meter_->add(depthOrder_.size());
             depthOrder_.erase(std::find(depthOrder_.begin(), depthOrder_.end(), c.b));
             depthOrder_.erase(std::find(depthOrder_.begin(), depthOrder_.end(), c.a));
             const auto at =
