@@ -162,7 +162,8 @@ DeepImage collapse(const DeepImage& image, const CollapseOptions& options, Colla
                 for (int x = 0; x < width; ++x) {
                     loadPixel(image, map, row + std::size_t(x), worker->hits);
                     worker->counts.push_back(
-                        worker->collapser.collapse(worker->hits, worker->samples, worker->stats));
+                        detail::collapsePixel(worker->collapser, worker->hits, worker->samples,
+                                              worker->stats, image.dataWindow().min.x + x, y));
                 }
                 appendRow(image, map, row, worker->counts, worker->samples, block, worker->thick);
             }
