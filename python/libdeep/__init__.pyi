@@ -423,7 +423,7 @@ def collapse(image: DeepImage, *, preset: str = "exact", depth_tolerance: float 
              depth_relative: bool = ..., by_id: bool = ..., normal_tolerance: float | None = ...,
              color_tolerance: float | None = ..., alpha_tolerance: float | None = ...,
              max_samples: int = ..., id_channel: str = ..., normal_channels: Sequence[str] = ...,
-             threads: int = 0, progress: Progress | None = None
+             threads: int = 0, limits: LimitsLike = None, progress: Progress | None = None
              ) -> tuple[DeepImage, CollapseStats]:
     """keywords left at ... keep the preset's value; a tolerance of None is absent"""
 
@@ -459,5 +459,6 @@ def deepen(flat: FlatImage, *, z_channel: str = "", constant_depth: bool = False
            hard_surface: bool = False, threads: int = 0, return_stats: bool = False
            ) -> DeepImage | tuple[DeepImage, DeepenStats]: ...
 def recolor(image: DeepImage, beauty: FlatImage, *, target_alpha: bool = False,
-            distribution: str = "alpha", threads: int = 0, return_stats: bool = False
+            distribution: str = "alpha", threads: int = 0, limits: LimitsLike = None,
+            return_stats: bool = False
             ) -> DeepImage | tuple[DeepImage, RecolorStats]: ...

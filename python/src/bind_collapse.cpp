@@ -40,7 +40,7 @@ void setTolerance(const py::object& v, std::optional<float>& field, const char* 
 py::tuple collapse(const ImagePtr& image, const std::string& preset, py::object depthTolerance,
                    py::object depthRelative, py::object byId, py::object normalTolerance,
                    py::object colorTolerance, py::object alphaTolerance, py::object maxSamples,
-                   py::object idChannel, py::object normalChannels, int threads,
+                   py::object idChannel, py::object normalChannels, int threads, py::object limits,
                    py::object progress) {
     deep::CollapseOptions o =
         choose<bool>("preset", preset, {{"exact", false}, {"recommended", true}})
@@ -64,6 +64,7 @@ py::tuple collapse(const ImagePtr& image, const std::string& preset, py::object 
         o.normalChannels = {n[0], n[1], n[2]};
     }
     o.threads = threads;
+    o.limits = toOptions<deep::WorkLimits>(limits, "limits");
     deep::CollapseStats stats;
     const ImagePtr out = runLong<ImagePtr>(progress, [&](const ProgressHook& hook) {
         deep::CollapseOptions run = o;
@@ -96,7 +97,7 @@ void bindCollapse(py::module_& m) {
           py::arg("by_id") = keep, py::arg("normal_tolerance") = keep,
           py::arg("color_tolerance") = keep, py::arg("alpha_tolerance") = keep,
           py::arg("max_samples") = keep, py::arg("id_channel") = keep,
-          py::arg("normal_channels") = keep, py::arg("threads") = 0,
+          py::arg("normal_channels") = keep, py::arg("threads") = 0, py::arg("limits") = py::none(),
           py::arg("progress") = py::none(),
           "Clusters the samples of every pixel and makes each cluster one sample "
           "(exrdeepcollapse). Returns (image, CollapseStats).\n\n"
@@ -106,8 +107,9 @@ void bindCollapse(py::module_& m) {
           "tolerance of None is absent (that key does not separate samples). depth_tolerance "
           "(with depth_relative: times the depth), normal_tolerance (degrees, from "
           "normal_channels), color_tolerance, alpha_tolerance, by_id (equal values of "
-          "id_channel), max_samples: K, at most K samples a pixel (0 = no "
-          "limit). " PYDEEP_PROGRESS_DOC);
+          "id_channel), max_samples: K, at most K samples a pixel (0 = no limit). limits: "
+          "WorkLimits (or a dict) bounding one pixel's work (Error naming the "
+          "pixel). " PYDEEP_PROGRESS_DOC);
 }
 
 } // namespace pydeep

@@ -59,7 +59,8 @@ void bindDeepenRecolor(py::module_& m) {
     m.def(
         "recolor",
         [](const ImagePtr& image, const FlatPtr& beauty, bool targetAlpha,
-           const std::string& distribution, int threads, bool returnStats) -> py::object {
+           const std::string& distribution, int threads, py::object limits,
+           bool returnStats) -> py::object {
             deep::RecolorOptions o;
             o.targetAlpha = targetAlpha;
             o.distribution =
@@ -67,6 +68,7 @@ void bindDeepenRecolor(py::module_& m) {
                                                   {{"alpha", deep::RecolorDistribution::Alpha},
                                                    {"color", deep::RecolorDistribution::Color}});
             o.threads = threads;
+            o.limits = toOptions<deep::WorkLimits>(limits, "limits");
             deep::RecolorStats stats;
             ImagePtr out;
             {
@@ -77,11 +79,13 @@ void bindDeepenRecolor(py::module_& m) {
             return py::cast(out);
         },
         py::arg("image"), py::arg("beauty"), py::kw_only(), py::arg("target_alpha") = false,
-        py::arg("distribution") = "alpha", py::arg("threads") = 0, py::arg("return_stats") = false,
+        py::arg("distribution") = "alpha", py::arg("threads") = 0, py::arg("limits") = py::none(),
+        py::arg("return_stats") = false,
         "The deep image with a flat beauty's colour (FlatImage, channels by name) put onto its "
         "samples so that it flattens to the beauty (exrdeeprecolor). distribution: 'alpha' "
         "(DeepRecolor: shared by alpha contribution) or 'color' (relative colours kept). "
-        "target_alpha: also rescale alphas to the beauty's. return_stats: (image, RecolorStats).");
+        "target_alpha: also rescale alphas to the beauty's. limits: WorkLimits (or a dict) "
+        "bounding one pixel's work. return_stats: (image, RecolorStats).");
 }
 
 } // namespace pydeep

@@ -125,6 +125,17 @@ def test_collapse_exact_with_half_channels():
     assert libdeep.flatten_difference(doubled, collapsed).max < 2e-3  # half rounding
 
 
+def test_collapse_and_recolor_take_work_limits():
+    image = libdeep.read(shared_file("opendcx/dcx_random.exr"))
+    with pytest.raises(libdeep.Error, match=r"collapse: pixel \(\d+, \d+\)"):
+        libdeep.collapse(image, limits={"max_pieces_per_pixel": 2})
+    beauty = libdeep.flatten(image, depth=False)
+    with pytest.raises(libdeep.Error, match=r"recolor: pixel \(\d+, \d+\)"):
+        libdeep.recolor(image, beauty, limits=libdeep.WorkLimits(max_steps_per_pixel=2))
+    collapsed, _ = libdeep.collapse(image, limits={"max_pieces_per_pixel": 0})
+    assert collapsed.sample_count > 0
+
+
 def test_collapse_arguments():
     image = small_image()
     with pytest.raises(ValueError, match="^preset:"):
