@@ -236,7 +236,9 @@ function plot(c) {
 
 async function show3d() {
   if (!state.pin || typeof THREE === 'undefined') { $('view3d').textContent = 'no three.js or no pixel'; return; }
-  const d = await getJson('api/file/' + state.a + '/points?' + params({ x: state.pin[0], y: state.pin[1], radius: 24 }));
+  // The pin may change or clear while the points are on their way: keep the one asked about.
+  const at = state.pin.slice();
+  const d = await getJson('api/file/' + state.a + '/points?' + params({ x: at[0], y: at[1], radius: 24 }));
   const el = $('view3d'); el.innerHTML = '';
   const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
   renderer.setSize(540, 360); el.appendChild(renderer.domElement);
@@ -248,7 +250,7 @@ async function show3d() {
   const zs = zmax > zmin ? 48 / (zmax - zmin) : 1;
   for (const p of d.points) {
     if (!isFinite(p[2])) continue;
-    pos.push(p[0] - state.pin[0], state.pin[1] - p[1], -(p[2] - zmin) * zs);
+    pos.push(p[0] - at[0], at[1] - p[1], -(p[2] - zmin) * zs);
     const a = p[7] > 0 ? p[7] : 1;
     col.push(Math.min(1, p[4] / a), Math.min(1, p[5] / a), Math.min(1, p[6] / a));
   }
