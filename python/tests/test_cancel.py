@@ -37,7 +37,7 @@ def layered(leaves):
 def slow_calls(leaves, layered):
     """Operations taking 2 s (defocus, tidy, holdout, flatten) to a minute on one core."""
     focus = float(np.median(leaves.z))
-    band = libdeep.crop(layered, (0, 0, 1023, 143))
+    band = libdeep.crop(layered, (0, 0, 255, 143))  # about 0.1 s a row, 20 s in all
     camera = libdeep.DefocusCamera(focal_length_mm=85, f_stop=1.4, focus_distance=focus * 0.5)
     return {
         "flatten": lambda p: libdeep.flatten(layered, mode="numeric", steps=64, filter="gaussian",

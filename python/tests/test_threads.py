@@ -49,29 +49,28 @@ def test_two_threads_flatten_at_once_with_the_bits_of_one_run():
 
 
 def test_python_keeps_running_during_an_operation():
+    # The worker reads a counter the main thread keeps incrementing, just before and just after
+    # each flatten: had the flatten held the GIL, the main thread could not have run during it.
     image = leaves()
-    t0 = time.perf_counter()
-    libdeep.flatten(image, filter="gaussian", threads=1)
-    alone = time.perf_counter() - t0
-
+    counter = [0]
+    during = []
     done = threading.Event()
 
     def work():
         for _ in range(3):
+            before = counter[0]
             libdeep.flatten(image, filter="gaussian", threads=1)
+            during.append(counter[0] - before)
         done.set()
 
     worker = threading.Thread(target=work)
-    ticks = []
     worker.start()
     while not done.is_set():
-        ticks.append(time.perf_counter())
+        counter[0] += 1
         time.sleep(0.001)
     worker.join()
-    gaps = np.diff(ticks)
-    # Holding the GIL would stall this loop for a whole flatten (`alone` seconds) at a time.
-    assert len(ticks) > 10
-    assert gaps.max() < max(0.5 * alone, 0.05), (gaps.max(), alone)
+    assert len(during) == 3
+    assert min(during) >= 10, during
 
 
 def test_other_operations_run_in_threads_too():
