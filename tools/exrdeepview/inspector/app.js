@@ -162,11 +162,15 @@ function flatText(el, label, dump) {
 
 async function pin(xy) {
   state.pin = xy;
+  // Answers can come back out of order (a slice toggled while a query is on its way): only the
+  // newest query may fill the panel.
+  const generation = state.pinGeneration = (state.pinGeneration || 0) + 1;
   const compare = $('compare').checked && state.files.length > 1;
   const q = params({ x: xy[0], y: xy[1] });
   try {
     const a = await getJson('api/file/' + state.a + '/pixel?' + q);
     const b = compare ? await getJson('api/file/' + state.b + '/pixel?' + q).catch((e) => ({ error: e.message })) : null;
+    if (generation !== state.pinGeneration) return;
     state.dumps = { a: a, b: b };
     $('pixel-title').textContent = 'pixel (' + xy[0] + ', ' + xy[1] + '): ' + a.sample_count + ' samples' +
       (b && !b.error ? ', B ' + b.sample_count : '');
@@ -178,7 +182,9 @@ async function pin(xy) {
     else if (b) { flatText($('flat-b'), 'B', b); fillTable($('samples-b'), b, a); }
     if (state.sub) await pickSubpixel(state.sub.sx, state.sub.sy);
     document.body.dataset.pinned = xy.join(',');
-  } catch (e) { $('pixel-title').textContent = 'pixel (' + xy + '): ' + e.message; }
+  } catch (e) {
+    if (generation === state.pinGeneration) $('pixel-title').textContent = 'pixel (' + xy + '): ' + e.message;
+  }
 }
 
 function buildSubpixelGrid() {
