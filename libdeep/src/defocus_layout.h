@@ -5,10 +5,26 @@
 #include <deep/deep_image.h>
 
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace deep::detail {
+
+/// One row of defocus's intermediate images (stacks, slices): samples pixel by pixel, values
+/// interleaved (DefocusLayout's nv values, then its UINT values, a sample).
+struct InterleavedRow {
+    std::vector<std::uint32_t> counts; // a pixel of the row
+    std::vector<float> zf, zb;
+    std::vector<Mask> masks;
+    std::vector<Flags> flags;
+    std::vector<float> values;
+    std::vector<std::uint32_t> uints;
+};
+
+/// An image like `image` (emptyLike) holding `rows`, one a row of its data window.
+DeepImage assembleRows(const DeepImage& image, const std::vector<InterleavedRow>& rows,
+                       int threads);
 
 struct DefocusLayout {
     std::vector<int> valueChannel; ///< image channel of each value

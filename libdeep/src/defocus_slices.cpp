@@ -52,14 +52,7 @@ struct Work {
     std::vector<float> raw;
 };
 
-struct Row {
-    std::vector<std::uint32_t> counts;
-    std::vector<float> zf, zb;
-    std::vector<Mask> masks;
-    std::vector<Flags> flags;
-    std::vector<float> values;
-    std::vector<std::uint32_t> uints;
-};
+using Row = InterleavedRow;
 
 class Slicer {
 public:
@@ -201,33 +194,7 @@ bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int thread
         total += n;
     });
     pieces = total;
-    out = emptyLike(image, image.dataWindow());
-    std::vector<std::uint32_t> counts;
-    counts.reserve(image.pixelCount());
-    for (const Row& row : rows) counts.insert(counts.end(), row.counts.begin(), row.counts.end());
-    out.setSampleCounts(counts);
-    const DefocusLayout layout(image);
-    const int nv = layout.nv();
-    const std::size_t nu = layout.uintChannel.size();
-    parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t y = r.begin(); y != r.end(); ++y) {
-            const Row& row = rows[y];
-            const std::size_t base = out.sampleOffset(y * std::size_t(w)), n = row.zf.size();
-            std::copy(row.zf.begin(), row.zf.end(), out.zFront() + base);
-            std::copy(row.zb.begin(), row.zb.end(), out.zBack() + base);
-            std::copy(row.masks.begin(), row.masks.end(), out.masks() + base);
-            std::copy(row.flags.begin(), row.flags.end(), out.flags() + base);
-            for (int c = 0; c < nv; ++c) {
-                float* dst = out.channelData(layout.valueChannel[std::size_t(c)]) + base;
-                for (std::size_t i = 0; i < n; ++i)
-                    dst[i] = row.values[i * std::size_t(nv) + std::size_t(c)];
-            }
-            for (std::size_t c = 0; c < nu; ++c) {
-                std::uint32_t* dst = out.uintData(layout.uintChannel[c]) + base;
-                for (std::size_t i = 0; i < n; ++i) dst[i] = row.uints[i * nu + c];
-            }
-        }
-    });
+    out = assembleRows(image, rows, threads);
     return true;
 }
 
