@@ -4,6 +4,7 @@
 // with OpenEXR's thread pool encoding the lines of a band.
 #include "exr_core_reader.h"
 #include "exr_prescan.h"
+#include "op_support.h"
 
 #include <deep/deep_state.h>
 #include <deep/error.h>
@@ -531,7 +532,7 @@ void eraseAttribute(Imf::Header& header, const char* name) {
 } // namespace
 
 void writeDeepImage(const std::string& path, const DeepImage& image, const WriteOptions& options) {
-    try {
+    detail::failuresAsError(path + ": ", " while writing", [&] {
         if (image.pixelCount() == 0)
             throw Error(path + ": cannot write an image with an empty data window");
         useExrThreads(options.threads);
@@ -651,13 +652,17 @@ void writeDeepImage(const std::string& path, const DeepImage& image, const Write
                 done += n;
             }
         }
-    } catch (const Error&) {
-        throw;
-    } catch (const std::bad_alloc&) {
-        throw Error(path + ": out of memory while writing");
-    } catch (const std::exception& e) {
-        throw Error(path + ": " + e.what());
-    }
+    });
+}
+
+const char* fileChannelRole(const DeepImage& image, const std::string& name) {
+    const int i = image.findChannel(name);
+    if (i >= 0) return toString(image.channels()[std::size_t(i)].role);
+    if (name == "Z") return "depth";
+    if (name == "ZBack") return "depth-back";
+    if (name == kMaskNew1 || name == kMaskOld1) return "mask-low";
+    if (name == kMaskNew2 || name == kMaskOld2) return "mask-high";
+    return "flags";
 }
 
 } // namespace deep

@@ -6,6 +6,7 @@
 #include <deep/exr_io.h>
 
 #include "checked_stream.h"
+#include "op_support.h"
 
 #include <Imath/half.h>
 #include <OpenEXR/ImfChannelList.h>
@@ -211,28 +212,12 @@ FlatImage allocateFlatImage(const std::string& path, const Box2i& dataWindow,
 }
 
 FlatImage readFlatImage(const std::string& path, const FlatReadOptions& options) {
-    try {
-        return read(path, options);
-    } catch (const Error&) {
-        throw;
-    } catch (const std::bad_alloc&) {
-        throw Error(path + ": out of memory");
-    } catch (const std::exception& e) {
-        throw Error(path + ": " + e.what());
-    }
+    return detail::failuresAsError(path + ": ", "", [&] { return read(path, options); });
 }
 
 void writeFlatImage(const std::string& path, const FlatImage& image,
                     const FlatWriteOptions& options) {
-    try {
-        write(path, image, options);
-    } catch (const Error&) {
-        throw;
-    } catch (const std::bad_alloc&) {
-        throw Error(path + ": out of memory while writing");
-    } catch (const std::exception& e) {
-        throw Error(path + ": " + e.what());
-    }
+    detail::failuresAsError(path + ": ", " while writing", [&] { write(path, image, options); });
 }
 
 } // namespace deep

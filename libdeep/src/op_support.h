@@ -59,6 +59,22 @@ private:
     std::mutex mutex_;
 };
 
+/// Runs f() and returns what it returns; any other exception than Error comes back as Error
+/// "<prefix><what()>", std::bad_alloc as "<prefix>out of memory<during>", so that every failure on
+/// a file is one Error naming it.
+template <typename F>
+decltype(auto) failuresAsError(const std::string& prefix, const char* during, F&& f) {
+    try {
+        return f();
+    } catch (const Error&) {
+        throw;
+    } catch (const std::bad_alloc&) {
+        throw Error(prefix + "out of memory" + during);
+    } catch (const std::exception& e) {
+        throw Error(prefix + e.what());
+    }
+}
+
 /// A pixel over a WorkLimits bound (work_limits.h): throws "<op>pixel (x, y): N samples overlap
 /// and <what>", `what` from piecesOverLimit or stepsOverLimit.
 [[noreturn]] inline void throwOverWorkLimit(const std::string& op, int x, int y, std::size_t count,

@@ -38,20 +38,10 @@ py::list fileChannels(const deep::DeepImage& image) {
         py::dict c;
         c["name"] = name;
         c["type"] = deep::toString(deep::ChannelType(int(it.channel().type)));
+        c["role"] = deep::fileChannelRole(image, name);
         const int i = image.findChannel(name);
-        if (i >= 0) {
-            const deep::Channel& ch = image.channels()[std::size_t(i)];
-            c["role"] = deep::toString(ch.role);
-            if (ch.alpha >= 0) c["alpha"] = image.channels()[std::size_t(ch.alpha)].name;
-        } else if (name == "Z" || name == "ZBack") {
-            c["role"] = name == "Z" ? "depth" : "depth-back";
-        } else if (name == "deepabuf.sp1" || name == "spmask.1") {
-            c["role"] = "mask-low";
-        } else if (name == "deepabuf.sp2" || name == "spmask.2") {
-            c["role"] = "mask-high";
-        } else {
-            c["role"] = "flags";
-        }
+        if (i >= 0 && image.channels()[std::size_t(i)].alpha >= 0)
+            c["alpha"] = image.channels()[std::size_t(image.channels()[std::size_t(i)].alpha)].name;
         list.append(c);
     }
     return list;

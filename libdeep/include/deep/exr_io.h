@@ -43,6 +43,11 @@ struct PartInfo {
 /// socket or a device: opening a pipe would wait for a writer for ever). Every reader calls it.
 void requireRegularFile(const std::string& path);
 
+/// The role a channel of the file `image` was read from plays there: toString(ChannelRole) for the
+/// image's own channels, else "depth" (Z), "depth-back" (ZBack), "mask-low", "mask-high" (the
+/// two halves of the subpixel mask, new or old names) or "flags".
+const char* fileChannelRole(const DeepImage& image, const std::string& name);
+
 /// The parts of a file. Throws Error naming the file when it is not a readable OpenEXR file.
 std::vector<PartInfo> listParts(const std::string& path);
 
