@@ -2,6 +2,7 @@
 #include <deep/error.h>
 
 #include <string>
+#include <type_traits>
 
 namespace deep {
 
@@ -38,7 +39,7 @@ int DeepImage::addChannel(const Channel& channel) {
     return int(channels_.size()) - 1;
 }
 
-void DeepImage::setSampleCounts(const std::uint32_t* counts, std::uint64_t maxSamples) {
+void DeepImage::setOffsets(const std::uint32_t* counts, std::uint64_t maxSamples) {
     const std::size_t n = pixelCount();
     offsets_.resize(n + 1);
     std::uint64_t total = 0;
@@ -49,7 +50,18 @@ void DeepImage::setSampleCounts(const std::uint32_t* counts, std::uint64_t maxSa
             throw Error("image has more than " + std::to_string(maxSamples) + " samples");
         offsets_[p + 1] = total;
     }
-    resizeSamples(std::size_t(total));
+}
+
+void DeepImage::setSampleCounts(const std::uint32_t* counts, std::uint64_t maxSamples) {
+    setOffsets(counts, maxSamples);
+    resizeSamples(std::size_t(offsets_.back()), true);
+}
+
+void DeepImage::resetForOverwrite(const Box2i& dataWindow, const std::uint32_t* counts,
+                                  std::uint64_t maxSamples) {
+    dataWindow_ = dataWindow;
+    setOffsets(counts, maxSamples);
+    resizeSamples(std::size_t(offsets_.back()), false);
 }
 
 std::vector<std::uint32_t> DeepImage::sampleCounts() const {
@@ -58,18 +70,28 @@ std::vector<std::uint32_t> DeepImage::sampleCounts() const {
     return counts;
 }
 
-void DeepImage::resizeSamples(std::size_t n) {
-    // assign, not resize: every sample starts at zero whatever was there before.
-    zFront_.assign(n, 0.0f);
-    zBack_.assign(n, 0.0f);
-    masks_.assign(n, 0);
-    flags_.assign(n, 0);
+void DeepImage::resizeSamples(std::size_t n, bool zero) {
+    // Zeroed: every sample starts at zero whatever was there before. Not zeroed: cleared first,
+    // so growing past the capacity does not copy the old values.
+    auto size = [&](auto& v) {
+        using T = typename std::decay_t<decltype(v)>::value_type;
+        if (zero) {
+            v.assign(n, T(0));
+        } else {
+            v.clear();
+            v.resize(n);
+        }
+    };
+    size(zFront_);
+    size(zBack_);
+    size(masks_);
+    size(flags_);
     for (std::size_t c = 0; c < channels_.size(); ++c) {
         if (channels_[c].type == ChannelType::Uint) {
-            uintData_[c].assign(n, 0);
+            size(uintData_[c]);
             floatData_[c].clear();
         } else {
-            floatData_[c].assign(n, 0.0f);
+            size(floatData_[c]);
             uintData_[c].clear();
         }
     }

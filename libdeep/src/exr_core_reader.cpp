@@ -364,15 +364,37 @@ void CoreDeepPart::readCounts(std::uint32_t* counts, int threads) {
     });
 }
 
-void CoreDeepPart::readSamples(const std::uint64_t* offsets,
+int CoreDeepPart::chunkRows() const {
+    return impl_->tiled ? impl_->tileHeight : impl_->lines;
+}
+
+CoreDeepPart::ChunkSpan CoreDeepPart::chunksForRows(int y0, int y1) const {
+    const Impl& im = *impl_;
+    ChunkSpan span;
+    if (y1 < y0) return span;
+    const std::int64_t rows = chunkRows();
+    const std::int64_t first = (std::int64_t(y0) - im.dw.min.y) / rows;
+    const std::int64_t last = (std::int64_t(y1) - im.dw.min.y) / rows;
+    const std::size_t perRow =
+        im.tiled ? std::size_t((std::int64_t(im.width) + im.tileWidth - 1) / im.tileWidth) : 1;
+    span.begin = std::size_t(first) * perRow;
+    span.end = std::min(im.coords.size(), std::size_t(last + 1) * perRow);
+    span.y0 = int(im.dw.min.y + first * rows);
+    span.y1 = int(std::min<std::int64_t>(im.dw.max.y, im.dw.min.y + (last + 1) * rows - 1));
+    return span;
+}
+
+void CoreDeepPart::readSamples(const ChunkSpan& span, const std::uint64_t* offsets,
                                const std::vector<SampleTarget>& targets, int threads) {
     Impl& im = *impl_;
     if (targets.size() != channels_.size()) im.fail("", "internal error: one target a channel");
+    const std::size_t spanFirstPixel = std::size_t(span.y0 - im.dw.min.y) * im.width;
     tbb::enumerable_thread_specific<Pipeline> pipelines;
-    forEachChunk(im.coords.size(), threads, [&](std::size_t i) {
+    forEachChunk(span.end - span.begin, threads, [&](std::size_t chunk) {
+        const std::size_t i = span.begin + chunk;
         const exr_chunk_info_t& ci = im.infos[i];
         const std::string where = im.chunkName(i);
-        const std::uint64_t* first = offsets + im.firstPixel(i);
+        const std::uint64_t* first = offsets + (im.firstPixel(i) - spanFirstPixel);
         std::uint64_t samples = 0;
         for (int y = 0; y < ci.height; ++y) {
             const std::uint64_t* row = first + std::size_t(y) * im.width;

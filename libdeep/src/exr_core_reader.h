@@ -44,10 +44,24 @@ public:
     /// every entry is written (the chunks are checked to tile the window exactly).
     void readCounts(std::uint32_t* counts, int threads);
 
-    /// Reads the sample data. `offsets` are the prefix sums of the counts readCounts gave
-    /// (pixelCount + 1 values); `targets` has one entry per channel, in channels() order.
-    void readSamples(const std::uint64_t* offsets, const std::vector<SampleTarget>& targets,
-                     int threads);
+    /// Rows a chunk spans: 1 for a deep scanline part (deep compressions hold one line a
+    /// chunk), the tile height for a tiled part.
+    int chunkRows() const;
+
+    /// The chunks holding rows [y0, y1] of the data window, and the rows they span together
+    /// (whole chunk rows: y0 rounded down, y1 up to the chunk grid, clipped to the window).
+    struct ChunkSpan {
+        std::size_t begin = 0, end = 0; ///< chunk indices, in file order
+        int y0 = 0, y1 = -1;            ///< rows they cover
+    };
+    ChunkSpan chunksForRows(int y0, int y1) const;
+
+    /// Reads the sample data of the chunks in `span`. `offsets` are the prefix sums of the counts
+    /// readCounts gave for the rows span.y0 ... span.y1 (their pixel count + 1 values, starting
+    /// at 0); `targets` has one entry per channel, in channels() order, pointing at the sample
+    /// of offset 0.
+    void readSamples(const ChunkSpan& span, const std::uint64_t* offsets,
+                     const std::vector<SampleTarget>& targets, int threads);
 
 private:
     struct Impl;

@@ -1,6 +1,7 @@
 // flatten(): per pixel, sanitise and sort the samples, partition the 64 subpixels into groups
 // that see the same samples, composite each group once (composite_kernel), then filter.
 #include "composite_kernel.h"
+#include "flatten_rows.h"
 #include "op_support.h"
 
 #include <deep/error.h>
@@ -450,12 +451,33 @@ private:
 } // namespace
 
 FlatImage flatten(const DeepImage& image, const FlattenOptions& options, FlattenStats* stats) {
+    FlatImage out(image.dataWindow(), image.displayWindow(), flattenChannelNames(image, options));
+    if (stats) *stats = {};
+    if (image.width() == 0 || image.height() == 0) return out;
+    detail::flattenRows(image, options, image.dataWindow().min.y, image.dataWindow().max.y, out,
+                        stats);
+    return out;
+}
+
+std::vector<std::string> flattenChannelNames(const DeepImage& image,
+                                             const FlattenOptions& options) {
+    return Flattener(image, options).plan().names;
+}
+
+void detail::flattenRows(const DeepImage& image, const FlattenOptions& options, int firstRow,
+                         int lastRow, FlatImage& out, FlattenStats* stats) {
     Flattener flattener(image, options);
     const Plan& plan = flattener.plan();
     const int nout = flattener.outputCount();
-    FlatImage out(image.dataWindow(), image.displayWindow(), plan.names);
     const int width = image.width(), height = image.height();
-    if (width == 0 || height == 0) return out;
+    if (width == 0 || height == 0 || lastRow < firstRow) return;
+    // Rows of the image (from 0) that are output, and where they land in `out`.
+    const int rowBegin = firstRow - image.dataWindow().min.y;
+    const int rowEnd = lastRow - image.dataWindow().min.y + 1;
+    const std::size_t outShift = std::size_t(firstRow - out.dataWindow().min.y) * std::size_t(width);
+    auto outIndex = [&](int y, int x) {
+        return outShift + std::size_t(y - rowBegin) * std::size_t(width) + std::size_t(x);
+    };
 
     const double filterWidth =
         options.filterWidth > 0.0f ? options.filterWidth : defaultFilterWidth(options.filter);
@@ -471,13 +493,17 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
     };
     std::vector<Row> rows(box ? 0 : std::size_t(height));
 
-    detail::ProgressReporter progress(options.progress, std::size_t(height));
+    detail::ProgressReporter progress(options.progress, std::size_t(rowEnd - rowBegin));
     auto flattenRows = [&](const tbb::blocked_range<int>& range) {
         PixelScratch& s = scratch.local();
         Row local;
         std::vector<double> coverage;
         for (int y = range.begin(); y != range.end(); ++y) {
-            if (!progress.step()) return;
+            // Rows outside the output are flattened only as the filter's neighbours: what they
+            // repair is counted by the block that outputs them.
+            const bool output = y >= rowBegin && y < rowEnd;
+            if (output && !progress.step()) return;
+            const Counters before = s.counters;
             Row& row = box ? local : rows[std::size_t(y)];
             row.masks.clear();
             row.values.clear();
@@ -487,7 +513,8 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
                 if (box && image.sampleCount(p) == 0) {
                     // Transparent black (the planes start at 0) at infinite depth.
                     if (plan.zOutput >= 0)
-                        out.plane(plan.zOutput)[p] = std::numeric_limits<float>::infinity();
+                        out.plane(plan.zOutput)[outIndex(y, x)] =
+                            std::numeric_limits<float>::infinity();
                     continue;
                 }
                 flattener.pixel(p, s, row.masks, row.values);
@@ -507,11 +534,12 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
                     else
                         for (std::size_t g = 0; g < ng; ++g)
                             sum += double(v[g * std::size_t(nout)]) * coverage[g] / 64.0;
-                    out.plane(c)[p] = c == plan.zOutput ? float(sum) : saturate(sum);
+                    out.plane(c)[outIndex(y, x)] = c == plan.zOutput ? float(sum) : saturate(sum);
                 }
                 row.masks.clear();
                 row.values.clear();
             }
+            if (!output) s.counters = before;
             if (box) continue;
             row.finite = true;
             for (std::size_t i = 0; i < row.values.size(); ++i)
@@ -521,7 +549,11 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
     };
 
     auto run = [&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), flattenRows);
+        // The box filter needs only the output rows; a wider one also their neighbours.
+        if (box)
+            tbb::parallel_for(tbb::blocked_range<int>(rowBegin, rowEnd, 4), flattenRows);
+        else
+            tbb::parallel_for(tbb::blocked_range<int>(0, height, 4), flattenRows);
         if (box || progress.cancelled()) return;
         const SubpixelWeights w = subpixelWeights(options.filter, filterWidth);
         // Per neighbour, the subpixels of nonzero weight: adding a zero weight changes no sum.
@@ -532,7 +564,7 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
                 if (w.weights[std::size_t(k * 64 + b)] != 0.0)
                     nonzero[std::size_t(k)] |= Mask(1) << b;
         tbb::parallel_for(
-            tbb::blocked_range<int>(0, height, 4), [&](const tbb::blocked_range<int>& range) {
+            tbb::blocked_range<int>(rowBegin, rowEnd, 4), [&](const tbb::blocked_range<int>& range) {
                 std::vector<double> acc(static_cast<std::size_t>(nout), 0.0);
                 for (int y = range.begin(); y != range.end(); ++y)
                     for (int x = 0; x < width; ++x) {
@@ -569,7 +601,7 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
                                 }
                             }
                         }
-                        const std::size_t p = std::size_t(y) * std::size_t(width) + std::size_t(x);
+                        const std::size_t p = outIndex(y, x);
                         for (int c = 0; c < nout; ++c)
                             out.plane(c)[p] =
                                 c == plan.zOutput ? float(z) : saturate(acc[std::size_t(c)]);
@@ -590,16 +622,22 @@ FlatImage flatten(const DeepImage& image, const FlattenOptions& options, Flatten
         total.badDepths += s.counters.badDepths;
     }
     if (stats) {
-        stats->samples = total.samples;
-        stats->nonFiniteValues = total.nonFinite;
-        stats->alphaClamped = total.alphaClamped;
-        stats->badDepths = total.badDepths;
+        stats->samples += total.samples;
+        stats->nonFiniteValues += total.nonFinite;
+        stats->alphaClamped += total.alphaClamped;
+        stats->badDepths += total.badDepths;
     } else if (total.nonFinite || total.alphaClamped || total.badDepths) {
         logWarning("flatten: sanitised " + std::to_string(total.nonFinite) +
                    " non-finite value(s), " + std::to_string(total.alphaClamped) +
                    " alpha(s) outside [0,1], " + std::to_string(total.badDepths) + " bad depth(s)");
     }
-    return out;
 }
 
 } // namespace deep
+
+int deep::detail::filterReachRows(const FlattenOptions& options) {
+    const double filterWidth =
+        options.filterWidth > 0.0f ? options.filterWidth : defaultFilterWidth(options.filter);
+    if (options.filter == PixelFilter::Box && filterWidth <= 1.0) return 0;
+    return subpixelWeights(options.filter, filterWidth).radius;
+}

@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <unistd.h>
 
@@ -104,6 +105,16 @@ int runTool(CLI::App& app, int argc, char** argv, const CommonOptions* common,
     return 1;
 }
 
+double fileMegabytes(const std::vector<std::string>& paths) {
+    double bytes = 0.0;
+    for (const std::string& p : paths) {
+        std::error_code ec;
+        const auto size = std::filesystem::file_size(p, ec);
+        if (!ec) bytes += double(size);
+    }
+    return bytes / 1e6;
+}
+
 Progress::Progress(const std::string& label, std::size_t total, bool quiet)
     : label_(label), total_(total), enabled_(!quiet && ::isatty(2)) {}
 
@@ -135,7 +146,22 @@ void Progress::draw(std::size_t done) {
     const int width = 30, filled = percent * width / 100;
     std::fprintf(stderr, "\r%s [%.*s%*s] %3d%%", label_.c_str(), filled,
                  "##############################", width - filled, "", percent);
+    if (!unit_.empty()) {
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        const double rate =
+            seconds > 0.0 ? megabytes_ * double(std::min(done, total)) / double(total) / seconds
+                          : 0.0;
+        std::fprintf(stderr, " %zu/%zu %s, %.0f MB/s ", std::min(done, total), total,
+                     unit_.c_str(), rate);
+    }
     std::fflush(stderr);
+}
+
+void Progress::showRate(const std::string& unit, double megabytes) {
+    unit_ = unit;
+    megabytes_ = megabytes;
+    start_ = std::chrono::steady_clock::now();
 }
 
 void Progress::finish() {

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace deeptools {
 
@@ -30,6 +31,8 @@ void addCommonOptions(CLI::App& app, CommonOptions& o, bool output = true, bool 
 
 /// Sets ReadOptions::part or partName from a --part value: digits are an index, else a name.
 void setPart(deep::ReadOptions& options, const std::string& part);
+/// The size of the files together, in MB (10^6 bytes); files that cannot be sized count 0.
+double fileMegabytes(const std::vector<std::string>& paths);
 
 /// ReadOptions for a --part value and --threads.
 deep::ReadOptions readOptions(const std::string& part, int threads);
@@ -66,9 +69,14 @@ public:
     /// done / total; never cancels.
     deep::ProgressCallback callback();
     void finish();
+    /// Also shows the units done (e.g. "rows") and the rate over `megabytes` of input in MB/s.
+    void showRate(const std::string& unit, double megabytes);
 
 private:
     void draw(std::size_t done);
+    std::string unit_;
+    double megabytes_ = 0.0;
+    std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
     std::string label_;
     std::atomic<std::size_t> total_;
     bool enabled_;

@@ -9,7 +9,11 @@ namespace deeptools {
 bool warnHostileValues(const std::string& tool, const std::string& file,
                        const deep::DeepImage& image, const std::string& treatment, int threads,
                        bool quiet) {
-    const deep::ValueCounts v = deep::countValues(image, {threads, {}});
+    return warnHostileValues(tool, file, deep::countValues(image, {threads, {}}), treatment, quiet);
+}
+
+bool warnHostileValues(const std::string& tool, const std::string& file,
+                       const deep::ValueCounts& v, const std::string& treatment, bool quiet) {
     if (!v.anyRepaired() || quiet) return false;
     std::fprintf(stderr, "%s: warning: %s: %s; %s\n", tool.c_str(), file.c_str(),
                  v.describe().c_str(), treatment.c_str());

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <deep/deep_image.h>
+#include <deep/value_check.h>
 
 #include <string>
 
@@ -12,6 +13,10 @@ namespace deeptools {
 /// "tool: warning: file: <counts>; <treatment>" on stderr, unless `quiet`. Returns whether it did.
 bool warnHostileValues(const std::string& tool, const std::string& file,
                        const deep::DeepImage& image, const std::string& treatment, int threads,
+                       bool quiet = false);
+/// The same from counts already made (deep::StreamReport::values of a streamed operation).
+bool warnHostileValues(const std::string& tool, const std::string& file,
+                       const deep::ValueCounts& counts, const std::string& treatment,
                        bool quiet = false);
 
 } // namespace deeptools

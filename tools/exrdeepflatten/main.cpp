@@ -6,6 +6,7 @@
 #include <deep/exr_io.h>
 #include <deep/flatten.h>
 #include <deep/pixel_filter.h>
+#include <deep/stream_ops.h>
 
 #include <cstdio>
 
@@ -75,7 +76,8 @@ int main(int argc, char** argv) {
         deep::ReadOptions ro;
         ro.threads = o.common.threads;
         deeptools::setPart(ro, o.part);
-        const deep::DeepImage image = deep::readDeepImage(o.input, ro);
+        // Streamed: a few blocks of rows in memory, never the whole deep image.
+        deep::DeepRowReader reader(o.input, ro);
 
         deep::FlattenOptions fo;
         fo.mode = o.mode == "numeric" ? deep::FlattenMode::Numeric : deep::FlattenMode::Analytic;
@@ -87,11 +89,13 @@ int main(int argc, char** argv) {
         fo.legacy = o.legacy;
         fo.threads = o.common.threads;
         deeptools::Progress progress("exrdeepflatten", 0, o.common.quiet);
-        fo.progress = progress.callback();
+        progress.showRate("rows", deeptools::fileMegabytes({o.input}));
+        deep::StreamOptions so;
+        so.threads = o.common.threads;
+        so.progress = progress.callback();
         deep::FlattenStats stats;
         fo.limits = o.limits;
-        const deep::FlatImage flat =
-            deeptools::namingFile(o.input, [&] { return deep::flatten(image, fo, &stats); });
+        const deep::FlatImage flat = deep::flattenFile(reader, fo, so, &stats);
         progress.finish();
         if (stats.nonFiniteValues || stats.alphaClamped || stats.badDepths)
             std::fprintf(stderr,

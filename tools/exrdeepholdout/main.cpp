@@ -7,6 +7,7 @@
 #include <deep/exr_io.h>
 #include <deep/flatten.h>
 #include <deep/holdout.h>
+#include <deep/stream_ops.h>
 
 int main(int argc, char** argv) {
     std::string src, mask, output, part, holdoutPart;
@@ -34,35 +35,40 @@ int main(int argc, char** argv) {
         deep::ReadOptions ro;
         ro.threads = common.threads;
         deeptools::setPart(ro, part);
-        const deep::DeepImage in = deep::readDeepImage(src, ro);
         deep::ReadOptions rh;
         rh.threads = common.threads;
         deeptools::setPart(rh, holdoutPart);
-        const deep::DeepImage h = deep::readDeepImage(mask, rh);
-        const char* treatment = "repaired as flatten reads them where the holdout has samples, "
-                                "kept elsewhere (docs/robustness.md)";
-        deeptools::warnHostileValues("exrdeepholdout", src, in, treatment, common.threads);
-        deeptools::warnHostileValues("exrdeepholdout", mask, h, treatment, common.threads);
+        // Streamed: both read in lock-step, a few blocks of rows at a time.
+        deep::DeepRowReader in(src, ro);
+        deep::DeepRowReader h(mask, rh);
         deep::HoldoutOptions ho;
-        ho.threads = common.threads;
         ho.limits = limits;
         deeptools::Progress progress("exrdeepholdout", 0, common.quiet);
-        ho.progress = progress.callback();
-        const deep::DeepImage held = deeptools::namingFile(
-            src + " held out by " + mask, [&] { return deep::holdout(in, h, ho); });
-        progress.finish();
+        progress.showRate("rows", deeptools::fileMegabytes({src, mask}));
+        deep::StreamOptions so;
+        so.threads = common.threads;
+        so.progress = progress.callback();
+        so.countValues = true;
+        deep::StreamReport report;
         deeptools::writeAtomically(output, [&](const std::string& temp) {
             if (flat) {
                 deep::FlattenOptions fo;
-                fo.threads = common.threads;
                 fo.depth = !deeptools::isDisplayFormat(output);
                 fo.limits = limits;
-                deeptools::writeFlatImage(temp, deep::flatten(held, fo));
+                const deep::FlatImage image =
+                    deep::holdoutFileFlat(in, h, ho, fo, so, nullptr, &report);
+                progress.finish();
+                deeptools::writeFlatImage(temp, image);
             } else {
                 deep::WriteOptions wo;
                 wo.threads = common.threads;
-                deep::writeDeepImage(temp, held, wo);
+                report = deep::holdoutFile(in, h, temp, ho, wo, so);
+                progress.finish();
             }
+            const char* treatment = "repaired as flatten reads them where the holdout has "
+                                    "samples, kept elsewhere (docs/robustness.md)";
+            deeptools::warnHostileValues("exrdeepholdout", src, report.values[0], treatment);
+            deeptools::warnHostileValues("exrdeepholdout", mask, report.values[1], treatment);
         });
         return 0;
     });

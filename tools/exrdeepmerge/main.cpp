@@ -6,10 +6,10 @@
 
 #include <deep/error.h>
 #include <deep/exr_io.h>
-#include <deep/flag_edit.h>
 #include <deep/merge.h>
-#include <deep/tidy.h>
+#include <deep/stream_ops.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -64,43 +64,35 @@ int main(int argc, char** argv) {
         for (const Input& in : inputs) paths.push_back(in.path);
         deeptools::checkOutput(output, paths, common.force);
 
-        std::vector<deep::DeepImage> images;
-        images.reserve(inputs.size());
+        // Streamed: the inputs are read in lock-step, a few blocks of rows at a time.
+        std::vector<std::unique_ptr<deep::DeepRowReader>> readers;
+        std::vector<deep::MergeFileInput> streamed;
         for (const Input& in : inputs) {
-            images.push_back(
-                deep::readDeepImage(in.path, deeptools::readOptions(part, common.threads)));
-            deeptools::warnHostileValues(
-                "exrdeepmerge", in.path, images.back(),
-                tidy ? "repaired by --tidy as flatten reads them (docs/robustness.md)"
-                     : "kept bit for bit (docs/robustness.md)",
-                common.threads);
-            if (in.matte) deep::setMatte(images.back(), true, {{}, common.threads});
+            readers.push_back(std::make_unique<deep::DeepRowReader>(
+                in.path, deeptools::readOptions(part, common.threads)));
+            streamed.push_back({readers.back().get(), in.matte});
         }
-        std::vector<const deep::DeepImage*> pointers;
-        for (const deep::DeepImage& im : images) pointers.push_back(&im);
         deep::MergeOptions mo;
-        mo.threads = common.threads;
-        deeptools::Progress progress(tidy ? "exrdeepmerge (merge)" : "exrdeepmerge", 0,
-                                     common.quiet);
-        mo.progress = progress.callback();
-        deep::DeepImage merged = deep::merge(pointers, mo);
-        progress.finish();
-        if (tidy) {
-            // What tidy repaired is already reported per input above.
-            deeptools::Progress tidying("exrdeepmerge (tidy)", 0, common.quiet);
-            deep::TidyOptions t;
-            t.threads = common.threads;
-            t.limits = limits;
-            t.progress = tidying.callback();
-            deep::TidyStats ts;
-            merged = deeptools::namingFile("the merge of the inputs",
-                                           [&] { return deep::tidy(merged, t, &ts); });
-        }
-
+        mo.tidy = tidy;
+        mo.limits = limits;
+        deeptools::Progress progress("exrdeepmerge", 0, common.quiet);
+        progress.showRate("rows", deeptools::fileMegabytes(paths));
+        deep::StreamOptions so;
+        so.threads = common.threads;
+        so.progress = progress.callback();
+        so.countValues = true;
         deep::WriteOptions wo;
         wo.threads = common.threads;
-        deeptools::writeAtomically(
-            output, [&](const std::string& temp) { deep::writeDeepImage(temp, merged, wo); });
+        deeptools::writeAtomically(output, [&](const std::string& temp) {
+            const deep::StreamReport report = deep::mergeFiles(streamed, temp, mo, wo, so);
+            progress.finish();
+            for (std::size_t k = 0; k < inputs.size(); ++k) {
+                deeptools::warnHostileValues(
+                    "exrdeepmerge", inputs[k].path, report.values[k],
+                    tidy ? "repaired by --tidy as flatten reads them (docs/robustness.md)"
+                         : "kept bit for bit (docs/robustness.md)");
+            }
+        });
         return 0;
     });
 }

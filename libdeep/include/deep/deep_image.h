@@ -20,6 +20,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <utility>
 #include <vector>
 
 namespace deep {
@@ -82,6 +84,13 @@ public:
     /// array to match; sample values are zero. Throws Error when the total passes `maxSamples`.
     void setSampleCounts(const std::uint32_t* counts, std::uint64_t maxSamples = ~std::uint64_t(0));
     void setSampleCounts(const std::vector<std::uint32_t>& counts) { setSampleCounts(counts.data()); }
+    /// Makes this the image of the rows of `dataWindow` with the given per-pixel counts, keeping
+    /// its channels, display window, header and flags. Per-sample values are left unset, for a
+    /// reader that overwrites every one; the arrays keep their capacity, so reading block after
+    /// block into one image allocates only when a block holds more samples than any before.
+    /// Throws Error when the total passes `maxSamples`.
+    void resetForOverwrite(const Box2i& dataWindow, const std::uint32_t* counts,
+                           std::uint64_t maxSamples = ~std::uint64_t(0));
     /// Per-pixel counts, row by row.
     std::vector<std::uint32_t> sampleCounts() const;
 
@@ -126,17 +135,41 @@ public:
     std::size_t memoryBytes() const;
 
 private:
-    void resizeSamples(std::size_t n);
+    // Sized without initialising: resizeSamples() zeroes when asked, and a reader that overwrites
+    // every value does not pay for zero-filling (and first-touching) the pages twice.
+    template <typename T>
+    struct UninitializedAllocator : std::allocator<T> {
+        template <typename U>
+        struct rebind {
+            using other = UninitializedAllocator<U>;
+        };
+        UninitializedAllocator() = default;
+        template <typename U>
+        UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+        template <typename U>
+        void construct(U* p) noexcept {
+            ::new (static_cast<void*>(p)) U;
+        }
+        template <typename U, typename... Args>
+        void construct(U* p, Args&&... args) {
+            ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+        }
+    };
+    template <typename T>
+    using SampleArray = std::vector<T, UninitializedAllocator<T>>;
+
+    void setOffsets(const std::uint32_t* counts, std::uint64_t maxSamples);
+    void resizeSamples(std::size_t n, bool zero);
 
     Box2i dataWindow_{Imath::V2i(0, 0), Imath::V2i(-1, -1)};
     Box2i displayWindow_{Imath::V2i(0, 0), Imath::V2i(-1, -1)};
     std::vector<Channel> channels_;
     std::vector<std::uint64_t> offsets_{0};
-    std::vector<float> zFront_, zBack_;
-    std::vector<Mask> masks_;
-    std::vector<Flags> flags_;
-    std::vector<std::vector<float>> floatData_; // one per channel; empty for Uint channels
-    std::vector<std::vector<std::uint32_t>> uintData_; // one per channel; empty unless Uint
+    SampleArray<float> zFront_, zBack_;
+    SampleArray<Mask> masks_;
+    SampleArray<Flags> flags_;
+    std::vector<SampleArray<float>> floatData_;         // one per channel; empty for Uint channels
+    std::vector<SampleArray<std::uint32_t>> uintData_; // one per channel; empty unless Uint
     bool hasZ_ = true;
     bool hasZBack_ = false;
     ChannelType depthType_ = ChannelType::Float;

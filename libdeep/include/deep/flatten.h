@@ -67,4 +67,9 @@ struct FlattenStats {
 FlatImage flatten(const DeepImage& image, const FlattenOptions& options = {},
                   FlattenStats* stats = nullptr);
 
+/// The channels flatten(image, options) outputs, in order (the requested ones, then "Z").
+/// Throws Error as flatten() does for a requested channel the image lacks.
+std::vector<std::string> flattenChannelNames(const DeepImage& image,
+                                             const FlattenOptions& options = {});
+
 } // namespace deep

@@ -1,0 +1,172 @@
+#include "row_pipeline.h"
+
+#include "exr_plan.h"
+#include "image_rows.h"
+
+#include <deep/error.h>
+
+#include <tbb/parallel_pipeline.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+
+namespace deep::detail {
+
+namespace {
+
+constexpr std::size_t kSlots = 3; // reading, working, consuming
+
+void add(ValueCounts& a, const ValueCounts& b) {
+    a.samples += b.samples;
+    a.nonFinite += b.nonFinite;
+    a.alphaNegative += b.alphaNegative;
+    a.alphaAboveOne += b.alphaAboveOne;
+    a.nanDepth += b.nanDepth;
+    a.reversedDepth += b.reversedDepth;
+    a.infiniteDepth += b.infiniteDepth;
+    a.negativeDepth += b.negativeDepth;
+    a.denormal += b.denormal;
+}
+
+// Blocks of output rows holding about `target` samples of all inputs each, ending on the chunk
+// grid of the input with the tallest chunks (so it decodes no chunk twice).
+std::vector<RowBlock> planBlocks(const std::vector<DeepRowReader*>& inputs, int y0, int y1,
+                                 int halo, std::uint64_t target) {
+    int step = 1, origin = y0;
+    for (const DeepRowReader* r : inputs)
+        if (r->chunkRows() > step) {
+            step = r->chunkRows();
+            origin = r->dataWindow().min.y;
+        }
+    auto samplesIn = [&](int a, int b) {
+        std::uint64_t n = 0;
+        for (const DeepRowReader* r : inputs) n += r->sampleCount(a, b);
+        return n;
+    };
+    std::vector<RowBlock> blocks;
+    for (int begin = y0; begin <= y1;) {
+        // Whole chunk rows are added until the block holds `target` samples.
+        int end = begin - 1;
+        std::uint64_t samples = 0;
+        while (end < y1) {
+            const long long from = (long long)end + 1;
+            const long long d = from - origin; // floor division: rows above the origin too
+            const long long row = d >= 0 ? d / step : -((-d + step - 1) / step);
+            const long long to = std::min<long long>(origin + (row + 1) * step - 1, y1);
+            const std::uint64_t add = samplesIn(int(from), int(to));
+            if (end >= begin && samples + add > target) break;
+            samples += add;
+            end = int(to);
+            if (samples >= target) break;
+        }
+        RowBlock b;
+        b.y0 = begin;
+        b.y1 = end;
+        b.samples = samplesIn(begin - halo, end + halo);
+        blocks.push_back(b);
+        begin = end + 1;
+    }
+    return blocks;
+}
+
+} // namespace
+
+void runRowPipeline(const std::vector<DeepRowReader*>& inputs, int y0, int y1, int halo,
+                    const StreamOptions& options, const char* operation,
+                    const std::string& workLabel, const std::function<void(RowSlot&)>& work,
+                    const std::function<void(RowSlot&)>& consume, StreamReport* report) {
+    const std::vector<RowBlock> blocks =
+        planBlocks(inputs, y0, y1, halo, std::max<std::uint64_t>(options.blockSamples, 1));
+    std::vector<RowSlot> slots(kSlots);
+    for (RowSlot& s : slots) {
+        s.blocks.resize(inputs.size());
+        s.inputs.resize(inputs.size());
+        for (const DeepRowReader* r : inputs) s.empty.push_back(r->shape());
+    }
+    std::vector<ValueCounts> values(inputs.size());
+    const std::size_t totalRows = std::size_t(std::max(0, y1 - y0 + 1));
+    std::size_t rowsDone = 0;
+    std::size_t next = 0;
+
+    auto run = [&] {
+        tbb::parallel_pipeline(
+            kSlots,
+            tbb::make_filter<void, RowSlot*>(
+                tbb::filter_mode::serial_in_order,
+                [&](tbb::flow_control& fc) -> RowSlot* {
+                    if (next == blocks.size()) {
+                        fc.stop();
+                        return nullptr;
+                    }
+                    RowSlot& s = slots[next % kSlots];
+                    s.rows = blocks[next++];
+                    for (std::size_t k = 0; k < inputs.size(); ++k) {
+                        const Box2i& w = inputs[k]->dataWindow();
+                        const int a = std::max(s.rows.y0 - halo, w.min.y);
+                        const int b = std::min(s.rows.y1 + halo, w.max.y);
+                        if (a > b) {
+                            s.inputs[k] = &s.empty[k];
+                            continue;
+                        }
+                        inputs[k]->readRows(a, b, s.blocks[k]);
+                        s.inputs[k] = &s.blocks[k];
+                        if (options.countValues) {
+                            // Halo rows are counted by the block that outputs them.
+                            const int ca = std::max(s.rows.y0, w.min.y);
+                            const int cb = std::min(s.rows.y1, w.max.y);
+                            if (ca > cb) continue;
+                            const DeepImage* counted = &s.blocks[k];
+                            if (ca != a || cb != b) {
+                                copyRows(s.blocks[k], ca, cb, s.result);
+                                counted = &s.result;
+                            }
+                            add(values[k], countValues(*counted, {0, {}}));
+                        }
+                    }
+                    return &s;
+                }) &
+                tbb::make_filter<RowSlot*, RowSlot*>(tbb::filter_mode::serial_in_order,
+                                                     [&](RowSlot* s) {
+                                                         try {
+                                                             work(*s);
+                                                         } catch (const Cancelled&) {
+                                                             throw;
+                                                         } catch (const Error& e) {
+                                                             throw Error(workLabel + e.what());
+                                                         }
+                                                         return s;
+                                                     }) &
+                tbb::make_filter<RowSlot*, void>(
+                    tbb::filter_mode::serial_in_order, [&](RowSlot* s) {
+                        if (consume) consume(*s);
+                        rowsDone += std::size_t(s->rows.y1 - s->rows.y0 + 1);
+                        if (options.progress && !options.progress(rowsDone, totalRows))
+                            throw Cancelled(operation);
+                    }));
+    };
+    if (options.threads > 0)
+        tbb::task_arena(options.threads).execute(run);
+    else
+        run();
+
+    for (const DeepRowReader* r : inputs)
+        if (const std::size_t bad = r->repairedFlags())
+            logWarning(partLabel(r->path(), r->partIndex()) + std::to_string(bad) +
+                       " sample(s) had a flags value that is not "
+                       "an integer in [0, 65535]; set to 0 (legacy volumetric)");
+    if (report) {
+        report->values = values;
+        report->repairedFlags.clear();
+        report->samplesRead = 0;
+        for (const DeepRowReader* r : inputs) {
+            report->repairedFlags.push_back(r->repairedFlags());
+            report->samplesRead += r->sampleCount(y0, y1);
+        }
+        report->blocks = blocks.size();
+        report->largestBlockSamples = 0;
+        for (const RowBlock& b : blocks)
+            report->largestBlockSamples = std::max(report->largestBlockSamples, b.samples);
+    }
+}
+
+} // namespace deep::detail
