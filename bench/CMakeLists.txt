@@ -89,3 +89,8 @@ endif()
 add_executable(bench_work_limits work_limits.cpp)
 target_link_libraries(bench_work_limits PRIVATE deep::deep)
 target_compile_options(bench_work_limits PRIVATE -Wall -Wextra)
+# bench_stream: the generated production-size frames and OpenEXR's own flatten for
+# bench/run_stream.sh (whole tools against their peers, time and peak memory)
+add_executable(bench_stream stream_driver.cpp)
+target_link_libraries(bench_stream PRIVATE deep::deep OpenEXR::OpenEXR)
+target_compile_options(bench_stream PRIVATE -Wall -Wextra)

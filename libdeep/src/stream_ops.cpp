@@ -112,7 +112,17 @@ StreamReport mergeFiles(const std::vector<MergeFileInput>& inputs, const std::st
             frame.setDepthType(depthType);
             blocks.push_back(&frame);
             s.result = merge(blocks, mo);
-            if (options.tidy) s.result = tidy(s.result, to);
+            if (options.tidy) {
+                TidyStats t;
+                s.result = tidy(s.result, to, &t);
+                report.tidied.droppedSamples += t.droppedSamples;
+                report.tidied.swappedDepths += t.swappedDepths;
+                report.tidied.endlessVolumes += t.endlessVolumes;
+                report.tidied.nonFiniteValues += t.nonFiniteValues;
+                report.tidied.alphaClamped += t.alphaClamped;
+                report.tidied.splits += t.splits;
+                report.tidied.merges += t.merges;
+            }
         },
         [&](detail::RowSlot& s) { writer.writeRows(s.result); }, &report);
     report.written = writer.finish();

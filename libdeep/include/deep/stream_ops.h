@@ -14,6 +14,7 @@
 #include <deep/holdout.h>
 #include <deep/merge.h>
 #include <deep/run_options.h>
+#include <deep/tidy.h>
 #include <deep/value_check.h>
 
 #include <cstdint>
@@ -41,6 +42,7 @@ struct StreamReport {
     std::size_t blocks = 0;                 ///< blocks of rows
     std::uint64_t largestBlockSamples = 0;  ///< samples of all inputs in the largest block
     StateReport written;                    ///< the deep output's measured state
+    TidyStats tidied;                       ///< mergeFiles with MergeOptions::tidy: what tidy did
 };
 
 /// flatten() of the whole part `input` reads, block by block. `report` (optional) gets the

@@ -1,0 +1,136 @@
+// bench_stream: the inputs and the OpenEXR peer of bench/run_stream.sh (whole tools against
+// their peers on production-size frames).
+//   bench_stream --make FILE W H SPP SEED   writes a deep frame block by block (DeepRowWriter, so
+//       making a 2 GB frame needs no more memory than reading it): per pixel Poisson(SPP) samples,
+//       half of them hard surfaces (points with partial 8x8 masks), half volumes whose depth
+//       ranges overlap each other; R, G, B, A as HALF, ZIPS, sorted by depth.
+//   bench_stream --openexr IN OUT THREADS   OpenEXR's own flatten, as a tool would use it:
+//       Imf::RgbaInputFile (which composites deep scanlines through CompositeDeepScanLine) read
+//       whole, written as a flat HALF RGBA EXR (ZIP).
+#include <deep/deep_stream.h>
+
+#include <OpenEXR/ImfRgbaFile.h>
+#include <OpenEXR/ImfThreading.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace {
+
+std::uint64_t splitmix(std::uint64_t x) {
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
+
+int make(const std::string& path, int width, int height, double spp, std::uint64_t seed) {
+    const deep::Box2i window(Imath::V2i(0, 0), Imath::V2i(width - 1, height - 1));
+    std::vector<deep::Channel> channels;
+    for (const char* n : {"A", "B", "G", "R"}) channels.push_back({n, deep::ChannelType::Half});
+    deep::DeepRowWriter writer(path, window, window);
+    const int rowsPerBlock = 16;
+    struct Sample {
+        float zf, zb, a, r, g, b;
+        deep::Mask mask;
+        deep::Flags flags;
+    };
+    std::vector<Sample> pixel;
+    std::vector<std::uint32_t> counts;
+    std::vector<Sample> samples;
+    for (int y0 = 0; y0 < height; y0 += rowsPerBlock) {
+        const int y1 = std::min(height - 1, y0 + rowsPerBlock - 1);
+        counts.clear();
+        samples.clear();
+        for (int y = y0; y <= y1; ++y)
+            for (int x = 0; x < width; ++x) {
+                std::mt19937_64 rng(splitmix(seed ^ (std::uint64_t(y) << 32 | std::uint32_t(x))));
+                std::uniform_real_distribution<float> u(0.0f, 1.0f);
+                const int n = std::poisson_distribution<int>(spp)(rng);
+                pixel.clear();
+                for (int i = 0; i < n; ++i) {
+                    Sample s{};
+                    const bool volume = (i & 1) != 0;
+                    s.zf = 1.0f + 9.0f * u(rng);
+                    s.zb = volume ? s.zf + 0.5f + 2.5f * u(rng) : s.zf;
+                    s.a = volume ? 0.05f + 0.3f * u(rng) : 0.3f + 0.7f * u(rng);
+                    s.r = s.a * u(rng);
+                    s.g = s.a * u(rng);
+                    s.b = s.a * u(rng);
+                    // Hard surfaces cover a random half-plane of the pixel; volumes all of it.
+                    s.mask = volume ? deep::kMaskFull
+                                    : (rng() | rng()) & (u(rng) < 0.5f ? 0x00000000FFFFFFFFull
+                                                                       : 0xFFFFFFFF00000000ull);
+                    if (!volume && s.mask == 0) s.mask = deep::kMaskFull;
+                    s.flags = volume ? deep::kFlagsNone : deep::kFlagHardSurface;
+                    pixel.push_back(s);
+                }
+                std::sort(pixel.begin(), pixel.end(), [](const Sample& a, const Sample& b) {
+                    return a.zf < b.zf || (a.zf == b.zf && a.zb < b.zb);
+                });
+                counts.push_back(std::uint32_t(pixel.size()));
+                samples.insert(samples.end(), pixel.begin(), pixel.end());
+            }
+        deep::DeepImage block(deep::Box2i(Imath::V2i(0, y0), Imath::V2i(width - 1, y1)), window,
+                              channels);
+        block.setSampleCounts(counts);
+        block.setHasZ(true);
+        block.setHasZBack(true);
+        block.setHasMasks(true);
+        const int a = block.findChannel("A"), r = block.findChannel("R"),
+                  g = block.findChannel("G"), b = block.findChannel("B");
+        for (std::size_t k = 0; k < samples.size(); ++k) {
+            const Sample& s = samples[k];
+            block.zFront()[k] = s.zf;
+            block.zBack()[k] = s.zb;
+            block.masks()[k] = s.mask;
+            block.flags()[k] = s.flags;
+            block.channelData(a)[k] = s.a;
+            block.channelData(r)[k] = s.r;
+            block.channelData(g)[k] = s.g;
+            block.channelData(b)[k] = s.b;
+        }
+        writer.writeRows(block);
+    }
+    writer.finish();
+    return 0;
+}
+
+int openexrFlatten(const std::string& in, const std::string& out, int threads) {
+    Imf::setGlobalThreadCount(threads);
+    Imf::RgbaInputFile file(in.c_str(), threads);
+    const Imath::Box2i dw = file.dataWindow();
+    const std::ptrdiff_t width = dw.max.x - dw.min.x + 1;
+    std::vector<Imf::Rgba> pixels(std::size_t(width) * std::size_t(dw.max.y - dw.min.y + 1));
+    file.setFrameBuffer(pixels.data() - dw.min.x - std::ptrdiff_t(dw.min.y) * width, 1,
+                        std::size_t(width));
+    file.readPixels(dw.min.y, dw.max.y);
+    Imf::RgbaOutputFile o(out.c_str(), Imf::Header(file.displayWindow(), dw), Imf::WRITE_RGBA,
+                          threads);
+    o.setFrameBuffer(pixels.data() - dw.min.x - std::ptrdiff_t(dw.min.y) * width, 1,
+                     std::size_t(width));
+    o.writePixels(int(dw.max.y - dw.min.y + 1));
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    try {
+        const std::string mode = argc > 1 ? argv[1] : "";
+        if (mode == "--make" && argc == 7)
+            return make(argv[2], std::atoi(argv[3]), std::atoi(argv[4]), std::atof(argv[5]),
+                        std::strtoull(argv[6], nullptr, 10));
+        if (mode == "--openexr" && argc == 5)
+            return openexrFlatten(argv[2], argv[3], std::atoi(argv[4]));
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bench_stream: %s\n", e.what());
+        return 1;
+    }
+    std::fprintf(stderr, "usage: bench_stream --make FILE W H SPP SEED | --openexr IN OUT THREADS\n");
+    return 2;
+}
