@@ -2,8 +2,8 @@
 // their peers on production-size frames).
 //   bench_stream --make FILE W H SPP SEED   writes a deep frame block by block (DeepRowWriter, so
 //       making a 2 GB frame needs no more memory than reading it): per pixel Poisson(SPP) samples,
-//       half of them hard surfaces (points with partial 8x8 masks), half volumes whose depth
-//       ranges overlap each other; R, G, B, A as HALF, ZIPS, sorted by depth.
+//       half of them hard surfaces (points; one in ten covers half the pixel, as at an edge),
+//       half volumes whose depth ranges overlap each other; R, G, B, A as HALF, ZIPS, sorted.
 //   bench_stream --openexr IN OUT THREADS   OpenEXR's own flatten, as a tool would use it:
 //       Imf::RgbaInputFile (which composites deep scanlines through CompositeDeepScanLine) read
 //       whole, written as a flat HALF RGBA EXR (ZIP).
@@ -61,11 +61,13 @@ int make(const std::string& path, int width, int height, double spp, std::uint64
                     s.r = s.a * u(rng);
                     s.g = s.a * u(rng);
                     s.b = s.a * u(rng);
-                    // Hard surfaces cover a random half-plane of the pixel; volumes all of it.
-                    s.mask = volume ? deep::kMaskFull
-                                    : (rng() | rng()) & (u(rng) < 0.5f ? 0x00000000FFFFFFFFull
-                                                                       : 0xFFFFFFFF00000000ull);
-                    if (!volume && s.mask == 0) s.mask = deep::kMaskFull;
+                    // As a render's edges: one hard surface in ten covers half the pixel (one
+                    // of four half-planes), the rest and every volume all of it.
+                    static const deep::Mask halves[4] = {0x00000000FFFFFFFFull,
+                                                         0xFFFFFFFF00000000ull,
+                                                         0x0F0F0F0F0F0F0F0Full,
+                                                         0xF0F0F0F0F0F0F0F0ull};
+                    s.mask = !volume && u(rng) < 0.1f ? halves[rng() & 3] : deep::kMaskFull;
                     s.flags = volume ? deep::kFlagsNone : deep::kFlagHardSurface;
                     pixel.push_back(s);
                 }

@@ -100,6 +100,7 @@ void DeepRowWriter::Impl::open(const DeepImage& image, bool whole) {
             compression = c;
     }
     header.compression() = compression;
+    if (options.zipLevel >= 0) header.zipCompressionLevel() = std::clamp(options.zipLevel, 1, 9);
     if (options.tiled) {
         header.setTileDescription(Imf::TileDescription(
             unsigned(options.tileWidth), unsigned(options.tileHeight), Imf::ONE_LEVEL));

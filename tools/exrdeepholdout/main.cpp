@@ -27,6 +27,11 @@ int main(int argc, char** argv) {
     app.add_flag("--flat", flat, "Write the flattened result instead of a deep image");
     app.add_option("--part", part, "Part of SRC to read, by index or name");
     app.add_option("--holdout-part", holdoutPart, "Part of HOLDOUT to read, by index or name");
+    int zipLevel = -1;
+    app.add_option("--zip-level", zipLevel,
+                   "zlib level of a deep output's ZIPS compression: 1 fastest ... 9 smallest "
+                   "(default OpenEXR's; docs/streaming.md measures the trade)")
+        ->check(CLI::Range(1, 9));
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common, true, true);
@@ -62,6 +67,7 @@ int main(int argc, char** argv) {
             } else {
                 deep::WriteOptions wo;
                 wo.threads = common.threads;
+                wo.zipLevel = zipLevel;
                 report = deep::holdoutFile(in, h, temp, ho, wo, so);
                 progress.finish();
             }

@@ -45,6 +45,11 @@ int main(int argc, char** argv) {
     app.add_option("-o,--output", output, "Output deep EXR")->required();
     app.add_option("--part", part, "Part index or name to read from every input (default 0)");
     app.add_flag("--tidy", tidy, "Make the result tidy: overlaps split, sorted, non-overlapping");
+    int zipLevel = -1;
+    app.add_option("--zip-level", zipLevel,
+                   "zlib level of the output's ZIPS compression: 1 fastest ... 9 smallest "
+                   "(default OpenEXR's; docs/streaming.md measures the trade)")
+        ->check(CLI::Range(1, 9));
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common, true, true);
@@ -83,6 +88,7 @@ int main(int argc, char** argv) {
         so.countValues = true;
         deep::WriteOptions wo;
         wo.threads = common.threads;
+        wo.zipLevel = zipLevel;
         deeptools::writeAtomically(output, [&](const std::string& temp) {
             const deep::StreamReport report = deep::mergeFiles(streamed, temp, mo, wo, so);
             progress.finish();

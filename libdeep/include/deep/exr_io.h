@@ -75,6 +75,9 @@ struct WriteOptions {
     bool tiled = false; ///< deep tiled instead of deep scanline
     int tileWidth = 64, tileHeight = 64;
     bool writeMasks = false; ///< write mask and flag channels even when !image.hasMasks()
+    /// zlib level of ZIPS compression, 1 (fastest) to 9 (smallest); -1 = OpenEXR's default.
+    /// Measured in docs/streaming.md: the deep writer spends most of its time in zlib.
+    int zipLevel = -1;
     int threads = 0;         ///< encoding threads; 0 = all cores
 };
 
