@@ -47,6 +47,10 @@ target_compile_options(bench_collapse PRIVATE -Wall -Wextra)
 add_executable(bench_collapse_scaling collapse_scaling.cpp)
 target_link_libraries(bench_collapse_scaling PRIVATE deep::deep)
 target_compile_options(bench_collapse_scaling PRIVATE -Wall -Wextra)
+# bench_overlap_pixel: one pixel of thousands of overlapping volume samples, flatten and holdout
+add_executable(bench_overlap_pixel overlap_pixel.cpp)
+target_link_libraries(bench_overlap_pixel PRIVATE deep::deep)
+target_compile_options(bench_overlap_pixel PRIVATE -Wall -Wextra)
 # bench_scaling: flatten/merge/write/read time against samples per pixel and image size
 add_executable(bench_scaling scaling.cpp flatten_inputs.cpp)
 target_link_libraries(bench_scaling PRIVATE deep::deep TBB::tbb)
