@@ -6,6 +6,7 @@
 
 #include <deep/exr_io.h>
 #include <deep/flatten.h>
+#include <deep/mask.h>
 #include <deep/merge.h>
 
 #include <tbb/global_control.h>
@@ -31,12 +32,36 @@ double seconds(const std::function<void()>& fn, int reps) {
     return best;
 }
 
+// The exact model's unit of work: over every pixel, the samples of each subpixel group (the
+// subpixels that every sample either covers or misses, as flatten() partitions them), summed.
+std::size_t groupSamples(const deep::DeepImage& image) {
+    std::size_t total = 0;
+    std::vector<deep::Mask> groups;
+    for (std::size_t p = 0; p < image.pixelCount(); ++p) {
+        const deep::SampleRange r = image.samples(p);
+        groups.assign(1, deep::kMaskFull);
+        for (std::size_t i = r.begin; i < r.end(); ++i) {
+            const deep::Mask m = deep::effectiveMask(image.masks()[i]);
+            for (std::size_t g = 0, ng = groups.size(); g < ng; ++g)
+                if ((groups[g] & m) && (groups[g] & ~m)) {
+                    groups.push_back(groups[g] & ~m);
+                    groups[g] &= m;
+                }
+        }
+        for (deep::Mask g : groups)
+            for (std::size_t i = r.begin; i < r.end(); ++i)
+                total += (deep::effectiveMask(image.masks()[i]) & g) != 0;
+    }
+    return total;
+}
+
 void measure(const std::string& axis, bench::Scene scene, int width, int height, int spp,
              const std::string& scratch, int reps) {
     const deep::DeepImage a = bench::makeScene(scene, width, height, spp, 1);
     const deep::DeepImage b = bench::makeScene(scene, width, height, spp, 2);
     const std::string path =
         scratch + "/scaling_" + std::to_string(width) + "_" + std::to_string(spp) + ".exr";
+    const std::size_t work = groupSamples(a);
     for (int threads : {1, int(tbb::info::default_concurrency())}) {
         deep::FlattenOptions fo;
         fo.threads = threads;
@@ -53,9 +78,9 @@ void measure(const std::string& axis, bench::Scene scene, int width, int height,
         std::printf("{\"axis\": \"%s\", \"width\": %d, \"height\": %d, \"spp\": %d, \"samples\": "
                     "%zu, \"bytes\": %zu, "
                     "\"threads\": %d, \"flatten\": %.6f, \"merge\": %.6f, \"write\": %.6f, "
-                    "\"read\": %.6f, \"file\": \"%s\"}\n",
+                    "\"read\": %.6f, \"group_samples\": %zu, \"file\": \"%s\"}\n",
                     axis.c_str(), width, height, spp, a.sampleCount(), a.memoryBytes(), threads,
-                    flatten, merge, write, read, path.c_str());
+                    flatten, merge, write, read, work, path.c_str());
         std::fflush(stdout);
     }
 }

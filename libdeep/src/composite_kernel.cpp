@@ -1,127 +1,12 @@
 #include "composite_kernel.h"
 
+#include "composite_parts.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 namespace deep::detail {
-namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-// Above this many hard-surface samples active in one interval the polynomial's coefficients lose
-// accuracy to cancellation; the interval is then integrated by Gauss-Legendre quadrature.
-constexpr int kMaxClosedFormDegree = 12;
-
-bool isHard(std::uint8_t k) {
-    return k & kKindHard;
-}
-bool isMatte(std::uint8_t k) {
-    return k & kKindMatte;
-}
-
-// -log(1 - a), the optical depth of a log sample of alpha a (infinite for a == 1).
-double opticalDepth(double a) {
-    return a >= 1.0 ? kInf : -std::log1p(-a);
-}
-
-// State of a front-to-back composite.
-struct Accum {
-    double T = 1.0;
-    double alpha = 0.0;
-    double zNearest = kInf;
-};
-
-void noteFront(Accum& acc, double zf, double a, std::uint8_t kind) {
-    if (a > 0.0 && !isMatte(kind) && acc.T > 0.0 && zf < acc.zNearest) acc.zNearest = zf;
-}
-
-// Coincident pieces (point samples at one depth, or the slices of a numeric step) combine by the
-// merge rule: total alpha 1 - prod(1 - a_i); each piece's share of it is u_i / U with
-// u_i = -log(1 - a_i); colour c_i / a_i per unit of share (c_i itself for a_i == 0, the limit).
-// pieceAlpha/pieceColor hold n pieces; matte pieces absorb but add nothing.
-void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha,
-                         const double* pieceColor, const std::uint8_t* pieceKind, int nc,
-                         double* colorOut, const SampleContributions* out = nullptr,
-                         const std::uint32_t* position = nullptr) {
-    if (n == 0) return;
-    if (n == 1) {
-        const double a = pieceAlpha[0];
-        if (!isMatte(pieceKind[0])) {
-            for (int c = 0; c < nc; ++c) colorOut[c] += acc.T * pieceColor[c];
-            acc.alpha += acc.T * a;
-            if (out) {
-                for (int c = 0; c < nc; ++c)
-                    out->color[position[0] * std::size_t(nc) + std::size_t(c)] +=
-                        acc.T * pieceColor[c];
-                out->alpha[position[0]] += acc.T * a;
-            }
-        }
-        acc.T *= 1.0 - a;
-        return;
-    }
-    std::size_t opaque = 0;
-    double U = 0.0, keep = 1.0;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (pieceAlpha[i] >= 1.0)
-            ++opaque;
-        else
-            U += -std::log1p(-pieceAlpha[i]);
-        keep *= 1.0 - pieceAlpha[i];
-    }
-    const double total = opaque ? 1.0 : -std::expm1(-U); // == 1 - keep, without cancellation
-    for (std::size_t i = 0; i < n; ++i) {
-        const double a = pieceAlpha[i];
-        double share; // this piece's part of `total`, divided by its own alpha where a > 0
-        if (opaque)
-            share = a >= 1.0 ? 1.0 / double(opaque) : 0.0;
-        else if (U <= 0.0)
-            share = 1.0; // every piece transparent: pure emission adds
-        else if (a > 0.0)
-            share = (-std::log1p(-a) / a) * total / U;
-        else
-            share = total / U;
-        if (isMatte(pieceKind[i])) continue;
-        for (int c = 0; c < nc; ++c)
-            colorOut[c] += acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
-        acc.alpha += acc.T * (a > 0.0 ? a * share : 0.0);
-        if (out) {
-            for (int c = 0; c < nc; ++c)
-                out->color[position[i] * std::size_t(nc) + std::size_t(c)] +=
-                    acc.T * pieceColor[i * std::size_t(nc) + std::size_t(c)] * share;
-            out->alpha[position[i]] += acc.T * (a > 0.0 ? a * share : 0.0);
-        }
-    }
-    acc.T *= opaque ? 0.0 : keep;
-}
-
-// Coefficients of prod_j (1 - beta_j t) over the given betas, skipping index `skip`, into
-// poly[0..m].
-void productPoly(const double* beta, int m, int skip, double* poly) {
-    std::fill(poly, poly + m + 1, 0.0);
-    poly[0] = 1.0;
-    int deg = 0;
-    for (int j = 0; j < m; ++j) {
-        if (j == skip) continue;
-        for (int k = deg + 1; k >= 1; --k)
-            poly[std::size_t(k)] -= beta[j] * poly[std::size_t(k - 1)];
-        ++deg;
-    }
-}
-
-// 16-point Gauss-Legendre on [0, 1].
-constexpr int kGaussN = 16;
-const double kGaussX[kGaussN] = {
-    0.0052995325041750, 0.0277124884633837, 0.0671843988060841, 0.1222977958224985,
-    0.1910618777986781, 0.2709916111713863, 0.3591982246103705, 0.4524937450811813,
-    0.5475062549188188, 0.6408017753896295, 0.7290083888286137, 0.8089381222013219,
-    0.8777022041775016, 0.9328156011939159, 0.9722875115366163, 0.9947004674958250};
-const double kGaussW[kGaussN] = {
-    0.0135762297058770, 0.0311267619693240, 0.0475792558412464, 0.0623144856277669,
-    0.0747979944082884, 0.0845782596975013, 0.0913017075224618, 0.0947253052275343,
-    0.0947253052275343, 0.0913017075224618, 0.0845782596975013, 0.0747979944082884,
-    0.0623144856277669, 0.0475792558412464, 0.0311267619693240, 0.0135762297058770};
-
-} // namespace
 
 void expMoments(double s, int n, double* out) {
     if (s > double(n) + 1.0) {
@@ -168,9 +53,9 @@ CompositeResult compositeDisjoint(const SampleSet& set, const std::uint64_t* mas
     return result;
 }
 
-CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
-                          int steps, double* colorOut, KernelScratch& sc,
-                          const SampleContributions* out) {
+CompositeResult compositeDirect(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                                int steps, double* colorOut, KernelScratch& sc,
+                                const SampleContributions* out) {
     const int nc = set.colorCount;
     for (int c = 0; c < nc; ++c) colorOut[c] = 0.0;
     if (out)
@@ -289,44 +174,10 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
         if (sc.stepLimit && sc.steps > sc.stepLimit) throw StepLimitExceeded{sc.stepLimit};
         if (steps <= 0) {
             // Analytic: integral of exp(-S t) * prod(1 - beta t) [/ (1 - beta_j t)].
-            double J0 = 0.0;
             std::vector<double>& Jj = sc.hardIntegrals;
             const std::vector<double>& betaCopy = beta;
-            Jj.assign(std::size_t(m), 0.0);
-            if (m <= kMaxClosedFormDegree) {
-                double I[kMaxClosedFormDegree + 2], poly[kMaxClosedFormDegree + 2];
-                expMoments(S, m, I);
-                productPoly(betaCopy.data(), m, -1, poly);
-                for (int k = 0; k <= m; ++k) J0 += poly[k] * I[k];
-                for (int j = 0; j < m; ++j) {
-                    productPoly(betaCopy.data(), m, j, poly);
-                    double s = 0.0;
-                    for (int k = 0; k < m; ++k) s += poly[k] * I[k];
-                    Jj[std::size_t(j)] = s;
-                }
-            } else {
-                // Many overlapping hard surfaces: composite Gauss-Legendre, enough panels that
-                // each sees a smooth, slowly varying integrand.
-                const int panels = 1 + (m + int(S)) / 8;
-                for (int p = 0; p < panels; ++p)
-                    for (int g = 0; g < kGaussN; ++g) {
-                        const double t = (p + kGaussX[g]) / panels, w = kGaussW[g] / panels;
-                        double q = std::exp(-S * t);
-                        for (int j = 0; j < m; ++j) q *= 1.0 - betaCopy[std::size_t(j)] * t;
-                        J0 += w * q;
-                        for (int j = 0; j < m; ++j) {
-                            const double f = 1.0 - betaCopy[std::size_t(j)] * t;
-                            // q / f without dividing by a zero factor
-                            double qo = std::exp(-S * t);
-                            if (f > 1e-300)
-                                qo = q / f;
-                            else
-                                for (int k = 0; k < m; ++k)
-                                    if (k != j) qo *= 1.0 - betaCopy[std::size_t(k)] * t;
-                            Jj[std::size_t(j)] += w * qo;
-                        }
-                    }
-            }
+            Jj.resize(std::size_t(m));
+            const double J0 = hardIntervalIntegrals(S, betaCopy.data(), m, Jj.data());
             int j = 0;
             double keep = std::exp(-S);
             for (std::size_t q = 0; q < active.size(); ++q) {
@@ -390,6 +241,18 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
     result.alpha = acc.alpha;
     result.zNearest = acc.zNearest;
     return result;
+}
+
+CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                          int steps, double* colorOut, KernelScratch& sc,
+                          const SampleContributions* out) {
+    if (steps <= 0 && count > kSweepMinSamples)
+        for (std::size_t k = 1; k < count; ++k) {
+            const std::uint32_t i = index[k], p = index[k - 1];
+            if (set.zf[i] < set.zb[p] || (set.zf[i] == set.zf[p] && set.zb[i] == set.zb[p]))
+                return compositeSweep(set, index, count, colorOut, sc, out);
+        }
+    return compositeDirect(set, index, count, steps, colorOut, sc, out);
 }
 
 } // namespace deep::detail

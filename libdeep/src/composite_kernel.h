@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace deep::detail {
@@ -36,6 +37,11 @@ struct KernelScratch {
     std::vector<std::uint32_t> piecePosition, activePosition;
     std::vector<std::uint32_t> active;
     std::vector<double> opticalDepths;
+    // The sweep's: thick samples by back depth, the active log and hard samples with each one's
+    // slot, per-position rates, and the running integral at each log sample's front.
+    std::vector<std::uint32_t> ends, activeLog, activeHard, slot;
+    std::vector<std::pair<double, std::uint32_t>> endKeys;
+    std::vector<double> rate, emission, frontIntegral;
     /// Work budget (WorkLimits::maxStepsPerPixel): composite() adds its steps to `steps` and
     /// throws StepLimitExceeded once they pass `stepLimit` (0 = no limit). Callers reset `steps`
     /// at each pixel.
@@ -57,10 +63,28 @@ struct SampleContributions {
 /// Composites the samples `index[0..count)` (ascending (zf, zb)) of `set` front to back with the
 /// exact model: analytic per depth interval when `steps` is 0, else `steps` slices per interval.
 /// Writes colorCount values to `colorOut`; with `contributions`, also each sample's share of them
-/// (they sum to the result).
+/// (they sum to the result). Analytic groups of more than kSweepMinSamples overlapping samples go
+/// to compositeSweep(), the others (and numeric mode) to compositeDirect().
 CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std::size_t count,
                           int steps, double* colorOut, KernelScratch& scratch,
                           const SampleContributions* contributions = nullptr);
+
+/// Below this many samples the direct path is as fast as the sweep (and keeps its bits).
+constexpr std::size_t kSweepMinSamples = 24;
+
+/// composite() visiting every active sample in every interval: O(active) an interval, O(n^2) for
+/// n samples that all overlap. Also the numeric mode.
+CompositeResult compositeDirect(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                                int steps, double* colorOut, KernelScratch& scratch,
+                                const SampleContributions* contributions = nullptr);
+
+/// composite() in analytic mode as a sweep over the depth boundaries (composite_sweep.cpp): the
+/// log samples' rates are running sums, so an interval costs O(1 + m^2) with m hard surfaces
+/// active in it (O(m (m + S)) above 12), and n log samples O(n log n). Agrees with
+/// compositeDirect() to rounding.
+CompositeResult compositeSweep(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                               double* colorOut, KernelScratch& scratch,
+                               const SampleContributions* contributions = nullptr);
 
 /// True when no two of the samples 0..count-1 of `set` (ascending (zf, zb)) overlap or coincide.
 /// Then no subset of them does either, and each composites whole with plain "over".

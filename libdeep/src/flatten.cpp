@@ -208,7 +208,8 @@ public:
         // Partition the subpixels: groups of bits that every sample either covers or misses.
         s.groups.assign(1, kMaskFull);
         if (!uniform) {
-            for (std::size_t j = 0; j < n; ++j) {
+            // Once every subpixel is a group of its own nothing splits further.
+            for (std::size_t j = 0; j < n && s.groups.size() < 64; ++j) {
                 const Mask m = s.mask[j];
                 if (m == kMaskFull) continue;
                 const std::size_t ng = s.groups.size();
@@ -244,9 +245,14 @@ public:
                     res = detail::compositeDisjoint(set, s.mask.data(), s.groups[g], n,
                                                     s.groupColor.data());
                 } else {
-                    s.index.clear();
-                    for (std::size_t j = 0; j < n; ++j)
-                        if (s.mask[j] & s.groups[g]) s.index.push_back(std::uint32_t(j));
+                    // Branch-free: with scattered masks the test is a coin toss.
+                    s.index.resize(n);
+                    std::size_t in = 0;
+                    for (std::size_t j = 0; j < n; ++j) {
+                        s.index[in] = std::uint32_t(j);
+                        in += (s.mask[j] & s.groups[g]) != 0;
+                    }
+                    s.index.resize(in);
                     mergeAdditive(s, nc);
                     const SampleSet set{s.zf.data(),    s.zb.data(),   s.alpha.data(),
                                         s.color.data(), s.kind.data(), nc};

@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <random>
 
@@ -136,6 +137,31 @@ TEST(WorkLimits, DefaultLimitsRefuseHundredsOfOverlappingMaskedSurfaces) {
     o.threads = 1;
     EXPECT_NE(thrownBy([&] { flatten(overlappingMaskedSurfaces(300), o); }).find("pixel (1, 0)"),
               std::string::npos);
+}
+
+TEST(WorkLimits, DefaultLimitsAcceptTwentyThousandOverlappingVolumes) {
+    // 20,000 volumes that all overlap, with random masks (64 subpixels of ~10,000 each): the
+    // sweep costs O(n) steps a subpixel, far inside the default limit.
+    std::mt19937_64 rng(7);
+    std::vector<S> v;
+    const float a = 1e-5f;
+    for (int i = 0; i < 20000; ++i)
+        v.push_back({float(i) / 1000.0f, float(i) / 1000.0f + 1000.0f, 0.5f * a, 0, 0, a, rng() | 1,
+                     kFlagsNone});
+    const DeepImage img = deeptest::makeImage(1, 1, {v});
+    FlattenOptions o;
+    o.threads = 1;
+    const FlatImage f = flatten(img, o);
+    // Whatever the overlap, a subpixel lets prod (1 - a) through; the pixel averages them.
+    double alpha = 0.0;
+    for (int bit = 0; bit < 64; ++bit) {
+        int n = 0;
+        for (const S& s : v) n += (s.mask >> bit) & 1;
+        alpha += (1.0 - std::pow(1.0 - double(a), n)) / 64.0;
+    }
+    EXPECT_GT(alpha, 0.09);
+    EXPECT_NEAR(f.plane(3)[0], alpha, 1e-6);
+    EXPECT_NEAR(f.plane(0)[0], 0.5 * alpha, 1e-6); // colour / alpha is 0.5 everywhere
 }
 
 TEST(WorkLimits, HoldoutRefusesAPixelOverEitherLimit) {

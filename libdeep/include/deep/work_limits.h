@@ -18,9 +18,9 @@ struct WorkLimits {
     /// back of the pixel's samples that falls inside it; in holdout, times the pixel's subpixel
     /// groups). 0 = no limit.
     std::uint64_t maxPiecesPerPixel = std::uint64_t(1) << 22;
-    /// Most compositing steps one pixel may cost: for every subpixel group and depth interval,
-    /// the samples active in it plus the square of the hard surfaces among them (times the
-    /// slices in numeric mode). 0 = no limit.
+    /// Most compositing steps one pixel may cost: per subpixel group and depth interval, the
+    /// active hard surfaces squared plus the active samples (swept groups: 1, plus 2 a sample),
+    /// times the slices in numeric mode; docs/robustness.md has the details. 0 = no limit.
     std::uint64_t maxStepsPerPixel = std::uint64_t(1) << 26;
 };
 

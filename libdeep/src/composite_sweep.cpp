@@ -1,0 +1,364 @@
+// compositeSweep(): the analytic exact model as one sweep over the sorted depth boundaries.
+//
+// Between two consecutive boundaries a log sample i absorbs at the constant rate
+// r_i = -log(1 - a_i) / (zb_i - zf_i) per unit depth and emits e_i c_i per unit depth (e_i = r_i /
+// a_i, or 1 / (zb_i - zf_i) for a_i == 0). Every log sample active in an interval therefore enters
+// its integrals only through the sums R = sum r_i (transmittance), A = sum of the non-matte r_i
+// (alpha) and C = sum of the non-matte e_i c_i (colour), and its own share is r_i (or e_i c_i)
+// times the interval's weight w = T0 * dz * J0. The sums are added to at a sample's front and taken
+// away at its back; each sample's share is the running integral W = sum w differenced between its
+// back and its front. Hard surfaces keep their per-interval polynomial (they are visited in each
+// interval they are active in).
+//
+// Numerics: the sums are Neumaier-compensated, so adding and removing rates that differ by many
+// orders of magnitude (a thin dense puff inside a faint fog) leaves the small ones exact to about
+// eps^2 of the large ones; they are reset to exact zero when no log sample is active, and
+// recomputed from the active samples when the terms that passed through them exceed the
+// remaining sum 2^30 times. W is compensated too, so a sample's difference keeps its digits.
+#include "composite_kernel.h"
+#include "composite_parts.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace deep::detail {
+namespace {
+
+// A sum that keeps the rounding error of its additions (Neumaier's variant of Kahan's).
+struct Compensated {
+    double sum = 0.0, error = 0.0;
+    void add(double x) {
+        const double t = sum + x;
+        error += std::abs(sum) >= std::abs(x) ? (sum - t) + x : (x - t) + sum;
+        sum = t;
+    }
+    double value() const { return sum + error; }
+};
+
+// 1 / k! for k = 0..9.
+constexpr double kInverseFactorial[10] = {1.0,         1.0,         1.0 / 2,   1.0 / 6,
+                                          1.0 / 24,    1.0 / 120,   1.0 / 720, 1.0 / 5040,
+                                          1.0 / 40320, 1.0 / 362880};
+
+// Recompute the running sums once the terms that went through them exceed what remains by this.
+constexpr double kCancellationBound = 1073741824.0; // 2^30
+
+// I_k = integral over [0,1] of t^k exp(-s t), k = 0..n, for s < 1: the series for I_n, then the
+// downward recurrence I_{k-1} = (s I_k + e^-s) / k, which shrinks errors (s / k < 1). O(n).
+void expMomentsSmallRate(double s, int n, double* out) {
+    const double e = std::exp(-s);
+    double term = 1.0 / double(n + 1), sum = term;
+    for (int i = 1; i < 60; ++i) {
+        term *= s / double(n + i + 1);
+        sum += term;
+        if (term < 1e-17 * sum) break;
+    }
+    out[n] = e * sum;
+    for (int k = n; k >= 1; --k) out[k - 1] = (s * out[k] + e) / double(k);
+}
+
+// hardIntervalIntegrals() in O(m^2) up to 12 hard surfaces: the product polynomial once, each
+// J_j from it divided by (1 - beta_j t) (synthetic division, forward: each step scales errors by
+// beta_j <= 1).
+double hardIntegrals(double S, const double* beta, int m, double* Jj) {
+    constexpr int kMax = 12;
+    if (m > kMax) return hardIntervalIntegrals(S, beta, m, Jj);
+    double I[kMax + 2], poly[kMax + 2], q[kMax + 2];
+    if (S < 1.0)
+        expMomentsSmallRate(S, m, I);
+    else
+        expMoments(S, m, I);
+    poly[0] = 1.0;
+    for (int j = 0; j < m; ++j) {
+        poly[j + 1] = 0.0;
+        for (int k = j + 1; k >= 1; --k) poly[k] -= beta[j] * poly[k - 1];
+    }
+    double J0 = 0.0;
+    for (int k = 0; k <= m; ++k) J0 += poly[k] * I[k];
+    for (int j = 0; j < m; ++j) {
+        q[0] = 1.0;
+        double sum = I[0];
+        for (int k = 1; k < m; ++k) {
+            q[k] = poly[k] + beta[j] * q[k - 1];
+            sum += q[k] * I[k];
+        }
+        Jj[j] = sum;
+    }
+    return J0;
+}
+
+class Sweep {
+public:
+    Sweep(const SampleSet& set, const std::uint32_t* index, std::size_t count, KernelScratch& sc,
+          const SampleContributions* out, double* colorOut)
+        : set_(set), index_(index), count_(count), nc_(std::size_t(set.colorCount)), sc_(sc),
+          out_(out), colorOut_(colorOut) {
+        colorRate_.assign(nc_, Compensated{});
+    }
+
+    CompositeResult run() {
+        prepare();
+        const std::vector<std::uint32_t>& ends = sc_.ends;
+        std::size_t next = 0, e = 0; // next sample to start (index order), next to end
+        while (acc_.T > 0.0) {
+            const double zStart = next < count_ ? zf(next) : kInf;
+            const double zEnd = e < ends.size() ? zb(ends[e]) : kInf;
+            if (next >= count_ && e >= ends.size()) break;
+            const double z = std::min(zStart, zEnd);
+            while (e < ends.size() && zb(ends[e]) <= z) retire(ends[e++]);
+            // Point samples at z come first in index order among samples starting at z.
+            sc_.pieceAlpha.clear();
+            sc_.pieceColor.clear();
+            sc_.pieceKind.clear();
+            sc_.piecePosition.clear();
+            while (next < count_ && zf(next) == z) {
+                const std::uint32_t i = index_[next];
+                noteFront(acc_, z, set_.alpha[i], set_.kind[i]);
+                if (set_.zb[i] == z) {
+                    sc_.pieceAlpha.push_back(set_.alpha[i]);
+                    sc_.pieceKind.push_back(set_.kind[i]);
+                    sc_.piecePosition.push_back(std::uint32_t(next));
+                    sc_.pieceColor.insert(sc_.pieceColor.end(), color(i), color(i) + nc_);
+                } else {
+                    start(std::uint32_t(next));
+                }
+                ++next;
+            }
+            if (!sc_.pieceAlpha.empty())
+                compositeCoincident(acc_, sc_.pieceAlpha.size(), sc_.pieceAlpha.data(),
+                                    sc_.pieceColor.data(), sc_.pieceKind.data(), int(nc_),
+                                    colorOut_, out_, sc_.piecePosition.data());
+            if (sc_.activeLog.empty() && sc_.activeHard.empty()) continue;
+            if (acc_.T <= 0.0) break;
+            // Something is active, so some back lies beyond z.
+            const double z1 = std::min(next < count_ ? zf(next) : kInf, zb(ends[e]));
+            interval(z, z1);
+        }
+        // Samples still active when the transmittance ran out: their share up to here.
+        for (; e < ends.size(); ++e)
+            if (ends[e] < next && !isHard(set_.kind[index_[ends[e]]])) share(ends[e]);
+        CompositeResult result;
+        result.alpha = acc_.alpha;
+        result.zNearest = acc_.zNearest;
+        return result;
+    }
+
+private:
+    double zf(std::size_t k) const { return set_.zf[index_[k]]; }
+    double zb(std::size_t k) const { return set_.zb[index_[k]]; }
+    const double* color(std::uint32_t i) const { return &set_.color[i * nc_]; }
+
+    void count(std::uint64_t steps) {
+        sc_.steps += steps;
+        if (sc_.stepLimit && sc_.steps > sc_.stepLimit) throw StepLimitExceeded{sc_.stepLimit};
+    }
+
+    // The thick samples in order of their backs, and each log sample's rates.
+    void prepare() {
+        std::vector<std::uint32_t>& ends = sc_.ends;
+        ends.clear();
+        for (std::size_t k = 0; k < count_; ++k)
+            if (zb(k) > zf(k)) ends.push_back(std::uint32_t(k));
+        auto byBack = [&](std::uint32_t a, std::uint32_t b) {
+            return zb(a) < zb(b) || (zb(a) == zb(b) && a < b);
+        };
+        std::uint64_t steps = 2 * count_;
+        if (!std::is_sorted(ends.begin(), ends.end(), byBack)) {
+            // Sort (back, position) pairs: the same order, without an indirection a comparison.
+            std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
+            keys.resize(ends.size());
+            for (std::size_t e = 0; e < ends.size(); ++e) keys[e] = {zb(ends[e]), ends[e]};
+            std::sort(keys.begin(), keys.end());
+            for (std::size_t e = 0; e < ends.size(); ++e) ends[e] = keys[e].second;
+            std::uint64_t log2n = 1;
+            while ((std::size_t(1) << log2n) < ends.size()) ++log2n;
+            steps += ends.size() * log2n;
+        }
+        count(steps);
+        sc_.rate.resize(count_);
+        sc_.emission.resize(count_);
+        sc_.slot.resize(count_);
+        if (out_) sc_.frontIntegral.resize(2 * count_);
+        sc_.activeLog.clear();
+        sc_.activeHard.clear();
+        for (std::uint32_t k : ends) {
+            const std::uint32_t i = index_[k];
+            if (isHard(set_.kind[i])) continue;
+            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+            sc_.rate[k] = opticalDepth(a) / L;
+            sc_.emission[k] = isMatte(set_.kind[i]) ? 0.0 : a > 0.0 ? sc_.rate[k] / a : 1.0 / L;
+        }
+    }
+
+    void addRates(std::uint32_t k, double sign) {
+        const std::uint32_t i = index_[k];
+        const double r = sc_.rate[k], e = sc_.emission[k];
+        rate_.add(sign * r);
+        ratePassed_ += r;
+        if (!isMatte(set_.kind[i])) alphaRate_.add(sign * r);
+        const double* c = color(i);
+        for (std::size_t ch = 0; ch < nc_; ++ch) {
+            colorRate_[ch].add(sign * e * c[ch]);
+            colorPassed_ += std::abs(e * c[ch]);
+        }
+    }
+
+    void start(std::uint32_t k) {
+        const bool hard = isHard(set_.kind[index_[k]]);
+        std::vector<std::uint32_t>& list = hard ? sc_.activeHard : sc_.activeLog;
+        sc_.slot[k] = std::uint32_t(list.size());
+        list.push_back(k);
+        if (hard) return;
+        addRates(k, 1.0);
+        if (out_) {
+            sc_.frontIntegral[2 * k] = integral_.sum;
+            sc_.frontIntegral[2 * k + 1] = integral_.error;
+        }
+    }
+
+    void retire(std::uint32_t k) {
+        const bool hard = isHard(set_.kind[index_[k]]);
+        std::vector<std::uint32_t>& list = hard ? sc_.activeHard : sc_.activeLog;
+        const std::uint32_t s = sc_.slot[k], last = list.back();
+        list[s] = last;
+        sc_.slot[last] = s;
+        list.pop_back();
+        if (hard) return;
+        addRates(k, -1.0);
+        share(k);
+        if (list.empty())
+            resetRates();
+        else if (ratePassed_ > kCancellationBound * std::abs(rate_.value()) ||
+                 colorPassed_ > kCancellationBound * colorMagnitude())
+            recomputeRates();
+    }
+
+    // Log sample k's part of the result: its rates times the running integral since its front.
+    void share(std::uint32_t k) {
+        if (!out_) return;
+        const std::uint32_t i = index_[k];
+        if (isMatte(set_.kind[i])) return;
+        const double w = (integral_.sum - sc_.frontIntegral[2 * k]) +
+                         (integral_.error - sc_.frontIntegral[2 * k + 1]);
+        out_->alpha[k] += sc_.rate[k] * w;
+        const double* c = color(i);
+        for (std::size_t ch = 0; ch < nc_; ++ch)
+            out_->color[k * nc_ + ch] += sc_.emission[k] * c[ch] * w;
+    }
+
+    double colorMagnitude() const {
+        double m = 0.0;
+        for (const Compensated& c : colorRate_) m += std::abs(c.value());
+        return m;
+    }
+
+    void resetRates() {
+        rate_ = alphaRate_ = Compensated{};
+        colorRate_.assign(nc_, Compensated{});
+        ratePassed_ = colorPassed_ = 0.0;
+    }
+
+    void recomputeRates() {
+        resetRates();
+        for (std::uint32_t k : sc_.activeLog) addRates(k, 1.0);
+        count(sc_.activeLog.size());
+    }
+
+    // The interval [z0, z1]: z = z0 + t dz, log samples at the summed rate, hard samples with
+    // transmittance 1 - beta_j t.
+    void interval(double z0, double z1) {
+        const double dz = z1 - z0;
+        const double S = std::max(0.0, rate_.value() * dz);
+        const std::vector<std::uint32_t>& hard = sc_.activeHard;
+        const int m = int(hard.size());
+        std::vector<double>& beta = sc_.beta;
+        beta.resize(hard.size());
+        for (std::size_t j = 0; j < hard.size(); ++j) {
+            const std::uint32_t i = index_[hard[j]];
+            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+            const double g = 1.0 - a * (z0 - set_.zf[i]) / L; // 1 - A_i(z0)
+            beta[j] = g > 0.0 ? std::min(1.0, a * dz / (L * g)) : 1.0;
+        }
+        count(1 + std::uint64_t(m) + std::uint64_t(m) * std::uint64_t(m));
+        double J0, keep;
+        std::vector<double>& Jj = sc_.hardIntegrals;
+        if (m == 0 && S < 1.0 / 32.0) {
+            // J0 = (1 - exp(-S)) / S by its series, to a relative 1e-20 here: no exp, no divide;
+            // Estrin's scheme keeps the dependency chain short.
+            const double* c = kInverseFactorial;
+            const double s2 = S * S, s4 = s2 * s2;
+            const double series = (c[1] - S * c[2]) + s2 * (c[3] - S * c[4]) +
+                                  s4 * ((c[5] - S * c[6]) + s2 * (c[7] - S * c[8]) + s4 * c[9]);
+            J0 = series;
+            keep = 1.0 - S * J0;
+        } else if (m == 0) {
+            // One transcendental: exp(-S) = 1 + expm1(-S), exact enough while exp(-S) > 1/2.
+            const double em = std::expm1(-S);
+            J0 = -em / S;
+            keep = S < 0.6931 ? 1.0 + em : std::exp(-S);
+        } else {
+            Jj.resize(hard.size());
+            J0 = hardIntegrals(S, beta.data(), m, Jj.data());
+            keep = std::exp(-S);
+        }
+        const double T = acc_.T;
+        if (!sc_.activeLog.empty()) {
+            const double w = T * J0 * dz;
+            for (std::size_t ch = 0; ch < nc_; ++ch) colorOut_[ch] += w * colorRate_[ch].value();
+            acc_.alpha += w * alphaRate_.value();
+            if (out_) integral_.add(w);
+        }
+        for (std::size_t j = 0; j < hard.size(); ++j) {
+            const std::uint32_t k = hard[j], i = index_[k];
+            const double b = beta[j];
+            keep *= 1.0 - b;
+            if (isMatte(set_.kind[i])) continue;
+            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+            // Emission per unit of J: (c/a) * beta, or for a == 0 the pure emission c dz / L.
+            const double e = a > 0.0 ? b / a : dz / L;
+            const double* c = color(i);
+            for (std::size_t ch = 0; ch < nc_; ++ch) colorOut_[ch] += T * c[ch] * e * Jj[j];
+            acc_.alpha += T * b * Jj[j];
+            if (out_) {
+                for (std::size_t ch = 0; ch < nc_; ++ch)
+                    out_->color[k * nc_ + ch] += T * c[ch] * e * Jj[j];
+                out_->alpha[k] += T * b * Jj[j];
+            }
+        }
+        acc_.T *= keep;
+    }
+
+    const SampleSet& set_;
+    const std::uint32_t* index_;
+    std::size_t count_, nc_;
+    KernelScratch& sc_;
+    const SampleContributions* out_;
+    double* colorOut_;
+    Accum acc_;
+    Compensated rate_, alphaRate_, integral_;
+    std::vector<Compensated> colorRate_;
+    double ratePassed_ = 0.0, colorPassed_ = 0.0; // terms through the sums since they were exact
+};
+
+} // namespace
+
+CompositeResult compositeSweep(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                               double* colorOut, KernelScratch& sc,
+                               const SampleContributions* out) {
+    for (int c = 0; c < set.colorCount; ++c) colorOut[c] = 0.0;
+    if (out)
+        for (std::size_t k = 0; k < count; ++k) {
+            out->alpha[k] = 0.0;
+            for (int c = 0; c < set.colorCount; ++c)
+                out->color[k * std::size_t(set.colorCount) + std::size_t(c)] = 0.0;
+        }
+    if (count == 0) {
+        CompositeResult result;
+        result.zNearest = kInf;
+        return result;
+    }
+    return Sweep(set, index, count, sc, out, colorOut).run();
+}
+
+} // namespace deep::detail
