@@ -167,10 +167,15 @@ for axis, xkey, name in [("spp", "spp", "samples per pixel, disjoint depths"),
                          ("spp_overlapping", "spp", "samples per pixel, all overlapping"),
                          ("size", "width", "pixels (image size)")]:
     md.append(f"| {name} | " + " | ".join(f"{slope(axis, op, 1, xkey):.2f}" for op in ["flatten", "merge", "write", "read"]) + " |")
+work = slope("spp_overlapping", "group_samples", 1, "spp") if all("group_samples" in r for r in scaling) else float("nan")
 md += ["", "Disjoint samples (what a collapsed render holds) cost time linear in their number. Samples that",
-       "all overlap each other in depth cost more than linear in flatten: the exact overlap model splits every",
-       "interval at every other's ends within a subpixel (quadratic in the overlapping samples). A tidy",
-       "image (`exrdeepmerge --tidy`) or a collapse removes the overlap before flattening.", "",
+       "all overlap each other in depth cost more than linear in flatten, though no longer in the compositing",
+       "of one subpixel: volumes there are one sweep, O(n log n) ([flatten.md](../flatten.md)). The work grows",
+       "itself: with partial and scattered masks a pixel splits into more subpixel groups, each holding more",
+       f"of its samples (their sum over the groups, `group_samples`, grows with slope {work:.2f} here), and the",
+       "70% hard surfaces of this input cost O(m^2) an interval in m overlapping ones. Merge is linear: each",
+       "input's pixels are merged in order, not sorted. A tidy image (`exrdeepmerge --tidy`) or a collapse",
+       "removes the overlap before flattening.", "",
        "## Peak memory against the decoded size", "",
        "| file | samples | decoded MB | libdeep peak / decoded | OpenEXR loop | OpenImageIO |", "|---|---|---|---|---|---|"]
 byfile = {}

@@ -64,6 +64,7 @@ struct Source {
 };
 
 struct Ref {
+    std::uint64_t depthKey; // orderKey(Z) then orderKey(ZBack): the first two keys of the order
     std::uint32_t input;
     std::size_t sample;
 };
@@ -131,16 +132,14 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
                         });
     out.setSampleCounts(counts);
 
-    // Fill: gather each pixel's samples, sort them by the total order, copy.
+    // Fill: gather each pixel's samples, put them in the total order, copy.
     auto less = [&](const Ref& a, const Ref& b) {
+        if (a.depthKey != b.depthKey) return a.depthKey < b.depthKey;
         const Source& sa = sources[a.input];
         const Source& sb = sources[b.input];
         const DeepImage& ia = *sa.image;
         const DeepImage& ib = *sb.image;
-        std::uint32_t ka = orderKey(ia.zFront()[a.sample]), kb = orderKey(ib.zFront()[b.sample]);
-        if (ka != kb) return ka < kb;
-        ka = orderKey(ia.zBack()[a.sample]), kb = orderKey(ib.zBack()[b.sample]);
-        if (ka != kb) return ka < kb;
+        std::uint32_t ka, kb;
         if (ia.flags()[a.sample] != ib.flags()[b.sample])
             return ia.flags()[a.sample] < ib.flags()[b.sample];
         if (ia.masks()[a.sample] != ib.masks()[b.sample])
@@ -157,48 +156,81 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
         }
         return false;
     };
-    tbb::enumerable_thread_specific<std::vector<Ref>> scratch;
+    // Each input's samples of a pixel are usually in this order already (sorted inputs): then a
+    // merge of the runs is linear where a sort of them all would be n log n. Samples that compare
+    // equal have equal bits in every field copied, so any correct order gives the same output.
+    struct Runs {
+        std::vector<Ref> refs, merged;
+        std::vector<std::size_t> bounds; // run k is refs[bounds[k], bounds[k + 1])
+    };
+    auto mergeRuns = [&](Runs& r) {
+        while (r.bounds.size() > 2) {
+            r.merged.resize(r.refs.size());
+            std::size_t w = 1;
+            for (std::size_t k = 0; k + 1 < r.bounds.size(); k += 2) {
+                const std::size_t b0 = r.bounds[k], b1 = r.bounds[k + 1];
+                const std::size_t b2 = k + 2 < r.bounds.size() ? r.bounds[k + 2] : b1;
+                std::merge(r.refs.begin() + std::ptrdiff_t(b0), r.refs.begin() + std::ptrdiff_t(b1),
+                           r.refs.begin() + std::ptrdiff_t(b1), r.refs.begin() + std::ptrdiff_t(b2),
+                           r.merged.begin() + std::ptrdiff_t(b0), less);
+                r.bounds[w++] = b2;
+            }
+            r.bounds.resize(w);
+            std::swap(r.refs, r.merged);
+        }
+    };
+    tbb::enumerable_thread_specific<Runs> scratch;
     // With tidy, the fill is the first half of the work and tidy the second.
     const std::size_t rows = std::size_t(out.height()), total = options.tidy ? 2 * rows : rows;
     detail::ProgressReporter progress(options.progress, total);
-    detail::parallelFor(std::size_t(out.height()), options.threads, 4,
-                        [&](const tbb::blocked_range<std::size_t>& r) {
-                            std::vector<Ref>& refs = scratch.local();
-                            for (std::size_t row = r.begin(); row != r.end(); ++row) {
-                                if (!progress.step()) return;
-                                const int y = dataWindow.min.y + int(row);
-                                for (int x = dataWindow.min.x; x <= dataWindow.max.x; ++x) {
-                                    const std::size_t p = out.pixelIndex(x, y);
-                                    if (out.sampleCount(p) == 0) continue;
-                                    refs.clear();
-                                    for (std::uint32_t k = 0; k < sources.size(); ++k) {
-                                        const DeepImage& in = *sources[k].image;
-                                        if (!in.contains(x, y)) continue;
-                                        const SampleRange s = in.samples(x, y);
-                                        for (std::size_t i = s.begin; i < s.end(); ++i)
-                                            refs.push_back({k, i});
-                                    }
-                                    if (refs.size() > 1) std::sort(refs.begin(), refs.end(), less);
-                                    std::size_t d = out.sampleOffset(p);
-                                    for (const Ref& ref : refs) {
-                                        const Source& s = sources[ref.input];
-                                        const std::size_t i = ref.sample;
-                                        out.zFront()[d] = s.image->zFront()[i];
-                                        out.zBack()[d] = s.image->zBack()[i];
-                                        out.masks()[d] = s.image->masks()[i];
-                                        out.flags()[d] = s.image->flags()[i];
-                                        for (int c = 0; c < channels; ++c) {
-                                            if (out.channels()[c].type == ChannelType::Uint)
-                                                out.uintData(c)[d] = s.ids[c] ? s.ids[c][i] : 0;
-                                            else
-                                                out.channelData(c)[d] =
-                                                    s.values[c] ? s.values[c][i] : 0.0f;
-                                        }
-                                        ++d;
-                                    }
-                                }
-                            }
-                        });
+    detail::parallelFor(
+        std::size_t(out.height()), options.threads, 4,
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            Runs& runs = scratch.local();
+            std::vector<Ref>& refs = runs.refs;
+            for (std::size_t row = r.begin(); row != r.end(); ++row) {
+                if (!progress.step()) return;
+                const int y = dataWindow.min.y + int(row);
+                for (int x = dataWindow.min.x; x <= dataWindow.max.x; ++x) {
+                    const std::size_t p = out.pixelIndex(x, y);
+                    if (out.sampleCount(p) == 0) continue;
+                    refs.clear();
+                    runs.bounds.assign(1, 0);
+                    for (std::uint32_t k = 0; k < sources.size(); ++k) {
+                        const DeepImage& in = *sources[k].image;
+                        if (!in.contains(x, y)) continue;
+                        const SampleRange s = in.samples(x, y);
+                        if (s.count == 0) continue;
+                        const float* zf = in.zFront();
+                        const float* zb = in.zBack();
+                        for (std::size_t i = s.begin; i < s.end(); ++i)
+                            refs.push_back(
+                                {std::uint64_t(orderKey(zf[i])) << 32 | orderKey(zb[i]), k, i});
+                        const auto run = refs.end() - std::ptrdiff_t(s.count);
+                        if (!std::is_sorted(run, refs.end(), less))
+                            std::sort(run, refs.end(), less);
+                        runs.bounds.push_back(refs.size());
+                    }
+                    mergeRuns(runs);
+                    std::size_t d = out.sampleOffset(p);
+                    for (const Ref& ref : refs) {
+                        const Source& s = sources[ref.input];
+                        const std::size_t i = ref.sample;
+                        out.zFront()[d] = s.image->zFront()[i];
+                        out.zBack()[d] = s.image->zBack()[i];
+                        out.masks()[d] = s.image->masks()[i];
+                        out.flags()[d] = s.image->flags()[i];
+                        for (int c = 0; c < channels; ++c) {
+                            if (out.channels()[c].type == ChannelType::Uint)
+                                out.uintData(c)[d] = s.ids[c] ? s.ids[c][i] : 0;
+                            else
+                                out.channelData(c)[d] = s.values[c] ? s.values[c][i] : 0.0f;
+                        }
+                        ++d;
+                    }
+                }
+            }
+        });
 
     progress.throwIfCancelled("merge");
     if (!options.tidy) return out;

@@ -112,6 +112,26 @@ TEST(Merge, AnyInputOrderGivesTheSameBits) {
     EXPECT_EQ(permutations, 6);
 }
 
+TEST(Merge, InputsAlreadyInOrderAreMergedToTheBitsOfASort) {
+    // Sorted inputs take the linear merge of runs, unsorted ones the sort; ties (an input given
+    // twice) and an odd number of runs included.
+    const std::vector<Channel> c = {channel("R"), channel("A"), channel("id", ChannelType::Uint)};
+    const DeepImage a = deeptest::randomImage(box(0, 0, 20, 15), c, 11);
+    const DeepImage b = deeptest::randomImage(box(3, 2, 25, 18), c, 12);
+    const DeepImage sa = merge({&a}), sb = merge({&b});
+    const DeepImage reference = merge({&a, &a, &b});
+    EXPECT_EQ(reference.sampleCount(), 2 * a.sampleCount() + b.sampleCount());
+    EXPECT_EQ(deeptest::bitDifference(merge({&sa, &sa, &sb}), reference), "");
+    EXPECT_EQ(deeptest::bitDifference(merge({&sb, &a, &sa}), reference), "");
+    // Every pixel of the result is in the order, sample to sample.
+    for (int y = 0; y <= 18; ++y)
+        for (int x = 0; x <= 25; ++x)
+            for (std::uint32_t k = 1; k < reference.sampleCount(x, y); ++k) {
+                const std::size_t i = reference.samples(x, y).begin + k;
+                EXPECT_LE(reference.zFront()[i - 1], reference.zFront()[i]);
+            }
+}
+
 TEST(Merge, EveryMaskAndFlagBitSurvives) {
     const DeepImage a = deeptest::randomImage(box(0, 0, 15, 15), {channel("A")}, 7);
     const DeepImage b = deeptest::randomImage(box(0, 0, 15, 15), {channel("A")}, 8);

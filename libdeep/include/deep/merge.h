@@ -34,8 +34,8 @@ struct MergeOptions {
 };
 
 /// Merges `inputs` (at least one, none null). Multithreaded over rows: counts first, allocates
-/// once, fills; time is linear in the number of samples plus the per-pixel sort. Identical bits
-/// for any thread count.
+/// once, fills; time is linear in the samples where the inputs' pixels are in order (merged, not
+/// sorted), plus a sort of any that are not. Identical bits for any thread count.
 DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions& options = {});
 
 } // namespace deep
