@@ -41,7 +41,7 @@ struct KernelScratch {
     // slot, per-position rates, and the running integral at each log sample's front.
     std::vector<std::uint32_t> ends, activeLog, activeHard, slot;
     std::vector<std::pair<double, std::uint32_t>> endKeys;
-    std::vector<double> rate, emission, frontIntegral;
+    std::vector<double> rate, emission, frontIntegral, hardEmission;
     /// Work budget (WorkLimits::maxStepsPerPixel): composite() adds its steps to `steps` and
     /// throws StepLimitExceeded once they pass `stepLimit` (0 = no limit). Callers reset `steps`
     /// at each pixel.

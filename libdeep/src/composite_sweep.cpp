@@ -44,18 +44,27 @@ constexpr double kInverseFactorial[10] = {1.0,         1.0,         1.0 / 2,   1
 // Recompute the running sums once the terms that went through them exceed what remains by this.
 constexpr double kCancellationBound = 1073741824.0; // 2^30
 
-// I_k = integral over [0,1] of t^k exp(-s t), k = 0..n, for s < 1: the series for I_n, then the
-// downward recurrence I_{k-1} = (s I_k + e^-s) / k, which shrinks errors (s / k < 1). O(n).
+// 1 / k for k < 80: the series below multiply instead of dividing.
+struct Reciprocals {
+    double of[80];
+    constexpr Reciprocals() : of() {
+        for (int k = 1; k < 80; ++k) of[k] = 1.0 / k;
+    }
+};
+constexpr Reciprocals kReciprocal;
+
+// I_k = integral over [0,1] of t^k exp(-s t), k = 0..n (n <= 12), for s < 1: the series for I_n,
+// then the downward recurrence I_{k-1} = (s I_k + e^-s) / k, which shrinks errors (s / k < 1).
 void expMomentsSmallRate(double s, int n, double* out) {
     const double e = std::exp(-s);
-    double term = 1.0 / double(n + 1), sum = term;
+    double term = kReciprocal.of[n + 1], sum = term;
     for (int i = 1; i < 60; ++i) {
-        term *= s / double(n + i + 1);
+        term *= s * kReciprocal.of[n + i + 1];
         sum += term;
         if (term < 1e-17 * sum) break;
     }
     out[n] = e * sum;
-    for (int k = n; k >= 1; --k) out[k - 1] = (s * out[k] + e) / double(k);
+    for (int k = n; k >= 1; --k) out[k - 1] = (s * out[k] + e) * kReciprocal.of[k];
 }
 
 // hardIntervalIntegrals() in O(m^2) up to 12 hard surfaces: the product polynomial once, each
@@ -184,8 +193,12 @@ private:
         sc_.activeHard.clear();
         for (std::uint32_t k : ends) {
             const std::uint32_t i = index_[k];
-            if (isHard(set_.kind[i])) continue;
             const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+            if (isHard(set_.kind[i])) { // alpha per unit depth, and 1 / L
+                sc_.rate[k] = a / L;
+                sc_.emission[k] = 1.0 / L;
+                continue;
+            }
             sc_.rate[k] = opticalDepth(a) / L;
             sc_.emission[k] = isMatte(set_.kind[i]) ? 0.0 : a > 0.0 ? sc_.rate[k] / a : 1.0 / L;
         }
@@ -273,12 +286,23 @@ private:
         const std::vector<std::uint32_t>& hard = sc_.activeHard;
         const int m = int(hard.size());
         std::vector<double>& beta = sc_.beta;
+        std::vector<double>& emission = sc_.hardEmission; // per unit of J, times c / a
         beta.resize(hard.size());
+        emission.resize(hard.size());
         for (std::size_t j = 0; j < hard.size(); ++j) {
-            const std::uint32_t i = index_[hard[j]];
-            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
-            const double g = 1.0 - a * (z0 - set_.zf[i]) / L; // 1 - A_i(z0)
-            beta[j] = g > 0.0 ? std::min(1.0, a * dz / (L * g)) : 1.0;
+            const std::uint32_t k = hard[j], i = index_[k];
+            const double g = 1.0 - sc_.rate[k] * (z0 - set_.zf[i]); // 1 - A_i(z0)
+            // beta = a dz / (L g), capped at 1; the emission (c / a) beta, or for a == 0 the pure
+            // emission c dz / L: one division.
+            const double q = g > 0.0 ? dz / g : kInf;
+            const double b = sc_.rate[k] * q;
+            if (b < 1.0) {
+                beta[j] = b;
+                emission[j] = sc_.emission[k] * q;
+            } else {
+                beta[j] = 1.0;
+                emission[j] = 1.0 / set_.alpha[i];
+            }
         }
         count(1 + std::uint64_t(m) + std::uint64_t(m) * std::uint64_t(m));
         double J0, keep;
@@ -314,9 +338,7 @@ private:
             const double b = beta[j];
             keep *= 1.0 - b;
             if (isMatte(set_.kind[i])) continue;
-            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
-            // Emission per unit of J: (c/a) * beta, or for a == 0 the pure emission c dz / L.
-            const double e = a > 0.0 ? b / a : dz / L;
+            const double e = emission[j];
             const double* c = color(i);
             for (std::size_t ch = 0; ch < nc_; ++ch) colorOut_[ch] += T * c[ch] * e * Jj[j];
             acc_.alpha += T * b * Jj[j];
