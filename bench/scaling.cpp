@@ -1,7 +1,8 @@
 // How libdeep's costs grow with the work: flatten, merge (two images) and an EXR write + read,
 // against samples per pixel (fixed size) and against image size (fixed samples per pixel), on one
 // thread and on all cores. One JSON object a line on stdout (bench/run_all.sh plots them).
-//   bench_scaling SCRATCH_DIR [--quick] [--axis spp|spp_overlapping|size]
+//   bench_scaling SCRATCH_DIR [--quick] [--axis spp|spp_overlapping|size] [--reps N]
+// (--reps: best of N runs a measurement; default 1 with --quick, else 3)
 #include "flatten_inputs.h"
 
 #include <deep/exr_io.h>
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <string>
 #include <vector>
@@ -89,25 +91,27 @@ void measure(const std::string& axis, bench::Scene scene, int width, int height,
 
 int main(int argc, char** argv) {
     if (argc < 2) {
-        std::fprintf(
-            stderr,
-            "usage: bench_scaling SCRATCH_DIR [--quick] [--axis spp|spp_overlapping|size]\n");
+        std::fprintf(stderr, "usage: bench_scaling SCRATCH_DIR [--quick] [--axis "
+                             "spp|spp_overlapping|size] [--reps N]\n");
         return 2;
     }
     bool quick = false;
+    int reps = 0;     // 0: the default for the settings
     std::string only; // one axis only, when given
     for (int i = 2; i < argc; ++i) {
         if (std::string(argv[i]) == "--quick")
             quick = true;
         else if (std::string(argv[i]) == "--axis" && i + 1 < argc)
             only = argv[++i];
+        else if (std::string(argv[i]) == "--reps" && i + 1 < argc && std::atoi(argv[i + 1]) > 0)
+            reps = std::atoi(argv[++i]);
         else {
             std::fprintf(stderr, "bench_scaling: unknown argument %s\n", argv[i]);
             return 2;
         }
     }
     auto wanted = [&](const char* axis) { return only.empty() || only == axis; };
-    const int reps = quick ? 1 : 3;
+    if (reps == 0) reps = quick ? 1 : 3;
     const std::vector<int> spps =
         quick ? std::vector<int>{1, 10, 100, 1000} : std::vector<int>{1, 4, 16, 64, 256, 1000};
     // Disjoint depths with partial masks (what a renderer writes after collapsing), then the worst

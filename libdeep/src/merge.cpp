@@ -212,21 +212,34 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
                         runs.bounds.push_back(refs.size());
                     }
                     mergeRuns(runs);
-                    std::size_t d = out.sampleOffset(p);
-                    for (const Ref& ref : refs) {
-                        const Source& s = sources[ref.input];
-                        const std::size_t i = ref.sample;
-                        out.zFront()[d] = s.image->zFront()[i];
-                        out.zBack()[d] = s.image->zBack()[i];
-                        out.masks()[d] = s.image->masks()[i];
-                        out.flags()[d] = s.image->flags()[i];
-                        for (int c = 0; c < channels; ++c) {
-                            if (out.channels()[c].type == ChannelType::Uint)
-                                out.uintData(c)[d] = s.ids[c] ? s.ids[c][i] : 0;
-                            else
-                                out.channelData(c)[d] = s.values[c] ? s.values[c][i] : 0.0f;
+                    // Field by field: each loop writes one output array in order.
+                    const std::size_t d = out.sampleOffset(p), n = refs.size();
+                    float* zf = out.zFront() + d;
+                    for (std::size_t j = 0; j < n; ++j)
+                        zf[j] = sources[refs[j].input].image->zFront()[refs[j].sample];
+                    float* zb = out.zBack() + d;
+                    for (std::size_t j = 0; j < n; ++j)
+                        zb[j] = sources[refs[j].input].image->zBack()[refs[j].sample];
+                    Mask* masks = out.masks() + d;
+                    for (std::size_t j = 0; j < n; ++j)
+                        masks[j] = sources[refs[j].input].image->masks()[refs[j].sample];
+                    Flags* flags = out.flags() + d;
+                    for (std::size_t j = 0; j < n; ++j)
+                        flags[j] = sources[refs[j].input].image->flags()[refs[j].sample];
+                    for (int c = 0; c < channels; ++c) {
+                        if (out.channels()[c].type == ChannelType::Uint) {
+                            std::uint32_t* v = out.uintData(c) + d;
+                            for (std::size_t j = 0; j < n; ++j) {
+                                const std::uint32_t* from = sources[refs[j].input].ids[c];
+                                v[j] = from ? from[refs[j].sample] : 0;
+                            }
+                        } else {
+                            float* v = out.channelData(c) + d;
+                            for (std::size_t j = 0; j < n; ++j) {
+                                const float* from = sources[refs[j].input].values[c];
+                                v[j] = from ? from[refs[j].sample] : 0.0f;
+                            }
                         }
-                        ++d;
                     }
                 }
             }
