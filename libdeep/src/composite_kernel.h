@@ -69,7 +69,8 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                           int steps, double* colorOut, KernelScratch& scratch,
                           const SampleContributions* contributions = nullptr);
 
-/// Below this many samples the direct path is as fast as the sweep (and keeps its bits).
+/// Groups of at most this many samples keep the direct path, and with it the bits of every output
+/// made before the sweep (which would be faster from a few samples up, but rounds differently).
 constexpr std::size_t kSweepMinSamples = 24;
 
 /// composite() visiting every active sample in every interval: O(active) an interval, O(n^2) for

@@ -194,11 +194,7 @@ private:
         for (std::uint32_t k : ends) {
             const std::uint32_t i = index_[k];
             const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
-            if (isHard(set_.kind[i])) { // alpha per unit depth, and 1 / L
-                sc_.rate[k] = a / L;
-                sc_.emission[k] = 1.0 / L;
-                continue;
-            }
+            if (isHard(set_.kind[i])) continue;
             sc_.rate[k] = opticalDepth(a) / L;
             sc_.emission[k] = isMatte(set_.kind[i]) ? 0.0 : a > 0.0 ? sc_.rate[k] / a : 1.0 / L;
         }
@@ -286,23 +282,18 @@ private:
         const std::vector<std::uint32_t>& hard = sc_.activeHard;
         const int m = int(hard.size());
         std::vector<double>& beta = sc_.beta;
-        std::vector<double>& emission = sc_.hardEmission; // per unit of J, times c / a
+        std::vector<double>& emission = sc_.hardEmission; // per unit of J, times c
         beta.resize(hard.size());
         emission.resize(hard.size());
         for (std::size_t j = 0; j < hard.size(); ++j) {
-            const std::uint32_t k = hard[j], i = index_[k];
-            const double g = 1.0 - sc_.rate[k] * (z0 - set_.zf[i]); // 1 - A_i(z0)
-            // beta = a dz / (L g), capped at 1; the emission (c / a) beta, or for a == 0 the pure
-            // emission c dz / L: one division.
-            const double q = g > 0.0 ? dz / g : kInf;
-            const double b = sc_.rate[k] * q;
-            if (b < 1.0) {
-                beta[j] = b;
-                emission[j] = sc_.emission[k] * q;
-            } else {
-                beta[j] = 1.0;
-                emission[j] = 1.0 / set_.alpha[i];
-            }
+            const std::uint32_t i = index_[hard[j]];
+            // The direct path's arithmetic, so that an opaque surface's last interval gives
+            // beta = 1 in both (and nothing behind it gets a share of ~eps).
+            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+            const double g = 1.0 - a * (z0 - set_.zf[i]) / L; // 1 - A_i(z0)
+            beta[j] = g > 0.0 ? std::min(1.0, a * dz / (L * g)) : 1.0;
+            // Emission per unit of J: (c/a) * beta, or for a == 0 the pure emission c dz / L.
+            emission[j] = a > 0.0 ? beta[j] / a : dz / L;
         }
         count(1 + std::uint64_t(m) + std::uint64_t(m) * std::uint64_t(m));
         double J0, keep;
