@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 
 namespace deep::detail {
 namespace {
@@ -108,14 +109,11 @@ public:
 
     CompositeResult run() {
         prepare();
-        const std::vector<std::uint32_t>& ends = sc_.ends;
-        std::size_t next = 0, e = 0; // next sample to start (index order), next to end
+        std::size_t next = 0; // next sample to start, in index order
         while (acc_.T > 0.0) {
-            const double zStart = next < count_ ? zf(next) : kInf;
-            const double zEnd = e < ends.size() ? zb(ends[e]) : kInf;
-            if (next >= count_ && e >= ends.size()) break;
-            const double z = std::min(zStart, zEnd);
-            while (e < ends.size() && zb(ends[e]) <= z) retire(ends[e++]);
+            if (next >= count_ && endsDone()) break;
+            const double z = std::min(next < count_ ? zf(next) : kInf, nextEnd());
+            while (!endsDone() && nextEnd() <= z) retire(popEnd());
             // Point samples at z come first in index order among samples starting at z.
             sc_.pieceAlpha.clear();
             sc_.pieceColor.clear();
@@ -141,12 +139,10 @@ public:
             if (sc_.activeLog.empty() && sc_.activeHard.empty()) continue;
             if (acc_.T <= 0.0) break;
             // Something is active, so some back lies beyond z.
-            const double z1 = std::min(next < count_ ? zf(next) : kInf, zb(ends[e]));
-            interval(z, z1);
+            interval(z, std::min(next < count_ ? zf(next) : kInf, nextEnd()));
         }
         // Samples still active when the transmittance ran out: their share up to here.
-        for (; e < ends.size(); ++e)
-            if (ends[e] < next && !isHard(set_.kind[index_[ends[e]]])) share(ends[e]);
+        for (std::uint32_t k : sc_.activeLog) share(k);
         CompositeResult result;
         result.alpha = acc_.alpha;
         result.zNearest = acc_.zNearest;
@@ -163,7 +159,10 @@ private:
         if (sc_.stepLimit && sc_.steps > sc_.stepLimit) throw StepLimitExceeded{sc_.stepLimit};
     }
 
-    // The thick samples in order of their backs, and each log sample's rates.
+    // The order in which thick samples end, by (back, position): where the backs come in the
+    // order of the fronts (often: equal thicknesses), the list of them; otherwise a min-heap of
+    // the started ones, so that samples the sweep never reaches (behind an opaque surface) cost
+    // no sorting.
     void prepare() {
         std::vector<std::uint32_t>& ends = sc_.ends;
         ends.clear();
@@ -172,32 +171,43 @@ private:
         auto byBack = [&](std::uint32_t a, std::uint32_t b) {
             return zb(a) < zb(b) || (zb(a) == zb(b) && a < b);
         };
-        std::uint64_t steps = 2 * count_;
-        if (!std::is_sorted(ends.begin(), ends.end(), byBack)) {
-            // Sort (back, position) pairs: the same order, without an indirection a comparison.
-            std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
-            keys.resize(ends.size());
-            for (std::size_t e = 0; e < ends.size(); ++e) keys[e] = {zb(ends[e]), ends[e]};
-            std::sort(keys.begin(), keys.end());
-            for (std::size_t e = 0; e < ends.size(); ++e) ends[e] = keys[e].second;
-            std::uint64_t log2n = 1;
-            while ((std::size_t(1) << log2n) < ends.size()) ++log2n;
-            steps += ends.size() * log2n;
-        }
-        count(steps);
+        heap_ = !std::is_sorted(ends.begin(), ends.end(), byBack);
+        sc_.endKeys.clear();
+        e_ = 0;
+        count(2 * count_);
         sc_.rate.resize(count_);
         sc_.emission.resize(count_);
         sc_.slot.resize(count_);
         if (out_) sc_.frontIntegral.resize(2 * count_);
         sc_.activeLog.clear();
         sc_.activeHard.clear();
-        for (std::uint32_t k : ends) {
-            const std::uint32_t i = index_[k];
-            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
-            if (isHard(set_.kind[i])) continue;
-            sc_.rate[k] = opticalDepth(a) / L;
-            sc_.emission[k] = isMatte(set_.kind[i]) ? 0.0 : a > 0.0 ? sc_.rate[k] / a : 1.0 / L;
-        }
+    }
+
+    bool endsDone() const { return heap_ ? sc_.endKeys.empty() : e_ >= sc_.ends.size(); }
+    double nextEnd() const {
+        if (heap_) return sc_.endKeys.empty() ? kInf : sc_.endKeys.front().first;
+        return e_ < sc_.ends.size() ? zb(sc_.ends[e_]) : kInf;
+    }
+    std::uint32_t popEnd() {
+        if (!heap_) return sc_.ends[e_++];
+        std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
+        count(heapDepth());
+        std::pop_heap(keys.begin(), keys.end(), std::greater<>());
+        const std::uint32_t k = keys.back().second;
+        keys.pop_back();
+        return k;
+    }
+    void pushEnd(std::uint32_t k) {
+        if (!heap_) return;
+        std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
+        keys.push_back({zb(k), k});
+        std::push_heap(keys.begin(), keys.end(), std::greater<>());
+        count(heapDepth());
+    }
+    std::uint64_t heapDepth() const {
+        std::uint64_t d = 1;
+        while ((std::size_t(1) << d) <= sc_.endKeys.size()) ++d;
+        return d;
     }
 
     void addRates(std::uint32_t k, double sign) {
@@ -214,11 +224,16 @@ private:
     }
 
     void start(std::uint32_t k) {
-        const bool hard = isHard(set_.kind[index_[k]]);
+        pushEnd(k);
+        const std::uint32_t i = index_[k];
+        const bool hard = isHard(set_.kind[i]);
         std::vector<std::uint32_t>& list = hard ? sc_.activeHard : sc_.activeLog;
         sc_.slot[k] = std::uint32_t(list.size());
         list.push_back(k);
         if (hard) return;
+        const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+        sc_.rate[k] = opticalDepth(a) / L;
+        sc_.emission[k] = isMatte(set_.kind[i]) ? 0.0 : a > 0.0 ? sc_.rate[k] / a : 1.0 / L;
         addRates(k, 1.0);
         if (out_) {
             sc_.frontIntegral[2 * k] = integral_.sum;
@@ -352,6 +367,8 @@ private:
     Compensated rate_, alphaRate_, integral_;
     std::vector<Compensated> colorRate_;
     double ratePassed_ = 0.0, colorPassed_ = 0.0; // terms through the sums since they were exact
+    bool heap_ = false;                           // ends from the heap, else from the sorted list
+    std::size_t e_ = 0;                           // next of the sorted list
 };
 
 } // namespace

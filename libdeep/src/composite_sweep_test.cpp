@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -186,4 +187,33 @@ TEST(CompositeSweep, CountsItsStepsAgainstTheLimit) {
     scratch.stepLimit = 2000;
     EXPECT_THROW(compositeSweep(set, s.index.data(), s.index.size(), out, scratch),
                  StepLimitExceeded);
+}
+
+TEST(CompositeSweep, PointSamplesAtInfinityAndUnsortedBacks) {
+    // Backs out of the order of the fronts (the heap of ends), an opaque surface that stops the
+    // sweep early, and point samples at +inf: the direct path's values.
+    Samples s;
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (int i = 0; i < 40; ++i) {
+        const double zf = 4 * u(rng);
+        s.add(zf, zf + 3 * u(rng), 0.2 * u(rng), 0.1 * u(rng), 0.1 * u(rng),
+              std::uint8_t(u(rng) < 0.4 ? kKindHard : 0));
+    }
+    const double inf = std::numeric_limits<double>::infinity();
+    s.add(inf, inf, 0.5, 0.25, 0.25);
+    s.add(inf, inf, 0.5, 0.25, 0.25);
+    Outcome d = run(s, false), w = run(s, true);
+    EXPECT_NEAR(w.r.alpha, d.r.alpha, 1e-12);
+    EXPECT_NEAR(w.color[0], d.color[0], 1e-12);
+    for (std::size_t k = 0; k < d.alpha.size(); ++k) EXPECT_NEAR(w.alpha[k], d.alpha[k], 1e-12);
+    s.add(2.0, 2.5, 1.0, 0.5, 0.5, kKindHard); // opaque at 2.5: nothing behind it counts
+    d = run(s, false);
+    w = run(s, true);
+    EXPECT_NEAR(w.r.alpha, d.r.alpha, 1e-12);
+    EXPECT_NEAR(w.color[1], d.color[1], 1e-12);
+    for (std::size_t k = 0; k < d.alpha.size(); ++k) {
+        EXPECT_NEAR(w.alpha[k], d.alpha[k], 1e-12);
+        if (s.zf[s.index[k]] >= 2.5) EXPECT_EQ(w.alpha[k], 0.0);
+    }
 }
