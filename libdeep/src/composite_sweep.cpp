@@ -109,11 +109,18 @@ public:
 
     CompositeResult run() {
         prepare();
+        return heap_ ? sweep<true>() : sweep<false>();
+    }
+
+private:
+    // The sweep, with the ends from the heap (kHeap) or from the sorted list.
+    template <bool kHeap>
+    CompositeResult sweep() {
         std::size_t next = 0; // next sample to start, in index order
         while (acc_.T > 0.0) {
-            if (next >= count_ && endsDone()) break;
-            const double z = std::min(next < count_ ? zf(next) : kInf, nextEnd());
-            while (!endsDone() && nextEnd() <= z) retire(popEnd());
+            if (next >= count_ && endsDone<kHeap>()) break;
+            const double z = std::min(next < count_ ? zf(next) : kInf, nextEnd<kHeap>());
+            while (!endsDone<kHeap>() && nextEnd<kHeap>() <= z) retire(popEnd<kHeap>());
             // Point samples at z come first in index order among samples starting at z.
             sc_.pieceAlpha.clear();
             sc_.pieceColor.clear();
@@ -128,7 +135,7 @@ public:
                     sc_.piecePosition.push_back(std::uint32_t(next));
                     sc_.pieceColor.insert(sc_.pieceColor.end(), color(i), color(i) + nc_);
                 } else {
-                    start(std::uint32_t(next));
+                    start<kHeap>(std::uint32_t(next));
                 }
                 ++next;
             }
@@ -139,7 +146,7 @@ public:
             if (sc_.activeLog.empty() && sc_.activeHard.empty()) continue;
             if (acc_.T <= 0.0) break;
             // Something is active, so some back lies beyond z.
-            interval(z, std::min(next < count_ ? zf(next) : kInf, nextEnd()));
+            interval(z, std::min(next < count_ ? zf(next) : kInf, nextEnd<kHeap>()));
         }
         // Samples still active when the transmittance ran out: their share up to here.
         for (std::uint32_t k : sc_.activeLog) share(k);
@@ -149,7 +156,6 @@ public:
         return result;
     }
 
-private:
     double zf(std::size_t k) const { return set_.zf[index_[k]]; }
     double zb(std::size_t k) const { return set_.zb[index_[k]]; }
     const double* color(std::uint32_t i) const { return &set_.color[i * nc_]; }
@@ -181,15 +187,31 @@ private:
         if (out_) sc_.frontIntegral.resize(2 * count_);
         sc_.activeLog.clear();
         sc_.activeHard.clear();
+        if (!heap_)
+            for (std::uint32_t k : ends) setRates(k);
     }
 
-    bool endsDone() const { return heap_ ? sc_.endKeys.empty() : e_ >= sc_.ends.size(); }
+    // Log sample k's absorption per unit depth and emission per unit of colour and depth.
+    void setRates(std::uint32_t k) {
+        const std::uint32_t i = index_[k];
+        if (isHard(set_.kind[i])) return;
+        const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+        sc_.rate[k] = opticalDepth(a) / L;
+        sc_.emission[k] = isMatte(set_.kind[i]) ? 0.0 : a > 0.0 ? sc_.rate[k] / a : 1.0 / L;
+    }
+
+    template <bool kHeap>
+    bool endsDone() const {
+        return kHeap ? sc_.endKeys.empty() : e_ >= sc_.ends.size();
+    }
+    template <bool kHeap>
     double nextEnd() const {
-        if (heap_) return sc_.endKeys.empty() ? kInf : sc_.endKeys.front().first;
+        if (kHeap) return sc_.endKeys.empty() ? kInf : sc_.endKeys.front().first;
         return e_ < sc_.ends.size() ? zb(sc_.ends[e_]) : kInf;
     }
+    template <bool kHeap>
     std::uint32_t popEnd() {
-        if (!heap_) return sc_.ends[e_++];
+        if (!kHeap) return sc_.ends[e_++];
         std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
         count(heapDepth());
         std::pop_heap(keys.begin(), keys.end(), std::greater<>());
@@ -197,8 +219,9 @@ private:
         keys.pop_back();
         return k;
     }
+    template <bool kHeap>
     void pushEnd(std::uint32_t k) {
-        if (!heap_) return;
+        if (!kHeap) return;
         std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
         keys.push_back({zb(k), k});
         std::push_heap(keys.begin(), keys.end(), std::greater<>());
@@ -223,17 +246,16 @@ private:
         }
     }
 
+    template <bool kHeap>
     void start(std::uint32_t k) {
-        pushEnd(k);
+        pushEnd<kHeap>(k);
         const std::uint32_t i = index_[k];
         const bool hard = isHard(set_.kind[i]);
         std::vector<std::uint32_t>& list = hard ? sc_.activeHard : sc_.activeLog;
         sc_.slot[k] = std::uint32_t(list.size());
         list.push_back(k);
         if (hard) return;
-        const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
-        sc_.rate[k] = opticalDepth(a) / L;
-        sc_.emission[k] = isMatte(set_.kind[i]) ? 0.0 : a > 0.0 ? sc_.rate[k] / a : 1.0 / L;
+        if (kHeap) setRates(k); // else all set by prepare()
         addRates(k, 1.0);
         if (out_) {
             sc_.frontIntegral[2 * k] = integral_.sum;
