@@ -1,11 +1,13 @@
 // How libdeep's costs grow with the work: flatten, merge (two images) and an EXR write + read,
 // against samples per pixel (fixed size) and against image size (fixed samples per pixel), on one
 // thread and on all cores. One JSON object a line on stdout (bench/run_all.sh plots them).
-//   bench_scaling SCRATCH_DIR [--quick]
+//   bench_scaling SCRATCH_DIR [--quick] [--axis spp|spp_overlapping|size] [--reps N]
+// (--reps: best of N runs a measurement; default 1 with --quick, else 3)
 #include "flatten_inputs.h"
 
 #include <deep/exr_io.h>
 #include <deep/flatten.h>
+#include <deep/mask.h>
 #include <deep/merge.h>
 
 #include <tbb/global_control.h>
@@ -13,8 +15,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <functional>
 #include <cstdio>
+#include <cstdlib>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,16 +28,42 @@ double seconds(const std::function<void()>& fn, int reps) {
     for (int r = 0; r < reps; ++r) {
         const auto t = std::chrono::steady_clock::now();
         fn();
-        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
+        best = std::min(
+            best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
     }
     return best;
 }
 
-void measure(const std::string& axis, bench::Scene scene, int width, int height, int spp, const std::string& scratch,
-             int reps) {
+// The exact model's unit of work: over every pixel, the samples of each subpixel group (the
+// subpixels that every sample either covers or misses, as flatten() partitions them), summed.
+std::size_t groupSamples(const deep::DeepImage& image) {
+    std::size_t total = 0;
+    std::vector<deep::Mask> groups;
+    for (std::size_t p = 0; p < image.pixelCount(); ++p) {
+        const deep::SampleRange r = image.samples(p);
+        groups.assign(1, deep::kMaskFull);
+        for (std::size_t i = r.begin; i < r.end(); ++i) {
+            const deep::Mask m = deep::effectiveMask(image.masks()[i]);
+            for (std::size_t g = 0, ng = groups.size(); g < ng; ++g)
+                if ((groups[g] & m) && (groups[g] & ~m)) {
+                    groups.push_back(groups[g] & ~m);
+                    groups[g] &= m;
+                }
+        }
+        for (deep::Mask g : groups)
+            for (std::size_t i = r.begin; i < r.end(); ++i)
+                total += (deep::effectiveMask(image.masks()[i]) & g) != 0;
+    }
+    return total;
+}
+
+void measure(const std::string& axis, bench::Scene scene, int width, int height, int spp,
+             const std::string& scratch, int reps) {
     const deep::DeepImage a = bench::makeScene(scene, width, height, spp, 1);
     const deep::DeepImage b = bench::makeScene(scene, width, height, spp, 2);
-    const std::string path = scratch + "/scaling_" + std::to_string(width) + "_" + std::to_string(spp) + ".exr";
+    const std::string path =
+        scratch + "/scaling_" + std::to_string(width) + "_" + std::to_string(spp) + ".exr";
+    const std::size_t work = groupSamples(a);
     for (int threads : {1, int(tbb::info::default_concurrency())}) {
         deep::FlattenOptions fo;
         fo.threads = threads;
@@ -48,10 +77,12 @@ void measure(const std::string& axis, bench::Scene scene, int width, int height,
         const double merge = seconds([&] { deep::merge({&a, &b}, mo); }, reps);
         const double write = seconds([&] { deep::writeDeepImage(path, a, wo); }, reps);
         const double read = seconds([&] { deep::readDeepImage(path, ro); }, reps);
-        std::printf("{\"axis\": \"%s\", \"width\": %d, \"height\": %d, \"spp\": %d, \"samples\": %zu, \"bytes\": %zu, "
-                    "\"threads\": %d, \"flatten\": %.6f, \"merge\": %.6f, \"write\": %.6f, \"read\": %.6f, \"file\": \"%s\"}\n",
-                    axis.c_str(), width, height, spp, a.sampleCount(), a.memoryBytes(), threads, flatten, merge, write, read,
-                    path.c_str());
+        std::printf("{\"axis\": \"%s\", \"width\": %d, \"height\": %d, \"spp\": %d, \"samples\": "
+                    "%zu, \"bytes\": %zu, "
+                    "\"threads\": %d, \"flatten\": %.6f, \"merge\": %.6f, \"write\": %.6f, "
+                    "\"read\": %.6f, \"group_samples\": %zu, \"file\": \"%s\"}\n",
+                    axis.c_str(), width, height, spp, a.sampleCount(), a.memoryBytes(), threads,
+                    flatten, merge, write, read, work, path.c_str());
         std::fflush(stdout);
     }
 }
@@ -60,18 +91,42 @@ void measure(const std::string& axis, bench::Scene scene, int width, int height,
 
 int main(int argc, char** argv) {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: bench_scaling SCRATCH_DIR [--quick]\n");
+        std::fprintf(stderr, "usage: bench_scaling SCRATCH_DIR [--quick] [--axis "
+                             "spp|spp_overlapping|size] [--reps N]\n");
         return 2;
     }
-    const bool quick = argc > 2 && std::string(argv[2]) == "--quick";
-    const int reps = quick ? 1 : 3;
-    const std::vector<int> spps = quick ? std::vector<int>{1, 10, 100, 1000} : std::vector<int>{1, 4, 16, 64, 256, 1000};
+    bool quick = false;
+    int reps = 0;     // 0: the default for the settings
+    std::string only; // one axis only, when given
+    for (int i = 2; i < argc; ++i) {
+        if (std::string(argv[i]) == "--quick")
+            quick = true;
+        else if (std::string(argv[i]) == "--axis" && i + 1 < argc)
+            only = argv[++i];
+        else if (std::string(argv[i]) == "--reps" && i + 1 < argc && std::atoi(argv[i + 1]) > 0)
+            reps = std::atoi(argv[++i]);
+        else {
+            std::fprintf(stderr, "bench_scaling: unknown argument %s\n", argv[i]);
+            return 2;
+        }
+    }
+    auto wanted = [&](const char* axis) { return only.empty() || only == axis; };
+    if (reps == 0) reps = quick ? 1 : 3;
+    const std::vector<int> spps =
+        quick ? std::vector<int>{1, 10, 100, 1000} : std::vector<int>{1, 4, 16, 64, 256, 1000};
     // Disjoint depths with partial masks (what a renderer writes after collapsing), then the worst
     // case: every sample of a pixel overlapping every other in depth (exact overlap handling is
     // quadratic in the overlapping samples of a subpixel), to 100 a pixel.
-    for (int spp : spps) measure("spp", bench::Scene::MaskedNoOverlap, 64, 64, spp, argv[1], reps);
-    for (int spp : {1, 4, 16, 64, 100}) measure("spp_overlapping", bench::Scene::MaskedOverlapping, 64, 64, spp, argv[1], reps);
-    const std::vector<int> sizes = quick ? std::vector<int>{64, 128, 256, 512} : std::vector<int>{64, 128, 256, 512, 1024};
-    for (int size : sizes) measure("size", bench::Scene::MaskedNoOverlap, size, size, 8, argv[1], reps);
+    if (wanted("spp"))
+        for (int spp : spps)
+            measure("spp", bench::Scene::MaskedNoOverlap, 64, 64, spp, argv[1], reps);
+    if (wanted("spp_overlapping"))
+        for (int spp : {1, 4, 16, 64, 100})
+            measure("spp_overlapping", bench::Scene::MaskedOverlapping, 64, 64, spp, argv[1], reps);
+    const std::vector<int> sizes =
+        quick ? std::vector<int>{64, 128, 256, 512} : std::vector<int>{64, 128, 256, 512, 1024};
+    if (wanted("size"))
+        for (int size : sizes)
+            measure("size", bench::Scene::MaskedNoOverlap, size, size, 8, argv[1], reps);
     return 0;
 }
