@@ -6,7 +6,9 @@
 // did to depth: a collapse can leave the flattened image alone and still put samples at the
 // wrong depth for later compositing. One JSON line each.
 //   bench_collapse [--dense WIDTHxHEIGHT] [--configs NAME,NAME] [--ks K,K] [--reps N]
-//                  [--threads N] [FILE...]
+//                  [--threads N] [--search greedy|queue|both] [FILE...]
+// --search: how K picks merges (CollapseOptions::search); both: each configuration with each, side
+// by side (a "search" field in every line).
 #include "collapse_inputs.h"
 
 #include <deep/collapse.h>
@@ -103,7 +105,12 @@ std::uintmax_t writtenSize(const deep::DeepImage& image, const std::string& path
 struct Selection {
     std::vector<std::string> configs; // empty = all
     std::vector<int> ks{0, 1, 2, 4, 8, 16};
+    std::vector<deep::CollapseSearch> searches{deep::CollapseSearch::Greedy};
 };
+
+const char* searchName(deep::CollapseSearch s) {
+    return s == deep::CollapseSearch::Queue ? "queue" : "greedy";
+}
 
 std::vector<std::string> splitList(const std::string& s) {
     std::vector<std::string> out;
@@ -141,39 +148,46 @@ void run(const std::string& name, const deep::DeepImage& in, const Selection& se
         if (!sel.configs.empty() &&
             std::find(sel.configs.begin(), sel.configs.end(), c.name) == sel.configs.end())
             continue;
-        for (int k : sel.ks) {
-            deep::CollapseOptions o = c.options;
-            o.maxSamples = k;
-            o.threads = threads;
-            deep::DeepImage out;
-            deep::CollapseStats stats;
-            const Timing collapseTime = bestOf(reps, [&] { out = deep::collapse(in, o, &stats); });
-            const Timing flattenOut = bestOf(reps, [&] { deep::flatten(out, fo); });
-            const deep::FlattenDifference d = deep::flattenDifference(in, out, {rgba, threads});
-            const deep::FlattenDifference dp =
-                deep::flattenDifference(inProbed, withProbe(out, probe), {rgba, threads});
-            const unsigned long long outBytes = writtenSize(out, temp);
-            std::printf("{\"input\":\"%s\",\"config\":\"%s\",\"k\":%d,\"pixels\":%zu,",
-                        name.c_str(), c.name.c_str(), k, in.pixelCount());
-            std::printf(
-                "\"samples_in\":%llu,\"samples_out\":%llu,\"bytes_in\":%llu,\"bytes_out\":%llu,",
-                (unsigned long long)stats.inputSamples, (unsigned long long)stats.outputSamples,
-                (unsigned long long)inBytes, outBytes);
-            std::printf(
-                "\"collapse_s\":%.6f,\"collapse_cpu_s\":%.6f,\"flatten_in_s\":%.6f,"
-                "\"flatten_in_cpu_s\":%.6f,\"flatten_out_s\":%.6f,\"flatten_out_cpu_s\":%.6f,",
-                collapseTime.wall, collapseTime.cpu, flattenIn.wall, flattenIn.cpu, flattenOut.wall,
-                flattenOut.cpu);
-            std::printf(
-                "\"max\":%.9g,\"mean\":%.9g,\"p99\":%.9g,\"probe_max\":%.9g,\"probe_mean\":%.9g,"
-                "\"probe_p99\":%.9g,",
-                d.max, d.mean, d.p99, dp.max, dp.mean, dp.p99);
-            std::printf("\"merges\":%llu,\"over_limit\":%llu,\"repairs\":%llu,\"threads\":%d}\n",
-                        (unsigned long long)stats.limitMerges,
-                        (unsigned long long)stats.pixelsOverLimit,
-                        (unsigned long long)stats.layeringRepairs, threads);
-            std::fflush(stdout);
-        }
+        for (int k : sel.ks)
+            for (deep::CollapseSearch search : sel.searches) {
+                if (k == 0 && search != sel.searches.front()) continue; // no limit: no search
+                deep::CollapseOptions o = c.options;
+                o.maxSamples = k;
+                o.search = search;
+                o.threads = threads;
+                deep::DeepImage out;
+                deep::CollapseStats stats;
+                const Timing collapseTime =
+                    bestOf(reps, [&] { out = deep::collapse(in, o, &stats); });
+                const Timing flattenOut = bestOf(reps, [&] { deep::flatten(out, fo); });
+                const deep::FlattenDifference d = deep::flattenDifference(in, out, {rgba, threads});
+                const deep::FlattenDifference dp =
+                    deep::flattenDifference(inProbed, withProbe(out, probe), {rgba, threads});
+                const unsigned long long outBytes = writtenSize(out, temp);
+                std::printf("{\"input\":\"%s\",\"config\":\"%s\",\"k\":%d,\"search\":\"%s\","
+                            "\"pixels\":%zu,",
+                            name.c_str(), c.name.c_str(), k, searchName(search), in.pixelCount());
+                std::printf("\"samples_in\":%llu,\"samples_out\":%llu,\"bytes_in\":%llu,\"bytes_"
+                            "out\":%llu,",
+                            (unsigned long long)stats.inputSamples,
+                            (unsigned long long)stats.outputSamples, (unsigned long long)inBytes,
+                            outBytes);
+                std::printf(
+                    "\"collapse_s\":%.6f,\"collapse_cpu_s\":%.6f,\"flatten_in_s\":%.6f,"
+                    "\"flatten_in_cpu_s\":%.6f,\"flatten_out_s\":%.6f,\"flatten_out_cpu_s\":%.6f,",
+                    collapseTime.wall, collapseTime.cpu, flattenIn.wall, flattenIn.cpu,
+                    flattenOut.wall, flattenOut.cpu);
+                std::printf("\"max\":%.9g,\"mean\":%.9g,\"p99\":%.9g,\"probe_max\":%.9g,\"probe_"
+                            "mean\":%.9g,"
+                            "\"probe_p99\":%.9g,",
+                            d.max, d.mean, d.p99, dp.max, dp.mean, dp.p99);
+                std::printf(
+                    "\"merges\":%llu,\"over_limit\":%llu,\"repairs\":%llu,\"threads\":%d}\n",
+                    (unsigned long long)stats.limitMerges,
+                    (unsigned long long)stats.pixelsOverLimit,
+                    (unsigned long long)stats.layeringRepairs, threads);
+                std::fflush(stdout);
+            }
     }
 }
 
@@ -197,6 +211,15 @@ int main(int argc, char** argv) {
             sel.ks.clear();
             for (const std::string& k : splitList(argv[++i]))
                 sel.ks.push_back(std::atoi(k.c_str()));
+        } else if (a == "--search" && i + 1 < argc) {
+            const std::string v = argv[++i];
+            sel.searches.clear();
+            if (v == "greedy" || v == "both") sel.searches.push_back(deep::CollapseSearch::Greedy);
+            if (v == "queue" || v == "both") sel.searches.push_back(deep::CollapseSearch::Queue);
+            if (sel.searches.empty()) {
+                std::fprintf(stderr, "bench_collapse: --search takes greedy, queue or both\n");
+                return 2;
+            }
         } else
             files.push_back(a);
     }

@@ -1,13 +1,16 @@
 // bench_collapse_scaling: the cost of the sample limit K in one pixel as its samples grow. One
 // pixel of n samples: overlapping masked volumes (random masks, fronts spread over [0, 1), each
 // 10 deep, so all overlap) or full-mask points at random depths; collapse() to K (default 4),
-// exact keys otherwise, one thread, limits off. Per n: the best of --reps times, the merges and the
-// measured cost; then the log-log slope of time against n over the rows. Stops growing n once a
-// run took longer than --max-seconds.
+// exact keys otherwise, one thread, limits off. Per n: the best of --reps times (wall and CPU) and
+// the flattened error (largest |difference| over R, G, B, A); then the log-log slope of CPU time
+// against n over the rows. Stops growing n once a run took longer than --max-seconds.
 //   bench_collapse_scaling [--kind volumes|points] [--k K] [--max-n N] [--max-seconds S]
-//                          [--reps R]
+//                          [--reps R] [--search greedy|queue|both]
+// --search both (the default): each n with the exact greedy (CollapseSearch::Greedy, until it
+// passes --max-seconds) and with the queue, side by side.
 #include <deep/collapse.h>
 #include <deep/flags.h>
+#include <deep/flatten.h>
 
 #include <algorithm>
 #include <chrono>
@@ -15,6 +18,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <random>
 #include <string>
 #include <vector>
@@ -43,10 +47,25 @@ deep::DeepImage onePixel(int n, bool volumes) {
     return image;
 }
 
+// Largest |difference| over R, G, B, A of the two flattened pixels (no work limits: the input
+// pixel is built to be expensive).
+double flattenedError(const deep::DeepImage& a, const deep::DeepImage& b) {
+    deep::FlattenOptions fo;
+    fo.threads = 1;
+    fo.depth = false;
+    fo.channels = {"R", "G", "B", "A"};
+    fo.limits.maxPiecesPerPixel = fo.limits.maxStepsPerPixel = 0;
+    const deep::FlatImage fa = deep::flatten(a, fo), fb = deep::flatten(b, fo);
+    double error = 0.0;
+    for (int c = 0; c < 4; ++c)
+        error = std::max(error, std::fabs(double(fa.plane(c)[0]) - double(fb.plane(c)[0])));
+    return error;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
-    std::string kind = "volumes";
+    std::string kind = "volumes", search = "both";
     int k = 4, maxN = 10000, reps = 1;
     double maxSeconds = 30.0;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -61,45 +80,72 @@ int main(int argc, char** argv) {
             maxSeconds = std::atof(argv[i + 1]);
         else if (a == "--reps")
             reps = std::atoi(argv[i + 1]);
+        else if (a == "--search")
+            search = argv[i + 1];
         else {
             std::fprintf(stderr, "bench_collapse_scaling: unknown option %s\n", a.c_str());
             return 2;
         }
     }
     const bool volumes = kind == "volumes";
-    std::printf(
-        "| samples | kind | K | time | merges | measured cost |\n|---:|---|---:|---:|---:|---:|\n");
-    std::vector<double> logN, logT;
+    const bool runGreedy = search != "queue", runQueue = search != "greedy";
+    std::printf("| samples | kind | K | greedy time | queue time | greedy error | queue error |\n"
+                "|---:|---|---:|---:|---:|---:|---:|\n");
+    struct Series {
+        std::vector<double> logN, logT;
+        bool stopped = false;
+    } series[2];
     for (int n : {16, 32, 64, 125, 250, 500, 1000, 2000, 4000, 10000}) {
         if (n > maxN) break;
         const deep::DeepImage img = onePixel(n, volumes);
-        deep::CollapseOptions o;
-        o.threads = 1;
-        o.maxSamples = k;
-        o.limits.maxPiecesPerPixel = o.limits.maxStepsPerPixel = 0;
-        double best = 1e300;
-        deep::CollapseStats stats;
-        for (int r = 0; r < reps; ++r) {
-            const auto t0 = std::chrono::steady_clock::now();
-            deep::collapse(img, o, &stats);
-            best = std::min(
-                best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        std::string cells[2][2] = {{"", ""}, {"", ""}}; // time, error per search
+        for (int q = 0; q < 2; ++q) {
+            Series& sr = series[q];
+            if ((q == 0 && !runGreedy) || (q == 1 && !runQueue) || sr.stopped) continue;
+            deep::CollapseOptions o;
+            o.threads = 1;
+            o.maxSamples = k;
+            o.search = q == 0 ? deep::CollapseSearch::Greedy : deep::CollapseSearch::Queue;
+            o.limits.maxPiecesPerPixel = o.limits.maxStepsPerPixel = 0;
+            double best = 1e300, bestCpu = 1e300;
+            deep::DeepImage out;
+            for (int r = 0; r < reps; ++r) {
+                const auto t0 = std::chrono::steady_clock::now();
+                const std::clock_t c0 = std::clock();
+                out = deep::collapse(img, o);
+                bestCpu = std::min(bestCpu, double(std::clock() - c0) / CLOCKS_PER_SEC);
+                best = std::min(
+                    best,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            }
+            const double error = flattenedError(img, out);
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%.4f s (cpu %.4f s)", best, bestCpu);
+            cells[q][0] = buf;
+            std::snprintf(buf, sizeof buf, "%.3g", error);
+            cells[q][1] = buf;
+            sr.logN.push_back(std::log(double(n)));
+            sr.logT.push_back(std::log(std::max(bestCpu, 1e-7)));
+            if (best > maxSeconds) sr.stopped = true;
         }
-        std::printf("| %d | %s | %d | %.4f s | %llu | %.3g |\n", n, kind.c_str(), k, best,
-                    static_cast<unsigned long long>(stats.limitMerges), stats.maxMergeCost);
+        if (cells[0][0].empty() && cells[1][0].empty()) break;
+        std::printf("| %d | %s | %d | %s | %s | %s | %s |\n", n, kind.c_str(), k,
+                    cells[0][0].c_str(), cells[1][0].c_str(), cells[0][1].c_str(),
+                    cells[1][1].c_str());
         std::fflush(stdout);
-        logN.push_back(std::log(double(n)));
-        logT.push_back(std::log(std::max(best, 1e-7)));
-        if (best > maxSeconds) break;
     }
-    // Least-squares slope of log time against log n.
-    const double m = double(logN.size());
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (std::size_t i = 0; i < logN.size(); ++i) {
-        sx += logN[i], sy += logT[i], sxx += logN[i] * logN[i], sxy += logN[i] * logT[i];
+    // Least-squares slope of log time against log n, per search.
+    for (int q = 0; q < 2; ++q) {
+        const Series& sr = series[q];
+        const double m = double(sr.logN.size());
+        double sx = 0, sy = 0, sxx = 0, sxy = 0;
+        for (std::size_t i = 0; i < sr.logN.size(); ++i) {
+            sx += sr.logN[i], sy += sr.logT[i], sxx += sr.logN[i] * sr.logN[i],
+                sxy += sr.logN[i] * sr.logT[i];
+        }
+        if (sr.logN.size() >= 2)
+            std::printf("\n%s: log-log slope of time against samples: %.2f\n",
+                        q == 0 ? "greedy" : "queue", (m * sxy - sx * sy) / (m * sxx - sx * sx));
     }
-    if (logN.size() >= 2)
-        std::printf("\nlog-log slope of time against samples: %.2f\n",
-                    (m * sxy - sx * sy) / (m * sxx - sx * sx));
     return 0;
 }

@@ -5,6 +5,7 @@
 //   cluster_form.cpp   total order, keys, layering rule, the final layering check
 //   cluster_value.cpp  per-subpixel composites of a cluster, its stored values, value refinement
 //   cluster_merge.cpp  the sample limit K: greedy merges measured with the exact kernel
+//   cluster_queue.cpp  the sample limit K: a queue ranked by an estimate, the kernel at the top
 //   pixel_collapse.cpp the pipeline for one pixel
 #pragma once
 
@@ -320,6 +321,116 @@ private:
     std::vector<double> seenResults_, delta_;
 };
 
+/// Scratch that grows without initialising (large per-pixel tables written before they are read).
+template <typename T>
+class RawBuffer {
+public:
+    void ensure(std::size_t n) {
+        if (n > size_) {
+            data_.reset(new T[n]);
+            size_ = n;
+        }
+    }
+    T& operator[](std::size_t i) { return data_[i]; }
+    const T& operator[](std::size_t i) const { return data_[i]; }
+
+private:
+    std::unique_ptr<T[]> data_;
+    std::size_t size_ = 0;
+};
+
+/// The sample limit by a priority queue (CollapseSearch::Queue), near-linear in the samples:
+/// same-flags neighbours in depth order, ranked lazily by the change of the box-filtered pixel,
+/// measured with the kernel where few samples share the subpixels and otherwise estimated from
+/// the transmittance in front and what the merge moves within its own depth range (per-subpixel
+/// Fenwick trees of optical depth); near K every pair, measured exactly. A merged sample's
+/// per-subpixel composite comes from the two samples' (front over back; where they meet the
+/// kernel on their hits while there are few, else on the two composites), not from all the hits.
+class QueueMerger {
+public:
+    QueueMerger(const HitLayout& layout, const GroupPlan& plan);
+    /// As LimitMerger::merge. `clusters` keeps one entry per sample (its member lists are not
+    /// merged: nothing reads them after the limit).
+    double merge(ClusterValues& values, const OrderedHits& hits, ClusterList& clusters,
+                 SampleTable& samples, long limit, std::uint64_t& merges, WorkMeter& meter);
+
+private:
+    struct Candidate {
+        std::uint32_t a, b;   // a < b
+        std::uint32_t va, vb; // versions of a and b when made (a merge bumps them)
+        double cost, span;
+        std::uint32_t scored; // merges done when scored
+        bool exact, hard;
+        // Per case of a subpixel (a alone, b alone, both): the merge's own change of every
+        // channel there (3 x outputCount() values at deltaPool_[deltaAt]) and the opacity it
+        // moves past a depth.
+        std::uint32_t deltaAt;
+        double moved[3];
+    };
+    static bool worse(const Candidate& x, const Candidate& y);
+    bool before(std::uint32_t a, std::uint32_t b) const;
+    bool valid(const Candidate& c) const;
+    void buildMerged(ClusterValues& values, std::uint32_t a, std::uint32_t b, Flags flags,
+                     bool exact);
+    void prepare(Candidate& c);
+    void estimate(Candidate& c);
+    void measure(ClusterValues& values, Candidate& c);
+    double exactCost(ClusterValues& values, std::uint32_t a, std::uint32_t b, Flags flags);
+    void push(ClusterValues& values, std::uint32_t a, std::uint32_t b);
+    void pushAround(ClusterValues& values, std::size_t position);
+    void accept(ClusterValues& values, const Candidate& c);
+    void fenwickAdd(std::vector<double>& tree, int s, std::uint32_t slot, double v);
+    double fenwickSum(const std::vector<double>& tree, int s, std::uint32_t count) const;
+    void placeInTrees(std::uint32_t k, double sign);
+    void enterExact(ClusterValues& values, bool mixed);
+    bool tracked(const Candidate& c) const;
+    void track(ClusterValues& values, Mask oldA, Mask oldB, std::uint32_t a, std::uint32_t b);
+    void refreshSubpixels(ClusterValues& values);
+
+    const HitLayout& layout_;
+    const GroupPlan& plan_;
+    int nout_;
+    std::vector<int> groupOf_; // output channel -> its alpha group
+    SampleTable* samples_ = nullptr;
+    WorkMeter* meter_ = nullptr;
+    std::uint32_t n_ = 0, slot_ = 0, done_ = 0;
+    std::size_t exactFrom_ = 0, fullFrom_ = 0; // the exact phase, and every pair re-measured
+    bool exactPhase_ = false;
+    std::vector<std::uint8_t> alive_;
+    std::vector<std::uint32_t> version_;
+    bool twoVolumes(const double* f, const double* k, double* out) const;
+    static std::size_t entryIndex(std::uint32_t k, int s) {
+        return std::size_t(k) * kSubpixelCount + std::size_t(s);
+    }
+
+    // Per sample and subpixel (entryIndex): its entry (lo, hi, composite) in subPool_, and the
+    // hits there (offset into hitPool_ and count; kNoList once there are many) in entryHits_.
+    const OrderedHits* hits_ = nullptr;
+    RawBuffer<double> subPool_;
+    RawBuffer<std::uint32_t> entryHits_;
+    std::vector<double> mergedSub_, entries_;
+    std::vector<std::uint32_t> hitPool_, mergedHits_, mergedHitPool_;
+    SampleTable mergedSample_;
+    std::vector<double> deltaPool_;
+    std::vector<double> tau_; // per sample: optical depth of its stored (largest) alpha
+    // Per subpixel, Fenwick trees over the samples in Z order and in ZBack order (a merged sample
+    // takes the slot of the one its Z, or ZBack, came from), holding tau_ where a sample covers.
+    std::vector<float> zfSorted_, zbSorted_;
+    std::vector<std::uint32_t> zfSlot_, zbSlot_;
+    std::vector<double> byZf_, byZb_;
+    std::vector<std::uint32_t> order_; // alive samples in depth order
+    std::vector<Candidate> heap_;
+    // Exact phase: the samples' kernel form, per subpixel its cover list and composite, and the
+    // classes of subpixels with equal cover lists (measured once).
+    KernelInput kernel_, pair_;
+    std::vector<std::uint32_t> cover_[kSubpixelCount];
+    std::uint8_t coverClass_[kSubpixelCount] = {}, classSize_[kSubpixelCount] = {};
+    std::uint32_t coverCount_[kSubpixelCount] = {};
+    Mask trackedMask_ = 0; // subpixels whose cover_ and result_ are kept (all in the exact phase)
+    std::vector<double> result_, after_, delta_, combined_;
+    std::vector<std::uint32_t> index_;
+};
+
 /// Runs collapser.collapse(hits, out, stats) and turns its work-limit exceptions into the Error
 /// that names pixel (x, y) ("collapse: pixel (x, y): N samples overlap and ...").
 class PixelCollapser;
@@ -348,6 +459,7 @@ private:
     WorkMeter meter_;
     ClusterFormer former_;
     LimitMerger merger_;
+    QueueMerger queue_;
     ClusterList formed_, refined_;
     SampleTable samples_;
     std::vector<std::uint32_t> keep_, copied_, sortIndex_;

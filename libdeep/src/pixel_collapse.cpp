@@ -34,7 +34,7 @@ int compareFloats(const float* a, const float* b, std::size_t n) {
 
 PixelCollapser::PixelCollapser(const HitLayout& layout, const CollapseOptions& options)
     : layout_(layout), options_(options), plan_(layout_), values_(layout_, plan_),
-      meter_(values_.kernelScratch()), merger_(layout_, plan_) {
+      meter_(values_.kernelScratch()), merger_(layout_, plan_), queue_(layout_, plan_) {
     samples_.alphaCount = layout_.alphaCount;
     samples_.valueCount = layout_.valueCount();
 }
@@ -132,8 +132,11 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
                        clusters->clusters[c].flags, samples_, c);
     const long limit = options_.maxSamples;
     if (limit > 0 && long(nc + copied_.size()) > limit) {
-        const double cost = merger_.merge(ordered_, values_, *clusters, samples_,
-                                          limit - long(copied_.size()), stats.merges, meter_);
+        const long left = limit - long(copied_.size());
+        const double cost =
+            options_.search == CollapseSearch::Queue
+                ? queue_.merge(values_, ordered_, *clusters, samples_, left, stats.merges, meter_)
+                : merger_.merge(ordered_, values_, *clusters, samples_, left, stats.merges, meter_);
         stats.maxMergeCost = std::max(stats.maxMergeCost, cost);
         if (long(samples_.size() + copied_.size()) > limit) ++stats.overLimit;
     }
