@@ -89,3 +89,7 @@ endif()
 add_executable(bench_work_limits work_limits.cpp)
 target_link_libraries(bench_work_limits PRIVATE deep::deep)
 target_compile_options(bench_work_limits PRIVATE -Wall -Wextra)
+# bench_collapse_frame: a generated fog frame read and collapsed with the recommended preset, timed
+add_executable(bench_collapse_frame collapse_frame.cpp)
+target_link_libraries(bench_collapse_frame PRIVATE deep::deep)
+target_compile_options(bench_collapse_frame PRIVATE -Wall -Wextra)

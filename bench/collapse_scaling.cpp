@@ -5,7 +5,7 @@
 // the flattened error (largest |difference| over R, G, B, A); then the log-log slope of CPU time
 // against n over the rows. Stops growing n once a run took longer than --max-seconds.
 //   bench_collapse_scaling [--kind volumes|points] [--k K] [--max-n N] [--max-seconds S]
-//                          [--reps R] [--search greedy|queue|both]
+//                          [--reps R] [--search greedy|queue|both] [--min-n N] [--error off]
 // --search both (the default): each n with the exact greedy (CollapseSearch::Greedy, until it
 // passes --max-seconds) and with the queue, side by side.
 #include <deep/collapse.h>
@@ -66,6 +66,8 @@ double flattenedError(const deep::DeepImage& a, const deep::DeepImage& b) {
 
 int main(int argc, char** argv) {
     std::string kind = "volumes", search = "both";
+    int minN = 0;
+    bool withError = true;
     int k = 4, maxN = 10000, reps = 1;
     double maxSeconds = 30.0;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -82,6 +84,10 @@ int main(int argc, char** argv) {
             reps = std::atoi(argv[i + 1]);
         else if (a == "--search")
             search = argv[i + 1];
+        else if (a == "--min-n")
+            minN = std::atoi(argv[i + 1]);
+        else if (a == "--error")
+            withError = std::string(argv[i + 1]) != "off";
         else {
             std::fprintf(stderr, "bench_collapse_scaling: unknown option %s\n", a.c_str());
             return 2;
@@ -97,6 +103,7 @@ int main(int argc, char** argv) {
     } series[2];
     for (int n : {16, 32, 64, 125, 250, 500, 1000, 2000, 4000, 10000}) {
         if (n > maxN) break;
+        if (n < minN) continue;
         const deep::DeepImage img = onePixel(n, volumes);
         std::string cells[2][2] = {{"", ""}, {"", ""}}; // time, error per search
         for (int q = 0; q < 2; ++q) {
@@ -118,7 +125,7 @@ int main(int argc, char** argv) {
                     best,
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
             }
-            const double error = flattenedError(img, out);
+            const double error = withError ? flattenedError(img, out) : 0.0;
             char buf[64];
             std::snprintf(buf, sizeof buf, "%.4f s (cpu %.4f s)", best, bestCpu);
             cells[q][0] = buf;

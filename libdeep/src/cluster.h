@@ -370,8 +370,7 @@ private:
     static bool worse(const Candidate& x, const Candidate& y);
     bool before(std::uint32_t a, std::uint32_t b) const;
     bool valid(const Candidate& c) const;
-    void buildMerged(ClusterValues& values, std::uint32_t a, std::uint32_t b, Flags flags,
-                     bool exact);
+    void buildMerged(ClusterValues& values, std::uint32_t a, std::uint32_t b, Flags flags);
     void prepare(Candidate& c);
     void estimate(Candidate& c);
     void measure(ClusterValues& values, Candidate& c);
@@ -379,12 +378,12 @@ private:
     void push(ClusterValues& values, std::uint32_t a, std::uint32_t b);
     void pushAround(ClusterValues& values, std::size_t position);
     void accept(ClusterValues& values, const Candidate& c);
-    void fenwickAdd(std::vector<double>& tree, int s, std::uint32_t slot, double v);
-    double fenwickSum(const std::vector<double>& tree, int s, std::uint32_t count) const;
+    void fenwickAdd(std::vector<double>& tree, Mask mask, std::uint32_t slot, double v);
+    void fenwickSum(const std::vector<double>& tree, std::uint32_t count, double* out) const;
     void placeInTrees(std::uint32_t k, double sign);
     void enterExact(ClusterValues& values, bool mixed);
     bool tracked(const Candidate& c) const;
-    void track(ClusterValues& values, Mask oldA, Mask oldB, std::uint32_t a, std::uint32_t b);
+    void track(Mask oldA, Mask oldB, std::uint32_t a, std::uint32_t b);
     void refreshSubpixels(ClusterValues& values);
 
     const HitLayout& layout_;
@@ -427,6 +426,7 @@ private:
     std::uint8_t coverClass_[kSubpixelCount] = {}, classSize_[kSubpixelCount] = {};
     std::uint32_t coverCount_[kSubpixelCount] = {};
     Mask trackedMask_ = 0; // subpixels whose cover_ and result_ are kept (all in the exact phase)
+    Mask stale_ = 0;       // tracked subpixels whose result_ is out of date
     std::vector<double> result_, after_, delta_, combined_;
     std::vector<std::uint32_t> index_;
 };

@@ -108,34 +108,38 @@ bool QueueMerger::valid(const Candidate& c) const {
     return alive_[c.a] && alive_[c.b] && version_[c.a] == c.va && version_[c.b] == c.vb;
 }
 
-void QueueMerger::fenwickAdd(std::vector<double>& tree, int s, std::uint32_t slot, double v) {
-    double* t = &tree[std::size_t(s) * n_];
-    for (std::uint32_t i = slot + 1; i <= n_; i += i & (~i + 1)) t[i - 1] += v;
+// The trees are interleaved, 64 subpixels a node: one walk serves every subpixel at once.
+void QueueMerger::fenwickAdd(std::vector<double>& tree, Mask mask, std::uint32_t slot, double v) {
+    double add[kSubpixelCount];
+    for (int s = 0; s < kSubpixelCount; ++s) add[s] = (mask >> s) & 1u ? v : 0.0;
+    for (std::uint32_t i = slot + 1; i <= n_; i += i & (~i + 1)) {
+        double* node = &tree[std::size_t(i - 1) * kSubpixelCount];
+        for (int s = 0; s < kSubpixelCount; ++s) node[s] += add[s];
+    }
 }
 
-double QueueMerger::fenwickSum(const std::vector<double>& tree, int s, std::uint32_t count) const {
-    const double* t = &tree[std::size_t(s) * n_];
-    double sum = 0.0;
-    for (std::uint32_t i = count; i > 0; i &= i - 1) sum += t[i - 1];
-    return sum;
+void QueueMerger::fenwickSum(const std::vector<double>& tree, std::uint32_t count,
+                             double* out) const {
+    std::fill_n(out, kSubpixelCount, 0.0);
+    for (std::uint32_t i = count; i > 0; i &= i - 1) {
+        const double* node = &tree[std::size_t(i - 1) * kSubpixelCount];
+        for (int s = 0; s < kSubpixelCount; ++s) out[s] += node[s];
+    }
 }
 
 void QueueMerger::placeInTrees(std::uint32_t k, double sign) {
     const Mask m = effectiveMask(samples_->mask[k]);
-    meter_->add(std::uint64_t(bitCount(m)));
-    for (Mask bits = m; bits; bits &= bits - 1) {
-        const int s = lowestBit(bits);
-        fenwickAdd(byZf_, s, zfSlot_[k], sign * tau_[k]);
-        fenwickAdd(byZb_, s, zbSlot_[k], sign * tau_[k]);
-    }
+    meter_->add(2 * (1 + std::uint64_t(std::log2(double(n_) + 1.0))));
+    fenwickAdd(byZf_, m, zfSlot_[k], sign * tau_[k]);
+    fenwickAdd(byZb_, m, zbSlot_[k], sign * tau_[k]);
 }
 
 // The merged sample of a and b into mergedSample_, its per-subpixel composites into mergedSub_
 // (by subpixel) and their hit lists into mergedHits_. Where the two meet in a subpixel: the
-// kernel on their hits while they are few (`exact`); two log volumes in closed form; else the
-// kernel on the two composites (`exact`) or, for an estimate, as two coincident volumes.
-void QueueMerger::buildMerged(ClusterValues& values, std::uint32_t a, std::uint32_t b, Flags flags,
-                              bool exact) {
+// kernel on their hits while there are few (kHitList); two log volumes in closed form; else the
+// kernel on the two composites.
+void QueueMerger::buildMerged(ClusterValues& values, std::uint32_t a, std::uint32_t b,
+                              Flags flags) {
     const SampleTable& t = *samples_;
     const std::size_t no = std::size_t(nout_), stride = 2 + no;
     const Mask ma = effectiveMask(t.mask[a]), mb = effectiveMask(t.mask[b]);
@@ -151,7 +155,7 @@ void QueueMerger::buildMerged(ClusterValues& values, std::uint32_t a, std::uint3
         std::uint32_t* list = &mergedHits_[2 * std::size_t(s)];
         if (!inA || !inB) {
             const std::size_t e = entryIndex(inA ? a : b, s);
-            std::copy_n(&subPool_[e * stride], stride, out);
+            for (std::size_t q = 0; q < stride; ++q) out[q] = subPool_[e * stride + q];
             list[0] = entryHits_[2 * e];
             list[1] = entryHits_[2 * e + 1];
             continue;
@@ -191,22 +195,10 @@ void QueueMerger::buildMerged(ClusterValues& values, std::uint32_t a, std::uint3
                 const double fa = alpha >= 0 ? f[2 + std::size_t(alpha)] : 0.0;
                 out[2 + c] = f[2 + c] + (1.0 - fa) * k[2 + c];
             }
-        } else if (exact && listed && list[1] > 2) { // their hits meet here: composite them
+        } else if (listed && list[1] > 2) { // their hits meet here: composite them
             meter_->add(list[1]);
             values.composite(hits_->kernel, &mergedHitPool_[list[0] & ~kTemporary], list[1],
                              out + 2);
-        } else if (!exact) { // an estimate: as coincident, the values shared by alpha
-            for (std::size_t g = 0; g < plan_.alpha.size(); ++g) {
-                const int ag = plan_.alpha[g];
-                const double af = ag >= 0 ? f[2 + ag] : 0.0, ak = ag >= 0 ? k[2 + ag] : 0.0;
-                const double alpha = 1.0 - (1.0 - af) * (1.0 - ak);
-                const double share = af + ak > 0.0 ? alpha / (af + ak) : 1.0;
-                if (ag >= 0) out[2 + ag] = alpha;
-                for (int v : plan_.values[g]) {
-                    const std::size_t c = 2 + std::size_t(layout_.alphaCount + v);
-                    out[c] = share * (f[c] + k[c]);
-                }
-            }
         } else if (logA && logB && twoVolumes(f, k, out + 2)) {
             meter_->add(4);
         } else {
@@ -300,8 +292,6 @@ void QueueMerger::prepare(Candidate& c) {
     double* merged = &combined_[3 * no];
     for (std::size_t k = 0; k < no; ++k) {
         const int kk = int(k);
-        merged[k] = kk < layout_.alphaCount ? mergedSample_.alphaAt(0)[kk]
-                                            : mergedSample_.valueAt(0)[kk - layout_.alphaCount];
         for (int i = 0; i < 2; ++i) {
             const std::uint32_t s = i == 0 ? c.a : c.b;
             now[i][k] =
@@ -309,7 +299,7 @@ void QueueMerger::prepare(Candidate& c) {
         }
     }
     // Both: a then b as stored (front over back; where they meet, as coincident volumes with
-    // the values shared by alpha, as buildMerged estimates).
+    // the values shared by alpha).
     const bool aFirst = !before(c.b, c.a);
     const double *f = aFirst ? now[0] : now[1], *k = aFirst ? now[1] : now[0];
     const bool meet = interacts(t.zf[c.a], t.zb[c.a], t.zf[c.b], t.zb[c.b]);
@@ -323,12 +313,18 @@ void QueueMerger::prepare(Candidate& c) {
         const double alpha = 1.0 - (1.0 - fa) * (1.0 - ka);
         now[2][ch] = (fa + ka > 0.0 ? alpha / (fa + ka) : 1.0) * (f[ch] + k[ch]);
     }
+    // The merged sample's values: the mean over its subpixels of the three cases (the stored
+    // samples stand in for their per-subpixel composites).
+    const Mask ma = effectiveMask(t.mask[c.a]), mb = effectiveMask(t.mask[c.b]);
+    const double nA = bitCount(ma & ~mb), nB = bitCount(mb & ~ma), nAB = bitCount(ma & mb);
+    double tauM = 0.0;
+    for (std::size_t ch = 0; ch < no; ++ch) {
+        merged[ch] = (nA * now[0][ch] + nB * now[1][ch] + nAB * now[2][ch]) / (nA + nB + nAB);
+        if (int(ch) < layout_.alphaCount) tauM = std::max(tauM, opticalDepth(merged[ch]));
+    }
     // The optical depth the merge moves past any depth (per case): the largest difference of
     // the cumulative optical depth before and after, at the ranges' ends (both one-sided limits).
-    double tauM = 0.0;
-    for (int q = 0; q < layout_.alphaCount; ++q)
-        tauM = std::max(tauM, opticalDepth(mergedSample_.alphaAt(0)[q]));
-    const double lo = mergedSample_.zf[0], hi = mergedSample_.zb[0];
+    const double lo = std::min(t.zf[c.a], t.zf[c.b]), hi = std::max(t.zb[c.a], t.zb[c.b]);
     const double ends[6] = {lo, hi, t.zf[c.a], t.zb[c.a], t.zf[c.b], t.zb[c.b]};
     auto cumulative = [](double tau, double from, double to, double z, bool right) {
         if (to > from) return tau * std::min(1.0, std::max(0.0, (z - from) / (to - from)));
@@ -350,7 +346,7 @@ void QueueMerger::prepare(Candidate& c) {
                 }
         c.moved[i] = -std::expm1(-moved);
     }
-    c.span = double(mergedSample_.zb[0]) - double(mergedSample_.zf[0]);
+    c.span = hi - lo;
 }
 
 void QueueMerger::estimate(Candidate& c) {
@@ -364,19 +360,22 @@ void QueueMerger::estimate(Candidate& c) {
     const Mask ma = effectiveMask(t.mask[c.a]), mb = effectiveMask(t.mask[c.b]);
     const double tauA = tau_[c.a], tauB = tau_[c.b];
     double front3[3] = {0, 0, 0}, within3[3] = {0, 0, 0};
+    double ahead[kSubpixelCount], begun[kSubpixelCount];
+    fenwickSum(byZb_, ended, ahead);
+    fenwickSum(byZf_, started, begun);
     std::uint64_t bits = 0;
     for (Mask m = ma | mb; m; m &= m - 1, ++bits) {
         const int s = lowestBit(m);
         const bool inA = (ma >> s) & 1u, inB = (mb >> s) & 1u;
         const int k = inA && inB ? 2 : inA ? 0 : 1;
-        const double front = fenwickSum(byZb_, s, ended);
-        const double within = std::max(0.0, fenwickSum(byZf_, s, started) - front -
-                                                (inA ? tauA : 0.0) - (inB ? tauB : 0.0));
+        const double front = ahead[s];
+        const double within =
+            std::max(0.0, begun[s] - front - (inA ? tauA : 0.0) - (inB ? tauB : 0.0));
         const double transmitted = std::exp(-front), through = std::exp(-front - within);
         front3[k] += through;
         within3[k] += transmitted - through;
     }
-    meter_->add(bits * 2 * (1 + std::uint64_t(std::log2(double(n_) + 1.0))));
+    meter_->add(bits + 2 * (1 + std::uint64_t(std::log2(double(n_) + 1.0))));
     // Signed per channel over the subpixels (the box filter lets opposite changes cancel); the
     // alpha change once more, unsigned, for the colour behind it (which differs by subpixel);
     // and what the merge moves past the samples within its range.
@@ -401,7 +400,7 @@ void QueueMerger::estimate(Candidate& c) {
 // The exact change of the box-filtered pixel when a and b become the merged sample (`flags`).
 double QueueMerger::exactCost(ClusterValues& values, std::uint32_t a, std::uint32_t b,
                               Flags flags) {
-    buildMerged(values, a, b, flags, true);
+    buildMerged(values, a, b, flags);
     kernel_.set(plan_, slot_, mergedSample_.zf[0], mergedSample_.zb[0], flags,
                 mergedSample_.alphaAt(0), mergedSample_.valueAt(0), true);
     const SampleTable& t = *samples_;
@@ -412,6 +411,11 @@ double QueueMerger::exactCost(ClusterValues& values, std::uint32_t a, std::uint3
         const int s = lowestBit(bits);
         if (coverClass_[s] != s) continue; // measured at its class's first subpixel
         meter_->add(cover_[s].size());
+        if ((stale_ >> s) & 1u) {
+            values.composite(kernel_, cover_[s].data(), cover_[s].size(),
+                             &result_[std::size_t(s) * no]);
+            stale_ &= ~(Mask(1) << s);
+        }
         index_.clear();
         bool placed = false;
         for (std::uint32_t k : cover_[s]) {
@@ -460,7 +464,6 @@ void QueueMerger::push(ClusterValues& values, std::uint32_t a, std::uint32_t b) 
     if (exactPhase_ || tracked(c)) {
         measure(values, c);
     } else if (flags == samples_->flags[c.b]) {
-        buildMerged(values, c.a, c.b, flags, false);
         prepare(c);
         estimate(c);
     } else {
@@ -496,6 +499,7 @@ void QueueMerger::refreshSubpixels(ClusterValues& values) {
     const std::size_t no = std::size_t(nout_);
     result_.resize(kSubpixelCount * no);
     trackedMask_ = kMaskFull;
+    stale_ = 0;
     for (int s = 0; s < kSubpixelCount; ++s) {
         meter_->add(cover_[s].size() + 1);
         coverClass_[s] = std::uint8_t(s);
@@ -539,10 +543,8 @@ bool QueueMerger::tracked(const Candidate& c) const {
 // Before the exact phase, subpixels covered by few samples keep their cover list and composite,
 // so candidates within them are measured exactly; a subpixel joins once its count falls to
 // kTracked (counts never grow). After a merges b: a and b are replaced there by the merged a.
-void QueueMerger::track(ClusterValues& values, Mask oldA, Mask oldB, std::uint32_t a,
-                        std::uint32_t b) {
+void QueueMerger::track(Mask oldA, Mask oldB, std::uint32_t a, std::uint32_t b) {
     const SampleTable& t = *samples_;
-    const std::size_t no = std::size_t(nout_);
     auto less = [&](std::uint32_t x, std::uint32_t y) { return before(x, y); };
     for (Mask bits = oldA | oldB; bits; bits &= bits - 1) {
         const int s = lowestBit(bits);
@@ -563,7 +565,7 @@ void QueueMerger::track(ClusterValues& values, Mask oldA, Mask oldB, std::uint32
         } else {
             continue;
         }
-        values.composite(kernel_, list.data(), list.size(), &result_[std::size_t(s) * no]);
+        stale_ |= Mask(1) << s; // composited when an exact measure needs it
     }
 }
 
@@ -574,7 +576,7 @@ void QueueMerger::accept(ClusterValues& values, const Candidate& c) {
     const Flags flags = fa == t.flags[b] ? fa
                         : c.hard         ? fa | kFlagHardSurface
                                          : fa & ~kFlagHardSurface;
-    buildMerged(values, a, b, flags, true);
+    buildMerged(values, a, b, flags);
     const Mask oldA = effectiveMask(t.mask[a]), oldB = effectiveMask(t.mask[b]);
     placeInTrees(a, -1.0);
     placeInTrees(b, -1.0);
@@ -594,7 +596,8 @@ void QueueMerger::accept(ClusterValues& values, const Candidate& c) {
     for (Mask bits = effectiveMask(mergedSample_.mask[0]); bits; bits &= bits - 1) {
         const int s = lowestBit(bits);
         const std::size_t e = entryIndex(a, s);
-        std::copy_n(&mergedSub_[std::size_t(s) * stride], stride, &subPool_[e * stride]);
+        for (std::size_t q = 0; q < stride; ++q)
+            subPool_[e * stride + q] = mergedSub_[std::size_t(s) * stride + q];
         const std::uint32_t list = mergedHits_[2 * std::size_t(s)];
         entryHits_[2 * e] =
             list != kNoList && (list & kTemporary) ? base + (list & ~kTemporary) : list;
@@ -634,7 +637,7 @@ void QueueMerger::accept(ClusterValues& values, const Candidate& c) {
         }
         return;
     }
-    track(values, oldA, oldB, a, b);
+    track(oldA, oldB, a, b);
     pushAround(values, position);
     if (!hasNext) return;
     // Pairs across the gap that the removal brought within the window: the i-th same-flags
@@ -734,19 +737,24 @@ double QueueMerger::merge(ClusterValues& values, const OrderedHits& hits, Cluste
     for (std::uint32_t k = 0; k < n; ++k)
         for (Mask b = effectiveMask(samples.mask[k]); b; b &= b - 1) {
             const std::size_t s = std::size_t(lowestBit(b));
-            byZf_[s * n + zfSlot_[k]] = tau_[k];
-            byZb_[s * n + zbSlot_[k]] = tau_[k];
+            byZf_[std::size_t(zfSlot_[k]) * kSubpixelCount + s] = tau_[k];
+            byZb_[std::size_t(zbSlot_[k]) * kSubpixelCount + s] = tau_[k];
         }
-    for (std::size_t s = 0; s < kSubpixelCount; ++s)
-        for (std::uint32_t i = 1; i <= n; ++i) {
-            const std::uint32_t up = i + (i & (~i + 1));
-            if (up > n) continue;
-            byZf_[s * n + up - 1] += byZf_[s * n + i - 1];
-            byZb_[s * n + up - 1] += byZb_[s * n + i - 1];
+    for (std::uint32_t i = 1; i <= n; ++i) { // linear-time build
+        const std::uint32_t up = i + (i & (~i + 1));
+        if (up > n) continue;
+        for (std::size_t s = 0; s < kSubpixelCount; ++s) {
+            byZf_[std::size_t(up - 1) * kSubpixelCount + s] +=
+                byZf_[std::size_t(i - 1) * kSubpixelCount + s];
+            byZb_[std::size_t(up - 1) * kSubpixelCount + s] +=
+                byZb_[std::size_t(i - 1) * kSubpixelCount + s];
         }
+    }
 
     heap_.clear();
     deltaPool_.clear();
+    heap_.reserve(4 * std::size_t(n) + 64);
+    deltaPool_.reserve((4 * std::size_t(n) + 64) * 3 * std::size_t(nout_));
     std::size_t aliveCount = n;
     // The subpixels few samples cover, tracked for exact measures (every class its own).
     result_.resize(kSubpixelCount * std::size_t(nout_));
@@ -764,12 +772,7 @@ double QueueMerger::merge(ClusterValues& values, const OrderedHits& hits, Cluste
     for (std::uint32_t k : order_)
         for (Mask b = effectiveMask(samples.mask[k]) & trackedMask_; b; b &= b - 1)
             cover_[lowestBit(b)].push_back(k);
-    for (Mask b = trackedMask_; b; b &= b - 1) {
-        const int s = lowestBit(b);
-        meter_->add(cover_[s].size());
-        values.composite(kernel_, cover_[s].data(), cover_[s].size(),
-                         &result_[std::size_t(s) * std::size_t(nout_)]);
-    }
+    stale_ = trackedMask_;
     exactFrom_ = std::size_t(std::max(16L, limit + kExactAbove));
     fullFrom_ = std::size_t(std::max(0L, limit + kFullAbove));
     if (aliveCount > exactFrom_) {

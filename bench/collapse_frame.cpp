@@ -1,0 +1,156 @@
+// bench_collapse_frame: a generated frame of fog-like overlapping volumes, read and collapsed with
+// the recommended preset, both timed (docs/collapse.md; bench/run_collapse_search.sh runs it).
+//   bench_collapse_frame --write OUT.exr [--size WIDTHxHEIGHT] [--samples N]
+//   bench_collapse_frame --read IN.exr [--search greedy|queue|both] [--threads T]
+// --write: every subpixel ray crosses the fog in 3 or 4 consecutive segments (N a pixel on
+// average, default 240; one-bit masks, depths jittered per ray so rays overlap in depth, density
+// smooth over tens of pixels), HALF RGBA, ZIPS. --read: the wall and CPU time of readDeepImage and
+// of collapse(CollapseOptions::recommended()) per search, the samples before and after, the
+// merges made by the limit and the flattened error (max, mean, p99).
+#include <deep/collapse.h>
+#include <deep/exr_io.h>
+#include <deep/flatten_difference.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+#include <vector>
+
+namespace {
+
+struct Timer {
+    std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+    std::clock_t cpu = std::clock();
+    void print(const char* what) const {
+        std::printf("%s: %.2f s wall, %.2f s CPU\n", what,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count(),
+                    double(std::clock() - cpu) / CLOCKS_PER_SEC);
+    }
+};
+
+std::uint64_t mix(std::uint64_t z) { // splitmix64's finaliser
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+
+double uniform(std::uint64_t& s) {
+    return double(mix(s += 0x9E3779B97F4A7C15ULL) >> 11) * 0x1.0p-53;
+}
+
+deep::DeepImage fogFrame(int width, int height, int perPixel) {
+    std::vector<deep::Channel> channels;
+    for (const char* n : {"R", "G", "B", "A"})
+        channels.push_back({n, deep::ChannelType::Half, deep::ChannelRole::Color, -1});
+    deep::DeepImage image(deep::Box2i({0, 0}, {width - 1, height - 1}), channels);
+    const double fourFraction = perPixel / 64.0 - 3.0; // rays with 4 segments, the rest 3
+    std::vector<std::uint32_t> counts(image.pixelCount());
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            std::uint64_t s = std::uint64_t(y) * 1000003u + std::uint64_t(x);
+            std::uint32_t n = 0;
+            for (int r = 0; r < 64; ++r) n += uniform(s) < fourFraction ? 4 : 3;
+            counts[image.pixelIndex(x, y)] = n;
+        }
+    image.setSampleCounts(counts);
+    std::size_t i = 0;
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            std::uint64_t s = std::uint64_t(y) * 1000003u + std::uint64_t(x);
+            std::uint64_t jitter = s ^ 0x5DEECE66DULL;
+            for (int r = 0; r < 64; ++r) {
+                const int segments = uniform(s) < fourFraction ? 4 : 3;
+                const double u = x + (r % 8 + 0.5) / 8.0, v = y + (r / 8 + 0.5) / 8.0;
+                const double density = 0.25 + 0.15 * std::sin(u / 37.0) * std::cos(v / 23.0);
+                double z = 1.0 + 0.3 * uniform(jitter);
+                for (int k = 0; k < segments; ++k, ++i) {
+                    const double length = 0.4 + 0.3 * uniform(jitter);
+                    const double a = 1.0 - std::exp(-density * length);
+                    const double tint = 0.9 + 0.1 * std::sin(z * 3.0 + u / 50.0);
+                    image.zFront()[i] = float(z);
+                    image.zBack()[i] = float(z + length);
+                    image.masks()[i] = deep::Mask(1) << r;
+                    image.flags()[i] = deep::kFlagsNone;
+                    image.channelData(0)[i] = float(a * 0.70 * tint);
+                    image.channelData(1)[i] = float(a * 0.75 * tint);
+                    image.channelData(2)[i] = float(a * 0.80);
+                    image.channelData(3)[i] = float(a);
+                    z += length;
+                }
+            }
+        }
+    image.setHasZBack(true);
+    image.setHasMasks(true);
+    return image;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::string write, read, search = "both";
+    int width = 960, height = 540, perPixel = 240, threads = 0;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        const std::string a = argv[i], v = argv[i + 1];
+        if (a == "--write")
+            write = v;
+        else if (a == "--read")
+            read = v;
+        else if (a == "--size")
+            std::sscanf(v.c_str(), "%dx%d", &width, &height);
+        else if (a == "--samples")
+            perPixel = std::atoi(v.c_str());
+        else if (a == "--search")
+            search = v;
+        else if (a == "--threads")
+            threads = std::atoi(v.c_str());
+        else {
+            std::fprintf(stderr, "bench_collapse_frame: unknown option %s\n", a.c_str());
+            return 2;
+        }
+    }
+    try {
+        if (!write.empty()) {
+            if (perPixel < 192 || perPixel > 256) {
+                std::fprintf(stderr, "bench_collapse_frame: --samples takes 192 to 256\n");
+                return 2;
+            }
+            const deep::DeepImage frame = fogFrame(width, height, perPixel);
+            deep::WriteOptions wo;
+            wo.threads = threads;
+            deep::writeDeepImage(write, frame, wo);
+            std::printf("wrote %s: %dx%d, %zu samples (%.1f a pixel)\n", write.c_str(), width,
+                        height, frame.sampleCount(),
+                        double(frame.sampleCount()) / double(frame.pixelCount()));
+        }
+        if (read.empty()) return 0;
+        deep::ReadOptions ro;
+        ro.threads = threads;
+        const Timer readTime;
+        const deep::DeepImage in = deep::readDeepImage(read, ro);
+        readTime.print("read");
+        for (const char* name : {"greedy", "queue"}) {
+            if (search != "both" && search != name) continue;
+            deep::CollapseOptions o = deep::CollapseOptions::recommended();
+            o.search = std::string(name) == "queue" ? deep::CollapseSearch::Queue
+                                                    : deep::CollapseSearch::Greedy;
+            o.threads = threads;
+            deep::CollapseStats stats;
+            const Timer t;
+            const deep::DeepImage out = deep::collapse(in, o, &stats);
+            t.print((std::string("collapse --preset recommended, ") + name).c_str());
+            const deep::FlattenDifference d = deep::flattenDifference(in, out, {{}, threads});
+            std::printf("  samples %zu -> %zu, %llu merges by the limit, flattened error max "
+                        "%.3g mean %.3g p99 %.3g\n",
+                        in.sampleCount(), out.sampleCount(), (unsigned long long)stats.limitMerges,
+                        d.max, d.mean, d.p99);
+            std::fflush(stdout);
+        }
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "bench_collapse_frame: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}
