@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 namespace {
 
 struct Config {
@@ -130,8 +132,9 @@ deep::DeepImage withProbe(const deep::DeepImage& image, const deep::DeepImage& p
 
 void run(const std::string& name, const deep::DeepImage& in, const Selection& sel, int reps,
          int threads) {
-    const std::string temp =
-        (std::filesystem::temp_directory_path() / "bench_collapse.exr").string();
+    const std::string temp = (std::filesystem::temp_directory_path() /
+                              ("bench_collapse_" + std::to_string(getpid()) + ".exr"))
+                                 .string();
     std::vector<std::string> rgba;
     for (const char* c : {"R", "G", "B", "A"})
         if (in.findChannel(c) >= 0) rgba.push_back(c);

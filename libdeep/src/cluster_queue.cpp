@@ -34,10 +34,10 @@ namespace {
 constexpr long kExactAbove = 12;   // the exact phase from K + this many samples (at least 16) down
 constexpr long kFullAbove = 4;     // from K + this many: every candidate re-measured after a merge
 constexpr std::size_t kWindow = 2; // same-flags neighbours each side in depth order
-constexpr std::uint32_t kTracked = 24; // before the exact phase: subpixels this few samples cover
-constexpr std::size_t kExactWork = 64; // keep their state, and a candidate whose subpixels hold
-                                       // this many samples in all is measured exactly
-constexpr std::uint32_t kHitList = 8;  // a merged subpixel keeps its hits' list up to this many
+constexpr std::uint32_t kTracked = 24;  // before the exact phase: subpixels this few samples cover
+constexpr std::size_t kExactWork = 128; // keep their state, and a candidate whose subpixels hold
+                                        // this many samples in all is measured exactly
+constexpr std::uint32_t kHitList = 8;   // a merged subpixel keeps its hits' list up to this many
 constexpr std::uint32_t kNoList = ~std::uint32_t(0), kTemporary = 0x80000000u;
 constexpr double kNegligible = 1e-7; // costs below this are equal (a stored float's rounding)
 constexpr double kMaxAlpha = 1.0 - 1e-9;
