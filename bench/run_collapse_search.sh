@@ -4,9 +4,12 @@
 # flattened error at each K on bench/run_collapse.sh's inputs (bench_collapse --search both).
 # Prints markdown tables (docs/collapse.md, "The queue against the exact greedy").
 #   bench/run_collapse_search.sh [BUILD_DIR]      default BUILD_DIR: build-bench beside this folder
+# Then a generated frame of fog-like overlapping volumes (bench_collapse_frame, 240 a pixel, in a
+# temporary file) read and collapsed with the recommended preset by each search, timed.
 # Environment: DENSE (the tolerant configurations' generated input, default 64x64: the greedy
-# takes seconds a configuration there), MAX_SECONDS (the greedy's scaling stops past it, default
-# 20), THREADS (default 0 = all cores), RESULTS (keep the raw JSON lines there), FILES (as
+# takes seconds a configuration there), FRAME (the fog frame's size, default 128x72: the greedy
+# takes about 10 ms a pixel on it), MAX_SECONDS (the greedy's scaling stops past it, default 20),
+# THREADS (default 0 = all cores), RESULTS (keep the raw JSON lines there), FILES (as
 # run_collapse.sh).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -14,12 +17,13 @@ root=$(cd "$here/.." && pwd)
 build=${1:-$root/build-bench}
 dense=${DENSE:-64x64}
 maxs=${MAX_SECONDS:-20}
+frame=${FRAME:-128x72}
 threads=${THREADS:-0}
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 fi
-cmake --build "$build" --target bench_collapse bench_collapse_scaling >&2
+cmake --build "$build" --target bench_collapse bench_collapse_scaling bench_collapse_frame >&2
 data=$(sed -n 's/^DEEP_SHARED_DATA:PATH=//p' "$build/CMakeCache.txt")
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -43,3 +47,8 @@ files=${FILES:-exrflatten/sample1.exr openexr-images/LowResLeftView_Leaves.exr o
 } >>"$results"
 echo
 /usr/bin/python3 "$here/collapse_search_report.py" "$results"
+echo
+echo "### A generated fog frame, $frame, recommended preset (threads $threads)"
+echo
+"$build/bin/bench_collapse_frame" --write "$tmp/fog.exr" --size "$frame" --threads "$threads"
+"$build/bin/bench_collapse_frame" --read "$tmp/fog.exr" --threads "$threads"

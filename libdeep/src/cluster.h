@@ -394,6 +394,7 @@ private:
     WorkMeter* meter_ = nullptr;
     std::uint32_t n_ = 0, slot_ = 0, done_ = 0;
     std::size_t exactFrom_ = 0, fullFrom_ = 0; // the exact phase, and every pair re-measured
+    std::size_t exactWork_ = 0;                // before it: exact where subpixels hold this few
     bool exactPhase_ = false;
     std::vector<std::uint8_t> alive_;
     std::vector<std::uint32_t> version_;

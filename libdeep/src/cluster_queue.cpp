@@ -18,10 +18,11 @@
 // subpixel of the samples' optical depths (in Z order and in ZBack order): an estimate costs
 // O(64 log n), a merge updates O(64 log n). An alpha of 1 counts as optical depth -log(1e-9).
 //
-// From K + kExactAbove samples down (at least 16) every same-flags pair is a candidate, measured
-// exactly (once per class of subpixels with equal cover lists); from K + kFullAbove every one is
-// re-measured after each merge, as the exact greedy does. When no same-flags pair is left: volume
-// and hard-surface pairs, with the interpolation that changes the pixel less (as LimitMerger).
+// From K + exactAbove samples down (at least 16) every same-flags pair is a candidate, measured
+// exactly (once per class of subpixels with equal cover lists); from K + fullAbove every one is
+// re-measured after each merge, as the exact greedy does (effortFor). When no same-flags pair is
+// left: volume and hard-surface pairs, with the interpolation that changes the pixel less (as
+// LimitMerger).
 #include "cluster.h"
 
 #include <algorithm>
@@ -31,13 +32,22 @@
 namespace deep::detail {
 namespace {
 
-constexpr long kExactAbove = 12;   // the exact phase from K + this many samples (at least 16) down
-constexpr long kFullAbove = 4;     // from K + this many: every candidate re-measured after a merge
-constexpr std::size_t kWindow = 2; // same-flags neighbours each side in depth order
-constexpr std::uint32_t kTracked = 24;  // before the exact phase: subpixels this few samples cover
-constexpr std::size_t kExactWork = 128; // keep their state, and a candidate whose subpixels hold
-                                        // this many samples in all is measured exactly
-constexpr std::uint32_t kHitList = 8;   // a merged subpixel keeps its hits' list up to this many
+// The exact phase from K + exactAbove samples (at least 16) down, every candidate re-measured after
+// each merge from K + fullAbove (-1: never), and before the exact phase a candidate measured
+// exactly when its subpixels hold at most `work` samples in all; measured on bench_collapse's
+// dense input (docs/collapse.md): more exact work does not pay below K = 8, less loses accuracy
+// above.
+struct Effort {
+    long exactAbove, fullAbove;
+    std::size_t work;
+};
+Effort effortFor(long k) {
+    return k <= 8 ? Effort{12, 4, 128} : Effort{4, -1, 192};
+}
+constexpr std::size_t kWindow = 2;     // same-flags neighbours each side in depth order
+constexpr std::uint32_t kTracked = 24; // before the exact phase: subpixels this few samples cover
+                                       // keep their cover list and composite
+constexpr std::uint32_t kHitList = 8;  // a merged subpixel keeps its hits' list up to this many
 constexpr std::uint32_t kNoList = ~std::uint32_t(0), kTemporary = 0x80000000u;
 constexpr double kNegligible = 1e-7; // costs below this are equal (a stored float's rounding)
 constexpr double kMaxAlpha = 1.0 - 1e-9;
@@ -537,7 +547,7 @@ bool QueueMerger::tracked(const Candidate& c) const {
     if (m & ~trackedMask_) return false;
     std::size_t work = 0;
     for (Mask bits = m; bits; bits &= bits - 1) work += cover_[lowestBit(bits)].size();
-    return work <= kExactWork;
+    return work <= exactWork_;
 }
 
 // Before the exact phase, subpixels covered by few samples keep their cover list and composite,
@@ -773,8 +783,10 @@ double QueueMerger::merge(ClusterValues& values, const OrderedHits& hits, Cluste
         for (Mask b = effectiveMask(samples.mask[k]) & trackedMask_; b; b &= b - 1)
             cover_[lowestBit(b)].push_back(k);
     stale_ = trackedMask_;
-    exactFrom_ = std::size_t(std::max(16L, limit + kExactAbove));
-    fullFrom_ = std::size_t(std::max(0L, limit + kFullAbove));
+    const Effort effort = effortFor(limit);
+    exactFrom_ = std::size_t(std::max(16L, limit + effort.exactAbove));
+    fullFrom_ = effort.fullAbove < 0 ? 0 : std::size_t(std::max(0L, limit + effort.fullAbove));
+    exactWork_ = effort.work;
     if (aliveCount > exactFrom_) {
         // Each sample with its kWindow next same-flags samples.
         for (std::size_t i = 0; i < order_.size(); ++i) {
