@@ -428,6 +428,8 @@ private:
     std::uint32_t coverCount_[kSubpixelCount] = {};
     Mask trackedMask_ = 0; // subpixels whose cover_ and result_ are kept (all in the exact phase)
     Mask stale_ = 0;       // tracked subpixels whose result_ is out of date
+    bool uniform_ = false; // every sample covers the whole pixel: one class (subpixel 0)
+    std::uint32_t trackedLimit() const { return std::uint32_t(exactWork_); }
     std::vector<double> result_, after_, delta_, combined_;
     std::vector<std::uint32_t> index_;
 };

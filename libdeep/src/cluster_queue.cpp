@@ -545,6 +545,7 @@ void QueueMerger::enterExact(ClusterValues& values, bool mixed) {
 bool QueueMerger::tracked(const Candidate& c) const {
     const Mask m = effectiveMask(samples_->mask[c.a]) | effectiveMask(samples_->mask[c.b]);
     if (m & ~trackedMask_) return false;
+    if (uniform_) return cover_[0].size() <= exactWork_;
     std::size_t work = 0;
     for (Mask bits = m; bits; bits &= bits - 1) work += cover_[lowestBit(bits)].size();
     return work <= exactWork_;
@@ -556,22 +557,23 @@ bool QueueMerger::tracked(const Candidate& c) const {
 void QueueMerger::track(Mask oldA, Mask oldB, std::uint32_t a, std::uint32_t b) {
     const SampleTable& t = *samples_;
     auto less = [&](std::uint32_t x, std::uint32_t y) { return before(x, y); };
-    for (Mask bits = oldA | oldB; bits; bits &= bits - 1) {
+    const Mask visit = uniform_ ? Mask(1) : oldA | oldB; // one class: subpixel 0 stands for all
+    for (Mask bits = visit; bits; bits &= bits - 1) {
         const int s = lowestBit(bits);
         if ((oldA & oldB) >> s & 1u) --coverCount_[s];
         std::vector<std::uint32_t>& list = cover_[s];
-        if ((trackedMask_ >> s) & 1u) {
+        if (uniform_ ? trackedMask_ != 0 : ((trackedMask_ >> s) & 1u)) {
             meter_->add(list.size());
             list.erase(std::remove_if(list.begin(), list.end(),
                                       [&](std::uint32_t k) { return k == a || k == b; }),
                        list.end());
             list.insert(std::lower_bound(list.begin(), list.end(), a, less), a);
-        } else if (coverCount_[s] <= kTracked) {
+        } else if (coverCount_[s] <= (uniform_ ? trackedLimit() : kTracked)) {
             meter_->add(order_.size());
             list.clear();
             for (std::uint32_t k : order_)
                 if ((effectiveMask(t.mask[k]) >> s) & 1u) list.push_back(k);
-            trackedMask_ |= Mask(1) << s;
+            trackedMask_ |= uniform_ ? kMaskFull : Mask(1) << s;
         } else {
             continue;
         }
@@ -766,27 +768,36 @@ double QueueMerger::merge(ClusterValues& values, const OrderedHits& hits, Cluste
     heap_.reserve(4 * std::size_t(n) + 64);
     deltaPool_.reserve((4 * std::size_t(n) + 64) * 3 * std::size_t(nout_));
     std::size_t aliveCount = n;
-    // The subpixels few samples cover, tracked for exact measures (every class its own).
+    const Effort effort = effortFor(limit);
+    exactFrom_ = std::size_t(std::max(16L, limit + effort.exactAbove));
+    fullFrom_ = effort.fullAbove < 0 ? 0 : std::size_t(std::max(0L, limit + effort.fullAbove));
+    exactWork_ = effort.work;
+    // The subpixels few samples cover, tracked for exact measures (every subpixel its own class;
+    // when every sample covers the whole pixel, one class, kept at subpixel 0).
+    uniform_ = true;
+    for (std::uint32_t k = 0; k < n && uniform_; ++k)
+        uniform_ = effectiveMask(samples.mask[k]) == kMaskFull;
     result_.resize(kSubpixelCount * std::size_t(nout_));
     trackedMask_ = 0;
     for (int s = 0; s < kSubpixelCount; ++s) {
         coverCount_[s] = 0;
         cover_[s].clear();
-        coverClass_[s] = std::uint8_t(s);
-        classSize_[s] = 1;
+        coverClass_[s] = std::uint8_t(uniform_ ? 0 : s);
+        classSize_[s] = uniform_ ? (s == 0 ? kSubpixelCount : 0) : 1;
     }
     for (std::uint32_t k = 0; k < n; ++k)
         for (Mask b = effectiveMask(samples.mask[k]); b; b &= b - 1) ++coverCount_[lowestBit(b)];
-    for (int s = 0; s < kSubpixelCount; ++s)
-        if (coverCount_[s] <= kTracked) trackedMask_ |= Mask(1) << s;
-    for (std::uint32_t k : order_)
-        for (Mask b = effectiveMask(samples.mask[k]) & trackedMask_; b; b &= b - 1)
-            cover_[lowestBit(b)].push_back(k);
+    if (uniform_) {
+        if (coverCount_[0] <= trackedLimit()) trackedMask_ = kMaskFull;
+        if (trackedMask_) cover_[0] = order_;
+    } else {
+        for (int s = 0; s < kSubpixelCount; ++s)
+            if (coverCount_[s] <= kTracked) trackedMask_ |= Mask(1) << s;
+        for (std::uint32_t k : order_)
+            for (Mask b = effectiveMask(samples.mask[k]) & trackedMask_; b; b &= b - 1)
+                cover_[lowestBit(b)].push_back(k);
+    }
     stale_ = trackedMask_;
-    const Effort effort = effortFor(limit);
-    exactFrom_ = std::size_t(std::max(16L, limit + effort.exactAbove));
-    fullFrom_ = effort.fullAbove < 0 ? 0 : std::size_t(std::max(0L, limit + effort.fullAbove));
-    exactWork_ = effort.work;
     if (aliveCount > exactFrom_) {
         // Each sample with its kWindow next same-flags samples.
         for (std::size_t i = 0; i < order_.size(); ++i) {

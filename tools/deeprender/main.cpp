@@ -19,7 +19,7 @@ struct Options {
     std::string scene, output, preview, flat, mode = "ray", crop, resolution, aovs,
                                               collapse = "recommended", compression = "zips";
     int samples = 64, tileSize = 32, maxHits = 256, aoSamples = 0, hbaoDirections = 8,
-        hbaoSteps = 8;
+        hbaoSteps = 8, maxSamples = 0;
     std::string ao = "ray", shadows = "ray", volumeMethod = "analytic";
     int volumeSteps = 100;
     int shadowMapResolution = 1024;
@@ -82,6 +82,10 @@ int main(int argc, char** argv) {
     app.add_option("--normal-tolerance", o.normalTolerance,
                    "recommended collapse: merge hits whose normals are within this angle, degrees")
         ->check(CLI::Range(0.0f, 180.0f));
+    app.add_option("--max-samples", o.maxSamples,
+                   "Collapse: at most K samples a pixel (0, the default: no limit; "
+                   "docs/collapse.md)")
+        ->check(CLI::NonNegativeNumber);
     app.add_option("--max-hits", o.maxHits, "Hits kept along one ray (the nearest)")
         ->check(CLI::Range(1, 1 << 20));
     app.add_option("--tile-size", o.tileSize, "Pixels a tile side")->check(CLI::Range(1, 4096));
@@ -158,6 +162,7 @@ int main(int argc, char** argv) {
                                             : render::RenderOptions::defaultCollapse();
         if (o.depthTolerance >= 0.0f) ro.collapse.depthTolerance = o.depthTolerance;
         if (o.normalTolerance >= 0.0f) ro.collapse.normalTolerance = o.normalTolerance;
+        ro.collapse.maxSamples = o.maxSamples;
         ro.shading.ao = o.ao == "hbao"  ? render::AoMethod::Hbao
                         : o.ao == "off" ? render::AoMethod::Off
                                         : render::AoMethod::Ray;

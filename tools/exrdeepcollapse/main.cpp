@@ -20,7 +20,8 @@ namespace {
 struct Options {
     std::string input, output, part, preset = "exact", idChannel, normalChannels = "N.x,N.y,N.z";
     std::string zTolerance, colorTolerance, alphaTolerance, normalTolerance; // "": the preset's
-    int maxSamples = -1;                                                     // -1: the preset's
+    std::string search;  // "": the library's default
+    int maxSamples = -1; // -1: the preset's
     bool zRelative = false;
     deep::WorkLimits limits;
     deeptools::CommonOptions common;
@@ -85,6 +86,10 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"exact", "recommended"}));
     app.add_option("--max-samples", o.maxSamples, "At most K samples a pixel (0 = no limit)")
         ->check(CLI::NonNegativeNumber);
+    app.add_option("--search", o.search,
+                   "How --max-samples picks merges: queue (near-linear) or greedy (every "
+                   "candidate measured exactly, slow on dense pixels); default: the library's")
+        ->check(CLI::IsMember({"queue", "greedy"}));
     app.add_option("--z-tolerance", o.zTolerance,
                    "Spread of Z (and of ZBack) in a cluster, or 'off'");
     app.add_flag("--z-relative", o.zRelative,
@@ -115,6 +120,9 @@ int main(int argc, char** argv) {
         co.byId = !o.idChannel.empty();
         co.idChannel = o.idChannel;
         if (o.maxSamples >= 0) co.maxSamples = o.maxSamples;
+        if (!o.search.empty())
+            co.search =
+                o.search == "queue" ? deep::CollapseSearch::Queue : deep::CollapseSearch::Greedy;
         co.threads = o.common.threads;
         co.limits = o.limits;
         deeptools::checkOutput(o.output, {o.input}, o.common.force);

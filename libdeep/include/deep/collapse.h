@@ -76,7 +76,10 @@ struct CollapseStats {
     std::uint64_t layeringRepairs = 0; ///< clusters split back into their hits (see header)
     std::uint64_t limitMerges = 0;     ///< merges made to honour maxSamples
     std::uint64_t pixelsOverLimit = 0; ///< pixels left above maxSamples (classes that never merge)
-    double maxMergeCost = 0.0;         ///< largest per-pixel sum of measured merge costs
+    /// Largest per-pixel sum of the merges' costs: each the exact change of the flattened pixel
+    /// with CollapseSearch::Greedy (the sum bounds the pixel's change); with ::Queue exact where
+    /// the kernel measured, an estimate elsewhere.
+    double maxMergeCost = 0.0;
 };
 
 /// Collapses every pixel of `image`. The result has `image`'s windows, channels and header, masks
