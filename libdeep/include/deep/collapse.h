@@ -25,9 +25,11 @@ enum class CollapseSearch {
     /// Every candidate pair measured with the exact kernel, the cheapest merged; from the hits.
     /// Its cost grows as n^3 with n mutually overlapping volumes in a pixel.
     Greedy,
-    /// A priority queue ranked by a cheap estimate of each merge's change (transmittance in
-    /// front, what the merge moves within its own depth range); the exact kernel measures a
-    /// candidate only when it reaches the top with few samples left. Near-linear in the samples.
+    /// The default: a priority queue of neighbours in depth order, each scored with the exact
+    /// kernel where few samples share its subpixels and by a cheap estimate elsewhere
+    /// (transmittance in front, what the merge moves within its own depth range); every pair
+    /// measured exactly near K. Near-linear in the samples; the same flattened error as Greedy
+    /// on the measured inputs (docs/collapse.md).
     Queue,
 };
 
@@ -40,7 +42,7 @@ struct CollapseOptions {
     std::optional<float> colorTolerance = 0.0f; ///< premultiplied, per channel; absent: averaged
     std::optional<float> alphaTolerance = 0.0f; ///< per alpha channel; absent: averaged
     int maxSamples = 0;                         ///< K; 0 = no limit
-    CollapseSearch search = CollapseSearch::Greedy; ///< how K picks merges
+    CollapseSearch search = CollapseSearch::Queue; ///< how K picks merges
     /// Per-pixel bounds (work_limits.h): pieces = the hits' covered subpixels (a hit counts once
     /// per subpixel of its mask), checked before any work; steps = the kernel's compositing steps
     /// plus every comparison and subpixel visit of clustering and of the limit K. A pixel over
