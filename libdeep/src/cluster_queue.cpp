@@ -34,9 +34,9 @@ namespace {
 
 // The exact phase from K + exactAbove samples (at least 16) down, every candidate re-measured after
 // each merge from K + fullAbove (-1: never), and before the exact phase a candidate measured
-// exactly when its subpixels hold at most `work` samples in all; measured on bench_collapse's
-// dense input (docs/collapse.md): more exact work does not pay below K = 8, less loses accuracy
-// above.
+// exactly when its subpixels hold at most `work` samples in all. Chosen on bench_collapse's dense
+// 32x32 input (docs/collapse.md): up to K = 8 a longer exact phase keeps the greedy's error; at
+// K = 16 a shorter one with more exact measures before it does, for less time.
 struct Effort {
     long exactAbove, fullAbove;
     std::size_t work;
