@@ -4,7 +4,7 @@
 // limits (refused or done) and with no limit, one thread; then collapse to K = 4 of masked volumes
 // (random masks, the slow case of the sample limit). Prints the Markdown table of
 // docs/robustness.md.
-//   bench_work_limits [--max-unlimited-seconds S]
+//   bench_work_limits [--max-unlimited-seconds S] [--collapse-only]
 #include <deep/collapse.h>
 #include <deep/error.h>
 #include <deep/flags.h>
@@ -64,13 +64,17 @@ std::string cell(std::pair<double, bool> r) {
 
 int main(int argc, char** argv) {
     double maxUnlimited = 20.0; // skip the unlimited run once a smaller N took longer than this
-    for (int i = 1; i + 1 < argc; ++i)
-        if (std::strcmp(argv[i], "--max-unlimited-seconds") == 0)
+    bool collapseOnly = false;  // only the collapse rows
+    for (int i = 1; i < argc; ++i) {
+        if (i + 1 < argc && std::strcmp(argv[i], "--max-unlimited-seconds") == 0)
             maxUnlimited = std::atof(argv[i + 1]);
+        if (std::strcmp(argv[i], "--collapse-only") == 0) collapseOnly = true;
+    }
     deep::WorkLimits none;
     none.maxPiecesPerPixel = none.maxStepsPerPixel = 0;
     std::printf("| samples | kind | op | default limits | no limit |\n|---|---|---|---|---|\n");
     for (bool hard : {false, true}) {
+        if (collapseOnly) break;
         double lastUnlimited[4] = {0, 0, 0, 0};
         const std::vector<int> sizes =
             hard ? std::vector<int>{100, 200, 400, 800} : std::vector<int>{500, 1000, 2000, 4000};
@@ -121,7 +125,7 @@ int main(int argc, char** argv) {
         }
     }
     double lastUnlimited = 0.0;
-    for (int n : {50, 100, 200, 400, 800, 1600}) {
+    for (int n : {50, 100, 200, 400, 800, 1600, 3200}) {
         const deep::DeepImage img = onePixel(n, false, true);
         auto run = [&](const deep::WorkLimits& l) {
             return timed([&] {
