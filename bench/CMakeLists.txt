@@ -98,3 +98,7 @@ target_compile_options(bench_work_limits PRIVATE -Wall -Wextra)
 add_executable(bench_stream stream_driver.cpp)
 target_link_libraries(bench_stream PRIVATE deep::deep OpenEXR::OpenEXR)
 target_compile_options(bench_stream PRIVATE -Wall -Wextra)
+# bench_collapse_frame: a generated fog frame read and collapsed with the recommended preset, timed
+add_executable(bench_collapse_frame collapse_frame.cpp)
+target_link_libraries(bench_collapse_frame PRIVATE deep::deep)
+target_compile_options(bench_collapse_frame PRIVATE -Wall -Wextra)

@@ -20,6 +20,19 @@
 
 namespace deep {
 
+/// How the sample limit K picks its merges (docs/collapse.md, "The sample limit K").
+enum class CollapseSearch {
+    /// Every candidate pair measured with the exact kernel, the cheapest merged; from the hits.
+    /// Its cost grows as n^3 with n mutually overlapping volumes in a pixel.
+    Greedy,
+    /// The default: a priority queue of neighbours in depth order, each scored with the exact
+    /// kernel where few samples share its subpixels and by a cheap estimate elsewhere
+    /// (transmittance in front, what the merge moves within its own depth range); every pair
+    /// measured exactly near K. Near-linear in the samples; the same flattened error as Greedy
+    /// on the measured inputs (docs/collapse.md).
+    Queue,
+};
+
 struct CollapseOptions {
     // --- Keys (see the header comment) ---
     std::optional<float> depthTolerance = 0.0f; ///< absent: depth does not separate hits
@@ -29,6 +42,7 @@ struct CollapseOptions {
     std::optional<float> colorTolerance = 0.0f; ///< premultiplied, per channel; absent: averaged
     std::optional<float> alphaTolerance = 0.0f; ///< per alpha channel; absent: averaged
     int maxSamples = 0;                         ///< K; 0 = no limit
+    CollapseSearch search = CollapseSearch::Queue; ///< how K picks merges
     /// Per-pixel bounds (work_limits.h): pieces = the hits' covered subpixels (a hit counts once
     /// per subpixel of its mask), checked before any work; steps = the kernel's compositing steps
     /// plus every comparison and subpixel visit of clustering and of the limit K. A pixel over
@@ -64,7 +78,10 @@ struct CollapseStats {
     std::uint64_t layeringRepairs = 0; ///< clusters split back into their hits (see header)
     std::uint64_t limitMerges = 0;     ///< merges made to honour maxSamples
     std::uint64_t pixelsOverLimit = 0; ///< pixels left above maxSamples (classes that never merge)
-    double maxMergeCost = 0.0;         ///< largest per-pixel sum of measured merge costs
+    /// Largest per-pixel sum of the merges' costs: each the exact change of the flattened pixel
+    /// with CollapseSearch::Greedy (the sum bounds the pixel's change); with ::Queue exact where
+    /// the kernel measured, an estimate elsewhere.
+    double maxMergeCost = 0.0;
 };
 
 /// Collapses every pixel of `image`. The result has `image`'s windows, channels and header, masks
