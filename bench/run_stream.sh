@@ -10,7 +10,9 @@
 # peer run whose inputs' decoded size is over this, default 9000: oiiotool holds every input
 # whole, three 2.7 GB frames do not fit a 24 GB machine beside the rest), PEER_TIMEOUT (seconds
 # before a peer's run is stopped and reported as "over", default 900), WORK (generated frames,
-# default BUILD_DIR/stream_inputs; never committed), OUT (default docs/results/performance-stream.md).
+# default BUILD_DIR/stream_inputs; never committed), OPS (default "flatten merge holdout"), OUT
+# (default docs/results/performance-stream.md), APPEND (set: add to the last run's results, so
+# sizes can be run with different OPS and reported on one page).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -22,6 +24,8 @@ peers_max=${PEERS_MAX_MB:-9000}
 peer_timeout=${PEER_TIMEOUT:-900}
 work=${WORK:-$build/stream_inputs}
 out=${OUT:-$root/docs/results/performance-stream.md}
+ops=${OPS:-flatten merge holdout}
+want() { case " $ops " in *" $1 "*) return 0 ;; esac; return 1; }
 
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
@@ -30,7 +34,7 @@ cmake --build "$build" --target bench_stream exrdeepflatten exrdeepmerge exrdeep
 bin=$build/bin
 mkdir -p "$work"
 results=$work/results.jsonl
-: >"$results"
+[ -n "${APPEND:-}" ] || : >"$results"
 
 # run LABEL SIZE TOOL CMD...: best of REPS by wall time; one JSON line. A peer stopped after
 # PEER_TIMEOUT seconds is recorded as "over" that time.
@@ -60,7 +64,10 @@ run() {
 
 for size in $sizes; do
   IFS=x read -r w h spp <<<"$size"
-  for seed in 1 2 3; do
+  seeds=1
+  want merge && seeds="1 2 3"
+  want holdout && [ "$seeds" = 1 ] && seeds="1 2"
+  for seed in $seeds; do
     f=$work/frame_${size}_$seed.exr
     [ -f "$f" ] || { echo "making $f" >&2; "$bin/bench_stream" --make "$f" "$w" "$h" "$spp" "$seed"; }
   done
@@ -68,16 +75,22 @@ for size in $sizes; do
   # Decoded size of one frame: 36 bytes a sample in memory (Z, ZBack, mask, flags, RGBA floats).
   mb=$(awk "BEGIN{print int($w*$h*$spp*36/1e6)}")
   o=$work/out.exr
-  run flatten "$size" libdeep "$bin/exrdeepflatten" "$a" -o "$o" --force --quiet --threads "$threads"
-  run flatten "$size" openexr "$bin/bench_stream" --openexr "$a" "$o" "$threads"
-  run flatten "$size" oiiotool oiiotool --threads "$threads" "$a" --flatten -o "$o"
-  run merge "$size" libdeep "$bin/exrdeepmerge" "$a" "$b" "$c" -o "$o" --force --quiet --threads "$threads"
-  if [ $((mb * 3)) -le "$peers_max" ]; then
-    run merge "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepmerge "$c" --deepmerge -o "$o"
+  if want flatten; then
+    run flatten "$size" libdeep "$bin/exrdeepflatten" "$a" -o "$o" --force --quiet --threads "$threads"
+    run flatten "$size" openexr "$bin/bench_stream" --openexr "$a" "$o" "$threads"
+    run flatten "$size" oiiotool oiiotool --threads "$threads" "$a" --flatten -o "$o"
   fi
-  run holdout "$size" libdeep "$bin/exrdeepholdout" "$a" "$b" -o "$o" --force --quiet --threads "$threads"
-  if [ $((mb * 2)) -le "$peers_max" ]; then
-    run holdout "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepholdout -o "$o"
+  if want merge; then
+    run merge "$size" libdeep "$bin/exrdeepmerge" "$a" "$b" "$c" -o "$o" --force --quiet --threads "$threads"
+    if [ $((mb * 3)) -le "$peers_max" ]; then
+      run merge "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepmerge "$c" --deepmerge -o "$o"
+    fi
+  fi
+  if want holdout; then
+    run holdout "$size" libdeep "$bin/exrdeepholdout" "$a" "$b" -o "$o" --force --quiet --threads "$threads"
+    if [ $((mb * 2)) -le "$peers_max" ]; then
+      run holdout "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepholdout -o "$o"
+    fi
   fi
 done
 rm -f "$work/out.exr"
