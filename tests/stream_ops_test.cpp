@@ -3,6 +3,7 @@
 // files written block by block are byte for byte the files written whole.
 #include "test_data.h"
 
+#include <deep/crop.h>
 #include <deep/deep_stream.h>
 #include <deep/error.h>
 #include <deep/exr_io.h>
@@ -273,4 +274,27 @@ TEST(StreamWrite, StateMeasuredOverAllBlocksAndBlocksInOrderOnly) {
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("bad.exr: only 21 of"), std::string::npos) << e.what();
     }
+}
+
+// A per-pixel edit streamed (a box crop, a depth crop, a matte mark) writes the file the same
+// edits on the whole image write.
+TEST(StreamEdit, CropsAndFlagEditsGiveTheWholeEditsFile) {
+    const std::string dir = deeptest::scratchDir("stream_edit");
+    const DeepImage whole = readDeepImage(weta("Leaves"));
+    const Box2i& dw = whole.dataWindow();
+    const Box2i box(Imath::V2i(dw.min.x + 17, dw.min.y + 23),
+                    Imath::V2i(dw.max.x - 40, dw.max.y - 9));
+    DeepImage edited = cropDepth(cropBox(whole, box), 2.0f, 40.0f);
+    setMatte(edited, true);
+    writeDeepImage(dir + "/whole.exr", edited);
+
+    DeepRowReader reader(weta("Leaves"));
+    const BlockEdit edit = [&](DeepImage& block, DeepImage& result) {
+        result = cropDepth(cropBox(block, box), 2.0f, 40.0f);
+        setMatte(result, true);
+    };
+    const StreamReport report = editFile(reader, dir + "/streamed.exr", box, edited.dataWindow(),
+                                         edit, {}, smallBlocks(4000));
+    EXPECT_GT(report.blocks, 5u);
+    EXPECT_TRUE(bytesOf(dir + "/whole.exr") == bytesOf(dir + "/streamed.exr"));
 }

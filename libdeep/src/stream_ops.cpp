@@ -129,6 +129,24 @@ StreamReport mergeFiles(const std::vector<MergeFileInput>& inputs, const std::st
     return report;
 }
 
+StreamReport editFile(DeepRowReader& input, const std::string& output, const Box2i& rows,
+                      const Box2i& window, const BlockEdit& edit, const WriteOptions& write,
+                      const StreamOptions& stream) {
+    StreamReport report;
+    DeepRowWriter writer(output, window, input.displayWindow(), write);
+    const int y0 = std::max(rows.min.y, input.dataWindow().min.y);
+    const int y1 = std::min(rows.max.y, input.dataWindow().max.y);
+    detail::runRowPipeline(
+        {&input}, y0, y1, 0, stream, "edit", input.path() + ": ",
+        [&](detail::RowSlot& s) { edit(*s.inputs[0], s.result); },
+        [&](detail::RowSlot& s) {
+            writer.writeRows(s.result.pixelCount() ? s.result : *s.inputs[0]);
+        },
+        &report);
+    report.written = writer.finish();
+    return report;
+}
+
 namespace {
 
 std::string heldLabel(const DeepRowReader& src, const DeepRowReader& mask) {

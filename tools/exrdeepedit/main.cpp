@@ -9,6 +9,7 @@
 #include <deep/error.h>
 #include <deep/exr_io.h>
 #include <deep/flag_edit.h>
+#include <deep/stream_ops.h>
 
 #include <algorithm>
 #include <cmath>
@@ -108,42 +109,60 @@ int main(int argc, char** argv) {
             near = float(z[0]);
             far = float(z[1]);
         }
-        deep::DeepImage image =
-            deep::readDeepImage(input, deeptools::readOptions(part, common.threads));
-        deeptools::warnHostileValues("exrdeepedit", input, image,
-                                     "carried through as they are (docs/robustness.md)",
-                                     common.threads);
-        try {
-            if (!crop.empty()) {
-                const auto b = numbers(crop, 4, "--crop");
-                for (double v : b)
-                    if (v != std::floor(v))
-                        throw deep::Error("--crop: pixel coordinates must be integers");
-                image = deep::cropBox(image,
-                                      deep::Box2i({int(b[0]), int(b[1])}, {int(b[2]), int(b[3])}),
-                                      {common.threads, {}});
-            }
-            if (!zrange.empty() && !flagOps)
-                image = deep::cropDepth(image, near, far, {outside, common.threads});
-            if (!zrange.empty() && flagOps) {
-                sel.useDepth = true;
-                sel.near = near;
-                sel.far = far;
-                sel.depthOutside = outside;
-            }
-            sel.invert = invert;
-            if (setMatte || clearMatte) deep::setMatte(image, setMatte, {sel, common.threads});
-            if (setHard || clearHard) deep::setHardSurface(image, setHard, {sel, common.threads});
-            if (premult) deep::premultiplyCoverage(image, {common.threads, {}});
-            if (unpremult) deep::unpremultiplyCoverage(image, {common.threads, {}});
-        } catch (const deep::Error& e) {
-            throw deep::Error(input + ": " + e.what());
+        // Streamed: every edit is per pixel, so blocks of rows go through one at a time.
+        deep::DeepRowReader reader(input, deeptools::readOptions(part, common.threads));
+        deep::Box2i window = reader.dataWindow();
+        deep::Box2i box;
+        if (!crop.empty()) {
+            const auto b = numbers(crop, 4, "--crop");
+            for (double v : b)
+                if (v != std::floor(v))
+                    throw deep::Error("--crop: pixel coordinates must be integers");
+            box = deep::Box2i({int(b[0]), int(b[1])}, {int(b[2]), int(b[3])});
+            const deep::Box2i& dw = reader.dataWindow();
+            window = deep::Box2i({std::max(box.min.x, dw.min.x), std::max(box.min.y, dw.min.y)},
+                                 {std::min(box.max.x, dw.max.x), std::min(box.max.y, dw.max.y)});
+            if (window.isEmpty()) // cropBox names the box and the window
+                try {
+                    deep::cropBox(deep::DeepImage(dw, {}), box);
+                } catch (const deep::Error& e) {
+                    throw deep::Error(input + ": " + e.what());
+                }
         }
+        if (!zrange.empty() && flagOps) {
+            sel.useDepth = true;
+            sel.near = near;
+            sel.far = far;
+            sel.depthOutside = outside;
+        }
+        sel.invert = invert;
+        const deep::BlockEdit edit = [&](deep::DeepImage& block, deep::DeepImage& result) {
+            deep::DeepImage* image = &block;
+            if (!crop.empty()) {
+                result = deep::cropBox(block, box);
+                image = &result;
+            }
+            if (!zrange.empty() && !flagOps) {
+                result = deep::cropDepth(*image, near, far, {outside, 0});
+                image = &result;
+            }
+            if (setMatte || clearMatte) deep::setMatte(*image, setMatte, {sel, 0});
+            if (setHard || clearHard) deep::setHardSurface(*image, setHard, {sel, 0});
+            if (premult) deep::premultiplyCoverage(*image, {0, {}});
+            if (unpremult) deep::unpremultiplyCoverage(*image, {0, {}});
+        };
 
         deep::WriteOptions wo;
         wo.threads = common.threads;
-        deeptools::writeAtomically(
-            output, [&](const std::string& temp) { deep::writeDeepImage(temp, image, wo); });
+        deep::StreamOptions so;
+        so.threads = common.threads;
+        so.countValues = true;
+        deeptools::writeAtomically(output, [&](const std::string& temp) {
+            const deep::StreamReport report =
+                deep::editFile(reader, temp, window, window, edit, wo, so);
+            deeptools::warnHostileValues("exrdeepedit", input, report.values[0],
+                                         "carried through as they are (docs/robustness.md)");
+        });
         return 0;
     });
 }

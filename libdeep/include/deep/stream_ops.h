@@ -18,6 +18,7 @@
 #include <deep/value_check.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,17 @@ StreamReport mergeFiles(const std::vector<MergeFileInput>& inputs, const std::st
 StreamReport holdoutFile(DeepRowReader& src, DeepRowReader& mask, const std::string& output,
                          const HoldoutOptions& options = {}, const WriteOptions& write = {},
                          const StreamOptions& stream = {});
+
+/// A per-pixel operation on a file, block by block: `edit(block, result)` either changes `block` in
+/// place (leaving `result` alone) or makes `result` the block's output (which may hold fewer
+/// columns and rows, as cropBox() gives). Rows [rows.min.y, rows.max.y] of the input are read;
+/// the output file has data window `window`, whose rows the results must fill in order. The
+/// operation must not depend on pixels outside a block: selections, edits, depth crops and box
+/// crops do not. Errors from `edit` name the input file.
+using BlockEdit = std::function<void(DeepImage& block, DeepImage& result)>;
+StreamReport editFile(DeepRowReader& input, const std::string& output, const Box2i& rows,
+                      const Box2i& window, const BlockEdit& edit, const WriteOptions& write = {},
+                      const StreamOptions& stream = {});
 
 /// flatten() of holdout(src, mask), block by block, without writing the deep result.
 FlatImage holdoutFileFlat(DeepRowReader& src, DeepRowReader& mask, const HoldoutOptions& options,
