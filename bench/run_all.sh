@@ -36,6 +36,10 @@ if [ $full = 1 ]; then io_env=(); fl_env=(); runs=7; dense=256x256; else
   io_env=(REPS=1 MIN_TIME=0.05); fl_env=(REPS=1 MIN_TIME=0.05); runs=3; dense=64x64; fi
 stage "I/O against OpenEXR and OpenImageIO"; s=$(date +%s)
 env "${io_env[@]}" bash "$here/run_io.sh" "$build" > "$results/io.log" 2>&1; done_in "$s"
+stage "streamed tools on production frames"; s=$(date +%s)
+if [ $full = 1 ]; then st_env=(); else st_env=(SIZES=512x288x8 PEER_TIMEOUT=120); fi
+env "${st_env[@]}" OUT="${DOCS_DIR:-$root/docs/results}/performance-stream.md" \
+  bash "$here/run_stream.sh" "$build" > "$results/stream.log" 2>&1; done_in "$s"
 stage "flatten against OpenImageIO and OpenEXR"; s=$(date +%s)
 env "${fl_env[@]}" bash "$here/run_flatten.sh" "$build" > "$results/flatten.log" 2>&1; done_in "$s"
 stage "merge and holdout against oiiotool"; s=$(date +%s)

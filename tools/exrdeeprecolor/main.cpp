@@ -7,6 +7,7 @@
 #include <deep/error.h>
 #include <deep/exr_io.h>
 #include <deep/recolor.h>
+#include <deep/stream_ops.h>
 
 #include <cstdio>
 #include <string>
@@ -44,17 +45,29 @@ int main(int argc, char** argv) {
         deep::ReadOptions ro;
         ro.threads = common.threads;
         deeptools::setPart(ro, part);
-        const deep::DeepImage deepImage = deep::readDeepImage(deepPath, ro);
+        // Streamed: recolouring is per pixel, so blocks of rows go through one at a time.
+        deep::DeepRowReader reader(deepPath, ro);
         const deep::FlatImage beauty = deeptools::readFlatImage(flatPath);
         deep::RecolorOptions o;
         o.targetAlpha = targetAlpha;
         o.distribution = distribute == "alpha" ? deep::RecolorDistribution::Alpha
                                                : deep::RecolorDistribution::Color;
-        o.threads = common.threads;
         o.limits = limits;
         deep::RecolorStats stats;
-        const deep::DeepImage out = deeptools::namingFile(
-            deepPath, [&] { return deep::recolor(deepImage, beauty, o, &stats); });
+        const deep::BlockEdit edit = [&](deep::DeepImage& block, deep::DeepImage& result) {
+            deep::RecolorStats s;
+            result = deep::recolor(block, beauty, o, &s);
+            stats.lostPixels += s.lostPixels;
+            stats.unreachedAlpha += s.unreachedAlpha;
+        };
+        deep::WriteOptions wo;
+        wo.threads = common.threads;
+        deep::StreamOptions so;
+        so.threads = common.threads;
+        const deep::Box2i& window = reader.dataWindow();
+        deeptools::writeAtomically(output, [&](const std::string& temp) {
+            deep::editFile(reader, temp, window, window, edit, wo, so);
+        });
         if (stats.lostPixels)
             std::fprintf(stderr,
                          "exrdeeprecolor: warning: %s: %zu pixel(s) of the beauty have colour "
@@ -65,10 +78,6 @@ int main(int argc, char** argv) {
                          "exrdeeprecolor: warning: %s: in %zu pixel(s) the samples cannot reach "
                          "the beauty's alpha\n",
                          flatPath.c_str(), stats.unreachedAlpha);
-        deep::WriteOptions wo;
-        wo.threads = common.threads;
-        deeptools::writeAtomically(
-            output, [&](const std::string& temp) { deep::writeDeepImage(temp, out, wo); });
         return 0;
     });
 }
