@@ -34,18 +34,7 @@ struct DeepRowReader::Impl {
 
     // Makes `image` the rows [y0, y1] with shape's metadata, values unset.
     void prepare(DeepImage& image, int y0, int y1) const {
-        bool same = image.channelCount() == shape.channelCount();
-        for (int c = 0; same && c < shape.channelCount(); ++c)
-            same = image.channels()[std::size_t(c)].name == shape.channels()[std::size_t(c)].name &&
-                   image.channels()[std::size_t(c)].type == shape.channels()[std::size_t(c)].type;
-        if (!same) image = shape;
-        image.header() = shape.header();
-        image.setDisplayWindow(shape.displayWindow());
-        image.setHasZ(shape.hasZ());
-        image.setHasZBack(shape.hasZBack());
-        image.setDepthType(shape.depthType());
-        image.setHasMasks(shape.hasMasks());
-        image.setState(shape.state());
+        detail::takeShape(shape, image);
         const Box2i rows(Imath::V2i(dw.min.x, y0), Imath::V2i(dw.max.x, y1));
         image.resetForOverwrite(rows, counts.get() + rowIndex(y0) * width);
     }

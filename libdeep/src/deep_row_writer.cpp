@@ -1,6 +1,7 @@
 // DeepRowWriter: OpenEXR's C++ deep writers fed band by band from each block, so the pointer
 // tables OpenEXR needs stay small, with OpenEXR's thread pool encoding the lines of a band.
 #include "exr_plan.h"
+#include "image_rows.h"
 #include "op_support.h"
 
 #include <deep/deep_stream.h>
@@ -50,14 +51,6 @@ void patchState(const std::string& path, DeepState state) {
         f.seekg(size, std::ios::cur);
     }
     throw Error(path + ": could not find the deepImageState attribute to write the measured state");
-}
-
-DeepState stateOf(const StateReport& r) {
-    const bool sorted = r.unsortedPixels == 0, disjoint = r.overlappingPixels == 0;
-    return sorted && disjoint ? DeepState::Tidy
-           : disjoint         ? DeepState::NonOverlapping
-           : sorted           ? DeepState::Sorted
-                              : DeepState::Messy;
 }
 
 } // namespace
@@ -261,11 +254,8 @@ void DeepRowWriter::writeRows(const DeepImage& block) {
         if (!im.opened) {
             im.open(block, bw.min.y == im.dw.min.y && bw.max.y == im.dw.max.y);
         } else {
-            bool same = block.channelCount() == int(im.channels.size());
-            for (std::size_t c = 0; same && c < im.channels.size(); ++c)
-                same = block.channels()[c].name == im.channels[c].name &&
-                       block.channels()[c].type == im.channels[c].type;
-            if (!same || block.hasZ() != im.plan.hasZ)
+            if (!detail::sameChannels(block.channels(), im.channels) ||
+                block.hasZ() != im.plan.hasZ)
                 throw Error(im.path + ": rows " + std::to_string(bw.min.y) +
                             " on have other channels than the first rows");
         }
@@ -285,7 +275,7 @@ StateReport DeepRowWriter::finish() {
         im.tiles.reset();
         im.finished = true;
         if (im.patch) {
-            im.state.state = stateOf(im.state);
+            im.state.state = strongestState(im.state.unsortedPixels, im.state.overlappingPixels);
             patchState(im.path, im.state.state);
         }
         if (im.heldMasks)

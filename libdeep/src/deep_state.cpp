@@ -39,7 +39,8 @@ StateReport measureState(const DeepImage& image, const RunOptions& options) {
             if (!sorted) {
                 ++c.unsorted;
                 std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-                    return lessDepth(zf[s.begin + a], zb[s.begin + a], zf[s.begin + b], zb[s.begin + b]);
+                    return lessDepth(zf[s.begin + a], zb[s.begin + a], zf[s.begin + b],
+                                     zb[s.begin + b]);
                 });
             }
             // In depth order a pixel is non-overlapping when every sample begins at or after the
@@ -66,18 +67,24 @@ StateReport measureState(const DeepImage& image, const RunOptions& options) {
         total = tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, image.pixelCount(), 1024),
                                      Counts{}, body, join);
     };
-    if (threads > 0) tbb::task_arena(threads).execute(run);
-    else run();
+    if (threads > 0)
+        tbb::task_arena(threads).execute(run);
+    else
+        run();
 
     StateReport report;
     report.unsortedPixels = total.unsorted;
     report.overlappingPixels = total.overlapping;
-    const bool sorted = total.unsorted == 0, disjoint = total.overlapping == 0;
-    report.state = sorted && disjoint ? DeepState::Tidy
-                   : disjoint        ? DeepState::NonOverlapping
-                   : sorted          ? DeepState::Sorted
-                                     : DeepState::Messy;
+    report.state = strongestState(total.unsorted, total.overlapping);
     return report;
+}
+
+DeepState strongestState(std::size_t unsortedPixels, std::size_t overlappingPixels) {
+    const bool sorted = unsortedPixels == 0, disjoint = overlappingPixels == 0;
+    return sorted && disjoint ? DeepState::Tidy
+           : disjoint         ? DeepState::NonOverlapping
+           : sorted           ? DeepState::Sorted
+                              : DeepState::Messy;
 }
 
 } // namespace deep

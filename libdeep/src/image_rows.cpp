@@ -5,12 +5,16 @@
 
 namespace deep::detail {
 
-void copyRows(const DeepImage& from, int y0, int y1, DeepImage& to) {
-    bool same = to.channelCount() == from.channelCount();
-    for (int c = 0; same && c < from.channelCount(); ++c)
-        same = to.channels()[std::size_t(c)].name == from.channels()[std::size_t(c)].name &&
-               to.channels()[std::size_t(c)].type == from.channels()[std::size_t(c)].type;
-    if (!same) to = DeepImage(Box2i(Imath::V2i(0, 0), Imath::V2i(-1, -1)), from.channels());
+bool sameChannels(const std::vector<Channel>& a, const std::vector<Channel>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t c = 0; c < a.size(); ++c)
+        if (a[c].name != b[c].name || a[c].type != b[c].type) return false;
+    return true;
+}
+
+void takeShape(const DeepImage& from, DeepImage& to) {
+    if (!sameChannels(to.channels(), from.channels()))
+        to = DeepImage(Box2i(Imath::V2i(0, 0), Imath::V2i(-1, -1)), from.channels());
     to.header() = from.header();
     to.setDisplayWindow(from.displayWindow());
     to.setHasZ(from.hasZ());
@@ -18,6 +22,10 @@ void copyRows(const DeepImage& from, int y0, int y1, DeepImage& to) {
     to.setDepthType(from.depthType());
     to.setHasMasks(from.hasMasks());
     to.setState(from.state());
+}
+
+void copyRows(const DeepImage& from, int y0, int y1, DeepImage& to) {
+    takeShape(from, to);
     const Box2i& w = from.dataWindow();
     const std::size_t firstPixel = from.pixelIndex(w.min.x, y0);
     const std::size_t pixels = std::size_t(y1 - y0 + 1) * std::size_t(from.width());

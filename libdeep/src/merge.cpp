@@ -21,13 +21,6 @@ inline std::uint32_t orderKey(float f) {
     return (b & 0x80000000u) ? ~b : b | 0x80000000u;
 }
 
-Box2i unionOf(const Box2i& a, const Box2i& b) {
-    if (a.isEmpty()) return b;
-    if (b.isEmpty()) return a;
-    Box2i u = a;
-    u.extendBy(b);
-    return u;
-}
 
 const char* typeName(ChannelType t) {
     return t == ChannelType::Uint ? "UINT" : "HALF/FLOAT";
@@ -80,8 +73,8 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
     ChannelType depthType = ChannelType::Half;
     for (const DeepImage* in : inputs) {
         if (in->pixelCount() == 0) continue;
-        dataWindow = unionOf(dataWindow, in->dataWindow());
-        displayWindow = unionOf(displayWindow, in->displayWindow());
+        dataWindow = detail::unionOf(dataWindow, in->dataWindow());
+        displayWindow = detail::unionOf(displayWindow, in->displayWindow());
         hasZ |= in->hasZ();
         hasZBack |= in->hasZBack();
         hasMasks |= in->hasMasks();

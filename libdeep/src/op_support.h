@@ -59,6 +59,15 @@ private:
     std::mutex mutex_;
 };
 
+/// The smallest box holding both (an empty box adds nothing).
+inline Box2i unionOf(const Box2i& a, const Box2i& b) {
+    if (a.isEmpty()) return b;
+    if (b.isEmpty()) return a;
+    Box2i u = a;
+    u.extendBy(b);
+    return u;
+}
+
 /// Runs f() and returns what it returns; any other exception than Error comes back as Error
 /// "<prefix><what()>", std::bad_alloc as "<prefix>out of memory<during>", so that every failure on
 /// a file is one Error naming it.

@@ -17,18 +17,6 @@ namespace {
 
 constexpr std::size_t kSlots = 3; // reading, working, consuming
 
-void add(ValueCounts& a, const ValueCounts& b) {
-    a.samples += b.samples;
-    a.nonFinite += b.nonFinite;
-    a.alphaNegative += b.alphaNegative;
-    a.alphaAboveOne += b.alphaAboveOne;
-    a.nanDepth += b.nanDepth;
-    a.reversedDepth += b.reversedDepth;
-    a.infiniteDepth += b.infiniteDepth;
-    a.negativeDepth += b.negativeDepth;
-    a.denormal += b.denormal;
-}
-
 // Plans blocks of output rows holding about `target` samples of all inputs each, ending on the
 // chunk grid of the input with the tallest chunks (so it decodes no chunk twice).
 class BlockPlanner {
@@ -139,7 +127,7 @@ void runRowPipeline(const std::vector<DeepRowReader*>& inputs, int y0, int y1, i
                                 copyRows(s.blocks[k], ca, cb, s.result);
                                 counted = &s.result;
                             }
-                            add(values[k], countValues(*counted, {0, {}}));
+                            values[k] += countValues(*counted, {0, {}});
                         }
                     }
                     return &s;

@@ -1,6 +1,7 @@
 // The streamed operations: each a work stage over row_pipeline.h's blocks, calling the library's
 // whole-image operation on the block.
 #include "flatten_rows.h"
+#include "op_support.h"
 #include "row_pipeline.h"
 
 #include <deep/error.h>
@@ -13,14 +14,6 @@
 namespace deep {
 
 namespace {
-
-Box2i unionOf(const Box2i& a, const Box2i& b) {
-    if (a.isEmpty()) return b;
-    if (b.isEmpty()) return a;
-    Box2i u = a;
-    u.extendBy(b);
-    return u;
-}
 
 void keep(const FlattenStats& total, FlattenStats* stats) {
     if (stats) {
@@ -79,8 +72,8 @@ StreamReport mergeFiles(const std::vector<MergeFileInput>& inputs, const std::st
     bool hasZ = false, hasZBack = false, hasMasks = false;
     ChannelType depthType = ChannelType::Half;
     for (const DeepRowReader* r : readers) {
-        dataWindow = unionOf(dataWindow, r->dataWindow());
-        displayWindow = unionOf(displayWindow, r->displayWindow());
+        dataWindow = detail::unionOf(dataWindow, r->dataWindow());
+        displayWindow = detail::unionOf(displayWindow, r->displayWindow());
         hasZ |= r->shape().hasZ();
         hasZBack |= r->shape().hasZBack();
         hasMasks |= r->shape().hasMasks();

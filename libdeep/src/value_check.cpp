@@ -73,17 +73,7 @@ ValueCounts countValues(const DeepImage& image, const RunOptions& options) {
             }
         });
     ValueCounts total;
-    partial.combine_each([&](const ValueCounts& v) {
-        total.samples += v.samples;
-        total.nonFinite += v.nonFinite;
-        total.alphaNegative += v.alphaNegative;
-        total.alphaAboveOne += v.alphaAboveOne;
-        total.nanDepth += v.nanDepth;
-        total.reversedDepth += v.reversedDepth;
-        total.infiniteDepth += v.infiniteDepth;
-        total.negativeDepth += v.negativeDepth;
-        total.denormal += v.denormal;
-    });
+    partial.combine_each([&](const ValueCounts& v) { total += v; });
     return total;
 }
 

@@ -14,6 +14,10 @@ struct StateReport {
     DeepState state = DeepState::Tidy; ///< the strongest claim that is true
 };
 
+/// The strongest claim counts of unsorted and overlapping pixels allow (measureState's rule; a
+/// writer adding up the reports of several blocks of rows uses it on the sums).
+DeepState strongestState(std::size_t unsortedPixels, std::size_t overlappingPixels);
+
 /// Sorted: increasing Z, ties by increasing ZBack. Non-overlapping: for every pair of samples,
 /// one ends at or before the other begins, and no two have the same Z and ZBack. Tidy: both.
 /// Multithreaded; `threads` 0 = all cores.

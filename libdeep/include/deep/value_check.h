@@ -30,6 +30,19 @@ struct ValueCounts {
         return nonFinite || alphaNegative || alphaAboveOne || nanDepth || reversedDepth ||
                infiniteDepth;
     }
+    /// Adds another count of the same kinds (of other samples).
+    ValueCounts& operator+=(const ValueCounts& o) {
+        samples += o.samples;
+        nonFinite += o.nonFinite;
+        alphaNegative += o.alphaNegative;
+        alphaAboveOne += o.alphaAboveOne;
+        nanDepth += o.nanDepth;
+        reversedDepth += o.reversedDepth;
+        infiniteDepth += o.infiniteDepth;
+        negativeDepth += o.negativeDepth;
+        denormal += o.denormal;
+        return *this;
+    }
     /// "2 NaN/infinite value(s), 1 alpha(s) < 0, ..." listing the repaired kinds that occur.
     std::string describe() const;
 };
