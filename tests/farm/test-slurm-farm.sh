@@ -238,6 +238,33 @@ check "fail: the merge log names the tile" grep -q "tile r1c1 (crop 48,27,95,53)
 rc=0; "$BIN/deepfarm" status "$SCRATCH/fail" > "$SCRATCH/status.out" 2>&1 || rc=$?
 check "fail: deepfarm status exits 1 and names the tiles" \
   bash -c "[ $rc = 1 ] && grep -q 'frame 0002: FAILED' '$SCRATCH/status.out' && grep -q 'tile r0c1 (crop 48,0,95,26): status 1' '$SCRATCH/status.out'"
+
+# --- resume: the mesh is put back; only frame 2's tiles and merge run again --------------------
+keep=("$SCRATCH/fail/frame.0001.exr" "$SCRATCH/fail/tiles/frame.0001."r{0,1}c{0,1}.exr "$SCRATCH/fail/status/frame.0001.merge.rc")
+stat -c '%n %i %.9Y' "${keep[@]}" > "$SCRATCH/kept.before"
+rc=0; "$BIN/deepfarm" status "$SCRATCH/fail" > "$SCRATCH/status.out" 2>&1 || rc=$?
+check "resume: status says what resume would do" \
+  grep -qx "resume would render 4 tiles again (frame 0002: r0c0 r0c1 r1c0 r1c1) and merge 1 frame (0002)" "$SCRATCH/status.out"
+printf 'v -1.5 0.2 1\nv 0.5 0.2 1.5\nv -0.5 1.6 1.2\nf 1 2 3\n' > "$SCRATCH/gone.obj"
+"$BIN/deeprender" "$SCRATCH/broken.json" --resolution $res -o "$SCRATCH/fixed.exr" --quiet
+check "resume: the mesh changes the frame" bash -c "! cmp -s '$SCRATCH/fixed.exr' '$SCRATCH/whole.0001.exr'"
+sleep 1.1
+t=$(now)
+rc=0
+"$BIN/deepfarm" resume "$SCRATCH/fail" --wait --quiet > "$SCRATCH/resume.report" 2> "$SCRATCH/resume.err" || rc=$?
+echo "resume: 4 tiles and a merge resubmitted and finished in $(since "$t") s"
+cat "$SCRATCH/resume.report" "$SCRATCH/resume.err"
+check "resume: exit 0, both frames done" bash -c "[ $rc = 0 ] && grep -q '^2 of 2 frames done, 0 failed' '$SCRATCH/resume.report'"
+check "resume: frame 2 == the whole-frame render of the fixed scene (cmp)" cmp "$SCRATCH/fixed.exr" "$SCRATCH/fail/frame.0002.exr"
+check "resume: frame 1 == the whole-frame render (cmp)" cmp "$SCRATCH/whole.0001.exr" "$SCRATCH/fail/frame.0001.exr"
+stat -c '%n %i %.9Y' "${keep[@]}" > "$SCRATCH/kept.after"
+check "resume: frame 1 and its tiles untouched (inode, mtime)" cmp "$SCRATCH/kept.before" "$SCRATCH/kept.after"
+read -r rarray rmerge <<< "$(python3 -c "import json,sys; f=json.load(open(sys.argv[1]))['frames']; print(' '.join(sorted({t.get('array_job', '') for t in f[1]['tiles']})), f[1]['merge_job'])" "$SCRATCH/fail/farm.json")"
+check "resume: a new array of frame 2's 4 tiles, all COMPLETED" bash -c "[ '$rarray' != '$array' ] && [ '$(job_state "$rarray")' = ' 4 COMPLETED;' ]"
+check "resume: a new merge job for frame 2, COMPLETED" bash -c "[ '$rmerge' != '$merge2' ] && [ '$(job_state "$rmerge")' = ' 1 COMPLETED;' ]"
+check "resume: frame 1's tiles not resubmitted" \
+  [ "$(python3 -c "import json,sys; print(sum('array_job' in t for t in json.load(open(sys.argv[1]))['frames'][0]['tiles']))" "$SCRATCH/fail/farm.json")" = 0 ]
+check "resume: the task list names frame 2's tasks" [ "$(tr '\n' ' ' < "$SCRATCH/fail/resume/round.1.tasks")" = "4 5 6 7 " ]
 check "no job left in the queue" [ -z "$(squeue -h -t pending,running)" ]
 echo "test-slurm-farm: $(since "$t_start") s in all"
 finish

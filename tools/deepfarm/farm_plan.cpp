@@ -43,6 +43,14 @@ std::string mergeStatus(const Frame& f) {
     return "status/frame." + f.label + ".merge.rc";
 }
 
+std::string arrayJobOf(const Frame& f, const Tile& t) {
+    return t.arrayJob.empty() ? f.arrayJob : t.arrayJob;
+}
+std::string taskIdOf(const Frame& f, const Tile& t) {
+    const int index = t.arrayJob.empty() ? t.task - f.arrayOffset : t.arrayIndex;
+    return arrayJobOf(f, t) + "_" + std::to_string(index);
+}
+
 std::string absoluteFolder(const std::string& path) {
     std::string s = fs::absolute(path).lexically_normal().string();
     while (s.size() > 1 && s.back() == '/') s.pop_back();
@@ -142,9 +150,14 @@ std::string planJson(const Plan& p) {
     Json frames = Json::array();
     for (const Frame& f : p.frames) {
         Json tiles = Json::array();
-        for (const Tile& t : f.tiles)
-            tiles.push_back(
-                {{"name", t.name}, {"crop", {t.x0, t.y0, t.x1, t.y1}}, {"task", t.task}});
+        for (const Tile& t : f.tiles) {
+            Json tile = {{"name", t.name}, {"crop", {t.x0, t.y0, t.x1, t.y1}}, {"task", t.task}};
+            if (!t.arrayJob.empty()) {
+                tile["array_job"] = t.arrayJob;
+                tile["array_index"] = t.arrayIndex;
+            }
+            tiles.push_back(tile);
+        }
         frames.push_back({{"frame", f.number},
                           {"label", f.label},
                           {"scene", f.scene},
@@ -154,8 +167,14 @@ std::string planJson(const Plan& p) {
                           {"array_offset", f.arrayOffset},
                           {"merge_job", f.mergeJob}});
     }
-    const Json j = {{"deepfarm", 1},        {"out", p.out},   {"mode", p.mode},
-                    {"columns", p.columns}, {"rows", p.rows}, {"frames", frames}};
+    const TaskResources& r = p.resources;
+    const Json resources = {
+        {"cpus_per_task", r.cpusPerTask}, {"mem", r.memory},      {"time", r.time},
+        {"partition", r.partition},       {"account", r.account}, {"max_running", r.maxRunning},
+        {"sbatch_args", r.sbatchArgs}};
+    const Json j = {{"deepfarm", 1},        {"out", p.out},    {"mode", p.mode},
+                    {"columns", p.columns}, {"rows", p.rows},  {"resources", resources},
+                    {"resumes", p.resumes}, {"frames", frames}};
     return j.dump(1) + "\n";
 }
 
@@ -170,6 +189,19 @@ Plan readPlan(const std::string& outDir) {
         p.mode = j.at("mode").get<std::string>();
         p.columns = j.at("columns").get<int>();
         p.rows = j.at("rows").get<int>();
+        // Jobs written before resume existed have neither: the defaults are what they asked for
+        // unless submit was given other resources.
+        if (j.contains("resources")) {
+            const Json& r = j.at("resources");
+            p.resources.cpusPerTask = r.at("cpus_per_task").get<int>();
+            p.resources.memory = r.at("mem").get<std::string>();
+            p.resources.time = r.at("time").get<std::string>();
+            p.resources.partition = r.at("partition").get<std::string>();
+            p.resources.account = r.at("account").get<std::string>();
+            p.resources.maxRunning = r.at("max_running").get<int>();
+            p.resources.sbatchArgs = r.at("sbatch_args").get<std::vector<std::string>>();
+        }
+        p.resumes = j.value("resumes", 0);
         for (const Json& jf : j.at("frames")) {
             Frame f;
             f.number = jf.at("frame").get<int>();
@@ -188,6 +220,10 @@ Plan readPlan(const std::string& outDir) {
                 t.x1 = jt.at("crop").at(2).get<int>();
                 t.y1 = jt.at("crop").at(3).get<int>();
                 t.task = jt.at("task").get<int>();
+                if (jt.contains("array_job")) {
+                    t.arrayJob = jt.at("array_job").get<std::string>();
+                    t.arrayIndex = jt.at("array_index").get<int>();
+                }
                 f.tiles.push_back(t);
             }
             p.frames.push_back(f);

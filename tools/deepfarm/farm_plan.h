@@ -21,12 +21,27 @@ struct Frame {
     std::string mergeJob; ///< Slurm job id of the frame's merge job
 };
 
+/// The resources every task asks for, saved so that `deepfarm resume` asks for the same.
+struct TaskResources {
+    int cpusPerTask = 1;
+    std::string memory = "2G", time = "01:00:00", partition, account;
+    int maxRunning = 0;                  ///< array throttle (%N), 0 = none
+    std::vector<std::string> sbatchArgs; ///< passed to every sbatch as they are
+};
+
 struct Plan {
     std::string out;            ///< absolute output folder
     std::string mode = "slurm"; ///< "slurm" or "local"
     int columns = 1, rows = 1;
     std::vector<Frame> frames;
+    TaskResources resources;
+    int resumes = 0; ///< how many times `deepfarm resume` has submitted tasks again
 };
+
+/// The Slurm array job a tile's task is in, and its id "JOB_INDEX" (the frame's array unless the
+/// tile was resubmitted).
+std::string arrayJobOf(const Frame& f, const Tile& t);
+std::string taskIdOf(const Frame& f, const Tile& t);
 
 /// The frame number with at least 4 digits (7 -> "0007").
 std::string frameLabel(int number);

@@ -47,7 +47,7 @@ FrameReport frameReport(const Plan& plan, const Frame& f, const JobStates& jobs)
     for (const Tile& t : f.tiles) {
         const TaskStatus s = readStatus(out + tileStatus(f, t));
         const std::string where = "tile " + t.name + " (crop " + t.crop() + ")";
-        const std::string task = f.arrayJob + "_" + std::to_string(t.task - f.arrayOffset);
+        const std::string task = taskIdOf(f, t);
         if (s.present && s.status == 0) {
             ++r.tilesDone;
             r.renderSeconds += s.end - s.start;
@@ -65,8 +65,9 @@ FrameReport frameReport(const Plan& plan, const Frame& f, const JobStates& jobs)
         // No status: still to run, or it ended without writing one (cancelled, killed, node lost).
         const std::string state = slurm ? jobs.of(task) : "";
         if (state == "RUNNING") anyStarted = true;
-        const bool gone = slurm && (isFinalState(state) ||
-                                    (state.empty() && jobs.of(f.arrayJob + "_pending").empty()));
+        const bool gone =
+            slurm && (isFinalState(state) ||
+                      (state.empty() && jobs.of(arrayJobOf(f, t) + "_pending").empty()));
         // Without Slurm's word (a local job, or the merge over), a tile with no status has ended.
         if (gone || (over && !slurm)) {
             ++r.tilesFailed;
@@ -118,7 +119,10 @@ FarmReport farmReport(const Plan& plan) {
         std::vector<std::string> ids;
         for (const Frame& f : plan.frames)
             if (!readStatus(plan.out + "/" + mergeStatus(f)).present) {
-                if (ids.empty() || ids.back() != f.arrayJob) ids.push_back(f.arrayJob);
+                for (const Tile& t : f.tiles) {
+                    const std::string array = arrayJobOf(f, t);
+                    if (std::find(ids.begin(), ids.end(), array) == ids.end()) ids.push_back(array);
+                }
                 ids.push_back(f.mergeJob);
             }
         jobs = queryJobs(ids);

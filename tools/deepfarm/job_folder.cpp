@@ -1,6 +1,7 @@
 #include "job_folder.h"
 
 #include "job_scripts.h"
+#include "resume.h"
 #include "slurm.h"
 
 #include "atomic_output.h"
@@ -21,30 +22,15 @@ void prepareFolder(const Plan& plan, bool force) {
         if (!force)
             throw deep::Error(plan.out +
                               ": already holds a deepfarm job (farm.json); --force replaces it");
-        const Plan old = readPlan(plan.out);
-        if (old.mode == "slurm") {
-            std::vector<std::string> ids;
-            for (const Frame& f : old.frames) {
-                ids.push_back(f.arrayJob);
-                ids.push_back(f.mergeJob);
-            }
-            const JobStates jobs = queryJobs(ids);
-            std::vector<std::string> active;
-            for (const auto& [id, state] : jobs.state) {
-                const std::string job = id.substr(0, id.find('_'));
-                if (!isFinalState(state) &&
-                    std::find(active.begin(), active.end(), job) == active.end())
-                    active.push_back(job);
-            }
-            if (!active.empty()) {
-                std::string list;
-                for (const std::string& id : active) list += (list.empty() ? "" : ", ") + id;
-                throw deep::Error(plan.out + ": jobs " + list +
-                                  " of the previous submission are still queued or running; "
-                                  "scancel them first");
-            }
+        const std::vector<std::string> active = activeJobs(readPlan(plan.out));
+        if (!active.empty()) {
+            std::string list;
+            for (const std::string& id : active) list += (list.empty() ? "" : ", ") + id;
+            throw deep::Error(plan.out + ": jobs " + list +
+                              " of the previous submission are still queued or running; "
+                              "scancel them first");
         }
-        for (const char* dir : {"tiles", "logs", "status", "scripts"})
+        for (const char* dir : {"tiles", "logs", "status", "scripts", "resume"})
             fs::remove_all(out / dir, ec);
         fs::remove(out / "tasks.tsv", ec);
     }

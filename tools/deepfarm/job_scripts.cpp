@@ -19,12 +19,18 @@ const char* const kTileScript = R"SH(#!/bin/bash
 # Written by deepfarm: renders one tile of one frame with deeprender --crop.
 #   Slurm array task:  tile.sh OFFSET          (the task is OFFSET + SLURM_ARRAY_TASK_ID)
 #   local:             tile.sh TASK THREADS
+#   resumed array task: tile.sh --list FILE OFFSET  (the task on line OFFSET + SLURM_ARRAY_TASK_ID + 1
+#                       of FILE)
 # Task T is line T + 1 of tasks.tsv. deeprender's stderr goes to logs/frame.F.TILE.log and the
 # exit status to status/frame.F.TILE.rc ("STATUS START END HOST").
 set -u
 farm=@FARM@
 bin=@BIN@
-if [ $# -ge 2 ]; then task=$1 threads=$2
+if [ "$1" = --list ]; then
+  task=$(sed -n "$(( $3 + ${SLURM_ARRAY_TASK_ID:?not a Slurm array task} + 1 ))p" "$2")
+  threads=${SLURM_CPUS_PER_TASK:-1}
+  if [ -z "$task" ]; then echo "deepfarm: no task $(( $3 + SLURM_ARRAY_TASK_ID )) in $2" >&2; exit 2; fi
+elif [ $# -ge 2 ]; then task=$1 threads=$2
 else task=$(( $1 + ${SLURM_ARRAY_TASK_ID:?not a Slurm array task} )) threads=${SLURM_CPUS_PER_TASK:-1}
 fi
 IFS=$'\t' read -r frame tile crop scene <<< "$(sed -n "$((task + 1))p" "$farm/tasks.tsv")"

@@ -31,7 +31,9 @@ void writeFile(const std::string& path, const std::string& text, bool executable
 /// tasks.tsv: line T + 1 describes task T, "LABEL<TAB>TILE<TAB>CROP<TAB>SCENE".
 std::string tasksTable(const Plan& plan);
 
-/// tile.sh: `tile.sh OFFSET` as a Slurm array task, `tile.sh TASK THREADS` locally. It renders
+/// tile.sh: `tile.sh OFFSET` as a Slurm array task, `tile.sh TASK THREADS` locally, and
+/// `tile.sh --list FILE OFFSET` as a resumed array task (the task number on line OFFSET +
+/// SLURM_ARRAY_TASK_ID + 1 of FILE). It renders
 /// task T (line T + 1 of tasks.tsv) with deeprender --crop, then the pipeline's render arguments,
 /// each quoted; stderr to logs/frame.F.TILE.log, "STATUS START END HOST" to
 /// status/frame.F.TILE.rc. The output folder and the tools' folder are quoted into the script.

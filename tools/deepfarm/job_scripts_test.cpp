@@ -217,6 +217,23 @@ TEST_F(RunScripts, SlurmArrayTaskIsOffsetPlusIndex) {
         << noIndex.err;
 }
 
+TEST_F(RunScripts, ResumedArrayTaskReadsItsTaskFromTheList) {
+    testing::writeText(out + "/resume/round.1.tasks", "3\n0\n");
+    // Index 0 after offset 1: line 2 of the list, task 0 (frame 1's r0c0).
+    const Captured c =
+        capture({"env", "SLURM_ARRAY_TASK_ID=0", "SLURM_CPUS_PER_TASK=2", "bash",
+                 out + "/scripts/tile.sh", "--list", out + "/resume/round.1.tasks", "1"});
+    EXPECT_EQ(c.status, 0) << c.err;
+    EXPECT_NE(
+        readText(out + "/tiles/frame.0001.r0c0.exr.args").find("[--crop][0,0,4,5][--threads][2]"),
+        std::string::npos);
+    EXPECT_EQ(readStatus(out + "/status/frame.0001.r0c0.rc").status, 0);
+    const Captured past = capture({"env", "SLURM_ARRAY_TASK_ID=1", "bash", out + "/scripts/tile.sh",
+                                   "--list", out + "/resume/round.1.tasks", "1"});
+    EXPECT_EQ(past.status, 2);
+    EXPECT_EQ(past.err, "deepfarm: no task 2 in " + out + "/resume/round.1.tasks\n");
+}
+
 TEST_F(RunScripts, TaskOutsideTheTable) {
     const Captured c = run("tile.sh", {"4", "1"});
     EXPECT_EQ(c.status, 2);

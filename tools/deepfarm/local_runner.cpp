@@ -17,6 +17,17 @@
 namespace deepfarm {
 
 void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet) {
+    ResumeWork all;
+    for (std::size_t fi = 0; fi < plan.frames.size(); ++fi) {
+        for (std::size_t ti = 0; ti < plan.frames[fi].tiles.size(); ++ti)
+            all.tiles.emplace_back(fi, ti);
+        all.frames.push_back(fi);
+    }
+    runLocally(plan, all, slots, threadsPerTask, quiet);
+}
+
+void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threadsPerTask,
+                bool quiet) {
     struct Job {
         std::vector<std::string> args;
         std::string log;
@@ -24,18 +35,28 @@ void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet) {
         bool merge;
     };
     std::deque<Job> ready;
-    std::vector<int> tilesLeft;
+    std::vector<int> tilesLeft(plan.frames.size(), 0);
     const std::string threads = std::to_string(threadsPerTask);
-    for (std::size_t i = 0; i < plan.frames.size(); ++i) {
-        const Frame& f = plan.frames[i];
-        tilesLeft.push_back(int(f.tiles.size()));
-        for (const Tile& t : f.tiles)
-            ready.push_back({{plan.out + "/scripts/tile.sh", std::to_string(t.task), threads},
-                             plan.out + "/logs/local.tile." + std::to_string(t.task) + ".out",
-                             i,
-                             false});
+    auto mergeJob = [&](std::size_t fi) {
+        const Frame& f = plan.frames[fi];
+        return Job{{plan.out + "/scripts/merge.sh", f.label, threads},
+                   plan.out + "/logs/local.merge." + f.label + ".out",
+                   fi,
+                   true};
+    };
+    std::vector<bool> merges(plan.frames.size(), false);
+    for (std::size_t fi : work.frames) merges[fi] = true;
+    for (const auto& [fi, ti] : work.tiles) {
+        const Tile& t = plan.frames[fi].tiles[ti];
+        ++tilesLeft[fi];
+        ready.push_back({{plan.out + "/scripts/tile.sh", std::to_string(t.task), threads},
+                         plan.out + "/logs/local.tile." + std::to_string(t.task) + ".out",
+                         fi,
+                         false});
     }
-    std::size_t total = ready.size() + plan.frames.size();
+    for (auto it = work.frames.rbegin(); it != work.frames.rend(); ++it)
+        if (tilesLeft[*it] == 0) ready.push_front(mergeJob(*it));
+    const std::size_t total = work.tiles.size() + work.frames.size();
     deeptools::Progress progress("deepfarm", total, quiet);
     std::map<pid_t, Job> running;
     auto startNext = [&] {
@@ -57,14 +78,9 @@ void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet) {
         const Job job = std::move(it->second);
         running.erase(it);
         progress.advance();
-        if (!job.merge && --tilesLeft[job.frame] == 0) {
-            // A frame's merge goes first in the queue: it finishes the frame sooner.
-            const Frame& f = plan.frames[job.frame];
-            ready.push_front({{plan.out + "/scripts/merge.sh", f.label, threads},
-                              plan.out + "/logs/local.merge." + f.label + ".out",
-                              job.frame,
-                              true});
-        }
+        // A frame's merge goes first in the queue: it finishes the frame sooner.
+        if (!job.merge && --tilesLeft[job.frame] == 0 && merges[job.frame])
+            ready.push_front(mergeJob(job.frame));
     }
     progress.finish();
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "farm_plan.h"
+#include "slurm.h"
 
 namespace deepfarm {
 
@@ -13,5 +14,10 @@ namespace deepfarm {
 /// waiting. Each process's own output goes to logs/local.tile.TASK.out or
 /// logs/local.merge.LABEL.out. Returns when all have ended, whatever their status.
 void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet);
+
+/// The same for `deepfarm resume`: only the work's tiles, and the merges of only its frames (a
+/// frame without a tile to render merges first).
+void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threadsPerTask,
+                bool quiet);
 
 } // namespace deepfarm

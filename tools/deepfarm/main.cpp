@@ -6,6 +6,7 @@
 #include "job_folder.h"
 #include "job_scripts.h"
 #include "local_runner.h"
+#include "resume.h"
 #include "slurm.h"
 
 #include "cli.h"
@@ -62,6 +63,13 @@ std::string idList(const std::vector<std::string>& ids) {
     return list;
 }
 
+// --local: tasks at once, each with cpusPerTask threads, over --threads cores (default all).
+int localSlots(const Options& o, int cpusPerTask) {
+    const int cores = o.common.threads > 0 ? o.common.threads
+                                           : int(std::max(1u, std::thread::hardware_concurrency()));
+    return std::max(1, cores / cpusPerTask);
+}
+
 int submitCommand(Options& o) {
     o.pipe.binDir = o.binDir.empty() ? ownFolder() : absoluteFolder(o.binDir);
     o.pipe.renderArgs = splitWords(o.renderArgs);
@@ -73,6 +81,7 @@ int submitCommand(Options& o) {
     checkRenderArgs(splitWords(o.renderArgs));
     checkTools(o.pipe);
     Plan plan = makePlan(o.request);
+    plan.resources = o.slurm;
     if (!o.request.local) {
         const Captured probe = capture({"sbatch", "--version"});
         if (probe.status != 0)
@@ -86,11 +95,7 @@ int submitCommand(Options& o) {
     for (const Frame& f : plan.frames) tasks += f.tiles.size();
 
     if (o.request.local) {
-        const int cores = o.common.threads > 0
-                              ? o.common.threads
-                              : int(std::max(1u, std::thread::hardware_concurrency()));
-        const int slots = std::max(1, cores / o.slurm.cpusPerTask);
-        runLocally(plan, slots, o.slurm.cpusPerTask, o.common.quiet);
+        runLocally(plan, localSlots(o, o.slurm.cpusPerTask), o.slurm.cpusPerTask, o.common.quiet);
         return finishWith(plan, farmReport(plan));
     }
     try {
@@ -121,7 +126,40 @@ int submitCommand(Options& o) {
 int statusCommand(const Options& o) {
     const Plan plan = readPlan(o.statusDir);
     const FarmReport report = o.wait ? waitFor(plan, true) : farmReport(plan);
+    // What resume would do, once nothing is left to run.
+    if (report.final() && report.failed) {
+        std::fputs(formatReport(plan, report).c_str(), stdout);
+        std::puts(describeResume(plan, resumeWork(plan)).c_str());
+        std::fflush(stdout);
+        throw deep::Error(failureLine(plan, report));
+    }
     return finishWith(plan, report);
+}
+
+int resumeCommand(const Options& o) {
+    Plan plan = readPlan(o.statusDir);
+    const std::vector<std::string> active = activeJobs(plan);
+    if (!active.empty()) {
+        std::string list;
+        for (const std::string& id : active) list += (list.empty() ? "" : ", ") + id;
+        throw deep::Error(plan.out + ": jobs " + list +
+                          " are still queued or running; resume once they have ended (deepfarm "
+                          "status --wait) or scancel them");
+    }
+    const ResumeWork work = resumeWork(plan);
+    if (!o.common.quiet) std::fprintf(stderr, "deepfarm: %s\n", describeResume(plan, work).c_str());
+    if (work.empty()) return finishWith(plan, farmReport(plan));
+    clearForResume(plan, work);
+    if (plan.mode == "local") {
+        runLocally(plan, work, localSlots(o, plan.resources.cpusPerTask),
+                   plan.resources.cpusPerTask, o.common.quiet);
+        return finishWith(plan, farmReport(plan));
+    }
+    submitResume(plan, work, plan.resources, plan.resumes + 1, maxArraySize());
+    ++plan.resumes;
+    savePlan(plan);
+    if (!o.wait) return 0;
+    return finishWith(plan, waitFor(plan, o.common.quiet));
 }
 
 } // namespace
@@ -193,8 +231,19 @@ int main(int argc, char** argv) {
     status->add_option("folder", o.statusDir, "The job's output folder")->required();
     status->add_flag("--wait", o.wait, "Wait until every frame is done or failed");
 
+    CLI::App* resume = app.add_subcommand(
+        "resume", "Render again only the tiles that failed or never ended, and merge their frames");
+    resume->footer("Example:\n  deepfarm resume /shared/out/shot --wait\n"
+                   "Tiles with status 0 are kept as they are; the scenes are read again, so a "
+                   "scene fixed since the failure is rendered as it is now. Same resources as the "
+                   "submission.");
+    resume->add_option("folder", o.statusDir, "The job's output folder")->required();
+    resume->add_flag("--wait", o.wait, "Wait for the resubmitted jobs and report (local: always)");
+    deeptools::addCommonOptions(*resume, o.common, false, true);
+
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
         if (sub->parsed()) return submitCommand(o);
+        if (resume->parsed()) return resumeCommand(o);
         return statusCommand(o);
     });
 }

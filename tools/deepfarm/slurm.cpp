@@ -1,5 +1,7 @@
 #include "slurm.h"
 
+#include "job_scripts.h"
+
 #include <deep/error.h>
 
 #include <filesystem>
@@ -78,6 +80,13 @@ std::vector<TaskArray> taskArrays(const Plan& plan, int limit) {
 
 namespace {
 
+void cancelAll(const std::vector<std::string>& jobs) {
+    if (jobs.empty()) return;
+    std::vector<std::string> cancel = {"scancel"};
+    cancel.insert(cancel.end(), jobs.begin(), jobs.end());
+    capture(cancel);
+}
+
 std::string jobName(const Plan& plan) {
     return "deepfarm." + fs::path(plan.out).filename().string();
 }
@@ -98,12 +107,24 @@ std::vector<std::string> arrayArgs(const Plan& plan, const TaskArray& a, const S
 }
 
 std::vector<std::string> mergeArgs(const Plan& plan, const Frame& f, const SlurmOptions& o) {
-    std::string dependency = "--dependency=afterany";
-    for (const Tile& t : f.tiles)
-        dependency += ":" + f.arrayJob + "_" + std::to_string(t.task - f.arrayOffset);
-    std::vector<std::string> args = {
-        dependency, "--job-name=" + jobName(plan) + ".merge." + f.label,
-        "--output=" + plan.out + "/logs/slurm.merge." + f.label + ".%j.out", "--chdir=" + plan.out};
+    std::vector<std::string> tasks;
+    for (const Tile& t : f.tiles) tasks.push_back(taskIdOf(f, t));
+    return mergeArgs(plan, f, o, tasks);
+}
+
+std::vector<std::string> mergeArgs(const Plan& plan, const Frame& f, const SlurmOptions& o,
+                                   const std::vector<std::string>& tasks) {
+    std::vector<std::string> args;
+    if (!tasks.empty()) {
+        std::string dependency = "--dependency=afterany";
+        for (const std::string& t : tasks) dependency += ":" + t;
+        args.push_back(dependency);
+    }
+    for (const std::string& a :
+         {"--job-name=" + jobName(plan) + ".merge." + f.label,
+          "--output=" + plan.out + "/logs/slurm.merge." + f.label + ".%j.out",
+          "--chdir=" + plan.out})
+        args.push_back(a);
     const std::vector<std::string> resources = resourceArgs(o);
     args.insert(args.end(), resources.begin(), resources.end());
     args.push_back(plan.out + "/scripts/merge.sh");
@@ -127,11 +148,67 @@ void submit(Plan& plan, const SlurmOptions& o) {
             }
         }
     } catch (...) {
-        if (!submitted.empty()) {
-            std::vector<std::string> cancel = {"scancel"};
-            cancel.insert(cancel.end(), submitted.begin(), submitted.end());
-            capture(cancel);
+        cancelAll(submitted);
+        throw;
+    }
+}
+
+void submitResume(Plan& plan, const ResumeWork& work, const SlurmOptions& o, int round, int limit) {
+    const std::string list = plan.out + "/resume/round." + std::to_string(round) + ".tasks";
+    std::string text;
+    for (const auto& [fi, ti] : work.tiles)
+        text += std::to_string(plan.frames[fi].tiles[ti].task) + "\n";
+    std::error_code ec;
+    std::filesystem::create_directories(plan.out + "/resume", ec);
+    writeFile(list, text, false);
+
+    // Arrays of whole frames over the list, as taskArrays does over tasks.tsv.
+    std::vector<std::string> submitted;
+    try {
+        std::size_t at = 0;
+        while (at < work.tiles.size()) {
+            std::size_t end = at;
+            while (end < work.tiles.size() && work.tiles[end].first == work.tiles[at].first) ++end;
+            if (int(end - at) > limit)
+                throw deep::Error("a frame has " + std::to_string(end - at) +
+                                  " tiles, more than the cluster's MaxArraySize " +
+                                  std::to_string(limit));
+            for (;;) {
+                std::size_t next = end;
+                while (next < work.tiles.size() && work.tiles[next].first == work.tiles[end].first)
+                    ++next;
+                if (next == end || int(next - at) > limit) break;
+                end = next;
+            }
+            std::string array = "--array=0-" + std::to_string(end - at - 1);
+            if (o.maxRunning > 0) array += "%" + std::to_string(o.maxRunning);
+            std::vector<std::string> args = {array, "--job-name=" + jobName(plan) + ".tiles",
+                                             "--output=" + plan.out + "/logs/slurm.tiles.%A_%a.out",
+                                             "--chdir=" + plan.out};
+            const std::vector<std::string> resources = resourceArgs(o);
+            args.insert(args.end(), resources.begin(), resources.end());
+            for (const std::string& a :
+                 {plan.out + "/scripts/tile.sh", std::string("--list"), list, std::to_string(at)})
+                args.push_back(a);
+            const std::string job = sbatch(args);
+            submitted.push_back(job);
+            for (std::size_t i = at; i < end; ++i) {
+                Tile& t = plan.frames[work.tiles[i].first].tiles[work.tiles[i].second];
+                t.arrayJob = job;
+                t.arrayIndex = int(i - at);
+            }
+            at = end;
         }
+        for (std::size_t fi : work.frames) {
+            Frame& f = plan.frames[fi];
+            std::vector<std::string> tasks;
+            for (const auto& [tf, ti] : work.tiles)
+                if (tf == fi) tasks.push_back(taskIdOf(f, f.tiles[ti]));
+            f.mergeJob = sbatch(mergeArgs(plan, f, o, tasks));
+            submitted.push_back(f.mergeJob);
+        }
+    } catch (...) {
+        cancelAll(submitted);
         throw;
     }
 }

@@ -14,13 +14,9 @@
 
 namespace deepfarm {
 
-/// Resource requests, the same for every task (a merge takes as much as a tile).
-struct SlurmOptions {
-    int cpusPerTask = 1;
-    std::string memory = "2G", time = "01:00:00", partition, account;
-    int maxRunning = 0;                  ///< array throttle (%N), 0 = none
-    std::vector<std::string> sbatchArgs; ///< passed to every sbatch as they are
-};
+/// Resource requests, the same for every task (a merge takes as much as a tile); farm.json keeps
+/// them for `deepfarm resume`.
+using SlurmOptions = TaskResources;
 
 /// MaxArraySize from `scontrol show config` output; 1001 (Slurm's default) when it names none.
 int parseMaxArraySize(const std::string& config);
@@ -59,10 +55,30 @@ std::vector<std::string> arrayArgs(const Plan& plan, const TaskArray& array, con
 /// then `scripts/merge.sh LABEL`.
 std::vector<std::string> mergeArgs(const Plan& plan, const Frame& frame, const SlurmOptions& o);
 
+/// The same with --dependency=afterany on exactly `tasks` ("JOB_INDEX" each), none when empty.
+std::vector<std::string> mergeArgs(const Plan& plan, const Frame& frame, const SlurmOptions& o,
+                                   const std::vector<std::string>& tasks);
+
 /// Submits the plan: the tasks in arrays of whole frames (each at most MaxArraySize tasks), then a
 /// merge job per frame that waits for (afterany) exactly its tiles' array tasks. Fills in the job
 /// ids. On a failed sbatch the jobs already submitted are cancelled and the error rethrown.
 void submit(Plan& plan, const SlurmOptions& o);
+
+/// What `deepfarm resume` submits again: tiles (frame and tile index into the plan) and the
+/// frames that get a new merge (every frame of those tiles, and frames whose merge alone failed).
+struct ResumeWork {
+    std::vector<std::pair<std::size_t, std::size_t>> tiles;
+    std::vector<std::size_t> frames;
+    bool empty() const { return tiles.empty() && frames.empty(); }
+};
+
+/// Submits `work` as round `round` of resumption: the tiles' task numbers are written, one a line,
+/// to OUT/resume/round.R.tasks; arrays of whole frames (at most `maxArraySize` tasks each) run
+/// `tile.sh --list FILE OFFSET`, and each frame gets a merge job depending on (afterany) exactly
+/// its resubmitted tiles. Sets the tiles' arrayJob and arrayIndex and the frames' mergeJob. On a
+/// failed sbatch the jobs already submitted are cancelled and the error rethrown.
+void submitResume(Plan& plan, const ResumeWork& work, const SlurmOptions& o, int round,
+                  int maxArraySize);
 
 /// Job states from squeue (all states, while the controller remembers the job): "ID" for a job,
 /// "ID_T" for a started array task; "ID_[...]" (tasks not started yet) is recorded as ID_pending.

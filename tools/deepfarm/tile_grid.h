@@ -12,6 +12,10 @@ struct Tile {
     std::string name;
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
     int task = 0; ///< index into tasks.tsv (and the Slurm array, minus the array's offset)
+    /// A tile submitted again by `deepfarm resume`: its own array job and index ("" and -1 while
+    /// it is still the frame's first submission).
+    std::string arrayJob;
+    int arrayIndex = -1;
     /// "X0,Y0,X1,Y1", as deeprender --crop takes it.
     std::string crop() const;
 };
