@@ -36,6 +36,9 @@ std::string tileLog(const Frame& f, const Tile& t) {
 std::string tileStatus(const Frame& f, const Tile& t) {
     return "status/" + tileStem(f, t) + ".rc";
 }
+std::string tileRun(const Frame& f, const Tile& t) {
+    return "status/" + tileStem(f, t) + ".run";
+}
 std::string mergeLog(const Frame& f) {
     return "logs/frame." + f.label + ".merge.log";
 }
@@ -49,6 +52,13 @@ std::string arrayJobOf(const Frame& f, const Tile& t) {
 std::string taskIdOf(const Frame& f, const Tile& t) {
     const int index = t.arrayJob.empty() ? t.task - f.arrayOffset : t.arrayIndex;
     return arrayJobOf(f, t) + "_" + std::to_string(index);
+}
+
+std::string compLog(const Frame& f) {
+    return "logs/frame." + f.label + ".comp.log";
+}
+std::string compStatus(const Frame& f) {
+    return "status/frame." + f.label + ".comp.rc";
 }
 
 std::string absoluteFolder(const std::string& path) {
@@ -166,15 +176,19 @@ std::string planJson(const Plan& p) {
                           {"array_job", f.arrayJob},
                           {"array_offset", f.arrayOffset},
                           {"merge_job", f.mergeJob}});
+        if (!p.comp.empty()) {
+            frames.back()["comp_job"] = f.compJob;
+            frames.back()["comp_index"] = f.compIndex;
+        }
     }
     const TaskResources& r = p.resources;
     const Json resources = {
         {"cpus_per_task", r.cpusPerTask}, {"mem", r.memory},      {"time", r.time},
         {"partition", r.partition},       {"account", r.account}, {"max_running", r.maxRunning},
         {"sbatch_args", r.sbatchArgs}};
-    const Json j = {{"deepfarm", 1},        {"out", p.out},    {"mode", p.mode},
-                    {"columns", p.columns}, {"rows", p.rows},  {"resources", resources},
-                    {"resumes", p.resumes}, {"frames", frames}};
+    const Json j = {{"deepfarm", 1},        {"out", p.out},   {"mode", p.mode},
+                    {"columns", p.columns}, {"rows", p.rows}, {"resources", resources},
+                    {"resumes", p.resumes}, {"comp", p.comp}, {"frames", frames}};
     return j.dump(1) + "\n";
 }
 
@@ -202,6 +216,7 @@ Plan readPlan(const std::string& outDir) {
             p.resources.sbatchArgs = r.at("sbatch_args").get<std::vector<std::string>>();
         }
         p.resumes = j.value("resumes", 0);
+        p.comp = j.value("comp", std::string());
         for (const Json& jf : j.at("frames")) {
             Frame f;
             f.number = jf.at("frame").get<int>();
@@ -212,6 +227,8 @@ Plan readPlan(const std::string& outDir) {
             f.arrayJob = jf.at("array_job").get<std::string>();
             f.arrayOffset = jf.at("array_offset").get<int>();
             f.mergeJob = jf.at("merge_job").get<std::string>();
+            f.compJob = jf.value("comp_job", std::string());
+            f.compIndex = jf.value("comp_index", 0);
             for (const Json& jt : jf.at("tiles")) {
                 Tile t;
                 t.name = jt.at("name").get<std::string>();

@@ -19,6 +19,8 @@ struct Frame {
     std::string arrayJob; ///< Slurm job id of the array holding this frame's tiles ("" locally)
     int arrayOffset = 0;  ///< task index of the array's index 0
     std::string mergeJob; ///< Slurm job id of the frame's merge job
+    std::string compJob;  ///< Slurm array of the frame's comp task (with --comp), and its index
+    int compIndex = 0;
 };
 
 /// The resources every task asks for, saved so that `deepfarm resume` asks for the same.
@@ -35,7 +37,8 @@ struct Plan {
     int columns = 1, rows = 1;
     std::vector<Frame> frames;
     TaskResources resources;
-    int resumes = 0; ///< how many times `deepfarm resume` has submitted tasks again
+    int resumes = 0;  ///< how many times `deepfarm resume` has submitted tasks again
+    std::string comp; ///< the --comp spec (absolute), "" = none: comp.sh runs after each merge
 };
 
 /// The Slurm array job a tile's task is in, and its id "JOB_INDEX" (the frame's array unless the
@@ -52,8 +55,11 @@ std::string tileStem(const Frame& f, const Tile& t);   ///< frame.NNNN.rRcC
 std::string tilePath(const Frame& f, const Tile& t);   ///< tiles/frame.NNNN.rRcC.exr
 std::string tileLog(const Frame& f, const Tile& t);    ///< logs/frame.NNNN.rRcC.log
 std::string tileStatus(const Frame& f, const Tile& t); ///< status/frame.NNNN.rRcC.rc
+std::string tileRun(const Frame& f, const Tile& t);    ///< status/frame.NNNN.rRcC.run (its start)
 std::string mergeLog(const Frame& f);                  ///< logs/frame.NNNN.merge.log
 std::string mergeStatus(const Frame& f);               ///< status/frame.NNNN.merge.rc
+std::string compLog(const Frame& f);                   ///< logs/frame.NNNN.comp.log
+std::string compStatus(const Frame& f);                ///< status/frame.NNNN.comp.rc
 
 /// `path` absolute and normalised, without a trailing slash.
 std::string absoluteFolder(const std::string& path);

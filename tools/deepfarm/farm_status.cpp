@@ -13,8 +13,23 @@ namespace deepfarm {
 TaskStatus readStatus(const std::string& file) {
     TaskStatus s;
     std::ifstream in(file);
-    if (in >> s.status >> s.start >> s.end >> s.host) s.present = true;
+    if (in >> s.status >> s.start >> s.end >> s.host) {
+        s.present = true;
+        if (!(in >> s.restarts)) s.restarts = 0;
+    }
     return s;
+}
+
+TaskStart readStart(const std::string& file) {
+    TaskStart s;
+    std::ifstream in(file);
+    if (in >> s.start >> s.host >> s.restarts) s.present = true;
+    return s;
+}
+
+bool isRequeuedState(const std::string& state) {
+    return state == "PENDING" || state == "REQUEUED" || state == "REQUEUE_HOLD" ||
+           state == "REQUEUE_FED";
 }
 
 std::string lastLine(const std::string& file) {
@@ -29,6 +44,50 @@ std::string describeStatus(int status) {
     if (status > 128 && status < 160) return "killed by signal " + std::to_string(status - 128);
     return "status " + std::to_string(status);
 }
+
+namespace {
+
+// A frame merged, with --comp: done once its comp wrote status 0.
+FrameReport compReport(const Plan& plan, const Frame& f, const JobStates& jobs, FrameReport r) {
+    const std::string out = plan.out + "/";
+    TaskStatus comp = readStatus(out + compStatus(f));
+    std::string state;
+    const bool slurm = plan.mode == "slurm" && jobs.known && !f.compJob.empty();
+    const std::string task = f.compJob + "_" + std::to_string(f.compIndex);
+    if (!comp.present && slurm) {
+        state = jobs.of(task);
+        comp = readStatus(out + compStatus(f));
+    }
+    if (comp.present) {
+        r.final = true;
+        r.mergeSeconds += comp.end - comp.start;
+        if (comp.status == 0) {
+            r.state = FrameState::Done;
+            return r;
+        }
+        r.state = FrameState::Failed;
+        const std::string why = lastLine(out + compLog(f));
+        r.problems.push_back("comp: " + describeStatus(comp.status) + ": " +
+                             (why.empty() ? "no message" : why) + " (log " + out + compLog(f) +
+                             ")");
+        return r;
+    }
+    const bool gone = slurm && (isFinalState(state) ||
+                                (state.empty() && jobs.of(f.compJob + "_pending").empty()));
+    if (gone) {
+        r.state = FrameState::Failed;
+        r.final = true;
+        r.problems.push_back("comp task " + task + " ended " +
+                             (state.empty() ? "(no longer known to Slurm)" : state) +
+                             " without a status (log " + out + "logs/slurm.comp." + task + ".out)");
+        return r;
+    }
+    r.state = FrameState::Running;
+    r.notes.push_back("merged; comp to run");
+    return r;
+}
+
+} // namespace
 
 FrameReport frameReport(const Plan& plan, const Frame& f, const JobStates& jobs) {
     FrameReport r;
@@ -50,6 +109,7 @@ FrameReport frameReport(const Plan& plan, const Frame& f, const JobStates& jobs)
         const std::string task = taskIdOf(f, t);
         if (s.present && s.status == 0) {
             ++r.tilesDone;
+            if (s.restarts > 0) ++r.tilesRequeued;
             r.renderSeconds += s.end - s.start;
             anyStarted = true;
             continue;
@@ -65,6 +125,22 @@ FrameReport frameReport(const Plan& plan, const Frame& f, const JobStates& jobs)
         // No status: still to run, or it ended without writing one (cancelled, killed, node lost).
         const std::string state = slurm ? jobs.of(task) : "";
         if (state == "RUNNING") anyStarted = true;
+        // Started before and back in the queue: Slurm requeued it (its node failed, or scontrol
+        // requeue); it will run again.
+        const TaskStart started = readStart(out + tileRun(f, t));
+        if (slurm && started.present && isRequeuedState(state)) {
+            ++r.tilesRequeued;
+            anyStarted = true;
+            r.notes.push_back(where + ": requeued by Slurm (" + state + ", restart " +
+                              std::to_string(started.restarts + 1) + "; it had started on " +
+                              started.host + ")");
+            continue;
+        }
+        if (slurm && started.present && state == "RUNNING" && started.restarts > 0) {
+            ++r.tilesRequeued;
+            r.notes.push_back(where + ": running again after " + std::to_string(started.restarts) +
+                              " requeue" + (started.restarts > 1 ? "s" : "") + " by Slurm");
+        }
         const bool gone =
             slurm && (isFinalState(state) ||
                       (state.empty() && jobs.of(arrayJobOf(f, t) + "_pending").empty()));
@@ -95,10 +171,11 @@ FrameReport frameReport(const Plan& plan, const Frame& f, const JobStates& jobs)
     if (merge.present) {
         r.final = true;
         r.mergeSeconds = merge.end - merge.start;
-        if (merge.status == 0) {
+        if (merge.status == 0 && plan.comp.empty()) {
             r.state = FrameState::Done;
             return r;
         }
+        if (merge.status == 0) return compReport(plan, f, jobs, std::move(r));
         r.state = FrameState::Failed;
         if (r.problems.empty()) {
             const std::string why = lastLine(out + mergeLog(f));
@@ -117,7 +194,11 @@ FarmReport farmReport(const Plan& plan) {
     if (plan.mode == "slurm") {
         // Ask squeue only about frames without a merge status.
         std::vector<std::string> ids;
-        for (const Frame& f : plan.frames)
+        for (const Frame& f : plan.frames) {
+            if (!plan.comp.empty() && !f.compJob.empty() &&
+                !readStatus(plan.out + "/" + compStatus(f)).present &&
+                std::find(ids.begin(), ids.end(), f.compJob) == ids.end())
+                ids.push_back(f.compJob);
             if (!readStatus(plan.out + "/" + mergeStatus(f)).present) {
                 for (const Tile& t : f.tiles) {
                     const std::string array = arrayJobOf(f, t);
@@ -125,6 +206,7 @@ FarmReport farmReport(const Plan& plan) {
                 }
                 ids.push_back(f.mergeJob);
             }
+        }
         jobs = queryJobs(ids);
     }
     FarmReport report;
@@ -150,8 +232,11 @@ std::string formatReport(const Plan& plan, const FarmReport& report) {
         const int tiles = int(f.tiles.size());
         text += "frame " + f.label + ": ";
         if (r.state == FrameState::Done) {
-            std::snprintf(buf, sizeof buf, "done: %s/%s (%d tiles, %.2f s a tile, merge %.2f s)\n",
-                          plan.out.c_str(), framePath(f).c_str(), tiles,
+            const std::string requeued =
+                r.tilesRequeued ? ", " + std::to_string(r.tilesRequeued) + " requeued" : "";
+            std::snprintf(buf, sizeof buf,
+                          "done: %s/%s (%d tiles%s, %.2f s a tile, merge %.2f s)\n",
+                          plan.out.c_str(), framePath(f).c_str(), tiles, requeued.c_str(),
                           r.renderSeconds / std::max(1, r.tilesDone), r.mergeSeconds);
             text += buf;
         } else if (r.state == FrameState::Failed && r.final) {
@@ -161,9 +246,13 @@ std::string formatReport(const Plan& plan, const FarmReport& report) {
         } else {
             text += "running: " + std::to_string(r.tilesDone) + " of " + std::to_string(tiles) +
                     " tiles done" +
-                    (r.tilesFailed ? ", " + std::to_string(r.tilesFailed) + " failed" : "") + "\n";
+                    (r.tilesFailed ? ", " + std::to_string(r.tilesFailed) + " failed" : "") +
+                    (r.tilesRequeued ? ", " + std::to_string(r.tilesRequeued) + " requeued" : "") +
+                    "\n";
         }
         for (const std::string& p : r.problems) text += "  " + p + "\n";
+        if (r.state != FrameState::Done)
+            for (const std::string& n : r.notes) text += "  " + n + "\n";
     }
     text += std::to_string(report.done) + " of " + std::to_string(plan.frames.size()) +
             " frames done, " + std::to_string(report.failed) + " failed, " +
@@ -193,7 +282,9 @@ FarmReport waitFor(const Plan& plan, bool quiet) {
     for (;;) {
         std::size_t merged = 0;
         for (const Frame& f : plan.frames)
-            merged += readStatus(plan.out + "/" + mergeStatus(f)).present;
+            merged +=
+                readStatus(plan.out + "/" + (plan.comp.empty() ? mergeStatus(f) : compStatus(f)))
+                    .present;
         if (merged > shown) progress.advance(merged - shown), shown = merged;
         const auto now = Clock::now();
         if (merged == plan.frames.size() || now >= nextQuery) {

@@ -11,16 +11,30 @@
 
 namespace deepfarm {
 
-/// A status file: "STATUS START END HOST".
+/// A status file: "STATUS START END HOST [RESTARTS]" (RESTARTS: Slurm's requeues of the task).
 struct TaskStatus {
     bool present = false;
     int status = 0;
     double start = 0, end = 0;
     std::string host;
+    int restarts = 0;
 };
 
 /// The status file `file`; not present when it is missing or incomplete.
 TaskStatus readStatus(const std::string& file);
+
+/// A tile's start record, status/NAME.run: "START HOST RESTARTS JOB".
+struct TaskStart {
+    bool present = false;
+    double start = 0;
+    std::string host;
+    int restarts = 0;
+};
+TaskStart readStart(const std::string& file);
+
+/// True for the states of a task Slurm has put back in the queue (a requeued task is PENDING
+/// again, or REQUEUED, REQUEUE_HOLD, REQUEUE_FED on its way there).
+bool isRequeuedState(const std::string& state);
 
 /// The last line of a log that is not blank ("" when there is none).
 std::string lastLine(const std::string& file);
@@ -34,8 +48,10 @@ struct FrameReport {
     FrameState state = FrameState::Pending;
     bool final = false; ///< will not change any more (done, or failed with its merge over)
     int tilesDone = 0, tilesFailed = 0;
+    int tilesRequeued = 0; ///< tiles Slurm requeued (done after a requeue, or waiting to rerun)
     double renderSeconds = 0, mergeSeconds = 0; ///< sum over the done tiles; the merge job
     std::vector<std::string> problems;          ///< one line each, naming the tile or the merge
+    std::vector<std::string> notes;             ///< requeued tiles: not failures, one line each
 };
 
 /// The report of one frame. `jobs` holds squeue's answer for a Slurm job (unknown otherwise). A

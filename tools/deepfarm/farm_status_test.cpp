@@ -27,6 +27,23 @@ TEST(FarmStatus, ReadStatus) {
     writeText(dir / "half.rc", "1 10.5");
     EXPECT_FALSE(readStatus(dir / "half.rc").present);
     EXPECT_FALSE(readStatus(dir / "none.rc").present);
+    EXPECT_EQ(readStatus(dir / "a.rc").restarts, 0);
+    writeText(dir / "requeued.rc", "0 1 2 node2 2\n");
+    EXPECT_EQ(readStatus(dir / "requeued.rc").restarts, 2);
+    writeText(dir / "a.run", "10.5 node1 1 77\n");
+    const TaskStart start = readStart(dir / "a.run");
+    EXPECT_TRUE(start.present);
+    EXPECT_DOUBLE_EQ(start.start, 10.5);
+    EXPECT_EQ(start.host, "node1");
+    EXPECT_EQ(start.restarts, 1);
+    EXPECT_FALSE(readStart(dir / "none.run").present);
+}
+
+TEST(FarmStatus, RequeuedStates) {
+    for (const char* s : {"PENDING", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED"})
+        EXPECT_TRUE(isRequeuedState(s)) << s;
+    for (const char* s : {"RUNNING", "FAILED", "NODE_FAIL", "COMPLETED", ""})
+        EXPECT_FALSE(isRequeuedState(s)) << s;
 }
 
 TEST(FarmStatus, LastLineOfALog) {
@@ -201,6 +218,56 @@ TEST_F(Status, SlurmStatesForTasksWithoutAStatus) {
     r = frameReport(p, p.frames[1], unknown);
     EXPECT_EQ(r.state, FrameState::Pending);
     EXPECT_TRUE(r.problems.empty());
+}
+
+TEST_F(Status, RequeuedTilesAreNotFailures) {
+    Plan p = planOf(2, "slurm");
+    // Frame 1: r0c0 started on node1 and is back in the queue; r0c1 was killed (no requeue).
+    writeText(at("status/frame.0001.r0c0.run"), "100 node1 0 41\n");
+    writeText(at("status/frame.0001.r0c1.run"), "100 node1 0 41\n");
+    // Frame 2: r0c0 done after a requeue, r0c1 running again after one.
+    writeText(at("status/frame.0002.r0c0.rc"), "0 100 101 node1 1\n");
+    writeText(at("status/frame.0002.r0c1.run"), "105 node1 1 41\n");
+    const JobStates jobs = parseJobStates("41_0 PENDING\n41_1 FAILED\n41_3 RUNNING\n"
+                                          "42 PENDING\n43 PENDING\n");
+    FrameReport r = frameReport(p, p.frames[0], jobs);
+    EXPECT_EQ(r.state, FrameState::Running);
+    EXPECT_EQ(r.tilesRequeued, 1);
+    EXPECT_EQ(r.tilesFailed, 1);
+    ASSERT_EQ(r.notes.size(), 1u);
+    EXPECT_EQ(r.notes[0], "tile r0c0 (crop 0,0,4,5): requeued by Slurm (PENDING, restart 1; it had "
+                          "started on node1)");
+    ASSERT_EQ(r.problems.size(), 1u);
+    EXPECT_EQ(r.problems[0].substr(0, 64),
+              "tile r0c1 (crop 5,0,9,5): ended without a status (Slurm: FAILED;");
+    r = frameReport(p, p.frames[1], jobs);
+    EXPECT_EQ(r.state, FrameState::Running);
+    EXPECT_EQ(r.tilesRequeued, 2);
+    EXPECT_TRUE(r.problems.empty());
+    ASSERT_EQ(r.notes.size(), 1u);
+    EXPECT_EQ(r.notes[0], "tile r0c1 (crop 5,0,9,5): running again after 1 requeue by Slurm");
+    FarmReport report;
+    report.frames = {frameReport(p, p.frames[0], jobs), r};
+    report.unfinished = 2;
+    EXPECT_EQ(formatReport(p, report),
+              "frame 0001: running: 0 of 2 tiles done, 1 failed, 1 requeued\n"
+              "  " +
+                  report.frames[0].problems[0] + "\n  " + report.frames[0].notes[0] +
+                  "\n"
+                  "frame 0002: running: 1 of 2 tiles done, 2 requeued\n  " +
+                  r.notes[0] +
+                  "\n"
+                  "0 of 2 frames done, 0 failed, 2 to finish\n");
+    // Done after a requeue: counted in the done line.
+    writeText(at("status/frame.0002.r0c1.rc"), "0 105 106 node1 1\n");
+    status("frame.0002.merge", 0, 0.5);
+    r = frameReport(p, p.frames[1], jobs);
+    EXPECT_EQ(r.state, FrameState::Done);
+    EXPECT_EQ(r.tilesRequeued, 2);
+    report.frames[1] = r;
+    EXPECT_NE(formatReport(p, report).find("frame 0002: done: " + at("frame.0002.exr") +
+                                           " (2 tiles, 2 requeued, 1.00 s a tile, merge 0.50 s)"),
+              std::string::npos);
 }
 
 TEST_F(Status, ReportTextExitStatusAndFailureLine) {

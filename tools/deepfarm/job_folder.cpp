@@ -30,9 +30,10 @@ void prepareFolder(const Plan& plan, bool force) {
                               " of the previous submission are still queued or running; "
                               "scancel them first");
         }
-        for (const char* dir : {"tiles", "logs", "status", "scripts", "resume"})
+        for (const char* dir : {"tiles", "logs", "status", "scripts", "resume", "comp"})
             fs::remove_all(out / dir, ec);
         fs::remove(out / "tasks.tsv", ec);
+        fs::remove(out / "comp.tsv", ec);
     }
     fs::create_directories(out, ec);
     if (ec) throw deep::Error(plan.out + ": cannot create the folder: " + ec.message());

@@ -22,7 +22,7 @@ const char* const kTileScript = R"SH(#!/bin/bash
 #   resumed array task: tile.sh --list FILE OFFSET  (the task on line OFFSET + SLURM_ARRAY_TASK_ID + 1
 #                       of FILE)
 # Task T is line T + 1 of tasks.tsv. deeprender's stderr goes to logs/frame.F.TILE.log and the
-# exit status to status/frame.F.TILE.rc ("STATUS START END HOST").
+# exit status to status/frame.F.TILE.rc ("STATUS START END HOST RESTARTS").
 set -u
 farm=@FARM@
 bin=@BIN@
@@ -37,11 +37,17 @@ IFS=$'\t' read -r frame tile crop scene <<< "$(sed -n "$((task + 1))p" "$farm/ta
 if [ -z "${scene:-}" ]; then echo "deepfarm: task $task is not in $farm/tasks.tsv" >&2; exit 2; fi
 name=frame.$frame.$tile
 start=$(date +%s.%N)
+restarts=${SLURM_RESTART_COUNT:-0}
 finish() {  # finish STATUS FILE
-  echo "$1 $start $(date +%s.%N) $(hostname -s)" > "$2.tmp.$$" && mv -f "$2.tmp.$$" "$2"
+  echo "$1 $start $(date +%s.%N) $(hostname -s) $restarts" > "$2.tmp.$$" && mv -f "$2.tmp.$$" "$2"
   exit "$1"
 }
-rm -f "$farm/status/$name.rc"
+# Idempotent: the tile is done only once its status file says 0. deeprender writes a temporary
+# file beside the tile and renames it on success; one left by a killed task is removed here.
+# status/NAME.run records the start (a task Slurm requeued starts again, SLURM_RESTART_COUNT up).
+rm -f "$farm/status/$name.rc" "$farm/tiles/.$name.tmp"*
+echo "$start $(hostname -s) $restarts ${SLURM_JOB_ID:-local}" > "$farm/status/$name.run.tmp.$$" &&
+  mv -f "$farm/status/$name.run.tmp.$$" "$farm/status/$name.run"
 "$bin/deeprender" "$scene" -o "$farm/tiles/$name.exr" --crop "$crop" --threads "$threads" \
   --quiet --force@RENDER_ARGS@ 2> "$farm/logs/$name.log"
 finish $? "$farm/status/$name.rc"
@@ -66,7 +72,7 @@ finish() {  # finish STATUS FILE
   echo "$1 $start $(date +%s.%N) $(hostname -s)" > "$2.tmp.$$" && mv -f "$2.tmp.$$" "$2"
   exit "$1"
 }
-rm -f "$status"
+rm -f "$status" "$farm/.$name."*tmp*  # and the temporary outputs of a merge that was killed
 exec 2> "$farm/logs/$name.merge.log"
 tiles=() bad=0
 while IFS=$'\t' read -r f tile crop scene; do

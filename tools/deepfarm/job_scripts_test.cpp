@@ -202,6 +202,37 @@ TEST_F(RunScripts, TileRendersItsCropAndWritesItsStatus) {
     EXPECT_EQ(s.status, 0);
     EXPECT_LE(s.start, s.end);
     EXPECT_FALSE(s.host.empty());
+    EXPECT_EQ(s.restarts, 0);
+    const TaskStart started = readStart(out + "/status/frame.0001.r0c1.run");
+    EXPECT_TRUE(started.present);
+    EXPECT_DOUBLE_EQ(started.start, s.start);
+    EXPECT_EQ(started.host, s.host);
+}
+
+TEST_F(RunScripts, RequeuedTileStartsCleanAndRecordsItsRestart) {
+    // What a task killed with its node leaves: deeprender's temporary file, an old start record.
+    testing::writeText(out + "/tiles/.frame.0001.r0c1.tmp4242-0.exr", "half a tile");
+    testing::writeText(out + "/status/frame.0001.r0c1.run", "1 lostnode 0 41\n");
+    const Captured c = capture({"env", "SLURM_ARRAY_TASK_ID=1", "SLURM_RESTART_COUNT=1",
+                                "SLURM_JOB_ID=45", "bash", out + "/scripts/tile.sh", "0"});
+    EXPECT_EQ(c.status, 0) << c.err;
+    EXPECT_FALSE(fs::exists(out + "/tiles/.frame.0001.r0c1.tmp4242-0.exr"));
+    EXPECT_TRUE(fs::exists(out + "/tiles/frame.0001.r0c1.exr"));
+    EXPECT_EQ(readStatus(out + "/status/frame.0001.r0c1.rc").restarts, 1);
+    const TaskStart started = readStart(out + "/status/frame.0001.r0c1.run");
+    EXPECT_EQ(started.restarts, 1);
+    EXPECT_NE(started.host, "lostnode");
+    EXPECT_NE(readText(out + "/status/frame.0001.r0c1.run").find(" 1 45\n"), std::string::npos);
+}
+
+TEST_F(RunScripts, MergeRemovesAKilledMergesTemporaryOutput) {
+    for (const char* t : {"0", "1"}) run("tile.sh", {t, "1"});
+    testing::writeText(out + "/.frame.0001.tmp99-0.exr", "half a frame");
+    testing::writeText(out + "/.frame.00010.tmp99-0.exr", "another frame's");
+    const Captured c = run("merge.sh", {"0001", "1"});
+    EXPECT_EQ(c.status, 0) << c.err;
+    EXPECT_FALSE(fs::exists(out + "/.frame.0001.tmp99-0.exr"));
+    EXPECT_TRUE(fs::exists(out + "/.frame.00010.tmp99-0.exr"));
 }
 
 TEST_F(RunScripts, SlurmArrayTaskIsOffsetPlusIndex) {

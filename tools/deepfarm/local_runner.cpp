@@ -22,17 +22,19 @@ void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet) {
         for (std::size_t ti = 0; ti < plan.frames[fi].tiles.size(); ++ti)
             all.tiles.emplace_back(fi, ti);
         all.frames.push_back(fi);
+        if (!plan.comp.empty()) all.comps.push_back(fi);
     }
     runLocally(plan, all, slots, threadsPerTask, quiet);
 }
 
 void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threadsPerTask,
                 bool quiet) {
+    enum Kind { TileJob, MergeJob, CompJob };
     struct Job {
         std::vector<std::string> args;
         std::string log;
         std::size_t frame;
-        bool merge;
+        Kind kind;
     };
     std::deque<Job> ready;
     std::vector<int> tilesLeft(plan.frames.size(), 0);
@@ -42,21 +44,32 @@ void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threads
         return Job{{plan.out + "/scripts/merge.sh", f.label, threads},
                    plan.out + "/logs/local.merge." + f.label + ".out",
                    fi,
-                   true};
+                   MergeJob};
     };
-    std::vector<bool> merges(plan.frames.size(), false);
+    auto compJob = [&](std::size_t fi) {
+        const Frame& f = plan.frames[fi];
+        return Job{{plan.out + "/scripts/comp.sh", f.label, threads},
+                   plan.out + "/logs/local.comp." + f.label + ".out",
+                   fi,
+                   CompJob};
+    };
+    std::vector<bool> merges(plan.frames.size(), false), comps(plan.frames.size(), false);
     for (std::size_t fi : work.frames) merges[fi] = true;
+    for (std::size_t fi : work.comps) comps[fi] = true;
     for (const auto& [fi, ti] : work.tiles) {
         const Tile& t = plan.frames[fi].tiles[ti];
         ++tilesLeft[fi];
         ready.push_back({{plan.out + "/scripts/tile.sh", std::to_string(t.task), threads},
                          plan.out + "/logs/local.tile." + std::to_string(t.task) + ".out",
                          fi,
-                         false});
+                         TileJob});
     }
+    // Frames with nothing to render merge (or comp) first.
     for (auto it = work.frames.rbegin(); it != work.frames.rend(); ++it)
         if (tilesLeft[*it] == 0) ready.push_front(mergeJob(*it));
-    const std::size_t total = work.tiles.size() + work.frames.size();
+    for (auto it = work.comps.rbegin(); it != work.comps.rend(); ++it)
+        if (tilesLeft[*it] == 0 && !merges[*it]) ready.push_front(compJob(*it));
+    const std::size_t total = work.tiles.size() + work.frames.size() + work.comps.size();
     deeptools::Progress progress("deepfarm", total, quiet);
     std::map<pid_t, Job> running;
     auto startNext = [&] {
@@ -79,8 +92,10 @@ void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threads
         running.erase(it);
         progress.advance();
         // A frame's merge goes first in the queue: it finishes the frame sooner.
-        if (!job.merge && --tilesLeft[job.frame] == 0 && merges[job.frame])
+        if (job.kind == TileJob && --tilesLeft[job.frame] == 0 && merges[job.frame])
             ready.push_front(mergeJob(job.frame));
+        else if (job.kind == MergeJob && comps[job.frame])
+            ready.push_front(compJob(job.frame));
     }
     progress.finish();
 }

@@ -15,8 +15,10 @@ namespace deepfarm {
 /// logs/local.merge.LABEL.out. Returns when all have ended, whatever their status.
 void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet);
 
-/// The same for `deepfarm resume`: only the work's tiles, and the merges of only its frames (a
-/// frame without a tile to render merges first).
+/// The same for `deepfarm resume`: only the work's tiles, the merges of only its frames and the
+/// comps (comp.sh LABEL THREADS, after the frame's merge) of only its comps; a frame without a
+/// tile to render merges (or comps) first. runLocally above runs every frame's comp when the
+/// plan has --comp.
 void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threadsPerTask,
                 bool quiet);
 

@@ -1,6 +1,7 @@
 // deepfarm: render frames as tiles on a Slurm cluster (or on this machine with --local) and merge
 // each frame's tiles into one deep EXR, identical byte for byte to a one-machine render. This file
 // is the command line; the job's plan, scripts, submission and status are deepfarm_core's.
+#include "comp_spec.h"
 #include "farm_plan.h"
 #include "farm_status.h"
 #include "job_folder.h"
@@ -18,6 +19,7 @@
 #include <filesystem>
 #include <sstream>
 #include <thread>
+#include <unistd.h>
 
 namespace {
 
@@ -26,7 +28,7 @@ namespace fs = std::filesystem;
 
 struct Options {
     PlanRequest request;
-    std::string renderArgs, binDir, statusDir;
+    std::string renderArgs, binDir, statusDir, comp;
     Pipeline pipe;
     SlurmOptions slurm;
     bool wait = false;
@@ -80,8 +82,18 @@ int submitCommand(Options& o) {
     }
     checkRenderArgs(splitWords(o.renderArgs));
     checkTools(o.pipe);
+    CompSpec spec;
+    if (!o.comp.empty()) {
+        spec = readCompSpec(o.comp);
+        for (const std::string& tool : compTools(spec))
+            if (::access((o.pipe.binDir + "/" + tool).c_str(), X_OK) != 0)
+                throw deep::Error(
+                    o.pipe.binDir + "/" + tool +
+                    ": not found (--bin-dir names the folder of the toolkit's tools)");
+    }
     Plan plan = makePlan(o.request);
     plan.resources = o.slurm;
+    plan.comp = spec.file;
     if (!o.request.local) {
         const Captured probe = capture({"sbatch", "--version"});
         if (probe.status != 0)
@@ -90,6 +102,10 @@ int submitCommand(Options& o) {
     }
     prepareFolder(plan, o.common.force);
     writeJobFiles(plan, o.pipe);
+    if (!plan.comp.empty()) {
+        writeFile(plan.out + "/comp.tsv", compTable(plan, spec), false);
+        writeFile(plan.out + "/scripts/comp.sh", compScript(plan, spec, o.pipe.binDir), true);
+    }
     savePlan(plan);
     std::size_t tasks = 0;
     for (const Frame& f : plan.frames) tasks += f.tiles.size();
@@ -203,6 +219,9 @@ int main(int argc, char** argv) {
     sub->add_option("--flatten", o.pipe.flatten,
                     "Also flatten each frame to frame.NNNN.EXT (png, exr, tif, jpg)")
         ->check(CLI::IsMember({"png", "exr", "tif", "jpg"}));
+    sub->add_option("--comp", o.comp,
+                    "JSON comp spec: steps (holdout, merge, collapse, defocus, flatten) run on "
+                    "each frame after its merge, one task a frame (docs/farm.md, \"Comp\")");
     sub->add_option("--cpus-per-task", o.slurm.cpusPerTask,
                     "CPUs (render threads) a task (default 1)")
         ->check(CLI::Range(1, 4096));

@@ -21,7 +21,11 @@ ResumeWork resumeWork(const Plan& plan) {
             redo = true;
         }
         const TaskStatus merge = readStatus(plan.out + "/" + mergeStatus(f));
-        if (redo || !merge.present || merge.status != 0) work.frames.push_back(fi);
+        const bool remerge = redo || !merge.present || merge.status != 0;
+        if (remerge) work.frames.push_back(fi);
+        const TaskStatus comp = readStatus(plan.out + "/" + compStatus(f));
+        if (!plan.comp.empty() && (remerge || !comp.present || comp.status != 0))
+            work.comps.push_back(fi);
     }
     return work;
 }
@@ -44,8 +48,15 @@ std::string describeResume(const Plan& plan, const ResumeWork& work) {
     std::string line =
         "resume would render " + std::to_string(n) + " tile" + (n == 1 ? "" : "s") + " again";
     if (n) line += " (" + tiles + ")";
-    return line + " and merge " + std::to_string(m) + " frame" + (m == 1 ? "" : "s") + " (" +
-           frames + ")";
+    line += " and merge " + std::to_string(m) + " frame" + (m == 1 ? "" : "s") +
+            (m ? " (" + frames + ")" : "");
+    if (!plan.comp.empty()) {
+        std::string comps;
+        for (std::size_t fi : work.comps)
+            comps += (comps.empty() ? "" : ", ") + plan.frames[fi].label;
+        line += ", then comp " + std::to_string(work.comps.size()) + " (" + comps + ")";
+    }
+    return line;
 }
 
 std::vector<std::string> activeJobs(const Plan& plan) {
@@ -58,6 +69,7 @@ std::vector<std::string> activeJobs(const Plan& plan) {
         add(f.arrayJob);
         for (const Tile& t : f.tiles) add(t.arrayJob);
         add(f.mergeJob);
+        add(f.compJob);
     }
     const JobStates jobs = queryJobs(ids);
     std::vector<std::string> active;
@@ -71,8 +83,11 @@ std::vector<std::string> activeJobs(const Plan& plan) {
 
 void clearForResume(const Plan& plan, const ResumeWork& work) {
     std::error_code ec;
-    for (const auto& [fi, ti] : work.tiles)
-        fs::remove(plan.out + "/" + tileStatus(plan.frames[fi], plan.frames[fi].tiles[ti]), ec);
+    for (const auto& [fi, ti] : work.tiles) {
+        const Frame& f = plan.frames[fi];
+        fs::remove(plan.out + "/" + tileStatus(f, f.tiles[ti]), ec);
+        fs::remove(plan.out + "/" + tileRun(f, f.tiles[ti]), ec); // not taken for a requeue
+    }
     for (std::size_t fi : work.frames)
         fs::remove(plan.out + "/" + mergeStatus(plan.frames[fi]), ec);
 }

@@ -23,8 +23,8 @@ std::string describeResume(const Plan& plan, const ResumeWork& work);
 /// says are still queued or running.
 std::vector<std::string> activeJobs(const Plan& plan);
 
-/// Removes the status files of the work's tiles and the merge status of its frames, so that
-/// status and merge see them as not run yet; logs are overwritten by the new tasks.
+/// Removes the status and start files of the work's tiles and the merge status of its frames, so
+/// that status and merge see them as not run yet; logs are overwritten by the new tasks.
 void clearForResume(const Plan& plan, const ResumeWork& work);
 
 } // namespace deepfarm

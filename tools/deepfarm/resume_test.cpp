@@ -183,14 +183,15 @@ TEST_F(Resume, SubmitsTheTilesFromAListInArraysOfWholeFrames) {
     const std::string job = "deepfarm." + std::filesystem::path(out).filename().string();
     auto array = [&](const std::string& range, const std::string& offset) {
         return "sbatch [--parsable] [--array=" + range + "%2] [--job-name=" + job +
-               ".tiles] [--output=" + out + "/logs/slurm.tiles.%A_%a.out] [--chdir=" + out + "]" +
-               res + " [" + out + "/scripts/tile.sh] [--list] [" + out +
-               "/resume/round.2.tasks] [" + offset + "]\n";
+               ".tiles] [--requeue] [--output=" + out +
+               "/logs/slurm.tiles.%A_%a.out] [--chdir=" + out + "]" + res + " [" + out +
+               "/scripts/tile.sh] [--list] [" + out + "/resume/round.2.tasks] [" + offset + "]\n";
     };
     auto merge = [&](const std::string& dependency, const std::string& label) {
         return "sbatch [--parsable] " + dependency + "[--job-name=" + job + ".merge." + label +
-               "] [--output=" + out + "/logs/slurm.merge." + label + ".%j.out] [--chdir=" + out +
-               "]" + res + " [" + out + "/scripts/merge.sh] [" + label + "]\n";
+               "] [--requeue] [--output=" + out + "/logs/slurm.merge." + label +
+               ".%j.out] [--chdir=" + out + "]" + res + " [" + out + "/scripts/merge.sh] [" +
+               label + "]\n";
     };
     EXPECT_EQ(slurm.log(), array("0-2", "0") + array("0-1", "3") +
                                merge("[--dependency=afterany:101_0:101_1] ", "0001") +

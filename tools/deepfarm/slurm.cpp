@@ -4,6 +4,7 @@
 
 #include <deep/error.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
@@ -96,7 +97,7 @@ std::string jobName(const Plan& plan) {
 std::vector<std::string> arrayArgs(const Plan& plan, const TaskArray& a, const SlurmOptions& o) {
     std::string array = "--array=0-" + std::to_string(a.tasks - 1);
     if (o.maxRunning > 0) array += "%" + std::to_string(o.maxRunning);
-    std::vector<std::string> args = {array, "--job-name=" + jobName(plan) + ".tiles",
+    std::vector<std::string> args = {array, "--job-name=" + jobName(plan) + ".tiles", "--requeue",
                                      "--output=" + plan.out + "/logs/slurm.tiles.%A_%a.out",
                                      "--chdir=" + plan.out};
     const std::vector<std::string> resources = resourceArgs(o);
@@ -121,7 +122,7 @@ std::vector<std::string> mergeArgs(const Plan& plan, const Frame& f, const Slurm
         args.push_back(dependency);
     }
     for (const std::string& a :
-         {"--job-name=" + jobName(plan) + ".merge." + f.label,
+         {"--job-name=" + jobName(plan) + ".merge." + f.label, std::string("--requeue"),
           "--output=" + plan.out + "/logs/slurm.merge." + f.label + ".%j.out",
           "--chdir=" + plan.out})
         args.push_back(a);
@@ -146,6 +147,11 @@ void submit(Plan& plan, const SlurmOptions& o) {
                 f.mergeJob = sbatch(mergeArgs(plan, f, o));
                 submitted.push_back(f.mergeJob);
             }
+        }
+        if (!plan.comp.empty()) {
+            std::vector<std::size_t> all;
+            for (std::size_t i = 0; i < plan.frames.size(); ++i) all.push_back(i);
+            submitComp(plan, all, o, limit, "");
         }
     } catch (...) {
         cancelAll(submitted);
@@ -182,9 +188,9 @@ void submitResume(Plan& plan, const ResumeWork& work, const SlurmOptions& o, int
             }
             std::string array = "--array=0-" + std::to_string(end - at - 1);
             if (o.maxRunning > 0) array += "%" + std::to_string(o.maxRunning);
-            std::vector<std::string> args = {array, "--job-name=" + jobName(plan) + ".tiles",
-                                             "--output=" + plan.out + "/logs/slurm.tiles.%A_%a.out",
-                                             "--chdir=" + plan.out};
+            std::vector<std::string> args = {
+                array, "--job-name=" + jobName(plan) + ".tiles", "--requeue",
+                "--output=" + plan.out + "/logs/slurm.tiles.%A_%a.out", "--chdir=" + plan.out};
             const std::vector<std::string> resources = resourceArgs(o);
             args.insert(args.end(), resources.begin(), resources.end());
             for (const std::string& a :
@@ -206,6 +212,57 @@ void submitResume(Plan& plan, const ResumeWork& work, const SlurmOptions& o, int
                 if (tf == fi) tasks.push_back(taskIdOf(f, f.tiles[ti]));
             f.mergeJob = sbatch(mergeArgs(plan, f, o, tasks));
             submitted.push_back(f.mergeJob);
+        }
+        // Frames whose comp alone runs again keep their old (finished) merge job id: no
+        // dependency on it is needed, and Slurm may have forgotten it.
+        for (std::size_t fi : work.comps)
+            if (std::find(work.frames.begin(), work.frames.end(), fi) == work.frames.end())
+                plan.frames[fi].mergeJob.clear();
+        submitComp(plan, work.comps, o, limit,
+                   plan.out + "/resume/round." + std::to_string(round) + ".comp");
+    } catch (...) {
+        cancelAll(submitted);
+        throw;
+    }
+}
+
+void submitComp(Plan& plan, const std::vector<std::size_t>& frames, const SlurmOptions& o,
+                int limit, const std::string& listFile) {
+    if (frames.empty()) return;
+    std::string list = plan.out + "/comp.tsv";
+    if (!listFile.empty()) {
+        std::string text;
+        for (std::size_t fi : frames) text += plan.frames[fi].label + "\n";
+        writeFile(listFile, text, false);
+        list = listFile;
+    }
+    std::vector<std::string> submitted;
+    try {
+        for (std::size_t at = 0; at < frames.size(); at += std::size_t(limit)) {
+            const std::size_t end = std::min(frames.size(), at + std::size_t(limit));
+            std::string array = "--array=0-" + std::to_string(end - at - 1);
+            if (o.maxRunning > 0) array += "%" + std::to_string(o.maxRunning);
+            std::vector<std::string> args = {array};
+            std::string dependency;
+            for (std::size_t i = at; i < end; ++i)
+                if (!plan.frames[frames[i]].mergeJob.empty())
+                    dependency += ":" + plan.frames[frames[i]].mergeJob;
+            if (!dependency.empty()) args.push_back("--dependency=afterany" + dependency);
+            for (const std::string& a :
+                 {"--job-name=" + jobName(plan) + ".comp", std::string("--requeue"),
+                  "--output=" + plan.out + "/logs/slurm.comp.%A_%a.out", "--chdir=" + plan.out})
+                args.push_back(a);
+            const std::vector<std::string> resources = resourceArgs(o);
+            args.insert(args.end(), resources.begin(), resources.end());
+            for (const std::string& a :
+                 {plan.out + "/scripts/comp.sh", std::string("--array"), list, std::to_string(at)})
+                args.push_back(a);
+            const std::string job = sbatch(args);
+            submitted.push_back(job);
+            for (std::size_t i = at; i < end; ++i) {
+                plan.frames[frames[i]].compJob = job;
+                plan.frames[frames[i]].compIndex = int(i - at);
+            }
         }
     } catch (...) {
         cancelAll(submitted);

@@ -69,7 +69,8 @@ void submit(Plan& plan, const SlurmOptions& o);
 struct ResumeWork {
     std::vector<std::pair<std::size_t, std::size_t>> tiles;
     std::vector<std::size_t> frames;
-    bool empty() const { return tiles.empty() && frames.empty(); }
+    std::vector<std::size_t> comps; ///< frames whose comp runs again (with --comp)
+    bool empty() const { return tiles.empty() && frames.empty() && comps.empty(); }
 };
 
 /// Submits `work` as round `round` of resumption: the tiles' task numbers are written, one a line,
@@ -79,6 +80,14 @@ struct ResumeWork {
 /// failed sbatch the jobs already submitted are cancelled and the error rethrown.
 void submitResume(Plan& plan, const ResumeWork& work, const SlurmOptions& o, int round,
                   int maxArraySize);
+
+/// Submits the comp tasks of `frames` (indices into the plan) as arrays of at most `maxArraySize`
+/// tasks running `comp.sh --array LIST OFFSET`, each depending (afterany) on the merge jobs of its
+/// frames; LIST is comp.tsv when `list` is "" (all frames, in order), else `list`, a file of the
+/// frames' labels written here. Sets the frames' compJob and compIndex; on a failed sbatch
+/// cancels what it submitted here and rethrows.
+void submitComp(Plan& plan, const std::vector<std::size_t>& frames, const SlurmOptions& o,
+                int maxArraySize, const std::string& list);
 
 /// Job states from squeue (all states, while the controller remembers the job): "ID" for a job,
 /// "ID_T" for a started array task; "ID_[...]" (tasks not started yet) is recorded as ID_pending.

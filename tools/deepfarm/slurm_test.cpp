@@ -113,7 +113,7 @@ TEST(Slurm, ArrayArgs) {
     o.partition = "render";
     EXPECT_EQ(
         arrayArgs(p, taskArrays(p, 9)[1], o),
-        (Args{"--array=0-3", "--job-name=deepfarm.my shot.tiles",
+        (Args{"--array=0-3", "--job-name=deepfarm.my shot.tiles", "--requeue",
               "--output=/shared/out/my shot/logs/slurm.tiles.%A_%a.out",
               "--chdir=/shared/out/my shot", "--cpus-per-task=1", "--mem=2G", "--time=01:00:00",
               "--partition=render", "/shared/out/my shot/scripts/tile.sh", "8"}));
@@ -132,7 +132,7 @@ TEST(Slurm, MergeArgsDependOnExactlyTheFramesTiles) {
     EXPECT_EQ(
         mergeArgs(p, p.frames[1], o),
         (Args{"--dependency=afterany:41_4:41_5:41_6:41_7", "--job-name=deepfarm.shot.merge.0002",
-              "--output=/o/shot/logs/slurm.merge.0002.%j.out", "--chdir=/o/shot",
+              "--requeue", "--output=/o/shot/logs/slurm.merge.0002.%j.out", "--chdir=/o/shot",
               "--cpus-per-task=1", "--mem=300M", "--time=01:00:00", "--qos=high",
               "/o/shot/scripts/merge.sh", "0002"}));
     EXPECT_EQ(mergeArgs(p, p.frames[2], o)[0], "--dependency=afterany:50_0:50_1:50_2:50_3");
@@ -178,21 +178,21 @@ TEST_F(SlurmCommands, SubmitArraysThenDependentMerges) {
     const std::string res = " [--cpus-per-task=1] [--mem=2G] [--time=01:00:00]";
     EXPECT_EQ(slurm.log(),
               "scontrol [show] [config]\n"
-              "sbatch [--parsable] [--array=0-3] [--job-name=deepfarm.job.tiles] "
+              "sbatch [--parsable] [--array=0-3] [--job-name=deepfarm.job.tiles] [--requeue] "
               "[--output=/o/job/logs/slurm.tiles.%A_%a.out] [--chdir=/o/job]" +
                   res +
                   " [/o/job/scripts/tile.sh] [0]\n"
                   "sbatch [--parsable] [--dependency=afterany:101_0:101_1:101_2:101_3] "
-                  "[--job-name=deepfarm.job.merge.0001] "
+                  "[--job-name=deepfarm.job.merge.0001] [--requeue] "
                   "[--output=/o/job/logs/slurm.merge.0001.%j.out] [--chdir=/o/job]" +
                   res +
                   " [/o/job/scripts/merge.sh] [0001]\n"
-                  "sbatch [--parsable] [--array=0-3] [--job-name=deepfarm.job.tiles] "
+                  "sbatch [--parsable] [--array=0-3] [--job-name=deepfarm.job.tiles] [--requeue] "
                   "[--output=/o/job/logs/slurm.tiles.%A_%a.out] [--chdir=/o/job]" +
                   res +
                   " [/o/job/scripts/tile.sh] [4]\n"
                   "sbatch [--parsable] [--dependency=afterany:103_0:103_1:103_2:103_3] "
-                  "[--job-name=deepfarm.job.merge.0002] "
+                  "[--job-name=deepfarm.job.merge.0002] [--requeue] "
                   "[--output=/o/job/logs/slurm.merge.0002.%j.out] [--chdir=/o/job]" +
                   res + " [/o/job/scripts/merge.sh] [0002]\n");
 }
