@@ -116,6 +116,42 @@ check "farm: each merge ran after its four tiles" after_tiles "$SCRATCH/farm"
 check "farm: status reports both frames done" grep -q "2 of 2 frames done" <<< "$("$BIN/deepfarm" status "$SCRATCH/farm")"
 check "farm: a log a tile" [ "$(ls "$SCRATCH/farm/logs/" | grep -c '^frame\.000[12]\.r[01]c[01]\.log$')" = 8 ]
 
+# --- comp steps as a job array after the merges (samples/comp/holdout-defocus.json) -----------
+# The set element of frame N is the other frame's whole render.
+mkdir -p "$SCRATCH/compjob/set"
+cp "$here/samples/comp/holdout-defocus.json" "$SCRATCH/compjob/spec.json"
+cp "$SCRATCH/whole.0002.exr" "$SCRATCH/compjob/set/frame.0001.exr"
+cp "$SCRATCH/whole.0001.exr" "$SCRATCH/compjob/set/frame.0002.exr"
+t=$(now)
+rc=0
+"$BIN/deepfarm" submit "$SCRATCH/shot.%04d.json" --frames 1-2 --tiles 2x1 --resolution $res \
+  --mem 200M --time 5 -o "$SCRATCH/compjob/out" --comp "$SCRATCH/compjob/spec.json" --wait --quiet \
+  > "$SCRATCH/comp.report" 2>&1 || rc=$?
+echo "comp: 2 frames x 2 tiles, merges and a comp array in $(since "$t") s"
+cat "$SCRATCH/comp.report"
+check "comp: --wait exits 0" [ "$rc" = 0 ]
+read -r comp_array comp_n <<< "$(python3 -c "import json,sys; f=json.load(open(sys.argv[1]))['frames']; print(' '.join(sorted({x['comp_job'] for x in f})), len(f))" "$SCRATCH/compjob/out/farm.json")"
+check "comp: one comp array, both tasks COMPLETED" [ "$(job_state "$comp_array")" = " 2 COMPLETED;" ]
+check "comp: each comp ran after its frame's merge" python3 -c "
+import sys
+d = sys.argv[1] + '/status/'
+for f in ('0001', '0002'):
+    merged = float(open(d + f'frame.{f}.merge.rc').read().split()[2])
+    comp = float(open(d + f'frame.{f}.comp.rc').read().split()[1])
+    if comp < merged: sys.exit(1)" "$SCRATCH/compjob/out"
+for f in 0001 0002; do
+  h=$SCRATCH/compjob/hand.$f set=$SCRATCH/compjob/set/frame.$f.exr
+  mkdir -p "$h"
+  "$BIN/exrdeepholdout" "$SCRATCH/whole.$f.exr" "$set" -o "$h/held.exr" --quiet
+  "$BIN/exrdeepmerge" "$h/held.exr" "$set" -o "$h/comp.exr" --quiet
+  "$BIN/exrdeepcollapse" "$h/comp.exr" -o "$h/small.exr" --preset recommended > /dev/null 2>&1
+  "$BIN/exrdeepdefocus" "$h/small.exr" -o "$h/dof.exr" --deep --focal-length 50 --fstop 2.8 --focus-distance 6 --quiet
+  "$BIN/exrdeepflatten" "$h/dof.exr" -o "$h/final.png" > /dev/null 2>&1
+  for step in held.exr comp.exr small.exr dof.exr final.png; do
+    check "comp: frame $f: ${step%.*} == the step by hand (cmp)" cmp "$h/$step" "$SCRATCH/compjob/out/comp/${step%.*}.$f.${step#*.}"
+  done
+done
+
 # --- a frame whose scene names a missing mesh: its tiles fail, its merge job fails ------------
 # Submitted without --wait; `deepfarm status --wait` follows it.
 t=$(now)

@@ -49,6 +49,7 @@ namespace {
 
 // A frame merged, with --comp: done once its comp wrote status 0.
 FrameReport compReport(const Plan& plan, const Frame& f, const JobStates& jobs, FrameReport r) {
+    r.final = false; // the merge is over, the comp may not be
     const std::string out = plan.out + "/";
     TaskStatus comp = readStatus(out + compStatus(f));
     std::string state;
@@ -60,7 +61,6 @@ FrameReport compReport(const Plan& plan, const Frame& f, const JobStates& jobs, 
     }
     if (comp.present) {
         r.final = true;
-        r.mergeSeconds += comp.end - comp.start;
         if (comp.status == 0) {
             r.state = FrameState::Done;
             return r;
