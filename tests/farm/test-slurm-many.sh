@@ -21,7 +21,9 @@ now() { date +%s.%N; }
 since() { python3 -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$1" "$(now)"; }
 t_start=$(now)
 
-SLURM_CONF_EXTRA="MaxArraySize=16"
+# MinJobAge: the controller keeps finished jobs an hour, so that scontrol can still check the first
+# arrays at the end of a long run (300 s by default).
+SLURM_CONF_EXTRA=$'MaxArraySize=16\nMinJobAge=3600'
 source "$here/tests/farm/slurm-cluster.sh"
 check "the cluster's MaxArraySize is 16" bash -c "scontrol show config | grep -q '^MaxArraySize *= 16$'"
 
