@@ -25,100 +25,7 @@ now() { date +%s.%N; }
 since() { python3 -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.2f}')" "$1" "$(now)"; }
 t_start=$(now)
 
-# One cluster at a time on this machine (two would share the ports and apt).
-exec 9> /tmp/deepfarm-slurm-test.lock
-flock -w 600 9 || skip "another run of this test holds /tmp/deepfarm-slurm-test.lock"
-
-# --- Slurm, installed if missing --------------------------------------------------------------
-if ! command -v slurmctld > /dev/null || ! command -v slurmd > /dev/null ||
-   ! command -v sbatch > /dev/null || ! command -v munged > /dev/null; then
-  [ "${DEEP_SLURM_INSTALL:-1}" != 0 ] || skip "Slurm is not installed (DEEP_SLURM_INSTALL=0: not installing it)"
-  [ "$(id -u)" = 0 ] || skip "Slurm is not installed and installing it needs root"
-  command -v apt-get > /dev/null || skip "Slurm is not installed and there is no apt-get"
-  echo "installing Slurm (slurmctld slurmd slurm-client munge)"
-  export DEBIAN_FRONTEND=noninteractive
-  apt-get install -y --no-install-recommends slurmctld slurmd slurm-client munge > "$SCRATCH/apt.log" 2>&1 ||
-    { apt-get update > /dev/null 2>&1 &&
-      apt-get install -y --no-install-recommends slurmctld slurmd slurm-client munge > "$SCRATCH/apt.log" 2>&1; } ||
-    { tail -n 3 "$SCRATCH/apt.log"; skip "apt-get could not install Slurm"; }
-  echo "installed Slurm in $(since "$t_start") s"
-fi
-[ "$(id -u)" = 0 ] || skip "this single-node cluster runs its daemons as root"
-
-for port in 6817 6818; do
-  if (exec 3<> "/dev/tcp/127.0.0.1/$port") 2> /dev/null; then skip "port $port on 127.0.0.1 is in use"; fi
-done
-
-# --- a one-node cluster under a short temporary folder (munge's socket path has a length limit) -
-W=$(mktemp -d /tmp/slurm-farm.XXXXXX)
-pids=()
-stop_cluster() {
-  local pid
-  for pid in "${pids[@]}"; do kill "$pid" 2> /dev/null || true; done
-  for pid in "${pids[@]}"; do
-    for _ in $(seq 50); do kill -0 "$pid" 2> /dev/null || break; sleep 0.1; done
-    kill -9 "$pid" 2> /dev/null || true
-    wait "$pid" 2> /dev/null || true
-  done
-  pids=()
-  rm -rf "$W"
-}
-trap stop_cluster EXIT
-t_cluster=$(now)
-mkdir -p "$W/munge" "$W/state" "$W/spool" "$W/log"
-chmod 700 "$W/munge"
-mungekey -c -k "$W/munge/key" 2> /dev/null || dd if=/dev/urandom of="$W/munge/key" bs=1024 count=1 2> /dev/null
-chmod 600 "$W/munge/key"
-munged -F --force --socket="$W/munge/sock" --key-file="$W/munge/key" --pid-file="$W/munge/pid" \
-  --seed-file="$W/munge/seed" --log-file="$W/munge/log" > "$W/log/munged.out" 2>&1 &
-pids+=($!)
-for _ in $(seq 100); do [ -S "$W/munge/sock" ] && break; sleep 0.05; done
-munge -S "$W/munge/sock" -n | unmunge -S "$W/munge/sock" > /dev/null 2>&1 ||
-  { cat "$W/log/munged.out"; skip "munged did not start"; }
-
-node=$(hostname -s)
-memory=$(( $(awk '/MemTotal/ {print int($2 / 1024)}' /proc/meminfo) * 9 / 10 ))
-cat > "$W/slurm.conf" << EOF
-ClusterName=deepfarmtest
-SlurmctldHost=localhost
-SlurmUser=root
-SlurmdUser=root
-AuthType=auth/munge
-CredType=cred/munge
-AuthInfo=socket=$W/munge/sock
-CommunicationParameters=NoCtldInAddrAny,NoInAddrAny
-ProctrackType=proctrack/linuxproc
-TaskPlugin=task/none
-SelectType=select/cons_tres
-SelectTypeParameters=CR_Core
-JobAcctGatherType=jobacct_gather/none
-AccountingStorageType=accounting_storage/none
-MpiDefault=none
-ReturnToService=2
-MailProg=/bin/true
-StateSaveLocation=$W/state
-SlurmdSpoolDir=$W/spool
-SlurmctldPidFile=$W/slurmctld.pid
-SlurmdPidFile=$W/slurmd.pid
-SlurmctldLogFile=$W/log/slurmctld.log
-SlurmdLogFile=$W/log/slurmd.log
-DependencyParameters=kill_invalid_depend
-SchedulerParameters=batch_sched_delay=0
-NodeName=$node NodeAddr=127.0.0.1 CPUs=$(nproc) RealMemory=$memory State=UNKNOWN
-PartitionName=farm Nodes=$node Default=YES MaxTime=INFINITE State=UP
-EOF
-export SLURM_CONF=$W/slurm.conf
-slurmctld -D -i > "$W/log/slurmctld.out" 2>&1 &
-pids+=($!)
-slurmd -D > "$W/log/slurmd.out" 2>&1 &
-pids+=($!)
-idle=0
-for _ in $(seq 200); do
-  if sinfo -h -o %t 2> /dev/null | grep -q idle; then idle=1; break; fi
-  sleep 0.1
-done
-if [ "$idle" = 0 ]; then tail -n 5 "$W/log/slurmctld.log" "$W/log/slurmd.log" 2> /dev/null; skip "the node did not become idle in 20 s"; fi
-echo "cluster up in $(since "$t_cluster") s: $(sinfo -h -o '%P %D %c CPUs %m MB %t')"
+source "$here/tests/farm/slurm-cluster.sh"
 
 # Frames: the intersection scene with the sphere moving 0.3 to the right each frame; the failing
 # frame also names a mesh file that does not exist.
@@ -209,6 +116,42 @@ check "farm: each merge ran after its four tiles" after_tiles "$SCRATCH/farm"
 check "farm: status reports both frames done" grep -q "2 of 2 frames done" <<< "$("$BIN/deepfarm" status "$SCRATCH/farm")"
 check "farm: a log a tile" [ "$(ls "$SCRATCH/farm/logs/" | grep -c '^frame\.000[12]\.r[01]c[01]\.log$')" = 8 ]
 
+# --- comp steps as a job array after the merges (samples/comp/holdout-defocus.json) -----------
+# The set element of frame N is the other frame's whole render.
+mkdir -p "$SCRATCH/compjob/set"
+cp "$here/samples/comp/holdout-defocus.json" "$SCRATCH/compjob/spec.json"
+cp "$SCRATCH/whole.0002.exr" "$SCRATCH/compjob/set/frame.0001.exr"
+cp "$SCRATCH/whole.0001.exr" "$SCRATCH/compjob/set/frame.0002.exr"
+t=$(now)
+rc=0
+"$BIN/deepfarm" submit "$SCRATCH/shot.%04d.json" --frames 1-2 --tiles 2x1 --resolution $res \
+  --mem 200M --time 5 -o "$SCRATCH/compjob/out" --comp "$SCRATCH/compjob/spec.json" --wait --quiet \
+  > "$SCRATCH/comp.report" 2>&1 || rc=$?
+echo "comp: 2 frames x 2 tiles, merges and a comp array in $(since "$t") s"
+cat "$SCRATCH/comp.report"
+check "comp: --wait exits 0" [ "$rc" = 0 ]
+read -r comp_array comp_n <<< "$(python3 -c "import json,sys; f=json.load(open(sys.argv[1]))['frames']; print(' '.join(sorted({x['comp_job'] for x in f})), len(f))" "$SCRATCH/compjob/out/farm.json")"
+check "comp: one comp array, both tasks COMPLETED" [ "$(job_state "$comp_array")" = " 2 COMPLETED;" ]
+check "comp: each comp ran after its frame's merge" python3 -c "
+import sys
+d = sys.argv[1] + '/status/'
+for f in ('0001', '0002'):
+    merged = float(open(d + f'frame.{f}.merge.rc').read().split()[2])
+    comp = float(open(d + f'frame.{f}.comp.rc').read().split()[1])
+    if comp < merged: sys.exit(1)" "$SCRATCH/compjob/out"
+for f in 0001 0002; do
+  h=$SCRATCH/compjob/hand.$f set=$SCRATCH/compjob/set/frame.$f.exr
+  mkdir -p "$h"
+  "$BIN/exrdeepholdout" "$SCRATCH/whole.$f.exr" "$set" -o "$h/held.exr" --quiet
+  "$BIN/exrdeepmerge" "$h/held.exr" "$set" -o "$h/comp.exr" --quiet
+  "$BIN/exrdeepcollapse" "$h/comp.exr" -o "$h/small.exr" --preset recommended > /dev/null 2>&1
+  "$BIN/exrdeepdefocus" "$h/small.exr" -o "$h/dof.exr" --deep --focal-length 50 --fstop 2.8 --focus-distance 6 --quiet
+  "$BIN/exrdeepflatten" "$h/dof.exr" -o "$h/final.png" > /dev/null 2>&1
+  for step in held.exr comp.exr small.exr dof.exr final.png; do
+    check "comp: frame $f: ${step%.*} == the step by hand (cmp)" cmp "$h/$step" "$SCRATCH/compjob/out/comp/${step%.*}.$f.${step#*.}"
+  done
+done
+
 # --- a frame whose scene names a missing mesh: its tiles fail, its merge job fails ------------
 # Submitted without --wait; `deepfarm status --wait` follows it.
 t=$(now)
@@ -238,6 +181,33 @@ check "fail: the merge log names the tile" grep -q "tile r1c1 (crop 48,27,95,53)
 rc=0; "$BIN/deepfarm" status "$SCRATCH/fail" > "$SCRATCH/status.out" 2>&1 || rc=$?
 check "fail: deepfarm status exits 1 and names the tiles" \
   bash -c "[ $rc = 1 ] && grep -q 'frame 0002: FAILED' '$SCRATCH/status.out' && grep -q 'tile r0c1 (crop 48,0,95,26): status 1' '$SCRATCH/status.out'"
+
+# --- resume: the mesh is put back; only frame 2's tiles and merge run again --------------------
+keep=("$SCRATCH/fail/frame.0001.exr" "$SCRATCH/fail/tiles/frame.0001."r{0,1}c{0,1}.exr "$SCRATCH/fail/status/frame.0001.merge.rc")
+stat -c '%n %i %.9Y' "${keep[@]}" > "$SCRATCH/kept.before"
+rc=0; "$BIN/deepfarm" status "$SCRATCH/fail" > "$SCRATCH/status.out" 2>&1 || rc=$?
+check "resume: status says what resume would do" \
+  grep -qx "resume would render 4 tiles again (frame 0002: r0c0 r0c1 r1c0 r1c1) and merge 1 frame (0002)" "$SCRATCH/status.out"
+printf 'v -1.5 0.2 1\nv 0.5 0.2 1.5\nv -0.5 1.6 1.2\nf 1 2 3\n' > "$SCRATCH/gone.obj"
+"$BIN/deeprender" "$SCRATCH/broken.json" --resolution $res -o "$SCRATCH/fixed.exr" --quiet
+check "resume: the mesh changes the frame" bash -c "! cmp -s '$SCRATCH/fixed.exr' '$SCRATCH/whole.0001.exr'"
+sleep 1.1
+t=$(now)
+rc=0
+"$BIN/deepfarm" resume "$SCRATCH/fail" --wait --quiet > "$SCRATCH/resume.report" 2> "$SCRATCH/resume.err" || rc=$?
+echo "resume: 4 tiles and a merge resubmitted and finished in $(since "$t") s"
+cat "$SCRATCH/resume.report" "$SCRATCH/resume.err"
+check "resume: exit 0, both frames done" bash -c "[ $rc = 0 ] && grep -q '^2 of 2 frames done, 0 failed' '$SCRATCH/resume.report'"
+check "resume: frame 2 == the whole-frame render of the fixed scene (cmp)" cmp "$SCRATCH/fixed.exr" "$SCRATCH/fail/frame.0002.exr"
+check "resume: frame 1 == the whole-frame render (cmp)" cmp "$SCRATCH/whole.0001.exr" "$SCRATCH/fail/frame.0001.exr"
+stat -c '%n %i %.9Y' "${keep[@]}" > "$SCRATCH/kept.after"
+check "resume: frame 1 and its tiles untouched (inode, mtime)" cmp "$SCRATCH/kept.before" "$SCRATCH/kept.after"
+read -r rarray rmerge <<< "$(python3 -c "import json,sys; f=json.load(open(sys.argv[1]))['frames']; print(' '.join(sorted({t.get('array_job', '') for t in f[1]['tiles']})), f[1]['merge_job'])" "$SCRATCH/fail/farm.json")"
+check "resume: a new array of frame 2's 4 tiles, all COMPLETED" bash -c "[ '$rarray' != '$array' ] && [ '$(job_state "$rarray")' = ' 4 COMPLETED;' ]"
+check "resume: a new merge job for frame 2, COMPLETED" bash -c "[ '$rmerge' != '$merge2' ] && [ '$(job_state "$rmerge")' = ' 1 COMPLETED;' ]"
+check "resume: frame 1's tiles not resubmitted" \
+  [ "$(python3 -c "import json,sys; print(sum('array_job' in t for t in json.load(open(sys.argv[1]))['frames'][0]['tiles']))" "$SCRATCH/fail/farm.json")" = 0 ]
+check "resume: the task list names frame 2's tasks" [ "$(tr '\n' ' ' < "$SCRATCH/fail/resume/round.1.tasks")" = "4 5 6 7 " ]
 check "no job left in the queue" [ -z "$(squeue -h -t pending,running)" ]
 echo "test-slurm-farm: $(since "$t_start") s in all"
 finish

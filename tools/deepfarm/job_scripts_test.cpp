@@ -202,6 +202,37 @@ TEST_F(RunScripts, TileRendersItsCropAndWritesItsStatus) {
     EXPECT_EQ(s.status, 0);
     EXPECT_LE(s.start, s.end);
     EXPECT_FALSE(s.host.empty());
+    EXPECT_EQ(s.restarts, 0);
+    const TaskStart started = readStart(out + "/status/frame.0001.r0c1.run");
+    EXPECT_TRUE(started.present);
+    EXPECT_DOUBLE_EQ(started.start, s.start);
+    EXPECT_EQ(started.host, s.host);
+}
+
+TEST_F(RunScripts, RequeuedTileStartsCleanAndRecordsItsRestart) {
+    // What a task killed with its node leaves: deeprender's temporary file, an old start record.
+    testing::writeText(out + "/tiles/.frame.0001.r0c1.tmp4242-0.exr", "half a tile");
+    testing::writeText(out + "/status/frame.0001.r0c1.run", "1 lostnode 0 41\n");
+    const Captured c = capture({"env", "SLURM_ARRAY_TASK_ID=1", "SLURM_RESTART_COUNT=1",
+                                "SLURM_JOB_ID=45", "bash", out + "/scripts/tile.sh", "0"});
+    EXPECT_EQ(c.status, 0) << c.err;
+    EXPECT_FALSE(fs::exists(out + "/tiles/.frame.0001.r0c1.tmp4242-0.exr"));
+    EXPECT_TRUE(fs::exists(out + "/tiles/frame.0001.r0c1.exr"));
+    EXPECT_EQ(readStatus(out + "/status/frame.0001.r0c1.rc").restarts, 1);
+    const TaskStart started = readStart(out + "/status/frame.0001.r0c1.run");
+    EXPECT_EQ(started.restarts, 1);
+    EXPECT_NE(started.host, "lostnode");
+    EXPECT_NE(readText(out + "/status/frame.0001.r0c1.run").find(" 1 45\n"), std::string::npos);
+}
+
+TEST_F(RunScripts, MergeRemovesAKilledMergesTemporaryOutput) {
+    for (const char* t : {"0", "1"}) run("tile.sh", {t, "1"});
+    testing::writeText(out + "/.frame.0001.tmp99-0.exr", "half a frame");
+    testing::writeText(out + "/.frame.00010.tmp99-0.exr", "another frame's");
+    const Captured c = run("merge.sh", {"0001", "1"});
+    EXPECT_EQ(c.status, 0) << c.err;
+    EXPECT_FALSE(fs::exists(out + "/.frame.0001.tmp99-0.exr"));
+    EXPECT_TRUE(fs::exists(out + "/.frame.00010.tmp99-0.exr"));
 }
 
 TEST_F(RunScripts, SlurmArrayTaskIsOffsetPlusIndex) {
@@ -215,6 +246,23 @@ TEST_F(RunScripts, SlurmArrayTaskIsOffsetPlusIndex) {
     EXPECT_EQ(noIndex.status, 1);
     EXPECT_NE(noIndex.err.find("SLURM_ARRAY_TASK_ID: not a Slurm array task"), std::string::npos)
         << noIndex.err;
+}
+
+TEST_F(RunScripts, ResumedArrayTaskReadsItsTaskFromTheList) {
+    testing::writeText(out + "/resume/round.1.tasks", "3\n0\n");
+    // Index 0 after offset 1: line 2 of the list, task 0 (frame 1's r0c0).
+    const Captured c =
+        capture({"env", "SLURM_ARRAY_TASK_ID=0", "SLURM_CPUS_PER_TASK=2", "bash",
+                 out + "/scripts/tile.sh", "--list", out + "/resume/round.1.tasks", "1"});
+    EXPECT_EQ(c.status, 0) << c.err;
+    EXPECT_NE(
+        readText(out + "/tiles/frame.0001.r0c0.exr.args").find("[--crop][0,0,4,5][--threads][2]"),
+        std::string::npos);
+    EXPECT_EQ(readStatus(out + "/status/frame.0001.r0c0.rc").status, 0);
+    const Captured past = capture({"env", "SLURM_ARRAY_TASK_ID=1", "bash", out + "/scripts/tile.sh",
+                                   "--list", out + "/resume/round.1.tasks", "1"});
+    EXPECT_EQ(past.status, 2);
+    EXPECT_EQ(past.err, "deepfarm: no task 2 in " + out + "/resume/round.1.tasks\n");
 }
 
 TEST_F(RunScripts, TaskOutsideTheTable) {

@@ -17,25 +17,59 @@
 namespace deepfarm {
 
 void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet) {
+    ResumeWork all;
+    for (std::size_t fi = 0; fi < plan.frames.size(); ++fi) {
+        for (std::size_t ti = 0; ti < plan.frames[fi].tiles.size(); ++ti)
+            all.tiles.emplace_back(fi, ti);
+        all.frames.push_back(fi);
+        if (!plan.comp.empty()) all.comps.push_back(fi);
+    }
+    runLocally(plan, all, slots, threadsPerTask, quiet);
+}
+
+void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threadsPerTask,
+                bool quiet) {
+    enum Kind { TileJob, MergeJob, CompJob };
     struct Job {
         std::vector<std::string> args;
         std::string log;
         std::size_t frame;
-        bool merge;
+        Kind kind;
     };
     std::deque<Job> ready;
-    std::vector<int> tilesLeft;
+    std::vector<int> tilesLeft(plan.frames.size(), 0);
     const std::string threads = std::to_string(threadsPerTask);
-    for (std::size_t i = 0; i < plan.frames.size(); ++i) {
-        const Frame& f = plan.frames[i];
-        tilesLeft.push_back(int(f.tiles.size()));
-        for (const Tile& t : f.tiles)
-            ready.push_back({{plan.out + "/scripts/tile.sh", std::to_string(t.task), threads},
-                             plan.out + "/logs/local.tile." + std::to_string(t.task) + ".out",
-                             i,
-                             false});
+    auto mergeJob = [&](std::size_t fi) {
+        const Frame& f = plan.frames[fi];
+        return Job{{plan.out + "/scripts/merge.sh", f.label, threads},
+                   plan.out + "/logs/local.merge." + f.label + ".out",
+                   fi,
+                   MergeJob};
+    };
+    auto compJob = [&](std::size_t fi) {
+        const Frame& f = plan.frames[fi];
+        return Job{{plan.out + "/scripts/comp.sh", f.label, threads},
+                   plan.out + "/logs/local.comp." + f.label + ".out",
+                   fi,
+                   CompJob};
+    };
+    std::vector<bool> merges(plan.frames.size(), false), comps(plan.frames.size(), false);
+    for (std::size_t fi : work.frames) merges[fi] = true;
+    for (std::size_t fi : work.comps) comps[fi] = true;
+    for (const auto& [fi, ti] : work.tiles) {
+        const Tile& t = plan.frames[fi].tiles[ti];
+        ++tilesLeft[fi];
+        ready.push_back({{plan.out + "/scripts/tile.sh", std::to_string(t.task), threads},
+                         plan.out + "/logs/local.tile." + std::to_string(t.task) + ".out",
+                         fi,
+                         TileJob});
     }
-    std::size_t total = ready.size() + plan.frames.size();
+    // Frames with nothing to render merge (or comp) first.
+    for (auto it = work.frames.rbegin(); it != work.frames.rend(); ++it)
+        if (tilesLeft[*it] == 0) ready.push_front(mergeJob(*it));
+    for (auto it = work.comps.rbegin(); it != work.comps.rend(); ++it)
+        if (tilesLeft[*it] == 0 && !merges[*it]) ready.push_front(compJob(*it));
+    const std::size_t total = work.tiles.size() + work.frames.size() + work.comps.size();
     deeptools::Progress progress("deepfarm", total, quiet);
     std::map<pid_t, Job> running;
     auto startNext = [&] {
@@ -57,14 +91,11 @@ void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet) {
         const Job job = std::move(it->second);
         running.erase(it);
         progress.advance();
-        if (!job.merge && --tilesLeft[job.frame] == 0) {
-            // A frame's merge goes first in the queue: it finishes the frame sooner.
-            const Frame& f = plan.frames[job.frame];
-            ready.push_front({{plan.out + "/scripts/merge.sh", f.label, threads},
-                              plan.out + "/logs/local.merge." + f.label + ".out",
-                              job.frame,
-                              true});
-        }
+        // A frame's merge goes first in the queue: it finishes the frame sooner.
+        if (job.kind == TileJob && --tilesLeft[job.frame] == 0 && merges[job.frame])
+            ready.push_front(mergeJob(job.frame));
+        else if (job.kind == MergeJob && comps[job.frame])
+            ready.push_front(compJob(job.frame));
     }
     progress.finish();
 }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "farm_plan.h"
+#include "slurm.h"
 
 namespace deepfarm {
 
@@ -13,5 +14,12 @@ namespace deepfarm {
 /// waiting. Each process's own output goes to logs/local.tile.TASK.out or
 /// logs/local.merge.LABEL.out. Returns when all have ended, whatever their status.
 void runLocally(const Plan& plan, int slots, int threadsPerTask, bool quiet);
+
+/// The same for `deepfarm resume`: only the work's tiles, the merges of only its frames and the
+/// comps (comp.sh LABEL THREADS, after the frame's merge) of only its comps; a frame without a
+/// tile to render merges (or comps) first. runLocally above runs every frame's comp when the
+/// plan has --comp.
+void runLocally(const Plan& plan, const ResumeWork& work, int slots, int threadsPerTask,
+                bool quiet);
 
 } // namespace deepfarm

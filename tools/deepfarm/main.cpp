@@ -1,11 +1,13 @@
 // deepfarm: render frames as tiles on a Slurm cluster (or on this machine with --local) and merge
 // each frame's tiles into one deep EXR, identical byte for byte to a one-machine render. This file
 // is the command line; the job's plan, scripts, submission and status are deepfarm_core's.
+#include "comp_spec.h"
 #include "farm_plan.h"
 #include "farm_status.h"
 #include "job_folder.h"
 #include "job_scripts.h"
 #include "local_runner.h"
+#include "resume.h"
 #include "slurm.h"
 
 #include "cli.h"
@@ -17,6 +19,7 @@
 #include <filesystem>
 #include <sstream>
 #include <thread>
+#include <unistd.h>
 
 namespace {
 
@@ -25,7 +28,7 @@ namespace fs = std::filesystem;
 
 struct Options {
     PlanRequest request;
-    std::string renderArgs, binDir, statusDir;
+    std::string renderArgs, binDir, statusDir, comp;
     Pipeline pipe;
     SlurmOptions slurm;
     bool wait = false;
@@ -62,6 +65,13 @@ std::string idList(const std::vector<std::string>& ids) {
     return list;
 }
 
+// --local: tasks at once, each with cpusPerTask threads, over --threads cores (default all).
+int localSlots(const Options& o, int cpusPerTask) {
+    const int cores = o.common.threads > 0 ? o.common.threads
+                                           : int(std::max(1u, std::thread::hardware_concurrency()));
+    return std::max(1, cores / cpusPerTask);
+}
+
 int submitCommand(Options& o) {
     o.pipe.binDir = o.binDir.empty() ? ownFolder() : absoluteFolder(o.binDir);
     o.pipe.renderArgs = splitWords(o.renderArgs);
@@ -72,7 +82,18 @@ int submitCommand(Options& o) {
     }
     checkRenderArgs(splitWords(o.renderArgs));
     checkTools(o.pipe);
+    CompSpec spec;
+    if (!o.comp.empty()) {
+        spec = readCompSpec(o.comp);
+        for (const std::string& tool : compTools(spec))
+            if (::access((o.pipe.binDir + "/" + tool).c_str(), X_OK) != 0)
+                throw deep::Error(
+                    o.pipe.binDir + "/" + tool +
+                    ": not found (--bin-dir names the folder of the toolkit's tools)");
+    }
     Plan plan = makePlan(o.request);
+    plan.resources = o.slurm;
+    plan.comp = spec.file;
     if (!o.request.local) {
         const Captured probe = capture({"sbatch", "--version"});
         if (probe.status != 0)
@@ -81,16 +102,16 @@ int submitCommand(Options& o) {
     }
     prepareFolder(plan, o.common.force);
     writeJobFiles(plan, o.pipe);
+    if (!plan.comp.empty()) {
+        writeFile(plan.out + "/comp.tsv", compTable(plan, spec), false);
+        writeFile(plan.out + "/scripts/comp.sh", compScript(plan, spec, o.pipe.binDir), true);
+    }
     savePlan(plan);
     std::size_t tasks = 0;
     for (const Frame& f : plan.frames) tasks += f.tiles.size();
 
     if (o.request.local) {
-        const int cores = o.common.threads > 0
-                              ? o.common.threads
-                              : int(std::max(1u, std::thread::hardware_concurrency()));
-        const int slots = std::max(1, cores / o.slurm.cpusPerTask);
-        runLocally(plan, slots, o.slurm.cpusPerTask, o.common.quiet);
+        runLocally(plan, localSlots(o, o.slurm.cpusPerTask), o.slurm.cpusPerTask, o.common.quiet);
         return finishWith(plan, farmReport(plan));
     }
     try {
@@ -121,7 +142,40 @@ int submitCommand(Options& o) {
 int statusCommand(const Options& o) {
     const Plan plan = readPlan(o.statusDir);
     const FarmReport report = o.wait ? waitFor(plan, true) : farmReport(plan);
+    // What resume would do, once nothing is left to run.
+    if (report.final() && report.failed) {
+        std::fputs(formatReport(plan, report).c_str(), stdout);
+        std::puts(describeResume(plan, resumeWork(plan)).c_str());
+        std::fflush(stdout);
+        throw deep::Error(failureLine(plan, report));
+    }
     return finishWith(plan, report);
+}
+
+int resumeCommand(const Options& o) {
+    Plan plan = readPlan(o.statusDir);
+    const std::vector<std::string> active = activeJobs(plan);
+    if (!active.empty()) {
+        std::string list;
+        for (const std::string& id : active) list += (list.empty() ? "" : ", ") + id;
+        throw deep::Error(plan.out + ": jobs " + list +
+                          " are still queued or running; resume once they have ended (deepfarm "
+                          "status --wait) or scancel them");
+    }
+    const ResumeWork work = resumeWork(plan);
+    if (!o.common.quiet) std::fprintf(stderr, "deepfarm: %s\n", describeResume(plan, work).c_str());
+    if (work.empty()) return finishWith(plan, farmReport(plan));
+    clearForResume(plan, work);
+    if (plan.mode == "local") {
+        runLocally(plan, work, localSlots(o, plan.resources.cpusPerTask),
+                   plan.resources.cpusPerTask, o.common.quiet);
+        return finishWith(plan, farmReport(plan));
+    }
+    submitResume(plan, work, plan.resources, plan.resumes + 1, maxArraySize());
+    ++plan.resumes;
+    savePlan(plan);
+    if (!o.wait) return 0;
+    return finishWith(plan, waitFor(plan, o.common.quiet));
 }
 
 } // namespace
@@ -165,6 +219,9 @@ int main(int argc, char** argv) {
     sub->add_option("--flatten", o.pipe.flatten,
                     "Also flatten each frame to frame.NNNN.EXT (png, exr, tif, jpg)")
         ->check(CLI::IsMember({"png", "exr", "tif", "jpg"}));
+    sub->add_option("--comp", o.comp,
+                    "JSON comp spec: steps (holdout, merge, collapse, defocus, flatten) run on "
+                    "each frame after its merge, one task a frame (docs/farm.md, \"Comp\")");
     sub->add_option("--cpus-per-task", o.slurm.cpusPerTask,
                     "CPUs (render threads) a task (default 1)")
         ->check(CLI::Range(1, 4096));
@@ -193,8 +250,19 @@ int main(int argc, char** argv) {
     status->add_option("folder", o.statusDir, "The job's output folder")->required();
     status->add_flag("--wait", o.wait, "Wait until every frame is done or failed");
 
+    CLI::App* resume = app.add_subcommand(
+        "resume", "Render again only the tiles that failed or never ended, and merge their frames");
+    resume->footer("Example:\n  deepfarm resume /shared/out/shot --wait\n"
+                   "Tiles with status 0 are kept as they are; the scenes are read again, so a "
+                   "scene fixed since the failure is rendered as it is now. Same resources as the "
+                   "submission.");
+    resume->add_option("folder", o.statusDir, "The job's output folder")->required();
+    resume->add_flag("--wait", o.wait, "Wait for the resubmitted jobs and report (local: always)");
+    deeptools::addCommonOptions(*resume, o.common, false, true);
+
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
         if (sub->parsed()) return submitCommand(o);
+        if (resume->parsed()) return resumeCommand(o);
         return statusCommand(o);
     });
 }
