@@ -9,8 +9,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# The optional parts. A library-only configure (all of them OFF) needs OpenEXR, Imath and oneTBB
-# and nothing else (tests/layering/library_alone.sh checks it); each part finds its own
+# The optional parts. A library-only configure (all of them OFF) needs OpenEXR, Imath, oneTBB and
+# libdeflate and nothing else (tests/layering/library_alone.sh checks it); each part finds its own
 # dependencies. On by default when this is the top-level project, off inside another one.
 if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
   set(DEEP_TOP_LEVEL ON)
@@ -40,6 +40,8 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 find_package(Imath 3.1 REQUIRED CONFIG)
 find_package(OpenEXR 3.1 REQUIRED CONFIG)
 find_package(TBB REQUIRED CONFIG)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+find_package(Libdeflate REQUIRED) # inflates ZIP/ZIPS chunks (cmake/FindLibdeflate.cmake)
 
 if(DEEP_BUILD_TESTS AND NOT DEEP_BUILD_TOOLS)
   message(FATAL_ERROR "DEEP_BUILD_TESTS needs DEEP_BUILD_TOOLS (the tests run the tools)")

@@ -14,7 +14,7 @@ target_include_directories(deep PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${DEEP_GENERATED_INCLUDE}>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(deep PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Imath::Imath PRIVATE TBB::tbb)
+target_link_libraries(deep PUBLIC OpenEXR::OpenEXR OpenEXR::OpenEXRCore Imath::Imath PRIVATE TBB::tbb Libdeflate::Libdeflate)
 target_compile_options(deep PRIVATE -Wall -Wextra -Wshadow)
 set_target_properties(deep PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME deep)
 
@@ -31,6 +31,6 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/libdeepConfig.cmake.in
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/libdeep)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/libdeepConfigVersion.cmake
   VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/libdeepConfig.cmake
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/libdeepConfig.cmake ${PROJECT_SOURCE_DIR}/cmake/FindLibdeflate.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/libdeepConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/libdeep)

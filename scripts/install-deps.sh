@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libopenexr-dev libimath-dev openexr
+  libdeflate-dev   # libdeep inflates ZIP/ZIPS deep chunks with it
   libopenimageio-dev openimageio-tools
   libembree-dev libglm-dev libtbb-dev
   libcli11-dev nlohmann-json3-dev libtinyobjloader-dev

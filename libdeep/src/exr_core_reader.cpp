@@ -1,8 +1,10 @@
 // Deep pixel data through OpenEXRCore's decode pipeline, used for its read and decompress stages
-// only (zlib, RLE and OpenEXR's predictor); the unpacking into libdeep's arrays is done here,
-// one contiguous run a line and channel. The count tables are decompressed once: the second
-// pass hands the pipeline the counts it already has as an uncompressed table.
+// only (RLE by OpenEXRCore, ZIP/ZIPS by libdeflate in zip_chunk.cpp); the unpacking into libdeep's
+// arrays is done here, one contiguous run a line and channel. The count tables are decompressed
+// once: the second pass hands the pipeline the counts it already has as an uncompressed table.
 #include "exr_core_reader.h"
+
+#include "zip_chunk.h"
 
 #include <deep/error.h>
 
@@ -166,6 +168,8 @@ struct CoreDeepPart::Impl {
             tlsCoreError.clear();
             if (!p.dec.read_fn || (compression != EXR_COMPRESSION_NONE && !p.dec.decompress_fn))
                 fail(where, "OpenEXRCore has no decoder for this part");
+            if (compression == EXR_COMPRESSION_ZIPS || compression == EXR_COMPRESSION_ZIP)
+                p.dec.decompress_fn = &decompressZipChunk;
         } else {
             check(exr_decoding_update(ctx, part, &ci, &p.dec), where);
         }

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Configures and builds the library alone in a scratch folder, with every optional part off and
 # every optional dependency made unfindable (CMAKE_DISABLE_FIND_PACKAGE_<name>): a library-only
-# build must need OpenEXR, Imath and oneTBB and nothing else.
+# build must need OpenEXR, Imath, oneTBB and libdeflate and nothing else.
 #   library_alone.sh SOURCE_DIR SCRATCH_DIR
 set -euo pipefail
 src=$1 scratch=$2
@@ -26,4 +26,4 @@ if [ -n "$targets" ]; then
   exit 1
 fi
 ls "$scratch"/lib/libdeep.* > /dev/null
-echo "library_alone: configured with only OpenEXR, Imath and oneTBB, built libdeep ($(ls "$scratch"/lib/libdeep.*))"
+echo "library_alone: configured with only OpenEXR, Imath, oneTBB and libdeflate, built libdeep ($(ls "$scratch"/lib/libdeep.*))"

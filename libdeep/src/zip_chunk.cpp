@@ -1,0 +1,90 @@
+#include "zip_chunk.h"
+
+#include <libdeflate.h>
+
+#include <cstdint>
+#include <cstring>
+#include <memory>
+
+namespace deep::detail {
+namespace {
+
+struct DecompressorDeleter {
+    void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+};
+
+// One decompressor a thread: it holds ~32 KB of tables and is not thread-safe.
+libdeflate_decompressor* threadDecompressor() {
+    thread_local std::unique_ptr<libdeflate_decompressor, DecompressorDeleter> d(
+        libdeflate_alloc_decompressor());
+    return d.get();
+}
+
+// The pipeline's buffers: a size of 0 marks a pointer borrowed from another buffer.
+exr_result_t scratch(exr_decode_pipeline_t* d, std::size_t need, unsigned char** out) {
+    if (!d->scratch_buffer_1 || d->scratch_alloc_size_1 < need) {
+        if (d->scratch_buffer_1 && d->scratch_alloc_size_1 > 0)
+            d->free_fn(EXR_TRANSCODE_BUFFER_SCRATCH1, d->scratch_buffer_1);
+        d->scratch_buffer_1 = d->alloc_fn(EXR_TRANSCODE_BUFFER_SCRATCH1, need ? need : 1);
+        d->scratch_alloc_size_1 = d->scratch_buffer_1 ? need : 0;
+        if (!d->scratch_buffer_1) return EXR_ERR_OUT_OF_MEMORY;
+    }
+    *out = static_cast<unsigned char*>(d->scratch_buffer_1);
+    return EXR_ERR_SUCCESS;
+}
+
+// Inflates `in` into `out`, which must come out exactly `outSize` bytes (ZIP preprocessing undone).
+exr_result_t inflateExact(exr_decode_pipeline_t* d, const void* in, std::size_t inSize, void* out,
+                          std::size_t outSize) {
+    libdeflate_decompressor* z = threadDecompressor();
+    if (!z) return EXR_ERR_OUT_OF_MEMORY;
+    unsigned char* work = nullptr;
+    if (exr_result_t rv = scratch(d, outSize, &work); rv != EXR_ERR_SUCCESS) return rv;
+    std::size_t got = 0;
+    if (libdeflate_zlib_decompress(z, in, inSize, work, outSize, &got) != LIBDEFLATE_SUCCESS ||
+        got != outSize)
+        return EXR_ERR_CORRUPT_CHUNK;
+    unpredictZip(work, outSize, static_cast<unsigned char*>(out));
+    return EXR_ERR_SUCCESS;
+}
+
+} // namespace
+
+void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out) {
+    for (std::size_t i = 1; i < n; ++i)
+        work[i] = static_cast<unsigned char>(work[i - 1] + work[i] - 128);
+    const unsigned char* even = work;
+    const unsigned char* odd = work + (n + 1) / 2;
+    for (std::size_t k = 0; k < n / 2; ++k) {
+        out[2 * k] = even[k];
+        out[2 * k + 1] = odd[k];
+    }
+    if (n % 2) out[n - 1] = even[n / 2];
+}
+
+exr_result_t decompressZipChunk(exr_decode_pipeline_t* d) {
+    const bool deep =
+        d->chunk.type == EXR_STORAGE_DEEP_SCANLINE || d->chunk.type == EXR_STORAGE_DEEP_TILED;
+    if (deep) {
+        const std::size_t table = std::size_t(d->chunk.width) * std::size_t(d->chunk.height) * 4;
+        // A table no larger compressed than raw is stored raw; the pipeline then points
+        // sample_count_table at the packed one.
+        if (d->chunk.sample_count_table_size != table) {
+            if (!d->sample_count_table || d->sample_count_alloc_size < table)
+                return EXR_ERR_OUT_OF_MEMORY;
+            if (exr_result_t rv =
+                    inflateExact(d, d->packed_sample_count_table, d->chunk.sample_count_table_size,
+                                 d->sample_count_table, table);
+                rv != EXR_ERR_SUCCESS)
+                return rv;
+        }
+        if (d->decode_flags & EXR_DECODE_SAMPLE_DATA_ONLY) return EXR_ERR_SUCCESS;
+    }
+    if (d->chunk.packed_size == d->chunk.unpacked_size || d->chunk.unpacked_size == 0)
+        return EXR_ERR_SUCCESS; // stored raw: unpacked_buffer is the packed one
+    if (!d->unpacked_buffer || !d->packed_buffer) return EXR_ERR_OUT_OF_MEMORY;
+    return inflateExact(d, d->packed_buffer, d->chunk.packed_size, d->unpacked_buffer,
+                        d->chunk.unpacked_size);
+}
+
+} // namespace deep::detail

@@ -1,0 +1,22 @@
+// Internal: OpenEXR's ZIP/ZIPS chunk decompression for OpenEXRCore's decode pipeline, through
+// libdeflate instead of zlib (2-3x faster inflate of the same zlib streams, same bytes out).
+#pragma once
+
+#include <OpenEXR/openexr.h>
+
+#include <cstddef>
+
+namespace deep::detail {
+
+/// A decompress_fn for exr_decode_pipeline_t of a ZIPS or ZIP deep part: the compressed count
+/// table into sample_count_table (unless the table is stored raw), then, unless
+/// EXR_DECODE_SAMPLE_DATA_ONLY is set, the sample data into unpacked_buffer (unless stored raw).
+/// A stream that does not inflate to exactly the size the chunk declares is EXR_ERR_CORRUPT_CHUNK.
+exr_result_t decompressZipChunk(exr_decode_pipeline_t* decode);
+
+/// Undoes OpenEXR's ZIP preprocessing of `n` inflated bytes in `work` into `out`: the byte
+/// predictor (each byte stored as the difference to its predecessor plus 128), then the split of
+/// even- and odd-indexed bytes into two halves. `work` is overwritten.
+void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out);
+
+} // namespace deep::detail
