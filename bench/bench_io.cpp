@@ -1,5 +1,6 @@
 // Read and write throughput of libdeep's deep OpenEXR I/O beside its peers, on the largest
-// third-party deep files (see io_peers.h for what each peer does). Names are
+// third-party deep files and the generated frames named in DEEP_BENCH_IO_FILES (see io_peers.h for
+// what each peer does). Names are
 //   read/<file>/<reader>/t<threads>    reader: libdeep, openexr, oiio, decode, zlib
 //   write/<file>/<writer>/t<threads>   writer: libdeep, openexr, oiio (all ZIPS)
 // t1 is one thread, tN every core. Counters: samples/s and bytes_per_second (decoded bytes: the
@@ -12,6 +13,7 @@
 #include <OpenEXR/ImfTileDescriptionAttribute.h>
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <unistd.h>
@@ -44,6 +46,17 @@ std::vector<BenchFile> benchFiles() {
         std::string name = p.stem().string();
         if (name.rfind("testsuite_oiiotool-deep_src_", 0) == 0) name = "oiio_" + name.substr(28);
         files.push_back({name, p.string(), bench::fileStats(p.string())});
+    }
+    // Generated frames (bench/run_io.sh makes one with bench_stream --make), colon-separated.
+    if (const char* extra = std::getenv("DEEP_BENCH_IO_FILES")) {
+        std::string list = extra;
+        for (std::size_t a = 0; a <= list.size();) {
+            const std::size_t b = std::min(list.find(':', a), list.size());
+            const fs::path p = list.substr(a, b - a);
+            if (!p.empty() && fs::exists(p))
+                files.push_back({p.stem().string(), p.string(), bench::fileStats(p.string())});
+            a = b + 1;
+        }
     }
     return files;
 }

@@ -5,7 +5,7 @@
 # Environment: REPS (default 5), MIN_TIME seconds a repetition (default 0.3), FILTER (a
 # --benchmark_filter regex, default all), OUT (default DOCS_DIR/performance-io.md, DOCS_DIR
 # default docs/results). The raw JSON stays in BUILD_DIR/bench_io_results (render again:
-# bench/io_report.py, see its usage).
+# bench/io_report.py, see its usage). GEN=0: without the generated frame.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -18,7 +18,16 @@ out=${OUT:-${DOCS_DIR:-$root/docs/results}/performance-io.md}
 if [ ! -f "$build/build.ninja" ]; then
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 fi
-cmake --build "$build" --target bench_io bench_io_memory
+cmake --build "$build" --target bench_io bench_io_memory bench_stream
+
+# A generated frame beside the third-party files: 512x288, Poisson 16 samples a pixel, half of
+# them overlapping volumes, ZIPS (bench_stream --make; never committed). GEN=0 leaves it out.
+if [ "${GEN:-1}" != 0 ]; then
+  gen="$build/bench_io_frames/gen512x288x16.exr"
+  mkdir -p "$(dirname "$gen")"
+  [ -f "$gen" ] || "$build/bin/bench_stream" --make "$gen" 512 288 16 1 >/dev/null
+  export DEEP_BENCH_IO_FILES="$gen"
+fi
 
 # The raw results stay in the build folder: io_report.py can render them again.
 tmp="$build/bench_io_results"

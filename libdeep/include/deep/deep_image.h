@@ -39,6 +39,30 @@ struct SampleRange {
     std::size_t end() const { return begin + count; }
 };
 
+namespace detail {
+// DeepImage's arrays are sized without initialising: resizeSamples() zeroes when asked, and a
+// reader that overwrites every value does not pay for zero-filling (and first-touching) the pages
+// twice.
+template <typename T>
+struct UninitializedAllocator : std::allocator<T> {
+    template <typename U>
+    struct rebind {
+        using other = UninitializedAllocator<U>;
+    };
+    UninitializedAllocator() = default;
+    template <typename U>
+    UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+    template <typename U>
+    void construct(U* p) noexcept {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <typename U, typename... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+} // namespace detail
+
 class DeepImage {
 public:
     DeepImage() = default;
@@ -77,8 +101,10 @@ public:
         return {std::size_t(offsets_[pixel]), sampleCount(pixel)};
     }
     SampleRange samples(int x, int y) const { return samples(pixelIndex(x, y)); }
-    /// pixelCount() + 1 prefix sums of the per-pixel counts.
-    const std::vector<std::uint64_t>& offsets() const { return offsets_; }
+    /// pixelCount() + 1 prefix sums of the per-pixel counts (a std::vector whose allocator does
+    /// not zero what resizing adds).
+    using OffsetArray = std::vector<std::uint64_t, detail::UninitializedAllocator<std::uint64_t>>;
+    const OffsetArray& offsets() const { return offsets_; }
 
     /// Sets every pixel's sample count (pixelCount() values, row by row) and sizes every per-sample
     /// array to match; sample values are zero. Throws Error when the total passes `maxSamples`.
@@ -135,28 +161,8 @@ public:
     std::size_t memoryBytes() const;
 
 private:
-    // Sized without initialising: resizeSamples() zeroes when asked, and a reader that overwrites
-    // every value does not pay for zero-filling (and first-touching) the pages twice.
     template <typename T>
-    struct UninitializedAllocator : std::allocator<T> {
-        template <typename U>
-        struct rebind {
-            using other = UninitializedAllocator<U>;
-        };
-        UninitializedAllocator() = default;
-        template <typename U>
-        UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
-        template <typename U>
-        void construct(U* p) noexcept {
-            ::new (static_cast<void*>(p)) U;
-        }
-        template <typename U, typename... Args>
-        void construct(U* p, Args&&... args) {
-            ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
-        }
-    };
-    template <typename T>
-    using SampleArray = std::vector<T, UninitializedAllocator<T>>;
+    using SampleArray = std::vector<T, detail::UninitializedAllocator<T>>;
 
     void setOffsets(const std::uint32_t* counts, std::uint64_t maxSamples);
     void resizeSamples(std::size_t n, bool zero);
@@ -164,7 +170,7 @@ private:
     Box2i dataWindow_{Imath::V2i(0, 0), Imath::V2i(-1, -1)};
     Box2i displayWindow_{Imath::V2i(0, 0), Imath::V2i(-1, -1)};
     std::vector<Channel> channels_;
-    std::vector<std::uint64_t> offsets_{0};
+    OffsetArray offsets_ = OffsetArray(1, 0);
     SampleArray<float> zFront_, zBack_;
     SampleArray<Mask> masks_;
     SampleArray<Flags> flags_;
