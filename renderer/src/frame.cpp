@@ -22,6 +22,7 @@ deep::Box2i checkedWindow(const Scene& scene, const RenderOptions& options, Fram
 // samples in ray mode, 32 for micropolygons (shaded about once a pixel).
 ShadingOptions resolvedShading(const RenderOptions& options, VisibilityMode mode) {
     ShadingOptions shading = options.shading;
+    shading.seed = options.seed;
     if (shading.aoSamples <= 0)
         shading.aoSamples =
             mode == VisibilityMode::Ray ? std::max(1, 64 / options.samplesPerPixel) : 32;

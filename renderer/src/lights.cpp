@@ -161,6 +161,23 @@ bool LightSet::sample(std::size_t i, const glm::vec3& p, LightSample& out) const
     return radiance != glm::vec3(0);
 }
 
+bool LightSet::emit(std::size_t i, float u1, float u2, glm::vec3& origin, glm::vec3& direction,
+                    float& solidAngle) const {
+    const Entry& e = lights_[i];
+    if (e.light.kind == LightKind::Directional) return false;
+    // Uniform in cos(theta) from 1 down to the cone's (or -1: the whole sphere).
+    const float cosMin = e.light.kind == LightKind::Spot ? e.cosOuter : -1.0f;
+    const float c = 1 - u1 * (1 - cosMin), s = std::sqrt(std::max(0.0f, 1 - c * c));
+    const float phi = 2 * kPi * u2;
+    const glm::vec3 axis = e.light.kind == LightKind::Spot ? e.axis : glm::vec3(0, 1, 0);
+    const glm::vec3 right = e.light.kind == LightKind::Spot ? e.right : glm::vec3(1, 0, 0);
+    const glm::vec3 up = e.light.kind == LightKind::Spot ? e.up : glm::vec3(0, 0, 1);
+    origin = e.position;
+    direction = glm::normalize(axis * c + right * (s * std::cos(phi)) + up * (s * std::sin(phi)));
+    solidAngle = 2 * kPi * (1 - cosMin);
+    return true;
+}
+
 glm::vec3 LightSet::environmentRadiance(const glm::vec3& d) const {
     if (!environment_) return glm::vec3(0);
     if (environmentMap_.empty()) return environmentColor_;
@@ -173,6 +190,18 @@ glm::vec3 LightSet::environmentDiffuse(const glm::vec3& n) const {
     if (environmentMap_.empty()) return environmentColor_;
     const glm::vec2 uv = latLong(n);
     return environmentColor_ * environmentConvolved_.lookup(uv.x, uv.y, true);
+}
+
+void LightSet::projectEnvironmentToSh() {
+    if (!environment_) {
+        sh_.fill(glm::vec3(0));
+    } else if (environmentMap_.empty()) {
+        sh_ = shOfConstant(environmentColor_);
+    } else {
+        sh_ = shOfLatLong([this](const glm::vec3& d) { return environmentRadiance(d); },
+                          std::min(environmentMap_.width(), 1024),
+                          std::min(environmentMap_.height(), 512));
+    }
 }
 
 glm::vec3 LightSet::environmentSpecular(const glm::vec3& r, float roughness) const {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "scene.h"
+#include "sh_lighting.h"
 
 #include <glm/glm.hpp>
 
@@ -45,6 +46,11 @@ public:
     std::size_t size() const { return lights_.size(); }
     /// False when light `i` does not reach p (outside a spot's cone, zero intensity).
     bool sample(std::size_t i, const glm::vec3& p, LightSample& out) const;
+    /// A direction leaving light `i` for the unit-square point (u1, u2), uniform over the solid
+    /// angle it emits into (the sphere for a point light, the cone for a spot), with that solid
+    /// angle; false for directional lights, which have no position.
+    bool emit(std::size_t i, float u1, float u2, glm::vec3& origin, glm::vec3& direction,
+              float& solidAngle) const;
 
     bool hasEnvironment() const { return environment_; }
     /// Radiance arriving from direction `d` (unit, towards the environment).
@@ -55,6 +61,12 @@ public:
     /// Radiance for the specular lobe around reflection direction r: exact for a constant
     /// environment; for images a blend of the sharp and the cosine-convolved map by roughness.
     glm::vec3 environmentSpecular(const glm::vec3& r, float roughness) const;
+    /// Projects the environment to spherical harmonics (a constant exactly, an image on its own
+    /// texel grid, at most 1024x512); environmentDiffuseSh reads them.
+    void projectEnvironmentToSh();
+    /// environmentDiffuse from the projection (zero before projectEnvironmentToSh).
+    glm::vec3 environmentDiffuseSh(const glm::vec3& n) const { return shDiffuse(sh_, n); }
+    const ShCoefficients& environmentSh() const { return sh_; }
 
     /// Lat-long mapping: u = 0.5 + atan2(d.x, -d.z) / 2pi, v = acos(d.y) / pi (+Y up, v = 0 top).
     static glm::vec2 latLong(const glm::vec3& d);
@@ -70,6 +82,7 @@ private:
     bool environment_ = false;
     glm::vec3 environmentColor_{0};
     LookupImage environmentMap_, environmentConvolved_;
+    ShCoefficients sh_{};
 };
 
 } // namespace render

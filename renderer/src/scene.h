@@ -56,6 +56,9 @@ struct Environment {
     glm::dvec3 color{0, 0, 0};
     double intensity = 1.0;
     std::string file; ///< lat-long image, +Y up (docs/renderer.md gives the mapping)
+    /// Diffuse term from the environment's order-2 spherical-harmonic projection (sh_lighting.h)
+    /// instead of the cosine-convolved map ("diffuse": "sh").
+    bool shDiffuse = false;
     bool enabled() const { return !file.empty() || color != glm::dvec3(0); }
 };
 
@@ -63,6 +66,14 @@ struct Environment {
 struct AmbientOcclusion {
     bool enabled = false;
     double radius = 1.0; ///< occluders farther than this do not count (scene units)
+};
+
+/// One-bounce (or more) diffuse light between surfaces by instant radiosity (vpl.h): "indirect".
+struct IndirectLight {
+    bool enabled = false;
+    int vplPaths = 256;         ///< paths traced from each point or spot light
+    int bounces = 1;            ///< virtual point lights left along a path
+    double clampDistance = 0.1; ///< VPL distances below this count as this (scene units)
 };
 
 enum class ShapeKind { Sphere, Box, Quad, Disk, Mesh };
@@ -107,6 +118,7 @@ struct Scene {
     std::vector<Light> lights;
     Environment environment;
     AmbientOcclusion ambientOcclusion;
+    IndirectLight indirect;
     std::vector<Medium> media;
     /// Without lights or an environment the renderer lights the scene with a headlight.
     bool lit() const { return !lights.empty() || environment.enabled(); }

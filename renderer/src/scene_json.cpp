@@ -207,13 +207,18 @@ Light parseLight(const Node& n, const std::filesystem::path& folder) {
 }
 
 Environment parseEnvironment(const Node& n, const std::filesystem::path& folder) {
-    n.requireObject({"color", "intensity", "file"});
+    n.requireObject({"color", "intensity", "file", "diffuse"});
     Environment e;
     if (n.has("color")) e.color = n["color"].vec3(0, 1e9);
     if (n.has("intensity")) e.intensity = n["intensity"].number(0, 1e12);
     if (n.has("file")) {
         e.file = resolvePath(n["file"], folder, "environment image");
         if (!n.has("color")) e.color = glm::dvec3(1);
+    }
+    if (n.has("diffuse")) {
+        const std::string d = n["diffuse"].string();
+        if (d != "map" && d != "sh") n["diffuse"].fail("expected \"map\" or \"sh\"");
+        e.shDiffuse = d == "sh";
     }
     return e;
 }
@@ -326,8 +331,8 @@ Scene parseScene(const std::string& text, const std::string& path) {
     Scene scene;
     scene.path = path;
     const Node top(root, "", path);
-    top.requireObject(
-        {"camera", "materials", "objects", "lights", "environment", "ambient_occlusion", "media"});
+    top.requireObject({"camera", "materials", "objects", "lights", "environment",
+                       "ambient_occlusion", "indirect", "media"});
     if (top.has("camera")) scene.camera = parseCamera(top["camera"]);
     const std::filesystem::path sceneFolder = std::filesystem::path(path).parent_path();
     if (top.has("lights")) {
@@ -371,6 +376,15 @@ Scene parseScene(const std::string& text, const std::string& path) {
     }
     if (top.has("environment"))
         scene.environment = parseEnvironment(top["environment"], sceneFolder);
+    if (top.has("indirect")) {
+        const Node ind = top["indirect"];
+        ind.requireObject({"enabled", "vpls", "bounces", "clamp"});
+        IndirectLight& il = scene.indirect;
+        il.enabled = ind.has("enabled") ? ind["enabled"].boolean() : true;
+        if (ind.has("vpls")) il.vplPaths = int(ind["vpls"].integer(1, 1 << 20));
+        if (ind.has("bounces")) il.bounces = int(ind["bounces"].integer(1, 16));
+        if (ind.has("clamp")) il.clampDistance = ind["clamp"].number(0, 1e12);
+    }
     if (top.has("ambient_occlusion")) {
         const Node ao = top["ambient_occlusion"];
         ao.requireObject({"radius", "enabled"});

@@ -100,6 +100,27 @@ TEST(SceneJson, ErrorsNameTheFileAndTheFieldPath) {
     EXPECT_EQ(errorOf("{\"objects\": [}").rfind("s.json: not valid JSON: ", 0), 0u);
 }
 
+TEST(SceneJson, IndirectLightAndShEnvironmentAreOffUnlessAsked) {
+    const Scene plain = parseScene(R"({"objects": []})", "s.json");
+    EXPECT_FALSE(plain.indirect.enabled);
+    EXPECT_FALSE(plain.environment.shDiffuse);
+    const Scene s = parseScene(
+        R"({"objects": [], "indirect": {"vpls": 64, "bounces": 2, "clamp": 0.25},
+            "environment": {"color": [1, 1, 1], "diffuse": "sh"}})",
+        "s.json");
+    EXPECT_TRUE(s.indirect.enabled);
+    EXPECT_EQ(s.indirect.vplPaths, 64);
+    EXPECT_EQ(s.indirect.bounces, 2);
+    EXPECT_DOUBLE_EQ(s.indirect.clampDistance, 0.25);
+    EXPECT_TRUE(s.environment.shDiffuse);
+    EXPECT_FALSE(parseScene(R"({"objects": [], "indirect": {"enabled": false}})", "s.json")
+                     .indirect.enabled);
+    EXPECT_EQ(errorOf(R"({"objects": [], "indirect": {"vpls": 0}})"),
+              "s.json: indirect.vpls: value 0 out of range [1, 1048576]");
+    EXPECT_EQ(errorOf(R"({"objects": [], "environment": {"diffuse": "ray"}})"),
+              "s.json: environment.diffuse: expected \"map\" or \"sh\"");
+}
+
 TEST(SceneJson, LoadSceneReportsAMissingFile) {
     try {
         loadScene("/nonexistent/scene.json");

@@ -36,10 +36,12 @@ AovSet parseAovs(const std::string& list) {
             a.ao = true;
         else if (item == "volume")
             a.volume = true;
+        else if (item == "indirect")
+            a.indirect = true;
         else if (!item.empty())
-            throw deep::Error(
-                "unknown AOV \"" + item +
-                "\" (expected id, N, P, diffuse, specular, emission, albedo, ao or volume)");
+            throw deep::Error("unknown AOV \"" + item +
+                              "\" (expected id, N, P, diffuse, specular, emission, albedo, ao, "
+                              "volume or indirect)");
     }
     return a;
 }
@@ -60,6 +62,7 @@ std::vector<std::string> valueNames(const AovSet& a) {
     add3(a.albedo, "albedo", ".R", ".G", ".B");
     if (a.ao) v.push_back("ao");
     add3(a.volume, "volume", ".R", ".G", ".B");
+    add3(a.indirect, "indirect", ".R", ".G", ".B");
     return v;
 }
 
@@ -98,10 +101,30 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
     aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off;
     for (const Object& o : scene.objects)
         translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
+    environmentDiffuse_ = options.environmentDiffuse;
+    if (environmentDiffuse_ == EnvironmentDiffuseMethod::Scene)
+        environmentDiffuse_ = scene.environment.shDiffuse ? EnvironmentDiffuseMethod::Sh
+                                                          : EnvironmentDiffuseMethod::Map;
+    if (environmentDiffuse_ == EnvironmentDiffuseMethod::Sh) lights_.projectEnvironmentToSh();
+    indirect_ = tracer ? resolvedIndirect(scene, options) : IndirectMethod::Off;
+    vplClamp_ = options.vplClamp >= 0 ? options.vplClamp : float(scene.indirect.clampDistance);
+    if (indirect_ == IndirectMethod::Vpl) {
+        IndirectLight settings = scene.indirect;
+        if (options.vplPaths > 0) settings.vplPaths = options.vplPaths;
+        vpls_ = traceVpls(scene, lights_, *tracer, settings, options.seed);
+    }
+}
+
+IndirectMethod resolvedIndirect(const Scene& scene, const ShadingOptions& options) {
+    if (scene.lights.empty()) return IndirectMethod::Off;
+    if (options.indirect == IndirectMethod::Scene)
+        return scene.indirect.enabled ? IndirectMethod::Vpl : IndirectMethod::Off;
+    return options.indirect;
 }
 
 bool shadingNeedsTracer(const Scene& scene, const ShadingOptions& options) {
     if (scene.ambientOcclusion.enabled && options.ao == AoMethod::Ray) return true;
+    if (resolvedIndirect(scene, options) != IndirectMethod::Off) return true;
     if (options.shadows == ShadowMethod::Map)
         return false; // the maps are built with their own tracer
     for (const Light& l : scene.lights)
@@ -174,6 +197,96 @@ float Shader::rayTracedAo(const glm::vec3& p, const glm::vec3& n, float time,
     return float(open) / float(total);
 }
 
+float Shader::lightVisibility(std::size_t light, const LightSample& ls, const glm::vec3& p,
+                              const glm::vec3& n, float time) const {
+    if (!ls.shadows) return 1.0f;
+    if (shadowMaps_) return shadowMaps_->visibility(light, p);
+    return transmittance(p, n, ls.toLight, ls.distance, time);
+}
+
+glm::vec3 Shader::directIrradiance(const glm::vec3& p, const glm::vec3& n, float time) const {
+    glm::vec3 e(0);
+    LightSample ls;
+    for (std::size_t i = 0; i < lights_.size(); ++i) {
+        if (!lights_.sample(i, p, ls)) continue;
+        const float cosine = glm::dot(n, ls.toLight);
+        if (cosine <= 0) continue;
+        e += ls.radiance * (cosine * lightVisibility(i, ls, p, n, time));
+    }
+    return e;
+}
+
+namespace {
+
+// Direction i of `count` stratified cosine-weighted ones around n (a jittered grid through sqrt).
+glm::vec3 stratifiedCosine(const glm::vec3& n, const glm::vec3& t, const glm::vec3& b, int i,
+                           int count, std::uint32_t seed, std::uint32_t stream) {
+    const int side = std::max(1, int(std::sqrt(float(count))));
+    const int sx = i % side, sy = (i / side) % side;
+    const float u1 =
+        (float(sx) + unitFloat(hash4(seed, std::uint32_t(i), stream, 0u))) / float(side);
+    const float u2 =
+        (float(sy) + unitFloat(hash4(seed, std::uint32_t(i), stream + 1, 0u))) / float(side);
+    const float r = std::sqrt(u1), phi = 2 * kPi * u2;
+    return t * (r * std::cos(phi)) + b * (r * std::sin(phi)) +
+           n * std::sqrt(std::max(0.0f, 1 - u1));
+}
+
+} // namespace
+
+glm::vec3 Shader::indirectLight(const SurfaceParameters& s, const ShadingPoint& p,
+                                const glm::vec3& n, const glm::vec3& v) const {
+    glm::vec3 sum(0);
+    if (indirect_ == IndirectMethod::Vpl) {
+        for (const Vpl& vpl : vpls_) {
+            glm::vec3 l;
+            float distance = 0;
+            const glm::vec3 e = vplIrradiance(vpl, p.position, n, vplClamp_, l, distance);
+            if (e == glm::vec3(0)) continue;
+            const float shadow = transmittance(p.position, n, l, distance, p.time);
+            if (shadow <= 0) continue;
+            sum += evaluateLobes(s, n, l, v).diffuse * e * shadow;
+        }
+        return sum;
+    }
+    if (indirect_ != IndirectMethod::PathTraced) return sum;
+    // One bounce: cosine-weighted rays; the surface hit reflects its direct light (Lambert, the
+    // albedo a VPL carries); f * L * cos / pdf = f * L * pi.
+    glm::vec3 t, b;
+    frame(n, t, b);
+    const float eps = rayOffset(p.position);
+    const glm::vec3 origin = p.position + n * eps;
+    const int count = std::max(1, options_.indirectSamples);
+    for (int i = 0; i < count; ++i) {
+        const glm::vec3 d = stratifiedCosine(n, t, b, i, count, p.seed, 21u);
+        SurfaceHit h;
+        if (!tracer_->nearestHit(origin, d, eps, 1e30f, p.time, h)) continue;
+        const Object& o = scene_.objects[std::size_t(h.object)];
+        if (o.matte) continue;
+        const glm::vec3 albedo =
+            glm::vec3(o.material.color) * float((1 - o.material.metallic) * o.material.opacity);
+        if (albedo == glm::vec3(0)) continue;
+        const glm::vec3 y = origin + d * h.t;
+        const glm::vec3 ny = glm::dot(h.normal, d) > 0 ? -h.normal : h.normal;
+        const glm::vec3 radiance = albedo * directIrradiance(y, ny, p.time) / kPi;
+        sum += evaluateLobes(s, n, d, v).diffuse * radiance * kPi;
+    }
+    return sum / float(count);
+}
+
+glm::vec3 Shader::environmentDiffuse(const ShadingPoint& p, const glm::vec3& n) const {
+    if (environmentDiffuse_ == EnvironmentDiffuseMethod::Sh) return lights_.environmentDiffuseSh(n);
+    if (environmentDiffuse_ != EnvironmentDiffuseMethod::Ray) return lights_.environmentDiffuse(n);
+    // Cosine-weighted directions: their mean radiance is (1/pi) * the cosine-weighted integral.
+    glm::vec3 t, b;
+    frame(n, t, b);
+    const int count = std::max(1, options_.environmentRays);
+    glm::vec3 sum(0);
+    for (int i = 0; i < count; ++i)
+        sum += lights_.environmentRadiance(stratifiedCosine(n, t, b, i, count, p.seed, 31u));
+    return sum / float(count);
+}
+
 float Shader::shade(const ShadingPoint& p, float* values) const {
     const Object& o = scene_.objects[std::size_t(p.object)];
     const Material& m = o.material;
@@ -184,7 +297,7 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
     float ao = 1.0f;
     if (aoOn_) ao = p.ao >= 0 ? p.ao : rayTracedAo(p.position, n, p.time, p.seed);
 
-    glm::vec3 diffuse(0), specular(0);
+    glm::vec3 diffuse(0), specular(0), indirect(0);
     const glm::vec3 emission = glm::vec3(m.emission);
     const glm::vec3 base = glm::vec3(m.color);
     if (!scene_.lit()) {
@@ -203,10 +316,7 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
             if (!lights_.sample(i, p.position, ls)) continue;
             const float cosine = glm::dot(n, ls.toLight);
             if (cosine <= 0) continue;
-            const float shadow =
-                !ls.shadows   ? 1.0f
-                : shadowMaps_ ? shadowMaps_->visibility(i, p.position)
-                              : transmittance(p.position, n, ls.toLight, ls.distance, p.time);
+            const float shadow = lightVisibility(i, ls, p.position, n, p.time);
             if (shadow <= 0) continue;
             const BrdfLobes f = evaluateLobes(s, n, ls.toLight, v);
             const glm::vec3 e = ls.radiance * (cosine * shadow);
@@ -217,8 +327,12 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
             const float nv = std::max(0.0f, glm::dot(n, v));
             const BrdfLobes env = environmentReflectance(s, nv);
             const glm::vec3 r = 2.0f * nv * n - v;
-            diffuse += ao * env.diffuse * lights_.environmentDiffuse(n);
+            diffuse += ao * env.diffuse * environmentDiffuse(p, n);
             specular += ao * env.specular * lights_.environmentSpecular(r, s.roughness);
+        }
+        if (indirect_ != IndirectMethod::Off) {
+            indirect = indirectLight(s, p, n, v);
+            diffuse += indirect;
         }
     }
     const float w = o.matte ? 0.0f : alpha; // premultiplication; mattes emit nothing
@@ -236,6 +350,7 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
     if (aovs_.albedo) put3(base);
     if (aovs_.ao) values[k++] = ao * w;
     if (aovs_.volume) put3(glm::vec3(0));
+    if (aovs_.indirect) put3(indirect);
     return alpha;
 }
 

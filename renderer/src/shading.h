@@ -3,13 +3,18 @@
 // Lit scenes (lights or an environment): emission, plus every light through the metallic/
 // roughness BRDF (brdf.h) with ray-traced shadows (the transmittance of the surfaces between the
 // point and the light: 1 - opacity each), plus the environment through the same BRDF's split-sum
-// reflectance, unshadowed but multiplied by ambient occlusion when it is on. Scenes without
+// reflectance, unshadowed but multiplied by ambient occlusion when it is on; its diffuse part
+// from the cosine-convolved map, the spherical-harmonic projection (sh_lighting.h) or cosine-
+// weighted rays. Light bounced off other surfaces, when asked for (the scene's "indirect" or
+// the options), through the diffuse lobe: from virtual point lights (vpl.h) with shadow rays, or
+// path traced (one bounce, the reference). Scenes without
 // lights get a headlight: emission + colour * (0.25 ao + 0.75 |N.V|). Surfaces are two-sided.
 // Matte objects emit nothing and hold out (flag 0x02).
 #pragma once
 
 #include "lights.h"
 #include "scene.h"
+#include "vpl.h"
 
 #include <deep/channel.h>
 #include <deep/sample_accumulator.h>
@@ -23,6 +28,7 @@
 namespace render {
 
 class RayTracer;
+struct SurfaceParameters;
 
 /// Optional per-sample channels beyond R, G, B, A. Colour AOVs are premultiplied like R, G, B.
 struct AovSet {
@@ -36,9 +42,11 @@ struct AovSet {
     bool albedo = false;   ///< "albedo.R/G/B": the base colour
     bool ao = false;       ///< "ao": ambient occlusion (1 = open), on hard-surface samples
     bool volume = false;   ///< "volume.R/G/B": light in-scattered by media (volume samples only)
+    bool indirect = false; ///< "indirect.R/G/B": light bounced off other surfaces (VPLs or traced)
 };
 
-/// Parses a comma-separated list of id, N, P, diffuse, specular, emission, albedo, ao.
+/// Parses a comma-separated list of id, N, P, diffuse, specular, emission, albedo, ao, volume,
+/// indirect.
 AovSet parseAovs(const std::string& list);
 
 /// The deep output's channels and where each hit value goes.
@@ -52,6 +60,10 @@ OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColor);
 
 enum class AoMethod { Off, Ray, Hbao };
 enum class ShadowMethod { Ray, Map };
+/// Bounced light: Scene = VPLs when the scene's "indirect" is enabled, else none.
+enum class IndirectMethod { Scene, Off, Vpl, PathTraced };
+/// The environment's diffuse term: Scene = Sh when the scene's environment says "sh", else Map.
+enum class EnvironmentDiffuseMethod { Scene, Map, Sh, Ray };
 
 class ShadowMaps;
 
@@ -64,6 +76,13 @@ struct ShadingOptions {
     ShadowMethod shadows = ShadowMethod::Ray; ///< shadow rays, or shadow maps (shadow_map.h)
     int shadowMapResolution = 1024;           ///< texels a side
     float shadowBias = 0.005f; ///< shadow maps: in units of the distance to the light
+    IndirectMethod indirect = IndirectMethod::Scene;
+    int vplPaths = 0;          ///< paths a light; 0 = the scene's indirect.vpls
+    float vplClamp = -1;       ///< VPL clamp distance; < 0 = the scene's indirect.clamp
+    int indirectSamples = 256; ///< PathTraced: cosine-weighted rays a shading point
+    EnvironmentDiffuseMethod environmentDiffuse = EnvironmentDiffuseMethod::Scene;
+    int environmentRays = 256; ///< Ray environment term: cosine-weighted directions a point
+    std::uint32_t seed = 0;    ///< of the VPL paths (the render's seed)
 };
 
 struct ShadingPoint {
@@ -76,7 +95,10 @@ struct ShadingPoint {
     float ao = -1;          ///< precomputed AO (HBAO) in [0, 1]; < 0: compute it here if needed
 };
 
-/// True when shading `scene` with `options` traces rays (ray-traced AO or shadow rays).
+/// The indirect method `options` resolve to for `scene` (never Scene).
+IndirectMethod resolvedIndirect(const Scene& scene, const ShadingOptions& options);
+
+/// True when shading `scene` with `options` traces rays (ray-traced AO, shadow rays, indirect).
 bool shadingNeedsTracer(const Scene& scene, const ShadingOptions& options);
 
 class Shader {
@@ -92,10 +114,22 @@ public:
     bool needsAo() const { return aoOn_; }
     /// The lights (textures and environment read once); volume integration shares them.
     const LightSet& lights() const { return lights_; }
+    /// The virtual point lights (empty unless the indirect method is Vpl).
+    const std::vector<Vpl>& vpls() const { return vpls_; }
+    IndirectMethod indirectMethod() const { return indirect_; }
+    EnvironmentDiffuseMethod environmentDiffuseMethod() const { return environmentDiffuse_; }
 
 private:
     float transmittance(const glm::vec3& p, const glm::vec3& n, const glm::vec3& toLight,
                         float distance, float time) const;
+    float lightVisibility(std::size_t light, const LightSample& ls, const glm::vec3& p,
+                          const glm::vec3& n, float time) const;
+    /// Irradiance at p (normal n) straight from the lights, shadowed.
+    glm::vec3 directIrradiance(const glm::vec3& p, const glm::vec3& n, float time) const;
+    /// Light bounced off other surfaces leaving p towards v through the diffuse lobe.
+    glm::vec3 indirectLight(const SurfaceParameters& s, const ShadingPoint& p, const glm::vec3& n,
+                            const glm::vec3& v) const;
+    glm::vec3 environmentDiffuse(const ShadingPoint& p, const glm::vec3& n) const;
 
     const Scene& scene_;
     AovSet aovs_;
@@ -105,6 +139,10 @@ private:
     LightSet lights_;
     bool aoOn_ = false;
     bool translucentOccluders_ = false; // else shadow rays stop at the first hit
+    IndirectMethod indirect_ = IndirectMethod::Off;
+    EnvironmentDiffuseMethod environmentDiffuse_ = EnvironmentDiffuseMethod::Map;
+    float vplClamp_ = 0;
+    std::vector<Vpl> vpls_;
 };
 
 } // namespace render

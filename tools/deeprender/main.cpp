@@ -26,6 +26,9 @@ struct Options {
     float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
+    std::string indirect = "scene", envDiffuse = "scene";
+    int vpls = 0, indirectSamples = 256, envRays = 256;
+    float vplClamp = -1;
     float shadingRate = 1.0f, depthTolerance = -1.0f, normalTolerance = -1.0f;
     std::uint32_t seed = 0;
     bool half = false;
@@ -71,7 +74,7 @@ int main(int argc, char** argv) {
                    "Render only pixels X0,Y0,X1,Y1 (inclusive), e.g. one tile of a farm job");
     app.add_option("--aov", o.aovs,
                    "Extra channels, comma-separated: id, N, P, diffuse, specular, emission, "
-                   "albedo, ao, volume");
+                   "albedo, ao, volume, indirect");
     app.add_option("--collapse", o.collapse,
                    "Hit collapsing: recommended (default) or exact (see docs/collapse.md)")
         ->check(CLI::IsMember({"recommended", "exact"}));
@@ -115,6 +118,25 @@ int main(int argc, char** argv) {
     app.add_option("--shadow-bias", o.shadowBias,
                    "Shadow maps: depth bias, a fraction of the distance to the light")
         ->check(CLI::Range(0.0f, 1.0f));
+    app.add_option("--indirect", o.indirect,
+                   "Bounced light: scene (VPLs when the scene's \"indirect\" is on, the default), "
+                   "vpl, path (one bounce path traced, the reference) or off")
+        ->check(CLI::IsMember({"scene", "vpl", "path", "off"}));
+    app.add_option("--vpls", o.vpls, "VPL paths a light (0 = the scene's, default 256)")
+        ->check(CLI::Range(0, 1 << 20));
+    app.add_option("--vpl-clamp", o.vplClamp,
+                   "VPL distances below this count as this, scene units (default: the scene's, "
+                   "0.1)")
+        ->check(CLI::Range(0.0f, 1e12f));
+    app.add_option("--indirect-samples", o.indirectSamples,
+                   "--indirect path: cosine-weighted rays a shading point")
+        ->check(CLI::Range(1, 1 << 20));
+    app.add_option("--env-diffuse", o.envDiffuse,
+                   "Environment's diffuse term: scene (the default: map unless the scene says "
+                   "sh), map (cosine-convolved), sh (spherical harmonics, order 2) or ray")
+        ->check(CLI::IsMember({"scene", "map", "sh", "ray"}));
+    app.add_option("--env-rays", o.envRays, "--env-diffuse ray: directions a shading point")
+        ->check(CLI::Range(1, 1 << 20));
     app.add_option("--volume-method", o.volumeMethod,
                    "Media (scene \"media\"): analytic (default), hybrid or march")
         ->check(CLI::IsMember({"analytic", "hybrid", "march"}));
@@ -176,6 +198,19 @@ int main(int argc, char** argv) {
             o.shadows == "map" ? render::ShadowMethod::Map : render::ShadowMethod::Ray;
         ro.shading.shadowMapResolution = o.shadowMapResolution;
         ro.shading.shadowBias = o.shadowBias;
+        ro.shading.indirect = o.indirect == "vpl"    ? render::IndirectMethod::Vpl
+                              : o.indirect == "path" ? render::IndirectMethod::PathTraced
+                              : o.indirect == "off"  ? render::IndirectMethod::Off
+                                                     : render::IndirectMethod::Scene;
+        ro.shading.vplPaths = o.vpls;
+        ro.shading.vplClamp = o.vplClamp;
+        ro.shading.indirectSamples = o.indirectSamples;
+        ro.shading.environmentDiffuse =
+            o.envDiffuse == "map"   ? render::EnvironmentDiffuseMethod::Map
+            : o.envDiffuse == "sh"  ? render::EnvironmentDiffuseMethod::Sh
+            : o.envDiffuse == "ray" ? render::EnvironmentDiffuseMethod::Ray
+                                    : render::EnvironmentDiffuseMethod::Scene;
+        ro.shading.environmentRays = o.envRays;
         ro.hbao.directions = o.hbaoDirections;
         ro.hbao.steps = o.hbaoSteps;
         ro.hbao.angleBiasDegrees = o.hbaoBias;

@@ -1,0 +1,162 @@
+// Instant radiosity: a VPL on a facing plane against the point-light formula, the white furnace
+// (a point light at the centre of a closed sphere, where one bounce is known in closed form)
+// with the clamp's energy loss against its prediction, the path-traced reference in the same
+// furnace, and the determinism of the VPL set.
+#include "brdf.h"
+#include "lights.h"
+#include "ray_tracer.h"
+#include "render.h"
+#include "vpl.h"
+#include "world_geometry.h"
+
+#include <deep/flat_image.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace render {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+TEST(Vpl, OnAFacingPlaneIsAPointLightTimesTheEmitterCosine) {
+    // A VPL 2 units above the plane z = 0, facing down, against a point light of intensity
+    // power / pi at the same place: equal straight below, times cos at the emitter elsewhere.
+    const Vpl vpl{glm::vec3(0.5f, -0.25f, 2.0f), glm::vec3(0, 0, -1), glm::vec3(3.0f, 1.5f, 0.3f)};
+    Scene scene;
+    Light point;
+    point.position = glm::dvec3(vpl.position);
+    point.color = glm::dvec3(vpl.power / kPi);
+    point.intensity = 1;
+    scene.lights.push_back(point);
+    const LightSet lights(scene);
+    const glm::vec3 n(0, 0, 1);
+    for (const glm::vec3 x :
+         {glm::vec3(0.5f, -0.25f, 0), glm::vec3(1.5f, 0.75f, 0), glm::vec3(-2.0f, 3.0f, 0)}) {
+        LightSample ls;
+        ASSERT_TRUE(lights.sample(0, x, ls));
+        const float cosEmitter = -glm::dot(vpl.normal, ls.toLight);
+        const glm::vec3 expected = ls.radiance * glm::dot(n, ls.toLight) * cosEmitter;
+        glm::vec3 l;
+        float distance = 0;
+        const glm::vec3 e = vplIrradiance(vpl, x, n, 0.1f, l, distance);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(e[c], expected[c], 1e-6f + 1e-5f * expected[c]);
+        EXPECT_NEAR(distance, ls.distance, 1e-5f);
+    }
+    // Behind the emitter and behind the receiver: nothing. Within the clamp: d^2 -> clamp^2.
+    glm::vec3 l;
+    float d = 0;
+    EXPECT_EQ(vplIrradiance(vpl, glm::vec3(0, 0, 3), glm::vec3(0, 0, -1), 0, l, d), glm::vec3(0));
+    EXPECT_EQ(vplIrradiance(vpl, glm::vec3(0.5f, -0.25f, 0), -n, 0, l, d), glm::vec3(0));
+    const glm::vec3 x(0.5f, -0.25f, 1.9f);
+    EXPECT_NEAR(vplIrradiance(vpl, x, n, 0.5f, l, d).x, 3.0f / (kPi * 0.25f), 1e-4f);
+}
+
+// The inside of a closed sphere of radius 1, albedo 0.5, a point light of intensity 4 at its
+// centre, the camera there too. Direct irradiance is E0 = 4 everywhere; any two points see each
+// other with cos cos / d^2 = 1/4, so N VPLs of power 4 pi E0 rho / N light every point with
+// rho E0 (one bounce): the exact one-bounce radiance is that irradiance, uniform, reflected.
+struct Furnace {
+    Scene scene;
+    RenderOptions options;
+    Furnace() {
+        scene.camera.width = scene.camera.height = 8;
+        scene.camera.position = glm::dvec3(0);
+        scene.camera.lookAt = glm::dvec3(0, 0, -1);
+        scene.camera.horizontalFovDegrees = 10;
+        Object sphere;
+        sphere.shape.kind = ShapeKind::Sphere;
+        sphere.material.color = glm::dvec3(0.5);
+        sphere.material.roughness = 1;
+        scene.objects.push_back(sphere);
+        Light l;
+        l.position = glm::dvec3(0);
+        l.intensity = 4;
+        scene.lights.push_back(l);
+        scene.indirect.vplPaths = 256;
+        options.samplesPerPixel = 1;
+    }
+    double meanRed(IndirectMethod m) {
+        options.shading.indirect = m;
+        const deep::FlatImage image = renderFlat(scene, options);
+        double sum = 0;
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 8; ++x) sum += image.at(0, x, y);
+        return sum / 64;
+    }
+    // Expected ratio of one bounce to direct light (both lobes) at normal view (nv ~ 1 in the
+    // 10 degree view).
+    static double expectedRatio() {
+        SurfaceParameters s;
+        s.baseColor = glm::vec3(0.5f);
+        s.roughness = 1;
+        const glm::vec3 n(0, 0, 1);
+        const float direct = evaluateBrdf(s, n, n, n).x * 4;
+        const float bounce = environmentReflectance(s, 1).diffuse.x * 0.5f * 4 / kPi;
+        return double(bounce / direct);
+    }
+};
+
+TEST(Vpl, WhiteFurnaceOneBounceConservesEnergy) {
+    Furnace f;
+    const double direct = f.meanRed(IndirectMethod::Off);
+    const double withVpls = f.meanRed(IndirectMethod::Vpl);
+    const double ratio = (withVpls - direct) / direct, expected = Furnace::expectedRatio();
+    std::printf("furnace: one bounce / direct %.5f, expected %.5f\n", ratio, expected);
+    // The clamp (0.1) removes dmin^2 / (8 R^2) = 0.125% on average; the rest is float rounding
+    // and the VPLs' offset from the surface.
+    EXPECT_NEAR(ratio / expected, 1 - 0.00125, 0.003);
+}
+
+TEST(Vpl, ClampEnergyLossMatchesItsPrediction) {
+    // With clamp distance c every VPL within c of the point gives d^2 / c^2 of its due: on the
+    // sphere (uniform VPL density) the mean loss is c^2 / (8 R^2).
+    Furnace f;
+    f.scene.indirect.vplPaths = 4096;
+    const double direct = f.meanRed(IndirectMethod::Off);
+    const double expected = Furnace::expectedRatio();
+    for (double c : {0.3, 0.6}) {
+        f.scene.indirect.clampDistance = c;
+        const double ratio = (f.meanRed(IndirectMethod::Vpl) - direct) / direct;
+        const double loss = 1 - ratio / expected;
+        std::printf("clamp %.1f: energy loss %.4f, predicted %.4f\n", c, loss, c * c / 8);
+        EXPECT_NEAR(loss, c * c / 8, 0.25 * c * c / 8 + 0.002) << c;
+    }
+}
+
+TEST(Vpl, PathTracedReferenceMatchesTheFurnace) {
+    Furnace f;
+    f.options.shading.indirectSamples = 64;
+    const double direct = f.meanRed(IndirectMethod::Off);
+    const double ratio = (f.meanRed(IndirectMethod::PathTraced) - direct) / direct;
+    // Every hit reflects the same radiance: only float rounding remains.
+    EXPECT_NEAR(ratio / Furnace::expectedRatio(), 1.0, 1e-3);
+}
+
+TEST(Vpl, SetDependsOnlyOnTheSceneAndTheSeed) {
+    Furnace f;
+    const std::vector<ObjectGeometry> geometry = buildWorldGeometry(f.scene);
+    const RayTracer tracer(geometry);
+    const LightSet lights(f.scene);
+    const std::vector<Vpl> a = traceVpls(f.scene, lights, tracer, f.scene.indirect, 7);
+    const std::vector<Vpl> b = traceVpls(f.scene, lights, tracer, f.scene.indirect, 7);
+    const std::vector<Vpl> c = traceVpls(f.scene, lights, tracer, f.scene.indirect, 8);
+    ASSERT_EQ(a.size(), 256u);
+    ASSERT_EQ(b.size(), a.size());
+    bool differs = false;
+    glm::vec3 power(0);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_EQ(a[i].position, b[i].position);
+        EXPECT_EQ(a[i].power, b[i].power);
+        differs = differs || a[i].position != c[i].position;
+        power += a[i].power;
+        EXPECT_NEAR(glm::length(a[i].position), 1.0f, 1e-3f); // on the sphere, nudged inwards
+    }
+    EXPECT_TRUE(differs);
+    // Total power: the light's 4 pi * 4 W times the albedo 0.5.
+    EXPECT_NEAR(power.x, 4 * kPi * 4 * 0.5f, 1e-3f * power.x);
+}
+
+} // namespace
+} // namespace render
