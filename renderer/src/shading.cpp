@@ -112,6 +112,20 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
         IndirectLight settings = scene.indirect;
         if (options.vplPaths > 0) settings.vplPaths = options.vplPaths;
         vpls_ = traceVpls(scene, lights_, *tracer, settings, options.seed);
+        if (options.vplShadows == ShadowMethod::Map) {
+            // Each VPL as a shadowed point light of its own cube map (bounds matter only to
+            // directional lights, so no geometry is needed).
+            Scene asLights;
+            asLights.camera = scene.camera;
+            for (const Vpl& v : vpls_) {
+                Light l;
+                l.position = glm::dvec3(v.position);
+                asLights.lights.push_back(l);
+            }
+            vplMaps_ = std::make_shared<const ShadowMaps>(asLights, std::vector<ObjectGeometry>{},
+                                                          *tracer, options.vplShadowMapResolution,
+                                                          options.vplShadowBias);
+        }
     }
 }
 
@@ -238,12 +252,13 @@ glm::vec3 Shader::indirectLight(const SurfaceParameters& s, const ShadingPoint& 
                                 const glm::vec3& n, const glm::vec3& v) const {
     glm::vec3 sum(0);
     if (indirect_ == IndirectMethod::Vpl) {
-        for (const Vpl& vpl : vpls_) {
+        for (std::size_t i = 0; i < vpls_.size(); ++i) {
             glm::vec3 l;
             float distance = 0;
-            const glm::vec3 e = vplIrradiance(vpl, p.position, n, vplClamp_, l, distance);
+            const glm::vec3 e = vplIrradiance(vpls_[i], p.position, n, vplClamp_, l, distance);
             if (e == glm::vec3(0)) continue;
-            const float shadow = transmittance(p.position, n, l, distance, p.time);
+            const float shadow = vplMaps_ ? vplMaps_->visibility(i, p.position)
+                                          : transmittance(p.position, n, l, distance, p.time);
             if (shadow <= 0) continue;
             sum += evaluateLobes(s, n, l, v).diffuse * e * shadow;
         }

@@ -22,6 +22,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -77,9 +78,13 @@ struct ShadingOptions {
     int shadowMapResolution = 1024;           ///< texels a side
     float shadowBias = 0.005f; ///< shadow maps: in units of the distance to the light
     IndirectMethod indirect = IndirectMethod::Scene;
-    int vplPaths = 0;          ///< paths a light; 0 = the scene's indirect.vpls
-    float vplClamp = -1;       ///< VPL clamp distance; < 0 = the scene's indirect.clamp
-    int indirectSamples = 256; ///< PathTraced: cosine-weighted rays a shading point
+    int vplPaths = 0; ///< paths a light; 0 = the scene's indirect.vpls
+    /// VPL visibility: shadow rays, or a small cube shadow map a VPL (shadow_map.h).
+    ShadowMethod vplShadows = ShadowMethod::Ray;
+    int vplShadowMapResolution = 64; ///< texels a cube-face side
+    float vplShadowBias = 0.05f;     ///< larger than the lights': VPLs see their neighbours grazing
+    float vplClamp = -1;             ///< VPL clamp distance; < 0 = the scene's indirect.clamp
+    int indirectSamples = 256;       ///< PathTraced: cosine-weighted rays a shading point
     EnvironmentDiffuseMethod environmentDiffuse = EnvironmentDiffuseMethod::Scene;
     int environmentRays = 256; ///< Ray environment term: cosine-weighted directions a point
     std::uint32_t seed = 0;    ///< of the VPL paths (the render's seed)
@@ -143,6 +148,7 @@ private:
     EnvironmentDiffuseMethod environmentDiffuse_ = EnvironmentDiffuseMethod::Map;
     float vplClamp_ = 0;
     std::vector<Vpl> vpls_;
+    std::shared_ptr<const ShadowMaps> vplMaps_; // with vplShadows == Map
 };
 
 } // namespace render

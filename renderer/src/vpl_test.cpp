@@ -109,6 +109,24 @@ TEST(Vpl, WhiteFurnaceOneBounceConservesEnergy) {
     EXPECT_NEAR(ratio / expected, 1 - 0.00125, 0.003);
 }
 
+TEST(Vpl, ShadowMapsAVplSeeTheFurnaceNearlyOpen) {
+    // The inside of a sphere is visible from everywhere on it, but each VPL sees its neighbours
+    // at grazing angles, where a map's depth changes fast across a texel: the bias decides how
+    // much self-shadowing remains. Measured (one bounce over the closed form): res 32 bias 0.005
+    // 0.630; res 64 bias 0.05 (the defaults) 0.985; res 128 bias 0.1 0.9996.
+    Furnace f;
+    f.options.shading.vplShadows = ShadowMethod::Map;
+    const double direct = f.meanRed(IndirectMethod::Off);
+    auto ratio = [&](int res, float bias) {
+        f.options.shading.vplShadowMapResolution = res;
+        f.options.shading.vplShadowBias = bias;
+        return (f.meanRed(IndirectMethod::Vpl) - direct) / direct / Furnace::expectedRatio();
+    };
+    EXPECT_NEAR(ratio(64, 0.05f), 0.985, 0.01);
+    EXPECT_NEAR(ratio(128, 0.1f), 1.0, 0.003);
+    EXPECT_LT(ratio(32, 0.005f), 0.7);
+}
+
 TEST(Vpl, ClampEnergyLossMatchesItsPrediction) {
     // With clamp distance c every VPL within c of the point gives d^2 / c^2 of its due: on the
     // sphere (uniform VPL density) the mean loss is c^2 / (8 R^2).

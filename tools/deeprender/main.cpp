@@ -27,8 +27,9 @@ struct Options {
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
     std::string indirect = "scene", envDiffuse = "scene";
-    int vpls = 0, indirectSamples = 256, envRays = 256;
-    float vplClamp = -1;
+    int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64;
+    std::string vplShadows = "ray";
+    float vplClamp = -1, vplShadowBias = 0.05f;
     float shadingRate = 1.0f, depthTolerance = -1.0f, normalTolerance = -1.0f;
     std::uint32_t seed = 0;
     bool half = false;
@@ -128,6 +129,16 @@ int main(int argc, char** argv) {
                    "VPL distances below this count as this, scene units (default: the scene's, "
                    "0.1)")
         ->check(CLI::Range(0.0f, 1e12f));
+    app.add_option("--vpl-shadows", o.vplShadows,
+                   "VPL visibility: ray (shadow rays, the default) or map (a cube shadow map a "
+                   "VPL)")
+        ->check(CLI::IsMember({"ray", "map"}));
+    app.add_option("--vpl-shadow-map-res", o.vplShadowMapResolution,
+                   "VPL shadow maps: texels a cube-face side")
+        ->check(CLI::Range(2, 4096));
+    app.add_option("--vpl-shadow-bias", o.vplShadowBias,
+                   "VPL shadow maps: depth bias, a fraction of the distance to the VPL (0.05)")
+        ->check(CLI::Range(0.0f, 1.0f));
     app.add_option("--indirect-samples", o.indirectSamples,
                    "--indirect path: cosine-weighted rays a shading point")
         ->check(CLI::Range(1, 1 << 20));
@@ -204,6 +215,10 @@ int main(int argc, char** argv) {
                                                      : render::IndirectMethod::Scene;
         ro.shading.vplPaths = o.vpls;
         ro.shading.vplClamp = o.vplClamp;
+        ro.shading.vplShadows =
+            o.vplShadows == "map" ? render::ShadowMethod::Map : render::ShadowMethod::Ray;
+        ro.shading.vplShadowMapResolution = o.vplShadowMapResolution;
+        ro.shading.vplShadowBias = o.vplShadowBias;
         ro.shading.indirectSamples = o.indirectSamples;
         ro.shading.environmentDiffuse =
             o.envDiffuse == "map"   ? render::EnvironmentDiffuseMethod::Map
