@@ -149,17 +149,26 @@ INSTANTIATE_TEST_SUITE_P(Render, BleedBoxScene,
                          });
 
 TEST(BleedBoxTile, FarmTileHasTheWholeFramesBits) {
+    // The VPL set depends on the scene and the seed alone, so a tile (here one of a 16-pixel farm
+    // grid, and an unaligned crop) shades with the whole frame's VPLs, in both modes.
     const Scene scene = bleedScene();
-    RenderOptions options;
-    options.samplesPerPixel = 4;
-    options.tileSize = 16;
-    const deep::FlatImage whole = deep::flatten(renderDeep(scene, options));
-    options.crop = deep::Box2i({32, 16}, {47, 31});
-    const deep::FlatImage tile = deep::flatten(renderDeep(scene, options));
-    for (int c = 0; c < 4; ++c)
-        for (int y = 16; y <= 31; ++y)
-            for (int x = 32; x <= 47; ++x)
-                ASSERT_EQ(tile.at(c, x, y), whole.at(c, x, y)) << c << " " << x << "," << y;
+    for (VisibilityMode mode : {VisibilityMode::Ray, VisibilityMode::Micropolygon}) {
+        RenderOptions options;
+        options.mode = mode;
+        options.samplesPerPixel = 4;
+        options.tileSize = 16;
+        const deep::FlatImage whole = deep::flatten(renderDeep(scene, options));
+        for (const deep::Box2i& crop :
+             {deep::Box2i({32, 16}, {47, 31}), deep::Box2i({13, 5}, {40, 30})}) {
+            options.crop = crop;
+            const deep::FlatImage tile = deep::flatten(renderDeep(scene, options));
+            for (int c = 0; c < 4; ++c)
+                for (int y = crop.min.y; y <= crop.max.y; ++y)
+                    for (int x = crop.min.x; x <= crop.max.x; ++x)
+                        ASSERT_EQ(tile.at(c, x, y), whole.at(c, x, y))
+                            << int(mode) << " channel " << c << " pixel " << x << "," << y;
+        }
+    }
 }
 
 } // namespace
