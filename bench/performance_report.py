@@ -84,7 +84,8 @@ def number(s):
     return float(m.group(0)) if m else None
 
 trades = []  # (page, label, [(time, error, name)])
-for page in ["ao.md", "shadows.md", "volumes.md", "defocus.md", "collapse.md", "performance-flatten.md"]:
+for page in ["ao.md", "shadows.md", "indirect.md", "volumes.md", "defocus.md", "collapse.md",
+             "performance-flatten.md"]:
     path = page_path(page)
     if not os.path.exists(path):
         continue
@@ -193,6 +194,7 @@ if trades:
         md.append(f"- {link(page)}: {len(pts)} settings, {label}")
 md += ["", f"The pages: flatten steps ({link('performance-flatten.md')}), the collapse limit",
        f"and tolerances ({link('collapse.md')}), HBAO settings ({link('ao.md')}), shadow maps",
-       f"({link('shadows.md')}), volume methods ({link('volumes.md')}), defocus quality",
+       f"({link('shadows.md')}), indirect light ({link('indirect.md')}), volume methods "
+       f"({link('volumes.md')}), defocus quality",
        f"({link('defocus.md')}).", ""]
 open(os.path.join(out, "performance.md"), "w").write("\n".join(md) + "\n")

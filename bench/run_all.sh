@@ -53,6 +53,8 @@ stage "HBAO against ray-traced AO"; s=$(date +%s)
 if [ $full = 1 ]; then bash "$here/run_ao.sh" "$build" 160 256; else bash "$here/run_ao.sh" "$build" 80 64; fi > "$results/ao.log" 2>&1; done_in "$s"
 stage "shadow maps against shadow rays"; s=$(date +%s)
 if [ $full = 1 ]; then bash "$here/run_shadows.sh" "$build"; else bash "$here/run_shadows.sh" "$build" 100x56; fi > "$results/shadows.log" 2>&1; done_in "$s"
+stage "indirect light against path tracing"; s=$(date +%s)
+if [ $full = 1 ]; then bash "$here/run_indirect.sh" "$build"; else bash "$here/run_indirect.sh" "$build" 64x48 512; fi > "$results/indirect.log" 2>&1; done_in "$s"
 for extra in run_volume.sh run_defocus.sh; do
   if [ -f "$here/$extra" ] && [ $full = 1 ]; then
     stage "$extra"; s=$(date +%s); bash "$here/$extra" "$build" > "$results/$extra.log" 2>&1 || echo "(failed, see $results/$extra.log)"; done_in "$s"
