@@ -248,34 +248,22 @@ glm::vec3 stratifiedCosine(const glm::vec3& n, const glm::vec3& t, const glm::ve
 
 } // namespace
 
-glm::vec3 Shader::indirectLight(const SurfaceParameters& s, const ShadingPoint& p,
-                                const glm::vec3& n, const glm::vec3& v) const {
-    glm::vec3 sum(0);
-    if (indirect_ == IndirectMethod::Vpl) {
-        for (std::size_t i = 0; i < vpls_.size(); ++i) {
-            glm::vec3 l;
-            float distance = 0;
-            const glm::vec3 e = vplIrradiance(vpls_[i], p.position, n, vplClamp_, l, distance);
-            if (e == glm::vec3(0)) continue;
-            const float shadow = vplMaps_ ? vplMaps_->visibility(i, p.position)
-                                          : transmittance(p.position, n, l, distance, p.time);
-            if (shadow <= 0) continue;
-            sum += evaluateLobes(s, n, l, v).diffuse * e * shadow;
-        }
-        return sum;
-    }
-    if (indirect_ != IndirectMethod::PathTraced) return sum;
-    // One bounce: cosine-weighted rays; the surface hit reflects its direct light (Lambert, the
-    // albedo a VPL carries); f * L * cos / pdf = f * L * pi.
+glm::vec3 Shader::tracedBounce(const SurfaceParameters& s, const ShadingPoint& p,
+                               const glm::vec3& n, const glm::vec3& v, int count,
+                               float clamp) const {
+    // Cosine-weighted rays; the surface hit reflects its direct light (Lambert, the albedo a VPL
+    // carries); f * L * cos / pdf = f * L * pi. With a clamp distance c only hits nearer than c
+    // count, weighted by 1 - t^2 / c^2: what the clamp takes from VPLs there.
     glm::vec3 t, b;
     frame(n, t, b);
     const float eps = rayOffset(p.position);
     const glm::vec3 origin = p.position + n * eps;
-    const int count = std::max(1, options_.indirectSamples);
+    const float reach = clamp > 0 ? clamp : 1e30f;
+    glm::vec3 sum(0);
     for (int i = 0; i < count; ++i) {
-        const glm::vec3 d = stratifiedCosine(n, t, b, i, count, p.seed, 21u);
+        const glm::vec3 d = stratifiedCosine(n, t, b, i, count, p.seed, clamp > 0 ? 41u : 21u);
         SurfaceHit h;
-        if (!tracer_->nearestHit(origin, d, eps, 1e30f, p.time, h)) continue;
+        if (!tracer_->nearestHit(origin, d, eps, reach, p.time, h)) continue;
         const Object& o = scene_.objects[std::size_t(h.object)];
         if (o.matte) continue;
         const glm::vec3 albedo =
@@ -284,9 +272,31 @@ glm::vec3 Shader::indirectLight(const SurfaceParameters& s, const ShadingPoint& 
         const glm::vec3 y = origin + d * h.t;
         const glm::vec3 ny = glm::dot(h.normal, d) > 0 ? -h.normal : h.normal;
         const glm::vec3 radiance = albedo * directIrradiance(y, ny, p.time) / kPi;
-        sum += evaluateLobes(s, n, d, v).diffuse * radiance * kPi;
+        const float w = clamp > 0 ? std::max(0.0f, 1 - h.t * h.t / (clamp * clamp)) : 1.0f;
+        sum += evaluateLobes(s, n, d, v).diffuse * radiance * (kPi * w);
     }
     return sum / float(count);
+}
+
+glm::vec3 Shader::indirectLight(const SurfaceParameters& s, const ShadingPoint& p,
+                                const glm::vec3& n, const glm::vec3& v) const {
+    if (indirect_ == IndirectMethod::PathTraced)
+        return tracedBounce(s, p, n, v, std::max(1, options_.indirectSamples), 0);
+    glm::vec3 sum(0);
+    if (indirect_ != IndirectMethod::Vpl) return sum;
+    for (std::size_t i = 0; i < vpls_.size(); ++i) {
+        glm::vec3 l;
+        float distance = 0;
+        const glm::vec3 e = vplIrradiance(vpls_[i], p.position, n, vplClamp_, l, distance);
+        if (e == glm::vec3(0)) continue;
+        const float shadow = vplMaps_ ? vplMaps_->visibility(i, p.position)
+                                      : transmittance(p.position, n, l, distance, p.time);
+        if (shadow <= 0) continue;
+        sum += evaluateLobes(s, n, l, v).diffuse * e * shadow;
+    }
+    if (options_.vplCompensationRays > 0 && vplClamp_ > 0)
+        sum += tracedBounce(s, p, n, v, options_.vplCompensationRays, vplClamp_);
+    return sum;
 }
 
 glm::vec3 Shader::environmentDiffuse(const ShadingPoint& p, const glm::vec3& n) const {

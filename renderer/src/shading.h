@@ -5,10 +5,10 @@
 // point and the light: 1 - opacity each), plus the environment through the same BRDF's split-sum
 // reflectance, unshadowed but multiplied by ambient occlusion when it is on; its diffuse part
 // from the cosine-convolved map, the spherical-harmonic projection (sh_lighting.h) or cosine-
-// weighted rays. Light bounced off other surfaces, when asked for (the scene's "indirect" or
-// the options), through the diffuse lobe: from virtual point lights (vpl.h) with shadow rays, or
-// path traced (one bounce, the reference). Scenes without
-// lights get a headlight: emission + colour * (0.25 ao + 0.75 |N.V|). Surfaces are two-sided.
+// weighted rays. Light bounced off other surfaces, when asked for (the scene's "indirect" or the
+// options), through the diffuse lobe: from virtual point lights (vpl.h) seen by shadow rays or a
+// cube shadow map a VPL, or path traced (one bounce, the reference). Scenes without lights get a
+// headlight: emission + colour * (0.25 ao + 0.75 |N.V|). Surfaces are two-sided.
 // Matte objects emit nothing and hold out (flag 0x02).
 #pragma once
 
@@ -84,7 +84,10 @@ struct ShadingOptions {
     int vplShadowMapResolution = 64; ///< texels a cube-face side
     float vplShadowBias = 0.05f;     ///< larger than the lights': VPLs see their neighbours grazing
     float vplClamp = -1;             ///< VPL clamp distance; < 0 = the scene's indirect.clamp
-    int indirectSamples = 256;       ///< PathTraced: cosine-weighted rays a shading point
+    /// Rays a shading point that return the first bounce's light the clamp removes (hits nearer
+    /// than the clamp distance, path traced); 0 = none.
+    int vplCompensationRays = 0;
+    int indirectSamples = 256; ///< PathTraced: cosine-weighted rays a shading point
     EnvironmentDiffuseMethod environmentDiffuse = EnvironmentDiffuseMethod::Scene;
     int environmentRays = 256; ///< Ray environment term: cosine-weighted directions a point
     std::uint32_t seed = 0;    ///< of the VPL paths (the render's seed)
@@ -131,6 +134,10 @@ private:
                           const glm::vec3& n, float time) const;
     /// Irradiance at p (normal n) straight from the lights, shadowed.
     glm::vec3 directIrradiance(const glm::vec3& p, const glm::vec3& n, float time) const;
+    /// One bounce path traced with `count` rays; with clamp > 0 only the part VPLs clamped at
+    /// that distance miss.
+    glm::vec3 tracedBounce(const SurfaceParameters& s, const ShadingPoint& p, const glm::vec3& n,
+                           const glm::vec3& v, int count, float clamp) const;
     /// Light bounced off other surfaces leaving p towards v through the diffuse lobe.
     glm::vec3 indirectLight(const SurfaceParameters& s, const ShadingPoint& p, const glm::vec3& n,
                             const glm::vec3& v) const;

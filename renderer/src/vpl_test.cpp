@@ -143,6 +143,20 @@ TEST(Vpl, ClampEnergyLossMatchesItsPrediction) {
     }
 }
 
+TEST(Vpl, CompensationReturnsWhatTheClampRemoves) {
+    // Clamp 0.6 removes 4.5% on the sphere; 64 short rays a point return it to float rounding
+    // and their own noise.
+    Furnace f;
+    f.scene.indirect.vplPaths = 4096;
+    f.scene.indirect.clampDistance = 0.6;
+    f.options.shading.vplCompensationRays = 64;
+    const double direct = f.meanRed(IndirectMethod::Off);
+    const double ratio = (f.meanRed(IndirectMethod::Vpl) - direct) / direct;
+    std::printf("clamp 0.6 compensated: one bounce / direct %.5f of the closed form\n",
+                ratio / Furnace::expectedRatio());
+    EXPECT_NEAR(ratio / Furnace::expectedRatio(), 1.0, 0.005);
+}
+
 TEST(Vpl, PathTracedReferenceMatchesTheFurnace) {
     Furnace f;
     f.options.shading.indirectSamples = 64;

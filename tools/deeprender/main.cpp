@@ -27,7 +27,8 @@ struct Options {
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
     std::string indirect = "scene", envDiffuse = "scene";
-    int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64;
+    int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64,
+        vplCompensate = 0;
     std::string vplShadows = "ray";
     float vplClamp = -1, vplShadowBias = 0.05f;
     float shadingRate = 1.0f, depthTolerance = -1.0f, normalTolerance = -1.0f;
@@ -129,6 +130,10 @@ int main(int argc, char** argv) {
                    "VPL distances below this count as this, scene units (default: the scene's, "
                    "0.1)")
         ->check(CLI::Range(0.0f, 1e12f));
+    app.add_option("--vpl-compensate", o.vplCompensate,
+                   "Return the energy the VPL clamp removes with N short path-traced rays a "
+                   "shading point (0, the default: not returned)")
+        ->check(CLI::Range(0, 1 << 20));
     app.add_option("--vpl-shadows", o.vplShadows,
                    "VPL visibility: ray (shadow rays, the default) or map (a cube shadow map a "
                    "VPL)")
@@ -215,6 +220,7 @@ int main(int argc, char** argv) {
                                                      : render::IndirectMethod::Scene;
         ro.shading.vplPaths = o.vpls;
         ro.shading.vplClamp = o.vplClamp;
+        ro.shading.vplCompensationRays = o.vplCompensate;
         ro.shading.vplShadows =
             o.vplShadows == "map" ? render::ShadowMethod::Map : render::ShadowMethod::Ray;
         ro.shading.vplShadowMapResolution = o.vplShadowMapResolution;
