@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Indirect light against a path-traced reference on samples/scenes/bleed_box.json: instant
-# radiosity by VPL count, clamp and VPL visibility (shadow rays or a cube map a VPL; also with the
-# spot's direct light by shadow maps), the reference itself at fewer rays, in ray and micropolygon
-# mode; and the environment's diffuse term (cosine-convolved map, spherical harmonics, fewer rays)
-# against 1024 cosine-weighted rays a point under samples/textures/sky.exr. Every render goes
-# through the deep stream (deeprender -o, exrdeepflatten); one thread each, timed in CPU seconds
-# (user + system) so that other work on the machine does not enter the ratios. Writes
+# Indirect light against a path-traced reference on samples/scenes/bleed_box.json: instant radiosity
+# by VPL count, clamp (and its compensation) and VPL visibility (shadow rays or a cube map a VPL;
+# also with the spot's direct light by shadow maps), the reference itself at fewer rays, in ray and
+# micropolygon mode; and the environment's diffuse term (cosine-convolved map, spherical harmonics,
+# fewer rays) against 1024 cosine-weighted rays a point under samples/textures/sky.exr. Every render
+# goes through the deep stream (deeprender -o, exrdeepflatten); one thread each, timed in CPU
+# seconds (user + system) so that other work on the machine does not enter the ratios. Writes
 # docs/results/indirect.md (DOCS_DIR: there instead).
 # Usage: bench/run_indirect.sh [BUILD_DIR] [WxH] [REFERENCE_RAYS]   (defaults: build 96x72 4096)
 set -euo pipefail
@@ -42,6 +42,9 @@ for mode in ray reyes; do
   for n in 16 64 256; do render "$scene" $mode ${mode}_path$n --indirect path --indirect-samples $n; done
   for n in 32 64 128 256 512 1024; do render "$scene" $mode ${mode}_vpl$n --indirect vpl --vpls $n; done
   for c in 0 0.05 0.2 0.4; do render "$scene" $mode ${mode}_clamp$c --indirect vpl --vpls 256 --vpl-clamp $c; done
+  for c in 0.1 0.4; do
+    render "$scene" $mode ${mode}_comp$c --indirect vpl --vpls 256 --vpl-clamp $c --vpl-compensate 16
+  done
   for r in 16 32 64 128; do
     render "$scene" $mode ${mode}_vplsm$r --indirect vpl --vpls 256 --vpl-shadows map --vpl-shadow-map-res $r
   done
