@@ -1,7 +1,8 @@
 // samples/scenes/bleed_box.json: a red box in a white room lit by a spot, with instant radiosity
 // on. In both visibility modes the right wall beside the box turns red with the bounce and stays
 // grey without it; the `indirect` AOV is the beauty's difference on the same samples; the deep
-// flatten equals the flat render; a farm tile has the whole frame's bits.
+// flatten equals the flat render; a farm tile has the whole frame's bits, with a directional light
+// added too.
 #include "render.h"
 #include "scene_json.h"
 
@@ -169,6 +170,40 @@ TEST(BleedBoxTile, FarmTileHasTheWholeFramesBits) {
                             << int(mode) << " channel " << c << " pixel " << x << "," << y;
         }
     }
+}
+
+TEST(BleedBoxTile, WithASunTheTileStillHasTheWholeFramesBits) {
+    // A directional light through the open front: its VPLs start on the bounding sphere's disk,
+    // which depends on the scene alone, so a crop still shades with the whole frame's set; and
+    // they add bounced light (the indirect AOV's sum grows).
+    Scene scene = bleedScene();
+    RenderOptions options;
+    options.samplesPerPixel = 4;
+    options.tileSize = 16;
+    options.aovs = parseAovs("indirect");
+    auto indirectSum = [](const deep::FlatImage& f) {
+        double sum = 0;
+        for (std::size_t p = 0; p < f.pixelCount(); ++p) sum += f.plane(4)[p];
+        return sum;
+    };
+    const double spotOnly = indirectSum(flattenOf(renderDeep(scene, options)));
+    Light sun;
+    sun.kind = LightKind::Directional;
+    sun.direction = glm::normalize(glm::dvec3(0.2, -0.4, -1));
+    sun.intensity = 3;
+    scene.lights.push_back(sun);
+    const deep::FlatImage whole = flattenOf(renderDeep(scene, options));
+    std::printf("indirect light with the sun over the spot's alone: %.3f\n",
+                indirectSum(whole) / spotOnly);
+    EXPECT_GT(indirectSum(whole), 2 * spotOnly); // measured 3.04
+    const deep::Box2i crop({13, 5}, {40, 30});
+    options.crop = crop;
+    const deep::FlatImage tile = flattenOf(renderDeep(scene, options));
+    for (int c = 0; c < 7; ++c)
+        for (int y = crop.min.y; y <= crop.max.y; ++y)
+            for (int x = crop.min.x; x <= crop.max.x; ++x)
+                ASSERT_EQ(tile.at(c, x, y), whole.at(c, x, y))
+                    << "channel " << c << " pixel " << x << "," << y;
 }
 
 } // namespace

@@ -178,6 +178,20 @@ bool LightSet::emit(std::size_t i, float u1, float u2, glm::vec3& origin, glm::v
     return true;
 }
 
+bool LightSet::emitParallel(std::size_t i, float u1, float u2, const glm::vec3& centre,
+                            float radius, glm::vec3& origin, glm::vec3& direction,
+                            float& area) const {
+    const Entry& e = lights_[i];
+    if (e.light.kind != LightKind::Directional) return false;
+    const float r = radius * std::sqrt(u1), phi = 2 * kPi * u2;
+    // Twice the radius back: outside the sphere with room to spare.
+    origin =
+        centre + e.right * (r * std::cos(phi)) + e.up * (r * std::sin(phi)) - e.axis * (2 * radius);
+    direction = e.axis;
+    area = kPi * radius * radius;
+    return true;
+}
+
 glm::vec3 LightSet::environmentRadiance(const glm::vec3& d) const {
     if (!environment_) return glm::vec3(0);
     if (environmentMap_.empty()) return environmentColor_;

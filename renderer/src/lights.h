@@ -51,6 +51,12 @@ public:
     /// angle; false for directional lights, which have no position.
     bool emit(std::size_t i, float u1, float u2, glm::vec3& origin, glm::vec3& direction,
               float& solidAngle) const;
+    /// For directional light `i`: a ray of its light crossing the disk of `radius` about
+    /// `centre` perpendicular to its travel direction at the unit-square point (u1, u2), uniform
+    /// over the disk's area (r = radius * sqrt(u1), angle 2 pi u2), starting outside the sphere of
+    /// that radius; `area` receives the disk's. False for point and spot lights.
+    bool emitParallel(std::size_t i, float u1, float u2, const glm::vec3& centre, float radius,
+                      glm::vec3& origin, glm::vec3& direction, float& area) const;
 
     bool hasEnvironment() const { return environment_; }
     /// Radiance arriving from direction `d` (unit, towards the environment).

@@ -135,6 +135,24 @@ RayTracer::RayTracer(const std::vector<ObjectGeometry>& geometry)
 
 RayTracer::~RayTracer() = default;
 
+bool RayTracer::boundingSphere(glm::vec3& centre, float& radius) const {
+    // The union of the boxes at times 0 and 1 holds every time between.
+    alignas(16) RTCLinearBounds b;
+    rtcGetSceneLinearBounds(impl_->scene, &b);
+    const glm::vec3 lo =
+        glm::min(glm::vec3(b.bounds0.lower_x, b.bounds0.lower_y, b.bounds0.lower_z),
+                 glm::vec3(b.bounds1.lower_x, b.bounds1.lower_y, b.bounds1.lower_z));
+    const glm::vec3 hi =
+        glm::max(glm::vec3(b.bounds0.upper_x, b.bounds0.upper_y, b.bounds0.upper_z),
+                 glm::vec3(b.bounds1.upper_x, b.bounds1.upper_y, b.bounds1.upper_z));
+    if (!(lo.x <= hi.x && lo.y <= hi.y && lo.z <= hi.z)) return false;
+    const float r = 0.5f * glm::length(hi - lo);
+    if (!std::isfinite(r)) return false;
+    centre = 0.5f * (lo + hi);
+    radius = r;
+    return true;
+}
+
 namespace {
 
 void setUpRay(RTCRay& r, const glm::vec3& o, const glm::vec3& d, float tNear, float tFar,

@@ -40,6 +40,10 @@ public:
     bool nearestHit(const glm::vec3& origin, const glm::vec3& direction, float tNear, float tFar,
                     float time01, SurfaceHit& hit) const;
 
+    /// A sphere holding every surface over the shutter (around Embree's bounding boxes of the
+    /// scene at times 0 and 1); false, leaving the arguments alone, for a scene without geometry.
+    bool boundingSphere(glm::vec3& centre, float& radius) const;
+
 private:
     struct Impl;
     std::unique_ptr<Impl> impl_;

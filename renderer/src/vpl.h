@@ -2,7 +2,8 @@
 // point lights (VPLs) where they meet diffuse surfaces; a VPL sends its power out as a Lambert
 // emitter, so shading with every VPL gives the light that bounced off the scene. The set depends
 // only on the scene and the seed (traced once a frame, on one thread, at frame time 0), so every
-// tile of a farm job sees the same VPLs. Directional lights leave none.
+// tile of a farm job sees the same VPLs. A directional light's paths start on the disk of the
+// scene's bounding sphere perpendicular to it.
 #pragma once
 
 #include "lights.h"
@@ -23,8 +24,10 @@ struct Vpl {
     glm::vec3 power;    ///< flux it re-emits (W), Lambertian about the normal
 };
 
-/// `indirect.vplPaths` paths from every point and spot light (directions stratified over the
-/// light's emission solid angle), each leaving a VPL at up to `indirect.bounces` surfaces
+/// `indirect.vplPaths` paths from every light: from a point or spot light directions stratified
+/// over its emission solid angle, from a directional light parallel rays stratified over the disk
+/// of the scene's bounding sphere perpendicular to it (each carrying the irradiance times the
+/// disk's area over the paths). Each path leaves a VPL at up to `indirect.bounces` surfaces
 /// (cosine-weighted continuation, power times the diffuse albedo, (1 - metallic) * colour *
 /// opacity). Matte objects and metals absorb.
 std::vector<Vpl> traceVpls(const Scene& scene, const LightSet& lights, const RayTracer& tracer,

@@ -1,7 +1,7 @@
 // Instant radiosity: a VPL on a facing plane against the point-light formula, the white furnace
 // (a point light at the centre of a closed sphere, where one bounce is known in closed form)
 // with the clamp's energy loss against its prediction, the path-traced reference in the same
-// furnace, and the determinism of the VPL set.
+// furnace, the determinism of the VPL set, and a directional light's VPLs on a plane.
 #include "brdf.h"
 #include "lights.h"
 #include "ray_tracer.h"
@@ -11,6 +11,7 @@
 
 #include <deep/flat_image.h>
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -188,6 +189,113 @@ TEST(Vpl, SetDependsOnlyOnTheSceneAndTheSeed) {
     EXPECT_TRUE(differs);
     // Total power: the light's 4 pi * 4 W times the albedo 0.5.
     EXPECT_NEAR(power.x, 4 * kPi * 4 * 0.5f, 1e-3f * power.x);
+}
+
+// A white 2 x 3 quad in z = 0 facing +Z under a directional light of irradiance E at 30 degrees
+// from its normal: the VPLs lie on the quad, face the light's side and carry in total what the
+// quad reflects, albedo * E cos 30 * 6.
+struct LitPlane {
+    Scene scene;
+    LitPlane() {
+        Object quad;
+        quad.shape.kind = ShapeKind::Quad;
+        quad.shape.size = glm::dvec3(2, 3, 1);
+        quad.material.color = glm::dvec3(0.8);
+        quad.material.roughness = 1;
+        scene.objects.push_back(quad);
+        Light sun;
+        sun.kind = LightKind::Directional;
+        sun.direction = glm::dvec3(std::sin(glm::radians(30.0)), 0, -std::cos(glm::radians(30.0)));
+        sun.intensity = 3;
+        scene.lights.push_back(sun);
+        scene.indirect.vplPaths = 4096;
+    }
+    static double reflectedPower() { return 0.8 * 3 * std::cos(glm::radians(30.0)) * 6; }
+};
+
+TEST(Vpl, DirectionalLightLeavesThePlanesReflectedPower) {
+    LitPlane p;
+    const std::vector<ObjectGeometry> geometry = buildWorldGeometry(p.scene);
+    const RayTracer tracer(geometry);
+    const LightSet lights(p.scene);
+    for (std::uint32_t seed : {1u, 2u, 3u}) {
+        const std::vector<Vpl> vpls = traceVpls(p.scene, lights, tracer, p.scene.indirect, seed);
+        // The bounding sphere's disk has area pi (1 + 2.25); the quad's shadow on it is 6 cos 30,
+        // 0.509 of it.
+        ASSERT_GT(vpls.size(), 2000u);
+        ASSERT_LT(vpls.size(), 2200u);
+        glm::dvec3 power(0);
+        for (const Vpl& v : vpls) {
+            EXPECT_NEAR(v.position.z, 0.0f, 1e-3f);
+            EXPECT_LE(std::abs(v.position.x), 1.0f);
+            EXPECT_LE(std::abs(v.position.y), 1.5f);
+            EXPECT_EQ(v.normal, glm::vec3(0, 0, 1));
+            power += glm::dvec3(v.power);
+        }
+        // Only the paths near the quad's outline make an error: measured 0.9974 to 1.0017 for
+        // these seeds, 0.993 to 1.0065 over seeds 1 to 40 (up to 1.024 with the angle jittered
+        // rather than stratified).
+        std::printf("sun on a plane, seed %u: %zu VPLs, power / reflected %.5f\n", seed,
+                    vpls.size(), power.x / LitPlane::reflectedPower());
+        EXPECT_NEAR(power.x / LitPlane::reflectedPower(), 1.0, 0.01) << "seed " << seed;
+        EXPECT_EQ(power.x, power.y);
+    }
+}
+
+TEST(Vpl, DirectionalLightOverNoGeometryLeavesNone) {
+    // Without geometry there is no bounding sphere, and no path.
+    LitPlane p;
+    p.scene.objects.clear();
+    const std::vector<ObjectGeometry> none = buildWorldGeometry(p.scene);
+    const RayTracer empty(none);
+    EXPECT_TRUE(traceVpls(p.scene, LightSet(p.scene), empty, p.scene.indirect, 1).empty());
+}
+
+TEST(Vpl, DirectionalLightsBounceMatchesThePathTracedReference) {
+    // A 4 x 4 floor under a sun shining straight down and a wall standing on its far edge, which
+    // the sun's light only grazes: all the wall's light is the floor's bounce. The camera sees
+    // the wall alone; VPLs against one bounce path traced, their mean over the frame.
+    Scene scene;
+    scene.camera.width = scene.camera.height = 8;
+    scene.camera.position = glm::dvec3(0, 1.5, 4);
+    scene.camera.lookAt = glm::dvec3(0, 1.5, -2);
+    scene.camera.horizontalFovDegrees = 20;
+    Object floor;
+    floor.shape.kind = ShapeKind::Quad;
+    floor.shape.size = glm::dvec3(4, 4, 1);
+    floor.material.color = glm::dvec3(0.8);
+    floor.material.roughness = 1;
+    floor.openTransform = floor.closeTransform =
+        glm::rotate(glm::dmat4(1.0), glm::radians(-90.0), glm::dvec3(1, 0, 0));
+    Object wall = floor;
+    wall.shape.size = glm::dvec3(4, 3, 1);
+    wall.openTransform = wall.closeTransform =
+        glm::translate(glm::dmat4(1.0), glm::dvec3(0, 1.5, -2));
+    scene.objects = {floor, wall};
+    Light sun;
+    sun.kind = LightKind::Directional;
+    sun.direction = glm::dvec3(0, -1, 0);
+    sun.intensity = 2;
+    scene.lights.push_back(sun);
+    scene.indirect.vplPaths = 4096;
+    RenderOptions options;
+    options.samplesPerPixel = 1;
+    auto mean = [&](IndirectMethod m) {
+        options.shading.indirect = m;
+        const deep::FlatImage image = renderFlat(scene, options);
+        double sum = 0;
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 8; ++x) sum += image.at(0, x, y);
+        return sum / 64;
+    };
+    options.shading.indirectSamples = 1024;
+    const double off = mean(IndirectMethod::Off), vpl = mean(IndirectMethod::Vpl),
+                 path = mean(IndirectMethod::PathTraced);
+    std::printf("sun on a floor, the wall's bounce: VPLs %.5f, path traced %.5f, off %.5f\n", vpl,
+                path, off);
+    EXPECT_LT(off, 1e-6 * path);
+    EXPECT_GT(path, 0.01);
+    EXPECT_NEAR(vpl / path, 1.0, 0.01); // measured 0.9995
 }
 
 } // namespace
