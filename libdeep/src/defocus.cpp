@@ -182,6 +182,8 @@ private:
     int w_, h_;
     bool gather_ = false;
     int window_ = 0; // R: pixels searched each side of an output pixel
+    // WorkLimits::maxStepsPerPixel: 64 steps an entry of an output pixel; 0: no limit.
+    std::uint64_t stepLimit_ = 0;
     std::vector<SourceInfo> info_;
     std::vector<int> pixelReach_; // max reach over the pixel's spread samples, -1 if none
     std::vector<float> values_;   // sanitised values, nv a sample
@@ -285,6 +287,7 @@ void Defocuser::setup(DefocusStats& stats) {
     int maxReach = 0;
     for (int r : pixelReach_) maxReach = std::max(maxReach, r);
     window_ = maxReach;
+    stepLimit_ = o_.limits.maxStepsPerPixel;
     stats.inputSamples = n;
     stats.inFocusSamples = inFocus;
     stats.clampedSamples = clamped;
@@ -332,6 +335,11 @@ void Defocuser::collect(int x, int y, PixelWork& work) const {
                     e.src = s;
                     e.mask = effectiveMask(image_.masks()[s]);
                     work.entries.push_back(e);
+                    if (stepLimit_ && 64 * std::uint64_t(work.entries.size()) > stepLimit_)
+                        detail::throwOverWorkLimit("defocus: ", image_.dataWindow().min.x + x,
+                                                   image_.dataWindow().min.y + y,
+                                                   work.entries.size(),
+                                                   detail::stepsOverLimit(stepLimit_));
                 };
                 std::uint8_t cover;
                 if (in.kind == kDrop) continue;
@@ -780,7 +788,8 @@ DeepImage defocus(const DeepImage& image, const DefocusCamera& camera,
     // Thick volume samples cut on the blur grid (defocus_slices.h).
     const detail::VolumeSlices slices(cam, options.volumeSlicePx, options.maxRadiusPx);
     DeepImage sliced;
-    const bool cut = detail::sliceVolumes(stacked, slices, options.threads, sliced, s.volumePieces);
+    const bool cut = detail::sliceVolumes(stacked, slices, options.threads,
+                                          options.limits.maxPiecesPerPixel, sliced, s.volumePieces);
     Defocuser d(cut ? sliced : stacked, cam, options, slices);
     d.setup(s);
     s.inputSamples = image.sampleCount();

@@ -56,8 +56,8 @@ using Row = InterleavedRow;
 
 class Slicer {
 public:
-    Slicer(const DeepImage& image, const VolumeSlices& slices)
-        : image_(image), slices_(slices), layout_(image) {}
+    Slicer(const DeepImage& image, const VolumeSlices& slices, std::uint64_t maxPieces)
+        : image_(image), slices_(slices), layout_(image), maxPieces_(maxPieces) {}
 
     void pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) const;
 
@@ -76,12 +76,32 @@ private:
     double scale(double z) const { return slices_.lensScale * (1.0 / slices_.focus - 1.0 / z); }
 
     const DeepImage& image_;
+    /// Throws when the samples of pixel p would be cut into more than maxPieces_ pieces.
+    void checkPieces(std::size_t p, const SampleRange& r) const;
+
     const VolumeSlices& slices_;
     DefocusLayout layout_;
+    std::uint64_t maxPieces_;
 };
+
+void Slicer::checkPieces(std::size_t p, const SampleRange& r) const {
+    if (!maxPieces_ || r.count <= maxPieces_ / std::uint64_t(2 * slices_.limit + 1)) return;
+    std::uint64_t n = 0;
+    for (std::size_t s = r.begin; s < r.end(); ++s)
+        n += sliceable(image_, s)
+                 ? std::uint64_t(slices_.sliceOfScale(scale(image_.zBack()[s])) -
+                                 slices_.sliceOfScale(scale(image_.zFront()[s])) + 1)
+                 : 1;
+    if (n <= maxPieces_) return;
+    const int w = image_.width();
+    throwOverWorkLimit("defocus: ", image_.dataWindow().min.x + int(p % std::size_t(w)),
+                       image_.dataWindow().min.y + int(p / std::size_t(w)), r.count,
+                       piecesOverLimit(maxPieces_));
+}
 
 void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) const {
     const SampleRange r = image_.samples(p);
+    checkPieces(p, r);
     const int nv = layout_.nv();
     const std::size_t before = row.zf.size();
     w.pieces.clear();
@@ -173,14 +193,14 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
 
 } // namespace
 
-bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads, DeepImage& out,
-                  std::uint64_t& pieces) {
+bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads,
+                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces) {
     pieces = 0;
     if (!(slices.slicePx > 0)) return false;
     bool any = false;
     for (std::size_t s = 0; s < image.sampleCount() && !any; ++s) any = sliceable(image, s);
     if (!any) return false;
-    const Slicer slicer(image, slices);
+    const Slicer slicer(image, slices, maxPiecesPerPixel);
     const int h = image.height(), w = image.width();
     std::vector<Row> rows(static_cast<std::size_t>(h));
     std::atomic<std::uint64_t> total{0};

@@ -32,8 +32,9 @@ struct VolumeSlices {
 /// front to back the pieces of one pixel that share a slice, flags, mask and UINT values and lie
 /// one behind the other. Other samples are copied. Returns false (and leaves `out` alone) when the
 /// image has no sample to cut or merge; `pieces` gets the number of output samples cut from
-/// input samples.
-bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads, DeepImage& out,
-                  std::uint64_t& pieces);
+/// input samples. A pixel whose samples would be cut into more than `maxPiecesPerPixel` pieces
+/// (0: no limit) makes it throw Error naming the pixel.
+bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads,
+                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces);
 
 } // namespace deep::detail

@@ -1,10 +1,11 @@
 // The per-pixel work limits: a pixel of many mutually overlapping samples is refused with an
-// error naming it, by tidy, merge --tidy, holdout, flatten, collapse (and TileAccumulator) and
-// recolor; under the limit the result is the same as without one.
+// error naming it, by tidy, merge --tidy, holdout, flatten, collapse (and TileAccumulator),
+// recolor and defocus; under the limit the result is the same as without one.
 #include "compare.h"
 #include "deep_builder.h"
 
 #include <deep/collapse.h>
+#include <deep/defocus.h>
 #include <deep/error.h>
 #include <deep/flags.h>
 #include <deep/flatten.h>
@@ -278,4 +279,70 @@ TEST(WorkLimits, RecolorRefusesAPixelOverEitherLimit) {
     none.limits.maxPiecesPerPixel = none.limits.maxStepsPerPixel = 0;
     EXPECT_EQ(deeptest::bitDifference(recolor(deepImg, beauty, d), recolor(deepImg, beauty, none)),
               "");
+}
+
+namespace {
+
+// A one-pixel image of n thick volume samples that all overlap, each from depth 0.5 to 50 (a
+// little deeper each), seen through wideOpenLens: every sample is cut into 44 slices of blur
+// (CoC from 20.4 px in front to 1.6 px behind), and with the border pixel repeated the output
+// pixel gathers the slices of up to 41 x 41 copies of it.
+DeepImage overlappingThickFog(int n) {
+    std::vector<S> v;
+    for (int i = 0; i < n; ++i)
+        v.push_back(
+            {0.5f + float(i) * 1e-4f, 50.0f + float(i) * 1e-4f, 0.001f, 0.001f, 0.001f, 0.002f});
+    return deeptest::makeImage(1, 1, {v});
+}
+
+DefocusCamera wideOpenLens() {
+    DefocusCamera c;
+    c.focalLengthMm = 50;
+    c.fStop = 1;
+    c.focusDistance = 6;
+    c.imageWidthPx = 320; // A P = 0.025 m x 444 px
+    return c;
+}
+
+} // namespace
+
+TEST(WorkLimits, DefocusRefusesAPixelOverEitherLimitQuickly) {
+    const DeepImage img = overlappingThickFog(2000);
+    DefocusOptions o;
+    o.threads = 1;
+    // Default limits: 88,000 slices pass the piece limit; the pieces the output pixel gathers
+    // pass 2^26 / 64 and it is refused within a second or so, not after minutes.
+    std::string e;
+    const double seconds =
+        secondsOf([&] { e = thrownBy([&] { defocus(img, wideOpenLens(), o); }); });
+    EXPECT_NE(e.find("defocus: pixel (0, 0): "), std::string::npos) << e;
+    EXPECT_NE(e.find(std::to_string(WorkLimits{}.maxStepsPerPixel) + " compositing steps"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("maxStepsPerPixel"), std::string::npos) << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << e;
+    EXPECT_LT(seconds, 10.0);
+    // The piece limit is met while cutting, before any scatter.
+    o.limits.maxPiecesPerPixel = 50000;
+    e = thrownBy([&] { defocus(img, wideOpenLens(), o); });
+    EXPECT_NE(e.find("defocus: pixel (0, 0): 2000 samples overlap and would be cut into more than "
+                     "50000 pieces"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("maxPiecesPerPixel"), std::string::npos) << e;
+}
+
+TEST(WorkLimits, DefocusUnderItsLimitsIsTheSameAsWithout) {
+    const DeepImage img = overlappingThickFog(20);
+    DefocusOptions d, none;
+    d.threads = none.threads = 1;
+    none.limits.maxPiecesPerPixel = none.limits.maxStepsPerPixel = 0;
+    const DeepImage a = defocus(img, wideOpenLens(), d), b = defocus(img, wideOpenLens(), none);
+    EXPECT_GE(a.sampleCount(), 44u); // a sample a slice at least
+    EXPECT_EQ(deeptest::bitDifference(a, b), "");
+    // 880 slices scattered over up to 41 x 41 pixels: far over 1,000 pieces for the pixel.
+    DefocusOptions tight = d;
+    tight.limits.maxStepsPerPixel = 64 * 1000;
+    const std::string e = thrownBy([&] { defocus(img, wideOpenLens(), tight); });
+    EXPECT_NE(e.find("maxStepsPerPixel"), std::string::npos) << e;
 }

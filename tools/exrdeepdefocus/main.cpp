@@ -27,6 +27,7 @@ struct Options {
     double rotation = 0;
     float maxRadius = 32.0f, depthTolerance = 0.01f, valueTolerance = 0.02f, volumeSlice = 0.5f;
     bool deep = false, half = false;
+    deep::WorkLimits limits;
     deeptools::CommonOptions common;
 };
 
@@ -95,6 +96,7 @@ int main(int argc, char** argv) {
     app.add_flag("--deep", o.deep, "Write the defocused deep image instead of flattening it");
     app.add_flag("--half", o.half, "Flat EXR output: half-float channels");
     app.add_option("--part", o.part, "Part to read, by index or name (default 0)");
+    deeptools::addWorkLimitOptions(app, o.limits);
     deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
@@ -138,6 +140,7 @@ int main(int argc, char** argv) {
         opt.volumeSlicePx = o.volumeSlice;
         opt.idChannel = o.idChannel;
         opt.threads = o.common.threads;
+        opt.limits = o.limits;
         deeptools::Progress progress("exrdeepdefocus", 0, o.common.quiet);
         opt.progress = progress.callback();
         if (!o.common.quiet) {
@@ -181,7 +184,9 @@ int main(int argc, char** argv) {
         deep::FlattenOptions fo;
         fo.depth = !deeptools::isDisplayFormat(o.output);
         fo.threads = o.common.threads;
-        const deep::FlatImage flat = deep::flatten(result, fo);
+        fo.limits = o.limits;
+        const deep::FlatImage flat =
+            deeptools::namingFile(o.input, [&] { return deep::flatten(result, fo); });
         deeptools::FlatOutputOptions wo;
         wo.half = o.half;
         deeptools::writeAtomically(

@@ -12,6 +12,7 @@
 #include <deep/flat_image.h>
 #include <deep/flatten.h>
 #include <deep/run_options.h>
+#include <deep/work_limits.h>
 
 #include <OpenEXR/ImfHeader.h>
 
@@ -89,6 +90,11 @@ struct DefocusOptions {
     bool extendBorders = true;
     int threads = 0;           ///< 0 = all cores; the result does not depend on it
     ProgressCallback progress; ///< in output rows (run_options.h)
+    /// Per-pixel bounds (work_limits.h); a pixel over one makes defocus throw Error naming it.
+    /// Pieces: the samples one input pixel's thick volume samples are cut into by the slices.
+    /// Steps: 64 (the subpixels it is summed into) for every scattered piece that reaches one
+    /// output pixel, so the default 2^26 allows 2^20 pieces an output pixel.
+    WorkLimits limits;
 };
 
 struct DefocusStats {
