@@ -5,8 +5,11 @@
 //
 //   bench_defocus --label far --scene LENS.json --pinhole PIN.exr --truth T.exr [--truth2 T2.exr]
 //                 [--pinhole-truth PT.exr]
-//                 [--truth-scale 4] [--fg-depth 3] [--threads 1] [--png-dir DIR]
-//                 [--crop X,Y,W,H]
+//                 [--truth-scale 4] [--fg-depth 3] [--band edge|fog] [--threads 1]
+//                 [--png-dir DIR] [--crop X,Y,W,H]
+// --band fog: the second region is the fog band (pixels where the input's volume samples give at
+// least half the flattened luminance) instead of the foreground's edge; images with thick volume
+// samples also get a run without volume slices.
 #include "defocus_baseline.h"
 
 #include "camera_model.h"
@@ -17,6 +20,7 @@
 #include <deep/defocus.h>
 #include <deep/error.h>
 #include <deep/exr_io.h>
+#include <deep/flags.h>
 #include <deep/flatten.h>
 
 #include <sys/resource.h>
@@ -33,7 +37,7 @@
 namespace {
 
 struct Args {
-    std::string label, scene, pinhole, truth, truth2, pinholeTruth, pngDir;
+    std::string label, scene, pinhole, truth, truth2, pinholeTruth, pngDir, band = "edge";
     int truthScale = 4, threads = 1;
     double fgDepth = 3.0;
     int crop[4] = {0, 0, 0, 0};
@@ -182,7 +186,10 @@ Args parse(int argc, char** argv) {
             a.fgDepth = std::stod(next());
         else if (k == "--threads")
             a.threads = std::stoi(next());
-        else if (k == "--png-dir")
+        else if (k == "--band") {
+            a.band = next();
+            if (a.band != "edge" && a.band != "fog") throw deep::Error("--band: edge or fog");
+        } else if (k == "--png-dir")
             a.pngDir = next();
         else if (k == "--crop") {
             if (std::sscanf(next().c_str(), "%d,%d,%d,%d", &a.crop[0], &a.crop[1], &a.crop[2],
@@ -251,7 +258,48 @@ int main(int argc, char** argv) try {
                 }
             edge[p] = near && frame[p];
         }
+    bool thickVolumes = false;
+    for (std::size_t s = 0; s < pin.sampleCount() && !thickVolumes; ++s)
+        thickVolumes = !deep::isHardSurface(pin.flags()[s]) && pin.zBack()[s] > pin.zFront()[s];
+    // Pairs of volume samples of one pixel that overlap in depth (not only touch) with masks that
+    // overlap but differ: the case where pieces of one slice add up although they should
+    // composite (docs/defocus.md, "Volumes").
+    std::size_t mixedPairs = 0;
+    for (std::size_t p = 0; p < pin.pixelCount(); ++p) {
+        const deep::SampleRange r = pin.samples(p);
+        for (std::size_t a = r.begin; a < r.end(); ++a)
+            for (std::size_t b = a + 1; b < r.end(); ++b) {
+                if (deep::isHardSurface(pin.flags()[a]) || deep::isHardSurface(pin.flags()[b]))
+                    continue;
+                const deep::Mask ma = deep::effectiveMask(pin.masks()[a]),
+                                 mb = deep::effectiveMask(pin.masks()[b]);
+                const bool depthOverlap =
+                    pin.zFront()[a] < pin.zBack()[b] && pin.zFront()[b] < pin.zBack()[a];
+                mixedPairs += depthOverlap && (ma & mb) && ma != mb;
+            }
+    }
+    if (args.band == "fog") {
+        // The fog's share of each pixel: the input flattened with the colour of everything but
+        // its volume samples set to 0 (what is in front still hides the fog behind it).
+        deep::DeepImage fogOnly = pin;
+        for (int c = 0; c < fogOnly.channelCount(); ++c) {
+            if (fogOnly.channels()[std::size_t(c)].role != deep::ChannelRole::Color) continue;
+            float* v = fogOnly.channelData(c);
+            for (std::size_t s = 0; s < fogOnly.sampleCount(); ++s)
+                if (deep::isHardSurface(fogOnly.flags()[s])) v[s] = 0.0f;
+        }
+        const deep::FlatImage fogFlat = deep::flatten(fogOnly, fo);
+        auto lum = [](const deep::FlatImage& f, std::size_t p) {
+            return 0.2126 * f.plane(f.findChannel("R"))[p] +
+                   0.7152 * f.plane(f.findChannel("G"))[p] +
+                   0.0722 * f.plane(f.findChannel("B"))[p];
+        };
+        for (std::size_t p = 0; p < pin.pixelCount(); ++p)
+            edge[p] = frame[p] && lum(fogFlat, p) >= 0.5 * lum(pinFlat, p) && lum(pinFlat, p) > 0;
+    }
 
+    std::size_t bandPixels = 0;
+    for (char e : edge) bandPixels += e != 0;
     auto report = [&](const std::string& method, const std::string& extra,
                       const deep::FlatImage& out, double wall, double cpu, long long samples) {
         const Errors e = compare(out, truth, frame, edge);
@@ -261,10 +309,11 @@ int main(int argc, char** argv) try {
             "\"edge_max\": %.6g, \"all_mean\": %.6g, \"seconds\": %.4f, \"cpu_seconds\": %.4f, "
             "\"samples\": %lld, \"threads\": %d, \"width\": %d, \"height\": %d, \"max_coc\": %.4f, "
             "\"band\": %d, \"coc_max_rel_diff\": %.3g, \"coc_max_abs_diff\": %.3g, "
-            "\"input_samples\": %zu}\n",
+            "\"input_samples\": %zu, \"band_pixels\": %zu, \"band_kind\": \"%s\", "
+            "\"mixed_mask_pairs\": %zu}\n",
             args.label.c_str(), method.c_str(), extra.c_str(), e.mean, e.max, e.edgeMean, e.edgeMax,
             e.allMean, wall, cpu, samples, args.threads, w, h, maxCoc, band, cocDiff, cocAbs,
-            pin.sampleCount());
+            pin.sampleCount(), bandPixels, args.band.c_str(), mixedPairs);
         std::fflush(stdout);
     };
     auto timed = [&](const std::function<deep::FlatImage()>& f, double& wall, double& cpu) {
@@ -287,8 +336,8 @@ int main(int argc, char** argv) try {
         const Errors e = compare(rgba(pinFlat), pt, frame, edge);
         std::printf(
             "{\"label\": \"%s\", \"method\": \"input-floor\", \"mean\": %.6g, \"max\": %.6g, "
-            "\"edge_mean\": %.6g, \"edge_max\": %.6g, \"all_mean\": %.6g}\n",
-            args.label.c_str(), e.mean, e.max, e.edgeMean, e.edgeMax, e.allMean);
+            "\"edge_mean\": %.6g, \"edge_max\": %.6g, \"all_mean\": %.6g, \"truth_scale\": %d}\n",
+            args.label.c_str(), e.mean, e.max, e.edgeMean, e.edgeMax, e.allMean, args.truthScale);
     }
 
     double wall = 0, cpu = 0;
@@ -335,6 +384,11 @@ int main(int argc, char** argv) try {
     {
         Run r{"deep-no-stacks", base(), ", \"quality\": 8"};
         r.o.stackTolerancePx = 0;
+        runs.push_back(r);
+    }
+    if (thickVolumes) {
+        Run r{"deep-no-slices", base(), ", \"quality\": 8"};
+        r.o.volumeSlicePx = 0;
         runs.push_back(r);
     }
     deep::FlatImage best;

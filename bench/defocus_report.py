@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Turns bench_defocus's JSON lines into the measurements section of docs/defocus.md (between
-the BEGIN/END MEASUREMENTS markers; the rest of the page is left alone).
+"""Turns bench_defocus's JSON lines into the measurements sections of docs/defocus.md: surfaces
+between the BEGIN/END MEASUREMENTS markers, fog (rows measured with --band fog) between the
+BEGIN/END FOG MEASUREMENTS markers; a section without rows and the rest of the page are left alone.
    defocus_report.py RESULTS.jsonl DEFOCUS.md COMMAND [FIGURES_DIR]
 FIGURES_DIR is where bench_defocus --png-dir wrote the figures (default: beside DEFOCUS.md); the
 page links them relative to its own folder."""
@@ -11,6 +12,7 @@ import platform
 import sys
 
 BEGIN, END = "<!-- BEGIN MEASUREMENTS -->", "<!-- END MEASUREMENTS -->"
+FOG_BEGIN, FOG_END = "<!-- BEGIN FOG MEASUREMENTS -->", "<!-- END FOG MEASUREMENTS -->"
 
 NAMES = {
     "input-floor": "input: pinhole deep render vs a 1024-sample pinhole render",
@@ -21,6 +23,7 @@ NAMES = {
     "deep-gather": "deep, gather preview",
     "deep-scatter": "deep scatter",
     "deep-no-stacks": "deep scatter, stacks not composited first",
+    "deep-no-slices": "deep scatter, volumes not sliced (`--volume-slice 0`)",
 }
 
 
@@ -42,17 +45,19 @@ def f(v):
 
 def name(r):
     n = NAMES.get(r["method"], r["method"])
-    if r["method"] in ("deep-scatter", "deep-no-stacks") and "quality" in r:
+    if r["method"] == "input-floor" and r.get("truth_scale") == 2:
+        n = "input: pinhole deep render vs a 256-sample pinhole render"
+    if r["method"] in ("deep-scatter", "deep-no-stacks", "deep-no-slices") and "quality" in r:
         n += f", quality {r['quality']}"
     return n
 
 
-def quality_table(rows):
+def quality_table(rows, region="edge"):
     px = rows[0]["width"] * rows[0]["height"]
-    out = ["| method | frame mean | frame max | edge mean | edge max | CPU s | wall s | samples a pixel |",
+    out = [f"| method | frame mean | frame max | {region} mean | {region} max | CPU s | wall s | samples a pixel |",
            "|---|---:|---:|---:|---:|---:|---:|---:|"]
     order = ["input-floor", "truth-noise", "pinhole", "sliced-2d", "sliced-2d-normalised", "deep-gather",
-             "deep-scatter", "deep-no-stacks"]
+             "deep-scatter", "deep-no-stacks", "deep-no-slices"]
     for m in order:
         for r in rows:
             if r["method"] != m:
@@ -66,9 +71,9 @@ def quality_table(rows):
     return "\n".join(out)
 
 
-def tolerance_table(rows):
+def tolerance_table(rows, region="edge"):
     px = rows[0]["width"] * rows[0]["height"]
-    out = ["| value tolerance | samples a pixel | frame mean | edge mean | edge max | CPU s |",
+    out = [f"| value tolerance | samples a pixel | frame mean | {region} mean | {region} max | CPU s |",
            "|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         if r["method"] == "deep-scatter-tolerance":
@@ -77,12 +82,22 @@ def tolerance_table(rows):
     return "\n".join(out)
 
 
-def main():
-    results, page, command = sys.argv[1], sys.argv[2], sys.argv[3]
-    here = os.path.dirname(os.path.abspath(page))
-    figures = os.path.relpath(os.path.abspath(sys.argv[4]), here) if len(sys.argv) > 4 else "."
-    prefix = "" if figures == "." else figures.replace(os.sep, "/") + "/"
-    rows = [json.loads(line) for line in open(results) if line.strip()]
+def replace_section(body, begin, end, text):
+    if begin not in body:
+        body += f"\n{begin}\n{end}\n"
+    a, b = body.index(begin), body.index(end) + len(end)
+    return body[:a] + "\n".join(text) + body[b:]
+
+
+def header(command):
+    return (f"Measured by `{command}` on {datetime.date.today()}, {machine()}, load average "
+            f"{os.getloadavg()[0]:.1f}. Errors are absolute differences of R, G, B, A against the ground truth, "
+            "each pixel the mean over the four channels (mean) or the largest one (max); *frame* is the image "
+            "without a border band as wide as the largest circle of confusion (what lies beyond the border is not "
+            "in the input), ")
+
+
+def surface_section(rows, command, prefix):
     labels = []
     for r in rows:
         if r["label"] not in labels:
@@ -90,11 +105,7 @@ def main():
     titles = {"far": "Focus on the background (the foreground card and disk blurred)",
               "near": "Focus on the foreground (the background blurred)"}
     text = [BEGIN, "",
-            f"Measured by `{command}` on {datetime.date.today()}, {machine()}, load average "
-            f"{os.getloadavg()[0]:.1f}. Errors are absolute differences of R, G, B, A against the ground truth, "
-            "each pixel the mean over the four channels (mean) or the largest one (max); *frame* is the image "
-            "without a border band as wide as the largest circle of confusion (what lies beyond the border is not "
-            "in the input), *edge* is the band of that width around the foreground's silhouette inside the frame. "
+            header(command) + "*edge* is the band of that width around the foreground's silhouette inside the frame. "
             "Times are for defocusing and flattening, on the number of threads given (CPU s is the process CPU "
             "time, steadier than wall time on a shared machine).", ""]
     for label in labels:
@@ -116,12 +127,58 @@ def main():
                  f"![{label} edge]({prefix}defocus-{label}-edge.png)", "",
                  "Edge, 3x: ground truth, deep defocus, 2D depth-sliced with holes filled, 2D depth-sliced plain.", ""]
     text.append(END)
-    body = open(page).read() if os.path.exists(page) else f"# Deep defocus\n\n{BEGIN}\n{END}\n"
-    if BEGIN not in body:
-        body += f"\n{BEGIN}\n{END}\n"
-    a, b = body.index(BEGIN), body.index(END) + len(END)
-    open(page, "w").write(body[:a] + "\n".join(text) + body[b:])
-    print("\n".join(text))
+    return text
+
+
+def fog_section(rows, command, prefix):
+    timed = [r for r in rows if "width" in r]
+    t0 = timed[0]
+    noise = next((r for r in rows if r["method"] == "truth-noise"), None)
+    best = next((r for r in rows if r["method"] == "deep-scatter" and r.get("quality") == 8), None)
+    ratio = ""
+    if noise and best and noise["edge_mean"] > 0:
+        ratio = (f" In the fog band the deep defocus (quality 8) is {best['edge_mean'] / noise['edge_mean']:.2f} times "
+                 f"the ground truth's own noise (mean), over the frame {best['mean'] / noise['mean']:.2f} times.")
+    text = [FOG_BEGIN, "",
+            header(command) + "the *fog band* is the frame's pixels where the input's volume samples give at least "
+            f"half the flattened luminance ({t0['band_pixels']:,} of {t0['width'] * t0['height']:,} pixels). "
+            "Times are for defocusing and flattening (CPU s is the process CPU time).", "",
+            f"{t0['width']} x {t0['height']} pixels, {t0['input_samples']:,} input samples (the renderer's volume depth "
+            f"grid), largest circle of confusion {t0['max_coc']:.2f} px (border band {t0['band']} px), "
+            f"{t0['threads']} thread(s); ground truth: the thin-lens render at 2x, box-averaged (256 lens samples a "
+            f"pixel). Pairs of volume samples of one pixel overlapping in depth with overlapping but different masks: "
+            f"{t0.get('mixed_mask_pairs', 0):,}.{ratio}", "",
+            quality_table(rows, "fog band"), "",
+            "Output samples against the value tolerance (quality 8; the default is 0.02):", "",
+            tolerance_table(timed, "fog band"), "",
+            f"![fog]({prefix}defocus-fog.png)", "",
+            "Top: ground truth, deep defocus (quality 8), 2D depth-sliced with holes filled. Bottom: the pinhole "
+            "input, |deep - truth| x 4, |2D - truth| x 4.", "",
+            f"![fog crop]({prefix}defocus-fog-edge.png)", "",
+            "The near shaft in front of the post, 3x: ground truth, deep defocus, 2D depth-sliced with holes filled, "
+            "2D depth-sliced plain.", "", FOG_END]
+    return text
+
+
+def main():
+    results, page, command = sys.argv[1], sys.argv[2], sys.argv[3]
+    here = os.path.dirname(os.path.abspath(page))
+    figures = os.path.relpath(os.path.abspath(sys.argv[4]), here) if len(sys.argv) > 4 else "."
+    prefix = "" if figures == "." else figures.replace(os.sep, "/") + "/"
+    rows = [json.loads(line) for line in open(results) if line.strip()]
+    fog_labels = {r["label"] for r in rows if r.get("band_kind") == "fog"}
+    surface = [r for r in rows if r["label"] not in fog_labels]
+    fog = [r for r in rows if r["label"] in fog_labels]
+    body = open(page).read() if os.path.exists(page) else "# Deep defocus\n"
+    if surface:
+        text = surface_section(surface, command, prefix)
+        body = replace_section(body, BEGIN, END, text)
+        print("\n".join(text))
+    if fog:
+        text = fog_section(fog, command, prefix)
+        body = replace_section(body, FOG_BEGIN, FOG_END, text)
+        print("\n".join(text))
+    open(page, "w").write(body)
 
 
 if __name__ == "__main__":

@@ -6,9 +6,12 @@
 # as ground truth the conventional thin-lens render (--flat) at 4x the resolution, box-averaged
 # to 320 x 180 (1024 lens samples a pixel), twice with two seeds to measure its own noise; then
 # bench_defocus compares the deep defocus at every quality level and a 2D depth-sliced defocus
-# of the flattened image with it. Environment: THREADS (default 1: CPU times comparable across
-# machines), OUT (default docs/defocus.md), PNG_DIR (the figures, default docs/results; OUT links
-# them relative to itself), RESULTS (keep the raw JSON lines there).
+# of the flattened image with it. Then the same with fog (samples/scenes/defocus_fog_*.json: a lit
+# haze with gobo spots in front of and behind the focus plane; 160 x 90, ground truth at 2x: 256
+# lens samples a pixel). Environment: THREADS (default 1: CPU times comparable across machines),
+# OUT (default docs/defocus.md), PNG_DIR (the figures, default docs/results; OUT links them
+# relative to itself), RESULTS (keep the raw JSON lines there), PARTS (default "surface fog": which
+# validations to run; the page's section of a part not run is left as it is).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -26,8 +29,10 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 results=${RESULTS:-$tmp/results.jsonl}
 : >"$results"
+parts=${PARTS:-surface fog}
 render="$build/bin/deeprender --quiet --force"
 set -x
+if [[ " $parts " == *" surface "* ]]; then
 $render "$scenes/defocus_pinhole.json" -o "$tmp/pinhole.exr" --aov id
 $render "$scenes/defocus_pinhole.json" --flat "$tmp/pinhole_4x.exr" --resolution 1280x720
 for f in far near; do
@@ -41,6 +46,16 @@ done
 "$build/bin/bench_defocus" --label near --scene "$scenes/defocus_focus_near.json" --pinhole "$tmp/pinhole.exr" \
   --truth "$tmp/near_4x.exr" --truth2 "$tmp/near_4x_seed1.exr" --pinhole-truth "$tmp/pinhole_4x.exr" \
   --fg-depth 3 --threads "$threads" --png-dir "$png_dir" --crop 60,40,100,60 >>"$results"
+fi
+if [[ " $parts " == *" fog "* ]]; then
+$render "$scenes/defocus_fog_pinhole.json" -o "$tmp/fog_pinhole.exr" --aov id
+$render "$scenes/defocus_fog_pinhole.json" --flat "$tmp/fog_pinhole_2x.exr" --resolution 320x180
+$render "$scenes/defocus_fog_lens.json" --flat "$tmp/fog_2x.exr" --resolution 320x180
+$render "$scenes/defocus_fog_lens.json" --flat "$tmp/fog_2x_seed1.exr" --resolution 320x180 --seed 1
+"$build/bin/bench_defocus" --label fog --scene "$scenes/defocus_fog_lens.json" --pinhole "$tmp/fog_pinhole.exr" \
+  --truth "$tmp/fog_2x.exr" --truth2 "$tmp/fog_2x_seed1.exr" --pinhole-truth "$tmp/fog_pinhole_2x.exr" \
+  --truth-scale 2 --band fog --threads "$threads" --png-dir "$png_dir" --crop 10,10,60,40 >>"$results"
+fi
 set +x
 /usr/bin/python3 "$here/defocus_report.py" "$results" "$out" "THREADS=$threads bench/run_defocus.sh $(basename "$build")" \
   "$png_dir"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # exrdeepdefocus as a process: on a small render of the defocus scene, flat and deep outputs agree,
 # a tiny aperture changes nothing, the camera comes from the file's attributes, threads do not
-# change the bits, and every way it must refuse or fail cleanly.
+# change the bits, the work limits apply, and every way it must refuse or fail cleanly.
 source "$(dirname "$0")/lib.sh"
 tool="$BIN/exrdeepdefocus"
 in="$SCRATCH/in.exr"
@@ -59,6 +59,13 @@ expect_error "--deep needs an EXR" "needs an .exr" "$tool" "$in" -o "$SCRATCH/x.
 expect_error "two blades" "blades" "$tool" "$in" -o "$SCRATCH/x.exr" "${cam[@]}" --blades 2
 expect_error "missing input" "nope.exr" "$tool" "$SCRATCH/nope.exr" -o "$SCRATCH/x.exr" "${cam[@]}"
 expect_error "flat EXR input" "not a deep image" "$tool" "$DATA/openexr-images/LowResLeftView_composited.exr" -o "$SCRATCH/x.exr" "${cam[@]}"
+# The per-pixel work limits (64 steps: one scattered piece an output pixel; on one thread the
+# first pixel over it in row order).
+expect_error "a pixel over --max-steps-per-pixel names the file and the pixel" \
+  "in.exr: defocus: pixel (26, 4): 2 samples overlap and need more than 64 compositing steps" \
+  "$tool" "$in" -o "$SCRATCH/x.exr" "${cam[@]}" --max-steps-per-pixel 64 --threads 1 --quiet
+check "no limits (0) give the same pixels" bash -c \
+  "'$tool' '$in' -o '$SCRATCH/nolimit.exr' ${cam[*]} --max-steps-per-pixel 0 --max-pieces-per-pixel 0 --quiet && oiiotool '$SCRATCH/far.exr' '$SCRATCH/nolimit.exr' --fail 0 --diff"
 # A sample of the damaged files (test_robustness_matrix.sh runs every tool against more).
 i=0
 for f in "$DATA"/damaged/*; do
