@@ -11,7 +11,9 @@
 #                               the crate shows through the blurred edges of the disk)
 #   comp_reference.png          the whole scene rendered at once, conventionally (the truth)
 #   legacy_vs_masks.png         OpenEXR 2.0 flatten | subpixel-mask flatten of the same merge,
-#                               labelled, with 8x close-ups where the ball meets the crate
+#                               labelled, their errors against the reference (|flatten - reference|
+#                               x 10), and 8x close-ups where the ball meets the crate
+# It prints both flattens' errors against the reference (mean, max, pixels off by more than 0.05).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
@@ -56,13 +58,20 @@ diff=$(oiiotool out/.comp_box.exr --ch R,G,B,A out/comp_reference.exr --ch R,G,B
 step "legacy vs subpixel-mask flatten (box)"; s=$(now)
 "$bin/exrdeepedit" out/comp.exr -o out/.comp_coverage.exr --premult-coverage --force
 "$bin/exrdeepflatten" out/.comp_coverage.exr -o out/comp_legacy.png --legacy --force
+"$bin/exrdeepflatten" out/.comp_coverage.exr -o out/.comp_legacy.exr --legacy --no-depth --force
 "$bin/exrdeepflatten" out/comp.exr -o out/.comp_box.png --force
+# Both flattens against the reference, and their error maps (|flatten - reference| x 10).
+off=0.05 gain=10
+legacy_diff=$(oiiotool out/.comp_legacy.exr --ch R,G,B,A out/comp_reference.exr --ch R,G,B,A --fail $off --diff 2>&1 || true)
+masks_diff=$(oiiotool out/.comp_box.exr --ch R,G,B,A out/comp_reference.exr --ch R,G,B,A --fail $off --diff 2>&1 || true)
+oiiotool out/.comp_legacy.exr --ch R,G,B out/comp_reference.exr --ch R,G,B --absdiff --mulc $gain -o out/.legacy_err.png
+oiiotool out/.comp_box.exr --ch R,G,B out/comp_reference.exr --ch R,G,B --absdiff --mulc $gain -o out/.masks_err.png
 # Close-ups as wide as the frames above them (48x64 pixels where the ball meets the crate, 8.3x,
 # unfiltered), each panel labelled when the DejaVu font (scripts/install-deps.sh) is there.
 font=/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
-label() { # IMAGE TEXT
+label() { # IMAGE TEXT [COLOUR]
   [ -f "$font" ] || return 0
-  oiiotool "$1" --text:x=10:y=26:size=18:color=0,0,0,1:font="$font" "$2" -o "$1"
+  oiiotool "$1" --text:x=10:y=26:size=18:color=${3:-0,0,0,1}:font="$font" "$2" -o "$1"
 }
 oiiotool out/comp_legacy.png --cut 48x64+118+72 --resample 400x533 -o out/.legacy_zoom.png
 oiiotool out/.comp_box.png --cut 48x64+118+72 --resample 400x533 -o out/.masks_zoom.png
@@ -71,21 +80,39 @@ label out/.legacy_frame.png "OpenEXR 2.0 flatten (no masks)"
 cp out/.comp_box.png out/.masks_frame.png
 label out/.masks_frame.png "subpixel-mask flatten"
 oiiotool out/.legacy_frame.png out/.masks_frame.png --mosaic:pad=8 2x1 -o out/.top.png
+label out/.legacy_err.png "no masks: |flatten - reference| x $gain" 1,1,1,1
+label out/.masks_err.png "masks: |flatten - reference| x $gain" 1,1,1,1
+oiiotool out/.legacy_err.png out/.masks_err.png --mosaic:pad=8 2x1 -o out/.middle.png
 oiiotool out/.legacy_zoom.png out/.masks_zoom.png --mosaic:pad=8 2x1 -o out/.bottom.png
-# The frames above the close-ups on a white sheet, 8 pixels apart (a 1x2 mosaic would pad the
-# frames' row to the close-ups' height).
-top_h=$(oiiotool --info out/.top.png | sed -E 's/.*: +[0-9]+ x +([0-9]+),.*/\1/')
+# The frames, their error maps and the close-ups on a white sheet, 8 pixels apart (a 1x3 mosaic
+# would pad every row to the close-ups' height).
+height() { oiiotool --info "$1" | sed -E 's/.*: +[0-9]+ x +([0-9]+),.*/\1/'; }
+top_h=$(height out/.top.png) mid_h=$(height out/.middle.png)
 wide=$(oiiotool --info out/.top.png | sed -E 's/.*: +([0-9]+) x .*/\1/')
-tall=$(( top_h + 8 + $(oiiotool --info out/.bottom.png | sed -E 's/.*: +[0-9]+ x +([0-9]+),.*/\1/') ))
+tall=$(( top_h + 8 + mid_h + 8 + $(height out/.bottom.png) ))
 oiiotool out/.top.png --pattern constant:color=1,1,1,1 "${wide}x${tall}" 4 --paste +0+0 \
-  out/.bottom.png --swap --paste "+0+$(( top_h + 8 ))" -o out/legacy_vs_masks.png
+  out/.middle.png --swap --paste "+0+$(( top_h + 8 ))" \
+  out/.bottom.png --swap --paste "+0+$(( top_h + 8 + mid_h + 8 ))" -o out/legacy_vs_masks.png
 rm -f out/.legacy_zoom.png out/.masks_zoom.png out/.legacy_frame.png out/.masks_frame.png out/.top.png out/.bottom.png out/.comp_box.png out/.comp_box.exr \
-      out/.comp_coverage.exr out/character_matte.exr out/set_holdout.exr
+      out/.comp_coverage.exr out/character_matte.exr out/set_holdout.exr out/.comp_legacy.exr out/.legacy_err.png \
+      out/.masks_err.png out/.middle.png
 took "$s"
 
 echo
 echo "Merged elements against the one-render reference (box filter, linear):"
 grep -E "Mean error|Max error" <<< "$diff" | sed 's/^ */  /'
+# "mean / max / pixels off by more than $off" from an oiiotool --diff report.
+errors() {
+  local mean max over
+  mean=$(sed -n 's/.*Mean error = *\([^ ]*\).*/\1/p' <<< "$1" | head -1)
+  max=$(sed -n 's/.*Max error *= *\([^ ]*\).*/\1/p' <<< "$1" | head -1)
+  over=$(sed -n "s/^ *\([0-9]*\) pixels .* over $off\$/\1/p" <<< "$1" | head -1)
+  printf 'mean %s, max %s, %s pixels off by more than %s' "$mean" "$max" "${over:-0}" "$off"
+}
+echo
+echo "Flattened merge (box) against the one-render reference, legacy vs masks (maps x $gain in legacy_vs_masks.png):"
+printf '  %-38s %s\n' "OpenEXR 2.0 flatten (no masks):" "$(errors "$legacy_diff")"
+printf '  %-38s %s\n' "subpixel-mask flatten:" "$(errors "$masks_diff")"
 echo
 echo "Outputs in $here/out:"
 for f in out/set.exr out/character.exr out/set_holdout.png out/comp.exr out/comp.png out/comp_defocus.png out/comp_reference.png \
