@@ -6,9 +6,11 @@
 // did to depth: a collapse can leave the flattened image alone and still put samples at the
 // wrong depth for later compositing. One JSON line each.
 //   bench_collapse [--dense WIDTHxHEIGHT] [--configs NAME,NAME] [--ks K,K] [--reps N]
-//                  [--threads N] [--search greedy|queue|both] [FILE...]
+//                  [--threads N] [--search greedy|queue|both] [--volume-bins on|off|both]
+//                  [FILE...]
 // --search: how K picks merges (CollapseOptions::search); both: each configuration with each, side
-// by side (a "search" field in every line).
+// by side (a "search" field in every line). --volume-bins: CollapseOptions::volumeBins likewise
+// (a "bins" field).
 #include "collapse_inputs.h"
 
 #include <deep/collapse.h>
@@ -108,6 +110,7 @@ struct Selection {
     std::vector<std::string> configs; // empty = all
     std::vector<int> ks{0, 1, 2, 4, 8, 16};
     std::vector<deep::CollapseSearch> searches{deep::CollapseSearch::Greedy};
+    std::vector<bool> bins{true}; // CollapseOptions::volumeBins
 };
 
 const char* searchName(deep::CollapseSearch s) {
@@ -152,11 +155,14 @@ void run(const std::string& name, const deep::DeepImage& in, const Selection& se
             std::find(sel.configs.begin(), sel.configs.end(), c.name) == sel.configs.end())
             continue;
         for (int k : sel.ks)
-            for (deep::CollapseSearch search : sel.searches) {
-                if (k == 0 && search != sel.searches.front()) continue; // no limit: no search
+            for (std::size_t run = 0; run < sel.searches.size() * sel.bins.size(); ++run) {
+                const deep::CollapseSearch search = sel.searches[run / sel.bins.size()];
+                const bool bins = sel.bins[run % sel.bins.size()];
+                if (k == 0 && run > 0) continue; // no limit: no search
                 deep::CollapseOptions o = c.options;
                 o.maxSamples = k;
                 o.search = search;
+                o.volumeBins = bins;
                 o.threads = threads;
                 deep::DeepImage out;
                 deep::CollapseStats stats;
@@ -168,8 +174,9 @@ void run(const std::string& name, const deep::DeepImage& in, const Selection& se
                     deep::flattenDifference(inProbed, withProbe(out, probe), {rgba, threads});
                 const unsigned long long outBytes = writtenSize(out, temp);
                 std::printf("{\"input\":\"%s\",\"config\":\"%s\",\"k\":%d,\"search\":\"%s\","
-                            "\"pixels\":%zu,",
-                            name.c_str(), c.name.c_str(), k, searchName(search), in.pixelCount());
+                            "\"bins\":%s,\"pixels\":%zu,",
+                            name.c_str(), c.name.c_str(), k, searchName(search),
+                            bins ? "true" : "false", in.pixelCount());
                 std::printf("\"samples_in\":%llu,\"samples_out\":%llu,\"bytes_in\":%llu,\"bytes_"
                             "out\":%llu,",
                             (unsigned long long)stats.inputSamples,
@@ -214,6 +221,15 @@ int main(int argc, char** argv) {
             sel.ks.clear();
             for (const std::string& k : splitList(argv[++i]))
                 sel.ks.push_back(std::atoi(k.c_str()));
+        } else if (a == "--volume-bins" && i + 1 < argc) {
+            const std::string v = argv[++i];
+            sel.bins.clear();
+            if (v == "on" || v == "both") sel.bins.push_back(true);
+            if (v == "off" || v == "both") sel.bins.push_back(false);
+            if (sel.bins.empty()) {
+                std::fprintf(stderr, "bench_collapse: --volume-bins takes on, off or both\n");
+                return 2;
+            }
         } else if (a == "--search" && i + 1 < argc) {
             const std::string v = argv[++i];
             sel.searches.clear();

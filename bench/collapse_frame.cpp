@@ -1,11 +1,13 @@
 // bench_collapse_frame: a generated frame of fog-like overlapping volumes, read and collapsed with
 // the recommended preset, both timed (docs/collapse.md; bench/run_collapse_search.sh runs it).
 //   bench_collapse_frame --write OUT.exr [--size WIDTHxHEIGHT] [--samples N]
-//   bench_collapse_frame --read IN.exr [--search greedy|queue|both] [--threads T]
+//   bench_collapse_frame --read IN.exr [--search greedy|queue|both] [--without-bins yes]
+//                        [--threads T]
 // --write: every subpixel ray crosses the fog in 3 or 4 consecutive segments (N a pixel on
 // average, default 240; one-bit masks, depths jittered per ray so rays overlap in depth, density
 // smooth over tens of pixels), HALF RGBA, ZIPS. --read: the wall and CPU time of readDeepImage and
-// of collapse(CollapseOptions::recommended()) per search, the samples before and after, the
+// of collapse(CollapseOptions::recommended()) per search (the queue also without the volume bins
+// with --without-bins yes; the greedy always with them), the samples before and after, the
 // merges made by the limit and the flattened error (max, mean, p99).
 #include <deep/collapse.h>
 #include <deep/exr_io.h>
@@ -92,6 +94,7 @@ deep::DeepImage fogFrame(int width, int height, int perPixel) {
 int main(int argc, char** argv) {
     std::string write, read, search = "both";
     int width = 960, height = 540, perPixel = 240, threads = 0;
+    bool withoutBins = false;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string a = argv[i], v = argv[i + 1];
         if (a == "--write")
@@ -104,6 +107,8 @@ int main(int argc, char** argv) {
             perPixel = std::atoi(v.c_str());
         else if (a == "--search")
             search = v;
+        else if (a == "--without-bins")
+            withoutBins = v == "yes";
         else if (a == "--threads")
             threads = std::atoi(v.c_str());
         else {
@@ -131,16 +136,18 @@ int main(int argc, char** argv) {
         const Timer readTime;
         const deep::DeepImage in = deep::readDeepImage(read, ro);
         readTime.print("read");
-        for (const char* name : {"greedy", "queue"}) {
-            if (search != "both" && search != name) continue;
+        for (const std::string name : {"queue", "queue, no volume bins", "greedy"}) {
+            const bool queue = name != "greedy", bins = name == "queue";
+            if (search != "both" && search != name.substr(0, name.find(','))) continue;
+            if (!bins && !withoutBins) continue;
             deep::CollapseOptions o = deep::CollapseOptions::recommended();
-            o.search = std::string(name) == "queue" ? deep::CollapseSearch::Queue
-                                                    : deep::CollapseSearch::Greedy;
+            o.search = queue ? deep::CollapseSearch::Queue : deep::CollapseSearch::Greedy;
+            o.volumeBins = bins || !queue;
             o.threads = threads;
             deep::CollapseStats stats;
             const Timer t;
             const deep::DeepImage out = deep::collapse(in, o, &stats);
-            t.print((std::string("collapse --preset recommended, ") + name).c_str());
+            t.print(("collapse --preset recommended, " + name).c_str());
             const deep::FlattenDifference d = deep::flattenDifference(in, out, {{}, threads});
             std::printf("  samples %zu -> %zu, %llu merges by the limit, flattened error max "
                         "%.3g mean %.3g p99 %.3g\n",

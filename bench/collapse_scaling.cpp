@@ -1,11 +1,14 @@
 // bench_collapse_scaling: the cost of the sample limit K in one pixel as its samples grow. One
 // pixel of n samples: overlapping masked volumes (random masks, fronts spread over [0, 1), each
-// 10 deep, so all overlap) or full-mask points at random depths; collapse() to K (default 4),
-// exact keys otherwise, one thread, limits off. Per n: the best of --reps times (wall and CPU) and
-// the flattened error (largest |difference| over R, G, B, A); then the log-log slope of CPU time
-// against n over the rows. Stops growing n once a run took longer than --max-seconds.
+// 10 deep, so all overlap) or full-mask points at random depths; collapse() to K (default 4; 0:
+// no limit), exact keys (or --keys recommended: the preset's tolerances, with this K), the
+// queue's volume bins on (CollapseOptions::volumeBins; --volume-bins off), one thread, limits off.
+// Per n: the best of --reps times (wall and CPU) and the flattened error (largest |difference| over
+// R, G, B, A); then the log-log slope of CPU time against n over the rows. Stops growing n once a
+// run took longer than --max-seconds.
 //   bench_collapse_scaling [--kind volumes|points] [--k K] [--max-n N] [--max-seconds S]
 //                          [--reps R] [--search greedy|queue|both] [--min-n N] [--error off]
+//                          [--keys exact|recommended] [--volume-bins on|off]
 // --search both (the default): each n with the exact greedy (CollapseSearch::Greedy, until it
 // passes --max-seconds) and with the queue, side by side.
 #include <deep/collapse.h>
@@ -65,7 +68,8 @@ double flattenedError(const deep::DeepImage& a, const deep::DeepImage& b) {
 } // namespace
 
 int main(int argc, char** argv) {
-    std::string kind = "volumes", search = "both";
+    std::string kind = "volumes", search = "both", keys = "exact";
+    bool bins = true;
     int minN = 0;
     bool withError = true;
     int k = 4, maxN = 10000, reps = 1;
@@ -86,6 +90,10 @@ int main(int argc, char** argv) {
             search = argv[i + 1];
         else if (a == "--min-n")
             minN = std::atoi(argv[i + 1]);
+        else if (a == "--keys")
+            keys = argv[i + 1];
+        else if (a == "--volume-bins")
+            bins = std::string(argv[i + 1]) != "off";
         else if (a == "--error")
             withError = std::string(argv[i + 1]) != "off";
         else {
@@ -109,7 +117,9 @@ int main(int argc, char** argv) {
         for (int q = 0; q < 2; ++q) {
             Series& sr = series[q];
             if ((q == 0 && !runGreedy) || (q == 1 && !runQueue) || sr.stopped) continue;
-            deep::CollapseOptions o;
+            deep::CollapseOptions o = keys == "recommended" ? deep::CollapseOptions::recommended()
+                                                            : deep::CollapseOptions::exact();
+            o.volumeBins = bins;
             o.threads = 1;
             o.maxSamples = k;
             o.search = q == 0 ? deep::CollapseSearch::Greedy : deep::CollapseSearch::Queue;

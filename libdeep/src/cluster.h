@@ -440,10 +440,13 @@ class PixelCollapser;
 std::uint32_t collapsePixel(PixelCollapser& collapser, const PixelHits& hits, PixelSamples& out,
                             PixelStats& stats, int x, int y);
 
+class VolumeBinner;
+
 /// The whole pipeline for one pixel.
 class PixelCollapser {
 public:
     PixelCollapser(const HitLayout& layout, const CollapseOptions& options);
+    ~PixelCollapser();
     PixelCollapser(const PixelCollapser&) = delete; // members refer to each other
     PixelCollapser& operator=(const PixelCollapser&) = delete;
     /// Collapses `hits`, appends the samples to `out` sorted by (Z, ZBack), returns their number.
@@ -467,6 +470,11 @@ private:
     SampleTable samples_;
     std::vector<std::uint32_t> keep_, copied_, sortIndex_;
     RefineScratch refine_;
+    // The volume pre-pass of K (volume_bins.h): its hits, and each one's hit of the input.
+    std::unique_ptr<VolumeBinner> binner_;
+    PixelHits binned_;
+    std::vector<std::uint32_t> binnedSource_;
+    std::vector<std::uint8_t> valid_;
 };
 
 } // namespace deep::detail

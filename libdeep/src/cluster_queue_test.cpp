@@ -147,9 +147,11 @@ TEST(CollapseQueue, ThreadCountDoesNotChangeTheBits) {
 
 TEST(CollapseQueue, ThousandsOfOverlappingVolumesCostNearLinearSteps) {
     // 2,000 mutually overlapping volumes to K = 4 within 40,000 steps a sample; the exact greedy
-    // passes that limit (it measures every candidate with the kernel on every sample).
+    // passes that limit (it measures every candidate with the kernel on every sample). Both
+    // without the volume bins, which would leave them little to do (volume_bins_test.cpp).
     const DeepImage in = overlappingVolumes(2000);
     CollapseOptions o = queue(4);
+    o.volumeBins = false;
     o.threads = 1;
     o.limits.maxPiecesPerPixel = 0;
     o.limits.maxStepsPerPixel = 2000 * 40000;

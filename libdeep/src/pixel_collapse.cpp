@@ -3,6 +3,7 @@
 // and append everything in depth order.
 #include "cluster.h"
 #include "op_support.h"
+#include "volume_bins.h"
 
 #include <algorithm>
 #include <cmath>
@@ -37,7 +38,12 @@ PixelCollapser::PixelCollapser(const HitLayout& layout, const CollapseOptions& o
       meter_(values_.kernelScratch()), merger_(layout_, plan_), queue_(layout_, plan_) {
     samples_.alphaCount = layout_.alphaCount;
     samples_.valueCount = layout_.valueCount();
+    // The exact greedy stays the reference: its merge costs bound the pixel's change.
+    if (options_.maxSamples > 0 && options_.volumeBins && options_.search == CollapseSearch::Queue)
+        binner_ = std::make_unique<VolumeBinner>();
 }
+
+PixelCollapser::~PixelCollapser() = default;
 
 bool PixelCollapser::isValid(const PixelHits& hits, std::size_t i) const {
     const float zf = hits.zf[i], zb = hits.zb[i];
@@ -108,15 +114,24 @@ void PixelCollapser::order(const PixelHits& hits) {
     }
 }
 
-std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
+std::uint32_t PixelCollapser::collapse(const PixelHits& input, PixelSamples& out,
                                        PixelStats& stats) {
     const std::uint64_t maxPieces = options_.limits.maxPiecesPerPixel;
     if (maxPieces) {
         std::uint64_t pieces = 0;
-        for (Mask m : hits.mask) pieces += std::uint64_t(bitCount(effectiveMask(m)));
+        for (Mask m : input.mask) pieces += std::uint64_t(bitCount(effectiveMask(m)));
         if (pieces > maxPieces) throw PieceLimitExceeded{maxPieces};
     }
     meter_.start(options_.limits.maxStepsPerPixel);
+    const PixelHits* binned = nullptr;
+    if (binner_) {
+        valid_.resize(input.size());
+        for (std::size_t i = 0; i < input.size(); ++i) valid_[i] = isValid(input, i);
+        if (binner_->bin(input, valid_, layout_, options_, binned_, binnedSource_, meter_))
+            binned = &binned_;
+    }
+    const PixelHits& hits = binned ? *binned : input;
+    const std::size_t firstOut = out.size();
     order(hits);
     former_.form(ordered_, options_, formed_, meter_);
     ClusterList* clusters = &formed_;
@@ -176,6 +191,9 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& hits, PixelSamples& out,
                              hits.value.data() + i * nv + nv);
         }
     }
+    if (binned)
+        for (std::size_t k = firstOut; k < out.source.size(); ++k)
+            out.source[k] = binnedSource_[out.source[k]];
     return std::uint32_t(total);
 }
 

@@ -190,6 +190,7 @@ TEST(WorkLimits, CollapseRefusesAPixelOverItsStepLimitQuickly) {
     CollapseOptions o;
     o.threads = 1;
     o.maxSamples = 4;
+    o.volumeBins = false; // the search alone (the bins' limit: volume_bins_test.cpp)
     o.limits.maxStepsPerPixel = 200000;
     std::string e;
     const double seconds = secondsOf([&] { e = thrownBy([&] { collapse(img, o); }); });
@@ -232,6 +233,7 @@ TEST(WorkLimits, CollapseUnderTheLimitsGivesTheBitsOfNoLimit) {
 TEST(WorkLimits, TileAccumulatorRefusesAPixelOverItsStepLimitAndNamesIt) {
     CollapseOptions o;
     o.maxSamples = 4;
+    o.volumeBins = false; // the search alone (the bins' limit: volume_bins_test.cpp)
     o.limits.maxStepsPerPixel = 100000;
     TileAccumulator acc(Box2i({10, 20}, {11, 21}), 3, o);
     std::mt19937_64 rng(3);

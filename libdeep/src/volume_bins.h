@@ -1,0 +1,77 @@
+// The volume pre-pass of the sample limit K (docs/collapse.md, "Volume bins"): a pixel's thick
+// log volumes (flags none or matte only) are cut with the log law (sample_split.h) onto one set
+// of depth boundaries (when their fronts or backs spread over more than K groups within the
+// depth tolerance, so that the depth key would not cluster them): B - 1 quantiles of the pixel's
+// optical depth (B = K / 4), the fronts and backs of runs of touching or overlapping volumes, and
+// the front and back of every other hit inside a run (so no other hit lies inside a bin: the
+// layering rule). In each subpixel the pieces in one bin are composited front over back; the
+// subpixels of a bin with equal flags and id whose composites agree within the alpha (and colour)
+// tolerance become one sample: union mask, the mean composite, the pieces' depth range. O(n log n +
+// pieces x mask bits). What is left goes to the clustering and the K queue as before. Internal to
+// the library.
+#pragma once
+
+#include "cluster.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace deep::detail {
+
+class VolumeBinner {
+public:
+    /// Whether hit i may be binned (valid, thick, log, no flag but matte, no normal when normals
+    /// are a key).
+    static bool candidate(const PixelHits& hits, std::size_t i, const CollapseOptions& options);
+
+    /// Bins the candidates of `hits` (valid[i] says hit i may be clustered at all) into `out`:
+    /// the other hits unchanged, in their order, then one hit per bin group. `source[j]` is the
+    /// hit of `hits` whose id and UINT values out's hit j carries. Returns false (and leaves
+    /// `out` undefined) when the pixel has too few candidates or binning would not reduce them.
+    bool bin(const PixelHits& hits, const std::vector<std::uint8_t>& valid, const HitLayout& layout,
+             const CollapseOptions& options, PixelHits& out, std::vector<std::uint32_t>& source,
+             WorkMeter& meter);
+
+private:
+    /// The candidates' fronts (and backs) in groups within the depth tolerance, counted up to
+    /// `most` + 1: when there are at most K of each, the depth key clusters them well already.
+    std::size_t depthGroups(const PixelHits& hits, const CollapseOptions& options, int most);
+    void boundaries(const PixelHits& hits, const std::vector<std::uint8_t>& valid, int bins,
+                    WorkMeter& meter);
+    void accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+                    std::size_t end, WorkMeter& meter);
+    void group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
+               WorkMeter& meter);
+    void reduce(std::size_t limit, int nout, WorkMeter& meter);
+    void write(const PixelHits& hits, int na, int nv, PixelHits& out,
+               std::vector<std::uint32_t>& source) const;
+
+    // A group of one bin: its subpixels' composites summed, to be stored as their mean.
+    struct Group {
+        std::uint32_t key, bin, count, first; // first: candidate position of its first hit
+        Mask mask;
+        bool legacy; // every hit of it had no mask
+        double zf, zb;
+        std::size_t sum; // offset of its sums in groupSum_
+        bool alive;
+    };
+
+    std::vector<std::uint32_t> cand_; // candidates, by (flags, id), then in the total order
+    std::vector<double> bound_;       // bin boundaries, ascending
+    std::vector<float> depth_;
+    std::vector<std::pair<double, double>> events_, backs_;
+    std::vector<std::uint8_t> binned_; // per hit: a candidate
+    std::vector<std::pair<double, double>> runs_;
+    std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
+    // Per bin and subpixel: lo, hi, then the composite (alphas, values); covered_ per bin.
+    std::vector<double> acc_;
+    std::vector<Mask> covered_, legacy_;
+    std::vector<std::uint32_t> first_; // per bin and subpixel: first hit there
+    std::vector<int> order_;
+    std::vector<double> lo_, hi_, sum_;
+    std::vector<Group> groups_;
+    std::vector<double> groupSum_;
+    std::size_t stride_ = 0;
+};
+
+} // namespace deep::detail
