@@ -123,6 +123,7 @@ TEST(Collapse, TheLimitIsMetAndItsErrorIsBoundedByTheMeasuredCosts) {
     for (int k : {1, 2, 4}) {
         CollapseOptions o;
         o.maxSamples = k;
+        o.volumeBins = false; // their change is not measured (docs/collapse.md, "Volume bins")
         CollapseStats stats;
         const DeepImage out = collapse(in, o, &stats);
         for (std::size_t p = 0; p < out.pixelCount(); ++p)

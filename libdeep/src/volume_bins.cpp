@@ -15,6 +15,10 @@ constexpr std::size_t kMinCandidates = 64;
 // Depth bins a pixel: K / 4, so that each bin may keep about 4 groups of differing alpha (measured
 // on the fog frame: K / 4 bins give 0.4x the flattened error of K bins merged down to K).
 constexpr int kBinsPerLimit = 4;
+// Sub-bins a bin where pieces overlap in a subpixel (each composited as coincident volumes).
+constexpr int kFineBins = 8;
+// Optical depth that stands for an opaque piece.
+constexpr double kOpaqueDepth = 50.0;
 
 std::uint32_t orderedBits(float f) {
     std::uint32_t b;
@@ -123,14 +127,18 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     bound_.erase(std::unique(bound_.begin(), bound_.end()), bound_.end());
 }
 
-void VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
                               std::size_t end, WorkMeter& meter) {
+    bool overlapped = false;
     const int na = layout.alphaCount, nv = layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
     std::fill(covered_.begin(), covered_.begin() + std::ptrdiff_t(nb), Mask(0));
     std::vector<double>& part = sum_;
     part.resize(std::size_t(na + nv));
     lo_.resize(std::size_t(na));
+    tau_.resize(std::size_t(na));
+    hazard_.resize(std::size_t(nv));
+    additive_.resize(std::size_t(nv));
     for (std::size_t k = begin; k < end; ++k) {
         const std::uint32_t i = cand_[k];
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
@@ -156,9 +164,26 @@ void VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
                 part[std::size_t(na + c)] = value[c] * (g >= 0 ? lo_[std::size_t(g)] : dx);
             }
             meter.add(std::uint64_t(bits));
+            // Optical depth per alpha, and each value's colour per unit of it (additive where
+            // its alpha is 0).
+            for (int a = 0; a < na; ++a)
+                tau_[std::size_t(a)] =
+                    part[std::size_t(a)] >= 1.0 ? kOpaqueDepth : -std::log1p(-part[std::size_t(a)]);
+            for (int c = 0; c < nv; ++c) {
+                const int g = layout.valueAlpha[std::size_t(c)];
+                const bool weighted = g >= 0 && part[std::size_t(g)] > 0.0;
+                hazard_[std::size_t(c)] =
+                    weighted
+                        ? tau_[std::size_t(g)] * part[std::size_t(na + c)] / part[std::size_t(g)]
+                        : 0.0;
+                additive_[std::size_t(c)] = weighted ? 0.0 : part[std::size_t(na + c)];
+            }
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
                 double* e = &acc_[(j * kSubpixelCount + std::size_t(s)) * stride_];
+                double* et = e + 2 + na + nv;
+                double* eh = et + na;
+                double* ed = eh + nv;
                 const Mask bit = Mask(1) << s;
                 if (!(covered_[j] & bit)) {
                     covered_[j] |= bit;
@@ -167,9 +192,14 @@ void VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
                     e[0] = u;
                     e[1] = v;
                     std::copy(part.begin(), part.end(), e + 2);
+                    std::copy(tau_.begin(), tau_.end(), et);
+                    std::copy(hazard_.begin(), hazard_.end(), eh);
+                    std::copy(additive_.begin(), additive_.end(), ed);
+                    ed[nv] = 0.0;
                     continue;
                 }
                 if (!legacy) legacy_[j] &= ~bit;
+                if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
                 e[0] = std::min(e[0], u);
                 e[1] = std::max(e[1], v);
                 double* ea = e + 2;
@@ -177,11 +207,85 @@ void VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
                 for (int c = 0; c < nv; ++c) {
                     const int g = layout.valueAlpha[std::size_t(c)];
                     ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * part[std::size_t(na + c)];
+                    eh[c] += hazard_[std::size_t(c)];
+                    ed[c] += additive_[std::size_t(c)];
                 }
-                for (int a = 0; a < na; ++a) ea[a] += (1.0 - ea[a]) * part[std::size_t(a)];
+                for (int a = 0; a < na; ++a) {
+                    ea[a] += (1.0 - ea[a]) * part[std::size_t(a)];
+                    et[a] += tau_[std::size_t(a)];
+                }
             }
         }
     }
+    // Where pieces overlapped, their colour is the coincident volumes' (hazards add, colour
+    // shared by optical depth), not front over back.
+    for (std::size_t j = 0; j < nb; ++j)
+        for (Mask m = covered_[j]; m; m &= m - 1) {
+            double* e = &acc_[(j * kSubpixelCount + std::size_t(__builtin_ctzll(m))) * stride_];
+            const double* et = e + 2 + na + nv;
+            const double* eh = et + na;
+            const double* ed = eh + nv;
+            if (ed[nv] == 0.0) continue;
+            overlapped = true;
+            for (int c = 0; c < nv; ++c) {
+                const int g = layout.valueAlpha[std::size_t(c)];
+                e[2 + na + c] = ed[c] + (g >= 0 && et[g] > 0.0 ? e[2 + g] * eh[c] / et[g] : 0.0);
+            }
+        }
+    return overlapped;
+}
+
+void VolumeBinner::refine(WorkMeter& meter) {
+    coarse_ = bound_;
+    bound_.clear();
+    for (std::size_t j = 0; j + 1 < coarse_.size(); ++j)
+        for (int f = 0; f < kFineBins; ++f)
+            bound_.push_back(coarse_[j] + (coarse_[j + 1] - coarse_[j]) * f / kFineBins);
+    bound_.push_back(coarse_.back());
+    meter.add(bound_.size());
+}
+
+void VolumeBinner::fold(const HitLayout& layout) {
+    const int na = layout.alphaCount, nv = layout.valueCount();
+    const std::size_t nb = coarse_.size() - 1;
+    if (foldAcc_.size() < acc_.size()) foldAcc_.resize(acc_.size());
+    foldCovered_.assign(nb, 0);
+    foldLegacy_.assign(nb, 0);
+    if (foldFirst_.size() < first_.size()) foldFirst_.resize(first_.size());
+    for (std::size_t j = 0; j < nb; ++j)
+        for (int f = 0; f < kFineBins; ++f) {
+            const std::size_t fine = j * std::size_t(kFineBins) + std::size_t(f);
+            for (Mask m = covered_[fine]; m; m &= m - 1) {
+                const int s = __builtin_ctzll(m);
+                const Mask bit = Mask(1) << s;
+                const double* b = &acc_[(fine * kSubpixelCount + std::size_t(s)) * stride_];
+                double* e = &foldAcc_[(j * kSubpixelCount + std::size_t(s)) * stride_];
+                const std::uint32_t first = first_[fine * kSubpixelCount + std::size_t(s)];
+                if (!(foldCovered_[j] & bit)) {
+                    foldCovered_[j] |= bit;
+                    foldLegacy_[j] |= legacy_[fine] & bit;
+                    foldFirst_[j * kSubpixelCount + std::size_t(s)] = first;
+                    std::copy(b, b + 2 + na + nv, e);
+                    continue;
+                }
+                // Sub-bins are apart in depth: front over back.
+                if (!(legacy_[fine] & bit)) foldLegacy_[j] &= ~bit;
+                std::uint32_t& ef = foldFirst_[j * kSubpixelCount + std::size_t(s)];
+                ef = std::min(ef, first);
+                e[0] = std::min(e[0], b[0]);
+                e[1] = std::max(e[1], b[1]);
+                for (int c = 0; c < nv; ++c) {
+                    const int g = layout.valueAlpha[std::size_t(c)];
+                    e[2 + na + c] += (g >= 0 ? 1.0 - e[2 + g] : 1.0) * b[2 + na + c];
+                }
+                for (int a = 0; a < na; ++a) e[2 + a] += (1.0 - e[2 + a]) * b[2 + a];
+            }
+        }
+    std::swap(acc_, foldAcc_);
+    std::swap(first_, foldFirst_);
+    std::swap(bound_, coarse_);
+    std::copy(foldCovered_.begin(), foldCovered_.end(), covered_.begin());
+    std::copy(foldLegacy_.begin(), foldLegacy_.end(), legacy_.begin());
 }
 
 void VolumeBinner::group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
@@ -197,11 +301,31 @@ void VolumeBinner::group(const HitLayout& layout, const CollapseOptions& options
         order_.clear();
         for (Mask m = covered_[j]; m; m &= m - 1) order_.push_back(__builtin_ctzll(m));
         auto entry = [&](int s) { return &acc_[(j * kSubpixelCount + std::size_t(s)) * stride_]; };
-        if (byAlpha || byColor)
-            std::sort(order_.begin(), order_.end(), [&](int x, int y) {
-                const double ax = entry(x)[2], ay = entry(y)[2];
-                return ax < ay || (ax == ay && x < y);
-            });
+        // Sorted by the first alpha unless every checked channel fits the tolerance already.
+        bool oneGroup = !(byAlpha || byColor);
+        if (!oneGroup) {
+            const double* e0 = entry(order_[0]) + 2;
+            std::copy(e0, e0 + nout, lo_.begin());
+            std::copy(e0, e0 + nout, hi_.begin());
+            for (int s : order_) {
+                const double* e = entry(s) + 2;
+                for (int c = 0; c < nout; ++c) {
+                    lo_[c] = std::min(lo_[c], e[c]);
+                    hi_[c] = std::max(hi_[c], e[c]);
+                }
+            }
+            oneGroup = true;
+            for (int c = 0; c < nout && oneGroup; ++c)
+                if (c < na ? byAlpha : byColor)
+                    oneGroup = hi_[c] - lo_[c] <=
+                               (c < na ? *options.alphaTolerance : *options.colorTolerance);
+        }
+        if (!oneGroup) {
+            sortable_.clear();
+            for (int s : order_) sortable_.emplace_back(entry(s)[2], s);
+            std::sort(sortable_.begin(), sortable_.end());
+            for (std::size_t t = 0; t < order_.size(); ++t) order_[t] = sortable_[t].second;
+        }
         meter.add(order_.size() * std::size_t(nout + 1));
         std::size_t p = 0;
         while (p < order_.size()) {
@@ -357,13 +481,24 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
     };
     depth_.clear();
     for (std::uint32_t i : cand_) depth_.push_back(hits.zf[i]);
-    std::sort(depth_.begin(), depth_.end());
+    if (!std::is_sorted(depth_.begin(), depth_.end())) std::sort(depth_.begin(), depth_.end());
     const std::size_t fronts = count(depth_);
     if (fronts > std::size_t(most)) return fronts;
     depth_.clear();
     for (std::uint32_t i : cand_) depth_.push_back(hits.zb[i]);
     std::sort(depth_.begin(), depth_.end());
     return std::max(fronts, count(depth_));
+}
+
+void VolumeBinner::prepare(std::size_t na, std::size_t nv) {
+    const std::size_t nb = bound_.size() - 1;
+    stride_ = 3 + 2 * (na + nv) + nv;
+    if (acc_.size() < nb * kSubpixelCount * stride_) acc_.resize(nb * kSubpixelCount * stride_);
+    if (first_.size() < nb * kSubpixelCount) first_.resize(nb * kSubpixelCount);
+    if (covered_.size() < nb) {
+        covered_.resize(nb);
+        legacy_.resize(nb);
+    }
 }
 
 bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
@@ -373,21 +508,31 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     cand_.clear();
     for (std::uint32_t i = 0; i < hits.size(); ++i)
         if (valid[i] && candidate(hits, i, options)) cand_.push_back(i);
-    if (K <= 0 || cand_.size() < std::max<std::size_t>(kMinCandidates, 4 * std::size_t(K)))
+    // Below K = 4 there would be one bin, and the search's measured merges do better (K = 1 on
+    // denseImage: 1e-6 against 9e-4).
+    if (K < kBinsPerLimit ||
+        cand_.size() < std::max<std::size_t>(kMinCandidates, 4 * std::size_t(K)))
         return false;
     const std::size_t na = std::size_t(layout.alphaCount), nv = std::size_t(layout.valueCount());
-    // The total order with flags and id first, so that each (flags, id) is one range.
-    std::sort(cand_.begin(), cand_.end(), [&](std::uint32_t a, std::uint32_t b) {
-        if (hits.flags[a] != hits.flags[b]) return hits.flags[a] < hits.flags[b];
-        if (hits.id[a] != hits.id[b]) return hits.id[a] < hits.id[b];
-        if (int c = compareFloats(&hits.zf[a], &hits.zf[b], 1)) return c < 0;
-        if (int c = compareFloats(&hits.zb[a], &hits.zb[b], 1)) return c < 0;
+    // The total order with flags and id first, so that each (flags, id) is one range: by keys
+    // of the leading fields, the full comparison only where they tie.
+    keys_.clear();
+    for (std::uint32_t i : cand_)
+        keys_.push_back({hits.id[i],
+                         std::uint64_t(orderedBits(hits.zf[i])) << 32 | orderedBits(hits.zb[i]),
+                         hits.flags[i], i});
+    std::sort(keys_.begin(), keys_.end(), [&](const SortKey& x, const SortKey& y) {
+        if (x.flags != y.flags) return x.flags < y.flags;
+        if (x.id != y.id) return x.id < y.id;
+        if (x.depth != y.depth) return x.depth < y.depth;
+        const std::uint32_t a = x.hit, b = y.hit;
         if (hits.mask[a] != hits.mask[b]) return hits.mask[a] < hits.mask[b];
         if (int c = compareFloats(&hits.alpha[a * na], &hits.alpha[b * na], na)) return c < 0;
         if (int c = compareFloats(hits.value.data() + a * nv, hits.value.data() + b * nv, nv))
             return c < 0;
         return a < b;
     });
+    for (std::size_t k = 0; k < cand_.size(); ++k) cand_[k] = keys_[k].hit;
     meter.add(cand_.size());
     if (depthGroups(hits, options, K) <= std::size_t(K)) return false;
     binned_.assign(hits.size(), 0);
@@ -418,14 +563,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     }
     const std::size_t kept = out.size();
 
-    const std::size_t nb = bound_.size() - 1;
-    stride_ = 2 + na + nv;
-    if (acc_.size() < nb * kSubpixelCount * stride_) acc_.resize(nb * kSubpixelCount * stride_);
-    if (first_.size() < nb * kSubpixelCount) first_.resize(nb * kSubpixelCount);
-    if (covered_.size() < nb) {
-        covered_.resize(nb);
-        legacy_.resize(nb);
-    }
+    prepare(na, nv);
     groups_.clear();
     groupSum_.clear();
     std::uint32_t key = 0;
@@ -434,7 +572,14 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         while (end < cand_.size() && hits.flags[cand_[end]] == hits.flags[cand_[begin]] &&
                hits.id[cand_[end]] == hits.id[cand_[begin]])
             ++end;
-        accumulate(hits, layout, begin, end, meter);
+        if (accumulate(hits, layout, begin, end, meter)) {
+            // Overlapping pieces: composited on finer sub-bins (coincident within one, front over
+            // back across them), then folded back onto the bins.
+            refine(meter);
+            prepare(na, nv);
+            accumulate(hits, layout, begin, end, meter);
+            fold(layout);
+        }
         group(layout, options, key, meter);
         begin = end;
     }

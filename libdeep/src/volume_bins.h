@@ -38,8 +38,13 @@ private:
     std::size_t depthGroups(const PixelHits& hits, const CollapseOptions& options, int most);
     void boundaries(const PixelHits& hits, const std::vector<std::uint8_t>& valid, int bins,
                     WorkMeter& meter);
-    void accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+    void prepare(std::size_t na, std::size_t nv);
+    /// Cuts and composites the candidates [begin, end) onto the bins; true when pieces overlapped
+    /// in a subpixel of a bin.
+    bool accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
                     std::size_t end, WorkMeter& meter);
+    void refine(WorkMeter& meter);      // bins -> sub-bins (the bins kept in coarse_)
+    void fold(const HitLayout& layout); // sub-bins composited back onto the bins
     void group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
                WorkMeter& meter);
     void reduce(std::size_t limit, int nout, WorkMeter& meter);
@@ -57,18 +62,31 @@ private:
     };
 
     std::vector<std::uint32_t> cand_; // candidates, by (flags, id), then in the total order
-    std::vector<double> bound_;       // bin boundaries, ascending
+    struct SortKey {
+        std::uint64_t id, depth; // depth: Z's then ZBack's bits in a total order
+        Flags flags;
+        std::uint32_t hit;
+    };
+    std::vector<SortKey> keys_;
+    std::vector<std::pair<double, int>> sortable_;
+    std::vector<double> bound_;  // bin boundaries, ascending
+    std::vector<double> coarse_; // the bins while bound_ holds sub-bins
+    std::vector<double> foldAcc_;
+    std::vector<Mask> foldCovered_, foldLegacy_;
+    std::vector<std::uint32_t> foldFirst_;
     std::vector<float> depth_;
     std::vector<std::pair<double, double>> events_, backs_;
     std::vector<std::uint8_t> binned_; // per hit: a candidate
     std::vector<std::pair<double, double>> runs_;
     std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
-    // Per bin and subpixel: lo, hi, then the composite (alphas, values); covered_ per bin.
+    // Per bin and subpixel: lo, hi, the composite front over back (alphas, values), the optical
+    // depth per alpha, the colour weighted by optical depth and the additive colour per value,
+    // and whether pieces overlapped there; covered_ per bin.
     std::vector<double> acc_;
     std::vector<Mask> covered_, legacy_;
     std::vector<std::uint32_t> first_; // per bin and subpixel: first hit there
     std::vector<int> order_;
-    std::vector<double> lo_, hi_, sum_;
+    std::vector<double> lo_, hi_, sum_, tau_, hazard_, additive_;
     std::vector<Group> groups_;
     std::vector<double> groupSum_;
     std::size_t stride_ = 0;
