@@ -139,7 +139,7 @@ int main(int argc, char** argv) {
         for (const std::string name : {"queue", "queue, no volume bins", "greedy"}) {
             const bool queue = name != "greedy", bins = name == "queue";
             if (search != "both" && search != name.substr(0, name.find(','))) continue;
-            if (!bins && !withoutBins) continue;
+            if (queue && !bins && !withoutBins) continue;
             deep::CollapseOptions o = deep::CollapseOptions::recommended();
             o.search = queue ? deep::CollapseSearch::Queue : deep::CollapseSearch::Greedy;
             o.volumeBins = bins || !queue;

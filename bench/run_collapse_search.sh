@@ -5,7 +5,8 @@
 # Prints markdown tables (docs/collapse.md, "The queue against the exact greedy").
 #   bench/run_collapse_search.sh [BUILD_DIR]      default BUILD_DIR: build-bench beside this folder
 # Then a generated frame of fog-like overlapping volumes (bench_collapse_frame, 240 a pixel, in a
-# temporary file) read and collapsed with the recommended preset by each search, timed.
+# temporary file) read and collapsed with the recommended preset by each search (the queue with
+# and without the volume bins), timed; with BAND=1920x64 also a band of the full-width frame.
 # Environment: DENSE (the tolerant configurations' generated input, default 64x64: the greedy
 # takes seconds a configuration there), FRAME (the fog frame's size, default 128x72: the greedy
 # takes about 10 ms a pixel on it), MAX_SECONDS (the greedy's scaling stops past it, default 20),
@@ -51,4 +52,16 @@ echo
 echo "### A generated fog frame, $frame, recommended preset (threads $threads)"
 echo
 "$build/bin/bench_collapse_frame" --write "$tmp/fog.exr" --size "$frame" --threads "$threads"
-"$build/bin/bench_collapse_frame" --read "$tmp/fog.exr" --threads "$threads"
+"$build/bin/bench_collapse_frame" --read "$tmp/fog.exr" --threads "$threads" --without-bins yes
+rm -f "$tmp/fog.exr"
+if [ -n "${BAND:-}" ]; then
+  # A band of rows of the full frame (1920xROWS; 1920x64 is 29.5 M samples, 1.2 GB in memory),
+  # queue with the bins only, written under BAND_DIR (default build/).
+  banddir=${BAND_DIR:-$build}
+  echo
+  echo "### A band of the fog frame, $BAND, recommended preset, queue (threads $threads)"
+  echo
+  "$build/bin/bench_collapse_frame" --write "$banddir/fog-band.exr" --size "$BAND" --threads "$threads"
+  "$build/bin/bench_collapse_frame" --read "$banddir/fog-band.exr" --search queue --threads "$threads"
+  rm -f "$banddir/fog-band.exr"
+fi

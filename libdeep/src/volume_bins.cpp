@@ -167,8 +167,9 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
             // Optical depth per alpha, and each value's colour per unit of it (additive where
             // its alpha is 0).
             for (int a = 0; a < na; ++a)
-                tau_[std::size_t(a)] =
-                    part[std::size_t(a)] >= 1.0 ? kOpaqueDepth : -std::log1p(-part[std::size_t(a)]);
+                tau_[std::size_t(a)] = part[std::size_t(a)] >= 1.0
+                                           ? kOpaqueDepth
+                                           : -dx * logT_[k * std::size_t(na) + std::size_t(a)];
             for (int c = 0; c < nv; ++c) {
                 const int g = layout.valueAlpha[std::size_t(c)];
                 const bool weighted = g >= 0 && part[std::size_t(g)] > 0.0;
