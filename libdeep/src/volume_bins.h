@@ -1,12 +1,15 @@
-// The volume pre-pass of the sample limit K (docs/collapse.md, "Volume bins"): a pixel's thick
-// log volumes (flags none or matte only) are cut with the log law (sample_split.h) onto one set
-// of depth boundaries (when their fronts or backs spread over more than K groups within the
-// depth tolerance, so that the depth key would not cluster them): B - 1 quantiles of the pixel's
-// optical depth (B = K / 4), the fronts and backs of runs of touching or overlapping volumes, and
-// the front and back of every other hit inside a run (so no other hit lies inside a bin: the
-// layering rule). In each subpixel the pieces in one bin are composited front over back; the
+// The volume pre-pass of the sample limit K (docs/collapse.md, "Volume bins"), K >= 4: a pixel's
+// thick log volumes (flags none or matte only), when their fronts or backs spread over more than K
+// groups within the depth tolerance (so that the depth key would not cluster them), are cut with
+// the log law (sample_split.h) onto one set of depth bins: K / 4 - 1 quantiles of the pixel's
+// optical depth, the fronts and backs of runs of touching or overlapping volumes, and the front
+// and back of every other hit inside a run (so no other hit lies inside a bin: the layering rule).
+// In each subpixel the pieces in one bin are composited front over back; where they overlap, on 8
+// sub-bins a bin as coincident volumes (hazards add, colour shared by optical depth). The
 // subpixels of a bin with equal flags and id whose composites agree within the alpha (and colour)
-// tolerance become one sample: union mask, the mean composite, the pieces' depth range. O(n log n +
+// tolerance become one sample: union mask, the mean composite, the pieces' depth range. While that
+// leaves more than K samples, groups of one bin and key merge, the nearest in alpha first, ranked
+// by their difference times the pixel's transmittance in front of the bin (no kernel). O(n log n +
 // pieces x mask bits). What is left goes to the clustering and the K queue as before. Internal to
 // the library.
 #pragma once
