@@ -43,9 +43,9 @@ struct CollapseOptions {
     std::optional<float> alphaTolerance = 0.0f; ///< per alpha channel; absent: averaged
     int maxSamples = 0;                         ///< K; 0 = no limit
     CollapseSearch search = CollapseSearch::Queue; ///< how K picks merges
-    /// With K and the queue: a pixel of 64 or more (and 4 K or more) thick log volumes spread in
-    /// depth first has them cut onto common depth bins and joined by bin and alpha
-    /// (docs/collapse.md, "Volume bins"); false: every pixel goes to the search alone.
+    /// With the queue and K >= 4: a pixel of 64 or more (and 4 K or more) thick log volumes
+    /// spread in depth first has them cut onto common depth bins and joined by bin and alpha
+    /// (docs/collapse.md, "Volume bins"; not counted in maxMergeCost); false: the search alone.
     bool volumeBins = true;
     /// Per-pixel bounds (work_limits.h): pieces = the hits' covered subpixels (a hit counts once
     /// per subpixel of its mask), checked before any work; steps = the kernel's compositing steps
