@@ -8,12 +8,16 @@
 #include <deep/error.h>
 #include <deep/exr_io.h>
 #include <deep/flatten_difference.h>
+#include <deep/stream_ops.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -129,29 +133,65 @@ int main(int argc, char** argv) {
         deep::ReadOptions ro;
         ro.threads = o.common.threads;
         deeptools::setPart(ro, o.part);
-        const deep::DeepImage image = deep::readDeepImage(o.input, ro);
-        deeptools::warnHostileValues("exrdeepcollapse", o.input, image,
-                                     "those samples are copied unclustered (docs/robustness.md)",
-                                     o.common.threads);
-
-        deep::CollapseStats stats;
-        deep::DeepImage collapsed;
+        // Streamed: a pixel's clusters depend on that pixel alone, so blocks of rows go through
+        // one at a time, and the output's channels are the input's (ZBack when it has ZBack).
+        deep::DeepRowReader reader(o.input, ro);
         deeptools::Progress progress("exrdeepcollapse", 0, o.common.quiet);
-        co.progress = progress.callback();
-        try {
-            collapsed = deep::collapse(image, co, &stats);
-            progress.finish();
-        } catch (const deep::Error& e) {
-            throw deep::Error(o.input + ": " + e.what());
-        }
+        deep::CollapseStats stats;
+        std::vector<double> errors; // per pixel, for the flattened error
+        std::vector<std::string> compared;
+        const deep::BlockEdit edit = [&](deep::DeepImage& block, deep::DeepImage& result) {
+            deep::CollapseStats s;
+            result = deep::collapse(block, co, &s);
+            stats.inputSamples += s.inputSamples;
+            stats.outputSamples += s.outputSamples;
+            stats.copiedSamples += s.copiedSamples;
+            stats.layeringRepairs += s.layeringRepairs;
+            stats.limitMerges += s.limitMerges;
+            stats.pixelsOverLimit += s.pixelsOverLimit;
+            stats.maxMergeCost = std::max(stats.maxMergeCost, s.maxMergeCost);
+            compared =
+                deep::appendFlattenDifferences(block, result, {{}, o.common.threads}, errors);
+        };
         deep::WriteOptions wo;
         wo.keepCompression = true;
         wo.threads = o.common.threads;
-        deeptools::writeAtomically(
-            o.output, [&](const std::string& temp) { deep::writeDeepImage(temp, collapsed, wo); });
-
+        deep::StreamOptions so;
+        so.threads = o.common.threads;
+        so.countValues = true;
+        so.progress = progress.callback();
+        // A file without ZBack gets one when a cluster or a merge makes a volume, which a streamed
+        // file would have to know from its first block: such inputs are read whole, unless the
+        // options keep points points (depth tolerance 0, no limit).
+        const bool pointsStay =
+            co.depthTolerance && *co.depthTolerance == 0.0f && co.maxSamples == 0;
+        const char* treatment = "those samples are copied unclustered (docs/robustness.md)";
+        if (reader.shape().hasZBack() || pointsStay) {
+            const deep::Box2i& window = reader.dataWindow();
+            deep::StreamReport report;
+            deeptools::writeAtomically(o.output, [&](const std::string& temp) {
+                report = deep::editFile(reader, temp, window, window, edit, wo, so);
+            });
+            progress.finish();
+            deeptools::warnHostileValues("exrdeepcollapse", o.input, report.values[0], treatment);
+        } else {
+            deep::DeepImage image = deep::readDeepImage(o.input, ro);
+            deeptools::warnHostileValues("exrdeepcollapse", o.input, image, treatment,
+                                         o.common.threads);
+            deep::DeepImage collapsed;
+            co.progress = progress.callback();
+            try {
+                edit(image, collapsed);
+                progress.finish();
+            } catch (const deep::Error& e) {
+                throw deep::Error(o.input + ": " + e.what());
+            }
+            deeptools::writeAtomically(o.output, [&](const std::string& temp) {
+                deep::writeDeepImage(temp, collapsed, wo);
+            });
+        }
         const deep::FlattenDifference d =
-            deep::flattenDifference(image, collapsed, {{}, o.common.threads});
+            deep::summarizeFlattenDifferences(errors, std::move(compared));
         const double inSize = double(std::filesystem::file_size(o.input));
         const double outSize = double(std::filesystem::file_size(o.output));
         std::printf("samples:         %llu -> %llu (%.1f%%)\n",

@@ -32,4 +32,14 @@ struct FlattenDifferenceOptions {
 FlattenDifference flattenDifference(const DeepImage& a, const DeepImage& b,
                                     const FlattenDifferenceOptions& options = {});
 
+/// The per-pixel differences flattenDifference() summarises, appended to `errors` in the data
+/// window's row order; returns the channels compared. Blocks of rows given in order and then
+/// summarised give the figures of the whole image, bit for bit.
+std::vector<std::string> appendFlattenDifferences(const DeepImage& a, const DeepImage& b,
+                                                  const FlattenDifferenceOptions& options,
+                                                  std::vector<double>& errors);
+/// flattenDifference()'s figures from per-pixel differences (reorders `errors`).
+FlattenDifference summarizeFlattenDifferences(std::vector<double>& errors,
+                                              std::vector<std::string> channels);
+
 } // namespace deep
