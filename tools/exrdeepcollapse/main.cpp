@@ -10,8 +10,11 @@
 #include <deep/flatten_difference.h>
 #include <deep/stream_ops.h>
 
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -159,6 +162,16 @@ int main(int argc, char** argv) {
         deep::StreamOptions so;
         so.threads = o.common.threads;
         so.countValues = true;
+        // collapse() runs a block's rows in parallel, one row a task: a block of the default size
+        // can be a single row of a dense image, which leaves the other cores idle. Two rows a
+        // thread, on average.
+        const deep::Box2i& dw = reader.dataWindow();
+        if (!dw.isEmpty()) {
+            const std::uint64_t rowSamples =
+                reader.sampleCount() / std::uint64_t(dw.max.y - dw.min.y + 1);
+            const int threads = tbb::this_task_arena::max_concurrency();
+            so.blockSamples = std::max(so.blockSamples, rowSamples * std::uint64_t(2 * threads));
+        }
         so.progress = progress.callback();
         // A file without ZBack gets one when a cluster or a merge makes a volume, which a streamed
         // file would have to know from its first block: such inputs are read whole, unless the
