@@ -2,7 +2,10 @@
 # deepfarm --comp --local: the sample spec (samples/comp/holdout-defocus.json: holdout by a set
 # element, merge, collapse, defocus, flatten to PNG) runs on each frame after its merge; every
 # output is cmp-equal to the same tools run by hand on the whole-frame render. Then the spec's
-# one-line errors, a comp that fails (a missing element) and resume of the comp alone.
+# one-line errors, a comp that fails (a missing element) and resume of the comp alone. With the
+# build's Python module, the same farm run also runs samples/comp/holdout-defocus.py as a "python"
+# step (its outputs cmp-equal to the script run by hand and to the JSON steps'), and a failing
+# script's comp is named by status and rerun by resume.
 source "$(dirname "$0")/lib.sh"
 tool="$BIN/deepfarm"
 res=64x36
@@ -24,6 +27,20 @@ for frame in (1, 2):
 PY
 mkdir -p "$SCRATCH/set"
 cp "$SOURCE/samples/comp/holdout-defocus.json" "$SCRATCH/spec.json"
+python=no
+if [ -d "$BIN/../python/libdeep" ] && /usr/bin/python3 -c "import OpenImageIO" 2> /dev/null; then
+  python=yes
+  export DEEPFARM_PYTHON=/usr/bin/python3
+  python3 - "$SCRATCH/spec.json" "$SOURCE/samples/comp/holdout-defocus.py" << 'PY'
+import json, sys
+spec = json.load(open(sys.argv[1]))
+spec["steps"].append({"op": "python", "script": sys.argv[2], "inputs": ["render", "set"],
+                      "output": "py"})
+json.dump(spec, open(sys.argv[1], "w"))
+PY
+else
+  echo "skip: the python step (no $BIN/../python/libdeep, or no OpenImageIO for /usr/bin/python3)"
+fi
 for f in 0001 0002; do
   "$BIN/deeprender" "$SCRATCH/set.$f.json" --resolution $res -o "$SCRATCH/set/frame.$f.exr" --quiet
 done
@@ -49,6 +66,14 @@ for f in 0001 0002; do
   for step in held.exr comp.exr small.exr dof.exr final.png; do
     check "comp: frame $f: ${step%.*} == the step by hand (cmp)" cmp "$h/$step" "$SCRATCH/job/comp/${step%.*}.$f.${step#*.}"
   done
+  if [ $python = yes ]; then
+    PYTHONPATH="$BIN/../python" /usr/bin/python3 "$SOURCE/samples/comp/holdout-defocus.py" \
+      --prefix "$h/py" --frame $f --threads 1 render="$h/render.exr" set="$SCRATCH/set/frame.$f.exr"
+    for step in held.exr comp.exr small.exr dof.exr final.png; do
+      check "python: frame $f: ${step%.*} == the script by hand (cmp)" cmp "$h/py.$step" "$SCRATCH/job/comp/py.$f.$step"
+      check "python: frame $f: ${step%.*} == the JSON step's (cmp)" cmp "$h/py.$step" "$h/$step"
+    done
+  fi
   check "comp: frame $f: the defocus changes the picture" bash -c "! cmp -s '$h/small.png' '$h/final.png'"
 done
 check "comp: the frames' finals differ" bash -c "! cmp -s '$SCRATCH/job/comp/final.0001.png' '$SCRATCH/job/comp/final.0002.png'"
@@ -72,6 +97,35 @@ check "missing element: resume exits 0" [ "$rc" = 0 ]
 check "missing element: the merged frame untouched" [ "$(stat -c '%i %.9Y' "$SCRATCH/miss/frame.0002.exr")" = "$merged" ]
 check "missing element: frame 2's final == by hand (cmp)" cmp "$SCRATCH/hand.0002/final.png" "$SCRATCH/miss/comp/final.0002.png"
 
+# A python step whose script fails on frame 2 (until fixed): status names that comp, resume
+# reruns it alone.
+if [ $python = yes ]; then
+  cat > "$SCRATCH/flaky.py" << 'PY'
+import pathlib, sys
+args = dict(a.split("=", 1) for a in sys.argv[1:] if "=" in a)
+frame = sys.argv[sys.argv.index("--frame") + 1]
+if frame == "0002" and not pathlib.Path(__file__).with_name("fixed").exists():
+    sys.exit("flaky.py: frame 0002 is broken")
+import libdeep
+pathlib.Path(sys.argv[sys.argv.index("--prefix") + 1] + ".txt").write_text(
+    str(libdeep.read(args["render"]).sample_count) + "\n")
+PY
+  printf '{"steps": [{"op": "python", "script": "flaky.py", "inputs": ["render"], "output": "n"}]}\n' > "$SCRATCH/flaky.json"
+  rc=0
+  "$tool" submit "$SCRATCH/fg.%04d.json" --frames 1-2 --resolution $res -o "$SCRATCH/flaky" \
+    --comp "$SCRATCH/flaky.json" --local --quiet > "$SCRATCH/flaky.report" 2> /dev/null || rc=$?
+  cat "$SCRATCH/flaky.report"
+  check "python: failing script: exit 1, frame 2 FAILED at its comp with the script's message" \
+    bash -c "[ $rc = 1 ] && grep -q '^frame 0002: FAILED' '$SCRATCH/flaky.report' && grep -q '^  comp: status 1: .*flaky.py: frame 0002 is broken' '$SCRATCH/flaky.report'"
+  "$tool" status "$SCRATCH/flaky" > "$SCRATCH/flaky.status" 2>&1 || true
+  check "python: failing script: status says resume would run frame 2's comp alone" \
+    grep -qx "resume would render 0 tiles again and merge 0 frames, then comp 1 (0002)" "$SCRATCH/flaky.status"
+  touch "$SCRATCH/fixed"
+  rc=0; "$tool" resume "$SCRATCH/flaky" --quiet > /dev/null 2>&1 || rc=$?
+  check "python: failing script: resume exits 0 and writes frame 2's output" \
+    bash -c "[ $rc = 0 ] && [ -s '$SCRATCH/flaky/comp/n.0002.txt' ] && [ -s '$SCRATCH/flaky/comp/n.0001.txt' ]"
+fi
+
 # The spec is checked before anything runs: one line naming the file and the problem.
 bad() {  # bad WHAT PATTERN JSON
   printf '%s\n' "$3" > "$SCRATCH/bad.json"
@@ -85,6 +139,7 @@ bad "flat into a deep step" 'steps\[1\].input: "f" is a flat image' '{"steps": [
 bad "an output made twice" 'steps\[1\].output: "c" is already an element' '{"steps": [{"op": "collapse", "input": "render", "output": "c"}, {"op": "collapse", "input": "c", "output": "c"}]}'
 bad "unknown key" 'steps\[0\].fstp: unknown key for defocus' '{"steps": [{"op": "defocus", "input": "render", "fstp": 2, "output": "d"}]}'
 bad "bad number" 'steps\[0\].fstop: expected a positive number' '{"steps": [{"op": "defocus", "input": "render", "fstop": -2, "output": "d"}]}'
+bad "python: a missing script" 'steps\[0\].script: .*none.py: no such file' '{"steps": [{"op": "python", "script": "none.py", "inputs": ["render"], "output": "n"}]}'
 bad "no steps" 'steps: expected a list of at least one step' '{"elements": {}}'
 expect_error "spec: missing file" "nothing.json: cannot open the comp spec" \
   "$tool" submit "$SCRATCH/fg.0001.json" -o "$SCRATCH/x" --comp "$SCRATCH/nothing.json" --local

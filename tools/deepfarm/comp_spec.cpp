@@ -89,12 +89,12 @@ CompSpec readCompSpec(const std::string& path) {
         const std::string where = "steps[" + std::to_string(i) + "]";
         if (!js.is_object()) c.fail(where, "expected an object with \"op\"");
         if (!js.contains("op") || !js["op"].is_string())
-            c.fail(where, "no \"op\" (holdout, merge, collapse, defocus or flatten)");
+            c.fail(where, "no \"op\" (holdout, merge, collapse, defocus, flatten or python)");
         CompStep s;
         s.op = js["op"].get<std::string>();
-        if (!kTools.count(s.op))
-            c.fail(where + ".op",
-                   "unknown op \"" + s.op + "\" (holdout, merge, collapse, defocus or flatten)");
+        if (!kTools.count(s.op) && s.op != "python")
+            c.fail(where + ".op", "unknown op \"" + s.op +
+                                      "\" (holdout, merge, collapse, defocus, flatten or python)");
         std::vector<std::string> keys = {"op", "output"};
         auto name = [&](const std::string& key) {
             if (!js.contains(key) || !js[key].is_string())
@@ -139,6 +139,16 @@ CompSpec readCompSpec(const std::string& path) {
         if (s.op == "holdout") {
             keys.insert(keys.end(), {"input", "holdout"});
             s.inputs = {name("input"), name("holdout")};
+        } else if (s.op == "python") {
+            keys.insert(keys.end(), {"script", "inputs"});
+            if (!js.contains("script") || !js["script"].is_string() ||
+                js["script"].get<std::string>().empty())
+                c.fail(where + ".script", "expected the Python script's file");
+            s.script = (folder / js["script"].get<std::string>()).lexically_normal().string();
+            if (!fs::is_regular_file(s.script))
+                c.fail(where + ".script", s.script + ": no such file");
+            s.inputs = names("inputs", true);
+            s.extension = "";
         } else if (s.op == "merge") {
             keys.insert(keys.end(), {"inputs", "matte"});
             s.inputs = names("inputs", true);
@@ -180,13 +190,14 @@ CompSpec readCompSpec(const std::string& path) {
         if (!goodName(s.output)) c.fail(where + ".output", "a name is letters, digits, _ and -");
         if (deepElements.count(s.output))
             c.fail(where + ".output", "\"" + s.output + "\" is already an element");
-        deepElements[s.output] = s.op != "flatten";
+        deepElements[s.output] = s.op != "flatten" && s.op != "python";
         spec.steps.push_back(s);
     }
     return spec;
 }
 
 std::string compOutput(const CompStep& step, const std::string& label) {
+    if (step.op == "python") return "comp/" + step.output + "." + label;
     return "comp/" + step.output + "." + label + "." + step.extension;
 }
 
@@ -204,6 +215,7 @@ std::string compTable(const Plan& plan, const CompSpec& spec) {
 std::vector<std::string> compTools(const CompSpec& spec) {
     std::vector<std::string> tools;
     for (const CompStep& s : spec.steps) {
+        if (s.op == "python") continue;
         const std::string& t = kTools.at(s.op);
         if (std::find(tools.begin(), tools.end(), t) == tools.end()) tools.push_back(t);
     }
@@ -240,7 +252,16 @@ exec 2> "$farm/logs/$name.comp.log"
 read -r rc rest < "$farm/status/$name.merge.rc" 2> /dev/null || rc=none
 if [ "$rc" != 0 ]; then echo "deepfarm: frame $frame: not merged (merge status $rc): no comp" >&2; finish 1 "$status"; fi
 mkdir -p "$farm/comp"
-@STEPS@finish 0 "$status"
+@PYTHON@@STEPS@finish 0 "$status"
+)SH";
+
+// The interpreter is $DEEPFARM_PYTHON (python3 by default); the libdeep module is looked for
+// beside the tools: a build's BUILD/python (tools in BUILD/bin) or an install's
+// PREFIX/lib/python3.*/site-packages, ahead of PYTHONPATH.
+const char* const kPythonSetup = R"SH(python=${DEEPFARM_PYTHON:-python3}
+for dir in "$bin/../python" "$bin"/../lib/python3*/site-packages; do
+  if [ -d "$dir/libdeep" ]; then export PYTHONPATH=$(cd "$dir" && pwd)${PYTHONPATH:+:$PYTHONPATH}; break; fi
+done
 )SH";
 
 } // namespace
@@ -253,6 +274,17 @@ std::string compScript(const Plan& plan, const CompSpec& spec, const std::string
     std::string steps;
     for (std::size_t i = 0; i < spec.steps.size(); ++i) {
         const CompStep& s = spec.steps[i];
+        if (s.op == "python") {
+            // SCRIPT --prefix OUT/comp/NAME.LABEL --frame LABEL --threads N ELEMENT=FILE...
+            std::string line = "echo \"deepfarm: frame $frame: step " + std::to_string(i) +
+                               ": python " + shellQuote(s.script) + " -> " + s.output +
+                               "\" >&2\n\"$python\" " + shellQuote(s.script) +
+                               " --prefix \"$farm/comp/" + s.output +
+                               ".$frame\" --frame \"$frame\" --threads \"$threads\"";
+            for (const std::string& n : s.inputs) line += " " + n + "=" + ref.at(n);
+            steps += line + " >&2 || finish $? \"$status\"\n";
+            continue;
+        }
         const std::string out = "\"$farm/comp/" + s.output + ".$frame." + s.extension + "\"";
         std::string line = "echo \"deepfarm: frame $frame: step " + std::to_string(i) + ": " +
                            s.op + " -> " + s.output + "\" >&2\n\"$bin/" + kTools.at(s.op) + "\"";
@@ -267,7 +299,10 @@ std::string compScript(const Plan& plan, const CompSpec& spec, const std::string
         steps += line + " || finish $? \"$status\"\n";
         ref[s.output] = out;
     }
+    const bool python = std::any_of(spec.steps.begin(), spec.steps.end(),
+                                    [](const CompStep& s) { return s.op == "python"; });
     std::string text = substitute(kCompScript, "@STEPS@", steps);
+    text = substitute(text, "@PYTHON@", python ? kPythonSetup : "");
     text = substitute(text, "@SPEC@", spec.file);
     text = substitute(text, "@FARM@", shellQuote(plan.out));
     return substitute(text, "@BIN@", shellQuote(binDir));

@@ -1,8 +1,9 @@
 // --comp SPEC: a small JSON pipeline of the toolkit's operations run on every frame after its
 // merge (holdout, merge, collapse, defocus, flatten), over the frame's elements by name:
 // "render" is the frame's merged deep render, others name files (a printf pattern over the frame
-// number, or one file for every frame), and each step's output is a new element. The spec is
-// checked whole before anything is submitted; comp.sh runs the steps of one frame.
+// number, or one file for every frame), and each step's output is a new element. A "python" step
+// runs a script with the frame's inputs (docs/farm.md, "Comp"); its files are no element. The spec
+// is checked whole before anything is submitted; comp.sh runs the steps of one frame.
 #pragma once
 
 #include "farm_plan.h"
@@ -13,12 +14,13 @@
 namespace deepfarm {
 
 struct CompStep {
-    std::string op;                  ///< holdout, merge, collapse, defocus, flatten
+    std::string op;                  ///< holdout, merge, collapse, defocus, flatten, python
     std::vector<std::string> inputs; ///< element names: holdout's source then holdout; merge's
     std::vector<std::string> mattes; ///< merge's --matte inputs
     std::string output;              ///< the new element's name
     std::vector<std::string> args;   ///< the tool's options from the step (--preset recommended)
     std::string extension = "exr";   ///< flatten's format; deep steps write exr
+    std::string script;              ///< python's script (absolute); its inputs are passed
 };
 
 struct CompSpec {
@@ -35,7 +37,7 @@ struct CompSpec {
 CompSpec readCompSpec(const std::string& file);
 
 /// The file a step's output element gets for frame `label`, relative to OUT:
-/// comp/NAME.LABEL.EXT.
+/// comp/NAME.LABEL.EXT (a python step's prefix: comp/NAME.LABEL).
 std::string compOutput(const CompStep& step, const std::string& label);
 
 /// comp.tsv: a line a frame, "LABEL<TAB>RENDER<TAB>ELEMENT..." (the files of the spec's elements
