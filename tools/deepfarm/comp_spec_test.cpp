@@ -83,7 +83,7 @@ TEST_F(Comp, OneLineErrorsNameTheFileAndTheProblem) {
     EXPECT_EQ(error(R"({"elements": {"a": "a.%s.exr"}, "steps": [{}]})").substr(0, f.size() + 12),
               f + ": elements.a");
     EXPECT_EQ(error(R"({"steps": [{"input": "render"}]})"),
-              f + ": steps[0]: no \"op\" (holdout, merge, collapse, defocus or flatten)");
+              f + ": steps[0]: no \"op\" (holdout, merge, collapse, defocus, flatten or python)");
     EXPECT_EQ(error(R"({"steps": [{"op": "merge", "inputs": [], "output": "m"}]})"),
               f + ": steps[0].inputs: expected a list of element names");
     EXPECT_EQ(error(R"({"steps": [{"op": "merge", "inputs": ["render", "x"], "output": "m"}]})"),
@@ -125,6 +125,42 @@ TEST_F(Comp, TableAndScript) {
                           "\"$farm/comp/flat.$frame.exr\" --threads \"$threads\" --force || "),
               std::string::npos);
     EXPECT_NE(script.find("bin='/opt/bin'"), std::string::npos);
+}
+
+TEST_F(Comp, PythonStepRunsTheScriptWithTheFramesInputs) {
+    writeText(dir / "comp.py", "");
+    const CompSpec s = spec(R"({"elements": {"set": "set/f.%04d.exr"},
+        "steps": [{"op": "collapse", "input": "render", "output": "c"},
+                  {"op": "python", "script": "comp.py", "inputs": ["c", "set"], "output": "py"}]})");
+    ASSERT_EQ(s.steps.size(), 2u);
+    EXPECT_EQ(s.steps[1].script, dir / "comp.py");
+    EXPECT_EQ(s.steps[1].inputs, (std::vector<std::string>{"c", "set"}));
+    EXPECT_EQ(compOutput(s.steps[1], "0003"), "comp/py.0003");
+    EXPECT_EQ(compTools(s), std::vector<std::string>{"exrdeepcollapse"});
+    const std::string script = compScript(planOf(1), s, "/opt/bin");
+    EXPECT_NE(script.find("\"$python\" '" + dir / "comp.py" +
+                          "' --prefix \"$farm/comp/py.$frame\" --frame \"$frame\" --threads "
+                          "\"$threads\" c=\"$farm/comp/c.$frame.exr\" set=\"${in[2]}\" >&2 || "
+                          "finish $? \"$status\"\n"),
+              std::string::npos)
+        << script;
+    EXPECT_NE(script.find("python=${DEEPFARM_PYTHON:-python3}"), std::string::npos);
+    // No python step, no interpreter lines.
+    EXPECT_EQ(compScript(planOf(1), spec(R"({"steps": [{"op": "collapse", "input": "render",
+        "output": "c"}]})"),
+                         "/opt/bin")
+                  .find("DEEPFARM_PYTHON"),
+              std::string::npos);
+    const std::string f = dir / "spec.json";
+    EXPECT_EQ(error(R"({"steps": [{"op": "python", "script": "none.py", "inputs": ["render"],
+        "output": "p"}]})"),
+              f + ": steps[0].script: " + dir / "none.py" + ": no such file");
+    EXPECT_EQ(error(R"({"steps": [{"op": "python", "inputs": ["render"], "output": "p"}]})"),
+              f + ": steps[0].script: expected the Python script's file");
+    EXPECT_EQ(error(R"({"steps": [{"op": "python", "script": "comp.py", "inputs": ["render"],
+        "output": "p"}, {"op": "flatten", "input": "p", "output": "f"}]})"),
+              f + ": steps[1].input: \"p\" is a flat image (a flatten's output); flatten takes "
+                  "a deep one");
 }
 
 TEST_F(Comp, ArraysDependOnTheirFramesMerges) {
