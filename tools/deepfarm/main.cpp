@@ -219,9 +219,10 @@ int main(int argc, char** argv) {
     sub->add_option("--flatten", o.pipe.flatten,
                     "Also flatten each frame to frame.NNNN.EXT (png, exr, tif, jpg)")
         ->check(CLI::IsMember({"png", "exr", "tif", "jpg"}));
-    sub->add_option("--comp", o.comp,
-                    "JSON comp spec: steps (holdout, merge, collapse, defocus, flatten) run on "
-                    "each frame after its merge, one task a frame (docs/farm.md, \"Comp\")");
+    sub->add_option(
+        "--comp", o.comp,
+        "JSON comp spec: steps (holdout, merge, collapse, defocus, flatten, python) run on "
+        "each frame after its merge, one task a frame (docs/farm.md, \"Comp\")");
     sub->add_option("--cpus-per-task", o.slurm.cpusPerTask,
                     "CPUs (render threads) a task (default 1)")
         ->check(CLI::Range(1, 4096));
