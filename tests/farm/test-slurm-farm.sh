@@ -122,6 +122,21 @@ mkdir -p "$SCRATCH/compjob/set"
 cp "$here/samples/comp/holdout-defocus.json" "$SCRATCH/compjob/spec.json"
 cp "$SCRATCH/whole.0002.exr" "$SCRATCH/compjob/set/frame.0001.exr"
 cp "$SCRATCH/whole.0001.exr" "$SCRATCH/compjob/set/frame.0002.exr"
+# With the build's Python module, the same comp array also runs samples/comp/holdout-defocus.py.
+python=no
+if [ -d "$BIN/../python/libdeep" ] && /usr/bin/python3 -c "import OpenImageIO" 2> /dev/null; then
+  python=yes
+  export DEEPFARM_PYTHON=/usr/bin/python3
+  /usr/bin/python3 - "$SCRATCH/compjob/spec.json" "$here/samples/comp/holdout-defocus.py" << 'PY'
+import json, sys
+spec = json.load(open(sys.argv[1]))
+spec["steps"].append({"op": "python", "script": sys.argv[2], "inputs": ["render", "set"],
+                      "output": "py"})
+json.dump(spec, open(sys.argv[1], "w"))
+PY
+else
+  echo "skip: the python comp step (no $BIN/../python/libdeep, or no OpenImageIO)"
+fi
 t=$(now)
 rc=0
 "$BIN/deepfarm" submit "$SCRATCH/shot.%04d.json" --frames 1-2 --tiles 2x1 --resolution $res \
@@ -150,6 +165,14 @@ for f in 0001 0002; do
   for step in held.exr comp.exr small.exr dof.exr final.png; do
     check "comp: frame $f: ${step%.*} == the step by hand (cmp)" cmp "$h/$step" "$SCRATCH/compjob/out/comp/${step%.*}.$f.${step#*.}"
   done
+  if [ $python = yes ]; then
+    PYTHONPATH="$BIN/../python" /usr/bin/python3 "$here/samples/comp/holdout-defocus.py" \
+      --prefix "$h/py" --frame $f --threads 1 render="$SCRATCH/whole.$f.exr" set="$set"
+    for step in held.exr comp.exr small.exr dof.exr final.png; do
+      check "comp: frame $f: python ${step%.*} == the script by hand and the JSON step's (cmp)" \
+        bash -c "cmp '$h/py.$step' '$SCRATCH/compjob/out/comp/py.$f.$step' && cmp '$h/py.$step' '$h/$step'"
+    done
+  fi
 done
 
 # --- a frame whose scene names a missing mesh: its tiles fail, its merge job fails ------------
