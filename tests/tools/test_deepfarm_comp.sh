@@ -112,7 +112,7 @@ pathlib.Path(sys.argv[sys.argv.index("--prefix") + 1] + ".txt").write_text(
 PY
   printf '{"steps": [{"op": "python", "script": "flaky.py", "inputs": ["render"], "output": "n"}]}\n' > "$SCRATCH/flaky.json"
   rc=0
-  "$tool" submit "$SCRATCH/fg.%04d.json" --frames 1-2 --resolution $res -o "$SCRATCH/flaky" \
+  "$tool" submit "$SCRATCH/fg.%04d.json" --frames 1-2 --tiles 1x1 --resolution $res -o "$SCRATCH/flaky" \
     --comp "$SCRATCH/flaky.json" --local --quiet > "$SCRATCH/flaky.report" 2> /dev/null || rc=$?
   cat "$SCRATCH/flaky.report"
   check "python: failing script: exit 1, frame 2 FAILED at its comp with the script's message" \
