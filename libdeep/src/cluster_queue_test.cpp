@@ -27,33 +27,8 @@ CollapseOptions queue(int k) {
     return o;
 }
 
-struct S { // a sample of a one-pixel test image
-    Mask mask;
-    float zf, zb, a, r, g, b;
-    Flags flags;
-};
-
-DeepImage onePixel(const std::vector<S>& samples) {
-    DeepImage img(Box2i({0, 0}, {0, 0}), {{"R", ChannelType::Float},
-                                          {"G", ChannelType::Float},
-                                          {"B", ChannelType::Float},
-                                          {"A", ChannelType::Float}});
-    img.setSampleCounts({std::uint32_t(samples.size())});
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-        const S& s = samples[i];
-        img.zFront()[i] = s.zf;
-        img.zBack()[i] = s.zb;
-        img.masks()[i] = s.mask;
-        img.flags()[i] = s.flags;
-        img.channelData(0)[i] = s.r;
-        img.channelData(1)[i] = s.g;
-        img.channelData(2)[i] = s.b;
-        img.channelData(3)[i] = s.a;
-    }
-    img.setHasZBack(true);
-    img.setHasMasks(true);
-    return img;
-}
+using deeptest::onePixel;
+using S = deeptest::OnePixelSample;
 
 // n overlapping log volumes with random masks, fronts in [0, 1), each 10 deep.
 DeepImage overlappingVolumes(int n) {

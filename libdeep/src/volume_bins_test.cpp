@@ -2,6 +2,8 @@
 // pixel within float rounding, it keeps mattes and hard surfaces apart and no hit inside a bin,
 // it does not depend on the order of the hits, and a pixel of 10,000 overlapping volumes
 // finishes within a work limit that the search alone passes.
+#include "collapse_fixtures.h"
+
 #include <deep/collapse.h>
 #include <deep/error.h>
 #include <deep/flags.h>
@@ -16,33 +18,8 @@ using namespace deep;
 
 namespace {
 
-struct S { // a sample of a one-pixel test image
-    Mask mask;
-    float zf, zb, a, r, g, b;
-    Flags flags;
-};
-
-DeepImage onePixel(const std::vector<S>& samples) {
-    DeepImage img(Box2i({0, 0}, {0, 0}), {{"R", ChannelType::Float},
-                                          {"G", ChannelType::Float},
-                                          {"B", ChannelType::Float},
-                                          {"A", ChannelType::Float}});
-    img.setSampleCounts({std::uint32_t(samples.size())});
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-        const S& s = samples[i];
-        img.zFront()[i] = s.zf;
-        img.zBack()[i] = s.zb;
-        img.masks()[i] = s.mask;
-        img.flags()[i] = s.flags;
-        img.channelData(0)[i] = s.r;
-        img.channelData(1)[i] = s.g;
-        img.channelData(2)[i] = s.b;
-        img.channelData(3)[i] = s.a;
-    }
-    img.setHasZBack(true);
-    img.setHasMasks(true);
-    return img;
-}
+using deeptest::onePixel;
+using S = deeptest::OnePixelSample;
 
 // Homogeneous fog of extinction `sigma` from depth 1 to 3 on every subpixel ray, each ray cut
 // into `perRay` consecutive segments at jittered depths (the renderer's per-ray segments).

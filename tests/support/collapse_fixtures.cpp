@@ -153,4 +153,27 @@ std::string collapseStructureProblem(const DeepImage& in, const DeepImage& out) 
     return "";
 }
 
+deep::DeepImage onePixel(const std::vector<OnePixelSample>& samples) {
+    using namespace deep;
+    DeepImage img(Box2i({0, 0}, {0, 0}), {{"R", ChannelType::Float},
+                                          {"G", ChannelType::Float},
+                                          {"B", ChannelType::Float},
+                                          {"A", ChannelType::Float}});
+    img.setSampleCounts({std::uint32_t(samples.size())});
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+        const OnePixelSample& s = samples[i];
+        img.zFront()[i] = s.zf;
+        img.zBack()[i] = s.zb;
+        img.masks()[i] = s.mask;
+        img.flags()[i] = s.flags;
+        img.channelData(0)[i] = s.r;
+        img.channelData(1)[i] = s.g;
+        img.channelData(2)[i] = s.b;
+        img.channelData(3)[i] = s.a;
+    }
+    img.setHasZBack(true);
+    img.setHasMasks(true);
+    return img;
+}
+
 } // namespace deeptest

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace deeptest {
 
@@ -31,5 +32,15 @@ deep::DeepImage denseImage(const DenseOptions& options);
 /// subpixel it covers, within the depth range of an output sample covering that subpixel with
 /// the same matte flag.
 std::string collapseStructureProblem(const deep::DeepImage& in, const deep::DeepImage& out);
+
+/// A sample of a one-pixel test image.
+struct OnePixelSample {
+    deep::Mask mask;
+    float zf, zb, a, r, g, b;
+    deep::Flags flags;
+};
+
+/// A 1x1 image of FLOAT R, G, B, A with ZBack and masks holding `samples` in order.
+deep::DeepImage onePixel(const std::vector<OnePixelSample>& samples);
 
 } // namespace deeptest
