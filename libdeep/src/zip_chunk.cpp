@@ -50,9 +50,36 @@ exr_result_t inflateExact(exr_decode_pipeline_t* d, const void* in, std::size_t 
 
 } // namespace
 
+namespace {
+// Bytewise a + b (mod 256 in each byte) of eight bytes in a word: no carry crosses a byte.
+inline std::uint64_t addBytes(std::uint64_t a, std::uint64_t b) {
+    constexpr std::uint64_t low7 = 0x7f7f7f7f7f7f7f7full, high = 0x8080808080808080ull;
+    return ((a & low7) + (b & low7)) ^ ((a ^ b) & high);
+}
+} // namespace
+
 void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out) {
-    for (std::size_t i = 1; i < n; ++i)
-        work[i] = static_cast<unsigned char>(work[i - 1] + work[i] - 128);
+    // The predictor is a running sum of (byte - 128) mod 256: eight bytes at a time, a prefix sum
+    // inside the word in three steps, plus the previous word's last byte.
+    constexpr std::uint64_t ones = 0x0101010101010101ull;
+    unsigned char prev = 0;
+    std::size_t i = 0;
+    if (n) {
+        prev = work[0];
+        i = 1;
+    }
+    for (; i + 8 <= n; i += 8) {
+        std::uint64_t x;
+        std::memcpy(&x, work + i, 8);
+        x = addBytes(x, 0x8080808080808080ull); // -128 == +128 mod 256
+        x = addBytes(x, x << 8);
+        x = addBytes(x, x << 16);
+        x = addBytes(x, x << 32);
+        x = addBytes(x, ones * prev);
+        std::memcpy(work + i, &x, 8);
+        prev = static_cast<unsigned char>(x >> 56);
+    }
+    for (; i < n; ++i) prev = work[i] = static_cast<unsigned char>(prev + work[i] - 128);
     const unsigned char* even = work;
     const unsigned char* odd = work + (n + 1) / 2;
     for (std::size_t k = 0; k < n / 2; ++k) {

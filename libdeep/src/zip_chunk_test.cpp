@@ -22,7 +22,10 @@ std::vector<unsigned char> predictZip(const std::vector<unsigned char>& raw) {
 
 TEST(ZipChunk, UnpredictInvertsThePreprocessingForOddAndEvenSizes) {
     std::mt19937 rng(7);
-    for (std::size_t n = 0; n < 70; ++n) {
+    std::vector<std::size_t> sizes;
+    for (std::size_t n = 0; n < 70; ++n) sizes.push_back(n);
+    for (std::size_t n : {255, 256, 1000, 4097}) sizes.push_back(n);
+    for (std::size_t n : sizes) {
         std::vector<unsigned char> raw(n);
         for (auto& b : raw) b = static_cast<unsigned char>(rng());
         std::vector<unsigned char> work = predictZip(raw), out(n, 0xAB);
