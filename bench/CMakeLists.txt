@@ -48,7 +48,7 @@ add_executable(bench_collapse_scaling collapse_scaling.cpp)
 target_link_libraries(bench_collapse_scaling PRIVATE deep::deep)
 target_compile_options(bench_collapse_scaling PRIVATE -Wall -Wextra)
 # bench_overlap_pixel: one pixel of thousands of overlapping volume samples, flatten and holdout
-add_executable(bench_overlap_pixel overlap_pixel.cpp)
+add_executable(bench_overlap_pixel overlap_pixel.cpp flatten_inputs.cpp)
 target_link_libraries(bench_overlap_pixel PRIVATE deep::deep)
 target_compile_options(bench_overlap_pixel PRIVATE -Wall -Wextra)
 # bench_scaling: flatten/merge/write/read time against samples per pixel and image size
@@ -90,7 +90,7 @@ if(TARGET deeprender_core AND TARGET deeptools)
   target_compile_options(bench_defocus PRIVATE -Wall -Wextra)
 endif()
 # bench_work_limits: the per-pixel work limits' cost and what they save (docs/robustness.md)
-add_executable(bench_work_limits work_limits.cpp)
+add_executable(bench_work_limits work_limits.cpp flatten_inputs.cpp)
 target_link_libraries(bench_work_limits PRIVATE deep::deep)
 target_compile_options(bench_work_limits PRIVATE -Wall -Wextra)
 # bench_stream: the generated production-size frames and OpenEXR's own flatten for

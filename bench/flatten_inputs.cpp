@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <random>
 
 namespace bench {
 namespace {
@@ -311,6 +312,24 @@ deep::DeepImage makeEdgeCaseSet(int width, int height, std::uint64_t seed) {
     }
     image.setHasZBack(true);
     image.setHasMasks(true);
+    return image;
+}
+
+deep::DeepImage makeOverlapPixel(int n, bool hard, bool masked) {
+    deep::DeepImage image(deep::Box2i({0, 0}, {0, 0}),
+                          {{"R", deep::ChannelType::Float}, {"A", deep::ChannelType::Float}});
+    image.setSampleCounts({std::uint32_t(n)});
+    std::mt19937_64 rng(7);
+    for (int i = 0; i < n; ++i) {
+        image.zFront()[i] = float(i) / 1000.0f;
+        image.zBack()[i] = float(i) / 1000.0f + 1000.0f;
+        image.channelData(0)[i] = 0.01f;
+        image.channelData(1)[i] = 0.02f;
+        image.masks()[i] = hard || masked ? (rng() | 1) : 0;
+        image.flags()[i] = hard ? deep::kFlagHardSurface : deep::kFlagsNone;
+    }
+    image.setHasZBack(true);
+    image.setHasMasks(hard || masked);
     return image;
 }
 

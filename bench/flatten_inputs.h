@@ -37,4 +37,10 @@ deep::DeepImage makeAccuracySet(int width, int height, std::uint64_t seed = 7);
 /// Channels R, G, B, A, AR (R composites under AR: two alpha groups) and a UINT "id".
 deep::DeepImage makeEdgeCaseSet(int width, int height, std::uint64_t seed = 99);
 
+/// One pixel of `n` samples that all overlap in depth (fronts 0.001 apart, each 1000 deep), R 0.01,
+/// A 0.02: volumes, or hard surfaces (`hard`, always masked); random masks (never empty) when
+/// `hard` or `masked`, else no masks. Fixed seed: the pixel of bench_work_limits and
+/// bench_overlap_pixel.
+deep::DeepImage makeOverlapPixel(int n, bool hard, bool masked);
+
 } // namespace bench

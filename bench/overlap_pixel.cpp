@@ -2,6 +2,8 @@
 // masks (64 subpixel groups of about N/2 samples each): flatten time on one thread, with the
 // default work limits (done or refused) and with none. Prints a Markdown table.
 //   bench_overlap_pixel [--max-seconds S] [N ...]
+#include "flatten_inputs.h"
+
 #include <deep/error.h>
 #include <deep/flatten.h>
 
@@ -19,21 +21,7 @@
 namespace {
 
 deep::DeepImage onePixel(int n) {
-    deep::DeepImage image(deep::Box2i({0, 0}, {0, 0}),
-                          {{"R", deep::ChannelType::Float}, {"A", deep::ChannelType::Float}});
-    image.setSampleCounts({std::uint32_t(n)});
-    std::mt19937_64 rng(7);
-    for (int i = 0; i < n; ++i) {
-        image.zFront()[i] = float(i) / 1000.0f;
-        image.zBack()[i] = float(i) / 1000.0f + 1000.0f;
-        image.channelData(0)[i] = 0.01f;
-        image.channelData(1)[i] = 0.02f;
-        image.masks()[i] = rng() | 1;
-        image.flags()[i] = deep::kFlagsNone;
-    }
-    image.setHasZBack(true);
-    image.setHasMasks(true);
-    return image;
+    return bench::makeOverlapPixel(n, false, true);
 }
 
 double threadSeconds() {

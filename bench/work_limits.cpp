@@ -5,6 +5,8 @@
 // (random masks, the slow case of the sample limit). Prints the Markdown table of
 // docs/robustness.md.
 //   bench_work_limits [--max-unlimited-seconds S] [--collapse-only]
+#include "flatten_inputs.h"
+
 #include <deep/collapse.h>
 #include <deep/error.h>
 #include <deep/flags.h>
@@ -25,21 +27,7 @@
 namespace {
 
 deep::DeepImage onePixel(int n, bool hard, bool masked = false) {
-    deep::DeepImage image(deep::Box2i({0, 0}, {0, 0}),
-                          {{"R", deep::ChannelType::Float}, {"A", deep::ChannelType::Float}});
-    image.setSampleCounts({std::uint32_t(n)});
-    std::mt19937_64 rng(7);
-    for (int i = 0; i < n; ++i) {
-        image.zFront()[i] = float(i) / 1000.0f;
-        image.zBack()[i] = float(i) / 1000.0f + 1000.0f;
-        image.channelData(0)[i] = 0.01f;
-        image.channelData(1)[i] = 0.02f;
-        image.masks()[i] = hard || masked ? (rng() | 1) : 0;
-        image.flags()[i] = hard ? deep::kFlagHardSurface : deep::kFlagsNone;
-    }
-    image.setHasZBack(true);
-    image.setHasMasks(hard || masked);
-    return image;
+    return bench::makeOverlapPixel(n, hard, masked);
 }
 
 // Seconds taken, and whether the limit refused it.
