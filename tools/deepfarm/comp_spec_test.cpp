@@ -12,6 +12,7 @@ namespace {
 
 using testing::errorOf;
 using testing::readText;
+using testing::submittedPlan;
 using testing::TestFolder;
 using testing::writeText;
 
@@ -25,19 +26,7 @@ protected:
         return errorOf([&] { spec(json); });
     }
     Plan planOf(int frames) {
-        Plan p;
-        p.out = dir / "out";
-        int task = 0;
-        for (int n = 1; n <= frames; ++n) {
-            Frame f;
-            f.number = n;
-            f.label = frameLabel(n);
-            f.tiles = splitFrame(4, 2, 1, 1);
-            for (Tile& t : f.tiles) t.task = task++;
-            f.arrayJob = "41";
-            f.mergeJob = std::to_string(41 + n);
-            p.frames.push_back(f);
-        }
+        Plan p = submittedPlan(dir / "out", frames, 4, 2, 1, 1);
         p.comp = dir / "spec.json";
         return p;
     }

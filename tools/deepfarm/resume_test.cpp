@@ -13,6 +13,7 @@ namespace {
 
 using testing::errorOf;
 using testing::readText;
+using testing::submittedPlan;
 using testing::TestFolder;
 using testing::writeText;
 using Args = std::vector<std::string>;
@@ -20,23 +21,7 @@ using Args = std::vector<std::string>;
 // `frames` frames of 2x1 tiles in a Slurm job: array 41, merges 42, 43, ...
 class Resume : public ::testing::Test {
 protected:
-    Plan planOf(int frames) {
-        Plan p;
-        p.out = dir.path();
-        p.columns = 2;
-        int task = 0;
-        for (int n = 1; n <= frames; ++n) {
-            Frame f;
-            f.number = n;
-            f.label = frameLabel(n);
-            f.tiles = splitFrame(10, 6, 2, 1);
-            for (Tile& t : f.tiles) t.task = task++;
-            f.arrayJob = "41";
-            f.mergeJob = std::to_string(41 + n);
-            p.frames.push_back(f);
-        }
-        return p;
-    }
+    Plan planOf(int frames) { return submittedPlan(dir.path(), frames, 10, 6, 2, 1); }
     void status(const std::string& name, int status) {
         writeText(dir / "status/" + name + ".rc", std::to_string(status) + " 100 101 node1\n");
     }

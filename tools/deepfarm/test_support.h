@@ -2,6 +2,9 @@
 // helpers, the message of a deep::Error, and stand-ins for Slurm's commands first on PATH.
 #pragma once
 
+#include "farm_plan.h"
+#include "tile_grid.h"
+
 #include <deep/error.h>
 
 #include <gtest/gtest.h>
@@ -13,6 +16,29 @@
 #include <string>
 
 namespace deepfarm::testing {
+
+/// A submitted Slurm plan of `frames` frames (numbered from 1) into OUT, each cut into
+/// columns x rows tiles of a width x height frame, tasks numbered across the frames: tile array
+/// job "41", frame n's merge job 41 + n.
+inline Plan submittedPlan(const std::string& out, int frames, int width, int height, int columns,
+                          int rows) {
+    Plan p;
+    p.out = out;
+    p.columns = columns;
+    p.rows = rows;
+    int task = 0;
+    for (int n = 1; n <= frames; ++n) {
+        Frame f;
+        f.number = n;
+        f.label = frameLabel(n);
+        f.tiles = splitFrame(width, height, columns, rows);
+        for (Tile& t : f.tiles) t.task = task++;
+        f.arrayJob = "41";
+        f.mergeJob = std::to_string(41 + n);
+        p.frames.push_back(f);
+    }
+    return p;
+}
 
 class TestFolder {
 public:
