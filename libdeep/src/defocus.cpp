@@ -162,7 +162,8 @@ public:
 private:
     void buildPixel(int x, int y, PixelWork& work, Output& out) const;
     void collect(int x, int y, PixelWork& work) const;
-    void accumulate(const Entry& e, PixelWork& work) const;
+    /// Returns the coverage weight the entry added (subpixels times its footprint weights).
+    double accumulate(const Entry& e, PixelWork& work) const;
     void emitLayer(const Entry* begin, const Entry* end, PixelWork& work) const;
     std::uint32_t idOf(std::size_t s) const {
         if (layout_.id < 0) return 0;
@@ -432,7 +433,7 @@ void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
 
 /// Adds one entry to the open layer's sums: whole pixel (full cover), per subpixel (exact
 /// entries and lattice 8), or per cell of the coarse lattice.
-void Defocuser::accumulate(const Entry& e, PixelWork& work) const {
+double Defocuser::accumulate(const Entry& e, PixelWork& work) const {
     const int nv = layout_.nv();
     const SourceInfo& in = info_[e.src];
     const Component& part = in.part[e.part];
@@ -441,7 +442,7 @@ void Defocuser::accumulate(const Entry& e, PixelWork& work) const {
         const double wgt = popcount_[e.src] * (part.wA + part.wB);
         for (int c = 0; c < nv; ++c) work.uni[std::size_t(c)] += wgt * v[c];
         work.uni[std::size_t(nv)] += wgt; // coverage
-        return;
+        return wgt;
     }
     const int L = e.cover == kCoverExact ? 8 : part.lattice;
     const int cells = L * L;
@@ -468,12 +469,17 @@ void Defocuser::accumulate(const Entry& e, PixelWork& work) const {
         }
     }
     double* cov = &acc[std::size_t(nv) * std::size_t(cells)];
-    for (int k = 0; k < cells; ++k) cov[k] += weight[k];
+    double total = 0.0;
+    for (int k = 0; k < cells; ++k) {
+        cov[k] += weight[k];
+        total += weight[k];
+    }
     for (int c = 0; c < nv; ++c) {
         double* a = &acc[std::size_t(c) * std::size_t(cells)];
         const double x = v[c];
         for (int k = 0; k < cells; ++k) a[k] += weight[k] * x;
     }
+    return total;
 }
 
 /// The subpixels of cell u (row from the top times L plus column) of lattice L.
@@ -497,11 +503,39 @@ void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work)
     const int nv = layout_.nv();
     std::fill(work.uni.begin(), work.uni.end(), 0.0);
     work.fineUsed = work.coarseUsed = false;
+    // The layer's depth range: its entries' fronts and backs averaged with the weight of what
+    // each adds (coverage times alpha; coverage alone where nothing adds alpha), so that a faint
+    // edge of a neighbour's footprint does not stretch the range of what this pixel holds.
+    // Infinite depths (and an all-zero weight) take the union instead.
     float zf = begin->zf, zb = begin->zb;
+    double wSum = 0.0, wZf = 0.0, wZb = 0.0, cSum = 0.0, cZf = 0.0, cZb = 0.0;
+    bool finite = true;
+    const bool anyAlpha =
+        std::find(layout_.isAlpha.begin(), layout_.isAlpha.end(), true) != layout_.isAlpha.end();
     for (const Entry* e = begin; e != end; ++e) {
         zf = std::min(zf, e->zf);
         zb = std::max(zb, e->zb);
-        accumulate(*e, work);
+        finite = finite && std::isfinite(e->zf) && std::isfinite(e->zb);
+        const double cover = accumulate(*e, work);
+        double alpha = anyAlpha ? 0.0 : 1.0;
+        const float* v = &values_[e->src * std::size_t(nv)];
+        for (int c = 0; c < nv; ++c)
+            if (layout_.isAlpha[std::size_t(c)]) alpha = std::max(alpha, double(v[c]));
+        wSum += cover * alpha;
+        wZf += cover * alpha * double(e->zf);
+        wZb += cover * alpha * double(e->zb);
+        cSum += cover;
+        cZf += cover * double(e->zf);
+        cZb += cover * double(e->zb);
+    }
+    if (finite && end - begin > 1) {
+        const bool byAlpha = wSum > 0.0;
+        const double n = byAlpha ? wSum : cSum;
+        if (n > 0.0) {
+            // Clamped to the union: rounding must not move the range outside its entries.
+            zf = std::clamp(float((byAlpha ? wZf : cZf) / n), zf, zb);
+            zb = std::clamp(float((byAlpha ? wZb : cZb) / n), zf, zb);
+        }
     }
     // Alpha above 1 (pieces of one layer overlapping) is normalised with its colour.
     auto cap = [&](double* v) {
@@ -627,9 +661,16 @@ void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
             }
         }
         int slot = 0;
-        while (slot < slots && (work.stampMask[w * kSlots + std::size_t(slot)] & e.mask) &&
-               e.zf > work.stampBack[w * kSlots + std::size_t(slot)])
-            ++slot;
+        if (chain && e.src == entries[i - 1].src && e.window == entries[i - 1].window) {
+            slot = work.layerOf[i - 1] - firstLayer; // components of one footprint sum
+        } else {
+            // Additive fragments of one surface sum; any other entry meeting one of its own pixel
+            // in a subpixel (behind it, or overlapping it in depth) must not be added to it.
+            const bool additive = isAdditive(image_.flags()[e.src]);
+            while (slot < slots && (work.stampMask[w * kSlots + std::size_t(slot)] & e.mask) &&
+                   (!additive || e.zf > work.stampBack[w * kSlots + std::size_t(slot)]))
+                ++slot;
+        }
         if (slot == slots) {
             if (slots < kSlots) {
                 ++slots;

@@ -81,6 +81,9 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) cons
     // Runs: strictly behind one another, same flags, no matte, CoC within the tolerance.
     std::size_t start = 0;
     float back = 0;
+    // The farthest back of the samples before the run: a sample that does not join may not lie
+    // in the gap between two samples of the run, which the stacked sample would span.
+    float seenBack = -INFINITY, priorBack = -INFINITY;
     auto flush = [&](std::size_t end) {
         if (end - start == 1)
             copy(r.begin + w.order[start], row);
@@ -96,15 +99,18 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) cons
         if (join) {
             const std::uint32_t first = w.order[start];
             join = f == image_.flags()[r.begin + first] && !isMatte(f) && !isAdditive(f) &&
-                   std::abs(w.k[s] - w.k[first]) <= tol_ && std::min(zf[s], zb[s]) > back;
+                   std::abs(w.k[s] - w.k[first]) <= tol_ && std::min(zf[s], zb[s]) > back &&
+                   !(priorBack > back);
         }
         if (!join) {
             if (i > start) flush(i);
             start = i;
+            priorBack = seenBack;
             back = std::max(zf[s], zb[s]);
-            continue;
+        } else {
+            back = std::max(back, std::max(zf[s], zb[s]));
         }
-        back = std::max(back, std::max(zf[s], zb[s]));
+        seenBack = std::max(seenBack, std::max(zf[s], zb[s]));
     }
     flush(r.count);
     row.counts.push_back(std::uint32_t(row.zf.size() - before));
