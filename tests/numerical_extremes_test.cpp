@@ -41,9 +41,9 @@ struct Case {
     bool hard, halfMask, inVolume;
     std::string name() const {
         char s[160];
-        std::snprintf(s, sizeof s, "alpha %g thickness %g depth %g %s %s%s", double(alpha), double(thickness),
-                      double(depth), hard ? "hard" : "volume", halfMask ? "half mask" : "full mask",
-                      inVolume ? " inside a volume" : "");
+        std::snprintf(s, sizeof s, "alpha %g thickness %g depth %g %s %s%s", double(alpha),
+                      double(thickness), double(depth), hard ? "hard" : "volume",
+                      halfMask ? "half mask" : "full mask", inVolume ? " inside a volume" : "");
         return s;
     }
     float back() const { return depth + thickness; }
@@ -58,18 +58,28 @@ std::vector<Case> allCases() {
             for (float d : kDepths)
                 for (bool hard : {false, true})
                     for (bool half : {false, true})
-                        for (bool inVolume : {false, true}) cases.push_back({a, t, d, hard, half, inVolume});
+                        for (bool inVolume : {false, true})
+                            cases.push_back({a, t, d, hard, half, inVolume});
     return cases;
 }
 
 // The sample under test: premultiplied colour (0.5, 0.25, 0) per unit alpha.
 S testSample(const Case& c) {
-    return {c.depth, c.back(), 0.5f * c.alpha, 0.25f * c.alpha, 0.0f, c.alpha,
-            c.halfMask ? kLeftHalf : kMaskFull, c.hard ? kFlagHardSurface : kFlagsNone};
+    return {c.depth,
+            c.back(),
+            0.5f * c.alpha,
+            0.25f * c.alpha,
+            0.0f,
+            c.alpha,
+            c.halfMask ? kLeftHalf : kMaskFull,
+            c.hard ? kFlagHardSurface : kFlagsNone};
 }
 
-// A half-transparent volume straddling the sample under test, from half its depth to twice its back.
-S surroundingVolume(const Case& c) { return {0.5f * c.depth, 2.0f * c.back(), 0.0f, 0.0f, 0.2f, 0.5f}; }
+// A half-transparent volume straddling the sample under test, from half its depth to twice its
+// back.
+S surroundingVolume(const Case& c) {
+    return {0.5f * c.depth, 2.0f * c.back(), 0.0f, 0.0f, 0.2f, 0.5f};
+}
 
 // Blue, alpha 0.5, full mask, behind the rest.
 S background(const Case& c) {
@@ -77,9 +87,12 @@ S background(const Case& c) {
 }
 
 // A volume holdout of alpha 0.5 from a quarter of the sample's depth to three times its back.
-S holdoutVolume(const Case& c) { return {0.25f * c.depth, 3.0f * c.back(), 0.0f, 0.0f, 0.0f, 0.5f}; }
+S holdoutVolume(const Case& c) {
+    return {0.25f * c.depth, 3.0f * c.back(), 0.0f, 0.0f, 0.0f, 0.5f};
+}
 
-template <class F> deep::DeepImage imageOf(const std::vector<Case>& cases, F samplesOf) {
+template <class F>
+deep::DeepImage imageOf(const std::vector<Case>& cases, F samplesOf) {
     std::vector<std::vector<S>> pixels;
     for (const Case& c : cases) pixels.push_back(samplesOf(c));
     const int height = int((cases.size() + kWidth - 1) / kWidth);
@@ -100,7 +113,8 @@ struct Images {
         return s;
     });
     DeepImage back = imageOf(cases, [](const Case& c) { return std::vector<S>{background(c)}; });
-    DeepImage holdoutMask = imageOf(cases, [](const Case& c) { return std::vector<S>{holdoutVolume(c)}; });
+    DeepImage holdoutMask =
+        imageOf(cases, [](const Case& c) { return std::vector<S>{holdoutVolume(c)}; });
     int x(std::size_t i) const { return int(i) % kWidth; }
     int y(std::size_t i) const { return int(i) / kWidth; }
 };
@@ -115,12 +129,13 @@ struct Rgba {
 };
 
 Rgba pixel(const FlatImage& f, int x, int y) {
-    return {f.at(f.findChannel("R"), x, y), f.at(f.findChannel("G"), x, y), f.at(f.findChannel("B"), x, y),
-            f.at(f.findChannel("A"), x, y)};
+    return {f.at(f.findChannel("R"), x, y), f.at(f.findChannel("G"), x, y),
+            f.at(f.findChannel("B"), x, y), f.at(f.findChannel("A"), x, y)};
 }
 
 double largestDifference(const Rgba& p, const Rgba& q) {
-    return std::max({std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
+    return std::max(
+        {std::abs(p.r - q.r), std::abs(p.g - q.g), std::abs(p.b - q.b), std::abs(p.a - q.a)});
 }
 
 // Finite colour and alpha, alpha in [0, 1], and premultiplied colour no larger than alpha allows
@@ -129,7 +144,8 @@ void expectSane(const FlatImage& f, const char* what) {
     const Images& im = images();
     for (std::size_t i = 0; i < im.cases.size(); ++i) {
         const Rgba p = pixel(f, im.x(i), im.y(i));
-        for (double v : {p.r, p.g, p.b, p.a}) ASSERT_TRUE(std::isfinite(v)) << what << ": " << im.cases[i].name();
+        for (double v : {p.r, p.g, p.b, p.a})
+            ASSERT_TRUE(std::isfinite(v)) << what << ": " << im.cases[i].name();
         EXPECT_GE(p.a, 0.0) << what << ": " << im.cases[i].name();
         EXPECT_LE(p.a, 1.0) << what << ": " << im.cases[i].name();
         for (double v : {p.r, p.g, p.b}) {
@@ -150,7 +166,8 @@ std::pair<double, std::string> worst(const FlatImage& a, const FlatImage& b) {
     return w;
 }
 
-FlatImage flat(const DeepImage& image, int threads = 0, FlattenMode mode = FlattenMode::Analytic, int steps = 4) {
+FlatImage flat(const DeepImage& image, int threads = 0, FlattenMode mode = FlattenMode::Analytic,
+               int steps = 4) {
     FlattenOptions o;
     o.threads = threads;
     o.mode = mode;
@@ -169,7 +186,8 @@ TEST(NumericalExtremes, FlattenMatchesTheClosedFormWithoutOverlap) {
         const Case& c = im.cases[i];
         if (c.inVolume) continue;
         const double a = c.alpha, cover = c.halfMask ? 0.5 : 1.0;
-        const Rgba expected{cover * 0.5 * a, cover * 0.25 * a, cover * 0.25 * (1 - a) + (1 - cover) * 0.25,
+        const Rgba expected{cover * 0.5 * a, cover * 0.25 * a,
+                            cover * 0.25 * (1 - a) + (1 - cover) * 0.25,
                             cover * (a + (1 - a) * 0.5) + (1 - cover) * 0.5};
         EXPECT_LE(largestDifference(pixel(f, im.x(i), im.y(i)), expected), 1e-7) << c.name();
         ++checked;

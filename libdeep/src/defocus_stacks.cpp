@@ -78,19 +78,25 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) cons
         for (int c = 0; c < nv; ++c)
             layout_.value(image_, r.begin + i, c, w.v[i * std::size_t(nv) + std::size_t(c)]);
     }
-    // Runs: strictly behind one another, same flags, no matte, CoC within the tolerance.
+    // Runs: strictly behind one another, same flags, no matte, CoC within the tolerance. The
+    // stacked sample spans the run's depths, so no other sample of the pixel may reach into that
+    // span: a run starts only where every sample before it has ended, and members reaching past
+    // the front of the sample that follows the run are left out of it.
     std::size_t start = 0;
     float back = 0;
-    // The farthest back of the samples before the run: a sample that does not join may not lie
-    // in the gap between two samples of the run, which the stacked sample would span.
-    float seenBack = -INFINITY, priorBack = -INFINITY;
-    auto flush = [&](std::size_t end) {
-        if (end - start == 1)
+    float seenBack = -INFINITY, priorBack = -INFINITY; // farthest back before i, before the run
+    auto flush = [&](std::size_t end, float nextFront) {
+        std::size_t last = end;
+        while (last - start > 1 &&
+               std::max(zf[w.order[last - 1]], zb[w.order[last - 1]]) > nextFront)
+            --last;
+        if (last - start == 1)
             copy(r.begin + w.order[start], row);
         else {
-            run(r.begin, &w.order[start], end - start, w, row);
-            merged += end - start;
+            run(r.begin, &w.order[start], last - start, w, row);
+            merged += last - start;
         }
+        for (std::size_t k = last; k < end; ++k) copy(r.begin + w.order[k], row);
     };
     for (std::size_t i = 0; i < r.count; ++i) {
         const std::uint32_t s = w.order[i];
@@ -100,10 +106,10 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) cons
             const std::uint32_t first = w.order[start];
             join = f == image_.flags()[r.begin + first] && !isMatte(f) && !isAdditive(f) &&
                    std::abs(w.k[s] - w.k[first]) <= tol_ && std::min(zf[s], zb[s]) > back &&
-                   !(priorBack > back);
+                   !(priorBack > front(first));
         }
         if (!join) {
-            if (i > start) flush(i);
+            if (i > start) flush(i, front(s));
             start = i;
             priorBack = seenBack;
             back = std::max(zf[s], zb[s]);
@@ -112,7 +118,7 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) cons
         }
         seenBack = std::max(seenBack, std::max(zf[s], zb[s]));
     }
-    flush(r.count);
+    flush(r.count, INFINITY);
     row.counts.push_back(std::uint32_t(row.zf.size() - before));
 }
 

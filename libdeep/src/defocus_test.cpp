@@ -598,3 +598,38 @@ TEST(Defocus, SplitFogSlabAcrossTheFocusHasNoSeam) {
     unsliced.volumeSlicePx = 0;
     EXPECT_GT(largestColumnJump(defocusFlat(fog, cam, unsliced), 3), 0.01);
 }
+
+TEST(Defocus, OverlappingVolumesOfOnePixelAreNotAddedUp) {
+    // Every pixel holds two half-transparent volumes that overlap in depth and an opaque wall
+    // behind. A blur of a uniform image is the image itself, so the interior must keep its
+    // pixels: the two volumes composite as they overlap (alpha 0.75 in front of the wall), they
+    // are not summed into one layer (alpha 1, the wall hidden).
+    const int w = 16, h = 16;
+    const std::vector<S> pixel = {
+        {2, 4, 0, 0, 0.25f, 0.5f}, {3, 5, 0.25f, 0, 0, 0.5f}, {10, 10, 0, 1, 0, 1}};
+    const DeepImage img = makeImage(w, h, std::vector<std::vector<S>>(std::size_t(w * h), pixel));
+    const FlatImage pinhole = flatten(img);
+    const FlatImage dof = defocusFlat(img, cameraFor(w, 1.0, 10.0, 1.5));
+    for (const char* name : {"R", "G", "B", "A"})
+        EXPECT_NEAR(dof.at(dof.findChannel(name), 8, 8),
+                    pinhole.at(pinhole.findChannel(name), 8, 8), 1e-4)
+            << name;
+}
+
+TEST(Defocus, AStackDoesNotSpanAnotherSampleOfItsPixel) {
+    // A point at 1 and a wall at 100 move alike through a lens focused far away and would be
+    // stacked into one sample from 1 to 100; a volume from 0.5 to 2 around the point lies in
+    // that gap, so they stay apart and the pixel keeps its flatten.
+    const DeepImage img = deeptest::makePixel({{1, 1, 0.5f, 0, 0, 0.5f, 0, kFlagHardSurface},
+                                     {100, 100, 0, 0.5f, 0, 1, 0, kFlagHardSurface},
+                                     {0.5f, 2, 0, 0, 0.2f, 0.5f}});
+    DefocusCamera cam = cameraFor(1, 1e6, 1.0, 1e-5); // far below a subpixel everywhere
+    DefocusStats stats;
+    const FlatImage dof = defocusFlat(img, cam, {}, {}, &stats);
+    EXPECT_EQ(stats.lockedSamples, 0u);
+    const FlatImage pinhole = flatten(img);
+    for (const char* name : {"R", "G", "B", "A"})
+        EXPECT_NEAR(dof.at(dof.findChannel(name), 0, 0),
+                    pinhole.at(pinhole.findChannel(name), 0, 0), 1e-6)
+            << name;
+}
