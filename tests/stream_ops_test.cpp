@@ -298,3 +298,49 @@ TEST(StreamEdit, CropsAndFlagEditsGiveTheWholeEditsFile) {
     EXPECT_GT(report.blocks, 5u);
     EXPECT_TRUE(bytesOf(dir + "/whole.exr") == bytesOf(dir + "/streamed.exr"));
 }
+
+// Defocus block by block (each with the rows its footprints reach) gives the whole image's
+// defocus: the flattened image bit for bit, the deep file's samples bit for bit, the same counts.
+TEST(StreamDefocus, GivesTheWholeDefocusAndItsFlatten) {
+    const std::string dir = deeptest::scratchDir("stream_defocus");
+    // A band of 90 rows of Weta's Balls (the whole file takes seconds), and a small masked file.
+    const DeepImage balls = readDeepImage(weta("Balls"));
+    Box2i band = balls.dataWindow();
+    band.min.y += 150;
+    band.max.y = band.min.y + 89;
+    writeDeepImage(dir + "/balls_band.exr", cropBox(balls, band));
+    for (const std::string& file :
+         {dir + "/balls_band.exr", deeptest::sharedData("opendcx/dcx_random.exr")}) {
+        const DeepImage whole = readDeepImage(file);
+        DefocusCamera cam;
+        cam.focalLengthMm = 50;
+        cam.fStop = 1.4;
+        cam.focusDistance = 2.0;
+        cam.sceneUnitMetres = 0.1;
+        DefocusOptions o;
+        o.maxRadiusPx = 2.5f; // Balls is clamped (its CoC reaches 127 px), dcx_random is not
+        DefocusStats wholeStats, streamStats;
+        const DeepImage expected = defocus(whole, cam, o, &wholeStats);
+        DeepRowReader reader(file);
+        StreamReport report;
+        const std::uint64_t block = reader.sampleCount() / 10 + 1;
+        const FlatImage flat =
+            defocusFileFlat(reader, cam, o, {}, smallBlocks(block), &streamStats, nullptr, &report);
+        EXPECT_GT(report.blocks, 3u) << file;
+        EXPECT_TRUE(sameFlat(flatten(expected), flat)) << file;
+        EXPECT_EQ(streamStats.inputSamples, wholeStats.inputSamples) << file;
+        EXPECT_EQ(streamStats.outputSamples, wholeStats.outputSamples) << file;
+        EXPECT_EQ(streamStats.lockedSamples, wholeStats.lockedSamples) << file;
+        EXPECT_EQ(streamStats.volumePieces, wholeStats.volumePieces) << file;
+        EXPECT_EQ(streamStats.inFocusSamples, wholeStats.inFocusSamples) << file;
+        EXPECT_EQ(streamStats.clampedSamples, wholeStats.clampedSamples) << file;
+        EXPECT_EQ(streamStats.maxCocPx, wholeStats.maxCocPx) << file;
+
+        DeepRowReader again(file);
+        defocusFile(again, dir + "/streamed.exr", cam, o, {}, smallBlocks(block));
+        DeepImage streamed = readDeepImage(dir + "/streamed.exr");
+        DeepImage want = expected;
+        want.setHasZBack(true); // the streamed file always has ZBack (stream_ops.h)
+        EXPECT_TRUE(holdsRows(want, streamed)) << file;
+    }
+}

@@ -7,6 +7,7 @@
 #include "defocus_layout.h"
 #include "defocus_slices.h"
 #include "defocus_stacks.h"
+#include "defocus_stream.h"
 #include "op_support.h"
 
 #include <deep/defocus.h>
@@ -156,6 +157,14 @@ public:
         : image_(image), camera_(camera), o_(o), shape_(camera.aperture),
           layout_(image, o.idChannel), slices_(slices), w_(image.width()), h_(image.height()) {}
 
+    /// Output rows [y0, y1] only (absolute), the input-side statistics counted over the samples
+    /// of rows [countY0, countY1] (the streamed defocus: the image holds the rows within reach).
+    void restrictRows(int y0, int y1, int countY0, int countY1) {
+        outY0_ = y0;
+        outY1_ = y1;
+        rowsY0_ = countY0;
+        rowsY1_ = countY1;
+    }
     void setup(DefocusStats& stats);
     DeepImage run(DefocusStats& stats);
 
@@ -182,7 +191,9 @@ private:
     const detail::VolumeSlices& slices_;
     int w_, h_;
     bool gather_ = false;
-    int window_ = 0; // R: pixels searched each side of an output pixel
+    int window_ = 0;                          // R: pixels searched each side of an output pixel
+    int outY0_ = INT_MIN, outY1_ = INT_MAX;   // output rows, absolute
+    int rowsY0_ = INT_MIN, rowsY1_ = INT_MAX; // rows whose samples the statistics count
     // WorkLimits::maxStepsPerPixel: 64 steps an entry of an output pixel; 0: no limit.
     std::uint64_t stepLimit_ = 0;
     std::vector<SourceInfo> info_;
@@ -209,6 +220,11 @@ void Defocuser::setup(DefocusStats& stats) {
             for (std::size_t p = r.begin(); p != r.end(); ++p) {
                 const SampleRange range = image_.samples(p);
                 int reach = -1;
+                // Counted: the statistics of the samples of output rows only.
+                const int row = image_.dataWindow().min.y + int(p / std::size_t(w_));
+                const bool counted = row >= rowsY0_ && row <= rowsY1_;
+                const std::uint64_t was[5] = {nFocus, nClamp, nInvalid, nSan, 0};
+                const double wasMax = localMax;
                 for (std::size_t s = range.begin; s < range.end(); ++s) {
                     SourceInfo& in = info_[s];
                     for (int v = 0; v < nv; ++v)
@@ -276,6 +292,13 @@ void Defocuser::setup(DefocusStats& stats) {
                     }
                 }
                 pixelReach_[p] = reach;
+                if (!counted) {
+                    nFocus = was[0];
+                    nClamp = was[1];
+                    nInvalid = was[2];
+                    nSan = was[3];
+                    localMax = wasMax;
+                }
             }
             inFocus += nFocus;
             clamped += nClamp;
@@ -747,8 +770,11 @@ DeepImage Defocuser::run(DefocusStats& stats) {
     });
     const BuildOptions build{1, o_.threads, o_.progress, "defocus"};
     const int top = image_.dataWindow().min.y;
+    Box2i rows = image_.dataWindow();
+    rows.min.y = std::max(rows.min.y, outY0_);
+    rows.max.y = std::min(rows.max.y, outY1_);
     DeepImage result = buildImage(
-        detail::emptyLike(image_, image_.dataWindow()),
+        detail::emptyLike(image_, rows),
         [&](int y0, int y1, SampleBlock& block) {
             RowWork& work = works.local();
             Output& out = work.row;
@@ -807,8 +833,11 @@ void checkOptions(const DefocusOptions& o) {
 
 } // namespace
 
-DeepImage defocus(const DeepImage& image, const DefocusCamera& camera,
-                  const DefocusOptions& options, DefocusStats* stats) {
+namespace {
+
+DeepImage defocusImpl(const DeepImage& image, const DefocusCamera& camera,
+                      const DefocusOptions& options, DefocusStats* stats, int outY0, int outY1,
+                      int y0, int y1) {
     const auto start = std::chrono::steady_clock::now();
     checkOptions(options);
     DefocusCamera cam = camera;
@@ -820,24 +849,58 @@ DeepImage defocus(const DeepImage& image, const DefocusCamera& camera,
     DefocusStats local;
     DefocusStats& s = stats ? *stats : local;
     s = {};
+    // Rows of the image whose samples are counted (relative to its first row).
+    const int top = image.dataWindow().min.y;
+    const std::size_t countFrom = std::size_t(std::max<std::int64_t>(0, std::int64_t(y0) - top));
+    const std::size_t countTo =
+        y1 == INT_MAX ? SIZE_MAX
+                      : std::size_t(std::max<std::int64_t>(0, std::int64_t(y1) - top + 1));
     // Samples that move together through the lens are composited first (defocus_stacks.h).
     DeepImage locked;
     if (options.stackTolerancePx > 0.0f)
-        s.lockedSamples =
-            detail::lockStacks(image, cam, options.stackTolerancePx, options.threads, locked);
+        s.lockedSamples = detail::lockStacks(image, cam, options.stackTolerancePx, options.threads,
+                                             locked, countFrom, countTo);
     const DeepImage& stacked = options.stackTolerancePx > 0.0f ? locked : image;
     // Thick volume samples cut on the blur grid (defocus_slices.h).
     const detail::VolumeSlices slices(cam, options.volumeSlicePx, options.maxRadiusPx);
     DeepImage sliced;
-    const bool cut = detail::sliceVolumes(stacked, slices, options.threads,
-                                          options.limits.maxPiecesPerPixel, sliced, s.volumePieces);
+    const bool cut =
+        detail::sliceVolumes(stacked, slices, options.threads, options.limits.maxPiecesPerPixel,
+                             sliced, s.volumePieces, countFrom, countTo);
     Defocuser d(cut ? sliced : stacked, cam, options, slices);
+    d.restrictRows(outY0, outY1, y0, y1);
     d.setup(s);
-    s.inputSamples = image.sampleCount();
+    s.inputSamples = 0;
+    for (int y = std::max(y0, top); y <= std::min(y1, image.dataWindow().max.y); ++y)
+        for (int x = image.dataWindow().min.x; x <= image.dataWindow().max.x; ++x)
+            s.inputSamples += image.samples(x, y).count;
     DeepImage result = d.run(s);
     s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
 }
+
+} // namespace
+
+DeepImage defocus(const DeepImage& image, const DefocusCamera& camera,
+                  const DefocusOptions& options, DefocusStats* stats) {
+    return defocusImpl(image, camera, options, stats, INT_MIN, INT_MAX, INT_MIN, INT_MAX);
+}
+
+namespace detail {
+
+DeepImage defocusRows(const DeepImage& image, const DefocusCamera& camera,
+                      const DefocusOptions& options, int outY0, int outY1, int countY0, int countY1,
+                      DefocusStats& stats) {
+    return defocusImpl(image, camera, options, &stats, outY0, outY1, countY0, countY1);
+}
+
+int defocusReachRows(const DefocusOptions& options) {
+    // A footprint of radius s cells blends the lattice footprints of floor(s) and floor(s) + 1
+    // cells; the CoC is clamped to maxRadiusPx, so no sample reaches further than this.
+    return int(std::ceil(double(options.maxRadiusPx))) + 2;
+}
+
+} // namespace detail
 
 FlatImage defocusFlat(const DeepImage& image, const DefocusCamera& camera,
                       const DefocusOptions& options, FlattenOptions flattenOptions,

@@ -194,7 +194,8 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
 } // namespace
 
 bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads,
-                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces) {
+                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces,
+                  std::size_t countFrom, std::size_t countTo) {
     pieces = 0;
     if (!(slices.slicePx > 0)) return false;
     bool any = false;
@@ -208,9 +209,12 @@ bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int thread
     parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
         Work& work = works.local();
         std::uint64_t n = 0;
-        for (std::size_t y = r.begin(); y != r.end(); ++y)
+        for (std::size_t y = r.begin(); y != r.end(); ++y) {
+            std::uint64_t m = 0;
             for (int x = 0; x < w; ++x)
-                slicer.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], n);
+                slicer.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], m);
+            if (y >= countFrom && y < countTo) n += m;
+        }
         total += n;
     });
     pieces = total;

@@ -33,8 +33,11 @@ struct VolumeSlices {
 /// one behind the other. Other samples are copied. Returns false (and leaves `out` alone) when the
 /// image has no sample to cut or merge; `pieces` gets the number of output samples cut from
 /// input samples. A pixel whose samples would be cut into more than `maxPiecesPerPixel` pieces
-/// (0: no limit) makes it throw Error naming the pixel.
+/// (0: no limit) makes it throw Error naming the pixel. `pieces` counts only the pixels of rows
+/// [countFrom, countTo) of the image (0 = its first row): the streamed defocus counts each row
+/// once.
 bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads,
-                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces);
+                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces,
+                  std::size_t countFrom = 0, std::size_t countTo = SIZE_MAX);
 
 } // namespace deep::detail

@@ -219,7 +219,7 @@ void Locker::run(std::size_t begin, const std::uint32_t* idx, std::size_t n, Wor
 } // namespace
 
 std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, double tolerancePx,
-                         int threads, DeepImage& out) {
+                         int threads, DeepImage& out, std::size_t countFrom, std::size_t countTo) {
     const Locker locker(image, camera, tolerancePx);
     const int h = image.height(), w = image.width();
     std::vector<Row> rows(static_cast<std::size_t>(h));
@@ -228,9 +228,12 @@ std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, do
     parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
         Work& work = works.local();
         std::uint64_t m = 0;
-        for (std::size_t y = r.begin(); y != r.end(); ++y)
+        for (std::size_t y = r.begin(); y != r.end(); ++y) {
+            std::uint64_t n = 0;
             for (int x = 0; x < w; ++x)
-                locker.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], m);
+                locker.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], n);
+            if (y >= countFrom && y < countTo) m += n;
+        }
         merged += m;
     });
     out = assembleRows(image, rows, threads);

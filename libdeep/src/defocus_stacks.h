@@ -7,14 +7,18 @@
 
 #include <deep/defocus.h>
 
+#include <cstdint>
+
 namespace deep::detail {
 
 /// Replaces every run of samples of a pixel that are strictly behind one another in depth, have
 /// the same flags (not matte) and signed CoC scales within `tolerancePx` of the run's first by
 /// their front-to-back composite, one sample per group of subpixels the same samples cover
 /// (depth from the first to the last sample still visible). Other samples are copied. Returns
-/// the number of input samples that were merged.
+/// the number of input samples that were merged in rows [countFrom, countTo) of the image (0 =
+/// its first row).
 std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, double tolerancePx,
-                         int threads, DeepImage& out);
+                         int threads, DeepImage& out, std::size_t countFrom = 0,
+                         std::size_t countTo = SIZE_MAX);
 
 } // namespace deep::detail

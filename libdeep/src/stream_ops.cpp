@@ -1,5 +1,6 @@
 // The streamed operations: each a work stage over row_pipeline.h's blocks, calling the library's
 // whole-image operation on the block.
+#include "defocus_stream.h"
 #include "flatten_rows.h"
 #include "op_support.h"
 #include "row_pipeline.h"
@@ -10,6 +11,7 @@
 #include <deep/tidy.h>
 
 #include <algorithm>
+#include <chrono>
 
 namespace deep {
 
@@ -189,6 +191,115 @@ FlatImage holdoutFileFlat(DeepRowReader& src, DeepRowReader& mask, const Holdout
         },
         {}, report);
     keep(total, stats);
+    return out;
+}
+
+namespace {
+
+void addDefocusStats(DefocusStats& total, const DefocusStats& s) {
+    total.inputSamples += s.inputSamples;
+    total.lockedSamples += s.lockedSamples;
+    total.volumePieces += s.volumePieces;
+    total.inFocusSamples += s.inFocusSamples;
+    total.clampedSamples += s.clampedSamples;
+    total.invalidDepthSamples += s.invalidDepthSamples;
+    total.sanitisedValues += s.sanitisedValues;
+    total.maxCocPx = std::max(total.maxCocPx, s.maxCocPx);
+}
+
+std::uint64_t samplesInRows(const DeepImage& image, int y0, int y1) {
+    std::uint64_t n = 0;
+    const Box2i& w = image.dataWindow();
+    for (int y = std::max(y0, w.min.y); y <= std::min(y1, w.max.y); ++y)
+        for (int x = w.min.x; x <= w.max.x; ++x) n += image.samples(x, y).count;
+    return n;
+}
+
+// Blocks of at least twice the margin's rows (of the file's mean samples a row): each block
+// decodes its margins again, so narrower blocks would mostly decode margins.
+StreamOptions defocusBlocks(const DeepRowReader& input, const StreamOptions& stream, int halo) {
+    StreamOptions so = stream;
+    const Box2i& w = input.dataWindow();
+    const std::uint64_t rows = w.isEmpty() ? 1 : std::uint64_t(w.max.y - w.min.y + 1);
+    const std::uint64_t perRow = input.sampleCount() / rows + 1;
+    so.blockSamples = std::max(so.blockSamples, perRow * 4 * std::uint64_t(halo));
+    return so;
+}
+
+DefocusOptions blockOptions(const DefocusOptions& options) {
+    DefocusOptions o = options;
+    o.progress = {};
+    o.threads = 0; // the pipeline's arena
+    return o;
+}
+
+} // namespace
+
+StreamReport defocusFile(DeepRowReader& input, const std::string& output,
+                         const DefocusCamera& camera, const DefocusOptions& options,
+                         const WriteOptions& write, const StreamOptions& stream,
+                         DefocusStats* stats) {
+    const auto start = std::chrono::steady_clock::now();
+    StreamReport report;
+    DefocusStats total;
+    const DefocusOptions block = blockOptions(options);
+    const Box2i& w = input.dataWindow();
+    DeepRowWriter writer(output, w, input.displayWindow(), write);
+    const int halo = detail::defocusReachRows(options);
+    detail::runRowPipeline(
+        {&input}, w.min.y, w.max.y, halo, defocusBlocks(input, stream, halo), "defocus",
+        input.path() + ": ",
+        [&](detail::RowSlot& s) {
+            DefocusStats bs;
+            s.result = detail::defocusRows(*s.inputs[0], camera, block, s.rows.y0, s.rows.y1,
+                                           s.rows.y0, s.rows.y1, bs);
+            // A streamed file's channels are fixed by its first block: ZBack always (the whole
+            // image's defocus has it whenever the input has it or any output sample is thick).
+            s.result.setHasZBack(true);
+            bs.outputSamples = s.result.sampleCount();
+            addDefocusStats(total, bs);
+            total.outputSamples += bs.outputSamples;
+        },
+        [&](detail::RowSlot& s) { writer.writeRows(s.result); }, &report);
+    report.written = writer.finish();
+    total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (stats) *stats = total;
+    return report;
+}
+
+FlatImage defocusFileFlat(DeepRowReader& input, const DefocusCamera& camera,
+                          const DefocusOptions& options, const FlattenOptions& flatten,
+                          const StreamOptions& stream, DefocusStats* stats,
+                          FlattenStats* flattenStats, StreamReport* report) {
+    const auto start = std::chrono::steady_clock::now();
+    FlatImage out = flatOutput(input, flatten);
+    FlattenStats flatTotal;
+    DefocusStats total;
+    FlattenOptions fo = flatten;
+    fo.progress = {};
+    fo.threads = 0;
+    const DefocusOptions block = blockOptions(options);
+    const int filterRows = detail::filterReachRows(flatten);
+    const Box2i& w = input.dataWindow();
+    const int halo = detail::defocusReachRows(options) + filterRows;
+    detail::runRowPipeline(
+        {&input}, w.min.y, w.max.y, halo, defocusBlocks(input, stream, halo), "defocus",
+        input.path() + ": ",
+        [&](detail::RowSlot& s) {
+            // The filter reads defocused rows beyond the block: defocus those too, count ours.
+            const int y0 = std::max(w.min.y, s.rows.y0 - filterRows);
+            const int y1 = std::min(w.max.y, s.rows.y1 + filterRows);
+            DefocusStats bs;
+            s.result =
+                detail::defocusRows(*s.inputs[0], camera, block, y0, y1, s.rows.y0, s.rows.y1, bs);
+            addDefocusStats(total, bs);
+            total.outputSamples += samplesInRows(s.result, s.rows.y0, s.rows.y1);
+            detail::flattenRows(s.result, fo, s.rows.y0, s.rows.y1, out, &flatTotal);
+        },
+        {}, report);
+    keep(flatTotal, flattenStats);
+    total.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (stats) *stats = total;
     return out;
 }
 

@@ -10,6 +10,7 @@
 #include <deep/error.h>
 #include <deep/exr_io.h>
 #include <deep/flatten.h>
+#include <deep/stream_ops.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -106,11 +107,10 @@ int main(int argc, char** argv) {
         deep::ReadOptions ro;
         ro.threads = o.common.threads;
         deeptools::setPart(ro, o.part);
-        const deep::DeepImage image = deep::readDeepImage(o.input, ro);
-        deeptools::warnHostileValues("exrdeepdefocus", o.input, image,
-                                     "non-finite values count as 0, alphas are clamped, samples "
-                                     "with a NaN depth are dropped",
-                                     o.common.threads, o.common.quiet);
+        // Streamed: blocks of rows with the rows the blur reaches above and below, never the
+        // whole deep image.
+        deep::DeepRowReader reader(o.input, ro);
+        const deep::DeepImage& image = reader.shape();
 
         deep::DefocusCamera base;
         base.sceneUnitMetres = o.sceneUnit;
@@ -154,11 +154,25 @@ int main(int argc, char** argv) {
                          from.empty() ? "" : "; from the file: ", from.c_str());
         }
         deep::DefocusStats stats;
-        deep::DeepImage result;
-        try {
-            result = deep::defocus(image, cam, opt, &stats);
-        } catch (const deep::Error& e) {
-            throw deep::Error(o.input + ": " + e.what());
+        deep::StreamOptions so;
+        so.threads = o.common.threads;
+        so.progress = opt.progress;
+        so.countValues = true;
+        deep::StreamReport report;
+        if (o.deep) {
+            deep::WriteOptions wo;
+            wo.threads = o.common.threads;
+            deeptools::writeAtomically(o.output, [&](const std::string& temp) {
+                report = deep::defocusFile(reader, temp, cam, opt, wo, so, &stats);
+            });
+        }
+        deep::FlatImage flat;
+        if (!o.deep) {
+            deep::FlattenOptions fo;
+            fo.depth = !deeptools::isDisplayFormat(o.output);
+            fo.threads = o.common.threads;
+            fo.limits = o.limits;
+            flat = deep::defocusFileFlat(reader, cam, opt, fo, so, &stats, nullptr, &report);
         }
         progress.finish();
         if (!o.common.quiet) {
@@ -174,19 +188,12 @@ int main(int argc, char** argv) {
                          clamped.c_str(), (unsigned long long)stats.inFocusSamples);
         }
 
-        if (o.deep) {
-            deep::WriteOptions wo;
-            wo.threads = o.common.threads;
-            deeptools::writeAtomically(
-                o.output, [&](const std::string& temp) { deep::writeDeepImage(temp, result, wo); });
-            return 0;
-        }
-        deep::FlattenOptions fo;
-        fo.depth = !deeptools::isDisplayFormat(o.output);
-        fo.threads = o.common.threads;
-        fo.limits = o.limits;
-        const deep::FlatImage flat =
-            deeptools::namingFile(o.input, [&] { return deep::flatten(result, fo); });
+        if (!report.values.empty())
+            deeptools::warnHostileValues("exrdeepdefocus", o.input, report.values[0],
+                                         "non-finite values count as 0, alphas are clamped, "
+                                         "samples with a NaN depth are dropped",
+                                         o.common.quiet);
+        if (o.deep) return 0;
         deeptools::FlatOutputOptions wo;
         wo.half = o.half;
         deeptools::writeAtomically(

@@ -9,6 +9,7 @@
 
 #include <deep/deep_state.h>
 #include <deep/deep_stream.h>
+#include <deep/defocus.h>
 #include <deep/flat_image.h>
 #include <deep/flatten.h>
 #include <deep/holdout.h>
@@ -79,6 +80,24 @@ using BlockEdit = std::function<void(DeepImage& block, DeepImage& result)>;
 StreamReport editFile(DeepRowReader& input, const std::string& output, const Box2i& rows,
                       const Box2i& window, const BlockEdit& edit, const WriteOptions& write = {},
                       const StreamOptions& stream = {});
+
+/// defocus() of the whole part `input` reads, block by block: each block of output rows is
+/// defocused from its rows and the rows a footprint can reach from above and below (the circle
+/// of confusion clamped to `options.maxRadiusPx`, plus two rows), read with it, so the result has
+/// the whole-image defocus's bits and memory holds a few blocks with their margins. `stats`
+/// (optional) sums the blocks' (every input sample counted once, maxCocPx the largest, seconds
+/// the whole call).
+StreamReport defocusFile(DeepRowReader& input, const std::string& output,
+                         const DefocusCamera& camera, const DefocusOptions& options,
+                         const WriteOptions& write = {}, const StreamOptions& stream = {},
+                         DefocusStats* stats = nullptr);
+
+/// flatten() of defocus(), block by block, without writing the deep result (the margins widened
+/// by the flatten filter's reach).
+FlatImage defocusFileFlat(DeepRowReader& input, const DefocusCamera& camera,
+                          const DefocusOptions& options, const FlattenOptions& flatten,
+                          const StreamOptions& stream = {}, DefocusStats* stats = nullptr,
+                          FlattenStats* flattenStats = nullptr, StreamReport* report = nullptr);
 
 /// flatten() of holdout(src, mask), block by block, without writing the deep result.
 FlatImage holdoutFileFlat(DeepRowReader& src, DeepRowReader& mask, const HoldoutOptions& options,
