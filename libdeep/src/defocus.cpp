@@ -77,6 +77,7 @@ struct Entry {
     int slice;            // layers never join two slices of a volume
     std::uint32_t window; // source pixel's index in the (2R+1)^2 window around the output pixel
     std::uint8_t cover;
+    std::uint8_t cut;      // from a stack of several surfaces (lockStacks)
     std::uint8_t part;     // which component of the sample
     std::int16_t dxp, dyp; // output pixel minus source pixel
     std::size_t src;
@@ -136,6 +137,16 @@ struct PixelWork {
     std::uint32_t epoch = 0;
     std::vector<int> layerOf;
     std::vector<std::size_t> layerStart, fill;
+    // emitLayers, when some layers hold pieces of stacks of several surfaces: their depth spans,
+    // their order by depth, the ids of the open group and the alpha per subpixel of its layers.
+    struct LayerSpan {
+        float zf, zb;
+        bool cut;
+    };
+    std::vector<LayerSpan> spans;
+    std::vector<int> layerOrder;
+    std::vector<std::uint32_t> groupIds;
+    std::array<double, 64> under{}; // alpha per subpixel of a group's layers so far
     std::vector<Entry> grouped;
     // Layer sums: over the whole pixel (nv values, then coverage); per subpixel (acc) and per cell
     // of the coarse lattice (coarse), channel-major with the coverage last: acc[c * 64 + cell].
@@ -151,10 +162,15 @@ struct PixelWork {
 
 class Defocuser {
 public:
+    /// `cut`: one byte a sample of `image` (lockStacks), or empty.
     Defocuser(const DeepImage& image, const DefocusCamera& camera, const DefocusOptions& o,
-              const detail::VolumeSlices& slices)
+              const detail::VolumeSlices& slices, const std::vector<std::uint8_t>& cut)
         : image_(image), camera_(camera), o_(o), shape_(camera.aperture),
-          layout_(image, o.idChannel), slices_(slices), w_(image.width()), h_(image.height()) {}
+          layout_(image, o.idChannel), slices_(slices), cut_(cut), w_(image.width()),
+          h_(image.height()) {
+        for (int c = 0; c < layout_.nv() && alpha_ < 0; ++c)
+            if (layout_.isAlpha[std::size_t(c)]) alpha_ = c;
+    }
 
     void setup(DefocusStats& stats);
     DeepImage run(DefocusStats& stats);
@@ -163,7 +179,10 @@ private:
     void buildPixel(int x, int y, PixelWork& work, Output& out) const;
     void collect(int x, int y, PixelWork& work) const;
     void accumulate(const Entry& e, PixelWork& work) const;
-    void emitLayer(const Entry* begin, const Entry* end, PixelWork& work) const;
+    void emitLayers(int layers, PixelWork& work) const;
+    void emitLayer(const Entry* begin, const Entry* end, PixelWork& work,
+                   std::array<double, 64>* under = nullptr) const;
+    void addUnder(double* v, Mask mask, std::array<double, 64>& under) const;
     std::uint32_t idOf(std::size_t s) const {
         if (layout_.id < 0) return 0;
         if (layout_.idIsUint) return image_.uintData(layout_.id)[s];
@@ -179,6 +198,8 @@ private:
     ApertureShape shape_;
     Layout layout_;
     const detail::VolumeSlices& slices_;
+    const std::vector<std::uint8_t>& cut_;
+    int alpha_ = -1; // the first alpha value
     int w_, h_;
     bool gather_ = false;
     int window_ = 0; // R: pixels searched each side of an output pixel
@@ -329,6 +350,7 @@ void Defocuser::collect(int x, int y, PixelWork& work) const {
                     e.slice = in.slice;
                     e.window = std::uint32_t((sy - y + R) * side + (sx - x + R));
                     e.cover = cover;
+                    e.cut = alpha_ >= 0 && !cut_.empty() ? cut_[s] : 0;
                     e.part = part;
                     e.dxp = std::int16_t(dxp);
                     e.dyp = std::int16_t(dyp);
@@ -492,8 +514,34 @@ Mask cellMask(int L, int u) {
     return table[std::size_t(L)][std::size_t(u)];
 }
 
-/// Sums the layer [begin, end) and appends its samples to work.out.
-void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work) const {
+/// Values v of the subpixels `mask` of a layer behind the layers of other surfaces of one group
+/// (emitLayers), whose alpha per subpixel is `under`: scaled so that its alpha b adds to theirs,
+/// a, up to 1 in all (a + b), instead of compositing under them (a + b (1 - a)); `under` then
+/// holds the sum.
+void Defocuser::addUnder(double* v, Mask mask, std::array<double, 64>& under) const {
+    double a = 0;
+    int n = 0;
+    for (int k = 0; k < 64; ++k)
+        if ((mask >> k) & 1u) {
+            a += under[std::size_t(k)];
+            ++n;
+        }
+    a /= n;
+    const double b = v[alpha_];
+    double added = b;
+    if (b > 0.0 && a < 1.0) {
+        added = (std::min(1.0, a + b) - a) / (1.0 - a);
+        const double f = added / b;
+        for (int c = 0; c < layout_.nv(); ++c) v[c] *= f;
+    }
+    for (int k = 0; k < 64; ++k)
+        if ((mask >> k) & 1u) under[std::size_t(k)] += added * (1.0 - under[std::size_t(k)]);
+}
+
+/// Sums the layer [begin, end) and appends its samples to work.out; with `under`, adds its alpha
+/// to the layers in front (addUnder).
+void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work,
+                          std::array<double, 64>* under) const {
     const int nv = layout_.nv();
     std::fill(work.uni.begin(), work.uni.end(), 0.0);
     work.fineUsed = work.coarseUsed = false;
@@ -529,6 +577,7 @@ void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work)
     if (!work.fineUsed && !work.coarseUsed) {
         if (uniCov <= 0.0) return;
         cap(work.uni.data());
+        if (under) addUnder(work.uni.data(), kMaskFull, *under);
         add(kMaskFull, work.uni.data(), 1.0);
         return;
     }
@@ -550,6 +599,7 @@ void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work)
             if (work.coarseUsed) v[c] += work.coarse[std::size_t(c * cCells + cell)];
         }
         cap(v);
+        if (under) addUnder(v, cellMask(L, u), *under);
         // Units in the same cell of a grid of the tolerance's size (in every value) share one
         // sample, their mean. Tolerance 0: equal values only.
         std::int64_t* k = &work.keys[std::size_t(u) * std::size_t(nv)];
@@ -585,6 +635,75 @@ void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work)
             ++n;
         }
         add(mask, sum.data(), double(n));
+    }
+}
+
+/// Emits the pixel's layers [0, layers) (grouped in work.grouped by work.layerStart).
+void Defocuser::emitLayers(int layers, PixelWork& work) const {
+    auto layer = [&](int l, std::array<double, 64>* under) {
+        emitLayer(work.grouped.data() + work.layerStart[std::size_t(l)],
+                  work.grouped.data() + work.layerStart[std::size_t(l) + 1], work, under);
+    };
+    bool anyCut = false;
+    for (std::size_t i = 0; i < work.layerStart[std::size_t(layers)] && !anyCut; ++i)
+        anyCut = work.grouped[i].cut;
+    if (!anyCut) {
+        for (int l = 0; l < layers; ++l) layer(l, nullptr);
+        return;
+    }
+    // Pieces of a stack of several surfaces hold only what the pinhole saw of each, so the layers
+    // of those surfaces, where they meet in depth, share one pixel's coverage: their alphas add up
+    // (addUnder) instead of compositing over one another, which would leave holes where they
+    // overlap (docs/defocus.md, "Stacks of surfaces that meet"). A group: layers holding such
+    // pieces, of one flags key and distinct ids, in depth order, each beginning within the depth
+    // tolerance of the group's farthest depth so far.
+    using LayerSpan = PixelWork::LayerSpan;
+    std::vector<LayerSpan>& spans = work.spans;
+    spans.resize(std::size_t(layers));
+    for (int l = 0; l < layers; ++l) {
+        const Entry* b = work.grouped.data() + work.layerStart[std::size_t(l)];
+        const Entry* e = work.grouped.data() + work.layerStart[std::size_t(l) + 1];
+        LayerSpan sp{b->zf, b->zb, false};
+        for (const Entry* x = b; x != e; ++x) {
+            sp.zf = std::min(sp.zf, x->zf);
+            sp.zb = std::max(sp.zb, x->zb);
+            sp.cut = sp.cut || x->cut;
+        }
+        spans[std::size_t(l)] = sp;
+    }
+    work.layerOrder.resize(std::size_t(layers));
+    for (int l = 0; l < layers; ++l) work.layerOrder[std::size_t(l)] = l;
+    std::sort(work.layerOrder.begin(), work.layerOrder.end(), [&](int a, int b) {
+        const LayerSpan &p = spans[std::size_t(a)], &q = spans[std::size_t(b)];
+        if (p.zf != q.zf) return p.zf < q.zf;
+        if (p.zb != q.zb) return p.zb < q.zb;
+        return a < b;
+    });
+    const float tol = o_.depthTolerance;
+    bool open = false;
+    Flags key = 0;
+    float far = 0;
+    std::vector<std::uint32_t>& ids = work.groupIds;
+    for (int l : work.layerOrder) {
+        const LayerSpan& sp = spans[std::size_t(l)];
+        if (!sp.cut) {
+            layer(l, nullptr);
+            continue;
+        }
+        const Entry& first = work.grouped[work.layerStart[std::size_t(l)]];
+        const bool joins = open && first.key == key && sp.zf <= far + tol * std::abs(far) &&
+                           std::find(ids.begin(), ids.end(), first.id) == ids.end();
+        if (!joins) {
+            open = true;
+            key = first.key;
+            far = sp.zb;
+            ids.assign(1, first.id);
+            work.under.fill(0.0);
+        } else {
+            far = std::max(far, sp.zb);
+            ids.push_back(first.id);
+        }
+        layer(l, &work.under);
     }
 }
 
@@ -653,9 +772,7 @@ void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
     work.fill.assign(work.layerStart.begin(), work.layerStart.end() - 1);
     for (std::size_t i = 0; i < entries.size(); ++i)
         work.grouped[work.fill[std::size_t(work.layerOf[i])]++] = entries[i];
-    for (int l = 0; l < layers; ++l)
-        emitLayer(work.grouped.data() + work.layerStart[std::size_t(l)],
-                  work.grouped.data() + work.layerStart[std::size_t(l) + 1], work);
+    emitLayers(layers, work);
 
     std::sort(work.out.begin(), work.out.end(), [](const PixelSample& a, const PixelSample& b) {
         if (a.zf != b.zf) return a.zf < b.zf;
@@ -749,6 +866,20 @@ DeepImage Defocuser::run(DefocusStats& stats) {
     return result;
 }
 
+/// lockStacks' bytes a sample carried over to sliceVolumes' output, which copies the samples it
+/// does not cut first in each pixel, in their order (pieces of thick volumes get 0).
+std::vector<std::uint8_t> afterSlicing(const DeepImage& before, const DeepImage& after,
+                                       const std::vector<std::uint8_t>& bytes) {
+    std::vector<std::uint8_t> out(after.sampleCount(), 0);
+    for (std::size_t p = 0; p < before.pixelCount(); ++p) {
+        std::size_t j = after.samples(p).begin;
+        const SampleRange r = before.samples(p);
+        for (std::size_t s = r.begin; s < r.end(); ++s)
+            if (!detail::sliceable(before, s)) out[j++] = bytes[s];
+    }
+    return out;
+}
+
 void checkOptions(const DefocusOptions& o) {
     if (o.quality != 1 && o.quality != 2 && o.quality != 4 && o.quality != 8)
         throw Error("defocus: quality must be 1, 2, 4 or 8, got " + std::to_string(o.quality));
@@ -781,16 +912,22 @@ DeepImage defocus(const DeepImage& image, const DefocusCamera& camera,
     s = {};
     // Samples that move together through the lens are composited first (defocus_stacks.h).
     DeepImage locked;
-    if (options.stackTolerancePx > 0.0f)
+    std::vector<std::uint8_t> fromStacks; // a byte a sample of `locked`
+    if (options.stackTolerancePx > 0.0f) {
         s.lockedSamples =
-            detail::lockStacks(image, cam, options.stackTolerancePx, options.threads, locked);
+            detail::lockStacks(image, cam, options.stackTolerancePx, options.idChannel,
+                               options.threads, locked, fromStacks);
+        if (std::find(fromStacks.begin(), fromStacks.end(), 1) == fromStacks.end())
+            fromStacks.clear();
+    }
     const DeepImage& stacked = options.stackTolerancePx > 0.0f ? locked : image;
     // Thick volume samples cut on the blur grid (defocus_slices.h).
     const detail::VolumeSlices slices(cam, options.volumeSlicePx, options.maxRadiusPx);
     DeepImage sliced;
     const bool cut = detail::sliceVolumes(stacked, slices, options.threads,
                                           options.limits.maxPiecesPerPixel, sliced, s.volumePieces);
-    Defocuser d(cut ? sliced : stacked, cam, options, slices);
+    if (cut && !fromStacks.empty()) fromStacks = afterSlicing(stacked, sliced, fromStacks);
+    Defocuser d(cut ? sliced : stacked, cam, options, slices, fromStacks);
     d.setup(s);
     s.inputSamples = image.sampleCount();
     DeepImage result = d.run(s);

@@ -30,12 +30,12 @@ float VolumeSlices::boundary(int j) const {
     return inv > 0 ? float(1.0 / inv) : INFINITY;
 }
 
-namespace {
-
 bool sliceable(const DeepImage& image, std::size_t s) {
     const float zf = image.zFront()[s], zb = image.zBack()[s];
     return !isHardSurface(image.flags()[s]) && zf > 0.0f && zb > zf && std::isfinite(zb);
 }
+
+namespace {
 
 struct Piece {
     int slice;

@@ -27,13 +27,17 @@ struct VolumeSlices {
     float boundary(int j) const;
 };
 
+/// Whether sample s is a thick volumetric sample (flags without the hard-surface bit,
+/// 0 < Z < ZBack < inf), which sliceVolumes() cuts.
+bool sliceable(const DeepImage& image, std::size_t s);
+
 /// Cuts every thick volumetric sample (flags without the hard-surface bit, 0 < Z < ZBack < inf)
 /// at the slice boundaries inside it (deep-semantics log law: sample_split.h), then composites
 /// front to back the pieces of one pixel that share a slice, flags, mask and UINT values and lie
-/// one behind the other. Other samples are copied. Returns false (and leaves `out` alone) when the
-/// image has no sample to cut or merge; `pieces` gets the number of output samples cut from
-/// input samples. A pixel whose samples would be cut into more than `maxPiecesPerPixel` pieces
-/// (0: no limit) makes it throw Error naming the pixel.
+/// one behind the other. Other samples are copied, each pixel's first and in their order. Returns
+/// false (and leaves `out` alone) when the image has no sample to cut or merge; `pieces` gets the
+/// number of output samples cut from input samples. A pixel whose samples would be cut into more
+/// than `maxPiecesPerPixel` pieces (0: no limit) makes it throw Error naming the pixel.
 bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads,
                   std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces);
 

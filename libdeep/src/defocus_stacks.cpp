@@ -8,7 +8,9 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <numeric>
+#include <string>
 
 namespace deep::detail {
 namespace {
@@ -26,10 +28,13 @@ struct Work {
 
 class Locker {
 public:
-    Locker(const DeepImage& image, const DefocusCamera& camera, double tol)
-        : image_(image), camera_(camera), layout_(image), tol_(tol) {}
+    Locker(const DeepImage& image, const DefocusCamera& camera, double tol,
+           const std::string& idChannel)
+        : image_(image), camera_(camera), layout_(image), tol_(tol),
+          id_(idChannel.empty() ? -1 : image.findChannel(idChannel)) {}
 
-    void pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) const;
+    void pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& cut,
+               std::uint64_t& merged) const;
 
 private:
     void copy(std::size_t s, Row& row) const {
@@ -41,19 +46,32 @@ private:
         for (int c : layout_.uintChannel) row.uints.push_back(image_.uintData(c)[s]);
     }
     void run(std::size_t begin, const std::uint32_t* idx, std::size_t n, Work& w, Row& row) const;
+    /// The bits of sample s's id (0 without an id channel).
+    std::uint32_t idOf(std::size_t s) const {
+        if (id_ < 0) return 0;
+        if (image_.channels()[std::size_t(id_)].type == ChannelType::Uint)
+            return image_.uintData(id_)[s];
+        std::uint32_t bits;
+        const float v = image_.channelData(id_)[s];
+        std::memcpy(&bits, &v, sizeof bits);
+        return bits;
+    }
 
     const DeepImage& image_;
     const DefocusCamera& camera_;
     DefocusLayout layout_;
     double tol_;
+    int id_; // channel separating surfaces, -1 if none
 };
 
-void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) const {
+void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& cut,
+                   std::uint64_t& merged) const {
     const SampleRange r = image_.samples(p);
     const std::size_t before = row.zf.size();
     if (r.count < 2) {
         for (std::size_t s = r.begin; s < r.end(); ++s) copy(s, row);
         row.counts.push_back(r.count);
+        cut.resize(row.zf.size(), 0);
         return;
     }
     const int nv = layout_.nv();
@@ -82,12 +100,19 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& merged) cons
     std::size_t start = 0;
     float back = 0;
     auto flush = [&](std::size_t end) {
+        const std::size_t from = row.zf.size();
         if (end - start == 1)
             copy(r.begin + w.order[start], row);
         else {
             run(r.begin, &w.order[start], end - start, w, row);
             merged += end - start;
         }
+        // A run of more than one surface: its samples are cut from each surface's coverage.
+        bool several = false;
+        for (std::size_t j = start + 1; j < end && !several; ++j)
+            several = idOf(r.begin + w.order[j]) != idOf(r.begin + w.order[start]);
+        cut.resize(from, 0);
+        cut.resize(row.zf.size(), several ? 1 : 0);
     };
     for (std::size_t i = 0; i < r.count; ++i) {
         const std::uint32_t s = w.order[i];
@@ -207,10 +232,12 @@ void Locker::run(std::size_t begin, const std::uint32_t* idx, std::size_t n, Wor
 } // namespace
 
 std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, double tolerancePx,
-                         int threads, DeepImage& out) {
-    const Locker locker(image, camera, tolerancePx);
+                         const std::string& idChannel, int threads, DeepImage& out,
+                         std::vector<std::uint8_t>& cut) {
+    const Locker locker(image, camera, tolerancePx, idChannel);
     const int h = image.height(), w = image.width();
     std::vector<Row> rows(static_cast<std::size_t>(h));
+    std::vector<std::vector<std::uint8_t>> cuts(static_cast<std::size_t>(h));
     std::atomic<std::uint64_t> merged{0};
     tbb::enumerable_thread_specific<Work> works;
     parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
@@ -218,10 +245,13 @@ std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, do
         std::uint64_t m = 0;
         for (std::size_t y = r.begin(); y != r.end(); ++y)
             for (int x = 0; x < w; ++x)
-                locker.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], m);
+                locker.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], cuts[y], m);
         merged += m;
     });
     out = assembleRows(image, rows, threads);
+    cut.clear();
+    cut.reserve(out.sampleCount());
+    for (const auto& c : cuts) cut.insert(cut.end(), c.begin(), c.end());
     return merged;
 }
 

@@ -7,14 +7,22 @@
 
 #include <deep/defocus.h>
 
+#include <cstdint>
+#include <string>
+#include <vector>
+
 namespace deep::detail {
 
 /// Replaces every run of samples of a pixel that are strictly behind one another in depth, have
 /// the same flags (not matte) and signed CoC scales within `tolerancePx` of the run's first by
 /// their front-to-back composite, one sample per group of subpixels the same samples cover
-/// (depth from the first to the last sample still visible). Other samples are copied. Returns
-/// the number of input samples that were merged.
+/// (depth from the first to the last sample still visible). Other samples are copied. `cut` gets
+/// one byte a sample of `out`: 1 where it came from a run of more than one id (`idChannel`, when
+/// the image has it), whose composite holds only what is visible of each surface, so that its
+/// pieces must add up with those of the other surfaces instead of compositing over them
+/// (defocus.cpp, buildPixel). Returns the number of input samples that were merged.
 std::uint64_t lockStacks(const DeepImage& image, const DefocusCamera& camera, double tolerancePx,
-                         int threads, DeepImage& out);
+                         const std::string& idChannel, int threads, DeepImage& out,
+                         std::vector<std::uint8_t>& cut);
 
 } // namespace deep::detail

@@ -1,0 +1,132 @@
+// The stacks step of defocus() (defocus_stacks.h): samples of one pixel with nearly the same blur
+// are composited before scattering; what comes out must still add up with the neighbours.
+#include <deep/defocus.h>
+#include <deep/flatten.h>
+
+#include "ops_fixtures.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+using namespace deep;
+using deeptest::box;
+using deeptest::channel;
+using deeptest::TestSample;
+
+namespace {
+
+constexpr int kW = 16, kH = 4, kSeam = 8;
+constexpr float kColourA[3] = {0.2f, 0.4f, 0.6f}, kColourB[3] = {0.7f, 0.5f, 0.3f};
+
+std::vector<Channel> rgbaId() {
+    return {channel("R"), channel("G"), channel("B"), channel("A"),
+            channel("id", ChannelType::Uint)};
+}
+
+TestSample opaque(int x, int y, float z, Mask mask, const float* c, unsigned id) {
+    return {x, y, z, z, mask, kFlagHardSurface, {c[0], c[1], c[2], 1.0, double(id)}};
+}
+
+// Two opaque surfaces that meet inside pixel kSeam of every row, as a deep render keeps them (every
+// surface along a subpixel's ray, hidden or not): A (id 1, depth za) covers the columns left of the
+// seam and the seam pixel's left half; B (id 2, depth zb > za) covers every pixel. `crossing`: A
+// goes on behind B (depth zb + (zb - za)) in the seam pixel's right half, as a floor does that
+// passes under a wall; else B lies behind A wherever A is.
+DeepImage seam(float za, float zb, bool crossing) {
+    std::vector<TestSample> s;
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            if (x < kSeam) s.push_back(opaque(x, y, za, kMaskFull, kColourA, 1));
+            if (x == kSeam) s.push_back(opaque(x, y, za, kMaskLeftHalf, kColourA, 1));
+            s.push_back(opaque(x, y, zb, kMaskFull, kColourB, 2));
+            if (crossing && x == kSeam)
+                s.push_back(opaque(x, y, 2 * zb - za, ~kMaskLeftHalf, kColourA, 1));
+        }
+    return deeptest::buildImage(box(0, 0, kW - 1, kH - 1), rgbaId(), s);
+}
+
+// What moving together means: the pixels' pinhole composite as one surface at depth z, blurred.
+DeepImage composite(float z) {
+    std::vector<TestSample> s;
+    for (int y = 0; y < kH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            if (x < kSeam) s.push_back(opaque(x, y, z, kMaskFull, kColourA, 0));
+            if (x == kSeam) {
+                s.push_back(opaque(x, y, z, kMaskLeftHalf, kColourA, 0));
+                s.push_back(opaque(x, y, z, ~kMaskLeftHalf, kColourB, 0));
+            }
+            if (x > kSeam) s.push_back(opaque(x, y, z, kMaskFull, kColourB, 0));
+        }
+    return deeptest::buildImage(box(0, 0, kW - 1, kH - 1), rgbaId(), s);
+}
+
+// A 50 mm lens on a 36 mm filmback focused at `focus`, with a CoC of `radiusPx` at `depth`.
+DefocusCamera lens(double focus, double depth, double radiusPx) {
+    DefocusCamera c;
+    c.focalLengthMm = 50;
+    c.filmbackWidthMm = 36;
+    c.imageWidthPx = kW;
+    c.focusDistance = focus;
+    c.fStop = 50e-3 * std::abs(1.0 / focus - 1.0 / depth) * (kW * 50.0 / 36.0) / (2.0 * radiusPx);
+    return c;
+}
+
+double largestAlphaDeficit(const FlatImage& f) {
+    const int a = f.findChannel("A");
+    double deficit = 0;
+    for (int y = 0; y < f.height(); ++y)
+        for (int x = 0; x < f.width(); ++x)
+            deficit = std::max(deficit, 1.0 - double(f.at(a, x, y)));
+    return deficit;
+}
+
+// Largest difference in R, G, B of row 1 between two flat images.
+double largestColourDifference(const FlatImage& f, const FlatImage& g) {
+    double d = 0;
+    for (const char* name : {"R", "G", "B"})
+        for (int x = 0; x < kW; ++x)
+            d = std::max(d, double(std::abs(f.at(f.findChannel(name), x, 1) -
+                                            g.at(g.findChannel(name), x, 1))));
+    return d;
+}
+
+} // namespace
+
+TEST(DefocusStacks, OpaqueSeamOfTwoSurfacesWithTheSameBlurHasNoHole) {
+    // A in front of the focus and B behind it, 0.8% apart, with circles of confusion of the same
+    // radius (0.45 px; signed scales -0.45 and +0.45, within the stack tolerance): the same
+    // footprints, so
+    // the defocus of this opaque scene must be opaque up to float rounding of the pieces' sums
+    // (about 1e-7 a value), and its colour the blurred composite. Stacks at the seam composite A
+    // over B; when the composite's pieces of A and of B went to two layers (their own ids), they
+    // composited over each other where they overlap instead of adding up: alpha down to 0.87.
+    const double za = 9.96, zb = 10.04, focus = 2.0 / (1.0 / za + 1.0 / zb);
+    const DefocusCamera cam = lens(focus, za, 0.45);
+    ASSERT_NEAR(cam.cocScalePixels(zb), -cam.cocScalePixels(za), 1e-9);
+    for (bool crossing : {false, true}) {
+        DefocusStats stats;
+        const FlatImage f = flatten(defocus(seam(float(za), float(zb), crossing), cam, {}, &stats));
+        EXPECT_GT(stats.lockedSamples, 0u) << crossing;
+        EXPECT_LT(largestAlphaDeficit(f), 1e-6) << crossing;
+        EXPECT_LT(largestColourDifference(f, flatten(defocus(composite(float(za)), cam))), 1e-5)
+            << crossing;
+    }
+}
+
+TEST(DefocusStacks, OpaqueSeamOfTwoSurfacesWithNearlyEqualBlurHasNoHole) {
+    // Depths 10 and 10.02 (CoC 2.5 px and 0.3% more): what is left of the alpha is the footprints'
+    // difference in radius where A's and B's pieces meet (2.2e-4 measured; a tilted wall leaves
+    // 1e-3, Defocus.OneSurfaceStaysOpaque), against 0.24 with the composite's pieces in two layers.
+    const DefocusCamera cam = lens(3.0, 10.0, 2.5);
+    for (bool crossing : {false, true}) {
+        DefocusStats stats;
+        const FlatImage f = flatten(defocus(seam(10.0f, 10.02f, crossing), cam, {}, &stats));
+        EXPECT_GT(stats.lockedSamples, 0u) << crossing;
+        EXPECT_LT(largestAlphaDeficit(f), 1e-3) << crossing;
+        EXPECT_LT(largestColourDifference(f, flatten(defocus(composite(10.0f), cam))), 2e-3)
+            << crossing;
+    }
+}
