@@ -3,6 +3,7 @@
 #include <deep/defocus.h>
 #include <deep/flatten.h>
 
+#include "compare.h"
 #include "ops_fixtures.h"
 
 #include <gtest/gtest.h>
@@ -129,4 +130,17 @@ TEST(DefocusStacks, OpaqueSeamOfTwoSurfacesWithNearlyEqualBlurHasNoHole) {
         EXPECT_LT(largestColourDifference(f, flatten(defocus(composite(10.0f), cam))), 2e-3)
             << crossing;
     }
+}
+
+TEST(DefocusStacks, SeamIsTheSameForAnyThreadCount) {
+    const DeepImage image = seam(10.0f, 10.02f, true);
+    DefocusOptions one, four;
+    one.threads = 1;
+    four.threads = 4;
+    const DeepImage a = defocus(image, lens(3.0, 10.0, 2.5), one);
+    EXPECT_EQ(deeptest::bitDifference(a, defocus(image, lens(3.0, 10.0, 2.5), four)), "");
+    // The rule is at work here: without stacks the result differs.
+    DefocusOptions apart = one;
+    apart.stackTolerancePx = 0;
+    EXPECT_NE(deeptest::bitDifference(a, defocus(image, lens(3.0, 10.0, 2.5), apart)), "");
 }
