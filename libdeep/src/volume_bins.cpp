@@ -55,9 +55,7 @@ bool VolumeBinner::candidate(const PixelHits& hits, std::size_t i, const Collaps
     return true;
 }
 
-void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
-                              int bins, WorkMeter& meter) {
-    // Runs of touching or overlapping candidates.
+bool VolumeBinner::makeRuns(const PixelHits& hits, const std::vector<std::uint8_t>& valid) {
     runs_.clear();
     for (std::uint32_t i : cand_) runs_.emplace_back(hits.zf[i], hits.zb[i]);
     auto byFirst = [](const auto& x, const auto& y) { return x.first < y.first; };
@@ -71,13 +69,28 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
             runs_[++r] = runs_[k];
     }
     runs_.resize(r + 1);
+    for (std::size_t i = 0; i < hits.size(); ++i) {
+        if (!valid[i] || binned_[i]) continue;
+        for (const double z : {double(hits.zf[i]), double(hits.zb[i])}) {
+            auto it = std::upper_bound(runs_.begin(), runs_.end(), std::make_pair(z, 0.0), byFirst);
+            if (it != runs_.begin() && z < std::prev(it)->second && z > std::prev(it)->first)
+                return true;
+        }
+    }
+    return false;
+}
+
+void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
+                              int bins, bool perSubpixel, WorkMeter& meter) {
+    auto byFirst = [](const auto& x, const auto& y) { return x.first < y.first; };
     bound_.clear();
     for (const auto& run : runs_) {
         bound_.push_back(run.first);
         bound_.push_back(run.second);
     }
-    // Every other hit's depths inside a run.
-    for (std::size_t i = 0; i < hits.size(); ++i) {
+    // Every other hit's depths inside a run (with perSubpixel, they cut only their own subpixels,
+    // below).
+    for (std::size_t i = 0; i < hits.size() && !perSubpixel; ++i) {
         if (!valid[i] || binned_[i]) continue;
         for (const double z : {double(hits.zf[i]), double(hits.zb[i])}) {
             auto it = std::upper_bound(runs_.begin(), runs_.end(), std::make_pair(z, 0.0), byFirst);
@@ -125,6 +138,123 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     std::sort(bound_.begin(), bound_.end());
     bound_.erase(std::unique(bound_.begin(), bound_.end()), bound_.end());
+    cuts_.clear();
+    if (perSubpixel) subpixelCuts(hits, valid, meter);
+}
+
+void VolumeBinner::subpixelCuts(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
+                                WorkMeter& meter) {
+    const std::size_t nb = bound_.size() - 1;
+    for (std::uint32_t i = 0; i < hits.size(); ++i) {
+        if (!valid[i] || binned_[i]) continue;
+        for (int end = 0; end < 2; ++end) {
+            const double z = end ? hits.zb[i] : hits.zf[i];
+            if (end && !(z > double(hits.zf[i]))) break;
+            const auto it = std::upper_bound(bound_.begin(), bound_.end(), z);
+            if (it == bound_.begin() || it == bound_.end() || !(*std::prev(it) < z)) continue;
+            const std::uint32_t j = std::uint32_t(it - bound_.begin() - 1);
+            for (Mask m = effectiveMask(hits.mask[i]); m; m &= m - 1)
+                cuts_.push_back(
+                    {j * std::uint32_t(kSubpixelCount) + std::uint32_t(__builtin_ctzll(m)), z,
+                     hits.flags[i], hits.id[i]});
+        }
+    }
+    if (cuts_.empty()) return;
+    // By cell and depth; of cuts at one depth in a cell the least (flags, id) stays.
+    std::sort(cuts_.begin(), cuts_.end(), [](const Cut& x, const Cut& y) {
+        if (x.cell != y.cell) return x.cell < y.cell;
+        if (x.z != y.z) return x.z < y.z;
+        if (x.flags != y.flags) return x.flags < y.flags;
+        return x.id < y.id;
+    });
+    cuts_.erase(
+        std::unique(cuts_.begin(), cuts_.end(),
+                    [](const Cut& x, const Cut& y) { return x.cell == y.cell && x.z == y.z; }),
+        cuts_.end());
+    meter.add(cuts_.size());
+    cellCut_.assign(nb * kSubpixelCount + 1, 0);
+    for (const Cut& c : cuts_) ++cellCut_[c.cell + 1];
+    for (std::size_t c = 1; c < cellCut_.size(); ++c) cellCut_[c] += cellCut_[c - 1];
+}
+
+void VolumeBinner::Piece::resize(std::size_t na, std::size_t nv) {
+    part.resize(na + nv);
+    factor.resize(na);
+    tau.resize(na);
+    hazard.resize(nv);
+    additive.resize(nv);
+}
+
+void VolumeBinner::cutPiece(std::size_t k, double dx, const HitLayout& layout, const float* alpha,
+                            const float* value, Piece& p) const {
+    const int na = layout.alphaCount, nv = layout.valueCount();
+    for (int a = 0; a < na; ++a) {
+        const SplitAlpha s = logPart(std::clamp(double(alpha[a]), 0.0, 1.0),
+                                     logT_[k * std::size_t(na) + std::size_t(a)], dx);
+        p.part[std::size_t(a)] = s.alpha;
+        p.factor[std::size_t(a)] = s.colorFactor;
+    }
+    for (int c = 0; c < nv; ++c) {
+        const int g = layout.valueAlpha[std::size_t(c)];
+        p.part[std::size_t(na + c)] = value[c] * (g >= 0 ? p.factor[std::size_t(g)] : dx);
+    }
+    // Optical depth per alpha, and each value's colour per unit of it (additive where its alpha
+    // is 0).
+    for (int a = 0; a < na; ++a)
+        p.tau[std::size_t(a)] = p.part[std::size_t(a)] >= 1.0
+                                    ? kOpaqueDepth
+                                    : -dx * logT_[k * std::size_t(na) + std::size_t(a)];
+    for (int c = 0; c < nv; ++c) {
+        const int g = layout.valueAlpha[std::size_t(c)];
+        const bool weighted = g >= 0 && p.part[std::size_t(g)] > 0.0;
+        p.hazard[std::size_t(c)] =
+            weighted ? p.tau[std::size_t(g)] * p.part[std::size_t(na + c)] / p.part[std::size_t(g)]
+                     : 0.0;
+        p.additive[std::size_t(c)] = weighted ? 0.0 : p.part[std::size_t(na + c)];
+    }
+}
+
+void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot,
+                            std::uint32_t k, bool legacy, double u, double v, const Piece& p) {
+    const int na = layout.alphaCount, nv = layout.valueCount();
+    double* e = &acc_[slot * stride_];
+    double* et = e + 2 + na + nv;
+    double* eh = et + na;
+    double* ed = eh + nv;
+    const Mask bit = Mask(1) << s;
+    if (!(covered_[j] & bit)) {
+        covered_[j] |= bit;
+        legacy_[j] = legacy ? (legacy_[j] | bit) : (legacy_[j] & ~bit);
+    } else if (!legacy) {
+        legacy_[j] &= ~bit;
+    }
+    if (!slotCovered_[slot]) {
+        slotCovered_[slot] = 1;
+        first_[slot] = k;
+        e[0] = u;
+        e[1] = v;
+        std::copy(p.part.begin(), p.part.end(), e + 2);
+        std::copy(p.tau.begin(), p.tau.end(), et);
+        std::copy(p.hazard.begin(), p.hazard.end(), eh);
+        std::copy(p.additive.begin(), p.additive.end(), ed);
+        ed[nv] = 0.0;
+        return;
+    }
+    if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
+    e[0] = std::min(e[0], u);
+    e[1] = std::max(e[1], v);
+    double* ea = e + 2;
+    double* ev = e + 2 + na;
+    for (int c = 0; c < nv; ++c) {
+        const int g = layout.valueAlpha[std::size_t(c)];
+        ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * p.part[std::size_t(na + c)];
+        eh[c] += p.hazard[std::size_t(c)];
+        ed[c] += p.additive[std::size_t(c)];
+    }
+    for (int a = 0; a < na; ++a) {
+        ea[a] += (1.0 - ea[a]) * p.part[std::size_t(a)];
+        et[a] += p.tau[std::size_t(a)];
+    }
 }
 
 bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
@@ -133,12 +263,9 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
     const int na = layout.alphaCount, nv = layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
     std::fill(covered_.begin(), covered_.begin() + std::ptrdiff_t(nb), Mask(0));
-    std::vector<double>& part = sum_;
-    part.resize(std::size_t(na + nv));
-    lo_.resize(std::size_t(na));
-    tau_.resize(std::size_t(na));
-    hazard_.resize(std::size_t(nv));
-    additive_.resize(std::size_t(nv));
+    std::fill(slotCovered_.begin(), slotCovered_.begin() + std::ptrdiff_t(slots()), 0);
+    whole_.resize(std::size_t(na), std::size_t(nv));
+    sub_.resize(std::size_t(na), std::size_t(nv));
     for (std::size_t k = begin; k < end; ++k) {
         const std::uint32_t i = cand_[k];
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
@@ -152,87 +279,51 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         for (; j < nb && bound_[j] < zb; ++j) {
             const double u = std::max(zf, bound_[j]), v = std::min(zb, bound_[j + 1]);
             if (!(v > u)) continue;
-            const double dx = (v - u) / len;
-            for (int a = 0; a < na; ++a) {
-                const SplitAlpha s = logPart(std::clamp(double(alpha[a]), 0.0, 1.0),
-                                             logT_[k * std::size_t(na) + a], dx);
-                part[std::size_t(a)] = s.alpha;
-                lo_[std::size_t(a)] = s.colorFactor;
-            }
-            for (int c = 0; c < nv; ++c) {
-                const int g = layout.valueAlpha[std::size_t(c)];
-                part[std::size_t(na + c)] = value[c] * (g >= 0 ? lo_[std::size_t(g)] : dx);
-            }
+            cutPiece(k, (v - u) / len, layout, alpha, value, whole_);
             meter.add(std::uint64_t(bits));
-            // Optical depth per alpha, and each value's colour per unit of it (additive where
-            // its alpha is 0).
-            for (int a = 0; a < na; ++a)
-                tau_[std::size_t(a)] = part[std::size_t(a)] >= 1.0
-                                           ? kOpaqueDepth
-                                           : -dx * logT_[k * std::size_t(na) + std::size_t(a)];
-            for (int c = 0; c < nv; ++c) {
-                const int g = layout.valueAlpha[std::size_t(c)];
-                const bool weighted = g >= 0 && part[std::size_t(g)] > 0.0;
-                hazard_[std::size_t(c)] =
-                    weighted
-                        ? tau_[std::size_t(g)] * part[std::size_t(na + c)] / part[std::size_t(g)]
-                        : 0.0;
-                additive_[std::size_t(c)] = weighted ? 0.0 : part[std::size_t(na + c)];
-            }
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
-                double* e = &acc_[(j * kSubpixelCount + std::size_t(s)) * stride_];
-                double* et = e + 2 + na + nv;
-                double* eh = et + na;
-                double* ed = eh + nv;
-                const Mask bit = Mask(1) << s;
-                if (!(covered_[j] & bit)) {
-                    covered_[j] |= bit;
-                    legacy_[j] = legacy ? (legacy_[j] | bit) : (legacy_[j] & ~bit);
-                    first_[j * kSubpixelCount + std::size_t(s)] = std::uint32_t(k);
-                    e[0] = u;
-                    e[1] = v;
-                    std::copy(part.begin(), part.end(), e + 2);
-                    std::copy(tau_.begin(), tau_.end(), et);
-                    std::copy(hazard_.begin(), hazard_.end(), eh);
-                    std::copy(additive_.begin(), additive_.end(), ed);
-                    ed[nv] = 0.0;
+                const std::size_t cell = j * kSubpixelCount + std::size_t(s);
+                const std::size_t slot = slotOf(cell);
+                const std::uint32_t c0 = cuts_.empty() ? 0 : cellCut_[cell],
+                                    c1 = cuts_.empty() ? 0 : cellCut_[cell + 1];
+                if (c0 == c1) {
+                    addPiece(layout, j, s, slot, std::uint32_t(k), legacy, u, v, whole_);
                     continue;
                 }
-                if (!legacy) legacy_[j] &= ~bit;
-                if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
-                e[0] = std::min(e[0], u);
-                e[1] = std::max(e[1], v);
-                double* ea = e + 2;
-                double* ev = e + 2 + na;
-                for (int c = 0; c < nv; ++c) {
-                    const int g = layout.valueAlpha[std::size_t(c)];
-                    ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * part[std::size_t(na + c)];
-                    eh[c] += hazard_[std::size_t(c)];
-                    ed[c] += additive_[std::size_t(c)];
-                }
-                for (int a = 0; a < na; ++a) {
-                    ea[a] += (1.0 - ea[a]) * part[std::size_t(a)];
-                    et[a] += tau_[std::size_t(a)];
+                // A hit of this subpixel inside the bin: the piece is cut at its depths, each
+                // part kept in its segment (segment n lies behind the subpixel's n-th cut).
+                std::uint32_t seg = 0;
+                while (c0 + seg < c1 && cuts_[c0 + seg].z <= u) ++seg;
+                double a = u;
+                while (a < v) {
+                    const double b = c0 + seg < c1 ? std::min(v, cuts_[c0 + seg].z) : v;
+                    if (b > a) {
+                        cutPiece(k, (b - a) / len, layout, alpha, value, sub_);
+                        addPiece(layout, j, s, slot + seg, std::uint32_t(k), legacy, a, b, sub_);
+                        meter.add(1);
+                    }
+                    a = b;
+                    ++seg;
                 }
             }
         }
     }
     // Where pieces overlapped, their colour is the coincident volumes' (hazards add, colour
     // shared by optical depth), not front over back.
-    for (std::size_t j = 0; j < nb; ++j)
-        for (Mask m = covered_[j]; m; m &= m - 1) {
-            double* e = &acc_[(j * kSubpixelCount + std::size_t(__builtin_ctzll(m))) * stride_];
-            const double* et = e + 2 + na + nv;
-            const double* eh = et + na;
-            const double* ed = eh + nv;
-            if (ed[nv] == 0.0) continue;
-            overlapped = true;
-            for (int c = 0; c < nv; ++c) {
-                const int g = layout.valueAlpha[std::size_t(c)];
-                e[2 + na + c] = ed[c] + (g >= 0 && et[g] > 0.0 ? e[2 + g] * eh[c] / et[g] : 0.0);
-            }
+    for (std::size_t slot = 0; slot < slots(); ++slot) {
+        if (!slotCovered_[slot]) continue;
+        double* e = &acc_[slot * stride_];
+        const double* et = e + 2 + na + nv;
+        const double* eh = et + na;
+        const double* ed = eh + nv;
+        if (ed[nv] == 0.0) continue;
+        overlapped = true;
+        for (int c = 0; c < nv; ++c) {
+            const int g = layout.valueAlpha[std::size_t(c)];
+            e[2 + na + c] = ed[c] + (g >= 0 && et[g] > 0.0 ? e[2 + g] * eh[c] / et[g] : 0.0);
         }
+    }
     return overlapped;
 }
 
@@ -291,81 +382,200 @@ void VolumeBinner::fold(const HitLayout& layout) {
 
 void VolumeBinner::group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
                          WorkMeter& meter) {
-    const int na = layout.alphaCount, nv = layout.valueCount(), nout = na + nv;
     const std::size_t nb = bound_.size() - 1;
+    std::uint32_t cls = 0;
+    for (std::size_t j = 0; j < nb; ++j) {
+        if (!covered_[j]) continue;
+        // Subpixels no other hit cuts in this bin: one class, as one range.
+        Mask cut = 0;
+        if (!cuts_.empty())
+            for (Mask m = covered_[j]; m; m &= m - 1) {
+                const std::size_t cell = j * kSubpixelCount + std::size_t(__builtin_ctzll(m));
+                if (cellCut_[cell + 1] > cellCut_[cell]) cut |= m & (~m + 1);
+            }
+        items_.clear();
+        for (Mask m = covered_[j] & ~cut; m; m &= m - 1) {
+            const int s = __builtin_ctzll(m);
+            items_.emplace_back(s, slotOf(j * kSubpixelCount + std::size_t(s)));
+        }
+        if (!items_.empty())
+            groupItems(layout, options, key, 0, std::uint32_t(j), -HUGE_VAL, HUGE_VAL, meter);
+        if (cut) groupCut(layout, options, key, std::uint32_t(j), cut, cls, meter);
+    }
+}
+
+void VolumeBinner::groupCut(const HitLayout& layout, const CollapseOptions& options,
+                            std::uint32_t key, std::uint32_t j, Mask cut, std::uint32_t& cls,
+                            WorkMeter& meter) {
+    const auto cell = [&](int s) { return std::size_t(j) * kSubpixelCount + std::size_t(s); };
+    // The bin's cut depths in layers within the depth tolerance (as the depth key would cluster
+    // the hits that make them): [layerLo_[l], layerHi_[l]].
+    cutZ_.clear();
+    for (Mask m = cut; m; m &= m - 1) {
+        const std::size_t c = cell(__builtin_ctzll(m));
+        for (std::uint32_t k = cellCut_[c]; k < cellCut_[c + 1]; ++k) cutZ_.push_back(cuts_[k].z);
+    }
+    std::sort(cutZ_.begin(), cutZ_.end());
+    const double tol = options.depthTolerance ? double(*options.depthTolerance) : 0.0;
+    layerLo_.clear();
+    layerHi_.clear();
+    for (const double z : cutZ_) {
+        if (layerLo_.empty() ||
+            z - layerLo_.back() > (options.depthRelative ? tol * std::abs(layerLo_.back()) : tol)) {
+            layerLo_.push_back(z);
+            layerHi_.push_back(z);
+        } else {
+            layerHi_.back() = z;
+        }
+    }
+    // Each cut subpixel's layers, one a cut in depth order; subpixels with the same sequence are
+    // cut alike.
+    cutOrder_.clear();
+    std::fill(std::begin(layerAt_), std::end(layerAt_), 0u);
+    layers_.clear();
+    for (Mask m = cut; m; m &= m - 1) {
+        const int s = __builtin_ctzll(m);
+        const std::size_t c = cell(s);
+        layerAt_[s] = std::uint32_t(layers_.size());
+        for (std::uint32_t k = cellCut_[c]; k < cellCut_[c + 1]; ++k)
+            layers_.push_back(
+                std::uint32_t(std::upper_bound(layerLo_.begin(), layerLo_.end(), cuts_[k].z) -
+                              layerLo_.begin() - 1));
+        cutOrder_.push_back(s);
+    }
+    const auto layersOf = [&](int s) {
+        const std::size_t c = cell(s);
+        return std::make_pair(&layers_[layerAt_[s]], std::size_t(cellCut_[c + 1] - cellCut_[c]));
+    };
+    const auto alike = [&](int x, int y) {
+        const auto [lx, nx] = layersOf(x);
+        const auto [ly, ny] = layersOf(y);
+        return nx == ny && std::equal(lx, lx + nx, ly);
+    };
+    std::sort(cutOrder_.begin(), cutOrder_.end(), [&](int x, int y) {
+        const auto [lx, nx] = layersOf(x);
+        const auto [ly, ny] = layersOf(y);
+        if (nx != ny) return nx < ny;
+        for (std::size_t k = 0; k < nx; ++k)
+            if (lx[k] != ly[k]) return lx[k] < ly[k];
+        return x < y;
+    });
+    meter.add(cutZ_.size() + cutOrder_.size() * 8);
+    std::size_t p = 0;
+    while (p < cutOrder_.size()) {
+        std::size_t q = p + 1;
+        while (q < cutOrder_.size() && alike(cutOrder_[p], cutOrder_[q])) ++q;
+        const auto [layer, n] = layersOf(cutOrder_[p]);
+        // Two cuts of a subpixel in one layer: each such subpixel is a class of its own, its
+        // segments between its own cuts.
+        const bool own = std::adjacent_find(layer, layer + n) != layer + n;
+        for (std::size_t a = p; a < q; a = own ? a + 1 : q) {
+            const std::size_t b = own ? a + 1 : q;
+            const Cut* cuts = &cuts_[cellCut_[cell(cutOrder_[a])]];
+            // Segment k: behind the layer of cut k - 1, in front of the layer of cut k.
+            for (std::size_t seg = 0; seg <= n; ++seg) {
+                items_.clear();
+                for (std::size_t t = a; t < b; ++t) {
+                    const int s = cutOrder_[t];
+                    const std::size_t slot = slotOf(cell(s)) + seg;
+                    if (slotCovered_[slot]) items_.emplace_back(s, slot);
+                }
+                if (items_.empty()) continue;
+                std::sort(items_.begin(), items_.end());
+                const double lo = seg == 0 ? bound_[j]
+                                  : own    ? cuts[seg - 1].z
+                                           : layerHi_[layer[seg - 1]];
+                const double hi = seg == n ? bound_[j + 1]
+                                  : own    ? cuts[seg].z
+                                           : layerLo_[layer[seg]];
+                groupItems(layout, options, key, ++cls, j, lo, hi, meter);
+            }
+        }
+        p = q;
+    }
+}
+
+void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& options,
+                              std::uint32_t key, std::uint32_t cls, std::uint32_t j, double rangeLo,
+                              double rangeHi, WorkMeter& meter) {
+    const int na = layout.alphaCount, nv = layout.valueCount(), nout = na + nv;
     const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
     const bool byColor = options.colorTolerance.has_value() && nv > 0;
     lo_.resize(std::size_t(nout));
     hi_.resize(std::size_t(nout));
-    for (std::size_t j = 0; j < nb; ++j) {
-        if (!covered_[j]) continue;
-        order_.clear();
-        for (Mask m = covered_[j]; m; m &= m - 1) order_.push_back(__builtin_ctzll(m));
-        auto entry = [&](int s) { return &acc_[(j * kSubpixelCount + std::size_t(s)) * stride_]; };
-        // Sorted by the first alpha unless every checked channel fits the tolerance already.
-        bool oneGroup = !(byAlpha || byColor);
-        if (!oneGroup) {
-            const double* e0 = entry(order_[0]) + 2;
-            std::copy(e0, e0 + nout, lo_.begin());
-            std::copy(e0, e0 + nout, hi_.begin());
-            for (int s : order_) {
-                const double* e = entry(s) + 2;
-                for (int c = 0; c < nout; ++c) {
-                    lo_[c] = std::min(lo_[c], e[c]);
-                    hi_[c] = std::max(hi_[c], e[c]);
-                }
+    auto entry = [&](std::size_t t) { return &acc_[items_[t].second * stride_]; };
+    order_.resize(items_.size());
+    for (std::size_t t = 0; t < items_.size(); ++t) order_[t] = int(t);
+    // Sorted by the first alpha unless every checked channel fits the tolerance already.
+    bool oneGroup = !(byAlpha || byColor);
+    if (!oneGroup) {
+        const double* e0 = entry(0) + 2;
+        std::copy(e0, e0 + nout, lo_.begin());
+        std::copy(e0, e0 + nout, hi_.begin());
+        for (std::size_t t = 0; t < items_.size(); ++t) {
+            const double* e = entry(t) + 2;
+            for (int c = 0; c < nout; ++c) {
+                lo_[c] = std::min(lo_[c], e[c]);
+                hi_[c] = std::max(hi_[c], e[c]);
             }
-            oneGroup = true;
-            for (int c = 0; c < nout && oneGroup; ++c)
-                if (c < na ? byAlpha : byColor)
-                    oneGroup = hi_[c] - lo_[c] <=
-                               (c < na ? *options.alphaTolerance : *options.colorTolerance);
         }
-        if (!oneGroup) {
-            sortable_.clear();
-            for (int s : order_) sortable_.emplace_back(entry(s)[2], s);
-            std::sort(sortable_.begin(), sortable_.end());
-            for (std::size_t t = 0; t < order_.size(); ++t) order_[t] = sortable_[t].second;
-        }
-        meter.add(order_.size() * std::size_t(nout + 1));
-        std::size_t p = 0;
-        while (p < order_.size()) {
-            const double* e0 = entry(order_[p]);
-            std::copy(e0 + 2, e0 + 2 + nout, lo_.begin());
-            std::copy(e0 + 2, e0 + 2 + nout, hi_.begin());
-            std::size_t q = p + 1;
-            for (; q < order_.size(); ++q) {
-                const double* e = entry(order_[q]) + 2;
-                bool fits = true;
-                for (int c = 0; c < nout && fits; ++c) {
-                    if (c < na ? !byAlpha : !byColor) continue;
-                    const double tol = c < na ? *options.alphaTolerance : *options.colorTolerance;
-                    fits = std::max(hi_[c], e[c]) - std::min(lo_[c], e[c]) <= tol;
-                }
-                if (!fits) break;
-                for (int c = 0; c < nout; ++c) {
-                    lo_[c] = std::min(lo_[c], e[c]);
-                    hi_[c] = std::max(hi_[c], e[c]);
-                }
+        oneGroup = true;
+        for (int c = 0; c < nout && oneGroup; ++c)
+            if (c < na ? byAlpha : byColor)
+                oneGroup =
+                    hi_[c] - lo_[c] <= (c < na ? *options.alphaTolerance : *options.colorTolerance);
+    }
+    if (!oneGroup) {
+        sortable_.clear();
+        for (std::size_t t = 0; t < items_.size(); ++t) sortable_.emplace_back(entry(t)[2], int(t));
+        std::sort(sortable_.begin(), sortable_.end());
+        for (std::size_t t = 0; t < order_.size(); ++t) order_[t] = sortable_[t].second;
+    }
+    meter.add(order_.size() * std::size_t(nout + 1));
+    std::size_t p = 0;
+    while (p < order_.size()) {
+        const double* e0 = entry(std::size_t(order_[p]));
+        std::copy(e0 + 2, e0 + 2 + nout, lo_.begin());
+        std::copy(e0 + 2, e0 + 2 + nout, hi_.begin());
+        std::size_t q = p + 1;
+        for (; q < order_.size(); ++q) {
+            const double* e = entry(std::size_t(order_[q])) + 2;
+            bool fits = true;
+            for (int c = 0; c < nout && fits; ++c) {
+                if (c < na ? !byAlpha : !byColor) continue;
+                const double tol = c < na ? *options.alphaTolerance : *options.colorTolerance;
+                fits = std::max(hi_[c], e[c]) - std::min(lo_[c], e[c]) <= tol;
             }
-            // Subpixels order_[p, q) become one group.
-            Group g{key,      std::uint32_t(j), std::uint32_t(q - p), ~0u, 0, true,
-                    HUGE_VAL, -HUGE_VAL,        groupSum_.size(),     true};
-            groupSum_.resize(groupSum_.size() + std::size_t(nout), 0.0);
-            double* sum = &groupSum_[g.sum];
-            for (std::size_t t = p; t < q; ++t) {
-                const int s = order_[t];
-                const double* e = entry(s);
-                g.mask |= Mask(1) << s;
-                g.legacy = g.legacy && ((legacy_[j] >> s) & 1u);
-                g.zf = std::min(g.zf, e[0]);
-                g.zb = std::max(g.zb, e[1]);
-                g.first = std::min(g.first, first_[j * kSubpixelCount + std::size_t(s)]);
-                for (int c = 0; c < nout; ++c) sum[c] += e[2 + c];
+            if (!fits) break;
+            for (int c = 0; c < nout; ++c) {
+                lo_[c] = std::min(lo_[c], e[c]);
+                hi_[c] = std::max(hi_[c], e[c]);
             }
-            groups_.push_back(g);
-            p = q;
         }
+        // Subpixels order_[p, q) become one group.
+        Group g{key,      j,         std::uint32_t(q - p), ~0u, cls, 0, true,
+                HUGE_VAL, -HUGE_VAL, groupSum_.size(),     true};
+        groupSum_.resize(groupSum_.size() + std::size_t(nout), 0.0);
+        double* sum = &groupSum_[g.sum];
+        for (std::size_t t = p; t < q; ++t) {
+            const auto [s, slot] = items_[std::size_t(order_[t])];
+            const double* e = &acc_[slot * stride_];
+            g.mask |= Mask(1) << s;
+            g.legacy = g.legacy && ((legacy_[j] >> s) & 1u);
+            g.zf = std::min(g.zf, e[0]);
+            g.zb = std::max(g.zb, e[1]);
+            g.first = std::min(g.first, first_[slot]);
+            for (int c = 0; c < nout; ++c) sum[c] += e[2 + c];
+        }
+        // Within the class's segment (pieces of a member that start or end beyond it moved in).
+        g.zf = std::clamp(g.zf, rangeLo, rangeHi);
+        g.zb = std::clamp(g.zb, rangeLo, rangeHi);
+        if (!(g.zb > g.zf)) {
+            g.zf = rangeLo;
+            g.zb = rangeHi;
+        }
+        groups_.push_back(g);
+        p = q;
     }
 }
 
@@ -384,7 +594,7 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
         t *= 1.0 - a;
         front[j] = t;
     }
-    // Groups of one (key, bin) are consecutive and sorted by their first alpha: neighbours.
+    // Groups of one (key, bin, class) are consecutive and sorted by their first alpha: neighbours.
     auto mean = [&](const Group& g, int c) { return groupSum_[g.sum + std::size_t(c)] / g.count; };
     auto cost = [&](std::size_t x, std::size_t y) {
         const Group &a = groups_[x], &b = groups_[y];
@@ -404,7 +614,8 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
     const std::uint32_t none = ~0u;
     for (std::size_t k = 0; k < groups_.size(); ++k) {
         const bool linked = k + 1 < groups_.size() && groups_[k + 1].key == groups_[k].key &&
-                            groups_[k + 1].bin == groups_[k].bin;
+                            groups_[k + 1].bin == groups_[k].bin &&
+                            groups_[k + 1].cls == groups_[k].cls;
         next[k] = linked ? std::uint32_t(k + 1) : none;
         prev[k] = k > 0 && next[k - 1] == k ? std::uint32_t(k - 1) : none;
         if (linked)
@@ -470,32 +681,58 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
                                       int most) {
     if (!options.depthTolerance) return 1;
     const double t = *options.depthTolerance;
-    auto count = [&](const std::vector<float>& z) {
+    const int na = int(logT_.size() / std::max<std::size_t>(cand_.size(), 1));
+    // With an alpha key a group of one depth still splits where its alphas spread beyond the
+    // tolerance: the fewest intervals of that width its first alphas fit in (a lower bound).
+    const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
+    const double at = byAlpha ? double(*options.alphaTolerance) : 0.0;
+    auto alphaGroups = [&](std::size_t a, std::size_t b) {
+        if (!byAlpha) return std::size_t(1);
+        alphas_.clear();
+        for (std::size_t k = a; k < b; ++k) alphas_.push_back(depth_[k].second);
+        std::sort(alphas_.begin(), alphas_.end());
         std::size_t groups = 0;
-        double start = 0.0;
-        for (std::size_t k = 0; k < z.size() && groups <= std::size_t(most); ++k)
-            if (k == 0 || z[k] - start > (options.depthRelative ? t * std::abs(start) : t)) {
+        float start = 0.0f;
+        for (std::size_t k = 0; k < alphas_.size(); ++k)
+            if (k == 0 || double(alphas_[k]) - double(start) > at) {
                 ++groups;
-                start = z[k];
+                start = alphas_[k];
             }
         return groups;
     };
+    auto count = [&]() {
+        std::size_t groups = 0, first = 0;
+        double start = 0.0;
+        for (std::size_t k = 0; k <= depth_.size() && groups <= std::size_t(most); ++k)
+            if (k == depth_.size() || k == 0 ||
+                depth_[k].first - start > (options.depthRelative ? t * std::abs(start) : t)) {
+                if (k > 0) groups += alphaGroups(first, k);
+                if (k < depth_.size()) start = depth_[k].first;
+                first = k;
+            }
+        return groups;
+    };
+    auto byDepth = [](const auto& x, const auto& y) { return x.first < y.first; };
     depth_.clear();
-    for (std::uint32_t i : cand_) depth_.push_back(hits.zf[i]);
-    if (!std::is_sorted(depth_.begin(), depth_.end())) std::sort(depth_.begin(), depth_.end());
-    const std::size_t fronts = count(depth_);
+    for (std::uint32_t i : cand_)
+        depth_.emplace_back(hits.zf[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
+    if (!std::is_sorted(depth_.begin(), depth_.end(), byDepth))
+        std::sort(depth_.begin(), depth_.end(), byDepth);
+    const std::size_t fronts = count();
     if (fronts > std::size_t(most)) return fronts;
     depth_.clear();
-    for (std::uint32_t i : cand_) depth_.push_back(hits.zb[i]);
-    std::sort(depth_.begin(), depth_.end());
-    return std::max(fronts, count(depth_));
+    for (std::uint32_t i : cand_)
+        depth_.emplace_back(hits.zb[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
+    std::sort(depth_.begin(), depth_.end(), byDepth);
+    return std::max(fronts, count());
 }
 
 void VolumeBinner::prepare(std::size_t na, std::size_t nv) {
-    const std::size_t nb = bound_.size() - 1;
+    const std::size_t nb = bound_.size() - 1, ns = slots();
     stride_ = 3 + 2 * (na + nv) + nv;
-    if (acc_.size() < nb * kSubpixelCount * stride_) acc_.resize(nb * kSubpixelCount * stride_);
-    if (first_.size() < nb * kSubpixelCount) first_.resize(nb * kSubpixelCount);
+    if (acc_.size() < ns * stride_) acc_.resize(ns * stride_);
+    if (first_.size() < ns) first_.resize(ns);
+    if (slotCovered_.size() < ns) slotCovered_.resize(ns);
     if (covered_.size() < nb) {
         covered_.resize(nb);
         legacy_.resize(nb);
@@ -535,17 +772,35 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     });
     for (std::size_t k = 0; k < cand_.size(); ++k) cand_[k] = keys_[k].hit;
     meter.add(cand_.size());
-    if (depthGroups(hits, options, K) <= std::size_t(K)) return false;
-    binned_.assign(hits.size(), 0);
-    for (std::uint32_t i : cand_) binned_[i] = 1;
     logT_.resize(cand_.size() * na);
     for (std::size_t k = 0; k < cand_.size(); ++k)
         for (std::size_t a = 0; a < na; ++a) {
             const double al = std::clamp(double(hits.alpha[cand_[k] * na + a]), 0.0, 1.0);
             logT_[k * na + a] = al < 1.0 ? std::log1p(-al) : -HUGE_VAL;
         }
-    boundaries(hits, valid, std::max(1, K / kBinsPerLimit), meter);
-    if (bound_.size() - 1 > cand_.size() / 2) return false;
+    binned_.assign(hits.size(), 0);
+    for (std::uint32_t i : cand_) binned_[i] = 1;
+    // Runs of touching or overlapping candidates; when no other hit lies inside one and the keys
+    // would cluster the candidates into K or fewer, the clustering does well alone.
+    const bool inside = makeRuns(hits, valid);
+    meter.add(hits.size());
+    if (!inside && depthGroups(hits, options, K) <= std::size_t(K)) return false;
+    // Other hits cut only their own subpixels; where pieces also overlap in a subpixel (the
+    // sub-bins), every subpixel as before.
+    const Outcome first = binAt(hits, valid, layout, options, true, out, source, meter);
+    if (first != Outcome::Overlapped) return first == Outcome::Binned;
+    return binAt(hits, valid, layout, options, false, out, source, meter) == Outcome::Binned;
+}
+
+VolumeBinner::Outcome VolumeBinner::binAt(const PixelHits& hits,
+                                          const std::vector<std::uint8_t>& valid,
+                                          const HitLayout& layout, const CollapseOptions& options,
+                                          bool perSubpixel, PixelHits& out,
+                                          std::vector<std::uint32_t>& source, WorkMeter& meter) {
+    const int K = options.maxSamples;
+    const std::size_t na = std::size_t(layout.alphaCount), nv = std::size_t(layout.valueCount());
+    boundaries(hits, valid, std::max(1, K / kBinsPerLimit), perSubpixel, meter);
+    if (bound_.size() - 1 > cand_.size() / 2) return Outcome::GaveUp;
 
     out.clear();
     source.clear();
@@ -574,6 +829,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
                hits.id[cand_[end]] == hits.id[cand_[begin]])
             ++end;
         if (accumulate(hits, layout, begin, end, meter)) {
+            if (!cuts_.empty()) return Outcome::Overlapped;
             // Overlapping pieces: composited on finer sub-bins (coincident within one, front over
             // back across them), then folded back onto the bins.
             refine(meter);
@@ -584,10 +840,10 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         group(layout, options, key, meter);
         begin = end;
     }
-    if (groups_.size() >= cand_.size()) return false;
+    if (groups_.size() >= cand_.size()) return Outcome::GaveUp;
     reduce(std::size_t(std::max<long>(long(K) - long(kept), 1)), int(na + nv), meter);
     write(hits, int(na), int(nv), out, source);
-    return true;
+    return Outcome::Binned;
 }
 
 } // namespace deep::detail

@@ -1,15 +1,20 @@
 // The volume pre-pass of the sample limit K (docs/collapse.md, "Volume bins"), K >= 4: a pixel's
-// thick log volumes (flags none or matte only), when their fronts or backs spread over more than K
-// groups within the depth tolerance (so that the depth key would not cluster them), are cut with
-// the log law (sample_split.h) onto one set of depth bins: K / 4 - 1 quantiles of the pixel's
-// optical depth, the fronts and backs of runs of touching or overlapping volumes, and the front
-// and back of every other hit inside a run (so no other hit lies inside a bin: the layering rule).
-// In each subpixel the pieces in one bin are composited front over back; where they overlap, on 8
-// sub-bins a bin as coincident volumes (hazards add, colour shared by optical depth). The
-// subpixels of a bin with equal flags and id whose composites agree within the alpha (and colour)
-// tolerance become one sample: union mask, the mean composite, the pieces' depth range. While that
-// leaves more than K samples, groups of one bin and key merge, the nearest in alpha first, ranked
-// by their difference times the pixel's transmittance in front of the bin (no kernel). O(n log n +
+// thick log volumes (flags none or matte only), when another hit lies inside their runs or their
+// fronts or backs spread over more than K groups within the depth tolerance (split further by
+// alpha with an alpha key; so that the keys would not cluster them), are cut with the log law
+// (sample_split.h) onto one set of depth bins: K / 4 - 1 quantiles of the pixel's optical depth
+// and the fronts and backs of runs of touching or overlapping volumes. Every other hit inside a
+// bin cuts that bin's pieces in its own subpixels only; a bin's cut depths form layers within the
+// depth tolerance, and subpixels whose cuts fall in the same layers are cut alike: their pieces
+// between two cuts keep one range, behind the one layer and in front of the next (so no hit of a
+// covered subpixel lies inside a sample: the layering rule). In each subpixel the pieces of one
+// bin and segment are composited front over back; where they overlap, on 8 sub-bins a bin as
+// coincident volumes (hazards add, colour shared by optical depth), with other hits' depths as
+// boundaries of every subpixel. The subpixels of a bin and segment cut alike with equal flags and
+// id whose composites agree within the alpha (and colour) tolerance become one sample: union
+// mask, the mean composite, the pieces' depth range within the segment. While that leaves more
+// than K samples, groups of one bin, segment and key merge, the nearest in alpha first, ranked by
+// their difference times the pixel's transmittance in front of the bin (no kernel). O(n log n +
 // pieces x mask bits). What is left goes to the clustering and the K queue as before. Internal to
 // the library.
 #pragma once
@@ -36,11 +41,23 @@ public:
              WorkMeter& meter);
 
 private:
-    /// The candidates' fronts (and backs) in groups within the depth tolerance, counted up to
-    /// `most` + 1: when there are at most K of each, the depth key clusters them well already.
+    enum class Outcome { Binned, GaveUp, Overlapped }; // Overlapped: pieces overlap where cut
+    Outcome binAt(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
+                  const HitLayout& layout, const CollapseOptions& options, bool perSubpixel,
+                  PixelHits& out, std::vector<std::uint32_t>& source, WorkMeter& meter);
+    /// The candidates' fronts (and backs) in groups within the depth tolerance, each split by
+    /// its first alphas' spread (with an alpha key), counted up to `most` + 1: when there are at
+    /// most K of each, the depth and alpha keys cluster them well already.
     std::size_t depthGroups(const PixelHits& hits, const CollapseOptions& options, int most);
+    /// perSubpixel: another hit inside a run cuts only the pieces of its own subpixels there
+    /// (cuts_); otherwise its depths are boundaries of every subpixel.
+    /// runs_: the candidates' runs of touching or overlapping ranges; whether another valid hit
+    /// has a depth inside one.
+    bool makeRuns(const PixelHits& hits, const std::vector<std::uint8_t>& valid);
     void boundaries(const PixelHits& hits, const std::vector<std::uint8_t>& valid, int bins,
-                    WorkMeter& meter);
+                    bool perSubpixel, WorkMeter& meter);
+    void subpixelCuts(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
+                      WorkMeter& meter);
     void prepare(std::size_t na, std::size_t nv);
     /// Cuts and composites the candidates [begin, end) onto the bins; true when pieces overlapped
     /// in a subpixel of a bin.
@@ -50,13 +67,37 @@ private:
     void fold(const HitLayout& layout); // sub-bins composited back onto the bins
     void group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
                WorkMeter& meter);
+    void groupCut(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
+                  std::uint32_t j, Mask cut, std::uint32_t& cls, WorkMeter& meter);
+    /// items_ (subpixel, slot) of bin j grouped by alpha; each group's range clamped to
+    /// [rangeLo, rangeHi].
+    void groupItems(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
+                    std::uint32_t cls, std::uint32_t j, double rangeLo, double rangeHi,
+                    WorkMeter& meter);
+    // One piece of a candidate: its alphas and values, colour factors, optical depths, the
+    // colour per optical depth and the additive colour.
+    struct Piece {
+        std::vector<double> part, factor, tau, hazard, additive;
+        void resize(std::size_t na, std::size_t nv);
+    };
+    void cutPiece(std::size_t k, double dx, const HitLayout& layout, const float* alpha,
+                  const float* value, Piece& p) const;
+    void addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot, std::uint32_t k,
+                  bool legacy, double u, double v, const Piece& p);
+    // Accumulator slots: one a (bin, subpixel) cell and one more for each cut in it.
+    std::size_t slots() const { return (bound_.size() - 1) * kSubpixelCount + cuts_.size(); }
+    std::size_t slotOf(std::size_t cell) const {
+        return cuts_.empty() ? cell : cell + cellCut_[cell];
+    }
     void reduce(std::size_t limit, int nout, WorkMeter& meter);
     void write(const PixelHits& hits, int na, int nv, PixelHits& out,
                std::vector<std::uint32_t>& source) const;
 
     // A group of one bin: its subpixels' composites summed, to be stored as their mean.
     struct Group {
-        std::uint32_t key, bin, count, first; // first: candidate position of its first hit
+        // first: candidate position of its first hit; cls: the class of subpixels cut alike and
+        // segment (0: the bin's uncut subpixels)
+        std::uint32_t key, bin, count, first, cls;
         Mask mask;
         bool legacy; // every hit of it had no mask
         double zf, zb;
@@ -77,7 +118,8 @@ private:
     std::vector<double> foldAcc_;
     std::vector<Mask> foldCovered_, foldLegacy_;
     std::vector<std::uint32_t> foldFirst_;
-    std::vector<float> depth_;
+    std::vector<std::pair<float, float>> depth_; // depth, first alpha
+    std::vector<float> alphas_;
     std::vector<std::pair<double, double>> events_, backs_;
     std::vector<std::uint8_t> binned_; // per hit: a candidate
     std::vector<std::pair<double, double>> runs_;
@@ -91,6 +133,21 @@ private:
     std::vector<int> order_;
     std::vector<double> lo_, hi_, sum_, tau_, hazard_, additive_;
     std::vector<Group> groups_;
+    struct Cut {
+        std::uint32_t cell; // bin * 64 + subpixel
+        double z;
+        Flags flags;
+        std::uint64_t id;
+    };
+    std::vector<Cut> cuts_;              // by cell, then depth
+    std::vector<std::uint32_t> cellCut_; // per cell: its first cut in cuts_ (one more at the end)
+    std::vector<std::uint8_t> slotCovered_;
+    std::vector<std::pair<int, std::size_t>> items_; // subpixel, slot
+    std::vector<int> cutOrder_;
+    std::vector<double> cutZ_, layerLo_, layerHi_; // a bin's cut depths and their layers
+    std::vector<std::uint32_t> layers_;            // per cut subpixel: its cuts' layers
+    std::uint32_t layerAt_[kSubpixelCount];
+    Piece whole_, sub_;
     std::vector<double> groupSum_;
     std::size_t stride_ = 0;
 };

@@ -1,7 +1,8 @@
 // The volume pre-pass of the sample limit (volume_bins.h): on analytic fog it keeps the flattened
-// pixel within float rounding, it keeps mattes and hard surfaces apart and no hit inside a bin,
-// it does not depend on the order of the hits, and a pixel of 10,000 overlapping volumes
-// finishes within a work limit that the search alone passes.
+// pixel within float rounding, it keeps mattes and hard surfaces apart and no hit inside a
+// binned sample in the subpixels it covers (surfaces cutting only their own subpixels), it does
+// not depend on the order of the hits, and a pixel of 10,000 overlapping volumes finishes within
+// a work limit that the search alone passes.
 #include "collapse_fixtures.h"
 
 #include <deep/collapse.h>
@@ -108,7 +109,10 @@ TEST(VolumeBins, MattesAndHardSurfacesStayApartAndNoHitLiesInsideABin) {
                      0.2f, kFlagHardSurface});
     const DeepImage in = onePixel(s);
     CollapseStats stats;
-    const DeepImage out = collapse(in, limited(64), &stats);
+    // K = 96: the bins alone meet it (each row's cut subpixels are their own class), so no merge
+    // of the search may stretch a sample over a point.
+    const DeepImage out = collapse(in, limited(96), &stats);
+    EXPECT_EQ(stats.limitMerges, 0u);
     int hard = 0, mattes = 0, volumes = 0;
     for (std::size_t i = 0; i < out.sampleCount(); ++i) {
         const Flags f = out.flags()[i];
@@ -130,8 +134,93 @@ TEST(VolumeBins, MattesAndHardSurfacesStayApartAndNoHitLiesInsideABin) {
     EXPECT_EQ(hard, 8); // left alone, one sample each
     EXPECT_GT(mattes, 0);
     EXPECT_GT(volumes, 0);
-    EXPECT_LE(out.sampleCount(), 64u);
+    EXPECT_LE(out.sampleCount(), 96u);
     EXPECT_LE(flattenDifference(in, out).max, 1e-5);
+}
+
+namespace {
+
+// Jittered fog (4 segments a ray) behind which, in every subpixel, three opaque-ish surfaces lie
+// at depths 1.5, 2.0 and 2.5 jittered by 0.1% per ray (within the recommended 1%), each with
+// the ray's fog cut there: the renderer's fog with objects seen through it.
+std::vector<S> fogThroughSurfaces(std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<S> s;
+    for (int r = 0; r < 64; ++r) {
+        std::vector<double> cuts{1.0, 3.0};
+        for (int k = 0; k < 3; ++k) cuts.push_back(1.0 + 2.0 * u(rng));
+        for (const double layer : {1.5, 2.0, 2.5}) {
+            const float z = float(layer * (1.0 + 0.001 * u(rng)));
+            cuts.push_back(z);
+            s.push_back({Mask(1) << r, z, z, 0.5f, 0.2f, 0.3f, 0.1f, kFlagHardSurface});
+        }
+        std::sort(cuts.begin(), cuts.end());
+        for (std::size_t k = 0; k + 1 < cuts.size(); ++k) {
+            const float zf = float(cuts[k]), zb = float(cuts[k + 1]);
+            if (!(zb > zf)) continue;
+            const float a = float(-std::expm1(-0.6 * (double(zb) - double(zf))));
+            s.push_back({Mask(1) << r, zf, zb, a, 0.7f * a, 0.75f * a, 0.8f * a, kFlagsNone});
+        }
+    }
+    return s;
+}
+
+} // namespace
+
+TEST(VolumeBins, ASurfaceCutsOnlyTheBinsOfItsOwnSubpixels) {
+    // 192 surface hits inside the fog's run: as boundaries of every subpixel they would make more
+    // bins than half the volumes and the bins would give up. Cutting only their own subpixels,
+    // the subpixels cut alike (one layer a surface) keep one range a segment, the surfaces
+    // cluster into their three layers, and K = 16 is met without a merge of the search.
+    const std::vector<S> s = fogThroughSurfaces(4);
+    const DeepImage in = onePixel(s);
+    CollapseStats stats;
+    const DeepImage out = collapse(in, limited(16), &stats);
+    EXPECT_EQ(stats.limitMerges, 0u);
+    EXPECT_LE(out.sampleCount(), 16u);
+    int hard = 0;
+    for (std::size_t i = 0; i < out.sampleCount(); ++i) {
+        if (isHardSurface(out.flags()[i])) {
+            ++hard;
+            continue;
+        }
+        // No surface hit strictly inside a volume sample in a subpixel both cover.
+        for (const S& h : s)
+            if (isHardSurface(h.flags) && (out.masks()[i] & h.mask))
+                EXPECT_FALSE(out.zFront()[i] < h.zf && h.zf < out.zBack()[i])
+                    << "sample " << i << " [" << out.zFront()[i] << ", " << out.zBack()[i]
+                    << "] holds the surface at " << h.zf;
+    }
+    EXPECT_EQ(hard, 3);
+    // Homogeneous fog: float rounding (measured 6e-8), against the search alone's 2.3e-3 after
+    // 623 merges.
+    CollapseOptions alone = limited(16);
+    alone.volumeBins = false;
+    CollapseStats aloneStats;
+    const double mine = flattenDifference(in, out).max;
+    const double theirs = flattenDifference(in, collapse(in, alone, &aloneStats)).max;
+    EXPECT_GT(aloneStats.limitMerges, 100u);
+    EXPECT_LT(mine, 1e-6);
+    EXPECT_LT(mine, theirs);
+}
+
+TEST(VolumeBins, SubpixelCutsDoNotDependOnTheOrderOfTheHits) {
+    std::vector<S> s = fogThroughSurfaces(9);
+    const DeepImage in = onePixel(s);
+    std::mt19937_64 rng(3);
+    std::shuffle(s.begin(), s.end(), rng);
+    CollapseStats stats;
+    const DeepImage a = collapse(in, limited(16), &stats), b = collapse(onePixel(s), limited(16));
+    EXPECT_EQ(stats.limitMerges, 0u); // the bins engaged
+    ASSERT_EQ(a.sampleCount(), b.sampleCount());
+    for (std::size_t i = 0; i < a.sampleCount(); ++i) {
+        EXPECT_EQ(a.zFront()[i], b.zFront()[i]);
+        EXPECT_EQ(a.zBack()[i], b.zBack()[i]);
+        EXPECT_EQ(a.masks()[i], b.masks()[i]);
+        EXPECT_EQ(a.flags()[i], b.flags()[i]);
+        for (int c = 0; c < 4; ++c) EXPECT_EQ(a.channelData(c)[i], b.channelData(c)[i]);
+    }
 }
 
 TEST(VolumeBins, OrderOfTheHitsDoesNotChangeTheBits) {
