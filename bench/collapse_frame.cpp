@@ -5,14 +5,17 @@
 //                        [--threads T]
 // --write: every subpixel ray crosses the fog in 3 or 4 consecutive segments (N a pixel on
 // average, default 240; one-bit masks, depths jittered per ray so rays overlap in depth, density
-// smooth over tens of pixels), HALF RGBA, ZIPS. --read: the wall and CPU time of readDeepImage and
-// of collapse(CollapseOptions::recommended()) per search (the queue also without the volume bins
-// with --without-bins yes; the greedy always with them), the samples before and after, the
-// merges made by the limit and the flattened error (max, mean, p99).
+// smooth over tens of pixels), HALF RGBA, ZIPS, written in blocks of rows (DeepRowWriter). --read:
+// the wall and CPU time of readDeepImage and of collapse(CollapseOptions::recommended()) per search
+// (the queue also without the volume bins with --without-bins yes; the greedy always with them),
+// the samples before and after, the merges made by the limit and the flattened error (max, mean,
+// p99).
 #include <deep/collapse.h>
+#include <deep/deep_stream.h>
 #include <deep/exr_io.h>
 #include <deep/flatten_difference.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -43,14 +46,17 @@ double uniform(std::uint64_t& s) {
     return double(mix(s += 0x9E3779B97F4A7C15ULL) >> 11) * 0x1.0p-53;
 }
 
-deep::DeepImage fogFrame(int width, int height, int perPixel) {
+// Rows [y0, y1] of the frame (a pixel's samples depend on its x and y alone, so blocks of rows
+// make the same frame as one image).
+deep::DeepImage fogRows(int width, int height, int y0, int y1, int perPixel) {
     std::vector<deep::Channel> channels;
     for (const char* n : {"R", "G", "B", "A"})
         channels.push_back({n, deep::ChannelType::Half, deep::ChannelRole::Color, -1});
-    deep::DeepImage image(deep::Box2i({0, 0}, {width - 1, height - 1}), channels);
+    deep::DeepImage image(deep::Box2i({0, y0}, {width - 1, y1}),
+                          deep::Box2i({0, 0}, {width - 1, height - 1}), channels);
     const double fourFraction = perPixel / 64.0 - 3.0; // rays with 4 segments, the rest 3
     std::vector<std::uint32_t> counts(image.pixelCount());
-    for (int y = 0; y < height; ++y)
+    for (int y = y0; y <= y1; ++y)
         for (int x = 0; x < width; ++x) {
             std::uint64_t s = std::uint64_t(y) * 1000003u + std::uint64_t(x);
             std::uint32_t n = 0;
@@ -59,7 +65,7 @@ deep::DeepImage fogFrame(int width, int height, int perPixel) {
         }
     image.setSampleCounts(counts);
     std::size_t i = 0;
-    for (int y = 0; y < height; ++y)
+    for (int y = y0; y <= y1; ++y)
         for (int x = 0; x < width; ++x) {
             std::uint64_t s = std::uint64_t(y) * 1000003u + std::uint64_t(x);
             std::uint64_t jitter = s ^ 0x5DEECE66DULL;
@@ -122,13 +128,23 @@ int main(int argc, char** argv) {
                 std::fprintf(stderr, "bench_collapse_frame: --samples takes 192 to 256\n");
                 return 2;
             }
-            const deep::DeepImage frame = fogFrame(width, height, perPixel);
+            // Streamed in blocks of rows of about 2^22 samples (the whole 1920x1080 frame is
+            // 500 M samples, 17 GB in memory).
             deep::WriteOptions wo;
             wo.threads = threads;
-            deep::writeDeepImage(write, frame, wo);
+            const deep::Box2i frame({0, 0}, {width - 1, height - 1});
+            deep::DeepRowWriter writer(write, frame, frame, wo);
+            const int rows = std::max(1, (1 << 22) / std::max(1, width * perPixel));
+            std::size_t samples = 0;
+            for (int y = 0; y < height; y += rows) {
+                const deep::DeepImage block =
+                    fogRows(width, height, y, std::min(height, y + rows) - 1, perPixel);
+                writer.writeRows(block);
+                samples += block.sampleCount();
+            }
+            writer.finish();
             std::printf("wrote %s: %dx%d, %zu samples (%.1f a pixel)\n", write.c_str(), width,
-                        height, frame.sampleCount(),
-                        double(frame.sampleCount()) / double(frame.pixelCount()));
+                        height, samples, double(samples) / (double(width) * height));
         }
         if (read.empty()) return 0;
         deep::ReadOptions ro;

@@ -128,18 +128,28 @@ std::uint64_t idOf(const DeepImage& image, int c, std::size_t k) {
 }
 
 void loadPixel(const DeepImage& image, const ChannelMap& m, std::size_t p, PixelHits& h) {
-    h.clear();
     const SampleRange r = image.samples(p);
-    for (std::size_t k = r.begin; k < r.end(); ++k) {
-        h.mask.push_back(image.masks()[k]);
-        h.zf.push_back(image.zFront()[k]);
-        h.zb.push_back(image.zBack()[k]);
-        h.flags.push_back(image.flags()[k]);
-        h.id.push_back(m.id >= 0 ? idOf(image, m.id, k) : detail::kNoId);
-        for (int n : m.normal) h.normal.push_back(n >= 0 ? image.channelData(n)[k] : 0.0f);
-        for (int c : m.alphaChannel) h.alpha.push_back(image.channelData(c)[k]);
-        for (int c : m.valueChannel) h.value.push_back(image.channelData(c)[k]);
-    }
+    const std::size_t n = r.end() - r.begin;
+    h.mask.assign(image.masks() + r.begin, image.masks() + r.end());
+    h.zf.assign(image.zFront() + r.begin, image.zFront() + r.end());
+    h.zb.assign(image.zBack() + r.begin, image.zBack() + r.end());
+    h.flags.assign(image.flags() + r.begin, image.flags() + r.end());
+    h.id.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+        h.id[k] = m.id >= 0 ? idOf(image, m.id, r.begin + k) : detail::kNoId;
+    // Channel by channel into the hits' interleaved arrays.
+    const auto gather = [&](const auto& channels, std::vector<float>& to) {
+        const std::size_t nc = channels.size();
+        to.resize(n * nc);
+        for (std::size_t c = 0; c < nc; ++c) {
+            const int ch = channels[c];
+            const float* from = ch >= 0 ? image.channelData(ch) + r.begin : nullptr;
+            for (std::size_t k = 0; k < n; ++k) to[k * nc + c] = from ? from[k] : 0.0f;
+        }
+    };
+    gather(m.normal, h.normal);
+    gather(m.alphaChannel, h.alpha);
+    gather(m.valueChannel, h.value);
 }
 
 } // namespace

@@ -1,5 +1,7 @@
 #include "volume_bins.h"
 
+#include "radix_sort.h"
+
 #include <deep/sample_split.h>
 
 #include <algorithm>
@@ -102,6 +104,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     const int na = int(logT_.size() / cand_.size());
     events_.clear();
     backs_.clear();
+    backKey_.clear();
     double total = 0.0;
     for (std::size_t k = 0; k < cand_.size(); ++k) {
         const std::uint32_t i = cand_[k];
@@ -111,13 +114,15 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
         const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
         events_.emplace_back(zf, density);
         backs_.emplace_back(zb, -density);
+        backKey_.push_back(std::uint64_t(orderedBits(hits.zb[i])) << 32 | k);
         total += tau;
     }
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
-    std::sort(backs_.begin(), backs_.end(), byFirst);
-    const std::size_t fronts = events_.size();
-    events_.insert(events_.end(), backs_.begin(), backs_.end());
+    radixSort(backKey_, keyScratch_, [](std::uint64_t r) { return std::uint32_t(r >> 32); });
+    events_.reserve(2 * cand_.size());
+    for (const std::uint64_t r : backKey_) events_.push_back(backs_[std::uint32_t(r)]);
+    const std::size_t fronts = cand_.size();
     std::inplace_merge(events_.begin(), events_.begin() + std::ptrdiff_t(fronts), events_.end(),
                        byFirst);
     meter.add(events_.size() + hits.size());
@@ -181,8 +186,6 @@ void VolumeBinner::Piece::resize(std::size_t na, std::size_t nv) {
     part.resize(na + nv);
     factor.resize(na);
     tau.resize(na);
-    hazard.resize(nv);
-    additive.resize(nv);
 }
 
 void VolumeBinner::cutPiece(std::size_t k, double dx, const HitLayout& layout, const float* alpha,
@@ -198,19 +201,23 @@ void VolumeBinner::cutPiece(std::size_t k, double dx, const HitLayout& layout, c
         const int g = layout.valueAlpha[std::size_t(c)];
         p.part[std::size_t(na + c)] = value[c] * (g >= 0 ? p.factor[std::size_t(g)] : dx);
     }
-    // Optical depth per alpha, and each value's colour per unit of it (additive where its alpha
-    // is 0).
+    // Optical depth per alpha.
     for (int a = 0; a < na; ++a)
         p.tau[std::size_t(a)] = p.part[std::size_t(a)] >= 1.0
                                     ? kOpaqueDepth
                                     : -dx * logT_[k * std::size_t(na) + std::size_t(a)];
+}
+
+void VolumeBinner::addHazards(const HitLayout& layout, const double* part, const double* tau,
+                              double* hazard, double* additive, bool first) {
+    const int na = layout.alphaCount, nv = layout.valueCount();
     for (int c = 0; c < nv; ++c) {
         const int g = layout.valueAlpha[std::size_t(c)];
-        const bool weighted = g >= 0 && p.part[std::size_t(g)] > 0.0;
-        p.hazard[std::size_t(c)] =
-            weighted ? p.tau[std::size_t(g)] * p.part[std::size_t(na + c)] / p.part[std::size_t(g)]
-                     : 0.0;
-        p.additive[std::size_t(c)] = weighted ? 0.0 : p.part[std::size_t(na + c)];
+        const bool weighted = g >= 0 && part[g] > 0.0;
+        const double h = weighted ? tau[g] * part[na + c] / part[g] : 0.0,
+                     d = weighted ? 0.0 : part[na + c];
+        hazard[c] = first ? h : hazard[c] + h;
+        additive[c] = first ? d : additive[c] + d;
     }
 }
 
@@ -235,11 +242,16 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
         e[1] = v;
         std::copy(p.part.begin(), p.part.end(), e + 2);
         std::copy(p.tau.begin(), p.tau.end(), et);
-        std::copy(p.hazard.begin(), p.hazard.end(), eh);
-        std::copy(p.additive.begin(), p.additive.end(), ed);
         ed[nv] = 0.0;
         return;
     }
+    // The hazards are needed only where pieces overlap, so only once a slot has a second piece:
+    // then the first's from what it stored.
+    if (slotCovered_[slot] == 1) {
+        slotCovered_[slot] = 2;
+        addHazards(layout, e + 2, et, eh, ed, true);
+    }
+    addHazards(layout, p.part.data(), p.tau.data(), eh, ed, false);
     if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
     e[0] = std::min(e[0], u);
     e[1] = std::max(e[1], v);
@@ -248,8 +260,6 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
     for (int c = 0; c < nv; ++c) {
         const int g = layout.valueAlpha[std::size_t(c)];
         ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * p.part[std::size_t(na + c)];
-        eh[c] += p.hazard[std::size_t(c)];
-        ed[c] += p.additive[std::size_t(c)];
     }
     for (int a = 0; a < na; ++a) {
         ea[a] += (1.0 - ea[a]) * p.part[std::size_t(a)];
@@ -512,23 +522,40 @@ void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& op
         const double* e0 = entry(0) + 2;
         std::copy(e0, e0 + nout, lo_.begin());
         std::copy(e0, e0 + nout, hi_.begin());
-        for (std::size_t t = 0; t < items_.size(); ++t) {
+        // Stops at the first subpixel that spreads a checked channel beyond its tolerance.
+        oneGroup = true;
+        for (std::size_t t = 1; t < items_.size() && oneGroup; ++t) {
             const double* e = entry(t) + 2;
             for (int c = 0; c < nout; ++c) {
                 lo_[c] = std::min(lo_[c], e[c]);
                 hi_[c] = std::max(hi_[c], e[c]);
+                if (c < na ? byAlpha : byColor)
+                    oneGroup = oneGroup && hi_[c] - lo_[c] <= (c < na ? *options.alphaTolerance
+                                                                      : *options.colorTolerance);
             }
         }
-        oneGroup = true;
-        for (int c = 0; c < nout && oneGroup; ++c)
-            if (c < na ? byAlpha : byColor)
-                oneGroup =
-                    hi_[c] - lo_[c] <= (c < na ? *options.alphaTolerance : *options.colorTolerance);
     }
     if (!oneGroup) {
+        // In (first channel, subpixel) order: radix passes on the leading 32 bits of the
+        // channel's ordered bits, then the full pairs where those tie.
         sortable_.clear();
-        for (std::size_t t = 0; t < items_.size(); ++t) sortable_.emplace_back(entry(t)[2], int(t));
-        std::sort(sortable_.begin(), sortable_.end());
+        for (std::size_t t = 0; t < items_.size(); ++t) {
+            const double x = entry(t)[2];
+            sortable_.push_back({x == 0.0 ? 0.0 : x, int(t)}); // -0 as 0, as == sees it
+        }
+        const auto lead = [](const std::pair<double, int>& r) {
+            std::uint64_t b;
+            std::memcpy(&b, &r.first, sizeof b);
+            b = (b & 0x8000000000000000ull) ? ~b : (b | 0x8000000000000000ull);
+            return std::uint32_t(b >> 32);
+        };
+        radixSort(sortable_, sortScratchPairs_, lead);
+        for (std::size_t a = 0, b = 0; a < sortable_.size(); a = b) {
+            for (b = a + 1; b < sortable_.size() && lead(sortable_[b]) == lead(sortable_[a]);) ++b;
+            if (b - a > 1)
+                std::sort(sortable_.begin() + std::ptrdiff_t(a),
+                          sortable_.begin() + std::ptrdiff_t(b));
+        }
         for (std::size_t t = 0; t < order_.size(); ++t) order_[t] = sortable_[t].second;
     }
     meter.add(order_.size() * std::size_t(nout + 1));
@@ -759,7 +786,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         keys_.push_back({hits.id[i],
                          std::uint64_t(orderedBits(hits.zf[i])) << 32 | orderedBits(hits.zb[i]),
                          hits.flags[i], i});
-    std::sort(keys_.begin(), keys_.end(), [&](const SortKey& x, const SortKey& y) {
+    const auto less = [&](const SortKey& x, const SortKey& y) {
         if (x.flags != y.flags) return x.flags < y.flags;
         if (x.id != y.id) return x.id < y.id;
         if (x.depth != y.depth) return x.depth < y.depth;
@@ -769,7 +796,24 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         if (int c = compareFloats(hits.value.data() + a * nv, hits.value.data() + b * nv, nv))
             return c < 0;
         return a < b;
+    };
+    const bool oneKey = std::all_of(keys_.begin(), keys_.end(), [&](const SortKey& k) {
+        return k.flags == keys_.front().flags && k.id == keys_.front().id;
     });
+    if (oneKey) {
+        // By Z in radix passes, then the rest of the order where Zs tie: the one order `less`
+        // defines.
+        const auto front = [](const SortKey& k) { return std::uint32_t(k.depth >> 32); };
+        radixSort(keys_, sortScratch_, front);
+        for (std::size_t a = 0, b = 0; a < keys_.size(); a = b) {
+            for (b = a + 1; b < keys_.size() && front(keys_[b]) == front(keys_[a]);) ++b;
+            if (b - a > 1)
+                std::sort(keys_.begin() + std::ptrdiff_t(a), keys_.begin() + std::ptrdiff_t(b),
+                          less);
+        }
+    } else {
+        std::sort(keys_.begin(), keys_.end(), less);
+    }
     for (std::size_t k = 0; k < cand_.size(); ++k) cand_[k] = keys_[k].hit;
     meter.add(cand_.size());
     logT_.resize(cand_.size() * na);

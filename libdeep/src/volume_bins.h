@@ -74,14 +74,17 @@ private:
     void groupItems(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
                     std::uint32_t cls, std::uint32_t j, double rangeLo, double rangeHi,
                     WorkMeter& meter);
-    // One piece of a candidate: its alphas and values, colour factors, optical depths, the
-    // colour per optical depth and the additive colour.
+    // One piece of a candidate: its alphas and values, colour factors and optical depths.
     struct Piece {
-        std::vector<double> part, factor, tau, hazard, additive;
+        std::vector<double> part, factor, tau;
         void resize(std::size_t na, std::size_t nv);
     };
     void cutPiece(std::size_t k, double dx, const HitLayout& layout, const float* alpha,
                   const float* value, Piece& p) const;
+    /// Each value's colour per optical depth and additive colour (where its alpha is 0) of a
+    /// piece, stored (first) or added.
+    static void addHazards(const HitLayout& layout, const double* part, const double* tau,
+                           double* hazard, double* additive, bool first);
     void addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot, std::uint32_t k,
                   bool legacy, double u, double v, const Piece& p);
     // Accumulator slots: one a (bin, subpixel) cell and one more for each cut in it.
@@ -111,8 +114,9 @@ private:
         Flags flags;
         std::uint32_t hit;
     };
-    std::vector<SortKey> keys_;
-    std::vector<std::pair<double, int>> sortable_;
+    std::vector<SortKey> keys_, sortScratch_;
+    std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
+    std::vector<std::pair<double, int>> sortable_, sortScratchPairs_;
     std::vector<double> bound_;  // bin boundaries, ascending
     std::vector<double> coarse_; // the bins while bound_ holds sub-bins
     std::vector<double> foldAcc_;

@@ -1,0 +1,45 @@
+// A stable LSD radix sort of records by an unsigned integer key, 8 bits a pass, for the short
+// per-pixel arrays of the collapse (hundreds of records, where std::sort's mispredicted
+// comparisons dominate). One read of the keys builds every pass's histogram; a pass whose digit
+// is the same in every record is skipped. Internal to the library.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace deep::detail {
+
+/// Sorts `records` by `key(record)` (an unsigned integer), equal keys kept in their order;
+/// `scratch` is resized to the records' count.
+template <typename T, typename KeyOf>
+void radixSort(std::vector<T>& records, std::vector<T>& scratch, KeyOf key) {
+    using Key = decltype(key(records.front()));
+    constexpr int kPasses = int(sizeof(Key));
+    const std::size_t n = records.size();
+    if (n < 2) return;
+    scratch.resize(n);
+    std::array<std::array<std::uint32_t, 256>, kPasses> count{};
+    for (const T& r : records) {
+        const Key k = key(r);
+        for (int p = 0; p < kPasses; ++p) ++count[std::size_t(p)][(k >> (8 * p)) & 0xFFu];
+    }
+    T* from = records.data();
+    T* to = scratch.data();
+    for (int p = 0; p < kPasses; ++p) {
+        std::array<std::uint32_t, 256>& c = count[std::size_t(p)];
+        if (c[(key(from[0]) >> (8 * p)) & 0xFFu] == n) continue; // one digit: nothing moves
+        std::uint32_t sum = 0;
+        for (std::uint32_t& x : c) {
+            const std::uint32_t here = x;
+            x = sum;
+            sum += here;
+        }
+        for (std::size_t i = 0; i < n; ++i) to[c[(key(from[i]) >> (8 * p)) & 0xFFu]++] = from[i];
+        std::swap(from, to);
+    }
+    if (from != records.data()) std::copy(from, from + n, records.data());
+}
+
+} // namespace deep::detail
