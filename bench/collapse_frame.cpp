@@ -3,13 +3,15 @@
 //   bench_collapse_frame --write OUT.exr [--size WIDTHxHEIGHT] [--samples N]
 //   bench_collapse_frame --read IN.exr [--search greedy|queue|both] [--without-bins yes]
 //                        [--threads T]
+//   bench_collapse_frame --read-rows IN.exr [--threads T]
 // --write: every subpixel ray crosses the fog in 3 or 4 consecutive segments (N a pixel on
 // average, default 240; one-bit masks, depths jittered per ray so rays overlap in depth, density
 // smooth over tens of pixels), HALF RGBA, ZIPS, written in blocks of rows (DeepRowWriter). --read:
 // the wall and CPU time of readDeepImage and of collapse(CollapseOptions::recommended()) per search
 // (the queue also without the volume bins with --without-bins yes; the greedy always with them),
 // the samples before and after, the merges made by the limit and the flattened error (max, mean,
-// p99).
+// p99). --read-rows: the time of reading the file in blocks of rows (DeepRowReader, about 2^22
+// samples a block) and nothing else.
 #include <deep/collapse.h>
 #include <deep/deep_stream.h>
 #include <deep/exr_io.h>
@@ -98,7 +100,7 @@ deep::DeepImage fogRows(int width, int height, int y0, int y1, int perPixel) {
 } // namespace
 
 int main(int argc, char** argv) {
-    std::string write, read, search = "both";
+    std::string write, read, readRows, search = "both";
     int width = 960, height = 540, perPixel = 240, threads = 0;
     bool withoutBins = false;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -107,6 +109,8 @@ int main(int argc, char** argv) {
             write = v;
         else if (a == "--read")
             read = v;
+        else if (a == "--read-rows")
+            readRows = v;
         else if (a == "--size")
             std::sscanf(v.c_str(), "%dx%d", &width, &height);
         else if (a == "--samples")
@@ -145,6 +149,26 @@ int main(int argc, char** argv) {
             writer.finish();
             std::printf("wrote %s: %dx%d, %zu samples (%.1f a pixel)\n", write.c_str(), width,
                         height, samples, double(samples) / (double(width) * height));
+        }
+        if (!readRows.empty()) {
+            // A streamed read only, as exrdeepcollapse reads (blocks of rows, one decoded at a
+            // time): what the whole frame's collapse is measured against.
+            deep::ReadOptions ro;
+            ro.threads = threads;
+            const Timer t;
+            deep::DeepRowReader reader(readRows, ro);
+            const deep::Box2i& w = reader.dataWindow();
+            const int height = w.max.y - w.min.y + 1;
+            const double perRow = double(reader.sampleCount()) / std::max(1, height);
+            const int rows = std::max(reader.chunkRows(), int((1 << 22) / std::max(1.0, perRow)));
+            deep::DeepImage block = reader.shape();
+            std::uint64_t samples = 0;
+            for (int y = w.min.y; y <= w.max.y; y += rows) {
+                reader.readRows(y, std::min(w.max.y, y + rows - 1), block);
+                samples += block.sampleCount();
+            }
+            t.print(("read in blocks of " + std::to_string(rows) + " rows").c_str());
+            std::printf("  %llu samples\n", (unsigned long long)samples);
         }
         if (read.empty()) return 0;
         deep::ReadOptions ro;
