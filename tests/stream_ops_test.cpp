@@ -344,3 +344,34 @@ TEST(StreamDefocus, GivesTheWholeDefocusAndItsFlatten) {
         EXPECT_TRUE(holdsRows(want, streamed)) << file;
     }
 }
+
+// The byte limit bounds what a reader holds: a block of rows, not the file. A limit below the
+// whole image's decoded size refuses readDeepImage but lets the rows stream, and a block over it
+// is refused naming its rows.
+TEST(StreamRead, TheByteLimitAppliesToEachBlock) {
+    const std::string file = weta("Balls");
+    ReadOptions o;
+    o.limits.maxBytes = 4u << 20; // the whole part needs about 13 MB
+    try {
+        readDeepImage(file, o);
+        ADD_FAILURE() << "the whole image was read within 4 MB";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("over the limit of 4194304 bytes"), std::string::npos)
+            << e.what();
+    }
+    DeepRowReader reader(file, o);
+    const DeepImage whole = readDeepImage(file);
+    DeepImage block;
+    for (int y = reader.dataWindow().min.y; y <= reader.dataWindow().max.y; y += 16) {
+        reader.readRows(y, std::min(y + 15, reader.dataWindow().max.y), block);
+        EXPECT_TRUE(holdsRows(whole, block)) << y;
+    }
+    try {
+        reader.readRows(reader.dataWindow().min.y, reader.dataWindow().max.y, block);
+        ADD_FAILURE() << "the whole window was read as one block within 4 MB";
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()).find(file), 0u) << e.what();
+        EXPECT_NE(std::string(e.what()).find("over the limit of 4194304 bytes"), std::string::npos)
+            << e.what();
+    }
+}

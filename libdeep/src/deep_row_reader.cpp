@@ -27,6 +27,7 @@ struct DeepRowReader::Impl {
     std::unique_ptr<std::uint32_t[], detail::FreeDeleter> counts;
     std::vector<std::uint64_t> rowStart; // samples before each row, height + 1 values
     DeepImage shape;
+    ReadLimits limits;
     DeepImage scratch; // whole chunk rows, when a block cuts through a row of tiles
     std::size_t repairedFlags = 0;
 
@@ -84,7 +85,9 @@ DeepRowReader::DeepRowReader(const std::string& path, const ReadOptions& options
         const std::size_t pixels = im.width * height;
         im.counts = detail::countBuffer(pixels);
         im.core->readCounts(im.counts.get(), im.threads);
-        detail::checkCounts(im.counts.get(), pixels, im.plan, options.limits, im.label);
+        // The byte limit applies to what is held: a block of rows (readRows), not the file.
+        detail::checkCounts(im.counts.get(), pixels, im.plan, options.limits, im.label, false);
+        im.limits = options.limits;
         im.rowStart.resize(height + 1);
         im.rowStart[0] = 0;
         for (std::size_t y = 0; y < height; ++y) {
@@ -157,6 +160,10 @@ void DeepRowReader::readRows(int y0, int y1, DeepImage& block) {
                     " are not rows of the data window");
     detail::failuresAsError(im.label, " while reading", [&] {
         const detail::CoreDeepPart::ChunkSpan span = im.core->chunksForRows(y0, y1);
+        detail::checkBytes(
+            sampleCount(span.y0, span.y1), im.width * std::size_t(span.y1 - span.y0 + 1), im.plan,
+            im.limits, im.label,
+            "rows " + std::to_string(span.y0) + " to " + std::to_string(span.y1) + ":");
         if (span.y0 == y0 && span.y1 == y1) {
             im.decode(span, block);
             return;

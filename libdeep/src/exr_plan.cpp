@@ -180,8 +180,21 @@ void checkWindow(const Box2i& dw, const ReadLimits& limits, const std::string& l
                     std::to_string(limits.maxBytes) + " bytes");
 }
 
+void checkBytes(std::uint64_t total, std::size_t pixels, const ChannelPlan& plan,
+                const ReadLimits& limits, const std::string& label, const std::string& what) {
+    // Z, ZBack, mask (8), flags and 4 bytes a channel, all held in memory whatever the file has,
+    // besides each pixel's count and offset (checkWindow made sure those fit).
+    const std::uint64_t perSample = 4 + 4 + 8 + 4 + 4 * plan.channels.size();
+    const std::uint64_t pixelBytes = std::uint64_t(pixels) * kBytesPerPixel;
+    if (total > (limits.maxBytes - pixelBytes) / perSample) // not total * perSample: overflow
+        throw Error(label + what + " " + std::to_string(total) + " samples need " +
+                    std::to_string(total * perSample + pixelBytes) +
+                    " bytes with the counts of its " + std::to_string(pixels) +
+                    " pixels, over the limit of " + std::to_string(limits.maxBytes) + " bytes");
+}
+
 void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelPlan& plan,
-                 const ReadLimits& limits, const std::string& label) {
+                 const ReadLimits& limits, const std::string& label, bool bytes) {
     std::uint64_t total = 0;
     for (std::size_t p = 0; p < pixels; ++p) {
         if (counts[p] > limits.maxSamplesPerPixel)
@@ -192,15 +205,7 @@ void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelP
     if (total > limits.maxTotalSamples)
         throw Error(label + "the part claims " + std::to_string(total) +
                     " samples, over the limit of " + std::to_string(limits.maxTotalSamples));
-    // Z, ZBack, mask (8), flags and 4 bytes a channel, all held in memory whatever the file has,
-    // besides each pixel's count and offset (checkWindow made sure those fit).
-    const std::uint64_t perSample = 4 + 4 + 8 + 4 + 4 * plan.channels.size();
-    const std::uint64_t pixelBytes = std::uint64_t(pixels) * kBytesPerPixel;
-    if (total > (limits.maxBytes - pixelBytes) / perSample) // not total * perSample: overflow
-        throw Error(label + "the part's " + std::to_string(total) + " samples need " +
-                    std::to_string(total * perSample + pixelBytes) +
-                    " bytes with the counts of its " + std::to_string(pixels) +
-                    " pixels, over the limit of " + std::to_string(limits.maxBytes) + " bytes");
+    if (bytes) checkBytes(total, pixels, plan, limits, label, "the part's");
 }
 
 void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad) {

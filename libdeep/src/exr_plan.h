@@ -86,9 +86,14 @@ OpenPart selectPart(Imf::MultiPartInputFile& file, const std::string& path, cons
 
 /// Throws Error (with `label`) when the window is empty or over the limits.
 void checkWindow(const Box2i& dw, const ReadLimits& limits, const std::string& label);
-/// Throws Error (with `label`) when a pixel, the total or the bytes they need are over the limits.
+/// Throws Error (with `label`) when a pixel, the total or (with `bytes`) the bytes they need are
+/// over the limits.
 void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelPlan& plan,
-                 const ReadLimits& limits, const std::string& label);
+                 const ReadLimits& limits, const std::string& label, bool bytes = true);
+/// Throws Error (with `label`) when `samples` of `pixels` would need more than limits.maxBytes in
+/// memory; `what` names them ("the part's", "rows 0 to 9's").
+void checkBytes(std::uint64_t samples, std::size_t pixels, const ChannelPlan& plan,
+                const ReadLimits& limits, const std::string& label, const std::string& what);
 /// Flags read as floats become integer bits; values that are not integers in [0, 65535] become 0
 /// and are counted in `bad`.
 void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad);

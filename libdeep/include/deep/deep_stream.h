@@ -23,7 +23,9 @@ namespace deep {
 
 /// One deep part of a file, read a block of rows at a time. Opening reads the header and every
 /// chunk's sample counts and checks them against ReadOptions::limits as readDeepImage does (so a
-/// part that readDeepImage refuses is refused here too); no sample data is decoded until asked.
+/// part that readDeepImage refuses is refused here too), but for `maxBytes`, which bounds what is
+/// held: each readRows() block (a frame of 18 GB decoded streams in blocks; readDeepImage, one
+/// block of the whole image, still refuses it). No sample data is decoded until asked.
 /// Every failure throws Error "path: part N: reason".
 class DeepRowReader {
 public:
