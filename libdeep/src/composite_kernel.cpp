@@ -89,6 +89,8 @@ CompositeResult compositeDirect(const SampleSet& set, const std::uint32_t* index
         return result;
     }
 
+    if (steps <= 0 && !out) return compositeDirectAnalytic(set, index, count, colorOut, sc);
+
     // General case: sweep the sorted boundaries. At each depth: retire samples that end there,
     // composite point samples there (coincident ones by the merge rule), start thick samples,
     // then integrate the interval to the next depth.

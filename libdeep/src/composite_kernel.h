@@ -79,6 +79,41 @@ CompositeResult compositeDirect(const SampleSet& set, const std::uint32_t* index
                                 int steps, double* colorOut, KernelScratch& scratch,
                                 const SampleContributions* contributions = nullptr);
 
+/// compositeDirect() in analytic mode without contributions, for a count of at least 1 and
+/// samples that are not disjoint: the same bits with less bookkeeping
+/// (composite_direct_analytic.cpp).
+CompositeResult compositeDirectAnalytic(const SampleSet& set, const std::uint32_t* index,
+                                        std::size_t count, double* colorOut,
+                                        KernelScratch& scratch);
+
+/// The state of compositeDirectAnalytic() stopped before an interval: what the subpixel groups
+/// of a pixel share in front of the first sample that some of them lack.
+struct DirectPrefix {
+    bool valid = false;
+    std::size_t depth = 0; ///< index of the last depth whose events are done
+    double z = 0.0;        ///< that depth
+    std::size_t next = 0;  ///< samples of the index list started
+    double T = 1.0, alpha = 0.0, zNearest = 0.0;
+    std::uint64_t steps = 0; ///< work done, counted again by each group that resumes
+    std::vector<double> color, opticalDepths, lengths;
+    std::vector<std::uint32_t> active;
+    std::vector<std::uint32_t> index; ///< the started samples, in index order
+};
+
+/// Runs compositeDirectAnalytic() on `index` (at least 1 sample) through the events of the last
+/// depth below `zStop`; `prefix.valid` is false when no depth is below it. The index lists of
+/// every group that resumes from it must agree with `index` on every sample with a front or back
+/// below `zStop`.
+void directAnalyticPrefix(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                          double zStop, KernelScratch& scratch, DirectPrefix& prefix);
+
+/// compositeDirectAnalytic() of a group from `prefix` on: the bits of a run from the start.
+/// False (nothing written) unless the group's index list starts with the prefix's started
+/// samples and starts no other sample at or in front of the prefix's last depth.
+bool directAnalyticResume(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                          const DirectPrefix& prefix, double* colorOut, KernelScratch& scratch,
+                          CompositeResult& result);
+
 /// composite() in analytic mode as a sweep over the depth boundaries (composite_sweep.cpp): the
 /// log samples' rates are running sums, so an interval costs O(1 + m^2) with m hard surfaces
 /// active in it (O(m (m + S)) above 12), and n log samples O(n log n). Agrees with

@@ -6,6 +6,7 @@
 #include <deep/exr_io.h>
 
 #include "checked_stream.h"
+#include "exr_plan.h"
 #include "op_support.h"
 
 #include <Imath/half.h>
@@ -175,7 +176,9 @@ void write(const std::string& path, const FlatImage& image, const FlatWriteOptio
     }
     detail::CheckedStream stream(path);
     {
-        Imf::OutputFile out(stream, header);
+        const int threads = detail::resolveThreads(options.threads);
+        if (threads > 1) detail::useExrThreads(threads);
+        Imf::OutputFile out(stream, header, threads > 1 ? threads : 0);
         out.setFrameBuffer(fb);
         out.writePixels(image.height());
     }

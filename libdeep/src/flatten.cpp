@@ -106,8 +106,22 @@ struct PixelScratch {
     std::vector<double> value; // per output channel
     std::vector<double> groupColor;
     KernelScratch kernel;
+    detail::DirectPrefix prefix;
+    std::vector<std::uint32_t> prefixIndex;
     Counters counters;
 };
+
+// True when composite() takes compositeDirectAnalytic() for these samples (analytic mode): a
+// group small enough for the direct path whose samples are not disjoint.
+bool directPath(const SampleSet& set, const std::vector<std::uint32_t>& index) {
+    if (index.empty() || index.size() > detail::kSweepMinSamples) return false;
+    for (std::size_t k = 1; k < index.size(); ++k) {
+        const std::uint32_t i = index[k], p = index[k - 1];
+        if (set.zf[i] < set.zb[p] || (set.zf[i] == set.zf[p] && set.zb[i] == set.zb[p]))
+            return true;
+    }
+    return false;
+}
 
 // A flattened value as a float: a sum beyond the float range (only from inputs near FLT_MAX)
 // saturates instead of becoming infinite, so that filtering can never make inf - inf = NaN.
@@ -224,6 +238,13 @@ public:
             }
         }
 
+        // The first sample (in depth order) without the full mask; none when any is additive.
+        std::size_t partialFirst = 0;
+        while (partialFirst < n && s.mask[partialFirst] == kMaskFull) ++partialFirst;
+        for (std::size_t j = 0; j < n; ++j)
+            if (s.additive[j]) partialFirst = 0;
+        s.prefixIndex.resize(partialFirst);
+
         const std::size_t firstGroup = outMasks.size();
         outMasks.insert(outMasks.end(), s.groups.begin(), s.groups.end());
         outValues.resize(outValues.size() + s.groups.size() * std::size_t(nout_), 0.0f);
@@ -238,6 +259,12 @@ public:
             // "over" straight from the loaded arrays (no index list; additive merging is a no-op).
             const bool disjoint = detail::isDisjoint(
                 {s.zf.data(), s.zb.data(), s.alpha.data(), s.color.data(), s.kind.data(), nc}, n);
+            // The samples in front of the first one with a partial mask are in every group and
+            // come first in each group's index list: groups that take the direct analytic path
+            // resume from that common part, computed once (the same arithmetic, the same bits).
+            bool share = !disjoint && steps == 0 && s.groups.size() > 1 && partialFirst > 0;
+            s.prefix.valid = false;
+            bool prefixDone = false;
             for (std::size_t g = 0; g < s.groups.size(); ++g) {
                 detail::CompositeResult res;
                 if (disjoint) {
@@ -258,8 +285,18 @@ public:
                     const SampleSet set{s.zf.data(),    s.zb.data(),   s.alpha.data(),
                                         s.color.data(), s.kind.data(), nc};
                     try {
-                        res = detail::composite(set, s.index.data(), s.index.size(), steps,
-                                                s.groupColor.data(), s.kernel);
+                        if (share && !prefixDone && directPath(set, s.index)) {
+                            prefixDone = true;
+                            std::iota(s.prefixIndex.begin(), s.prefixIndex.end(), 0u);
+                            detail::directAnalyticPrefix(set, s.prefixIndex.data(), partialFirst,
+                                                         s.zf[partialFirst], s.kernel, s.prefix);
+                        }
+                        if (!(s.prefix.valid && directPath(set, s.index) &&
+                              detail::directAnalyticResume(set, s.index.data(), s.index.size(),
+                                                           s.prefix, s.groupColor.data(), s.kernel,
+                                                           res)))
+                            res = detail::composite(set, s.index.data(), s.index.size(), steps,
+                                                    s.groupColor.data(), s.kernel);
                     } catch (const detail::StepLimitExceeded& e) {
                         const std::size_t w = std::size_t(image_.width());
                         detail::throwOverWorkLimit("", image_.dataWindow().min.x + int(p % w),
@@ -480,7 +517,8 @@ void detail::flattenRows(const DeepImage& image, const FlattenOptions& options, 
     // Rows of the image (from 0) that are output, and where they land in `out`.
     const int rowBegin = firstRow - image.dataWindow().min.y;
     const int rowEnd = lastRow - image.dataWindow().min.y + 1;
-    const std::size_t outShift = std::size_t(firstRow - out.dataWindow().min.y) * std::size_t(width);
+    const std::size_t outShift =
+        std::size_t(firstRow - out.dataWindow().min.y) * std::size_t(width);
     auto outIndex = [&](int y, int x) {
         return outShift + std::size_t(y - rowBegin) * std::size_t(width) + std::size_t(x);
     };
@@ -570,7 +608,8 @@ void detail::flattenRows(const DeepImage& image, const FlattenOptions& options, 
                 if (w.weights[std::size_t(k * 64 + b)] != 0.0)
                     nonzero[std::size_t(k)] |= Mask(1) << b;
         tbb::parallel_for(
-            tbb::blocked_range<int>(rowBegin, rowEnd, 4), [&](const tbb::blocked_range<int>& range) {
+            tbb::blocked_range<int>(rowBegin, rowEnd, 4),
+            [&](const tbb::blocked_range<int>& range) {
                 std::vector<double> acc(static_cast<std::size_t>(nout), 0.0);
                 for (int y = range.begin(); y != range.end(); ++y)
                     for (int x = 0; x < width; ++x) {

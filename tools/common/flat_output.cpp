@@ -62,6 +62,7 @@ void writeFlatImage(const std::string& path, const deep::FlatImage& image,
     if (ext == ".exr") {
         deep::FlatWriteOptions exr;
         exr.half = o.half;
+        exr.threads = o.threads;
         return deep::writeFlatImage(path, image, exr);
     }
     if (!isDisplayFormat(path))

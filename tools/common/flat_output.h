@@ -12,7 +12,8 @@ namespace deeptools {
 struct FlatOutputOptions {
     bool half = false;   ///< EXR: half instead of float (a Z channel stays float)
     bool linear = false; ///< 8/16-bit formats: skip the sRGB transfer
-    int bits = 0; ///< 8/16-bit formats: 8 or 16; 0 = the format's default (PNG/JPEG 8, TIFF 16)
+    int bits = 0;    ///< 8/16-bit formats: 8 or 16; 0 = the format's default (PNG/JPEG 8, TIFF 16)
+    int threads = 0; ///< EXR: compression threads (0 = one a core)
 };
 
 /// True for extensions written as display-referred images (.png, .tif, .tiff, .jpg, .jpeg).

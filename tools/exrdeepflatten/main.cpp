@@ -9,6 +9,9 @@
 #include <deep/stream_ops.h>
 
 #include <cstdio>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace {
 
@@ -38,6 +41,11 @@ std::vector<std::string> splitList(const std::string& s) {
 } // namespace
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+    // The streamed blocks free and allocate buffers of a few MB each: served from the heap
+    // rather than mapped afresh (and faulted in again) every block. 32 MB is glibc's largest.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+#endif
     Options o;
     CLI::App app{
         "Flatten a deep OpenEXR image to a flat one, resolving overlaps per subpixel.\n"
@@ -109,6 +117,7 @@ int main(int argc, char** argv) {
         wo.half = o.half;
         wo.linear = o.linear;
         wo.bits = o.bits;
+        wo.threads = o.common.threads;
         deeptools::writeAtomically(
             o.output, [&](const std::string& temp) { deeptools::writeFlatImage(temp, flat, wo); });
         return 0;

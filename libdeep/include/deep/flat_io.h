@@ -27,6 +27,9 @@ enum class FlatCompression { None, Rle, Zips, Zip, Piz, Pxr24, B44, B44a, Dwaa, 
 struct FlatWriteOptions {
     FlatCompression compression = FlatCompression::Zip;
     bool half = false; ///< half channels instead of float; a channel named "Z" stays float
+    /// Threads compressing scanline blocks (OpenEXR's pool; the file's bytes do not depend on
+    /// it): 0 = one a core, 1 = the calling thread only.
+    int threads = 0;
 };
 
 /// True when `path` is a regular file starting with the OpenEXR magic number (deep or flat).
