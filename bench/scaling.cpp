@@ -2,7 +2,10 @@
 // against samples per pixel (fixed size) and against image size (fixed samples per pixel), on one
 // thread and on all cores. One JSON object a line on stdout (bench/run_all.sh plots them).
 //   bench_scaling SCRATCH_DIR [--quick] [--axis spp|spp_overlapping|size] [--reps N]
-// (--reps: best of N runs a measurement; default 1 with --quick, else 3)
+//       [--overlapping-spp N,N,...] [--overlapping-size N]
+// (--reps: best of N runs a measurement; default 1 with --quick, else 3; --overlapping-spp: the
+// samples a pixel of the spp_overlapping axis, default 1,4,16,64,100; --overlapping-size: its
+// image's width and height, default 64)
 #include "flatten_inputs.h"
 
 #include <deep/exr_io.h>
@@ -92,12 +95,15 @@ void measure(const std::string& axis, bench::Scene scene, int width, int height,
 int main(int argc, char** argv) {
     if (argc < 2) {
         std::fprintf(stderr, "usage: bench_scaling SCRATCH_DIR [--quick] [--axis "
-                             "spp|spp_overlapping|size] [--reps N]\n");
+                             "spp|spp_overlapping|size] [--reps N] [--overlapping-spp N,N,...] "
+                             "[--overlapping-size N]\n");
         return 2;
     }
     bool quick = false;
     int reps = 0;     // 0: the default for the settings
     std::string only; // one axis only, when given
+    std::vector<int> overlapping{1, 4, 16, 64, 100};
+    int overlappingSize = 64;
     for (int i = 2; i < argc; ++i) {
         if (std::string(argv[i]) == "--quick")
             quick = true;
@@ -105,7 +111,22 @@ int main(int argc, char** argv) {
             only = argv[++i];
         else if (std::string(argv[i]) == "--reps" && i + 1 < argc && std::atoi(argv[i + 1]) > 0)
             reps = std::atoi(argv[++i]);
-        else {
+        else if (std::string(argv[i]) == "--overlapping-size" && i + 1 < argc &&
+                 std::atoi(argv[i + 1]) > 0)
+            overlappingSize = std::atoi(argv[++i]);
+        else if (std::string(argv[i]) == "--overlapping-spp" && i + 1 < argc) {
+            overlapping.clear();
+            for (const char* p = argv[++i]; *p;) {
+                char* end = nullptr;
+                const long v = std::strtol(p, &end, 10);
+                if (end == p || v <= 0) {
+                    std::fprintf(stderr, "bench_scaling: bad --overlapping-spp list\n");
+                    return 2;
+                }
+                overlapping.push_back(int(v));
+                p = *end == ',' ? end + 1 : end;
+            }
+        } else {
             std::fprintf(stderr, "bench_scaling: unknown argument %s\n", argv[i]);
             return 2;
         }
@@ -121,8 +142,9 @@ int main(int argc, char** argv) {
         for (int spp : spps)
             measure("spp", bench::Scene::MaskedNoOverlap, 64, 64, spp, argv[1], reps);
     if (wanted("spp_overlapping"))
-        for (int spp : {1, 4, 16, 64, 100})
-            measure("spp_overlapping", bench::Scene::MaskedOverlapping, 64, 64, spp, argv[1], reps);
+        for (int spp : overlapping)
+            measure("spp_overlapping", bench::Scene::MaskedOverlapping, overlappingSize,
+                    overlappingSize, spp, argv[1], reps);
     const std::vector<int> sizes =
         quick ? std::vector<int>{64, 128, 256, 512} : std::vector<int>{64, 128, 256, 512, 1024};
     if (wanted("size"))
