@@ -4,11 +4,11 @@
 // once: the second pass hands the pipeline the counts it already has as an uncompressed table.
 #include "exr_core_reader.h"
 
+#include "sample_unpack.h"
 #include "zip_chunk.h"
 
 #include <deep/error.h>
 
-#include <Imath/half.h>
 #include <OpenEXR/ImfDeepFrameBuffer.h>
 #include <OpenEXR/ImfDeepTiledInputPart.h>
 #include <OpenEXR/ImfMultiPartInputFile.h>
@@ -18,6 +18,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -112,6 +113,42 @@ void forEachChunk(std::size_t n, int threads, Body&& body) {
             for (std::size_t i = r.begin(); i != r.end(); ++i) body(i);
         });
     });
+}
+
+// How one file channel's run (or, for the two halves of a mask, two channels' runs one after the
+// other) goes into its array.
+struct Unpack {
+    enum Kind { Half, HalfStrided, Words, WordsStrided, WordPair, WordPairSwapped } kind;
+    char* base;
+    std::size_t stride;
+    std::size_t bytes; // of a sample in the file, both channels of a pair together
+};
+
+// Two 32-bit channels side by side in file order whose targets are the halves of one 64-bit word
+// are assembled in one pass (a mask's two words).
+std::vector<Unpack> planUnpacks(const std::vector<SampleTarget>& targets,
+                                const std::vector<int>& bytes) {
+    std::vector<Unpack> plan;
+    for (std::size_t c = 0; c < targets.size(); ++c) {
+        const SampleTarget& t = targets[c];
+        if (bytes[c] == 2) {
+            plan.push_back(
+                {t.stride == 4 ? Unpack::Half : Unpack::HalfStrided, t.base, t.stride, 2});
+            continue;
+        }
+        if (t.stride == 8 && c + 1 < targets.size() && bytes[c + 1] == 4 &&
+            targets[c + 1].stride == 8 &&
+            (targets[c + 1].base == t.base + 4 || t.base == targets[c + 1].base + 4) &&
+            reinterpret_cast<std::uintptr_t>(std::min(t.base, targets[c + 1].base)) % 8 == 0) {
+            const bool swapped = t.base > targets[c + 1].base;
+            plan.push_back({swapped ? Unpack::WordPairSwapped : Unpack::WordPair,
+                            std::min(t.base, targets[c + 1].base), 8, 8});
+            ++c;
+            continue;
+        }
+        plan.push_back({t.stride == 4 ? Unpack::Words : Unpack::WordsStrided, t.base, t.stride, 4});
+    }
+    return plan;
 }
 
 } // namespace
@@ -393,6 +430,7 @@ void CoreDeepPart::readSamples(const ChunkSpan& span, const std::uint64_t* offse
     Impl& im = *impl_;
     if (targets.size() != channels_.size()) im.fail("", "internal error: one target a channel");
     const std::size_t spanFirstPixel = std::size_t(span.y0 - im.dw.min.y) * im.width;
+    const std::vector<Unpack> unpacks = planUnpacks(targets, im.bytes);
     tbb::enumerable_thread_specific<Pipeline> pipelines;
     forEachChunk(span.end - span.begin, threads, [&](std::size_t chunk) {
         const std::size_t i = span.begin + chunk;
@@ -426,23 +464,32 @@ void CoreDeepPart::readSamples(const ChunkSpan& span, const std::uint64_t* offse
             const std::uint64_t* row = first + std::size_t(y) * im.width;
             const std::size_t begin = std::size_t(row[0]);
             const std::size_t n = std::size_t(row[ci.width] - row[0]);
-            for (std::size_t c = 0; c < targets.size(); ++c) {
-                const SampleTarget& t = targets[c];
-                char* dst = t.base + begin * t.stride;
-                if (im.bytes[c] == 2) {
-                    for (std::size_t k = 0; k < n; ++k) {
-                        std::uint16_t bits;
-                        std::memcpy(&bits, src + 2 * k, 2);
-                        const float v = imath_half_to_float(bits);
-                        std::memcpy(dst + k * t.stride, &v, 4);
-                    }
-                } else if (t.stride == 4) {
+            for (const Unpack& u : unpacks) {
+                char* dst = u.base + begin * u.stride;
+                switch (u.kind) {
+                case Unpack::Half:
+                    unpackHalf(src, n, reinterpret_cast<float*>(dst));
+                    break;
+                case Unpack::HalfStrided:
+                    unpackHalfStrided(src, n, dst, u.stride);
+                    break;
+                case Unpack::Words:
                     std::memcpy(dst, src, 4 * n);
-                } else {
+                    break;
+                case Unpack::WordsStrided:
                     for (std::size_t k = 0; k < n; ++k)
-                        std::memcpy(dst + k * t.stride, src + 4 * k, 4);
+                        std::memcpy(dst + k * u.stride, src + 4 * k, 4);
+                    break;
+                case Unpack::WordPair:
+                case Unpack::WordPairSwapped: {
+                    const unsigned char* second = src + 4 * n;
+                    const bool swapped = u.kind == Unpack::WordPairSwapped;
+                    unpackWordPair(swapped ? second : src, swapped ? src : second, n,
+                                   reinterpret_cast<std::uint64_t*>(dst));
+                    break;
                 }
-                src += n * std::size_t(im.bytes[c]);
+                }
+                src += n * u.bytes;
             }
         }
     });
