@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <new>
 #include <utility>
 #include <vector>
 
@@ -40,11 +41,18 @@ struct SampleRange {
 };
 
 namespace detail {
+// Storage of DeepImage's arrays: from malloc, except that an array of 4 MB or more is aligned to
+// 2 MB and asks for transparent huge pages (Linux), so that first touching it takes one page
+// fault per 2 MB instead of one per 4 KB (a fifth of a read's samples were in the fault path).
+void* allocateSampleStorage(std::size_t bytes);
+void freeSampleStorage(void* p) noexcept;
+
 // DeepImage's arrays are sized without initialising: resizeSamples() zeroes when asked, and a
 // reader that overwrites every value does not pay for zero-filling (and first-touching) the pages
 // twice.
 template <typename T>
 struct UninitializedAllocator : std::allocator<T> {
+    using value_type = T;
     template <typename U>
     struct rebind {
         using other = UninitializedAllocator<U>;
@@ -52,6 +60,11 @@ struct UninitializedAllocator : std::allocator<T> {
     UninitializedAllocator() = default;
     template <typename U>
     UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+    T* allocate(std::size_t n) {
+        if (n > std::size_t(-1) / sizeof(T)) throw std::bad_array_new_length();
+        return static_cast<T*>(allocateSampleStorage(n * sizeof(T)));
+    }
+    void deallocate(T* p, std::size_t) noexcept { freeSampleStorage(p); }
     template <typename U>
     void construct(U* p) noexcept {
         ::new (static_cast<void*>(p)) U;
