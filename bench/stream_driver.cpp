@@ -7,6 +7,9 @@
 //   bench_stream --openexr IN OUT THREADS   OpenEXR's own flatten, as a tool would use it:
 //       Imf::RgbaInputFile (which composites deep scanlines through CompositeDeepScanLine) read
 //       whole, written as a flat HALF RGBA EXR (ZIP).
+//   bench_stream --same A B   exit 0 when two deep files decode to the same samples, bit for bit
+//       (windows, channels, counts, depths, masks, flags, values), read 16 rows at a time; else
+//       the first difference on stderr and exit 1. File bytes may differ (another compressor).
 #include <deep/deep_stream.h>
 
 #include <OpenEXR/ImfRgbaFile.h>
@@ -15,6 +18,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -63,10 +67,9 @@ int make(const std::string& path, int width, int height, double spp, std::uint64
                     s.b = s.a * u(rng);
                     // As a render's edges: one hard surface in ten covers half the pixel (one
                     // of four half-planes), the rest and every volume all of it.
-                    static const deep::Mask halves[4] = {0x00000000FFFFFFFFull,
-                                                         0xFFFFFFFF00000000ull,
-                                                         0x0F0F0F0F0F0F0F0Full,
-                                                         0xF0F0F0F0F0F0F0F0ull};
+                    static const deep::Mask halves[4] = {
+                        0x00000000FFFFFFFFull, 0xFFFFFFFF00000000ull, 0x0F0F0F0F0F0F0F0Full,
+                        0xF0F0F0F0F0F0F0F0ull};
                     s.mask = !volume && u(rng) < 0.1f ? halves[rng() & 3] : deep::kMaskFull;
                     s.flags = volume ? deep::kFlagsNone : deep::kFlagHardSurface;
                     pixel.push_back(s);
@@ -119,6 +122,53 @@ int openexrFlatten(const std::string& in, const std::string& out, int threads) {
     return 0;
 }
 
+template <class T>
+bool sameBits(const T* a, const T* b, std::size_t n) {
+    return n == 0 || std::memcmp(a, b, n * sizeof(T)) == 0;
+}
+
+int same(const std::string& pa, const std::string& pb) {
+    deep::DeepRowReader a(pa), b(pb);
+    auto differ = [&](const std::string& what) {
+        std::fprintf(stderr, "bench_stream --same: %s and %s differ: %s\n", pa.c_str(), pb.c_str(),
+                     what.c_str());
+        return 1;
+    };
+    if (a.dataWindow() != b.dataWindow()) return differ("data window");
+    deep::DeepImage ba, bb;
+    const deep::Box2i dw = a.dataWindow();
+    for (int y0 = dw.min.y; y0 <= dw.max.y; y0 += 16) {
+        const int y1 = std::min(dw.max.y, y0 + 15);
+        a.readRows(y0, y1, ba);
+        b.readRows(y0, y1, bb);
+        const std::string rows = "rows " + std::to_string(y0) + "-" + std::to_string(y1) + ": ";
+        if (ba.channelCount() != bb.channelCount()) return differ("channels");
+        for (int c = 0; c < ba.channelCount(); ++c)
+            if (ba.channels()[std::size_t(c)].name != bb.channels()[std::size_t(c)].name ||
+                ba.channels()[std::size_t(c)].type != bb.channels()[std::size_t(c)].type)
+                return differ("channel " + ba.channels()[std::size_t(c)].name);
+        if (ba.hasZ() != bb.hasZ() || ba.hasZBack() != bb.hasZBack() ||
+            ba.hasMasks() != bb.hasMasks() || ba.depthType() != bb.depthType())
+            return differ("depth or mask channels");
+        const std::size_t n = ba.sampleCount();
+        if (!sameBits(ba.offsets().data(), bb.offsets().data(), ba.offsets().size()) ||
+            ba.offsets().size() != bb.offsets().size())
+            return differ(rows + "sample counts");
+        if (!sameBits(ba.zFront(), bb.zFront(), n) || !sameBits(ba.zBack(), bb.zBack(), n))
+            return differ(rows + "depths");
+        if (!sameBits(ba.masks(), bb.masks(), n) || !sameBits(ba.flags(), bb.flags(), n))
+            return differ(rows + "masks or flags");
+        for (int c = 0; c < ba.channelCount(); ++c) {
+            const bool id = ba.channels()[std::size_t(c)].type == deep::ChannelType::Uint;
+            if (id ? !sameBits(ba.uintData(c), bb.uintData(c), n)
+                   : !sameBits(ba.channelData(c), bb.channelData(c), n))
+                return differ(rows + "channel " + ba.channels()[std::size_t(c)].name);
+        }
+    }
+    std::printf("same samples: %s %s\n", pa.c_str(), pb.c_str());
+    return 0;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -129,10 +179,13 @@ int main(int argc, char** argv) {
                         std::strtoull(argv[6], nullptr, 10));
         if (mode == "--openexr" && argc == 5)
             return openexrFlatten(argv[2], argv[3], std::atoi(argv[4]));
+        if (mode == "--same" && argc == 4) return same(argv[2], argv[3]);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "bench_stream: %s\n", e.what());
         return 1;
     }
-    std::fprintf(stderr, "usage: bench_stream --make FILE W H SPP SEED | --openexr IN OUT THREADS\n");
+    std::fprintf(
+        stderr,
+        "usage: bench_stream --make FILE W H SPP SEED | --openexr IN OUT THREADS | --same A B\n");
     return 2;
 }

@@ -1,8 +1,11 @@
-// DeepRowWriter: OpenEXR's C++ deep writers fed band by band from each block, so the pointer
-// tables OpenEXR needs stay small, with OpenEXR's thread pool encoding the lines of a band.
+// DeepRowWriter: scanline files of one-line chunks (NO_COMPRESSION, ZIPS) through
+// ScanlineChunkWriter (libdeflate, lines encoded in parallel); tiled files and the other
+// compressions through OpenEXR's C++ deep writers, fed band by band from each block so the
+// pointer tables OpenEXR needs stay small, with OpenEXR's thread pool encoding a band's lines.
 #include "exr_plan.h"
 #include "image_rows.h"
 #include "op_support.h"
+#include "scanline_chunk_writer.h"
 
 #include <deep/deep_stream.h>
 #include <deep/error.h>
@@ -13,6 +16,8 @@
 #include <OpenEXR/ImfDeepTiledOutputFile.h>
 #include <OpenEXR/ImfPartType.h>
 #include <OpenEXR/ImfTileDescriptionAttribute.h>
+
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cstring>
@@ -68,15 +73,18 @@ struct DeepRowWriter::Impl {
     Imf::ChannelList list;
     std::unique_ptr<Imf::DeepScanLineOutputFile> scanlines;
     std::unique_ptr<Imf::DeepTiledOutputFile> tiles;
+    std::unique_ptr<detail::ScanlineChunkWriter> chunks;
     StateReport state;
     std::size_t heldMasks = 0; // samples whose mask or flags are lost (hasMasks() false)
     // Reused from block to block.
     std::vector<float> flagValues;
     std::vector<std::vector<Imath::half>> halfCopies;
     std::vector<std::uint32_t> counts;
+    std::vector<detail::LineSource> sources;
 
     void open(const DeepImage& first, bool whole);
     void write(const DeepImage& block);
+    void writeChunks(const DeepImage& block);
 };
 
 void DeepRowWriter::Impl::open(const DeepImage& image, bool whole) {
@@ -143,6 +151,8 @@ void DeepRowWriter::Impl::open(const DeepImage& image, bool whole) {
     threads = detail::resolveThreads(options.threads);
     if (options.tiled)
         tiles = std::make_unique<Imf::DeepTiledOutputFile>(path.c_str(), header, threads);
+    else if (detail::ScanlineChunkWriter::handles(header))
+        chunks = std::make_unique<detail::ScanlineChunkWriter>(path, header);
     else
         scanlines = std::make_unique<Imf::DeepScanLineOutputFile>(path.c_str(), header, threads);
     opened = true;
@@ -167,6 +177,10 @@ void DeepRowWriter::Impl::write(const DeepImage& image) {
         state.overlappingPixels += r.overlappingPixels;
     }
 
+    if (chunks) {
+        writeChunks(image);
+        return;
+    }
     // The writer only reads through these pointers; OpenEXR's API is not const-correct.
     DeepImage& src = const_cast<DeepImage&>(image);
     std::vector<detail::SliceTarget> targets = detail::sliceTargets(src, plan);
@@ -215,6 +229,49 @@ void DeepRowWriter::Impl::write(const DeepImage& image) {
             done += n;
         }
     }
+}
+
+// Each file channel (the list's name order) read from the block's arrays, converted as stored.
+void DeepRowWriter::Impl::writeChunks(const DeepImage& image) {
+    using detail::LineSource;
+    sources.clear();
+    for (auto it = list.begin(); it != list.end(); ++it) {
+        const std::string name = it.name();
+        const bool half = it.channel().type == Imf::HALF;
+        const LineSource::Kind floatKind = half ? LineSource::FloatToHalf : LineSource::Copy32;
+        const char* m = reinterpret_cast<const char*>(image.masks());
+        if (name == "Z")
+            sources.push_back({floatKind, reinterpret_cast<const char*>(image.zFront()), 4});
+        else if (name == "ZBack")
+            sources.push_back({floatKind, reinterpret_cast<const char*>(image.zBack()), 4});
+        else if (masks && name == detail::kMaskNew1)
+            sources.push_back({LineSource::Copy32, m, 8});
+        else if (masks && name == detail::kMaskNew2)
+            sources.push_back({LineSource::Copy32, m + 4, 8});
+        else if (masks && name == detail::kFlagsNew)
+            sources.push_back(
+                {LineSource::UintToFloat, reinterpret_cast<const char*>(image.flags()), 4});
+        else {
+            const int c = image.findChannel(name);
+            if (image.channels()[std::size_t(c)].type == ChannelType::Uint)
+                sources.push_back(
+                    {LineSource::Copy32, reinterpret_cast<const char*>(image.uintData(c)), 4});
+            else
+                sources.push_back(
+                    {floatKind, reinterpret_cast<const char*>(image.channelData(c)), 4});
+        }
+    }
+    const Box2i& bw = image.dataWindow();
+    auto run = [&] {
+        chunks->writeLines(bw.min.y, bw.max.y, image.width(), image.offsets().data(), sources);
+    };
+    // Inside an arena (a streamed operation's pipeline) its threads encode; otherwise
+    // WriteOptions::threads of them.
+    if (options.threads > 0 &&
+        tbb::this_task_arena::current_thread_index() == tbb::task_arena::not_initialized)
+        tbb::task_arena(options.threads).execute(run);
+    else
+        run();
 }
 
 DeepRowWriter::DeepRowWriter(const std::string& path, const Box2i& dataWindow,
@@ -272,6 +329,8 @@ StateReport DeepRowWriter::finish() {
             throw Error(im.path + ": only " + std::to_string(im.nextRow - im.dw.min.y) + " of " +
                         std::to_string(im.dw.max.y - im.dw.min.y + 1) + " rows were written");
         im.scanlines.reset(); // closing writes the chunk offsets
+        if (im.chunks) im.chunks->close();
+        im.chunks.reset();
         im.tiles.reset();
         im.finished = true;
         if (im.patch) {

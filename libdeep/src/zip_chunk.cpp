@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <new>
 
 namespace deep::detail {
 namespace {
@@ -87,6 +88,50 @@ void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out) {
         out[2 * k + 1] = odd[k];
     }
     if (n % 2) out[n - 1] = even[n / 2];
+}
+
+void predictZip(const unsigned char* in, std::size_t n, unsigned char* out) {
+    const std::size_t half = (n + 1) / 2;
+    for (std::size_t k = 0; k < n / 2; ++k) {
+        out[k] = in[2 * k];
+        out[half + k] = in[2 * k + 1];
+    }
+    if (n % 2) out[n / 2] = in[n - 1];
+    // Each byte becomes its difference to its predecessor plus 128, back to front.
+    for (std::size_t i = n; i-- > 1;)
+        out[i] = static_cast<unsigned char>(out[i] - out[i - 1] + 128);
+}
+
+namespace {
+struct CompressorDeleter {
+    void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
+// One compressor a thread and level (each holds several hundred KB of match-finder state).
+libdeflate_compressor* threadCompressor(int level) {
+    thread_local std::unique_ptr<libdeflate_compressor, CompressorDeleter> c;
+    thread_local int cLevel = -1;
+    if (!c || cLevel != level) {
+        c.reset(libdeflate_alloc_compressor(level));
+        cLevel = level;
+    }
+    return c.get();
+}
+} // namespace
+
+bool compressZip(const unsigned char* in, std::size_t n, int level,
+                 std::vector<unsigned char>& work, std::vector<unsigned char>& out) {
+    if (n == 0) return false;
+    libdeflate_compressor* z = threadCompressor(level);
+    if (!z) throw std::bad_alloc();
+    if (work.size() < n) work.resize(n);
+    predictZip(in, n, work.data());
+    // Anything that does not fit below n bytes is stored raw.
+    if (out.size() < n) out.resize(n);
+    const std::size_t got = libdeflate_zlib_compress(z, work.data(), n, out.data(), n - 1);
+    if (got == 0) return false;
+    out.resize(got);
+    return true;
 }
 
 exr_result_t decompressZipChunk(exr_decode_pipeline_t* d) {

@@ -1,10 +1,13 @@
 // Internal: OpenEXR's ZIP/ZIPS chunk decompression for OpenEXRCore's decode pipeline, through
-// libdeflate instead of zlib (2-3x faster inflate of the same zlib streams, same bytes out).
+// libdeflate instead of zlib (2-3x faster inflate of the same zlib streams, same bytes out), and
+// the compression of a chunk the deep writer stores (libdeflate's zlib streams, which zlib and
+// OpenEXR inflate).
 #pragma once
 
 #include <OpenEXR/openexr.h>
 
 #include <cstddef>
+#include <vector>
 
 namespace deep::detail {
 
@@ -18,5 +21,15 @@ exr_result_t decompressZipChunk(exr_decode_pipeline_t* decode);
 /// predictor (each byte stored as the difference to its predecessor plus 128), then the split of
 /// even- and odd-indexed bytes into two halves. `work` is overwritten.
 void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out);
+
+/// OpenEXR's ZIP preprocessing of `n` bytes of `in` into `out` (the inverse of unpredictZip).
+void predictZip(const unsigned char* in, std::size_t n, unsigned char* out);
+
+/// OpenEXR's ZIP compression of `n` bytes at zlib level `level` (1-9, libdeflate's levels of
+/// the same numbers): preprocessing, then a zlib stream into `out`, which is resized to hold it.
+/// Returns false, leaving `out` unspecified, when the stream is not smaller than `n` bytes: the
+/// chunk then stores the bytes raw, as OpenEXR does. `work` is scratch, reused between calls.
+bool compressZip(const unsigned char* in, std::size_t n, int level,
+                 std::vector<unsigned char>& work, std::vector<unsigned char>& out);
 
 } // namespace deep::detail

@@ -1,6 +1,7 @@
 #include "zip_chunk.h"
 
 #include <gtest/gtest.h>
+#include <libdeflate.h>
 
 #include <random>
 #include <vector>
@@ -10,7 +11,7 @@ namespace {
 
 // OpenEXR's ZIP preprocessing as the file format describes it: even-indexed bytes first, then
 // odd-indexed ones, then each byte replaced by its difference to the previous one plus 128.
-std::vector<unsigned char> predictZip(const std::vector<unsigned char>& raw) {
+std::vector<unsigned char> referencePredict(const std::vector<unsigned char>& raw) {
     std::vector<unsigned char> split;
     for (std::size_t i = 0; i < raw.size(); i += 2) split.push_back(raw[i]);
     for (std::size_t i = 1; i < raw.size(); i += 2) split.push_back(raw[i]);
@@ -28,7 +29,7 @@ TEST(ZipChunk, UnpredictInvertsThePreprocessingForOddAndEvenSizes) {
     for (std::size_t n : sizes) {
         std::vector<unsigned char> raw(n);
         for (auto& b : raw) b = static_cast<unsigned char>(rng());
-        std::vector<unsigned char> work = predictZip(raw), out(n, 0xAB);
+        std::vector<unsigned char> work = referencePredict(raw), out(n, 0xAB);
         unpredictZip(work.data(), n, out.data());
         EXPECT_EQ(out, raw) << "n = " << n;
     }
@@ -40,6 +41,43 @@ TEST(ZipChunk, UnpredictOfConstantDifferences) {
     std::vector<unsigned char> out(5);
     unpredictZip(work.data(), 5, out.data());
     EXPECT_EQ(out, (std::vector<unsigned char>{10, 10, 10, 10, 10}));
+}
+
+TEST(ZipChunk, PredictMatchesTheFormatsPreprocessing) {
+    std::mt19937 rng(11);
+    for (std::size_t n : {0, 1, 2, 3, 8, 9, 255, 4097}) {
+        std::vector<unsigned char> raw(n);
+        for (auto& b : raw) b = static_cast<unsigned char>(rng());
+        std::vector<unsigned char> out(n, 0xAB);
+        predictZip(raw.data(), n, out.data());
+        EXPECT_EQ(out, referencePredict(raw)) << "n = " << n;
+    }
+}
+
+TEST(ZipChunk, CompressedChunkInflatesToThePreprocessedBytes) {
+    // Smooth data compresses; the zlib stream inflates to what unpredictZip turns back into it.
+    std::vector<unsigned char> raw(10000);
+    for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = static_cast<unsigned char>(i / 40);
+    std::vector<unsigned char> work, packed;
+    for (int level : {1, 4, 9}) {
+        ASSERT_TRUE(compressZip(raw.data(), raw.size(), level, work, packed));
+        EXPECT_LT(packed.size(), raw.size() / 10);
+        std::vector<unsigned char> inflated(raw.size()), back(raw.size());
+        std::size_t got = 0;
+        libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+        EXPECT_EQ(libdeflate_zlib_decompress(d, packed.data(), packed.size(), inflated.data(),
+                                             inflated.size(), &got),
+                  LIBDEFLATE_SUCCESS);
+        libdeflate_free_decompressor(d);
+        EXPECT_EQ(got, raw.size());
+        unpredictZip(inflated.data(), raw.size(), back.data());
+        EXPECT_EQ(back, raw) << "level " << level;
+    }
+    // Random bytes do not shrink: stored raw; so is an empty part.
+    std::mt19937 rng(5);
+    for (auto& b : raw) b = static_cast<unsigned char>(rng());
+    EXPECT_FALSE(compressZip(raw.data(), raw.size(), 4, work, packed));
+    EXPECT_FALSE(compressZip(raw.data(), 0, 4, work, packed));
 }
 
 } // namespace
