@@ -7,11 +7,19 @@
 //   bench_stream --openexr IN OUT THREADS   OpenEXR's own flatten, as a tool would use it:
 //       Imf::RgbaInputFile (which composites deep scanlines through CompositeDeepScanLine) read
 //       whole, written as a flat HALF RGBA EXR (ZIP).
+//   bench_stream --rewrite IN OUT   IN's deep scanline part re-encoded by OpenEXR's own
+//       DeepScanLineOutputFile (same header, samples and compression, OpenEXR's default zip
+//       level): the bytes libdeep's writer gave before it wrote ZIPS chunks with libdeflate.
 //   bench_stream --same A B   exit 0 when two deep files decode to the same samples, bit for bit
 //       (windows, channels, counts, depths, masks, flags, values), read 16 rows at a time; else
 //       the first difference on stderr and exit 1. File bytes may differ (another compressor).
 #include <deep/deep_stream.h>
 
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfDeepFrameBuffer.h>
+#include <OpenEXR/ImfDeepScanLineInputFile.h>
+#include <OpenEXR/ImfDeepScanLineOutputFile.h>
+#include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfRgbaFile.h>
 #include <OpenEXR/ImfThreading.h>
 
@@ -127,6 +135,46 @@ bool sameBits(const T* a, const T* b, std::size_t n) {
     return n == 0 || std::memcmp(a, b, n * sizeof(T)) == 0;
 }
 
+int rewrite(const std::string& in, const std::string& out) {
+    Imf::DeepScanLineInputFile file(in.c_str());
+    const Imf::Header& header = file.header();
+    const Imath::Box2i dw = header.dataWindow();
+    const std::ptrdiff_t w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+    const std::ptrdiff_t shift = -(dw.min.x + dw.min.y * w);
+    std::vector<unsigned> counts(std::size_t(w * h));
+    Imf::DeepFrameBuffer fb;
+    fb.insertSampleCountSlice(Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts.data() + shift),
+                                         sizeof(unsigned), sizeof(unsigned) * std::size_t(w)));
+    std::vector<std::vector<char*>> pointers;
+    std::vector<std::size_t> sizes;
+    for (auto it = header.channels().begin(); it != header.channels().end(); ++it) {
+        sizes.push_back(it.channel().type == Imf::HALF ? 2 : 4);
+        pointers.emplace_back(counts.size());
+        fb.insert(it.name(),
+                  Imf::DeepSlice(it.channel().type,
+                                 reinterpret_cast<char*>(pointers.back().data() + shift),
+                                 sizeof(char*), sizeof(char*) * std::size_t(w), sizes.back()));
+    }
+    file.setFrameBuffer(fb);
+    file.readPixelSampleCounts(dw.min.y, dw.max.y);
+    std::size_t total = 0;
+    for (unsigned c : counts) total += c;
+    std::vector<std::vector<char>> values;
+    for (std::size_t c = 0; c < pointers.size(); ++c) {
+        values.emplace_back(total * sizes[c]);
+        std::size_t at = 0;
+        for (std::size_t p = 0; p < counts.size(); ++p) {
+            pointers[c][p] = values.back().data() + at * sizes[c];
+            at += counts[p];
+        }
+    }
+    file.readPixels(dw.min.y, dw.max.y);
+    Imf::DeepScanLineOutputFile o(out.c_str(), header, 1);
+    o.setFrameBuffer(fb);
+    o.writePixels(int(h));
+    return 0;
+}
+
 int same(const std::string& pa, const std::string& pb) {
     deep::DeepRowReader a(pa), b(pb);
     auto differ = [&](const std::string& what) {
@@ -180,12 +228,12 @@ int main(int argc, char** argv) {
         if (mode == "--openexr" && argc == 5)
             return openexrFlatten(argv[2], argv[3], std::atoi(argv[4]));
         if (mode == "--same" && argc == 4) return same(argv[2], argv[3]);
+        if (mode == "--rewrite" && argc == 4) return rewrite(argv[2], argv[3]);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "bench_stream: %s\n", e.what());
         return 1;
     }
-    std::fprintf(
-        stderr,
-        "usage: bench_stream --make FILE W H SPP SEED | --openexr IN OUT THREADS | --same A B\n");
+    std::fprintf(stderr, "usage: bench_stream --make FILE W H SPP SEED | --openexr IN OUT THREADS "
+                         "| --same A B | --rewrite IN OUT\n");
     return 2;
 }

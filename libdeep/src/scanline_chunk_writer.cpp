@@ -79,19 +79,12 @@ ScanlineChunkWriter::ScanlineChunkWriter(const std::string& path, Imf::Header he
 
 ScanlineChunkWriter::~ScanlineChunkWriter() = default;
 
-void ScanlineChunkWriter::encode(int y, Scratch& s, std::vector<unsigned char>& out, int width,
-                                 const std::uint64_t* offsets,
-                                 const std::vector<LineSource>& sources) const {
-    // Sample count table: per pixel, the samples of the line up to and including it.
-    s.table.resize(std::size_t(width) * 4);
-    std::size_t at = 0;
-    for (int x = 0; x < width; ++x) put(s.table, at, std::int32_t(offsets[x + 1] - offsets[0]));
-    // Sample data: channel after channel, each the line's samples in pixel order.
-    const std::size_t first = offsets[0], n = offsets[width] - first;
+void ScanlineChunkWriter::serialize(Scratch& s, std::size_t first, std::size_t n,
+                                    const std::vector<LineSource>& sources) const {
     std::size_t bytes = 0;
     for (std::size_t b : fileBytes_) bytes += b * n;
     s.raw.resize(bytes);
-    at = 0;
+    std::size_t at = 0;
     for (const LineSource& src : sources) {
         const char* p = src.base + first * src.stride;
         switch (src.kind) {
@@ -122,20 +115,37 @@ void ScanlineChunkWriter::encode(int y, Scratch& s, std::vector<unsigned char>& 
             break;
         }
     }
-    // A part that does not shrink is stored raw, as OpenEXR stores it.
-    const bool zTable =
-        zip_ && compressZip(s.table.data(), s.table.size(), level_, s.work, s.packedTable);
-    const bool zData = zip_ && compressZip(s.raw.data(), s.raw.size(), level_, s.work, s.packed);
-    const auto& table = zTable ? s.packedTable : s.table;
-    const auto& data = zData ? s.packed : s.raw;
-    out.resize(28 + table.size() + data.size());
+}
+
+void ScanlineChunkWriter::encode(int y, Scratch& s, std::vector<unsigned char>& out, int width,
+                                 const std::uint64_t* offsets,
+                                 const std::vector<LineSource>& sources) const {
+    // Sample count table: per pixel, the samples of the line up to and including it.
+    s.table.resize(std::size_t(width) * 4);
+    std::size_t at = 0;
+    for (int x = 0; x < width; ++x) put(s.table, at, std::int32_t(offsets[x + 1] - offsets[0]));
+    // Sample data: channel after channel, each the line's samples in pixel order.
+    const std::size_t first = offsets[0], n = offsets[width] - first;
+    serialize(s, first, n, sources);
+    const std::size_t rawBytes = s.raw.size(), tableBytes = s.table.size();
+    // Compressed in place; a part that does not shrink is stored raw, as OpenEXR stores it.
+    std::size_t table = zip_ ? compressZip(s.table.data(), tableBytes, level_, s.work) : 0;
+    if (zip_ && !table) {
+        at = 0;
+        for (int x = 0; x < width; ++x) put(s.table, at, std::int32_t(offsets[x + 1] - offsets[0]));
+    }
+    std::size_t data = zip_ ? compressZip(s.raw.data(), rawBytes, level_, s.work) : 0;
+    if (zip_ && !data) serialize(s, first, n, sources);
+    if (!table) table = tableBytes;
+    if (!data) data = rawBytes;
+    out.resize(28 + table + data);
     at = 0;
     put(out, at, std::int32_t(y));
-    put(out, at, std::uint64_t(table.size()));
-    put(out, at, std::uint64_t(data.size()));
-    put(out, at, std::uint64_t(s.raw.size()));
-    std::memcpy(out.data() + at, table.data(), table.size());
-    if (!data.empty()) std::memcpy(out.data() + at + table.size(), data.data(), data.size());
+    put(out, at, std::uint64_t(table));
+    put(out, at, std::uint64_t(data));
+    put(out, at, std::uint64_t(rawBytes));
+    std::memcpy(out.data() + at, s.table.data(), table);
+    if (data) std::memcpy(out.data() + at + table, s.raw.data(), data);
 }
 
 void ScanlineChunkWriter::writeLines(int y0, int y1, int width, const std::uint64_t* offsets,

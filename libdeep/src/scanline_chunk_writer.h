@@ -51,10 +51,13 @@ public:
 
     /// A thread's buffers while it encodes lines.
     struct Scratch {
-        std::vector<unsigned char> raw, work, table, packedTable, packed;
+        std::vector<unsigned char> raw, work, table;
     };
 
 private:
+    // One line's sample data, as the file stores it uncompressed, into s.raw.
+    void serialize(Scratch& s, std::size_t first, std::size_t n,
+                   const std::vector<LineSource>& sources) const;
     // One line's chunk, as stored, into `out`.
     void encode(int y, Scratch& s, std::vector<unsigned char>& out, int width,
                 const std::uint64_t* offsets, const std::vector<LineSource>& sources) const;

@@ -119,19 +119,15 @@ libdeflate_compressor* threadCompressor(int level) {
 }
 } // namespace
 
-bool compressZip(const unsigned char* in, std::size_t n, int level,
-                 std::vector<unsigned char>& work, std::vector<unsigned char>& out) {
-    if (n == 0) return false;
+std::size_t compressZip(unsigned char* data, std::size_t n, int level,
+                        std::vector<unsigned char>& work) {
+    if (n < 2) return 0;
     libdeflate_compressor* z = threadCompressor(level);
     if (!z) throw std::bad_alloc();
     if (work.size() < n) work.resize(n);
-    predictZip(in, n, work.data());
+    predictZip(data, n, work.data());
     // Anything that does not fit below n bytes is stored raw.
-    if (out.size() < n) out.resize(n);
-    const std::size_t got = libdeflate_zlib_compress(z, work.data(), n, out.data(), n - 1);
-    if (got == 0) return false;
-    out.resize(got);
-    return true;
+    return libdeflate_zlib_compress(z, work.data(), n, data, n - 1);
 }
 
 exr_result_t decompressZipChunk(exr_decode_pipeline_t* d) {

@@ -25,11 +25,12 @@ void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out);
 /// OpenEXR's ZIP preprocessing of `n` bytes of `in` into `out` (the inverse of unpredictZip).
 void predictZip(const unsigned char* in, std::size_t n, unsigned char* out);
 
-/// OpenEXR's ZIP compression of `n` bytes at zlib level `level` (1-9, libdeflate's levels of
-/// the same numbers): preprocessing, then a zlib stream into `out`, which is resized to hold it.
-/// Returns false, leaving `out` unspecified, when the stream is not smaller than `n` bytes: the
-/// chunk then stores the bytes raw, as OpenEXR does. `work` is scratch, reused between calls.
-bool compressZip(const unsigned char* in, std::size_t n, int level,
-                 std::vector<unsigned char>& work, std::vector<unsigned char>& out);
+/// OpenEXR's ZIP compression of the `n` bytes at `data`, in place, at zlib level `level` (1-9,
+/// libdeflate's levels of the same numbers): preprocessing into `work` (scratch, reused between
+/// calls), then a zlib stream back into `data`. Returns the stream's size, which is below `n`, or
+/// 0 when it would not be smaller (the chunk then stores the bytes raw, as OpenEXR does); `data`
+/// is then overwritten.
+std::size_t compressZip(unsigned char* data, std::size_t n, int level,
+                        std::vector<unsigned char>& work);
 
 } // namespace deep::detail

@@ -58,10 +58,13 @@ TEST(ZipChunk, CompressedChunkInflatesToThePreprocessedBytes) {
     // Smooth data compresses; the zlib stream inflates to what unpredictZip turns back into it.
     std::vector<unsigned char> raw(10000);
     for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = static_cast<unsigned char>(i / 40);
-    std::vector<unsigned char> work, packed;
+    std::vector<unsigned char> work;
     for (int level : {1, 4, 9}) {
-        ASSERT_TRUE(compressZip(raw.data(), raw.size(), level, work, packed));
-        EXPECT_LT(packed.size(), raw.size() / 10);
+        std::vector<unsigned char> packed = raw;
+        const std::size_t size = compressZip(packed.data(), packed.size(), level, work);
+        ASSERT_GT(size, 0u);
+        EXPECT_LT(size, raw.size() / 10);
+        packed.resize(size);
         std::vector<unsigned char> inflated(raw.size()), back(raw.size());
         std::size_t got = 0;
         libdeflate_decompressor* d = libdeflate_alloc_decompressor();
@@ -76,8 +79,8 @@ TEST(ZipChunk, CompressedChunkInflatesToThePreprocessedBytes) {
     // Random bytes do not shrink: stored raw; so is an empty part.
     std::mt19937 rng(5);
     for (auto& b : raw) b = static_cast<unsigned char>(rng());
-    EXPECT_FALSE(compressZip(raw.data(), raw.size(), 4, work, packed));
-    EXPECT_FALSE(compressZip(raw.data(), 0, 4, work, packed));
+    EXPECT_EQ(compressZip(raw.data(), raw.size(), 4, work), 0u);
+    EXPECT_EQ(compressZip(raw.data(), 0, 4, work), 0u);
 }
 
 } // namespace
