@@ -117,7 +117,12 @@ StreamReport mergeFiles(const std::vector<MergeFileInput>& inputs, const std::st
                 report.tidied.merges += t.merges;
             }
         },
-        [&](detail::RowSlot& s) { writer.writeRows(s.result); }, &report);
+        [&](detail::RowSlot& s) {
+            writer.writeRows(s.result);
+            // The next result is a new image: free this one now, not when the slot comes back.
+            s.result = DeepImage();
+        },
+        &report);
     report.written = writer.finish();
     return report;
 }
@@ -165,7 +170,12 @@ StreamReport holdoutFile(DeepRowReader& src, DeepRowReader& mask, const std::str
     detail::runRowPipeline(
         {&src, &mask}, w.min.y, w.max.y, 0, stream, "holdout", heldLabel(src, mask),
         [&](detail::RowSlot& s) { holdBlock(s, options); },
-        [&](detail::RowSlot& s) { writer.writeRows(s.result); }, &report);
+        [&](detail::RowSlot& s) {
+            writer.writeRows(s.result);
+            // The next result is a new image: free this one now, not when the slot comes back.
+            s.result = DeepImage();
+        },
+        &report);
     report.written = writer.finish();
     return report;
 }

@@ -2,6 +2,7 @@
 #include "atomic_output.h"
 #include "cli.h"
 #include "flat_output.h"
+#include "heap_policy.h"
 #include "value_warning.h"
 
 #include <deep/exr_io.h>
@@ -10,6 +11,7 @@
 #include <deep/stream_ops.h>
 
 int main(int argc, char** argv) {
+    deeptools::mapLargeBlocksAlone();
     std::string src, mask, output, part, holdoutPart;
     bool flat = false;
     deeptools::CommonOptions common;
@@ -52,7 +54,7 @@ int main(int argc, char** argv) {
         progress.showRate("rows", deeptools::fileMegabytes({src, mask}));
         deep::StreamOptions so;
         so.threads = common.threads;
-        so.progress = progress.callback();
+        so.progress = deeptools::trimmingHeap(progress.callback());
         so.countValues = true;
         deep::StreamReport report;
         deeptools::writeAtomically(output, [&](const std::string& temp) {

@@ -2,6 +2,7 @@
 // matte first (the paper's deferred holdout).
 #include "atomic_output.h"
 #include "cli.h"
+#include "heap_policy.h"
 #include "value_warning.h"
 
 #include <deep/error.h>
@@ -23,6 +24,7 @@ struct Input {
 } // namespace
 
 int main(int argc, char** argv) {
+    deeptools::mapLargeBlocksAlone();
     CLI::App app{
         "Merges deep OpenEXR images. Every sample of every input is kept with its subpixel "
         "mask and flags; each pixel's samples are sorted by depth (ties by a fixed order on "
@@ -84,7 +86,7 @@ int main(int argc, char** argv) {
         progress.showRate("rows", deeptools::fileMegabytes(paths));
         deep::StreamOptions so;
         so.threads = common.threads;
-        so.progress = progress.callback();
+        so.progress = deeptools::trimmingHeap(progress.callback());
         so.countValues = true;
         deep::WriteOptions wo;
         wo.threads = common.threads;
