@@ -11,14 +11,11 @@
 #include <OpenEXR/ImfVersion.h>
 
 #include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <cstring>
 
 namespace deep::detail {
-
-struct ScratchSet : tbb::enumerable_thread_specific<ScanlineChunkWriter::Scratch> {};
 
 namespace {
 
@@ -48,7 +45,7 @@ bool ScanlineChunkWriter::handles(const Imf::Header& h) {
 }
 
 ScanlineChunkWriter::ScanlineChunkWriter(const std::string& path, Imf::Header header)
-    : path_(path), scratch_(std::make_unique<ScratchSet>()) {
+    : path_(path) {
     header.setType(Imf::DEEPSCANLINE);
     minY_ = nextY_ = header.dataWindow().min.y;
     maxY_ = header.dataWindow().max.y;
@@ -157,9 +154,19 @@ void ScanlineChunkWriter::writeLines(int y0, int y1, int width, const std::uint6
     const std::size_t lines = std::size_t(y1 - y0 + 1);
     if (chunks_.size() < lines) chunks_.resize(lines);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, lines), [&](const auto& r) {
-        Scratch& s = scratch_->local();
+        std::unique_ptr<Scratch> s;
+        {
+            const std::lock_guard<std::mutex> lock(idleMutex_);
+            if (!idle_.empty()) {
+                s = std::move(idle_.back());
+                idle_.pop_back();
+            }
+        }
+        if (!s) s = std::make_unique<Scratch>();
         for (std::size_t l = r.begin(); l < r.end(); ++l)
-            encode(y0 + int(l), s, chunks_[l], width, offsets + l * std::size_t(width), sources);
+            encode(y0 + int(l), *s, chunks_[l], width, offsets + l * std::size_t(width), sources);
+        const std::lock_guard<std::mutex> lock(idleMutex_);
+        idle_.push_back(std::move(s));
     });
     for (std::size_t l = 0; l < lines; ++l) {
         const auto& c = chunks_[l];

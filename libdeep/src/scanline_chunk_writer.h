@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -26,8 +27,6 @@ struct LineSource {
     const char* base;
     std::size_t stride;
 };
-
-struct ScratchSet;
 
 class ScanlineChunkWriter {
 public:
@@ -71,7 +70,10 @@ private:
     std::vector<std::uint64_t> chunkOffsets_;
     std::vector<std::size_t> fileBytes_; // bytes a sample of each channel takes in the file
     std::vector<std::vector<unsigned char>> chunks_; // one a line of the block, reused
-    std::unique_ptr<ScratchSet> scratch_;            // per-thread Scratch
+    // As many Scratch as lines were encoded at once (a block of one line needs one, however many
+    // threads there are): a line of a holdout's result can take 30 MB and more.
+    std::vector<std::unique_ptr<Scratch>> idle_;
+    std::mutex idleMutex_;
     bool closed_ = false;
 };
 
