@@ -19,6 +19,8 @@ constexpr std::size_t kMinCandidates = 64;
 constexpr int kBinsPerLimit = 4;
 // Sub-bins a bin where pieces overlap in a subpixel (each composited as coincident volumes).
 constexpr int kFineBins = 8;
+// Subpixel cuts (surfaces inside the fog, one a subpixel they cover) allowed a candidate volume.
+constexpr std::size_t kCutsPerCandidate = 4;
 // Optical depth that stands for an opaque piece.
 constexpr double kOpaqueDepth = 50.0;
 
@@ -845,6 +847,9 @@ VolumeBinner::Outcome VolumeBinner::binAt(const PixelHits& hits,
     const std::size_t na = std::size_t(layout.alphaCount), nv = std::size_t(layout.valueCount());
     boundaries(hits, valid, std::max(1, K / kBinsPerLimit), perSubpixel, meter);
     if (bound_.size() - 1 > cand_.size() / 2) return Outcome::GaveUp;
+    // Each subpixel cut splits every piece it meets in its subpixel, so thousands of surfaces
+    // inside thousands of volumes would cost their product: then the search alone (near-linear).
+    if (cuts_.size() > kCutsPerCandidate * cand_.size()) return Outcome::GaveUp;
 
     out.clear();
     source.clear();
