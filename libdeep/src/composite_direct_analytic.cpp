@@ -40,13 +40,7 @@ bool boundaries(const SampleSet& set, const std::uint32_t* index, std::size_t co
         ascending = set.zf[index[k - 1]] <= set.zf[index[k]];
     if (!ascending) {
         if (begin != 0 || at != 0) return false;
-        depths.clear();
-        for (std::size_t k = 0; k < count; ++k) {
-            depths.push_back(set.zf[index[k]]);
-            depths.push_back(set.zb[index[k]]);
-        }
-        std::sort(depths.begin(), depths.end());
-        depths.erase(std::unique(depths.begin(), depths.end()), depths.end());
+        sortedDepths(set, index, count, depths);
         return false;
     }
     auto& backs = sc.hardIntegrals; // free until the first interval

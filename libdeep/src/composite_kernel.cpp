@@ -53,6 +53,17 @@ CompositeResult compositeDisjoint(const SampleSet& set, const std::uint64_t* mas
     return result;
 }
 
+void sortedDepths(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                  std::vector<double>& depths) {
+    depths.clear();
+    for (std::size_t k = 0; k < count; ++k) {
+        depths.push_back(set.zf[index[k]]);
+        depths.push_back(set.zb[index[k]]);
+    }
+    std::sort(depths.begin(), depths.end());
+    depths.erase(std::unique(depths.begin(), depths.end()), depths.end());
+}
+
 CompositeResult compositeDirect(const SampleSet& set, const std::uint32_t* index, std::size_t count,
                                 int steps, double* colorOut, KernelScratch& sc,
                                 const SampleContributions* out) {
@@ -95,13 +106,7 @@ CompositeResult compositeDirect(const SampleSet& set, const std::uint32_t* index
     // composite point samples there (coincident ones by the merge rule), start thick samples,
     // then integrate the interval to the next depth.
     auto& depths = sc.depths;
-    depths.clear();
-    for (std::size_t k = 0; k < count; ++k) {
-        depths.push_back(set.zf[index[k]]);
-        depths.push_back(set.zb[index[k]]);
-    }
-    std::sort(depths.begin(), depths.end());
-    depths.erase(std::unique(depths.begin(), depths.end()), depths.end());
+    sortedDepths(set, index, count, depths);
 
     auto& active = sc.active;
     auto& activePos = sc.activePosition;

@@ -122,6 +122,10 @@ CompositeResult compositeSweep(const SampleSet& set, const std::uint32_t* index,
                                double* colorOut, KernelScratch& scratch,
                                const SampleContributions* contributions = nullptr);
 
+/// Every front and back of set[index[0..count)], sorted, duplicates removed, into `depths`.
+void sortedDepths(const SampleSet& set, const std::uint32_t* index, std::size_t count,
+                  std::vector<double>& depths);
+
 /// True when no two of the samples 0..count-1 of `set` (ascending (zf, zb)) overlap or coincide.
 /// Then no subset of them does either, and each composites whole with plain "over".
 bool isDisjoint(const SampleSet& set, std::size_t count);
