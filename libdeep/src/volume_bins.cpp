@@ -122,11 +122,15 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
     radixSort(backKey_, keyScratch_, [](std::uint64_t r) { return std::uint32_t(r >> 32); });
-    events_.reserve(2 * cand_.size());
-    for (const std::uint64_t r : backKey_) events_.push_back(backs_[std::uint32_t(r)]);
-    const std::size_t fronts = cand_.size();
-    std::inplace_merge(events_.begin(), events_.begin() + std::ptrdiff_t(fronts), events_.end(),
-                       byFirst);
+    // The backs in their order, then merged with the fronts (fronts first where depths tie, as
+    // std::inplace_merge would, without its temporary buffer a pixel).
+    merged_.clear();
+    for (const std::uint64_t r : backKey_) merged_.push_back(backs_[std::uint32_t(r)]);
+    backs_.swap(merged_);
+    merged_.resize(events_.size() + backs_.size());
+    std::merge(events_.begin(), events_.end(), backs_.begin(), backs_.end(), merged_.begin(),
+               byFirst);
+    events_.swap(merged_);
     meter.add(events_.size() + hits.size());
     if (total > 0.0 && bins > 1) {
         double cum = 0.0, slope = 0.0, z = events_.front().first;
@@ -631,15 +635,12 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
         for (int c = 0; c < nout; ++c) d = std::max(d, std::abs(mean(a, c) - mean(b, c)));
         return d * double(a.count) * double(b.count) / double(a.count + b.count) * front[a.bin];
     };
-    struct Pair {
-        double cost;
-        std::uint32_t x, y, cx, cy; // group indices and their counts when made
-        bool operator<(const Pair& o) const {
-            return cost > o.cost || (cost == o.cost && (x > o.x || (x == o.x && y > o.y)));
-        }
-    };
-    std::vector<Pair> heap;
-    std::vector<std::uint32_t> next(groups_.size()), prev(groups_.size());
+    std::vector<MergePair>& heap = heap_;
+    std::vector<std::uint32_t>& next = next_;
+    std::vector<std::uint32_t>& prev = prev_;
+    heap.clear();
+    next.resize(groups_.size());
+    prev.resize(groups_.size());
     const std::uint32_t none = ~0u;
     for (std::size_t k = 0; k < groups_.size(); ++k) {
         const bool linked = k + 1 < groups_.size() && groups_[k + 1].key == groups_[k].key &&
@@ -654,7 +655,7 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
     std::make_heap(heap.begin(), heap.end());
     while (alive > limit && !heap.empty()) {
         std::pop_heap(heap.begin(), heap.end());
-        const Pair p = heap.back();
+        const MergePair p = heap.back();
         heap.pop_back();
         meter.add(std::uint64_t(nout) + 8);
         Group &a = groups_[p.x], &b = groups_[p.y];

@@ -124,7 +124,7 @@ private:
     std::vector<std::uint32_t> foldFirst_;
     std::vector<std::pair<float, float>> depth_; // depth, first alpha
     std::vector<float> alphas_;
-    std::vector<std::pair<double, double>> events_, backs_;
+    std::vector<std::pair<double, double>> events_, backs_, merged_;
     std::vector<std::uint8_t> binned_; // per hit: a candidate
     std::vector<std::pair<double, double>> runs_;
     std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
@@ -153,6 +153,16 @@ private:
     std::uint32_t layerAt_[kSubpixelCount];
     Piece whole_, sub_;
     std::vector<double> groupSum_;
+    // reduce()'s candidate merges: two neighbouring groups, the least cost on top of the heap.
+    struct MergePair {
+        double cost;
+        std::uint32_t x, y, cx, cy; // group indices and their counts when made
+        bool operator<(const MergePair& o) const {
+            return cost > o.cost || (cost == o.cost && (x > o.x || (x == o.x && y > o.y)));
+        }
+    };
+    std::vector<MergePair> heap_;
+    std::vector<std::uint32_t> next_, prev_;
     std::size_t stride_ = 0;
 };
 
