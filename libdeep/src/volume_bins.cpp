@@ -252,12 +252,14 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
         return;
     }
     // The hazards are needed only where pieces overlap, so only once a slot has a second piece:
-    // then the first's from what it stored.
-    if (slotCovered_[slot] == 1) {
-        slotCovered_[slot] = 2;
-        addHazards(layout, e + 2, et, eh, ed, true);
+    // then the first's from what it stored; and only when overlaps are composited (coincident_).
+    if (coincident_) {
+        if (slotCovered_[slot] == 1) {
+            slotCovered_[slot] = 2;
+            addHazards(layout, e + 2, et, eh, ed, true);
+        }
+        addHazards(layout, p.part.data(), p.tau.data(), eh, ed, false);
     }
-    addHazards(layout, p.part.data(), p.tau.data(), eh, ed, false);
     if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
     e[0] = std::min(e[0], u);
     e[1] = std::max(e[1], v);
@@ -274,7 +276,8 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
 }
 
 bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
-                              std::size_t end, WorkMeter& meter) {
+                              std::size_t end, bool coincident, WorkMeter& meter) {
+    coincident_ = coincident;
     bool overlapped = false;
     const int na = layout.alphaCount, nv = layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
@@ -326,7 +329,8 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         }
     }
     // Where pieces overlapped, their colour is the coincident volumes' (hazards add, colour
-    // shared by optical depth), not front over back.
+    // shared by optical depth), not front over back; without `coincident` the caller starts again
+    // (on sub-bins, or with every subpixel cut alike) and only needs to know.
     for (std::size_t slot = 0; slot < slots(); ++slot) {
         if (!slotCovered_[slot]) continue;
         double* e = &acc_[slot * stride_];
@@ -335,6 +339,7 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         const double* ed = eh + nv;
         if (ed[nv] == 0.0) continue;
         overlapped = true;
+        if (!coincident) return true;
         for (int c = 0; c < nv; ++c) {
             const int g = layout.valueAlpha[std::size_t(c)];
             e[2 + na + c] = ed[c] + (g >= 0 && et[g] > 0.0 ? e[2 + g] * eh[c] / et[g] : 0.0);
@@ -878,13 +883,13 @@ VolumeBinner::Outcome VolumeBinner::binAt(const PixelHits& hits,
         while (end < cand_.size() && hits.flags[cand_[end]] == hits.flags[cand_[begin]] &&
                hits.id[cand_[end]] == hits.id[cand_[begin]])
             ++end;
-        if (accumulate(hits, layout, begin, end, meter)) {
+        if (accumulate(hits, layout, begin, end, false, meter)) {
             if (!cuts_.empty()) return Outcome::Overlapped;
             // Overlapping pieces: composited on finer sub-bins (coincident within one, front over
             // back across them), then folded back onto the bins.
             refine(meter);
             prepare(na, nv);
-            accumulate(hits, layout, begin, end, meter);
+            accumulate(hits, layout, begin, end, true, meter);
             fold(layout);
         }
         group(layout, options, key, meter);

@@ -60,9 +60,10 @@ private:
                       WorkMeter& meter);
     void prepare(std::size_t na, std::size_t nv);
     /// Cuts and composites the candidates [begin, end) onto the bins; true when pieces overlapped
-    /// in a subpixel of a bin.
+    /// in a subpixel of a bin. Overlapping pieces are composited as coincident volumes only with
+    /// `coincident` (otherwise the bins are left unfinished there: the caller starts again).
     bool accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
-                    std::size_t end, WorkMeter& meter);
+                    std::size_t end, bool coincident, WorkMeter& meter);
     void refine(WorkMeter& meter);      // bins -> sub-bins (the bins kept in coarse_)
     void fold(const HitLayout& layout); // sub-bins composited back onto the bins
     void group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
@@ -164,6 +165,7 @@ private:
     std::vector<MergePair> heap_;
     std::vector<std::uint32_t> next_, prev_;
     std::size_t stride_ = 0;
+    bool coincident_ = false; // accumulate()'s: the hazards of overlapping pieces are made
 };
 
 } // namespace deep::detail
