@@ -3,6 +3,7 @@
 #include "composite_kernel.h"
 #include "flatten_rows.h"
 #include "op_support.h"
+#include "radix_sort.h"
 
 #include <deep/error.h>
 #include <deep/flatten.h>
@@ -16,6 +17,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numeric>
 
@@ -103,6 +105,10 @@ struct PixelScratch {
     std::vector<double> weight; // additive partial-coverage weight, 1 otherwise
     std::vector<std::uint8_t> additive;
     std::vector<Mask> groups;
+    // Each group's samples (indices in depth order), all groups' lists one after another.
+    std::vector<std::uint32_t> groupStart, groupList;
+    std::vector<Mask> touched; // per sample: the groups it covers, one bit a group
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> byDepth, byDepthScratch;
     std::vector<double> value; // per output channel
     std::vector<double> groupColor;
     KernelScratch kernel;
@@ -190,9 +196,7 @@ public:
         if (!std::is_sorted(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
                 return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
             }))
-            std::stable_sort(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
-                return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
-            });
+            depthOrder(s, front, back);
 
         s.mask.resize(n);
         s.kind0.resize(n);
@@ -250,6 +254,7 @@ public:
         outValues.resize(outValues.size() + s.groups.size() * std::size_t(nout_), 0.0f);
         double zNearest = kInf;
         const int steps = o_.mode == FlattenMode::Numeric ? std::max(1, o_.steps) : 0;
+        bool listed = false; // the groups' sample lists made (for the first group that overlaps)
         for (std::size_t gi = 0; gi < plan_.groups.size(); ++gi) {
             const AlphaGroup& ag = plan_.groups[gi];
             const int nc = int(ag.inputs.size());
@@ -273,14 +278,10 @@ public:
                     res = detail::compositeDisjoint(set, s.mask.data(), s.groups[g], n,
                                                     s.groupColor.data());
                 } else {
-                    // Branch-free: with scattered masks the test is a coin toss.
-                    s.index.resize(n);
-                    std::size_t in = 0;
-                    for (std::size_t j = 0; j < n; ++j) {
-                        s.index[in] = std::uint32_t(j);
-                        in += (s.mask[j] & s.groups[g]) != 0;
-                    }
-                    s.index.resize(in);
+                    if (!listed) groupLists(s, n);
+                    listed = true;
+                    s.index.assign(s.groupList.data() + s.groupStart[g],
+                                   s.groupList.data() + s.groupStart[g + 1]);
                     mergeAdditive(s, nc);
                     const SampleSet set{s.zf.data(),    s.zb.data(),   s.alpha.data(),
                                         s.color.data(), s.kind.data(), nc};
@@ -321,6 +322,59 @@ public:
     int outputCount() const { return nout_; }
 
 private:
+    // s.order stably by (front, back): radix passes on the depths' bits (-0 as +0, so that ties
+    // are the comparison's ties), the same permutation as std::stable_sort with that comparison.
+    template <typename Front, typename Back>
+    static void depthOrder(PixelScratch& s, Front front, Back back) {
+        if (s.order.size() < 32) {
+            std::stable_sort(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
+                return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
+            });
+            return;
+        }
+        const auto bits = [](float f) {
+            if (f == 0.0f) f = 0.0f;
+            std::uint32_t b;
+            std::memcpy(&b, &f, sizeof b);
+            return std::uint64_t((b & 0x80000000u) ? ~b : (b | 0x80000000u));
+        };
+        s.byDepth.clear();
+        for (const std::uint32_t i : s.order)
+            s.byDepth.emplace_back(bits(front(i)) << 32 | bits(back(i)), i);
+        detail::radixSort(s.byDepth, s.byDepthScratch, [](const auto& r) { return r.first; });
+        for (std::size_t k = 0; k < s.order.size(); ++k) s.order[k] = s.byDepth[k].second;
+    }
+
+    // Every group's list of the samples (of the first n) that cover it, in depth order: one pass
+    // over the samples, each visiting the fewer of its subpixels and the groups.
+    static void groupLists(PixelScratch& s, std::size_t n) {
+        const std::size_t ng = s.groups.size();
+        std::uint8_t groupOf[kSubpixelCount];
+        for (std::size_t g = 0; g < ng; ++g)
+            for (Mask m = s.groups[g]; m; m &= m - 1) groupOf[__builtin_ctzll(m)] = std::uint8_t(g);
+        s.touched.resize(n);
+        s.groupStart.assign(ng + 1, 0);
+        for (std::size_t j = 0; j < n; ++j) {
+            const Mask m = s.mask[j];
+            Mask t = 0;
+            if (std::size_t(bitCount(m)) <= ng) {
+                for (Mask b = m; b; b &= b - 1) t |= Mask(1) << groupOf[__builtin_ctzll(b)];
+            } else {
+                for (std::size_t g = 0; g < ng; ++g) t |= Mask((m & s.groups[g]) != 0) << g;
+            }
+            s.touched[j] = t;
+            for (Mask b = t; b; b &= b - 1) ++s.groupStart[std::size_t(__builtin_ctzll(b)) + 1];
+        }
+        for (std::size_t g = 0; g < ng; ++g) s.groupStart[g + 1] += s.groupStart[g];
+        s.groupList.resize(s.groupStart[ng]);
+        // groupStart[g] as the fill position of g, then moved back.
+        for (std::size_t j = 0; j < n; ++j)
+            for (Mask b = s.touched[j]; b; b &= b - 1)
+                s.groupList[s.groupStart[std::size_t(__builtin_ctzll(b))]++] = std::uint32_t(j);
+        for (std::size_t g = ng; g > 0; --g) s.groupStart[g] = s.groupStart[g - 1];
+        s.groupStart[0] = 0;
+    }
+
     // Depth, kind, alpha and colour of every sample for one alpha group: sanitised, additive
     // weights applied, and log samples of alpha 1 turned into point samples at their front (they
     // are opaque just behind it, so this is exact and keeps the kernel's hazards finite).

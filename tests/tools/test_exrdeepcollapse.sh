@@ -35,6 +35,12 @@ import json, subprocess, sys
 d = json.loads(subprocess.run([sys.argv[1], "--json", sys.argv[2]], capture_output=True, text=True).stdout.splitlines()[0])
 sys.exit(0 if d["max_samples_per_pixel"] <= 2 else 1)
 PY
+# --no-report: the same file, the counts printed, the flattened error not measured.
+out=$("$tool" "$arnold" -o "$SCRATCH/small_quiet.exr" --z-tolerance 0.01 --z-relative --color-tolerance off \
+      --alpha-tolerance 0.01 --id-channel id --max-samples 2 --threads 2 --no-report); echo "$out"
+check "--no-report: the same file" cmp "$SCRATCH/small.exr" "$SCRATCH/small_quiet.exr"
+check "--no-report: the same counts" grep -q "samples: *48650 -> $after " <<< "$out"
+check "--no-report: no error measured" grep -q "^flattened error: not measured" <<< "$out"
 # Cross-check the printed max error: flatten both files, let oiiotool measure the difference.
 "$BIN/exrdeepflatten" "$arnold" -o "$SCRATCH/a.exr" --no-depth
 "$BIN/exrdeepflatten" "$SCRATCH/small.exr" -o "$SCRATCH/b.exr" --no-depth

@@ -30,6 +30,7 @@ struct Options {
     std::string search;  // "": the library's default
     int maxSamples = -1; // -1: the preset's
     bool zRelative = false;
+    bool noReport = false; // skip the flattened error (two flattens a block)
     deep::WorkLimits limits;
     deeptools::CommonOptions common;
 };
@@ -83,7 +84,7 @@ int main(int argc, char** argv) {
         "per-subpixel composites. --max-samples then merges, in each pixel, the pairs that change\n"
         "the flattened pixel least. --preset recommended: depth 1% relative, alpha 0.01, colour\n"
         "averaged, K 16 (docs/collapse.md); options given override the preset.\n"
-        "Prints sample counts, file sizes and the flattened error.",
+        "Prints sample counts, file sizes and the flattened error (--no-report: not measured).",
         "exrdeepcollapse"};
     deeptools::setUpApp(
         app, "exrdeepcollapse render.exr -o small.exr --preset recommended --id-channel id");
@@ -112,6 +113,8 @@ int main(int argc, char** argv) {
     app.add_option("--alpha-tolerance", o.alphaTolerance,
                    "Spread of the per-subpixel alpha in a cluster, or 'off'");
     app.add_option("--part", o.part, "Part to read, by index or name (default 0)");
+    app.add_flag("--no-report", o.noReport,
+                 "Do not measure the flattened error (it flattens the input and the output)");
     deeptools::addWorkLimitOptions(app, o.limits);
     deeptools::addCommonOptions(app, o.common, true, true);
 
@@ -153,8 +156,9 @@ int main(int argc, char** argv) {
             stats.limitMerges += s.limitMerges;
             stats.pixelsOverLimit += s.pixelsOverLimit;
             stats.maxMergeCost = std::max(stats.maxMergeCost, s.maxMergeCost);
-            compared =
-                deep::appendFlattenDifferences(block, result, {{}, o.common.threads}, errors);
+            if (!o.noReport)
+                compared =
+                    deep::appendFlattenDifferences(block, result, {{}, o.common.threads}, errors);
         };
         deep::WriteOptions wo;
         wo.keepCompression = true;
@@ -212,9 +216,12 @@ int main(int argc, char** argv) {
                     percent(double(stats.outputSamples), double(stats.inputSamples)));
         std::printf("file size:       %.0f -> %.0f bytes (%.1f%%)\n", inSize, outSize,
                     percent(outSize, inSize));
-        std::printf("flattened error: max %.6g, mean %.6g, 99th percentile %.6g (%zu of %zu pixels "
-                    "changed)\n",
-                    d.max, d.mean, d.p99, d.differingPixels, d.pixels);
+        if (o.noReport)
+            std::printf("flattened error: not measured (--no-report)\n");
+        else
+            std::printf("flattened error: max %.6g, mean %.6g, 99th percentile %.6g (%zu of %zu "
+                        "pixels changed)\n",
+                        d.max, d.mean, d.p99, d.differingPixels, d.pixels);
         if (co.maxSamples > 0)
             std::printf("sample limit:    %llu merges, measured cost at most %.6g a pixel, %llu "
                         "pixels above %d\n",
