@@ -3,7 +3,7 @@
 //   bench_collapse_frame --write OUT.exr [--size WIDTHxHEIGHT] [--samples N]
 //   bench_collapse_frame --read IN.exr [--search greedy|queue|both] [--without-bins yes]
 //                        [--threads T]
-//   bench_collapse_frame --read-rows IN.exr [--threads T]
+//   bench_collapse_frame --read-rows IN.exr [--collapse-rows yes] [--threads T]
 // --write: every subpixel ray crosses the fog in 3 or 4 consecutive segments (N a pixel on
 // average, default 240; one-bit masks, depths jittered per ray so rays overlap in depth, density
 // smooth over tens of pixels), HALF RGBA, ZIPS, written in blocks of rows (DeepRowWriter). --read:
@@ -11,7 +11,8 @@
 // (the queue also without the volume bins with --without-bins yes; the greedy always with them),
 // the samples before and after, the merges made by the limit and the flattened error (max, mean,
 // p99). --read-rows: the time of reading the file in blocks of rows (DeepRowReader, about 2^22
-// samples a block) and nothing else.
+// samples a block) and nothing else; with --collapse-rows yes each block is also collapsed with
+// the recommended preset (queue, bins), the reads and the collapses timed apart, side by side.
 #include <deep/collapse.h>
 #include <deep/deep_stream.h>
 #include <deep/exr_io.h>
@@ -27,6 +28,10 @@
 #include <vector>
 
 namespace {
+
+double cpuSeconds() {
+    return double(std::clock()) / CLOCKS_PER_SEC;
+}
 
 struct Timer {
     std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
@@ -102,7 +107,7 @@ deep::DeepImage fogRows(int width, int height, int y0, int y1, int perPixel) {
 int main(int argc, char** argv) {
     std::string write, read, readRows, search = "both";
     int width = 960, height = 540, perPixel = 240, threads = 0;
-    bool withoutBins = false;
+    bool withoutBins = false, collapseRows = false;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string a = argv[i], v = argv[i + 1];
         if (a == "--write")
@@ -119,6 +124,8 @@ int main(int argc, char** argv) {
             search = v;
         else if (a == "--without-bins")
             withoutBins = v == "yes";
+        else if (a == "--collapse-rows")
+            collapseRows = v == "yes";
         else if (a == "--threads")
             threads = std::atoi(v.c_str());
         else {
@@ -162,13 +169,31 @@ int main(int argc, char** argv) {
             const double perRow = double(reader.sampleCount()) / std::max(1, height);
             const int rows = std::max(reader.chunkRows(), int((1 << 22) / std::max(1.0, perRow)));
             deep::DeepImage block = reader.shape();
-            std::uint64_t samples = 0;
+            std::uint64_t samples = 0, collapsed = 0, merges = 0;
+            double readCpu = 0.0, collapseCpu = 0.0;
+            deep::CollapseOptions o = deep::CollapseOptions::recommended();
+            o.threads = threads;
             for (int y = w.min.y; y <= w.max.y; y += rows) {
+                const double c0 = cpuSeconds();
                 reader.readRows(y, std::min(w.max.y, y + rows - 1), block);
                 samples += block.sampleCount();
+                const double c1 = cpuSeconds();
+                readCpu += c1 - c0;
+                if (!collapseRows) continue;
+                deep::CollapseStats stats;
+                collapsed += deep::collapse(block, o, &stats).sampleCount();
+                merges += stats.limitMerges;
+                collapseCpu += cpuSeconds() - c1;
             }
-            t.print(("read in blocks of " + std::to_string(rows) + " rows").c_str());
+            t.print(("read in blocks of " + std::to_string(rows) + " rows" +
+                     (collapseRows ? ", each collapsed" : ""))
+                        .c_str());
             std::printf("  %llu samples\n", (unsigned long long)samples);
+            if (collapseRows)
+                std::printf("  reading %.2f s CPU, collapsing %.2f s CPU (%.2fx the reading): "
+                            "%llu samples, %llu merges by the limit\n",
+                            readCpu, collapseCpu, collapseCpu / std::max(readCpu, 1e-9),
+                            (unsigned long long)collapsed, (unsigned long long)merges);
         }
         if (read.empty()) return 0;
         deep::ReadOptions ro;
