@@ -122,11 +122,15 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
     radixSort(backKey_, keyScratch_, [](std::uint64_t r) { return std::uint32_t(r >> 32); });
-    events_.reserve(2 * cand_.size());
-    for (const std::uint64_t r : backKey_) events_.push_back(backs_[std::uint32_t(r)]);
-    const std::size_t fronts = cand_.size();
-    std::inplace_merge(events_.begin(), events_.begin() + std::ptrdiff_t(fronts), events_.end(),
-                       byFirst);
+    // The backs in their order, then merged with the fronts (fronts first where depths tie, as
+    // std::inplace_merge would, without its temporary buffer a pixel).
+    merged_.clear();
+    for (const std::uint64_t r : backKey_) merged_.push_back(backs_[std::uint32_t(r)]);
+    backs_.swap(merged_);
+    merged_.resize(events_.size() + backs_.size());
+    std::merge(events_.begin(), events_.end(), backs_.begin(), backs_.end(), merged_.begin(),
+               byFirst);
+    events_.swap(merged_);
     meter.add(events_.size() + hits.size());
     if (total > 0.0 && bins > 1) {
         double cum = 0.0, slope = 0.0, z = events_.front().first;
@@ -248,12 +252,14 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
         return;
     }
     // The hazards are needed only where pieces overlap, so only once a slot has a second piece:
-    // then the first's from what it stored.
-    if (slotCovered_[slot] == 1) {
-        slotCovered_[slot] = 2;
-        addHazards(layout, e + 2, et, eh, ed, true);
+    // then the first's from what it stored; and only when overlaps are composited (coincident_).
+    if (coincident_) {
+        if (slotCovered_[slot] == 1) {
+            slotCovered_[slot] = 2;
+            addHazards(layout, e + 2, et, eh, ed, true);
+        }
+        addHazards(layout, p.part.data(), p.tau.data(), eh, ed, false);
     }
-    addHazards(layout, p.part.data(), p.tau.data(), eh, ed, false);
     if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
     e[0] = std::min(e[0], u);
     e[1] = std::max(e[1], v);
@@ -270,7 +276,8 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
 }
 
 bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
-                              std::size_t end, WorkMeter& meter) {
+                              std::size_t end, bool coincident, WorkMeter& meter) {
+    coincident_ = coincident;
     bool overlapped = false;
     const int na = layout.alphaCount, nv = layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
@@ -322,7 +329,8 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         }
     }
     // Where pieces overlapped, their colour is the coincident volumes' (hazards add, colour
-    // shared by optical depth), not front over back.
+    // shared by optical depth), not front over back; without `coincident` the caller starts again
+    // (on sub-bins, or with every subpixel cut alike) and only needs to know.
     for (std::size_t slot = 0; slot < slots(); ++slot) {
         if (!slotCovered_[slot]) continue;
         double* e = &acc_[slot * stride_];
@@ -331,6 +339,7 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         const double* ed = eh + nv;
         if (ed[nv] == 0.0) continue;
         overlapped = true;
+        if (!coincident) return true;
         for (int c = 0; c < nv; ++c) {
             const int g = layout.valueAlpha[std::size_t(c)];
             e[2 + na + c] = ed[c] + (g >= 0 && et[g] > 0.0 ? e[2 + g] * eh[c] / et[g] : 0.0);
@@ -631,15 +640,12 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
         for (int c = 0; c < nout; ++c) d = std::max(d, std::abs(mean(a, c) - mean(b, c)));
         return d * double(a.count) * double(b.count) / double(a.count + b.count) * front[a.bin];
     };
-    struct Pair {
-        double cost;
-        std::uint32_t x, y, cx, cy; // group indices and their counts when made
-        bool operator<(const Pair& o) const {
-            return cost > o.cost || (cost == o.cost && (x > o.x || (x == o.x && y > o.y)));
-        }
-    };
-    std::vector<Pair> heap;
-    std::vector<std::uint32_t> next(groups_.size()), prev(groups_.size());
+    std::vector<MergePair>& heap = heap_;
+    std::vector<std::uint32_t>& next = next_;
+    std::vector<std::uint32_t>& prev = prev_;
+    heap.clear();
+    next.resize(groups_.size());
+    prev.resize(groups_.size());
     const std::uint32_t none = ~0u;
     for (std::size_t k = 0; k < groups_.size(); ++k) {
         const bool linked = k + 1 < groups_.size() && groups_[k + 1].key == groups_[k].key &&
@@ -654,7 +660,7 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
     std::make_heap(heap.begin(), heap.end());
     while (alive > limit && !heap.empty()) {
         std::pop_heap(heap.begin(), heap.end());
-        const Pair p = heap.back();
+        const MergePair p = heap.back();
         heap.pop_back();
         meter.add(std::uint64_t(nout) + 8);
         Group &a = groups_[p.x], &b = groups_[p.y];
@@ -877,13 +883,13 @@ VolumeBinner::Outcome VolumeBinner::binAt(const PixelHits& hits,
         while (end < cand_.size() && hits.flags[cand_[end]] == hits.flags[cand_[begin]] &&
                hits.id[cand_[end]] == hits.id[cand_[begin]])
             ++end;
-        if (accumulate(hits, layout, begin, end, meter)) {
+        if (accumulate(hits, layout, begin, end, false, meter)) {
             if (!cuts_.empty()) return Outcome::Overlapped;
             // Overlapping pieces: composited on finer sub-bins (coincident within one, front over
             // back across them), then folded back onto the bins.
             refine(meter);
             prepare(na, nv);
-            accumulate(hits, layout, begin, end, meter);
+            accumulate(hits, layout, begin, end, true, meter);
             fold(layout);
         }
         group(layout, options, key, meter);

@@ -60,9 +60,10 @@ private:
                       WorkMeter& meter);
     void prepare(std::size_t na, std::size_t nv);
     /// Cuts and composites the candidates [begin, end) onto the bins; true when pieces overlapped
-    /// in a subpixel of a bin.
+    /// in a subpixel of a bin. Overlapping pieces are composited as coincident volumes only with
+    /// `coincident` (otherwise the bins are left unfinished there: the caller starts again).
     bool accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
-                    std::size_t end, WorkMeter& meter);
+                    std::size_t end, bool coincident, WorkMeter& meter);
     void refine(WorkMeter& meter);      // bins -> sub-bins (the bins kept in coarse_)
     void fold(const HitLayout& layout); // sub-bins composited back onto the bins
     void group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
@@ -124,7 +125,7 @@ private:
     std::vector<std::uint32_t> foldFirst_;
     std::vector<std::pair<float, float>> depth_; // depth, first alpha
     std::vector<float> alphas_;
-    std::vector<std::pair<double, double>> events_, backs_;
+    std::vector<std::pair<double, double>> events_, backs_, merged_;
     std::vector<std::uint8_t> binned_; // per hit: a candidate
     std::vector<std::pair<double, double>> runs_;
     std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
@@ -153,7 +154,18 @@ private:
     std::uint32_t layerAt_[kSubpixelCount];
     Piece whole_, sub_;
     std::vector<double> groupSum_;
+    // reduce()'s candidate merges: two neighbouring groups, the least cost on top of the heap.
+    struct MergePair {
+        double cost;
+        std::uint32_t x, y, cx, cy; // group indices and their counts when made
+        bool operator<(const MergePair& o) const {
+            return cost > o.cost || (cost == o.cost && (x > o.x || (x == o.x && y > o.y)));
+        }
+    };
+    std::vector<MergePair> heap_;
+    std::vector<std::uint32_t> next_, prev_;
     std::size_t stride_ = 0;
+    bool coincident_ = false; // accumulate()'s: the hazards of overlapping pieces are made
 };
 
 } // namespace deep::detail
