@@ -19,6 +19,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 namespace deep::detail {
@@ -469,6 +470,7 @@ private:
     ClusterList formed_, refined_;
     SampleTable samples_;
     std::vector<std::uint32_t> keep_, copied_, sortIndex_;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> depthKeys_; ///< (Z, ZBack) key, hit
     RefineScratch refine_;
     // The volume pre-pass of K (volume_bins.h): its hits, and each one's hit of the input.
     std::unique_ptr<VolumeBinner> binner_;

@@ -65,9 +65,14 @@ void PixelCollapser::order(const PixelHits& hits) {
     for (std::uint32_t i = 0; i < hits.size(); ++i)
         (isValid(hits, i) ? keep_ : copied_).push_back(i);
     const std::size_t na = std::size_t(layout_.alphaCount), nv = std::size_t(layout_.valueCount());
-    std::sort(keep_.begin(), keep_.end(), [&](std::uint32_t a, std::uint32_t b) {
-        if (int c = compare(orderedBits(hits.zf[a]), orderedBits(hits.zf[b]))) return c < 0;
-        if (int c = compare(orderedBits(hits.zb[a]), orderedBits(hits.zb[b]))) return c < 0;
+    // The order's first two keys packed in one integer, sorted beside the hit index; the rest
+    // of the order only breaks ties of (Z, ZBack).
+    depthKeys_.resize(keep_.size());
+    for (std::size_t k = 0; k < keep_.size(); ++k) {
+        const std::uint32_t i = keep_[k];
+        depthKeys_[k] = {std::uint64_t(orderedBits(hits.zf[i])) << 32 | orderedBits(hits.zb[i]), i};
+    }
+    auto tieOrder = [&](std::uint32_t a, std::uint32_t b) {
         if (int c = compare(hits.flags[a], hits.flags[b])) return c < 0;
         if (int c = compare(hits.id[a], hits.id[b])) return c < 0;
         if (int c = compare(hits.mask[a], hits.mask[b])) return c < 0;
@@ -78,7 +83,13 @@ void PixelCollapser::order(const PixelHits& hits) {
                                   &hits.normal[3 * std::size_t(b)], 3))
             return c < 0;
         return a < b; // identical hits: either order gives the same result
-    });
+    };
+    std::sort(depthKeys_.begin(), depthKeys_.end(),
+              [&](const std::pair<std::uint64_t, std::uint32_t>& a,
+                  const std::pair<std::uint64_t, std::uint32_t>& b) {
+                  return a.first != b.first ? a.first < b.first : tieOrder(a.second, b.second);
+              });
+    for (std::size_t k = 0; k < keep_.size(); ++k) keep_[k] = depthKeys_[k].second;
     const std::size_t n = keep_.size();
     OrderedHits& o = ordered_;
     o.hit = keep_;

@@ -1,5 +1,7 @@
 // TileAccumulator: hits in flat buffers, bucketed by pixel at collapse() time (counting sort),
-// each pixel through the shared per-pixel engine (cluster.h).
+// each pixel through the shared per-pixel engine (cluster.h). HitOrder::PixelByPixel skips the
+// buffers: a pixel's hits go straight into the engine's input and are collapsed into a staged
+// tile when the next pixel starts; collapse() hands the staged tile over by swapping buffers.
 #include "cluster.h"
 #include "op_support.h"
 
@@ -50,6 +52,64 @@ struct TileAccumulator::Impl {
     detail::PixelHits hits;
     detail::PixelSamples samples;
     CollapseStats stats;
+    // HitOrder::PixelByPixel: hits holds the current pixel's; staged the pixels before it.
+    HitOrder hitOrder = HitOrder::Any;
+    std::int64_t current = -1;  ///< tile pixel index of the hits in `hits`
+    std::size_t offsetsSet = 0; ///< staged.offsets_[0, offsetsSet) are final
+    std::uint64_t streamed = 0; ///< hits added to this tile
+    detail::PixelStats streamStats;
+    CollapsedTile staged;
+
+    // Empties `out` (keeping its buffers) for `tile`'s samples.
+    static void startTile(CollapsedTile& out, const Box2i& tile, int channels) {
+        out.tile_ = tile;
+        out.channelCount_ = channels;
+        out.offsets_.assign(area(tile) + 1, 0);
+        out.zf_.clear();
+        out.zb_.clear();
+        out.alpha_.clear();
+        out.values_.clear();
+        out.masks_.clear();
+        out.flags_.clear();
+        out.ids_.clear();
+        out.hasId_.clear();
+    }
+
+    // Collapses `h`, the hits of tile pixel p, and appends its samples to `out`.
+    void collapseInto(CollapsedTile& out, const detail::PixelHits& h, std::size_t p,
+                      const Box2i& tile, detail::PixelStats& ps) {
+        samples.clear();
+        const std::size_t tw = std::size_t(tile.max.x - tile.min.x + 1);
+        detail::collapsePixel(collapser, h, samples, ps, tile.min.x + int(p % tw),
+                              tile.min.y + int(p / tw));
+        const detail::PixelSamples& s = samples;
+        out.zf_.insert(out.zf_.end(), s.zf.begin(), s.zf.end());
+        out.zb_.insert(out.zb_.end(), s.zb.begin(), s.zb.end());
+        out.masks_.insert(out.masks_.end(), s.mask.begin(), s.mask.end());
+        out.flags_.insert(out.flags_.end(), s.flags.begin(), s.flags.end());
+        out.alpha_.insert(out.alpha_.end(), s.alpha.begin(), s.alpha.end());
+        out.values_.insert(out.values_.end(), s.value.begin(), s.value.end());
+        for (std::uint32_t src : s.source) {
+            const std::uint64_t hitId = h.id[src];
+            out.ids_.push_back(hitId == detail::kNoId ? 0u : std::uint32_t(hitId));
+            out.hasId_.push_back(hitId != detail::kNoId);
+        }
+    }
+
+    // Staged offsets up to and including pixel p start at the staged sample count.
+    void stageOffsetsThrough(std::size_t p) {
+        for (; offsetsSet <= p; ++offsetsSet) staged.offsets_[offsetsSet] = staged.zf_.size();
+    }
+
+    // PixelByPixel: collapses the current pixel's hits into the staged tile.
+    void finishPixel(const Box2i& tile) {
+        if (current < 0) return;
+        const std::size_t p = std::size_t(current);
+        stageOffsetsThrough(p);
+        if (hits.size()) collapseInto(staged, hits, p, tile, streamStats);
+        hits.clear();
+        current = -1;
+    }
 
     void clearHits() {
         pixel.clear();
@@ -61,6 +121,11 @@ struct TileAccumulator::Impl {
         values.clear();
         flags.clear();
         id.clear();
+        hits.clear();
+        current = -1;
+        offsetsSet = 0;
+        streamed = 0;
+        streamStats = {};
     }
 };
 
@@ -75,9 +140,12 @@ TileAccumulator::~TileAccumulator() = default;
 TileAccumulator::TileAccumulator(TileAccumulator&&) noexcept = default;
 TileAccumulator& TileAccumulator::operator=(TileAccumulator&&) noexcept = default;
 
-void TileAccumulator::reset(const Box2i& tile) {
+void TileAccumulator::reset(const Box2i& tile, HitOrder order) {
     tile_ = tile;
-    impl_->clearHits();
+    Impl& m = *impl_;
+    m.clearHits();
+    m.hitOrder = order;
+    if (order == HitOrder::PixelByPixel) Impl::startTile(m.staged, tile_, m.channelCount);
 }
 
 void TileAccumulator::addHit(int x, int y, const Hit& h) {
@@ -87,6 +155,31 @@ void TileAccumulator::addHit(int x, int y, const Hit& h) {
     Impl& m = *impl_;
     if (m.channelCount > 0 && !h.values) throw Error("TileAccumulator: hit without values");
     const int width = tile_.max.x - tile_.min.x + 1;
+    if (m.hitOrder == HitOrder::PixelByPixel) {
+        const std::int64_t p = std::int64_t(y - tile_.min.y) * width + (x - tile_.min.x);
+        if (p != m.current) {
+            if (p < m.current || (m.current < 0 && std::size_t(p) < m.offsetsSet))
+                throw Error("TileAccumulator: hit at (" + std::to_string(x) + "," +
+                            std::to_string(y) + ") after a later pixel of the tile " +
+                            boxText(tile_) + " (HitOrder::PixelByPixel)");
+            m.finishPixel(tile_);
+            m.current = p;
+        }
+        detail::PixelHits& ph = m.hits;
+        ph.mask.push_back(h.mask);
+        ph.zf.push_back(h.zFront);
+        ph.zb.push_back(h.zBack);
+        ph.flags.push_back(h.flags);
+        ph.id.push_back(h.id ? std::uint64_t(*h.id) : detail::kNoId);
+        const std::array<float, 3> n =
+            h.normal ? *h.normal : std::array<float, 3>{0.0f, 0.0f, 0.0f};
+        ph.normal.insert(ph.normal.end(), n.begin(), n.end());
+        ph.alpha.push_back(h.alpha);
+        if (m.channelCount > 0)
+            ph.value.insert(ph.value.end(), h.values, h.values + m.channelCount);
+        ++m.streamed;
+        return;
+    }
     m.pixel.push_back(std::uint32_t((y - tile_.min.y) * width + (x - tile_.min.x)));
     m.mask.push_back(h.mask);
     m.zf.push_back(h.zFront);
@@ -100,27 +193,41 @@ void TileAccumulator::addHit(int x, int y, const Hit& h) {
 }
 
 std::size_t TileAccumulator::hitCount() const {
-    return impl_->pixel.size();
+    return impl_->hitOrder == HitOrder::PixelByPixel ? std::size_t(impl_->streamed)
+                                                     : impl_->pixel.size();
 }
 
 const CollapseStats& TileAccumulator::stats() const {
     return impl_->stats;
 }
 
+namespace {
+
+void addStats(CollapseStats& s, const detail::PixelStats& ps, std::uint64_t in, std::uint64_t out) {
+    s.inputSamples += in;
+    s.outputSamples += out;
+    s.copiedSamples += ps.copied;
+    s.layeringRepairs += ps.repairs;
+    s.limitMerges += ps.merges;
+    s.pixelsOverLimit += ps.overLimit;
+    s.maxMergeCost = std::max(s.maxMergeCost, ps.maxMergeCost);
+}
+
+} // namespace
+
 void TileAccumulator::collapse(CollapsedTile& out) {
     Impl& m = *impl_;
     const std::size_t np = area(tile_), nh = m.pixel.size(), nc = std::size_t(m.channelCount);
-    out.tile_ = tile_;
-    out.channelCount_ = m.channelCount;
-    out.offsets_.assign(np + 1, 0);
-    out.zf_.clear();
-    out.zb_.clear();
-    out.alpha_.clear();
-    out.values_.clear();
-    out.masks_.clear();
-    out.flags_.clear();
-    out.ids_.clear();
-    out.hasId_.clear();
+    if (m.hitOrder == HitOrder::PixelByPixel) {
+        m.finishPixel(tile_);
+        m.stageOffsetsThrough(np);
+        std::swap(out, m.staged); // out's old buffers stage the next tile
+        addStats(m.stats, m.streamStats, m.streamed, out.zf_.size());
+        m.clearHits();
+        Impl::startTile(m.staged, tile_, m.channelCount);
+        return;
+    }
+    Impl::startTile(out, tile_, m.channelCount);
 
     // Hits bucketed by pixel.
     m.start.assign(np + 1, 0);
@@ -150,32 +257,10 @@ void TileAccumulator::collapse(CollapsedTile& out) {
             h.value.insert(h.value.end(), m.values.begin() + std::ptrdiff_t(i * nc),
                            m.values.begin() + std::ptrdiff_t((i + 1) * nc));
         }
-        m.samples.clear();
-        const std::size_t tw = std::size_t(tile_.max.x - tile_.min.x + 1);
-        detail::collapsePixel(m.collapser, h, m.samples, ps, tile_.min.x + int(p % tw),
-                              tile_.min.y + int(p / tw));
-        const detail::PixelSamples& s = m.samples;
-        out.zf_.insert(out.zf_.end(), s.zf.begin(), s.zf.end());
-        out.zb_.insert(out.zb_.end(), s.zb.begin(), s.zb.end());
-        out.masks_.insert(out.masks_.end(), s.mask.begin(), s.mask.end());
-        out.flags_.insert(out.flags_.end(), s.flags.begin(), s.flags.end());
-        out.alpha_.insert(out.alpha_.end(), s.alpha.begin(), s.alpha.end());
-        out.values_.insert(out.values_.end(), s.value.begin(), s.value.end());
-        for (std::uint32_t src : s.source) {
-            const std::uint64_t id = h.id[src];
-            out.ids_.push_back(id == detail::kNoId ? 0u : std::uint32_t(id));
-            out.hasId_.push_back(id != detail::kNoId);
-        }
+        m.collapseInto(out, h, p, tile_, ps);
     }
     out.offsets_[np] = out.zf_.size();
-
-    m.stats.inputSamples += nh;
-    m.stats.outputSamples += out.zf_.size();
-    m.stats.copiedSamples += ps.copied;
-    m.stats.layeringRepairs += ps.repairs;
-    m.stats.limitMerges += ps.merges;
-    m.stats.pixelsOverLimit += ps.overLimit;
-    m.stats.maxMergeCost = std::max(m.stats.maxMergeCost, ps.maxMergeCost);
+    addStats(m.stats, ps, nh, out.zf_.size());
     m.clearHits();
 }
 

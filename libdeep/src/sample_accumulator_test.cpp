@@ -467,3 +467,91 @@ TEST(TileAccumulator, RefusesHitsOutsideItsTile) {
     TileAccumulator withValues(Box2i({0, 0}, {7, 7}), 3);
     EXPECT_THROW(withValues.addHit(0, 0, h), Error); // no values given
 }
+
+TEST(TileAccumulator, PixelByPixelGivesTheBufferedResult) {
+    // A 5 x 3 tile (two pixels left empty), hits added pixel by pixel in row order, each pixel's
+    // hits in random order, against the same hits added in any order; twice on one accumulator
+    // to cover the swapped buffers.
+    const Box2i tile({2, 1}, {6, 3});
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    struct PixelHit {
+        int x, y;
+        H h;
+    };
+    CollapseOptions o;
+    o.depthTolerance = 0.05f;
+    o.byId = true;
+    TileAccumulator streamed(tile, 3, o);
+    for (int round = 0; round < 2; ++round) {
+        std::vector<PixelHit> hits;
+        for (int y = tile.min.y; y <= tile.max.y; ++y)
+            for (int x = tile.min.x; x <= tile.max.x; ++x) {
+                if ((x == 3 && y == 1) || (x == 6 && y == 3)) continue;
+                const int n = 1 + int(u(rng) * 40);
+                for (int i = 0; i < n; ++i) {
+                    const float z = 1.0f + float(int(u(rng) * 6)) * 0.04f, a = u(rng);
+                    hits.push_back({x,
+                                    y,
+                                    {Mask(1) << int(u(rng) * 63.99f), z, z, a, a * u(rng),
+                                     a * u(rng), a * u(rng), kFlagHardSurface, std::uint32_t(i % 2),
+                                     std::array<float, 3>{0, 0, 1}}});
+                }
+            }
+        auto add = [](TileAccumulator& acc, const PixelHit& p) {
+            const float values[3] = {p.h.r, p.h.g, p.h.b};
+            Hit hit;
+            hit.mask = p.h.mask;
+            hit.zFront = p.h.zf;
+            hit.zBack = p.h.zb;
+            hit.alpha = p.h.a;
+            hit.values = values;
+            hit.flags = p.h.flags;
+            hit.id = p.h.id;
+            hit.normal = p.h.normal;
+            acc.addHit(p.x, p.y, hit);
+        };
+        streamed.reset(tile, HitOrder::PixelByPixel);
+        for (const PixelHit& p : hits) add(streamed, p);
+        EXPECT_EQ(streamed.hitCount(), hits.size());
+        CollapsedTile s, b;
+        streamed.collapse(s);
+        std::shuffle(hits.begin(), hits.end(), rng);
+        TileAccumulator buffered(tile, 3, o);
+        for (const PixelHit& p : hits) add(buffered, p);
+        buffered.collapse(b);
+        ASSERT_EQ(s.sampleCount(), b.sampleCount());
+        ASSERT_GT(s.sampleCount(), 13u);
+        EXPECT_EQ(s.tile(), b.tile());
+        for (int y = tile.min.y; y <= tile.max.y; ++y)
+            for (int x = tile.min.x; x <= tile.max.x; ++x)
+                EXPECT_EQ(s.sampleCount(x, y), b.sampleCount(x, y)) << x << "," << y;
+        EXPECT_EQ(s.sampleCount(3, 1), 0u);
+        const std::size_t n = s.sampleCount();
+        EXPECT_EQ(std::memcmp(s.zFront(), b.zFront(), n * 4), 0);
+        EXPECT_EQ(std::memcmp(s.masks(), b.masks(), n * 8), 0);
+        EXPECT_EQ(std::memcmp(s.alpha(), b.alpha(), n * 4), 0);
+        EXPECT_EQ(std::memcmp(s.values(), b.values(), n * 12), 0);
+        EXPECT_EQ(std::memcmp(s.ids(), b.ids(), n * 4), 0);
+        EXPECT_EQ(streamed.stats().inputSamples, buffered.stats().inputSamples * (round + 1));
+    }
+}
+
+TEST(TileAccumulator, PixelByPixelRefusesAnEarlierPixel) {
+    TileAccumulator acc(Box2i({0, 0}, {3, 3}), 0);
+    acc.reset(Box2i({0, 0}, {3, 3}), HitOrder::PixelByPixel);
+    Hit h;
+    h.mask = 1;
+    h.zFront = h.zBack = 1.0f;
+    h.alpha = 0.5f;
+    EXPECT_NO_THROW(acc.addHit(1, 1, h));
+    EXPECT_NO_THROW(acc.addHit(1, 1, h));
+    EXPECT_NO_THROW(acc.addHit(2, 1, h));
+    EXPECT_THROW(acc.addHit(1, 1, h), Error);
+    EXPECT_THROW(acc.addHit(3, 0, h), Error);
+    CollapsedTile t;
+    acc.collapse(t);
+    EXPECT_EQ(t.sampleCount(1, 1), 1u);
+    EXPECT_EQ(t.sampleCount(2, 1), 1u);
+    EXPECT_EQ(t.sampleCount(3, 0), 0u);
+}

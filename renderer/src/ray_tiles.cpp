@@ -43,7 +43,9 @@ void shadeRay(const Frame& frame, const PixelRay& pr, const CameraSample& s, Ray
 
 void renderRayTile(const Frame& frame, const Tile& tile, RayTileScratch& sc,
                    deep::CollapsedTile& out) {
-    sc.samples.start(frame.scene, frame.layout, frame.options, tile.pixels);
+    // Pixels in row order, each pixel's hits together: collapsed as the next pixel starts.
+    sc.samples.start(frame.scene, frame.layout, frame.options, tile.pixels,
+                     deep::HitOrder::PixelByPixel);
     sc.values.resize(std::size_t(frame.layout.valueCount));
     tileCameraSamples(frame, tile.pixels, sc.cameraSamples);
     const int rays = frame.pattern.raysPerPixel();

@@ -15,6 +15,7 @@ struct RayTracer::Impl {
     RTCScene scene = nullptr;
     std::vector<const ObjectGeometry*> byGeomId; // Embree geometry id -> our geometry
     std::vector<std::vector<std::uint32_t>> triangleToQuad;
+    std::vector<std::vector<glm::vec3>> quadNormals; // per quad of a static mesh, else empty
 
     ~Impl() {
         if (scene) rtcReleaseScene(scene);
@@ -125,9 +126,16 @@ RayTracer::RayTracer(const std::vector<ObjectGeometry>& geometry)
         const unsigned id = rtcAttachGeometry(impl_->scene, geom);
         rtcReleaseGeometry(geom);
         if (impl_->byGeomId.size() <= id)
-            impl_->byGeomId.resize(id + 1), impl_->triangleToQuad.resize(id + 1);
+            impl_->byGeomId.resize(id + 1), impl_->triangleToQuad.resize(id + 1),
+                impl_->quadNormals.resize(id + 1);
         impl_->byGeomId[id] = &g;
         impl_->triangleToQuad[id] = std::move(triToQuad);
+        if (g.kind != ShapeKind::Sphere && g.kind != ShapeKind::Disk && !g.moving) {
+            std::vector<glm::vec3>& normals = impl_->quadNormals[id];
+            normals.resize(g.mesh.quads.size());
+            for (std::uint32_t q = 0; q < normals.size(); ++q)
+                normals[q] = quadNormal(g.mesh, q, 0.0f);
+        }
     }
     rtcCommitScene(impl_->scene);
     check(impl_->device, "building the scene");
@@ -196,7 +204,8 @@ std::size_t RayTracer::allHits(const glm::vec3& origin, const glm::vec3& directi
             h.normal = glm::normalize(glm::mix(g.normal[0], g.normal[1], time));
         } else {
             h.primitive = impl_->triangleToQuad[id][h.primitive];
-            h.normal = quadNormal(g.mesh, h.primitive, time);
+            h.normal = g.moving ? quadNormal(g.mesh, h.primitive, time)
+                                : impl_->quadNormals[id][h.primitive];
         }
     }
     std::sort(hits.begin(), hits.end(), [](const SurfaceHit& a, const SurfaceHit& b) {

@@ -3,14 +3,13 @@
 namespace render {
 
 void TileSamples::start(const Scene& scene, const OutputLayout& layout,
-                        const RenderOptions& options, const deep::Box2i& tile) {
+                        const RenderOptions& options, const deep::Box2i& tile,
+                        deep::HitOrder order) {
     scene_ = &scene;
     valueCount_ = layout.valueCount;
     volumeAov_ = options.aovs.volume;
-    if (!acc_)
-        acc_.emplace(tile, layout.valueCount, options.collapse);
-    else
-        acc_->reset(tile);
+    if (!acc_) acc_.emplace(tile, layout.valueCount, options.collapse);
+    acc_->reset(tile, order);
 }
 
 void TileSamples::addSurface(const SampleSite& at, int object, const SurfaceSample& s) {

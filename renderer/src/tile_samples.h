@@ -35,9 +35,10 @@ struct SurfaceSample {
 class TileSamples {
 public:
     /// Starts `tile` of a render of `scene` in `layout` with `options` (collapse, volume AOV);
-    /// the arguments must outlive the tile.
+    /// the arguments must outlive the tile. `order`: how the caller adds the tile's hits
+    /// (deep::HitOrder::PixelByPixel collapses each pixel as soon as the next one starts).
     void start(const Scene& scene, const OutputLayout& layout, const RenderOptions& options,
-               const deep::Box2i& tile);
+               const deep::Box2i& tile, deep::HitOrder order = deep::HitOrder::Any);
     /// A hit of scene object `object`: hard-surface flag, the matte flag for a matte object, the
     /// object's id, `s`'s normal and values.
     void addSurface(const SampleSite& at, int object, const SurfaceSample& s);

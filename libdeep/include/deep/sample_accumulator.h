@@ -96,6 +96,14 @@ private:
     std::vector<std::uint8_t> hasId_;
 };
 
+/// How hits reach a TileAccumulator.
+enum class HitOrder {
+    Any,         ///< any order: buffered, bucketed by pixel at collapse()
+    PixelByPixel ///< every hit of a pixel before any hit of a pixel later in the tile's row
+                 ///< order: each pixel is collapsed as soon as the next one starts, from one
+                 ///< buffer (no bucketing, no second copy); same result as Any
+};
+
 /// Gathers the hits of one tile and collapses them.
 class TileAccumulator {
 public:
@@ -105,9 +113,11 @@ public:
     TileAccumulator& operator=(TileAccumulator&&) noexcept;
 
     const Box2i& tile() const { return tile_; }
-    /// Starts a new tile, dropping any hits not collapsed (buffers are kept).
-    void reset(const Box2i& tile);
-    /// Adds a hit of pixel (x, y), which must lie in the tile (Error otherwise).
+    /// Starts a new tile, dropping any hits not collapsed (buffers are kept); hits in `order`.
+    void reset(const Box2i& tile, HitOrder order = HitOrder::Any);
+    /// Adds a hit of pixel (x, y), which must lie in the tile (Error otherwise). With
+    /// HitOrder::PixelByPixel a hit of a pixel before the current one is an Error, and a
+    /// pixel's collapse errors (work limits) are thrown here, when the next pixel starts.
     void addHit(int x, int y, const Hit& hit);
     std::size_t hitCount() const;
     /// Collapses every pixel of the tile into `out` (its buffers are reused) and empties the
