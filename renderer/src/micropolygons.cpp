@@ -221,6 +221,10 @@ public:
     void run() {
         const auto& list = mp_.tilePatches_[std::size_t(tile_.row) * std::size_t(mp_.tilesX_) +
                                             std::size_t(tile_.column)];
+        bool moving = false;
+        for (const std::uint32_t pi : list)
+            moving |= mp_.geometry_[mp_.patches_[pi].geometry].moving;
+        if (moving) groupRaysBySlice();
         for (const std::uint32_t pi : list) {
             const Patch& pa = mp_.patches_[pi];
             const ObjectGeometry& g = mp_.geometry_[pa.geometry];
@@ -238,6 +242,31 @@ public:
     }
 
 private:
+    // Time slice of a camera sample, as the moving micropolygons' bounds cut the shutter.
+    static int sliceOf(const CameraSample& s) {
+        return std::max(0, std::min(kSlices - 1, int(s.time * float(kSlices))));
+    }
+
+    // Each pixel's rays grouped by time slice (counting sort), so that a moving micropolygon
+    // visits, per slice, only the pixels under that slice's bound and only their rays in it.
+    void groupRaysBySlice() {
+        const std::size_t pixels = std::size_t(tile_.pixels.max.x - tile_.pixels.min.x + 1) *
+                                   std::size_t(tile_.pixels.max.y - tile_.pixels.min.y + 1);
+        const std::size_t rays = std::size_t(tile_.raysPerPixel);
+        sc_.sliceStart.assign(pixels * (kSlices + 1), 0);
+        sc_.sliceRays.resize(pixels * rays);
+        for (std::size_t p = 0; p < pixels; ++p) {
+            std::uint32_t* start = &sc_.sliceStart[p * (kSlices + 1)];
+            const CameraSample* row = &tile_.samples[p * rays];
+            for (std::size_t r = 0; r < rays; ++r) ++start[sliceOf(row[r]) + 1];
+            for (int k = 0; k < kSlices; ++k) start[k + 1] += start[k];
+            std::uint32_t fill[kSlices];
+            std::copy(start, start + kSlices, fill);
+            for (std::size_t r = 0; r < rays; ++r)
+                sc_.sliceRays[p * rays + fill[sliceOf(row[r])]++] = std::uint16_t(r);
+        }
+    }
+
     // The grid vertices of patch `pi`: world positions at both shutter ends, raster positions,
     // shaded values and alpha.
     void dice(std::uint32_t pi) {
@@ -251,6 +280,7 @@ private:
         sc_.r0.resize(std::size_t(nVerts)), sc_.r1.resize(std::size_t(nVerts));
         sc_.values.resize(std::size_t(nVerts) * std::size_t(valueCount)),
             sc_.alpha.resize(std::size_t(nVerts));
+        if (g.moving) sc_.rSlices.resize(std::size_t(nVerts) * (kSlices - 1));
         for (int j = 0; j <= nv; ++j)
             for (int i = 0; i <= nu; ++i) {
                 const std::size_t k = std::size_t(j * cols + i);
@@ -264,6 +294,10 @@ private:
                     sc_.p1[k] = sc_.p0[k];
                 sc_.r0[k] = camera.project(sc_.p0[k], 0, 0);
                 sc_.r1[k] = g.moving ? camera.project(sc_.p1[k], 0, 0) : sc_.r0[k];
+                if (g.moving) // the inner cuts of bound(), once a vertex
+                    for (int t = 1; t < kSlices; ++t)
+                        sc_.rSlices[k * (kSlices - 1) + std::size_t(t - 1)] = camera.project(
+                            glm::mix(sc_.p0[k], sc_.p1[k], float(t) / kSlices), 0, 0);
                 // Shaded where the vertex is when the shutter opens.
                 const float open = float(cam_.shutterOpen);
                 const glm::vec3 at = g.moving ? glm::mix(sc_.p0[k], sc_.p1[k], open) : sc_.p0[k];
@@ -292,11 +326,10 @@ private:
         for (int t = 0; t <= cuts; ++t) {
             b.lo[t] = glm::vec2(HUGE_VALF), b.hi[t] = glm::vec2(-HUGE_VALF);
             for (std::size_t k : c) {
-                const glm::vec3 rv =
-                    t == 0 ? sc_.r0[k]
-                    : t == cuts
-                        ? sc_.r1[k]
-                        : camera.project(glm::mix(sc_.p0[k], sc_.p1[k], float(t) / cuts), 0, 0);
+                const glm::vec3 rv = t == 0 ? sc_.r0[k]
+                                     : t == cuts
+                                         ? sc_.r1[k]
+                                         : sc_.rSlices[k * (kSlices - 1) + std::size_t(t - 1)];
                 if (rv.z <= cam_.nearDepth) clipped = true;
                 b.lo[t] = glm::min(b.lo[t], glm::vec2(rv)),
                 b.hi[t] = glm::max(b.hi[t], glm::vec2(rv));
@@ -321,6 +354,35 @@ private:
         const int py0 = std::max(tile.min.y, int(std::floor(b.y0))),
                   py1 = std::min(tile.max.y, int(std::floor(b.y1)));
         const int cuts = b.cuts;
+        if (cuts) {
+            // Per slice: its bound lies inside the whole one, and a pixel's samples lie within
+            // [px, px + 1] x [py, py + 1], so these pixels and rays are every sample the whole
+            // bound and the slice's bound both pass.
+            const std::size_t rays = std::size_t(tile_.raysPerPixel);
+            for (int k = 0; k < cuts; ++k) {
+                const glm::vec2 l = glm::min(b.lo[k], b.lo[k + 1]),
+                                h = glm::max(b.hi[k], b.hi[k + 1]);
+                const int sx0 = std::max(px0, int(std::floor(l.x)) - 1),
+                          sx1 = std::min(px1, int(std::floor(h.x)));
+                const int sy0 = std::max(py0, int(std::floor(l.y)) - 1),
+                          sy1 = std::min(py1, int(std::floor(h.y)));
+                for (int py = sy0; py <= sy1; ++py)
+                    for (int px = sx0; px <= sx1; ++px) {
+                        const std::size_t p =
+                            std::size_t(py - tile.min.y) * std::size_t(tileWidth) +
+                            std::size_t(px - tile.min.x);
+                        const CameraSample* row = &tile_.samples[p * rays];
+                        const std::uint32_t* start = &sc_.sliceStart[p * (kSlices + 1)];
+                        for (std::uint32_t i = start[k]; i < start[k + 1]; ++i) {
+                            const CameraSample& s = row[sc_.sliceRays[p * rays + i]];
+                            if (s.x < l.x || s.x > h.x || s.y < l.y || s.y > h.y) continue;
+                            ++sc_.stats.sampleTests;
+                            test(g, c, s, {px, py, s.mask});
+                        }
+                    }
+            }
+            return;
+        }
         for (int py = py0; py <= py1; ++py)
             for (int px = px0; px <= px1; ++px) {
                 const CameraSample* row =

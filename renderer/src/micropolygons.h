@@ -88,11 +88,14 @@ private:
 };
 
 struct MicropolygonRenderer::Scratch {
-    std::vector<glm::vec3> p0, p1, n; // world positions at open/close, normals
-    std::vector<glm::vec3> r0, r1;    // raster x, y and depth at open/close (pinhole)
-    std::vector<float> values, alpha; // shaded at the vertices
-    std::vector<float> hitValues;     // one hit's values: the caller sizes it to the layout
-    MicropolygonStats stats;          // diced, sample tests, hits (summed over the tiles)
+    std::vector<glm::vec3> p0, p1, n;      // world positions at open/close, normals
+    std::vector<glm::vec3> r0, r1;         // raster x, y and depth at open/close (pinhole)
+    std::vector<glm::vec3> rSlices;        // moving grids: at the inner time-slice cuts, per vertex
+    std::vector<std::uint32_t> sliceStart; // per tile pixel and slice: its rays in sliceRays
+    std::vector<std::uint16_t> sliceRays;  // the tile's rays, per pixel grouped by time slice
+    std::vector<float> values, alpha;      // shaded at the vertices
+    std::vector<float> hitValues;          // one hit's values: the caller sizes it to the layout
+    MicropolygonStats stats;               // diced, sample tests, hits (summed over the tiles)
 };
 
 } // namespace render
