@@ -469,9 +469,10 @@ TEST(TileAccumulator, RefusesHitsOutsideItsTile) {
 }
 
 TEST(TileAccumulator, PixelByPixelGivesTheBufferedResult) {
-    // A 5 x 3 tile (two pixels left empty), hits added pixel by pixel in row order, each pixel's
-    // hits in random order, against the same hits added in any order; twice on one accumulator
-    // to cover the swapped buffers.
+    // A 5 x 3 tile (two pixels left empty), random hits added pixel by pixel in row order to a
+    // PixelByPixel accumulator and in the same order to a buffered one: the same bits (samples
+    // of equal depth keep the order of their first hits, so the order of the calls is kept);
+    // twice on one accumulator to cover the swapped buffers.
     const Box2i tile({2, 1}, {6, 3});
     std::mt19937 rng(11);
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
@@ -483,6 +484,7 @@ TEST(TileAccumulator, PixelByPixelGivesTheBufferedResult) {
     o.depthTolerance = 0.05f;
     o.byId = true;
     TileAccumulator streamed(tile, 3, o);
+    std::uint64_t streamedHits = 0;
     for (int round = 0; round < 2; ++round) {
         std::vector<PixelHit> hits;
         for (int y = tile.min.y; y <= tile.max.y; ++y)
@@ -516,7 +518,6 @@ TEST(TileAccumulator, PixelByPixelGivesTheBufferedResult) {
         EXPECT_EQ(streamed.hitCount(), hits.size());
         CollapsedTile s, b;
         streamed.collapse(s);
-        std::shuffle(hits.begin(), hits.end(), rng);
         TileAccumulator buffered(tile, 3, o);
         for (const PixelHit& p : hits) add(buffered, p);
         buffered.collapse(b);
@@ -533,7 +534,9 @@ TEST(TileAccumulator, PixelByPixelGivesTheBufferedResult) {
         EXPECT_EQ(std::memcmp(s.alpha(), b.alpha(), n * 4), 0);
         EXPECT_EQ(std::memcmp(s.values(), b.values(), n * 12), 0);
         EXPECT_EQ(std::memcmp(s.ids(), b.ids(), n * 4), 0);
-        EXPECT_EQ(streamed.stats().inputSamples, buffered.stats().inputSamples * (round + 1));
+        streamedHits += hits.size();
+        EXPECT_EQ(streamed.stats().inputSamples, streamedHits);
+        EXPECT_EQ(buffered.stats().inputSamples, hits.size());
     }
 }
 
