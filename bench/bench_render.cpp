@@ -5,6 +5,7 @@
 //   DeepRay        deeprender --mode ray: all hits, shaded, accumulated and collapsed
 //   DeepReyes      deeprender --mode reyes: split, dice, shade, sample, accumulate, collapse
 // Counters: rays/s (or micropolygons/s and hits/s). Threads: the argument (0 = all cores).
+// Scenes: BENCH_RENDER_SCENES=a,b,... (samples/scenes names; default intersection,motion).
 #include "camera_model.h"
 #include "ray_tracer.h"
 #include "render.h"
@@ -18,8 +19,11 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -96,11 +100,21 @@ void Deep(benchmark::State& state, const std::string& name, render::VisibilityMo
     state.counters["samples"] = double(stats.samples);
 }
 
-const char* kScenes[] = {"intersection", "motion"};
+// Scenes: BENCH_RENDER_SCENES (comma-separated names in samples/scenes), else these two.
+std::vector<std::string> benchScenes() {
+    const char* env = std::getenv("BENCH_RENDER_SCENES");
+    std::string list = env && *env ? env : "intersection,motion";
+    std::vector<std::string> names;
+    for (std::size_t at = 0; at <= list.size();) {
+        const std::size_t comma = std::min(list.find(',', at), list.size());
+        if (comma > at) names.push_back(list.substr(at, comma - at));
+        at = comma + 1;
+    }
+    return names;
+}
 
 int registerAll() {
-    for (const char* s : kScenes) {
-        const std::string n = s;
+    for (const std::string& n : benchScenes()) {
         for (int threads : {1, 0}) {
             benchmark::RegisterBenchmark(("EmbreeNearest/" + n).c_str(), EmbreeNearest, n)->Arg(threads)->UseRealTime()->Unit(benchmark::kMillisecond);
             benchmark::RegisterBenchmark(("EmbreeAllHits/" + n).c_str(), EmbreeAllHits, n)->Arg(threads)->UseRealTime()->Unit(benchmark::kMillisecond);
