@@ -5,6 +5,8 @@
 import subprocess, sys, re, collections
 f = sys.argv[1]
 out = subprocess.run(["perf","report","-i",f,"--no-children","--sort","dso,symbol","--stdio","-g","none","--percent-limit","0"],capture_output=True,text=True).stdout
+# First match wins, so the order matters: the media's rule takes volume grids before the second
+# micropolygon rule's "Grid", and the collapse's last rule takes the rest of deep::detail.
 rules = [
  ("embree traversal", lambda d,s: "embree" in d or "rtcore" in d),
  ("hit filter/allHits", lambda d,s: "collectFilter" in s or "RayTracer::allHits" in s or "quadNormal" in s or ("introsort" in s and "SurfaceHit" in s) or "insertion_sort" in s and "SurfaceHit" in s),
