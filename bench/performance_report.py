@@ -59,7 +59,6 @@ def slope(axis, op, threads, xkey):
     (x0, y0), (x1, y1) = pts[len(pts) // 2 - 1] if len(pts) > 3 else pts[0], pts[-1]
     return math.log(y1 / y0) / math.log(x1 / x0)
 
-# --- trade plots from the pages that tabulate error against time
 def tables(path, captions=None):
     """The Markdown tables of a page as rows of cells; with `captions`, also appends each table's
     caption (the last line of text before it) to that list."""
@@ -78,55 +77,6 @@ def tables(path, captions=None):
     if cur:
         out.append(cur)
     return out
-
-def number(s):
-    m = re.match(r"^[-+]?[0-9.]+(e[-+]?[0-9]+)?", s.replace(" ms", "").replace(" s", ""))
-    return float(m.group(0)) if m else None
-
-trades = []  # (page, label, [(time, error, name)])
-for page in ["ao.md", "shadows.md", "indirect.md", "volumes.md", "defocus.md", "collapse.md",
-             "performance-flatten.md"]:
-    path = page_path(page)
-    if not os.path.exists(path):
-        continue
-    for t in tables(path):
-        head = [h.lower() for h in t[0]]
-        ti = next((i for i, h in enumerate(head) if "time" in h or "seconds" in h or h.endswith("(s)")
-                   or "ms" in h or h.endswith(" s")), None)
-        ei = next((i for i, h in enumerate(head) if ("mean" in h or "mae" in h) and "pixel" not in h), None)
-        if ti is None or ei is None:
-            continue
-        pts = []
-        for row in t[2:]:
-            if len(row) > max(ti, ei):
-                a, b = number(row[ti]), number(row[ei])
-                if a is not None and b is not None and a > 0 and b > 0:
-                    pts.append((a, b, " ".join(row[:2])))
-        if len(pts) >= 2:
-            trades.append((page, t[0][ei], pts))
-            break
-if trades:
-    cols = 3
-    rows = (len(trades) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.2 * rows), squeeze=False)
-    for ax in axes.flat[len(trades):]:
-        ax.axis("off")
-    for ax, (page, label, pts) in zip(axes.flat, trades):
-        # One series per method family (the first word of the row's name), in time order.
-        families = {}
-        for t, e, name in pts:
-            families.setdefault(name.replace("*", "").split()[0] if name.split() else "-", []).append((t, e))
-        for fam, fp in families.items():
-            fp.sort()
-            ax.loglog([p[0] for p in fp], [p[1] for p in fp], "o-", ms=4, lw=1, label=fam)
-        ax.set_title(page.replace(".md", ""))
-        ax.set_xlabel("time (as the page reports it)")
-        ax.set_ylabel(label)
-        ax.grid(True, which="both", alpha=0.3)
-        if 1 < len(families) <= 8:
-            ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "performance-trades.png"), dpi=100)
 
 def headline(page, pattern):
     path = page_path(page)
@@ -188,11 +138,15 @@ for f, r in sorted(byfile.items(), key=lambda kv: kv[1]["libdeep"]["samples"]):
     md.append(f"| {os.path.basename(f)} | {r['libdeep']['samples']} | {dec / 1e6:.1f} | {ratio('libdeep')} | {ratio('openexr')} | {ratio('oiio')} |")
 md += ["", "Peak is the growth of the resident set during one read, over the decoded size of the samples.", "",
        "## Every speed/accuracy trade", ""]
-if trades:
-    md += ["![trades](performance-trades.png)", "", "Error against time, as each page tabulates it:", ""]
-    for page, label, pts in trades:
-        md.append(f"- {link(page)}: {len(pts)} settings, {label}")
-md += ["", f"The pages: flatten steps ({link('performance-flatten.md')}), the collapse limit",
+# The trade report (bench/trades_measure.py, trades_report.py): every knob on one clock.
+trades_page = kept_path("trades.md")  # written in place by quick runs too
+if os.path.exists(trades_page):
+    figures = [l.strip() for l in open(trades_page) if l.startswith("![")]
+    md += [f"Error against CPU seconds on one thread for every knob, each point labelled with its setting,",
+           f"the Pareto front drawn, the default and the `--quality` presets marked; tables and references",
+           f"in {link('trades.md')}.", ""]
+    md += [f + "\n" for f in figures]
+md += ["", f"The pages the knobs come from: flatten steps ({link('performance-flatten.md')}), the collapse limit",
        f"and tolerances ({link('collapse.md')}), HBAO settings ({link('ao.md')}), shadow maps",
        f"({link('shadows.md')}), indirect light ({link('indirect.md')}), volume methods "
        f"({link('volumes.md')}), defocus quality",

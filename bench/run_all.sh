@@ -2,8 +2,8 @@
 # Every comparison on this machine in one run, then docs/results/performance.md (tables and plots):
 # read/write, flatten, merge and holdout against OpenEXR and oiiotool; scaling with samples per
 # pixel and image size on one thread and all cores; peak memory against the decoded size; the
-# renderer against Embree's bound; and every speed/accuracy trade of the other pages, error
-# against time. Quick settings by default (under 10 minutes on 2 cores); --full for the
+# renderer against Embree's bound; and every speed/accuracy trade, error against CPU time on one
+# thread (docs/results/trades.md). Quick settings by default (under 10 minutes on 2 cores); --full for the
 # repetitions and sizes of the individual scripts.
 #   bench/run_all.sh [BUILD_DIR] [--full]
 set -euo pipefail
@@ -15,7 +15,8 @@ full=0
 [ "${1:-}" = --full ] && { full=1; build=$root/build; }
 start=$(date +%s)
 cmake --build "$build" --parallel "$(nproc)" --target bench_io bench_io_memory bench_flatten bench_collapse \
-  bench_render bench_ao_compare bench_scaling deeprender exrdeepflatten exrdeepmerge exrdeepholdout > /dev/null
+  bench_render bench_ao_compare bench_scaling deeprender exrdeepflatten exrdeepmerge exrdeepholdout \
+  exrdeepcollapse exrdeepdefocus > /dev/null
 results=$build/performance_results
 rm -rf "$results" && mkdir -p "$results/scratch" "$results/pages"
 # Full runs write every page where it is kept (results in docs/results/, the measurements sections
@@ -55,6 +56,16 @@ stage "shadow maps against shadow rays"; s=$(date +%s)
 if [ $full = 1 ]; then bash "$here/run_shadows.sh" "$build"; else bash "$here/run_shadows.sh" "$build" 100x56; fi > "$results/shadows.log" 2>&1; done_in "$s"
 stage "indirect light against path tracing"; s=$(date +%s)
 if [ $full = 1 ]; then bash "$here/run_indirect.sh" "$build"; else bash "$here/run_indirect.sh" "$build" 64x48 512; fi > "$results/indirect.log" 2>&1; done_in "$s"
+# The trade report: every knob on one clock (CPU seconds, one thread; wall on all cores beside it).
+# Quick and full runs both write it in place (docs/results/trades.md, trades/*.png): quick at the
+# sizes trades_measure.py names (96x54 renders, 160x90 for the presets), full at twice those.
+stage "trade report (every knob, one clock)"; s=$(date +%s)
+if [ $full = 1 ]; then trade_scale=2; else trade_scale=1; fi
+/usr/bin/python3 "$here/trades_measure.py" "$build/bin" "$results/trades.jsonl" --scale $trade_scale \
+  > "$results/trades.log" 2>&1
+/usr/bin/python3 "$here/trades_report.py" "$results/trades.jsonl" "$root/docs/results" \
+  --note "Sizes: renders at $( [ $full = 1 ] && echo 192x108, the presets at 320x180 || echo 96x54, the presets at 160x90 ); $(date -u +%Y-%m-%d), $(nproc) cores, load average $(cut -d' ' -f1 /proc/loadavg) at the end." \
+  >> "$results/trades.log" 2>&1; done_in "$s"
 for extra in run_volume.sh run_defocus.sh; do
   if [ -f "$here/$extra" ] && [ $full = 1 ]; then
     stage "$extra"; s=$(date +%s); bash "$here/$extra" "$build" > "$results/$extra.log" 2>&1 || echo "(failed, see $results/$extra.log)"; done_in "$s"

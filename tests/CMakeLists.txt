@@ -69,3 +69,7 @@ add_test(NAME docs.links
          COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py ${PROJECT_SOURCE_DIR})
 add_test(NAME docs.links_self_test
          COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_links.py --self-test)
+
+# The trade report marks the Pareto front (bench/trades_report.py on a small raw input).
+add_test(NAME bench.trades_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/test_trades_report.sh)
+set_tests_properties(bench.trades_report PROPERTIES SKIP_RETURN_CODE 77)
