@@ -2,6 +2,7 @@
 #include "atomic_output.h"
 #include "cli.h"
 #include "flat_output.h"
+#include "quality_preset.h"
 
 #include "render.h"
 #include "scene_json.h"
@@ -34,6 +35,7 @@ struct Options {
     float shadingRate = 1.0f, depthTolerance = -1.0f, normalTolerance = -1.0f;
     std::uint32_t seed = 0;
     bool half = false;
+    std::string quality; // "": no preset
     deeptools::CommonOptions common;
 };
 
@@ -58,9 +60,16 @@ int main(int argc, char** argv) {
         "matte flags: Embree ray tracing (every hit along each camera ray) or micropolygons.",
         "deeprender"};
     deeptools::setUpApp(app, "deeprender samples/scenes/intersection.json -o out/intersection.exr "
-                             "--preview out/intersection.png");
+                             "--preview out/intersection.png\n  "
+                             "deeprender samples/scenes/everything.json -o draft.exr "
+                             "--quality draft --samples 16");
     app.add_option("scene", o.scene, "Scene file (JSON, see docs/renderer.md)")->required();
     app.add_option("-o,--output", o.output, "Deep OpenEXR output");
+    deeptools::addQualityOption(app, o.quality,
+                                "camera samples, AO rays, shadow method and map size, volume "
+                                "method and steps, collapse depth tolerance; options given "
+                                "override it; default: today's settings, which final keeps; "
+                                "docs/results/trades.md");
     app.add_option("--mode", o.mode, "Visibility: ray (Embree) or reyes (micropolygons)")
         ->check(CLI::IsMember({"ray", "reyes"}));
     app.add_option("--samples", o.samples,
@@ -169,6 +178,7 @@ int main(int argc, char** argv) {
     deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
+        deeprender_quality::apply(app, o.quality, o);
         if (o.output.empty() && o.flat.empty())
             throw CLI::ValidationError("give -o OUT.exr and/or --flat FLAT");
         for (const std::string* out : {&o.output, &o.preview, &o.flat})

@@ -2,6 +2,7 @@
 // it cost: sample counts, file sizes and the flattened error.
 #include "atomic_output.h"
 #include "cli.h"
+#include "quality.h"
 #include "value_warning.h"
 
 #include <deep/collapse.h>
@@ -28,6 +29,7 @@ struct Options {
     std::string input, output, part, preset = "exact", idChannel, normalChannels = "N.x,N.y,N.z";
     std::string zTolerance, colorTolerance, alphaTolerance, normalTolerance; // "": the preset's
     std::string search;  // "": the library's default
+    std::string quality; // "": no preset
     int maxSamples = -1; // -1: the preset's
     bool zRelative = false;
     deep::WorkLimits limits;
@@ -86,11 +88,16 @@ int main(int argc, char** argv) {
         "Prints sample counts, file sizes and the flattened error.",
         "exrdeepcollapse"};
     deeptools::setUpApp(
-        app, "exrdeepcollapse render.exr -o small.exr --preset recommended --id-channel id");
+        app, "exrdeepcollapse render.exr -o small.exr --preset recommended --id-channel id\n"
+             "  exrdeepcollapse render.exr -o smaller.exr --quality draft");
     app.add_option("input", o.input, "Deep OpenEXR file")->required();
     app.add_option("-o,--output", o.output, "Output deep OpenEXR file")->required();
     app.add_option("--preset", o.preset, "exact (default) or recommended")
         ->check(CLI::IsMember({"exact", "recommended"}));
+    deeptools::addQualityOption(
+        app, o.quality,
+        "draft: --preset recommended --max-samples 4; preview: --preset "
+        "recommended; final: exact, the default; options given override it");
     app.add_option("--max-samples", o.maxSamples, "At most K samples a pixel (0 = no limit)")
         ->check(CLI::NonNegativeNumber);
     app.add_option("--search", o.search,
@@ -116,6 +123,12 @@ int main(int argc, char** argv) {
     deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
+        if (!o.quality.empty()) {
+            deeptools::presetUnlessGiven(app, "--preset", o.preset,
+                                         o.quality == "final" ? "exact" : "recommended");
+            if (o.quality == "draft")
+                deeptools::presetUnlessGiven(app, "--max-samples", o.maxSamples, 4);
+        }
         deep::CollapseOptions co = o.preset == "recommended" ? deep::CollapseOptions::recommended()
                                                              : deep::CollapseOptions::exact();
         co.depthTolerance = tolerance(o.zTolerance, "--z-tolerance", co.depthTolerance);

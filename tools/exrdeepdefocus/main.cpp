@@ -4,6 +4,7 @@
 #include "atomic_output.h"
 #include "cli.h"
 #include "flat_output.h"
+#include "quality.h"
 #include "value_warning.h"
 
 #include <deep/defocus.h>
@@ -21,10 +22,10 @@
 namespace {
 
 struct Options {
-    std::string input, output, part, method = "scatter", idChannel = "id";
+    std::string input, output, part, method = "scatter", idChannel = "id", quality = "8";
     std::optional<double> focalLength, fStop, focusDistance, filmback;
     double sceneUnit = 1.0;
-    int blades = 0, quality = 8, width = 0;
+    int blades = 0, width = 0;
     double rotation = 0;
     float maxRadius = 32.0f, depthTolerance = 0.01f, valueTolerance = 0.02f, volumeSlice = 0.5f;
     bool deep = false, half = false;
@@ -50,7 +51,9 @@ int main(int argc, char** argv) {
         "sensorOverallDimensions (mm); then to 50 mm, f/2.8, a 36 mm filmback.",
         "exrdeepdefocus"};
     deeptools::setUpApp(app, "exrdeepdefocus render.exr -o dof.png --focal-length 50 --fstop 1.4 "
-                             "--focus-distance 6");
+                             "--focus-distance 6\n"
+                             "  exrdeepdefocus render.exr -o look.png --focus-distance 6 "
+                             "--quality draft");
     app.add_option("input", o.input, "Deep OpenEXR file (depth Z in scene units)")->required();
     app.add_option("-o,--output", o.output,
                    "Output: flat .exr/.png/.tif/.jpg, or a deep .exr with --deep")
@@ -75,11 +78,11 @@ int main(int argc, char** argv) {
     app.add_option("--max-radius", o.maxRadius,
                    "Clamp circles of confusion to this radius (pixels)")
         ->check(CLI::Range(0.0f, 4096.0f));
-    app.add_option(
-           "--quality", o.quality,
-           "Scatter: lattice cells a pixel side for blurs over a pixel, 1, 2, 4 or 8 (every "
-           "subpixel; default)")
-        ->check(CLI::IsMember({1, 2, 4, 8}));
+    app.add_option("--quality", o.quality,
+                   "Scatter: lattice cells a pixel side for blurs over a pixel, 1, 2, 4 or 8 "
+                   "(every subpixel; default); or a preset: draft (--method gather), preview "
+                   "(2), final (8); --method overrides the preset's")
+        ->check(CLI::IsMember({"1", "2", "4", "8", "draft", "preview", "final"}));
     app.add_option("--method", o.method, "scatter (default) or gather (fast whole-pixel preview)")
         ->check(CLI::IsMember({"scatter", "gather"}));
     app.add_option("--depth-tolerance", o.depthTolerance,
@@ -101,6 +104,7 @@ int main(int argc, char** argv) {
     deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
+        if (o.quality == "draft") deeptools::presetUnlessGiven(app, "--method", o.method, "gather");
         deeptools::checkOutput(o.output, {o.input}, o.common.force);
         if (o.deep && deeptools::isDisplayFormat(o.output))
             throw deep::Error(o.output + ": --deep needs an .exr output");
@@ -133,7 +137,9 @@ int main(int argc, char** argv) {
         deep::DefocusOptions opt;
         opt.method =
             o.method == "gather" ? deep::DefocusMethod::Gather : deep::DefocusMethod::Scatter;
-        opt.quality = o.quality;
+        opt.quality = o.quality == "draft" || o.quality == "preview" ? 2
+                      : o.quality == "final"                         ? 8
+                                                                     : std::stoi(o.quality);
         opt.maxRadiusPx = o.maxRadius;
         opt.depthTolerance = o.depthTolerance;
         opt.valueTolerance = o.valueTolerance;

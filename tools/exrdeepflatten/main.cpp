@@ -2,6 +2,7 @@
 #include "atomic_output.h"
 #include "cli.h"
 #include "flat_output.h"
+#include "quality.h"
 
 #include <deep/exr_io.h>
 #include <deep/flatten.h>
@@ -16,7 +17,7 @@
 namespace {
 
 struct Options {
-    std::string input, output, mode = "analytic", filter = "box", part, channels;
+    std::string input, output, mode = "analytic", filter = "box", part, channels, quality;
     int steps = 4, bits = 0;
     float filterWidth = 0.0f;
     bool half = false, linear = false, legacy = false, noDepth = false;
@@ -52,7 +53,8 @@ int main(int argc, char** argv) {
         "Samples with 8x8 subpixel masks (deepabuf.sp1/sp2, deepmeta.flags) are composited\n"
         "per subpixel; legacy deep files flatten as OpenEXR 2.0 defines.",
         "exrdeepflatten"};
-    deeptools::setUpApp(app, "exrdeepflatten shot.exr -o shot.png --filter gaussian");
+    deeptools::setUpApp(app, "exrdeepflatten shot.exr -o shot.png --filter gaussian\n"
+                             "  exrdeepflatten shot.exr -o quick.exr --quality draft");
     app.add_option("input", o.input, "Deep OpenEXR file")->required();
     app.add_option("-o,--output", o.output,
                    "Output: .exr (float, or --half), .png/.tif/.jpg (display-referred)")
@@ -61,6 +63,9 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"analytic", "numeric"}));
     app.add_option("--steps", o.steps, "Slices per depth interval in numeric mode")
         ->check(CLI::Range(1, 100000));
+    deeptools::addQualityOption(app, o.quality,
+                                "draft: --mode numeric --steps 1; preview and final: analytic, "
+                                "the default; --mode and --steps override it");
     app.add_option("--filter", o.filter, "Pixel filter: box, gaussian, blackman-harris, mitchell")
         ->check(CLI::IsMember({"box", "gaussian", "blackman-harris", "mitchell"}));
     app.add_option("--filter-width", o.filterWidth,
@@ -80,6 +85,11 @@ int main(int argc, char** argv) {
     deeptools::addCommonOptions(app, o.common, true, true);
 
     return deeptools::runTool(app, argc, argv, &o.common, [&] {
+        if (!o.quality.empty()) {
+            deeptools::presetUnlessGiven(app, "--mode", o.mode,
+                                         o.quality == "draft" ? "numeric" : "analytic");
+            deeptools::presetUnlessGiven(app, "--steps", o.steps, o.quality == "draft" ? 1 : 4);
+        }
         deeptools::checkOutput(o.output, {o.input}, o.common.force);
         deep::ReadOptions ro;
         ro.threads = o.common.threads;
