@@ -66,6 +66,9 @@ if [ $full = 1 ]; then trade_scale=2; else trade_scale=1; fi
 /usr/bin/python3 "$here/trades_report.py" "$results/trades.jsonl" "$root/docs/results" \
   --note "Sizes: renders at $( [ $full = 1 ] && echo 192x108, the presets at 320x180 || echo 96x54, the presets at 160x90 ); $(date -u +%Y-%m-%d), $(nproc) cores, load average $(cut -d' ' -f1 /proc/loadavg) at the end." \
   >> "$results/trades.log" 2>&1; done_in "$s"
+stage "skipped work (scene variants)"; s=$(date +%s)
+/usr/bin/python3 "$here/skips_measure.py" "$build/bin" "$root/docs/results/skips.md" > "$results/skips.log" 2>&1
+done_in "$s"
 for extra in run_volume.sh run_defocus.sh; do
   if [ -f "$here/$extra" ] && [ $full = 1 ]; then
     stage "$extra"; s=$(date +%s); bash "$here/$extra" "$build" > "$results/$extra.log" 2>&1 || echo "(failed, see $results/$extra.log)"; done_in "$s"

@@ -84,7 +84,8 @@ Frame::Frame(const Scene& s, const RenderOptions& o, FrameUse use)
     shader.emplace(scene, aovs, tracer ? &*tracer : nullptr, shading,
                    shadowMaps ? &*shadowMaps : nullptr);
     // HBAO traces its subpixel buffer; the shader made above keeps the tracer it had.
-    const bool hbaoOn = deepUse && scene.ambientOcclusion.enabled && shading.ao == AoMethod::Hbao;
+    const bool hbaoOn = deepUse && scene.ambientOcclusion.enabled && shading.ao == AoMethod::Hbao &&
+                        aoSeen(scene, aovs);
     if (hbaoOn && !tracer) tracer.emplace(geometry);
     if (mode == VisibilityMode::Micropolygon)
         micropolygons.emplace(geometry, camera, options.shadingRate, window, options.tileSize);
@@ -98,7 +99,12 @@ Frame::Frame(const Scene& s, const RenderOptions& o, FrameUse use)
         VolumeOptions vo = options.volume;
         // Micropolygon hits are shaded before the ray is known: no folding into what lies behind.
         if (mode == VisibilityMode::Micropolygon) vo.foldChromatic = false;
-        volumes.emplace(scene, shader->lights(), *tracer, vo);
+        volumes.emplace(scene, shader->lights(), *tracer, vo); // checks every medium
+        // Media of zero density neither light nor hide anything: no volume work at all.
+        bool dense = false;
+        for (const Medium& m : scene.media)
+            dense = dense || m.scattering + m.absorption != glm::dvec3(0);
+        if (!dense) volumes.reset();
     }
     // Media on one depth grid a pixel, so that the collapse can merge them across rays; only
     // when the collapse merges within a depth tolerance (never for the exact collapse).

@@ -78,7 +78,7 @@ struct Frame {
     std::optional<MicropolygonRenderer> micropolygons; ///< the split, in reyes mode
     std::optional<HbaoField> hbao;                     ///< when the scene's AO is HBAO (Deep)
     double aoSeconds = 0;                              ///< wall clock of the HBAO pre-pass
-    std::optional<VolumeIntegrator> volumes;           ///< when the scene has media
+    std::optional<VolumeIntegrator> volumes;           ///< when the scene has media of density > 0
     /// Media on one depth grid a pixel (volume_grid.h): Deep, with options.volumeGrid and a
     /// collapse depth tolerance > 0.
     std::optional<VolumeGridOptions> volumeGrid;

@@ -98,7 +98,7 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
                const ShadingOptions& options, const ShadowMaps* shadowMaps)
     : scene_(scene), aovs_(aovs), tracer_(tracer), options_(options), shadowMaps_(shadowMaps),
       lights_(scene) {
-    aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off;
+    aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off && aoSeen(scene, aovs);
     for (const Object& o : scene.objects)
         translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
     environmentDiffuse_ = options.environmentDiffuse;
@@ -134,6 +134,10 @@ IndirectMethod resolvedIndirect(const Scene& scene, const ShadingOptions& option
     if (options.indirect == IndirectMethod::Scene)
         return scene.indirect.enabled ? IndirectMethod::Vpl : IndirectMethod::Off;
     return options.indirect;
+}
+
+bool aoSeen(const Scene& scene, const AovSet& aovs) {
+    return aovs.ao || !scene.lit() || scene.environment.enabled();
 }
 
 bool shadingNeedsTracer(const Scene& scene, const ShadingOptions& options) {
@@ -319,13 +323,17 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
     glm::vec3 n = p.normal;
     if (glm::dot(n, p.toCamera) < 0) n = -n; // two-sided
 
+    // A matte's values are premultiplied by 0 below: its light is never seen, so none of it
+    // (AO, shadow rays, environment, bounces) is computed.
+    const bool seen = !o.matte;
     float ao = 1.0f;
-    if (aoOn_) ao = p.ao >= 0 ? p.ao : rayTracedAo(p.position, n, p.time, p.seed);
+    if (aoOn_ && seen) ao = p.ao >= 0 ? p.ao : rayTracedAo(p.position, n, p.time, p.seed);
 
     glm::vec3 diffuse(0), specular(0), indirect(0);
     const glm::vec3 emission = glm::vec3(m.emission);
     const glm::vec3 base = glm::vec3(m.color);
-    if (!scene_.lit()) {
+    if (!seen) {
+    } else if (!scene_.lit()) {
         const float facing = std::abs(glm::dot(n, p.toCamera));
         diffuse = base * (0.25f * ao + 0.75f * facing);
     } else {

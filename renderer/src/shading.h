@@ -106,6 +106,10 @@ struct ShadingPoint {
 /// The indirect method `options` resolve to for `scene` (never Scene).
 IndirectMethod resolvedIndirect(const Scene& scene, const ShadingOptions& options);
 
+/// True when ambient occlusion can change what is written: the ao AOV, the headlight model of an
+/// unlit scene, or an environment term (AO multiplies nothing else, so lights alone skip it).
+bool aoSeen(const Scene& scene, const AovSet& aovs);
+
 /// True when shading `scene` with `options` traces rays (ray-traced AO, shadow rays, indirect).
 bool shadingNeedsTracer(const Scene& scene, const ShadingOptions& options);
 

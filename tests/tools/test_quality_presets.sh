@@ -27,7 +27,7 @@ check "deeprender: final is today's default, bit for bit" same "$SCRATCH/r_final
   --volume-method march --volume-steps 8 --depth-tolerance 0.05
 check "deeprender: draft is the options it documents" same "$SCRATCH/r_draft.exr" "$SCRATCH/r_draft_explicit.exr"
 check "deeprender: draft is not the default" differ "$SCRATCH/r_draft.exr" "$SCRATCH/default.exr"
-"${r[@]}" -o "$SCRATCH/r_preview_explicit.exr" --samples 16 --ao-samples 1 --shadows map --shadow-map-res 1024
+"${r[@]}" -o "$SCRATCH/r_preview_explicit.exr" --samples 16 --ao-samples 1
 check "deeprender: preview is the options it documents" same "$SCRATCH/r_preview.exr" "$SCRATCH/r_preview_explicit.exr"
 "${r[@]}" --quality draft --samples 16 --shadows ray -o "$SCRATCH/r_draft_over.exr"
 "${r[@]}" -o "$SCRATCH/r_draft_over_explicit.exr" --samples 16 --ao-samples 1 --shadows ray \

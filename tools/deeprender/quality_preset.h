@@ -20,7 +20,7 @@ struct Preset {
 
 inline Preset preset(const std::string& name) {
     if (name == "draft") return {4, 1, "map", 256, "march", 8, 0.05f};
-    if (name == "preview") return {16, 1, "map", 1024, "analytic", 100, -1.0f};
+    if (name == "preview") return {16, 1, "ray", 1024, "analytic", 100, -1.0f};
     return {64, 0, "ray", 1024, "analytic", 100, -1.0f}; // final: the defaults
 }
 
