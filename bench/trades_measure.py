@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Measures every speed/accuracy knob on one clock for the trade report (bench/trades_report.py):
     trades_measure.py BIN_DIR OUT.jsonl [--scale S] [--families a,b,...] [--work DIR]
-Each setting runs twice: with --threads 1 for the CPU seconds (user + system of the process, from
-wait4) and with --threads 0 for the wall seconds on all cores. Its output is flattened (analytic,
+Each setting runs with --threads 1 for the CPU seconds (user + system of the process, from
+getrusage; repeated up to 0.5 s and averaged) and with --threads 0 for the wall seconds on all
+cores. Its output is flattened (analytic,
 box) and compared with the reference of its scene: mean and max of |difference| over every pixel
 and RGBA channel. --scale multiplies the renderer's resolutions (1: the sizes below)."""
-import argparse, json, os, re, shutil, subprocess, sys, tempfile, time
+import argparse, json, os, re, resource, shutil, subprocess, sys, tempfile, time
 
 import numpy as np
 import OpenImageIO as oiio
@@ -29,12 +30,23 @@ def run(argv, threads):
     return wall, out
 
 
-def timed(argv, threads):
-    before = os.times()
-    wall, out = run(argv, threads)
-    after = os.times()
-    cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
-    return cpu, wall, out
+def children_cpu():
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)  # microseconds, not clock ticks
+    return r.ru_utime + r.ru_stime
+
+
+def timed(argv, threads, least=0.5, most=20):
+    """CPU and wall seconds of one run of argv, the mean of as many runs as make `least` CPU
+    seconds (at most `most`), so that small files are not lost in the clock's resolution."""
+    cpu = wall = 0.0
+    for n in range(1, most + 1):
+        before = children_cpu()
+        w, out = run(argv, threads)
+        cpu += children_cpu() - before
+        wall += w
+        if cpu >= least:
+            break
+    return cpu / n, wall / n, out
 
 
 def read_rgba(path):
@@ -73,7 +85,8 @@ def error(a, b):
 
 # --- what is measured -------------------------------------------------------------------------
 # A family: a list of (scene label, how to run one setting, the reference, the settings).
-# A setting: (label, extra arguments, marks).
+# A setting: (label, extra arguments, marks). The marks name the presets whose value of this knob
+# the setting is (tools/deeprender/quality_preset.h, the tools' --quality): keep them in step.
 
 RENDER_REFERENCE = ["--samples", "64", "--ao-samples", "16", "--collapse", "exact"]
 RENDER_REFERENCE_TEXT = ("deeprender at 64 camera samples a pixel (one a subpixel, the most it "
@@ -92,14 +105,14 @@ def render_scenes(scale):
 
 SAMPLES = [("1", ["--samples", "1"], []), ("4", ["--samples", "4"], ["draft"]),
            ("16", ["--samples", "16"], ["preview"]), ("64", [], ["default", "final"])]
-AO = [("ray 1 a sample", [], ["default", "final"]), ("ray 2", ["--ao-samples", "2"], []),
+AO = [("ray 1 a sample", [], ["default", "final", "preview", "draft"]), ("ray 2", ["--ao-samples", "2"], []),
       ("ray 4", ["--ao-samples", "4"], []), ("hbao 8x8 blur", ["--ao", "hbao"], []),
       ("hbao 4x4 blur", ["--ao", "hbao", "--hbao-directions", "4", "--hbao-steps", "4"], []),
       ("hbao 8x8 half", ["--ao", "hbao", "--hbao-half"], []), ("off", ["--ao", "off"], [])]
-SHADOWS = [("rays", [], ["default", "final"]),
+SHADOWS = [("rays", [], ["default", "final", "preview"]),
            ("map 256", ["--shadows", "map", "--shadow-map-res", "256"], ["draft"]),
            ("map 512", ["--shadows", "map", "--shadow-map-res", "512"], []),
-           ("map 1024", ["--shadows", "map", "--shadow-map-res", "1024"], ["preview"]),
+           ("map 1024", ["--shadows", "map", "--shadow-map-res", "1024"], []),
            ("map 2048", ["--shadows", "map", "--shadow-map-res", "2048"], [])]
 VOLUME = [("analytic", [], ["default", "final", "preview"]),
           ("hybrid 10", ["--volume-method", "hybrid", "--volume-steps", "10"], []),

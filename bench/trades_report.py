@@ -24,6 +24,19 @@ FAMILY_TITLES = OrderedDict([
     ("presets", "deeprender --quality: the presets against today's default"),
 ])
 PRESETS = ("draft", "preview", "final")
+# What a reader must know to read a family's figure (method, not results: those are in the tables).
+FAMILY_NOTES = {
+    "collapse": "A collapse is paid for in the tool's own time and bought back downstream: fewer samples "
+                "(the notes column) to store, read, merge and flatten. On time alone the sample limit "
+                "rarely earns its place; draft's K 4 is the smallest file, not the fastest collapse.",
+    "flatten": "The files are small: most of each time is the process's start-up and the read, which "
+               "every mode shares; numeric mode saves at most that little.",
+    "defocus": "The reference is the tool's own finest setting, so quality 8 has error 0 by construction; "
+               "against lens-rendered ground truth (docs/defocus.md) quality 2 is as close as 8, which "
+               "is why preview uses it.",
+    "presets": "Whole renders with each preset against the same reference, at a larger size than the "
+               "knob families so that start-up weighs less.",
+}
 
 
 def pareto(points):
@@ -129,6 +142,25 @@ def table(rows):
     return md
 
 
+def preset_ratios(rows):
+    """How much faster and how much worse each preset is than final, and final against the default."""
+    by = {m: r for r in rows for m in r.get("marks", [])}
+    if "final" not in by:
+        return []
+    f = by["final"]
+    out = []
+    for p in ("draft", "preview"):
+        if p in by:
+            r = by[p]
+            out.append(f"{p}: {f['cpu'] / r['cpu']:.1f}x faster than final in CPU "
+                       f"({fmt(r['cpu'])} against {fmt(f['cpu'])} s), mean error {fmt(r['error'])} against {fmt(f['error'])}.")
+    if "default" in by:
+        d = by["default"]
+        out.append(f"final against today's default: CPU {fmt(f['cpu'])} and {fmt(d['cpu'])} s, mean error "
+                   f"{fmt(f['error'])} and {fmt(d['error'])} (the same options: final is never worse).")
+    return [" ".join(out), ""] if out else []
+
+
 def main(argv):
     if len(argv) < 3:
         sys.exit("usage: trades_report.py RESULTS.jsonl OUT_DIR [--note TEXT]")
@@ -143,8 +175,10 @@ def main(argv):
           "operation with its file read and write, which every setting of a scene shares. Wall seconds",
           "on all cores are beside it. Error is the mean absolute difference of the flattened RGBA",
           "(analytic flatten, box filter) over every pixel and channel against the reference each",
-          "section names; the reference's own noise (the reference against itself with another seed) is",
-          "the dashed line, and an error below it is not resolved. A point is dominated (grey x) when",
+          "section names. Every render runs with seed 0, the reference's, so the camera jitter is shared",
+          "and an error measures what the setting changes; the reference's own noise, the dashed line, is",
+          "the reference against itself with another seed: what a different jitter alone changes, larger",
+          "than most of those errors at these small sizes. A point is dominated (grey x) when",
           "another setting of the same scene is no slower and no worse; the others are the Pareto front",
           "(the line: the least error for at most that time). The red star is today's default, the",
           "squares the `--quality` presets (draft, preview, final).", ""]
@@ -154,6 +188,8 @@ def main(argv):
         png = os.path.join("trades", f"{family}.png")
         plot_family(family, scenes, os.path.join(out, png))
         md += [f"## {FAMILY_TITLES.get(family, family)}", "", f"![{family}]({png})", ""]
+        if family in FAMILY_NOTES:
+            md += [FAMILY_NOTES[family], ""]
         for scene, rows in scenes.items():
             ref = rows[0].get("reference", "")
             noise = max((r.get("reference_noise") or 0) for r in rows)
@@ -162,6 +198,8 @@ def main(argv):
                    + (f" Start-up (a 1x1 render: libraries, scene, textures), part of every time: "
                       f"{fmt(startup)} s." if startup else ""), ""]
             md += table(rows) + [""]
+            if family == "presets":
+                md += preset_ratios(rows)
     open(os.path.join(out, "trades.md"), "w").write("\n".join(md) + "\n")
 
 
