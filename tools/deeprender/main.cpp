@@ -65,11 +65,12 @@ int main(int argc, char** argv) {
                              "--quality draft --samples 16");
     app.add_option("scene", o.scene, "Scene file (JSON, see docs/renderer.md)")->required();
     app.add_option("-o,--output", o.output, "Deep OpenEXR output");
-    deeptools::addQualityOption(app, o.quality,
-                                "camera samples, AO rays, shadow method and map size, volume "
-                                "method and steps, collapse depth tolerance; options given "
-                                "override it; default: today's settings, which final keeps; "
-                                "docs/results/trades.md");
+    deeptools::addQualityOption(
+        app, o.quality,
+        "draft: --samples 4 --ao-samples 1 --shadows map --shadow-map-res "
+        "256 --volume-method march --volume-steps 8 --depth-tolerance 0.05; "
+        "preview: --samples 16 --ao-samples 1; final: the defaults; options "
+        "given override it; docs/results/trades.md");
     app.add_option("--mode", o.mode, "Visibility: ray (Embree) or reyes (micropolygons)")
         ->check(CLI::IsMember({"ray", "reyes"}));
     app.add_option("--samples", o.samples,
