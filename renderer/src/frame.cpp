@@ -44,7 +44,7 @@ HbaoField computeHbaoField(const Frame& frame) {
                                   scene.camera.shutterClose);
     HbaoField field;
     field.buffer = buildSubpixelBuffer(*frame.tracer, frame.camera, pattern64, padded,
-                                       options.hbao.halfResolution, options.threads);
+                                       options.hbao.texelsPerPixel, options.threads);
     HbaoOptions ho = options.hbao;
     ho.radius = float(scene.ambientOcclusion.radius);
     ho.seed = options.seed;

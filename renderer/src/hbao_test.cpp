@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 namespace render {
 namespace {
@@ -20,7 +21,7 @@ struct Buffers {
     SubpixelBuffer buffer;
 };
 
-std::unique_ptr<Buffers> buffersOf(const std::string& json, bool half = false) {
+std::unique_ptr<Buffers> buffersOf(const std::string& json, int texelsPerPixel = 8) {
     auto b = std::make_unique<Buffers>();
     b->scene = parseScene(json, "t.json");
     b->geometry = buildWorldGeometry(b->scene);
@@ -29,7 +30,7 @@ std::unique_ptr<Buffers> buffersOf(const std::string& json, bool half = false) {
     const SamplePattern pattern(64, 0, 0, 0.5);
     const deep::Box2i w(Imath::V2i(0, 0),
                         Imath::V2i(b->scene.camera.width - 1, b->scene.camera.height - 1));
-    b->buffer = buildSubpixelBuffer(*b->tracer, *b->camera, pattern, w, half, 1);
+    b->buffer = buildSubpixelBuffer(*b->tracer, *b->camera, pattern, w, texelsPerPixel, 1);
     return b;
 }
 
@@ -86,6 +87,92 @@ TEST(Hbao, OcclusionGrowsTowardsAnOccluderLikeTheReference) {
     EXPECT_NEAR(h[2], 1.0, 0.02);
     EXPECT_LT(h[0], 0.95); // HBAO sees the contact; lighter than the reference (docs/results/ao.md)
     EXPECT_GE(h[0], r[0] - 0.05);
+}
+
+TEST(Hbao, AnOpenPlaneIsUnoccludedAtPixelResolution) {
+    for (int texels : {1, 2}) {
+        const auto b = buffersOf(std::string(kFloor) + "]}", texels);
+        ASSERT_EQ(b->buffer.width, 24 * texels);
+        HbaoOptions o;
+        o.radius = 1.0f;
+        o.texelsPerPixel = texels;
+        int seen = 0;
+        for (bool blur : {false, true}) {
+            o.blur = blur;
+            const std::vector<float> ao = computeHbao(b->buffer, *b->camera, o);
+            for (std::size_t i = 0; i < ao.size(); ++i) {
+                if (!std::isfinite(b->buffer.depth[i])) continue;
+                ASSERT_FLOAT_EQ(ao[i], 1.0f) << i;
+                ++seen;
+            }
+        }
+        EXPECT_GT(seen, 24 * 16 * texels * texels); // most of the frame is floor
+        const std::vector<float> obs =
+            rayTracedAoBuffer(b->buffer, *b->tracer, 1.0f, 16, 1, 1, AoQuantity::Obscurance);
+        for (float v : obs) ASSERT_FLOAT_EQ(v, 1.0f);
+    }
+}
+
+TEST(Hbao, BufferResolutionIsOneTwoFourOrEight) {
+    const auto b = buffersOf(std::string(kFloor) + "]}", 1);
+    const SamplePattern pattern(64, 0, 0, 0.5);
+    const deep::Box2i w(Imath::V2i(0, 0), Imath::V2i(3, 3));
+    EXPECT_THROW(buildSubpixelBuffer(*b->tracer, *b->camera, pattern, w, 3, 1),
+                 std::invalid_argument);
+    EXPECT_THROW(buildSubpixelBuffer(*b->tracer, *b->camera, pattern, w, 16, 1),
+                 std::invalid_argument);
+}
+
+// A floor meeting a wall at a right angle, seen from the front: at the corner line the wall
+// covers half the hemisphere at distance 0, so the obscurance (W = 1 there) and the visibility
+// are both 1/2; a radius away from the wall both are 1.
+TEST(Hbao, ACornerIsHalfOccludedAtPixelResolution) {
+    const auto b = buffersOf(
+        R"({"camera": {"resolution": [96, 64], "fov": 50, "position": [0, 3, 4],
+        "look_at": [0, 0, 0]}, "objects": [
+        {"type": "quad", "size": [40, 40], "transform": {"rotate": [-90, 0, 0]}},
+        {"type": "quad", "size": [40, 40]}]})",
+        1);
+    const auto fine = buffersOf(
+        R"({"camera": {"resolution": [96, 64], "fov": 50, "position": [0, 3, 4],
+        "look_at": [0, 0, 0]}, "objects": [
+        {"type": "quad", "size": [40, 40], "transform": {"rotate": [-90, 0, 0]}},
+        {"type": "quad", "size": [40, 40]}]})",
+        8);
+    HbaoOptions o;
+    o.radius = 1.0f;
+    o.blur = false;
+    o.angleBiasDegrees = 0;
+    o.directions = o.steps = 16;
+    const std::vector<float> hbao = computeHbao(b->buffer, *b->camera, o);
+    const std::vector<float> obs =
+        rayTracedAoBuffer(b->buffer, *b->tracer, 1.0f, 256, 3, 0, AoQuantity::Obscurance);
+    const std::vector<float> vis =
+        rayTracedAoBuffer(b->buffer, *b->tracer, 1.0f, 256, 3, 0, AoQuantity::Visibility);
+    const std::vector<float> hf =
+        heightfieldObscuranceBuffer(b->buffer, fine->buffer, *b->camera, 1.0f, 256, 32, 3, 0);
+    double sum[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
+    int n[2] = {0, 0};
+    for (std::size_t i = 0; i < hbao.size(); ++i) {
+        const glm::vec3 p = b->buffer.position[i];
+        if (!std::isfinite(b->buffer.depth[i]) || p.y > 1e-3f || std::abs(p.x) > 1.5f) continue;
+        const int k = p.z < 0.08f ? 0 : p.z > 1.2f && p.z < 1.6f ? 1 : -1;
+        if (k < 0) continue;
+        sum[k][0] += hbao[i], sum[k][1] += obs[i], sum[k][2] += vis[i], sum[k][3] += hf[i], ++n[k];
+    }
+    std::printf("near the corner: hbao %.4f obscurance %.4f visibility %.4f depth-buffer %.4f\n",
+                sum[0][0] / n[0], sum[0][1] / n[0], sum[0][2] / n[0], sum[0][3] / n[0]);
+    ASSERT_GT(n[0], 4);
+    ASSERT_GT(n[1], 4);
+    for (int k = 0; k < 2; ++k)
+        for (double& v : sum[k]) v /= n[k];
+    // Near the corner (floor points up to 0.08 from the wall): a little above 1/2.
+    EXPECT_NEAR(sum[0][1], 0.5, 0.06);
+    EXPECT_NEAR(sum[0][2], 0.5, 0.06);
+    EXPECT_GT(sum[0][1], 0.5);
+    EXPECT_NEAR(sum[0][3], sum[0][1], 0.03); // the depth buffer sees the whole wall
+    EXPECT_NEAR(sum[0][0], sum[0][1], 0.03); // HBAO estimates the obscurance
+    for (int m = 0; m < 4; ++m) EXPECT_NEAR(sum[1][m], 1.0, 1e-5) << m;
 }
 
 TEST(Hbao, SampleValueIsTheMeanOverItsMask) {

@@ -26,6 +26,7 @@ struct Options {
     float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
+    int hbaoTexels = 1;            // HBAO buffer texels a pixel side
     std::string indirect = "scene", envDiffuse = "scene";
     int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64,
         vplCompensate = 0;
@@ -110,8 +111,11 @@ int main(int argc, char** argv) {
     app.add_option("--hbao-bias", o.hbaoBias, "HBAO: angle bias, degrees")
         ->check(CLI::Range(0.0f, 60.0f));
     app.add_flag("--hbao-no-blur", o.hbaoNoBlur, "HBAO: skip the cross-bilateral blur");
-    app.add_flag("--hbao-half", o.hbaoHalf,
-                 "HBAO: compute at half resolution (4x4 texels a pixel)");
+    app.add_flag("--hbao-half", o.hbaoHalf, "HBAO: 4x4 texels a pixel (= --hbao-texels 4)");
+    // HBAO buffer resolution.
+    app.add_option("--hbao-texels", o.hbaoTexels,
+                   "HBAO: buffer texels a pixel side: 1 (pixel resolution, the default), 2 or 4")
+        ->check(CLI::IsMember({1, 2, 4}));
     app.add_option("--shadows", o.shadows,
                    "Light visibility: ray (Embree shadow rays) or map (shadow maps)")
         ->check(CLI::IsMember({"ray", "map"}));
@@ -236,7 +240,7 @@ int main(int argc, char** argv) {
         ro.hbao.steps = o.hbaoSteps;
         ro.hbao.angleBiasDegrees = o.hbaoBias;
         ro.hbao.blur = !o.hbaoNoBlur;
-        ro.hbao.halfResolution = o.hbaoHalf;
+        ro.hbao.texelsPerPixel = o.hbaoHalf ? 4 : o.hbaoTexels;
         ro.threads = o.common.threads;
         const deep::Box2i window = render::renderWindow(scene, ro);
         const std::string size = std::to_string(window.max.x - window.min.x + 1) + "x" +
