@@ -117,6 +117,12 @@ float smithVisibility(float nDotL, float nDotV, float alpha) {
     return 0.5f / std::max(gv + gl, 1e-12f);
 }
 
+float widenedRoughness(float roughness, float normalVariance) {
+    if (!(normalVariance > 0)) return roughness;
+    const float a = roughness * roughness;
+    return std::sqrt(std::sqrt(std::min(1.0f, a * a + normalVariance)));
+}
+
 float specularAlbedo(float cosTheta, float roughness) {
     return Tables::lookup(tables().e, cosTheta, roughness);
 }

@@ -49,6 +49,11 @@ BrdfLobes evaluateLobes(const SurfaceParameters& s, const glm::vec3& n, const gl
 /// exact for a constant environment): diffuse and specular parts.
 BrdfLobes environmentReflectance(const SurfaceParameters& s, float nDotV);
 
+/// Specular anti-aliasing: the perceptual roughness whose alpha^2 is roughness^4 +
+/// normalVariance (at most 1), the lobe widened by the spread of normals a shading point stands
+/// for (normalVariance in squared radians). `roughness` itself when normalVariance <= 0.
+float widenedRoughness(float roughness, float normalVariance);
+
 /// Samples a half vector with density D(h) (n.h) for
 /// the unit-square point (u1, u2), in the frame where n = +Z.
 glm::vec3 sampleGgxHalfVector(float alpha, float u1, float u2);

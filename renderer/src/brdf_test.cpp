@@ -38,6 +38,49 @@ glm::vec3 albedo(const SurfaceParameters& s, float mu, int samples, std::uint32_
     return glm::vec3(sum / double(samples));
 }
 
+TEST(Brdf, WideningAtZeroVarianceIsThePlainBrdf) {
+    const glm::vec3 n(0, 0, 1), v = glm::normalize(glm::vec3(0.3f, 0, 1)),
+                                l = glm::normalize(glm::vec3(-0.25f, 0.05f, 1));
+    for (float r : {0.0f, 0.02f, 0.08f, 0.5f, 1.0f}) {
+        EXPECT_EQ(widenedRoughness(r, 0.0f), r);
+        EXPECT_EQ(widenedRoughness(r, -1.0f), r);
+        SurfaceParameters plain;
+        plain.metallic = 1, plain.roughness = r;
+        SurfaceParameters widened = plain;
+        widened.roughness = widenedRoughness(r, 0.0f);
+        const glm::vec3 a = evaluateBrdf(plain, n, l, v), b = evaluateBrdf(widened, n, l, v);
+        EXPECT_EQ(a.x, b.x);
+        EXPECT_EQ(a.z, b.z);
+        // The limit: a vanishing variance changes the lobe by a vanishing amount.
+        if (r >= 0.08f) {
+            widened.roughness = widenedRoughness(r, 1e-9f);
+            const glm::vec3 c = evaluateBrdf(widened, n, l, v);
+            EXPECT_NEAR(c.x, a.x, 1e-4f * a.x) << r;
+        }
+    }
+}
+
+TEST(Brdf, WideningAddsTheVarianceToAlphaSquared) {
+    // alpha^2 = roughness^4 grows by the variance, up to 1.
+    const float r = 0.08f, a2 = r * r * r * r;
+    for (float var : {1e-4f, 0.01f, 0.2f}) {
+        const float w = widenedRoughness(r, var);
+        EXPECT_NEAR(w * w * w * w, a2 + var, 1e-6f * (1 + var)) << var;
+        EXPECT_GT(w, r);
+    }
+    EXPECT_FLOAT_EQ(widenedRoughness(0.5f, 5.0f), 1.0f);
+    // A wider lobe: lower peak, more energy off the mirror direction.
+    const glm::vec3 n(0, 0, 1), v = glm::normalize(glm::vec3(0.3f, 0, 1));
+    const glm::vec3 mirror = glm::vec3(-v.x, -v.y, v.z),
+                    off = glm::normalize(glm::vec3(-0.3f, 0.2f, 1));
+    SurfaceParameters s;
+    s.metallic = 1, s.roughness = r;
+    const glm::vec3 peak = evaluateBrdf(s, n, mirror, v), tail = evaluateBrdf(s, n, off, v);
+    s.roughness = widenedRoughness(r, 0.01f);
+    EXPECT_LT(evaluateBrdf(s, n, mirror, v).x, 0.1f * peak.x);
+    EXPECT_GT(evaluateBrdf(s, n, off, v).x, tail.x);
+}
+
 TEST(Brdf, FresnelLimits) {
     const glm::vec3 f0(0.04f, 0.5f, 0.9f);
     EXPECT_EQ(fresnelSchlick(f0, 1.0f), f0);

@@ -183,9 +183,11 @@ TEST_P(EverythingScene, DeepFlattensToTheFlatRenderAndEveryEffectIsThere) {
             // default collapse differs from the reference by the cost above.
             EXPECT_LT(e.relativeMax, 2e-6) << c;
         } else {
-            // Micropolygons against ray tracing: shading at grid vertices, interpolated, misses
-            // most of the chrome ball's highlight of the spot (max 14 there) and blurs the gobo's
-            // edges on the floor; mean measured 6e-3 in red.
+            // Micropolygons against ray tracing: shading at grid vertices, interpolated, blurs
+            // the gobo's edges on the floor, and the chrome ball's highlight of the spot, far
+            // narrower than a pixel, differs by up to 16.5 (widened at the vertices; the
+            // reference's own camera samples alias it: docs/results/reyes-highlights.md); mean
+            // measured 7.4e-3 in red (6e-3 without the widening).
             EXPECT_LT(e.mean, 1e-2) << c;
         }
     }

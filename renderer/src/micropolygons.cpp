@@ -264,12 +264,18 @@ private:
                     sc_.p1[k] = sc_.p0[k];
                 sc_.r0[k] = camera.project(sc_.p0[k], 0, 0);
                 sc_.r1[k] = g.moving ? camera.project(sc_.p1[k], 0, 0) : sc_.r0[k];
+            }
+        for (int j = 0; j <= nv; ++j)
+            for (int i = 0; i <= nu; ++i) {
+                const std::size_t k = std::size_t(j * cols + i);
                 // Shaded where the vertex is when the shutter opens.
                 const float open = float(cam_.shutterOpen);
                 const glm::vec3 at = g.moving ? glm::mix(sc_.p0[k], sc_.p1[k], open) : sc_.p0[k];
                 ShadingPoint sp{at, sc_.n[k], glm::normalize(camera.origin() - at), g.object};
                 sp.time = open;
                 sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
+                if (shading_.specularWidening > 0)
+                    sp.normalVariance = shading_.specularWidening * neighbourAngle2(i, j, nu, nv);
                 if (shading_.hbao) {
                     const glm::vec3 r = camera.project(at, 0, 0);
                     sp.ao = aoAtRaster(*shading_.aoBuffer, *shading_.hbao, r.x, r.y);
@@ -277,6 +283,22 @@ private:
                 sc_.alpha[k] = shading_.shader->shade(sp, &sc_.values[k * std::size_t(valueCount)]);
             }
         sc_.stats.diced += std::uint64_t(nu) * std::uint64_t(nv);
+    }
+
+    // The largest squared angle between vertex (i, j)'s normal and its grid neighbours'.
+    float neighbourAngle2(int i, int j, int nu, int nv) const {
+        const int cols = nu + 1;
+        const glm::vec3& n = sc_.n[std::size_t(j * cols + i)];
+        float worst = 0;
+        const int di[4] = {-1, 1, 0, 0}, dj[4] = {0, 0, -1, 1};
+        for (int e = 0; e < 4; ++e) {
+            const int a = i + di[e], b = j + dj[e];
+            if (a < 0 || b < 0 || a > nu || b > nv) continue;
+            const float c = std::clamp(glm::dot(n, sc_.n[std::size_t(b * cols + a)]), -1.0f, 1.0f);
+            const float angle = std::acos(c);
+            worst = std::max(worst, angle * angle);
+        }
+        return worst;
     }
 
     // The bound of the micropolygon with corners c; false when it crosses the near plane.

@@ -40,11 +40,15 @@ struct MicropolygonTile {
 };
 
 /// How grid vertices are shaded: the shader, and HBAO read at the vertex's raster position
-/// (aoBuffer and hbao both set, or both null for none).
+/// (aoBuffer and hbao both set, or both null for none). specularWidening > 0: each vertex's
+/// specular lobe is widened by that times the largest squared angle to its grid neighbours'
+/// normals (ShadingPoint::normalVariance), so a highlight narrower than a micropolygon is not
+/// missed or caught by the vertices.
 struct VertexShading {
     const Shader* shader = nullptr;
     const SubpixelBuffer* aoBuffer = nullptr;
     const std::vector<float>* hbao = nullptr;
+    float specularWidening = 0;
 };
 
 class MicropolygonRenderer {

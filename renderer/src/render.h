@@ -23,6 +23,10 @@ struct RenderOptions {
     VisibilityMode mode = VisibilityMode::Ray;
     int samplesPerPixel = 64; ///< 64, 16, 4 or 1 camera samples a pixel; masks stay 8x8
     float shadingRate = 1.0f; ///< micropolygon area in pixels
+    /// Micropolygons: specular lobes widened by this times the squared normal angle a
+    /// micropolygon spans (micropolygons.h VertexShading); 0 = off. 1/6: the normals taken as
+    /// uniform over that angle (variance angle^2 / 12 an axis), alpha^2 grown by twice it.
+    float specularWidening = 1.0f / 6;
     std::uint32_t seed = 0;
     int tileSize = 32;               ///< pixels a tile side
     std::optional<deep::Box2i> crop; ///< pixels to render (inclusive); absent = the whole frame

@@ -219,6 +219,48 @@ TEST(Render, ExactDeepFlattensToTheConventionalRender) {
     EXPECT_LT(worst, 2e-6);
 }
 
+// Specular widening (RenderOptions::specularWidening) follows the normals a micropolygon spans:
+// none on a flat quad, some on a sphere; ray mode shades camera samples and never widens.
+TEST(Render, SpecularWideningActsOnCurvedMicropolygonsOnly) {
+    auto sceneWith = [](const char* objects) {
+        return parseScene(
+            std::string(R"({"camera": {"resolution": [48, 27], "fov": 50, "position": [0, 2, 4],
+            "look_at": [0, 0.3, 0]}, "lights": [{"type": "directional", "direction": [0.3, -1,
+            0.8], "intensity": 3}], "materials": {"glossy": {"color": [0.9, 0.9, 0.9],
+            "metallic": 1, "roughness": 0.08}}, "objects": [)") +
+                objects + "]}",
+            "t.json");
+    };
+    const Scene flat = sceneWith(
+        R"({"type": "quad", "size": [10, 10], "material": "glossy", "transform": {"rotate": [-90, 0, 0]}})");
+    const Scene ball =
+        sceneWith(R"({"type": "sphere", "radius": 0.6, "material": "glossy", "transform":
+        {"translate": [0, 0.6, 0]}})");
+    auto render = [](const Scene& scene, VisibilityMode mode, float widening) {
+        RenderOptions o = optionsFor(mode);
+        o.samplesPerPixel = 16;
+        o.specularWidening = widening;
+        return deep::flatten(renderDeep(scene, o));
+    };
+    auto maxDifference = [](const deep::FlatImage& a, const deep::FlatImage& b) {
+        double worst = 0;
+        for (const char* c : {"R", "G", "B"})
+            for (std::size_t i = 0; i < a.pixelCount(); ++i)
+                worst = std::max(worst, double(std::abs(a.plane(a.findChannel(c))[i] -
+                                                        b.plane(b.findChannel(c))[i])));
+        return worst;
+    };
+    EXPECT_EQ(maxDifference(render(flat, VisibilityMode::Micropolygon, 0),
+                            render(flat, VisibilityMode::Micropolygon, 1)),
+              0.0);
+    EXPECT_EQ(
+        maxDifference(render(ball, VisibilityMode::Ray, 0), render(ball, VisibilityMode::Ray, 1)),
+        0.0);
+    EXPECT_GT(maxDifference(render(ball, VisibilityMode::Micropolygon, 0),
+                            render(ball, VisibilityMode::Micropolygon, 1)),
+              0.01);
+}
+
 TEST(Render, RayAndMicropolygonModesAgree) {
     const Scene scene = sampleScene(160, 90);
     const deep::FlatImage ray = deep::flatten(renderDeep(scene, optionsFor(VisibilityMode::Ray)));

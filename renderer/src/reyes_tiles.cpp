@@ -34,6 +34,7 @@ void renderReyesTile(const Frame& frame, const Tile& tile, ReyesTileScratch& sc,
     mt.raysPerPixel = frame.pattern.raysPerPixel();
     VertexShading shading;
     shading.shader = &*frame.shader;
+    shading.specularWidening = frame.options.specularWidening;
     if (frame.hbao) shading.aoBuffer = &frame.hbao->buffer, shading.hbao = &frame.hbao->ao;
     frame.micropolygons->renderTile(mt, shading, sc.dice, sc.samples);
     if (frame.volumes) addTileMedia(frame, tile.pixels, sc);

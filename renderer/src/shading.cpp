@@ -332,7 +332,7 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
         SurfaceParameters s;
         s.baseColor = base;
         s.metallic = float(m.metallic);
-        s.roughness = float(m.roughness);
+        s.roughness = widenedRoughness(float(m.roughness), p.normalVariance);
         s.specular = float(m.specular);
         s.energyCompensation = m.energyCompensation;
         const glm::vec3& v = p.toCamera;

@@ -101,6 +101,9 @@ struct ShadingPoint {
     float time = 0;         ///< frame time (shadow and AO rays see moving objects there)
     std::uint32_t seed = 0; ///< decorrelates the point's AO rays from its neighbours'
     float ao = -1;          ///< precomputed AO (HBAO) in [0, 1]; < 0: compute it here if needed
+    /// Squared angle (radians^2) of the normals the point stands for (a micropolygon vertex:
+    /// towards its grid neighbours): widens the specular lobe (brdf.h widenedRoughness).
+    float normalVariance = 0;
 };
 
 /// The indirect method `options` resolve to for `scene` (never Scene).

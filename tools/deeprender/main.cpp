@@ -27,6 +27,7 @@ struct Options {
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
     int hbaoTexels = 1;            // HBAO buffer texels a pixel side
+    float specularWidening = 1.0f / 6; // reyes specular anti-aliasing
     std::string indirect = "scene", envDiffuse = "scene";
     int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64,
         vplCompensate = 0;
@@ -116,6 +117,11 @@ int main(int argc, char** argv) {
     app.add_option("--hbao-texels", o.hbaoTexels,
                    "HBAO: buffer texels a pixel side: 1 (pixel resolution, the default), 2 or 4")
         ->check(CLI::IsMember({1, 2, 4}));
+    // reyes specular anti-aliasing.
+    app.add_option("--specular-aa", o.specularWidening,
+                   "reyes: widen specular lobes by this times the squared normal angle a "
+                   "micropolygon spans (0 = off)")
+        ->check(CLI::Range(0.0f, 100.0f));
     app.add_option("--shadows", o.shadows,
                    "Light visibility: ray (Embree shadow rays) or map (shadow maps)")
         ->check(CLI::IsMember({"ray", "map"}));
@@ -194,6 +200,7 @@ int main(int argc, char** argv) {
             o.mode == "reyes" ? render::VisibilityMode::Micropolygon : render::VisibilityMode::Ray;
         ro.samplesPerPixel = o.samples;
         ro.shadingRate = o.shadingRate;
+        ro.specularWidening = o.specularWidening;
         ro.seed = o.seed;
         ro.tileSize = o.tileSize;
         if (!o.crop.empty()) ro.crop = parseCrop(o.crop);
