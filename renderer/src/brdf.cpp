@@ -117,6 +117,50 @@ float smithVisibility(float nDotL, float nDotV, float alpha) {
     return 0.5f / std::max(gv + gl, 1e-12f);
 }
 
+namespace {
+
+// Integral of 1 / (x^2 + y^2 + c2)^2 over [0, x] x [0, y], signed by the quadrant of (x, y).
+// Double precision: the mean over a small rectangle is a difference of close values.
+double lobeCorner(double x, double y, double c2) {
+    const double ax = std::abs(x), ay = std::abs(y);
+    const double sx = std::sqrt(ax * ax + c2), sy = std::sqrt(ay * ay + c2);
+    const double v = (ax / sx * std::atan(ay / sx) + ay / sy * std::atan(ax / sy)) / (2 * c2);
+    return (x < 0) != (y < 0) ? -v : v;
+}
+
+} // namespace
+
+float ggxDFootprint(const glm::vec3& n, const glm::vec3& h, float alpha,
+                    const NormalFootprint& footprint) {
+    alpha = std::max(alpha, 1e-3f);
+    const float nh = std::clamp(glm::dot(n, h), -1.0f, 1.0f);
+    // Orthonormal tangent axes: along the longer span and across it (the skew is ignored); a
+    // span of zero length still has its axis, so h's offset along it counts.
+    const bool uLonger =
+        glm::dot(footprint.spanU, footprint.spanU) >= glm::dot(footprint.spanV, footprint.spanV);
+    glm::vec3 major = uLonger ? footprint.spanU : footprint.spanV;
+    major -= glm::dot(major, n) * n;
+    const float majorLength = glm::length(major);
+    if (!(majorLength > 0)) return ggxD(nh, alpha);
+    const glm::vec3 e1 = major / majorLength, e2 = glm::normalize(glm::cross(n, e1));
+    const float minorLength = std::abs(glm::dot(uLonger ? footprint.spanV : footprint.spanU, e2));
+    const glm::vec3 eu = uLonger ? e1 : e2, ev = uLonger ? e2 : e1;
+    const float a = uLonger ? majorLength : minorLength, b = uLonger ? minorLength : majorLength;
+    // h's offset from n in those axes, in radians.
+    glm::vec3 t = h - nh * n;
+    const float tl = glm::length(t), theta = std::atan2(tl, nh);
+    t = tl > 0 ? t * (theta / tl) : glm::vec3(0);
+    const float hx = glm::dot(t, eu), hy = glm::dot(t, ev);
+    const double c2 = double(alpha) * alpha, q = double(theta) * theta + c2;
+    // Mean of the small-angle lobe over the rectangle; a side far below alpha counts as one.
+    const double ua = std::max(double(a), 1e-3 * alpha), ub = std::max(double(b), 1e-3 * alpha);
+    const double x0 = -0.5 * ua - hx, x1 = 0.5 * ua - hx, y0 = -0.5 * ub - hy, y1 = 0.5 * ub - hy;
+    const double mean = (lobeCorner(x1, y1, c2) - lobeCorner(x0, y1, c2) - lobeCorner(x1, y0, c2) +
+                         lobeCorner(x0, y0, c2)) /
+                        (ua * ub);
+    return ggxD(nh, alpha) * float(mean * q * q);
+}
+
 float widenedRoughness(float roughness, float normalVariance) {
     if (!(normalVariance > 0)) return roughness;
     const float a = roughness * roughness;
@@ -158,7 +202,7 @@ float dielectricSpecularAverage(const SurfaceParameters& s) {
 } // namespace
 
 BrdfLobes evaluateLobes(const SurfaceParameters& s, const glm::vec3& n, const glm::vec3& l,
-                        const glm::vec3& v) {
+                        const glm::vec3& v, const NormalFootprint& footprint) {
     BrdfLobes out;
     const float nl = glm::dot(n, l), nv = glm::dot(n, v);
     if (nl <= 0 || nv <= 0) return out;
@@ -167,7 +211,8 @@ BrdfLobes evaluateLobes(const SurfaceParameters& s, const glm::vec3& n, const gl
     const float alpha = alphaOf(s.roughness);
     const glm::vec3 f0 = f0Of(s);
     const glm::vec3 f = fresnelSchlick(f0, vh);
-    out.specular = ggxD(nh, alpha) * smithVisibility(nl, nv, alpha) * f;
+    const float d = footprint.empty() ? ggxD(nh, alpha) : ggxDFootprint(n, h, alpha, footprint);
+    out.specular = d * smithVisibility(nl, nv, alpha) * f;
     if (s.energyCompensation) {
         const float eAvg = specularAlbedoAverage(s.roughness);
         const float lobe = (1 - specularAlbedo(nl, s.roughness)) *

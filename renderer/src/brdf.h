@@ -34,6 +34,19 @@ float smithVisibility(float nDotL, float nDotV, float alpha);
 float specularAlbedo(float cosTheta, float roughness);
 float specularAlbedoAverage(float roughness);
 
+/// The normals a shading point stands for: n + x spanU + y spanV, x and y uniform in
+/// [-1/2, 1/2] (spanU, spanV in the tangent plane, lengths in radians). Zero spans: n alone.
+struct NormalFootprint {
+    glm::vec3 spanU{0}, spanV{0};
+    bool empty() const { return spanU == glm::vec3(0) && spanV == glm::vec3(0); }
+};
+
+/// GGX D averaged over a footprint of normals around n (closed form of the small-angle lobe
+/// alpha^2 / (pi (theta^2 + alpha^2)^2) over the rectangle, as a ratio to that lobe at n, times
+/// ggxD at n). Equals ggxD(n.h, alpha) for an empty footprint and tends to it as it shrinks.
+float ggxDFootprint(const glm::vec3& n, const glm::vec3& h, float alpha,
+                    const NormalFootprint& footprint);
+
 /// The BRDF f(l, v) (per steradian), both directions on the normal's side; 0 otherwise.
 glm::vec3 evaluateBrdf(const SurfaceParameters& s, const glm::vec3& n, const glm::vec3& l,
                        const glm::vec3& v);
@@ -42,8 +55,9 @@ glm::vec3 evaluateBrdf(const SurfaceParameters& s, const glm::vec3& n, const glm
 struct BrdfLobes {
     glm::vec3 diffuse{0}, specular{0};
 };
+/// A non-empty footprint averages the single-scattering lobe's D over it (ggxDFootprint).
 BrdfLobes evaluateLobes(const SurfaceParameters& s, const glm::vec3& n, const glm::vec3& l,
-                        const glm::vec3& v);
+                        const glm::vec3& v, const NormalFootprint& footprint = {});
 
 /// Reflectance to a uniform environment of radiance 1 seen from v (the split-sum of the lobes,
 /// exact for a constant environment): diffuse and specular parts.

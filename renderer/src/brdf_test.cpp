@@ -193,5 +193,53 @@ TEST(Brdf, EnvironmentReflectanceMatchesTheIntegral) {
         }
 }
 
+// Brute-force mean of ggxD over the normals n + x spanU + y spanV, x, y in [-1/2, 1/2].
+double sampledFootprintMean(const glm::vec3& n, const glm::vec3& h, float alpha,
+                            const NormalFootprint& f, int steps) {
+    double sum = 0;
+    for (int j = 0; j < steps; ++j)
+        for (int i = 0; i < steps; ++i) {
+            const float x = (i + 0.5f) / steps - 0.5f, y = (j + 0.5f) / steps - 0.5f;
+            const glm::vec3 m = glm::normalize(n + x * f.spanU + y * f.spanV);
+            sum += ggxD(glm::dot(m, h), alpha);
+        }
+    return sum / (double(steps) * steps);
+}
+
+TEST(Brdf, FootprintMeanMatchesTheSampledMean) {
+    const glm::vec3 n(0, 0, 1);
+    const float alpha = 0.0064f;
+    // A rectangle, and a segment (a grid's pole: one span of zero length).
+    NormalFootprint rectangle, segment;
+    rectangle.spanU = glm::vec3(0.06f, 0, 0), rectangle.spanV = glm::vec3(0, 0.03f, 0);
+    segment.spanV = glm::vec3(0, 0.04f, 0);
+    for (const NormalFootprint& f : {rectangle, segment})
+        // Half vectors at the footprint's centre, inside it and outside it.
+        for (const glm::vec2 off :
+             {glm::vec2(0, 0), glm::vec2(0.02f, -0.01f), glm::vec2(0.05f, 0.03f)}) {
+            const glm::vec3 h = glm::normalize(glm::vec3(off, 1));
+            const double want = sampledFootprintMean(n, h, alpha, f, 600);
+            EXPECT_NEAR(ggxDFootprint(n, h, alpha, f), want, 0.01 * want)
+                << off.x << " " << off.y << " " << f.spanU.x;
+        }
+}
+
+TEST(Brdf, FootprintTendsToTheLobeAsItShrinks) {
+    const glm::vec3 n = glm::normalize(glm::vec3(0.1f, 0.2f, 1));
+    const glm::vec3 h = glm::normalize(n + glm::vec3(0.004f, -0.003f, 0));
+    const float alpha = 0.0064f, d = ggxD(glm::dot(n, h), alpha);
+    NormalFootprint f;
+    EXPECT_EQ(ggxDFootprint(n, h, alpha, f), d);
+    float previous = HUGE_VALF;
+    for (float span : {0.02f, 0.005f, 0.001f, 0.0002f}) {
+        f.spanU = span * glm::normalize(glm::cross(n, glm::vec3(0, 1, 0)));
+        f.spanV = span * glm::normalize(glm::cross(n, f.spanU));
+        const float error = std::abs(ggxDFootprint(n, h, alpha, f) - d) / d;
+        EXPECT_LT(error, previous) << span;
+        previous = error;
+    }
+    EXPECT_LT(previous, 1e-3f);
+}
+
 } // namespace
 } // namespace render

@@ -276,6 +276,7 @@ private:
                 sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
                 if (shading_.specularWidening > 0)
                     sp.normalVariance = shading_.specularWidening * neighbourAngle2(i, j, nu, nv);
+                if (shading_.footprintFilter) sp.footprint = footprint(i, j, nu, nv);
                 if (shading_.hbao) {
                     const glm::vec3 r = camera.project(at, 0, 0);
                     sp.ao = aoAtRaster(*shading_.aoBuffer, *shading_.hbao, r.x, r.y);
@@ -299,6 +300,21 @@ private:
             worst = std::max(worst, angle * angle);
         }
         return worst;
+    }
+
+    // The normals of vertex (i, j)'s share of the grid: from half-way to the previous neighbour
+    // to half-way to the next on each axis (one-sided at the grid's edges), in the tangent plane.
+    NormalFootprint footprint(int i, int j, int nu, int nv) const {
+        const int cols = nu + 1;
+        auto at = [&](int a, int b) { return sc_.n[std::size_t(b * cols + a)]; };
+        const glm::vec3 n = at(i, j);
+        const glm::vec3 du = 0.5f * (at(std::min(i + 1, nu), j) - at(std::max(i - 1, 0), j)) *
+                             (nu > 0 && i > 0 && i < nu ? 1.0f : 2.0f);
+        const glm::vec3 dv = 0.5f * (at(i, std::min(j + 1, nv)) - at(i, std::max(j - 1, 0))) *
+                             (nv > 0 && j > 0 && j < nv ? 1.0f : 2.0f);
+        NormalFootprint f;
+        f.spanU = du - glm::dot(du, n) * n, f.spanV = dv - glm::dot(dv, n) * n;
+        return f;
     }
 
     // The bound of the micropolygon with corners c; false when it crosses the near plane.

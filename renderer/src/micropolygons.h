@@ -43,12 +43,16 @@ struct MicropolygonTile {
 /// (aoBuffer and hbao both set, or both null for none). specularWidening > 0: each vertex's
 /// specular lobe is widened by that times the largest squared angle to its grid neighbours'
 /// normals (ShadingPoint::normalVariance), so a highlight narrower than a micropolygon is not
-/// missed or caught by the vertices.
+/// missed or caught by the vertices. footprintFilter: the lights' specular lobe is instead
+/// averaged over the normals from half-way to the vertex's neighbours on each grid axis
+/// (ShadingPoint::footprint), which the vertices' interpolation integrates at any rate;
+/// specularWidening then widens the environment's lobe only.
 struct VertexShading {
     const Shader* shader = nullptr;
     const SubpixelBuffer* aoBuffer = nullptr;
     const std::vector<float>* hbao = nullptr;
     float specularWidening = 0;
+    bool footprintFilter = false;
 };
 
 class MicropolygonRenderer {

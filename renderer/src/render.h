@@ -27,6 +27,9 @@ struct RenderOptions {
     /// micropolygon spans (micropolygons.h VertexShading); 0 = off. 1/6: the normals taken as
     /// uniform over that angle (variance angle^2 / 12 an axis), alpha^2 grown by twice it.
     float specularWidening = 1.0f / 6;
+    /// Micropolygons: the lights' specular lobe averaged over each vertex's share of the grid's
+    /// normals (micropolygons.h VertexShading::footprintFilter) instead of widened.
+    bool specularFootprint = false;
     std::uint32_t seed = 0;
     int tileSize = 32;               ///< pixels a tile side
     std::optional<deep::Box2i> crop; ///< pixels to render (inclusive); absent = the whole frame

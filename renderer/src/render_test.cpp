@@ -236,10 +236,12 @@ TEST(Render, SpecularWideningActsOnCurvedMicropolygonsOnly) {
     const Scene ball =
         sceneWith(R"({"type": "sphere", "radius": 0.6, "material": "glossy", "transform":
         {"translate": [0, 0.6, 0]}})");
-    auto render = [](const Scene& scene, VisibilityMode mode, float widening) {
+    auto render = [](const Scene& scene, VisibilityMode mode, float widening,
+                     bool footprint = false) {
         RenderOptions o = optionsFor(mode);
         o.samplesPerPixel = 16;
         o.specularWidening = widening;
+        o.specularFootprint = footprint;
         return deep::flatten(renderDeep(scene, o));
     };
     auto maxDifference = [](const deep::FlatImage& a, const deep::FlatImage& b) {
@@ -253,12 +255,54 @@ TEST(Render, SpecularWideningActsOnCurvedMicropolygonsOnly) {
     EXPECT_EQ(maxDifference(render(flat, VisibilityMode::Micropolygon, 0),
                             render(flat, VisibilityMode::Micropolygon, 1)),
               0.0);
+    EXPECT_EQ(maxDifference(render(flat, VisibilityMode::Micropolygon, 0),
+                            render(flat, VisibilityMode::Micropolygon, 0, true)),
+              0.0);
+    EXPECT_EQ(maxDifference(render(ball, VisibilityMode::Ray, 0),
+                            render(ball, VisibilityMode::Ray, 1, true)),
+              0.0);
     EXPECT_EQ(
         maxDifference(render(ball, VisibilityMode::Ray, 0), render(ball, VisibilityMode::Ray, 1)),
         0.0);
     EXPECT_GT(maxDifference(render(ball, VisibilityMode::Micropolygon, 0),
                             render(ball, VisibilityMode::Micropolygon, 1)),
               0.01);
+}
+
+// A highlight far narrower than a micropolygon (roughness 0.08 on a ball): its energy against a
+// ray render at 8 x 8 times the resolution (36.1; the 64-sample ray render has 13 to 67 over
+// seeds). Averaging the lights' lobe over each vertex's normals keeps it near that at every rate;
+// sampling the lobe at the vertices (no filtering) misses most of it.
+TEST(Render, SpecularFootprintKeepsTheHighlightEnergyAtEveryRate) {
+    const Scene ball = parseScene(
+        R"({"camera": {"resolution": [48, 27], "fov": 50, "position": [0, 2, 4],
+        "look_at": [0, 0.3, 0]}, "lights": [{"type": "directional", "direction": [0.3, -1, 0.8],
+        "intensity": 3}], "materials": {"glossy": {"color": [0.9, 0.9, 0.9], "metallic": 1,
+        "roughness": 0.08}}, "objects": [{"type": "sphere", "radius": 0.6, "material": "glossy",
+        "transform": {"translate": [0, 0.6, 0]}}]})",
+        "t.json");
+    const double reference = 36.1;
+    auto ratio = [&](float rate, bool footprint) {
+        RenderOptions o = optionsFor(VisibilityMode::Micropolygon);
+        o.shadingRate = rate;
+        o.specularWidening = 0;
+        o.specularFootprint = footprint;
+        const deep::FlatImage image = deep::flatten(renderDeep(ball, o));
+        const float* r = image.plane(image.findChannel("R"));
+        double sum = 0;
+        for (std::size_t i = 0; i < image.pixelCount(); ++i) sum += r[i];
+        return sum / reference;
+    };
+    double filtered = 0, point = 0;
+    const float rates[] = {1.0f, 0.5f, 0.25f, 0.1f};
+    for (float rate : rates) {
+        const double f = ratio(rate, true);
+        EXPECT_GT(f, 0.65) << rate;
+        EXPECT_LT(f, 1.25) << rate;
+        filtered += f / 4, point += ratio(rate, false) / 4;
+    }
+    EXPECT_NEAR(filtered, 1.0, 0.1);
+    EXPECT_LT(point, 0.4);
 }
 
 TEST(Render, RayAndMicropolygonModesAgree) {

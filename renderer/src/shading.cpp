@@ -336,6 +336,10 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
         s.specular = float(m.specular);
         s.energyCompensation = m.energyCompensation;
         const glm::vec3& v = p.toCamera;
+        // A footprint filters the lights' lobe itself: the unwidened roughness there.
+        const bool filtered = !p.footprint.empty();
+        SurfaceParameters sharp = s;
+        sharp.roughness = float(m.roughness);
         LightSample ls;
         for (std::size_t i = 0; i < lights_.size(); ++i) {
             if (!lights_.sample(i, p.position, ls)) continue;
@@ -343,7 +347,7 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
             if (cosine <= 0) continue;
             const float shadow = lightVisibility(i, ls, p.position, n, p.time);
             if (shadow <= 0) continue;
-            const BrdfLobes f = evaluateLobes(s, n, ls.toLight, v);
+            const BrdfLobes f = evaluateLobes(filtered ? sharp : s, n, ls.toLight, v, p.footprint);
             const glm::vec3 e = ls.radiance * (cosine * shadow);
             diffuse += f.diffuse * e;
             specular += f.specular * e;

@@ -12,6 +12,7 @@
 // Matte objects emit nothing and hold out (flag 0x02).
 #pragma once
 
+#include "brdf.h"
 #include "lights.h"
 #include "scene.h"
 #include "vpl.h"
@@ -104,6 +105,10 @@ struct ShadingPoint {
     /// Squared angle (radians^2) of the normals the point stands for (a micropolygon vertex:
     /// towards its grid neighbours): widens the specular lobe (brdf.h widenedRoughness).
     float normalVariance = 0;
+    /// The normals the point stands for (a micropolygon vertex: half-way to its grid
+    /// neighbours): non-empty, the light sources' specular lobe is averaged over them
+    /// (brdf.h ggxDFootprint) and normalVariance widens the environment's only.
+    NormalFootprint footprint{};
 };
 
 /// The indirect method `options` resolve to for `scene` (never Scene).

@@ -26,8 +26,9 @@ struct Options {
     float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
-    int hbaoTexels = 1;            // HBAO buffer texels a pixel side
+    int hbaoTexels = 1;                // HBAO buffer texels a pixel side
     float specularWidening = 1.0f / 6; // reyes specular anti-aliasing
+    std::string specularFilter = "widen";
     std::string indirect = "scene", envDiffuse = "scene";
     int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64,
         vplCompensate = 0;
@@ -122,6 +123,10 @@ int main(int argc, char** argv) {
                    "reyes: widen specular lobes by this times the squared normal angle a "
                    "micropolygon spans (0 = off)")
         ->check(CLI::Range(0.0f, 100.0f));
+    app.add_option("--specular-filter", o.specularFilter,
+                   "reyes: lights' specular lobe widened (widen) or averaged over each vertex's "
+                   "normals (footprint)")
+        ->check(CLI::IsMember({"widen", "footprint"}));
     app.add_option("--shadows", o.shadows,
                    "Light visibility: ray (Embree shadow rays) or map (shadow maps)")
         ->check(CLI::IsMember({"ray", "map"}));
@@ -201,6 +206,7 @@ int main(int argc, char** argv) {
         ro.samplesPerPixel = o.samples;
         ro.shadingRate = o.shadingRate;
         ro.specularWidening = o.specularWidening;
+        ro.specularFootprint = o.specularFilter == "footprint";
         ro.seed = o.seed;
         ro.tileSize = o.tileSize;
         if (!o.crop.empty()) ro.crop = parseCrop(o.crop);
