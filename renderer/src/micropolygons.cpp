@@ -276,7 +276,12 @@ private:
                 sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
                 if (shading_.specularWidening > 0)
                     sp.normalVariance = shading_.specularWidening * neighbourAngle2(i, j, nu, nv);
-                if (shading_.footprintFilter) sp.footprint = footprint(i, j, nu, nv);
+                if (shading_.footprintFilter) {
+                    sp.footprint = footprint(i, j, nu, nv, sc_.n);
+                    const NormalFootprint d = footprint(i, j, nu, nv, sc_.p0);
+                    sp.footprintPositionU = d.spanU, sp.footprintPositionV = d.spanV;
+                    sp.cameraDistance = glm::length(camera.origin() - at);
+                }
                 if (shading_.hbao) {
                     const glm::vec3 r = camera.project(at, 0, 0);
                     sp.ao = aoAtRaster(*shading_.aoBuffer, *shading_.hbao, r.x, r.y);
@@ -302,12 +307,14 @@ private:
         return worst;
     }
 
-    // The normals of vertex (i, j)'s share of the grid: from half-way to the previous neighbour
-    // to half-way to the next on each axis (one-sided at the grid's edges), in the tangent plane.
-    NormalFootprint footprint(int i, int j, int nu, int nv) const {
+    // The normals (or positions) of vertex (i, j)'s share of the grid: from half-way to the
+    // previous neighbour to half-way to the next on each axis (one-sided at the grid's edges), in
+    // the tangent plane. Of `field` (normals, or positions: then the spans are not projected).
+    NormalFootprint footprint(int i, int j, int nu, int nv,
+                              const std::vector<glm::vec3>& field) const {
         const int cols = nu + 1;
-        auto at = [&](int a, int b) { return sc_.n[std::size_t(b * cols + a)]; };
-        const glm::vec3 n = at(i, j);
+        auto at = [&](int a, int b) { return field[std::size_t(b * cols + a)]; };
+        const glm::vec3 n = &field == &sc_.n ? at(i, j) : glm::vec3(0);
         const glm::vec3 du = 0.5f * (at(std::min(i + 1, nu), j) - at(std::max(i - 1, 0), j)) *
                              (nu > 0 && i > 0 && i < nu ? 1.0f : 2.0f);
         const glm::vec3 dv = 0.5f * (at(i, std::min(j + 1, nv)) - at(i, std::max(j - 1, 0))) *

@@ -312,6 +312,27 @@ glm::vec3 Shader::environmentDiffuse(const ShadingPoint& p, const glm::vec3& n) 
     return sum / float(count);
 }
 
+NormalFootprint Shader::relativeFootprint(const ShadingPoint& p, const glm::vec3& n,
+                                          std::size_t light, const LightSample& ls) const {
+    // The half vector at the footprint's ends (light and view seen from there), so the spans
+    // are those of n - h, the lobe's argument, not of n alone.
+    auto halfAt = [&](const glm::vec3& d) {
+        LightSample there;
+        const glm::vec3 l =
+            lights_.sample(light, p.position + d, there) ? there.toLight : ls.toLight;
+        const glm::vec3 v =
+            p.cameraDistance > 0 ? glm::normalize(p.toCamera * p.cameraDistance - d) : p.toCamera;
+        return glm::normalize(l + v);
+    };
+    const float side = glm::dot(n, p.normal) < 0 ? -1.0f : 1.0f; // two-sided: n flipped
+    NormalFootprint f;
+    f.spanU = side * p.footprint.spanU -
+              (halfAt(0.5f * p.footprintPositionU) - halfAt(-0.5f * p.footprintPositionU));
+    f.spanV = side * p.footprint.spanV -
+              (halfAt(0.5f * p.footprintPositionV) - halfAt(-0.5f * p.footprintPositionV));
+    return f;
+}
+
 float Shader::shade(const ShadingPoint& p, float* values) const {
     const Object& o = scene_.objects[std::size_t(p.object)];
     const Material& m = o.material;
@@ -347,7 +368,9 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
             if (cosine <= 0) continue;
             const float shadow = lightVisibility(i, ls, p.position, n, p.time);
             if (shadow <= 0) continue;
-            const BrdfLobes f = evaluateLobes(filtered ? sharp : s, n, ls.toLight, v, p.footprint);
+            const BrdfLobes f =
+                evaluateLobes(filtered ? sharp : s, n, ls.toLight, v,
+                              filtered ? relativeFootprint(p, n, i, ls) : p.footprint);
             const glm::vec3 e = ls.radiance * (cosine * shadow);
             diffuse += f.diffuse * e;
             specular += f.specular * e;

@@ -109,6 +109,10 @@ struct ShadingPoint {
     /// neighbours): non-empty, the light sources' specular lobe is averaged over them
     /// (brdf.h ggxDFootprint) and normalVariance widens the environment's only.
     NormalFootprint footprint{};
+    /// The positions across the footprint (world, from the first to the last of each span's
+    /// ends) and the distance to the eye: the half vector's change across it counts too.
+    glm::vec3 footprintPositionU{0}, footprintPositionV{0};
+    float cameraDistance = 0;
 };
 
 /// The indirect method `options` resolve to for `scene` (never Scene).
@@ -136,6 +140,8 @@ public:
     EnvironmentDiffuseMethod environmentDiffuseMethod() const { return environmentDiffuse_; }
 
 private:
+    NormalFootprint relativeFootprint(const ShadingPoint& p, const glm::vec3& n, std::size_t light,
+                                      const LightSample& ls) const;
     float transmittance(const glm::vec3& p, const glm::vec3& n, const glm::vec3& toLight,
                         float distance, float time) const;
     float lightVisibility(std::size_t light, const LightSample& ls, const glm::vec3& p,
