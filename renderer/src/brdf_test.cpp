@@ -38,6 +38,49 @@ glm::vec3 albedo(const SurfaceParameters& s, float mu, int samples, std::uint32_
     return glm::vec3(sum / double(samples));
 }
 
+TEST(Brdf, WideningAtZeroVarianceIsThePlainBrdf) {
+    const glm::vec3 n(0, 0, 1), v = glm::normalize(glm::vec3(0.3f, 0, 1)),
+                                l = glm::normalize(glm::vec3(-0.25f, 0.05f, 1));
+    for (float r : {0.0f, 0.02f, 0.08f, 0.5f, 1.0f}) {
+        EXPECT_EQ(widenedRoughness(r, 0.0f), r);
+        EXPECT_EQ(widenedRoughness(r, -1.0f), r);
+        SurfaceParameters plain;
+        plain.metallic = 1, plain.roughness = r;
+        SurfaceParameters widened = plain;
+        widened.roughness = widenedRoughness(r, 0.0f);
+        const glm::vec3 a = evaluateBrdf(plain, n, l, v), b = evaluateBrdf(widened, n, l, v);
+        EXPECT_EQ(a.x, b.x);
+        EXPECT_EQ(a.z, b.z);
+        // The limit: a vanishing variance changes the lobe by a vanishing amount.
+        if (r >= 0.08f) {
+            widened.roughness = widenedRoughness(r, 1e-9f);
+            const glm::vec3 c = evaluateBrdf(widened, n, l, v);
+            EXPECT_NEAR(c.x, a.x, 1e-4f * a.x) << r;
+        }
+    }
+}
+
+TEST(Brdf, WideningAddsTheVarianceToAlphaSquared) {
+    // alpha^2 = roughness^4 grows by the variance, up to 1.
+    const float r = 0.08f, a2 = r * r * r * r;
+    for (float var : {1e-4f, 0.01f, 0.2f}) {
+        const float w = widenedRoughness(r, var);
+        EXPECT_NEAR(w * w * w * w, a2 + var, 1e-6f * (1 + var)) << var;
+        EXPECT_GT(w, r);
+    }
+    EXPECT_FLOAT_EQ(widenedRoughness(0.5f, 5.0f), 1.0f);
+    // A wider lobe: lower peak, more energy off the mirror direction.
+    const glm::vec3 n(0, 0, 1), v = glm::normalize(glm::vec3(0.3f, 0, 1));
+    const glm::vec3 mirror = glm::vec3(-v.x, -v.y, v.z),
+                    off = glm::normalize(glm::vec3(-0.3f, 0.2f, 1));
+    SurfaceParameters s;
+    s.metallic = 1, s.roughness = r;
+    const glm::vec3 peak = evaluateBrdf(s, n, mirror, v), tail = evaluateBrdf(s, n, off, v);
+    s.roughness = widenedRoughness(r, 0.01f);
+    EXPECT_LT(evaluateBrdf(s, n, mirror, v).x, 0.1f * peak.x);
+    EXPECT_GT(evaluateBrdf(s, n, off, v).x, tail.x);
+}
+
 TEST(Brdf, FresnelLimits) {
     const glm::vec3 f0(0.04f, 0.5f, 0.9f);
     EXPECT_EQ(fresnelSchlick(f0, 1.0f), f0);
@@ -148,6 +191,54 @@ TEST(Brdf, EnvironmentReflectanceMatchesTheIntegral) {
                 EXPECT_NEAR(env.diffuse[c] + env.specular[c], mc[c], 0.01f)
                     << roughness << " " << metallic;
         }
+}
+
+// Brute-force mean of ggxD over the normals n + x spanU + y spanV, x, y in [-1/2, 1/2].
+double sampledFootprintMean(const glm::vec3& n, const glm::vec3& h, float alpha,
+                            const NormalFootprint& f, int steps) {
+    double sum = 0;
+    for (int j = 0; j < steps; ++j)
+        for (int i = 0; i < steps; ++i) {
+            const float x = (i + 0.5f) / steps - 0.5f, y = (j + 0.5f) / steps - 0.5f;
+            const glm::vec3 m = glm::normalize(n + x * f.spanU + y * f.spanV);
+            sum += ggxD(glm::dot(m, h), alpha);
+        }
+    return sum / (double(steps) * steps);
+}
+
+TEST(Brdf, FootprintMeanMatchesTheSampledMean) {
+    const glm::vec3 n(0, 0, 1);
+    const float alpha = 0.0064f;
+    // A rectangle, and a segment (a grid's pole: one span of zero length).
+    NormalFootprint rectangle, segment;
+    rectangle.spanU = glm::vec3(0.06f, 0, 0), rectangle.spanV = glm::vec3(0, 0.03f, 0);
+    segment.spanV = glm::vec3(0, 0.04f, 0);
+    for (const NormalFootprint& f : {rectangle, segment})
+        // Half vectors at the footprint's centre, inside it and outside it.
+        for (const glm::vec2 off :
+             {glm::vec2(0, 0), glm::vec2(0.02f, -0.01f), glm::vec2(0.05f, 0.03f)}) {
+            const glm::vec3 h = glm::normalize(glm::vec3(off, 1));
+            const double want = sampledFootprintMean(n, h, alpha, f, 600);
+            EXPECT_NEAR(ggxDFootprint(n, h, alpha, f), want, 0.01 * want)
+                << off.x << " " << off.y << " " << f.spanU.x;
+        }
+}
+
+TEST(Brdf, FootprintTendsToTheLobeAsItShrinks) {
+    const glm::vec3 n = glm::normalize(glm::vec3(0.1f, 0.2f, 1));
+    const glm::vec3 h = glm::normalize(n + glm::vec3(0.004f, -0.003f, 0));
+    const float alpha = 0.0064f, d = ggxD(glm::dot(n, h), alpha);
+    NormalFootprint f;
+    EXPECT_EQ(ggxDFootprint(n, h, alpha, f), d);
+    float previous = HUGE_VALF;
+    for (float span : {0.02f, 0.005f, 0.001f, 0.0002f}) {
+        f.spanU = span * glm::normalize(glm::cross(n, glm::vec3(0, 1, 0)));
+        f.spanV = span * glm::normalize(glm::cross(n, f.spanU));
+        const float error = std::abs(ggxDFootprint(n, h, alpha, f) - d) / d;
+        EXPECT_LT(error, previous) << span;
+        previous = error;
+    }
+    EXPECT_LT(previous, 1e-3f);
 }
 
 } // namespace

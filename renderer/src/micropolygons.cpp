@@ -298,12 +298,24 @@ private:
                     for (int t = 1; t < kSlices; ++t)
                         sc_.rSlices[k * (kSlices - 1) + std::size_t(t - 1)] = camera.project(
                             glm::mix(sc_.p0[k], sc_.p1[k], float(t) / kSlices), 0, 0);
+            }
+        for (int j = 0; j <= nv; ++j)
+            for (int i = 0; i <= nu; ++i) {
+                const std::size_t k = std::size_t(j * cols + i);
                 // Shaded where the vertex is when the shutter opens.
                 const float open = float(cam_.shutterOpen);
                 const glm::vec3 at = g.moving ? glm::mix(sc_.p0[k], sc_.p1[k], open) : sc_.p0[k];
                 ShadingPoint sp{at, sc_.n[k], glm::normalize(camera.origin() - at), g.object};
                 sp.time = open;
                 sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
+                if (shading_.specularWidening > 0)
+                    sp.normalVariance = shading_.specularWidening * neighbourAngle2(i, j, nu, nv);
+                if (shading_.footprintFilter) {
+                    sp.footprint = footprint(i, j, nu, nv, sc_.n);
+                    const NormalFootprint d = footprint(i, j, nu, nv, sc_.p0);
+                    sp.footprintPositionU = d.spanU, sp.footprintPositionV = d.spanV;
+                    sp.cameraDistance = glm::length(camera.origin() - at);
+                }
                 if (shading_.hbao) {
                     const glm::vec3 r = camera.project(at, 0, 0);
                     sp.ao = aoAtRaster(*shading_.aoBuffer, *shading_.hbao, r.x, r.y);
@@ -311,6 +323,39 @@ private:
                 sc_.alpha[k] = shading_.shader->shade(sp, &sc_.values[k * std::size_t(valueCount)]);
             }
         sc_.stats.diced += std::uint64_t(nu) * std::uint64_t(nv);
+    }
+
+    // The largest squared angle between vertex (i, j)'s normal and its grid neighbours'.
+    float neighbourAngle2(int i, int j, int nu, int nv) const {
+        const int cols = nu + 1;
+        const glm::vec3& n = sc_.n[std::size_t(j * cols + i)];
+        float worst = 0;
+        const int di[4] = {-1, 1, 0, 0}, dj[4] = {0, 0, -1, 1};
+        for (int e = 0; e < 4; ++e) {
+            const int a = i + di[e], b = j + dj[e];
+            if (a < 0 || b < 0 || a > nu || b > nv) continue;
+            const float c = std::clamp(glm::dot(n, sc_.n[std::size_t(b * cols + a)]), -1.0f, 1.0f);
+            const float angle = std::acos(c);
+            worst = std::max(worst, angle * angle);
+        }
+        return worst;
+    }
+
+    // The normals (or positions) of vertex (i, j)'s share of the grid: from half-way to the
+    // previous neighbour to half-way to the next on each axis (one-sided at the grid's edges), in
+    // the tangent plane. Of `field` (normals, or positions: then the spans are not projected).
+    NormalFootprint footprint(int i, int j, int nu, int nv,
+                              const std::vector<glm::vec3>& field) const {
+        const int cols = nu + 1;
+        auto at = [&](int a, int b) { return field[std::size_t(b * cols + a)]; };
+        const glm::vec3 n = &field == &sc_.n ? at(i, j) : glm::vec3(0);
+        const glm::vec3 du = 0.5f * (at(std::min(i + 1, nu), j) - at(std::max(i - 1, 0), j)) *
+                             (nu > 0 && i > 0 && i < nu ? 1.0f : 2.0f);
+        const glm::vec3 dv = 0.5f * (at(i, std::min(j + 1, nv)) - at(i, std::max(j - 1, 0))) *
+                             (nv > 0 && j > 0 && j < nv ? 1.0f : 2.0f);
+        NormalFootprint f;
+        f.spanU = du - glm::dot(du, n) * n, f.spanV = dv - glm::dot(dv, n) * n;
+        return f;
     }
 
     // The bound of the micropolygon with corners c; false when it crosses the near plane.

@@ -12,6 +12,7 @@
 // Matte objects emit nothing and hold out (flag 0x02).
 #pragma once
 
+#include "brdf.h"
 #include "lights.h"
 #include "scene.h"
 #include "vpl.h"
@@ -101,6 +102,17 @@ struct ShadingPoint {
     float time = 0;         ///< frame time (shadow and AO rays see moving objects there)
     std::uint32_t seed = 0; ///< decorrelates the point's AO rays from its neighbours'
     float ao = -1;          ///< precomputed AO (HBAO) in [0, 1]; < 0: compute it here if needed
+    /// Squared angle (radians^2) of the normals the point stands for (a micropolygon vertex:
+    /// towards its grid neighbours): widens the specular lobe (brdf.h widenedRoughness).
+    float normalVariance = 0;
+    /// The normals the point stands for (a micropolygon vertex: half-way to its grid
+    /// neighbours): non-empty, the light sources' specular lobe is averaged over them
+    /// (brdf.h ggxDFootprint) and normalVariance widens the environment's only.
+    NormalFootprint footprint{};
+    /// The positions across the footprint (world, from the first to the last of each span's
+    /// ends) and the distance to the eye: the half vector's change across it counts too.
+    glm::vec3 footprintPositionU{0}, footprintPositionV{0};
+    float cameraDistance = 0;
 };
 
 /// The indirect method `options` resolve to for `scene` (never Scene).
@@ -132,6 +144,8 @@ public:
     EnvironmentDiffuseMethod environmentDiffuseMethod() const { return environmentDiffuse_; }
 
 private:
+    NormalFootprint relativeFootprint(const ShadingPoint& p, const glm::vec3& n, std::size_t light,
+                                      const LightSample& ls) const;
     float transmittance(const glm::vec3& p, const glm::vec3& n, const glm::vec3& toLight,
                         float distance, float time) const;
     float lightVisibility(std::size_t light, const LightSample& ls, const glm::vec3& p,

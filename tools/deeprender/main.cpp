@@ -27,6 +27,9 @@ struct Options {
     float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
+    int hbaoTexels = 1;                // HBAO buffer texels a pixel side
+    float specularWidening = 1.0f / 6; // reyes specular anti-aliasing
+    std::string specularFilter = "widen";
     std::string indirect = "scene", envDiffuse = "scene";
     int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64,
         vplCompensate = 0;
@@ -120,8 +123,20 @@ int main(int argc, char** argv) {
     app.add_option("--hbao-bias", o.hbaoBias, "HBAO: angle bias, degrees")
         ->check(CLI::Range(0.0f, 60.0f));
     app.add_flag("--hbao-no-blur", o.hbaoNoBlur, "HBAO: skip the cross-bilateral blur");
-    app.add_flag("--hbao-half", o.hbaoHalf,
-                 "HBAO: compute at half resolution (4x4 texels a pixel)");
+    app.add_flag("--hbao-half", o.hbaoHalf, "HBAO: 4x4 texels a pixel (= --hbao-texels 4)");
+    // HBAO buffer resolution.
+    app.add_option("--hbao-texels", o.hbaoTexels,
+                   "HBAO: buffer texels a pixel side: 1 (pixel resolution, the default), 2 or 4")
+        ->check(CLI::IsMember({1, 2, 4}));
+    // reyes specular anti-aliasing.
+    app.add_option("--specular-aa", o.specularWidening,
+                   "reyes: widen specular lobes by this times the squared normal angle a "
+                   "micropolygon spans (0 = off)")
+        ->check(CLI::Range(0.0f, 100.0f));
+    app.add_option("--specular-filter", o.specularFilter,
+                   "reyes: lights' specular lobe widened (widen) or averaged over each vertex's "
+                   "normals (footprint)")
+        ->check(CLI::IsMember({"widen", "footprint"}));
     app.add_option("--shadows", o.shadows,
                    "Light visibility: ray (Embree shadow rays) or map (shadow maps)")
         ->check(CLI::IsMember({"ray", "map"}));
@@ -201,6 +216,8 @@ int main(int argc, char** argv) {
             o.mode == "reyes" ? render::VisibilityMode::Micropolygon : render::VisibilityMode::Ray;
         ro.samplesPerPixel = o.samples;
         ro.shadingRate = o.shadingRate;
+        ro.specularWidening = o.specularWidening;
+        ro.specularFootprint = o.specularFilter == "footprint";
         ro.seed = o.seed;
         ro.tileSize = o.tileSize;
         if (!o.crop.empty()) ro.crop = parseCrop(o.crop);
@@ -247,7 +264,7 @@ int main(int argc, char** argv) {
         ro.hbao.steps = o.hbaoSteps;
         ro.hbao.angleBiasDegrees = o.hbaoBias;
         ro.hbao.blur = !o.hbaoNoBlur;
-        ro.hbao.halfResolution = o.hbaoHalf;
+        ro.hbao.texelsPerPixel = o.hbaoHalf ? 4 : o.hbaoTexels;
         ro.threads = o.common.threads;
         const deep::Box2i window = render::renderWindow(scene, ro);
         const std::string size = std::to_string(window.max.x - window.min.x + 1) + "x" +
