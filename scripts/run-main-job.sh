@@ -1,19 +1,24 @@
 #!/usr/bin/env bash
 # The main job, from a clean clone: installs what is missing, builds, renders the two elements of
-# the default sample scene (samples/scenes/comp_set.json: floor, wall and a crate, ray traced;
-# comp_character.json: a motion-blurred ball in front of the crate and a translucent disk, as
-# micropolygons) as deep EXRs with subpixel masks, holds the set out by the character, merges,
-# flattens, and checks the composite against one render of the whole scene. Writes into out/:
+# the default sample scene (samples/scenes/comp_set_fog.json: floor, wall and a crate in a haze lit
+# by the sky and a gobo spot, ray traced; comp_character_lit.json: a motion-blurred ball in front
+# of the crate and a translucent disk, as micropolygons) as deep EXRs with subpixel masks and
+# volumetric samples, holds the set out by the character, merges, flattens, defocuses, and checks
+# the flattened composite against one render of the whole scene and the defocused one against a
+# thin-lens render of it. Writes into out/:
 #   set.exr, character.exr      the rendered elements (deep, masks, flags, id channel)
 #   set_holdout.png             the set cut out by the character (character marked matte, merged)
 #   comp.exr, comp.png          both elements merged; flattened with a Gaussian filter
 #   comp_defocus.png            the merge through a thin lens focused on the ball (deep defocus:
-#                               the crate shows through the blurred edges of the disk)
+#                               the crate shows through the blurred edges of the disk, the haze
+#                               blurs by its own depth)
 #   comp_reference.png          the whole scene rendered at once, conventionally (the truth)
+#   comp_defocus_reference.png  the whole scene rendered at once through the same thin lens
 #   legacy_vs_masks.png         OpenEXR 2.0 flatten | subpixel-mask flatten of the same merge,
 #                               labelled, their errors against the reference (|flatten - reference|
 #                               x 10), and 8x close-ups where the ball meets the crate
-# It prints both flattens' errors against the reference (mean, max, pixels off by more than 0.05).
+# It prints both flattens' errors against the reference and the defocus's against the thin-lens
+# render (mean, max, pixels off by more than 0.05).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 cd "$here"
@@ -34,10 +39,10 @@ mkdir -p out
 quiet=()
 [ -t 2 ] || quiet=(--quiet)
 
-step "render the set (ray mode, 64 samples a pixel)"; s=$(now)
-"$bin/deeprender" $scenes/comp_set.json -o out/set.exr --aov id --force "${quiet[@]}"; took "$s"
+step "render the set in haze (ray mode, 64 samples a pixel)"; s=$(now)
+"$bin/deeprender" $scenes/comp_set_fog.json -o out/set.exr --aov id --force "${quiet[@]}"; took "$s"
 step "render the character (micropolygons, motion blur)"; s=$(now)
-"$bin/deeprender" $scenes/comp_character.json --mode reyes -o out/character.exr --aov id --force "${quiet[@]}"; took "$s"
+"$bin/deeprender" $scenes/comp_character_lit.json --mode reyes -o out/character.exr --aov id --force "${quiet[@]}"; took "$s"
 step "hold the set out by the character"; s=$(now)
 "$bin/exrdeepedit" out/character.exr -o out/character_matte.exr --set-matte --force
 "$bin/exrdeepmerge" out/set.exr out/character_matte.exr -o out/set_holdout.exr --force
@@ -48,10 +53,18 @@ step "merge the elements, flatten (Gaussian)"; s=$(now)
 step "deep defocus (f/2, focus on the ball)"; s=$(now)
 # The camera's 38 degree view is a 52.3 mm lens on a 36 mm filmback; scene units of 10 cm make
 # the set a miniature, so f/2 gives a visible depth of field.
-"$bin/exrdeepdefocus" out/comp.exr -o out/comp_defocus.png --focal-length 52.3 --filmback 36 --fstop 2 \
-  --focus-distance 6.2 --scene-unit 0.1 --force "${quiet[@]}" > /dev/null; took "$s"
+# comp_all_fog_lens.json is comp_all_fog.json with that lens: aperture radius 52.3 / (2 x 2) mm,
+# 0.13075 units, focused at 6.2 units.
+"$bin/exrdeepdefocus" out/comp.exr -o out/.comp_defocus.exr --focal-length 52.3 --filmback 36 --fstop 2 \
+  --focus-distance 6.2 --scene-unit 0.1 --force "${quiet[@]}" > /dev/null
+oiiotool out/.comp_defocus.exr --ch R,G,B,A -o out/comp_defocus.png; took "$s"
+step "reference: the whole scene through that lens"; s=$(now)
+"$bin/deeprender" $scenes/comp_all_fog_lens.json --flat out/.comp_defocus_reference.exr --force "${quiet[@]}"
+oiiotool out/.comp_defocus_reference.exr --ch R,G,B,A -o out/comp_defocus_reference.png
+dof_diff=$(oiiotool out/.comp_defocus.exr --ch R,G,B,A out/.comp_defocus_reference.exr --ch R,G,B,A --fail 0.05 --diff 2>&1 || true)
+took "$s"
 step "reference: the whole scene in one render"; s=$(now)
-"$bin/deeprender" $scenes/comp_all.json --flat out/comp_reference.exr --force --quiet
+"$bin/deeprender" $scenes/comp_all_fog.json --flat out/comp_reference.exr --force --quiet
 "$bin/exrdeepflatten" out/comp.exr -o out/.comp_box.exr --no-depth --force
 oiiotool out/comp_reference.exr -o out/comp_reference.png
 diff=$(oiiotool out/.comp_box.exr --ch R,G,B,A out/comp_reference.exr --ch R,G,B,A --diff 2>&1 || true); took "$s"
@@ -94,7 +107,7 @@ oiiotool out/.top.png --pattern constant:color=1,1,1,1 "${wide}x${tall}" 4 --pas
   out/.middle.png --swap --paste "+0+$(( top_h + 8 ))" \
   out/.bottom.png --swap --paste "+0+$(( top_h + 8 + mid_h + 8 ))" -o out/legacy_vs_masks.png
 rm -f out/.legacy_zoom.png out/.masks_zoom.png out/.legacy_frame.png out/.masks_frame.png out/.top.png out/.bottom.png out/.comp_box.png out/.comp_box.exr \
-      out/.comp_coverage.exr out/character_matte.exr out/set_holdout.exr out/.comp_legacy.exr out/.legacy_err.png \
+      out/.comp_coverage.exr out/character_matte.exr out/set_holdout.exr out/.comp_legacy.exr out/.legacy_err.png out/.comp_defocus.exr out/.comp_defocus_reference.exr \
       out/.masks_err.png out/.middle.png
 took "$s"
 
@@ -114,8 +127,12 @@ echo "Flattened merge (box) against the one-render reference, legacy vs masks (m
 printf '  %-38s %s\n' "OpenEXR 2.0 flatten (no masks):" "$(errors "$legacy_diff")"
 printf '  %-38s %s\n' "subpixel-mask flatten:" "$(errors "$masks_diff")"
 echo
+echo "Deep defocus of the merge against the whole scene rendered through the same lens (64 lens samples"
+echo "a pixel: the reference has sampling noise of its own, measured in docs/defocus.md):"
+printf '  %-38s %s\n' "deep defocus:" "$(errors "$dof_diff")"
+echo
 echo "Outputs in $here/out:"
-for f in out/set.exr out/character.exr out/set_holdout.png out/comp.exr out/comp.png out/comp_defocus.png out/comp_reference.png \
+for f in out/set.exr out/character.exr out/set_holdout.png out/comp.exr out/comp.png out/comp_defocus.png out/comp_reference.png out/comp_defocus_reference.png \
          out/legacy_vs_masks.png; do
   printf '  %-28s %s\n' "$f" "$(du -h "$f" | cut -f1)"
 done
