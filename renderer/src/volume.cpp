@@ -465,6 +465,21 @@ struct VolumeIntegrator::Impl {
         return d;
     }
 
+    // The depths (1 + depthRatio)^k strictly inside (r0, r1), at most kMaxLatticeCuts of them
+    // (the nearest: a run from 1e-6 to 1e30 at ratio 0.1 would be 1,100). The same k gives the
+    // same float on every ray.
+    void depthLattice(float r0, float r1, std::vector<float>& cuts) const {
+        constexpr int kMaxLatticeCuts = 1024;
+        const double step = std::log1p(double(options.depthRatio));
+        const double lo = std::max(double(r0), 1e-6 * double(r1));
+        if (!(lo > 0) || !(double(r1) > lo)) return;
+        for (long k = long(std::floor(std::log(lo) / step)), n = 0; n < kMaxLatticeCuts; ++k, ++n) {
+            const float t = float(std::exp(double(k) * step));
+            if (t >= r1) break;
+            if (t > r0) cuts.push_back(t);
+        }
+    }
+
     void run(const Ray& r, float r0, float r1, const std::vector<float>& surfaceCuts, Scratch& sc,
              std::vector<VolumeSegment>& out) const {
         const std::size_t lightCount = geometry.size();
@@ -488,6 +503,7 @@ struct VolumeIntegrator::Impl {
                     sc.cuts.push_back(sc.pieces[p].t0);
             }
         sc.pieceAt[lightCount] = sc.pieces.size();
+        if (options.depthRatio > 0) depthLattice(r0, r1, sc.cuts);
         sortUnique(sc.cuts);
 
         const float h = (r1 - r0) / float(std::max(1, options.steps));
@@ -537,6 +553,8 @@ VolumeIntegrator::VolumeIntegrator(const Scene& scene, const LightSet& lights,
         options.quadratureOrder > 64)
         throw deep::Error("volume options: steps and coarse steps must be at least 1, the "
                           "quadrature order in [1, 64]");
+    if (!(options.depthRatio >= 0 && options.depthRatio <= 100))
+        throw deep::Error("volume options: the depth ratio must be in [0, 100]");
     for (const Medium& m : scene.media) {
         const std::string where = scene.path + ": medium \"" + m.name + "\": ";
         for (int c = 0; c < 3; ++c)

@@ -70,6 +70,12 @@ struct VolumeOptions {
     bool foldChromatic = true;       ///< fold the extinction beyond alpha into later colours
     /// Meshes with more triangles cast their bounding box's shadow (sampled by shadow rays).
     int maxShadowTriangles = 512;
+    /// > 0: segments are also cut at the depths (1 + depthRatio)^k (ray parameter; k integer), so
+    /// none spans more than that factor and every ray cuts at the same depths. A deep sample's
+    /// light is spread over its depth by the log law (uniform per optical depth); a lit medium
+    /// whose light falls off along the ray (1/r^2, a spot's cone) is placed where it is only at
+    /// this resolution (docs/defocus.md, "Validation with fog"). 0: off.
+    float depthRatio = 0;
 };
 
 /// A segment of medium along a ray, as a deep sample (flags 0: log interpolation).

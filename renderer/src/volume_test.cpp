@@ -8,6 +8,8 @@
 #include "volume_shadows.h"
 #include "world_geometry.h"
 
+#include "deep/error.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -502,6 +504,43 @@ TEST(Volume, SphereMediaAndOverlapsAddTheirCoefficients) {
     EXPECT_NEAR(composite(segs).transmittance.x, std::exp(-0.2 * 2 - 0.5 * 2), 1e-5);
     EXPECT_EQ(segs[0].medium, 1u);
     EXPECT_EQ(segs[1].medium, 0u);
+}
+
+TEST(Volume, TheDepthRatioCutsEveryRayAtTheSameDepthsAndKeepsTheIntegral) {
+    // A point light above the middle of a box [-1, 1]^3 crossed along -Z from z = 5: the medium
+    // spans depths 4 to 6, the light is nearest at depth 5.
+    const FogScene s(R"({"lights": [{"type": "point", "position": [0, 0.5, 0], "intensity": 3}]})",
+                     {fogBox(glm::dvec3(0.3), glm::dvec3(0.05))});
+    VolumeOptions cut;
+    cut.depthRatio = 0.1f;
+    const VolumeIntegrator plain(s.scene, *s.lights, *s.tracer, VolumeOptions{});
+    const VolumeIntegrator vi(s.scene, *s.lights, *s.tracer, cut);
+    std::vector<VolumeSegment> whole, a, b;
+    plain.integrate({0, 0, 5}, {0, 0, -1}, 0, 1e30f, 0, {}, whole);
+    vi.integrate({0, 0, 5}, {0, 0, -1}, 0, 1e30f, 0, {}, a);
+    vi.integrate({0.3f, -0.2f, 5}, {0, 0, -1}, 0, 1e30f, 0, {}, b);
+    ASSERT_EQ(whole.size(), 1u);
+    // 1.1^15 .. 1.1^18 = 4.18, 4.59, 5.05, 5.56 lie inside (4, 6)
+    ASSERT_EQ(a.size(), 5u);
+    ASSERT_EQ(b.size(), a.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        if (i > 0) {
+            EXPECT_EQ(a[i].tFront, a[i - 1].tBack);
+            EXPECT_EQ(a[i].tFront, float(std::exp(double(14 + i) * std::log1p(double(0.1f)))));
+        }
+        EXPECT_EQ(a[i].tFront, b[i].tFront); // the same floats on another ray
+        EXPECT_LE(a[i].tBack, a[i].tFront * 1.1f * (1 + 1e-6f));
+    }
+    expectNear3(composite(a).color, composite(whole).color, 2e-5, "cut against whole");
+    expectNear3(composite(a).transmittance, composite(whole).transmittance, 1e-6, "transmittance");
+    // The light is where it is: per unit of optical depth the piece around depth 5 (nearest the
+    // light) sends several times what the first piece does; the whole sample spreads it evenly.
+    auto perDepth = [](const VolumeSegment& v) { return v.color.x / v.opticalDepth.x; };
+    EXPECT_GT(perDepth(a[2]), 2 * perDepth(a[0]));
+
+    VolumeOptions bad;
+    bad.depthRatio = -1;
+    EXPECT_THROW(VolumeIntegrator(s.scene, *s.lights, *s.tracer, bad), deep::Error);
 }
 
 } // namespace

@@ -22,6 +22,7 @@ struct Options {
         hbaoSteps = 8, maxSamples = 0;
     std::string ao = "ray", shadows = "ray", volumeMethod = "analytic";
     int volumeSteps = 100;
+    float volumeDepthRatio = 0;
     int shadowMapResolution = 1024;
     float shadowBias = 0.005f;
     float hbaoBias = 10.0f;
@@ -158,6 +159,11 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"analytic", "hybrid", "march"}));
     app.add_option("--volume-steps", o.volumeSteps, "Media: ray-marching steps (march, hybrid)")
         ->check(CLI::Range(1, 1000000));
+    app.add_option("--volume-depth-ratio", o.volumeDepthRatio,
+                   "Media: also cut volume samples at the depths (1 + R)^k, so none spans more "
+                   "than a factor 1 + R in depth and the light's fall-off along a ray is kept "
+                   "for a later defocus or merge (0, the default: off; 0.1 in docs/defocus.md)")
+        ->check(CLI::Range(0.0f, 100.0f));
     app.add_flag("--no-volume-grid", o.noVolumeGrid,
                  "Media: keep every ray's own volume segments (default: one depth grid a pixel, "
                  "merged by the collapse; the exact collapse never uses it)");
@@ -209,6 +215,7 @@ int main(int argc, char** argv) {
                            : o.volumeMethod == "hybrid" ? render::VolumeMethod::Hybrid
                                                         : render::VolumeMethod::Analytic;
         ro.volume.steps = o.volumeSteps;
+        ro.volume.depthRatio = o.volumeDepthRatio;
         ro.volumeGrid = !o.noVolumeGrid;
         ro.shading.shadows =
             o.shadows == "map" ? render::ShadowMethod::Map : render::ShadowMethod::Ray;
