@@ -134,6 +134,6 @@ echo
 echo "Outputs in $here/out:"
 for f in out/set.exr out/character.exr out/set_holdout.png out/comp.exr out/comp.png out/comp_defocus.png out/comp_reference.png out/comp_defocus_reference.png \
          out/legacy_vs_masks.png; do
-  printf '  %-28s %s\n' "$f" "$(du -h "$f" | cut -f1)"
+  printf '  %-32s %s\n' "$f" "$(du -h "$f" | cut -f1)"
 done
 printf '%-52s' "main job done in"; took "$t0"
