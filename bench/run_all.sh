@@ -63,8 +63,10 @@ stage "trade report (every knob, one clock)"; s=$(date +%s)
 if [ $full = 1 ]; then trade_scale=2; else trade_scale=1; fi
 /usr/bin/python3 "$here/trades_measure.py" "$build/bin" "$results/trades.jsonl" --scale $trade_scale \
   > "$results/trades.log" 2>&1
+# The raw lines are kept beside the page (each names the commit of its binaries).
+cp "$results/trades.jsonl" "$root/docs/results/trades-results.jsonl"
 /usr/bin/python3 "$here/trades_report.py" "$results/trades.jsonl" "$root/docs/results" \
-  --note "Sizes: renders at $( [ $full = 1 ] && echo 192x108, the presets at 320x180 || echo 96x54, the presets at 160x90 ); $(date -u +%Y-%m-%d), $(nproc) cores, load average $(cut -d' ' -f1 /proc/loadavg) at the end." \
+  --note "Sizes: renders at $( [ $full = 1 ] && echo 192x108, the presets at 320x180 || echo 96x54, the presets at 160x90 ); $(date -u +%Y-%m-%d), $(nproc) cores, load average $(cut -d' ' -f1 /proc/loadavg) at the end. The raw lines are in trades-results.jsonl." \
   >> "$results/trades.log" 2>&1; done_in "$s"
 stage "skipped work (scene variants)"; s=$(date +%s)
 /usr/bin/python3 "$here/skips_measure.py" "$build/bin" "$root/docs/results/skips.md" > "$results/skips.log" 2>&1

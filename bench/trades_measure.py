@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
 """Measures every speed/accuracy knob on one clock for the trade report (bench/trades_report.py):
-    trades_measure.py BIN_DIR OUT.jsonl [--scale S] [--families a,b,...] [--work DIR]
+    trades_measure.py BIN_DIR OUT.jsonl [--scale S] [--families a,b,...] [--work DIR] [--commit C]
 Each setting runs with --threads 1 for the CPU seconds (user + system of the process, from
 getrusage; repeated up to 0.5 s and averaged) and with --threads 0 for the wall seconds on all
 cores. Its output is flattened (analytic,
 box) and compared with the reference of its scene: mean and max of |difference| over every pixel
-and RGBA channel. --scale multiplies the renderer's resolutions (1: the sizes below)."""
+and RGBA channel. --scale multiplies the renderer's resolutions (1: the sizes below). Each row
+names the commit the binaries were built from (--commit, or the repository's HEAD)."""
 import argparse, json, os, re, resource, shutil, subprocess, sys, tempfile, time
 
 import numpy as np
@@ -106,9 +107,13 @@ def render_scenes(scale):
 SAMPLES = [("1", ["--samples", "1"], []), ("4", ["--samples", "4"], ["draft"]),
            ("16", ["--samples", "16"], ["preview"]), ("64", [], ["default", "final"])]
 AO = [("ray 1 a sample", [], ["default", "final", "preview", "draft"]), ("ray 2", ["--ao-samples", "2"], []),
-      ("ray 4", ["--ao-samples", "4"], []), ("hbao 8x8 blur", ["--ao", "hbao"], []),
-      ("hbao 4x4 blur", ["--ao", "hbao", "--hbao-directions", "4", "--hbao-steps", "4"], []),
-      ("hbao 8x8 half", ["--ao", "hbao", "--hbao-half"], []), ("off", ["--ao", "off"], [])]
+      ("ray 4", ["--ao-samples", "4"], []),
+      # HBAO's buffer at --hbao-texels 1 (pixel resolution, its default), 2 or 4 texels a pixel side.
+      ("hbao 8x8 1t", ["--ao", "hbao"], []),
+      ("hbao 4x4 1t", ["--ao", "hbao", "--hbao-directions", "4", "--hbao-steps", "4"], []),
+      ("hbao 16x16 1t", ["--ao", "hbao", "--hbao-directions", "16", "--hbao-steps", "16"], []),
+      ("hbao 8x8 2t", ["--ao", "hbao", "--hbao-texels", "2"], []),
+      ("hbao 8x8 4t", ["--ao", "hbao", "--hbao-texels", "4"], []), ("off", ["--ao", "off"], [])]
 SHADOWS = [("rays", [], ["default", "final", "preview"]),
            ("map 256", ["--shadows", "map", "--shadow-map-res", "256"], ["draft"]),
            ("map 512", ["--shadows", "map", "--shadow-map-res", "512"], []),
@@ -125,6 +130,14 @@ RENDER_COLLAPSE = [("exact", ["--collapse", "exact"], []),
                    ("recommended", [], ["default", "final", "preview"]),
                    ("depth tol 0.05", ["--depth-tolerance", "0.05"], ["draft"]),
                    ("K 16", ["--max-samples", "16"], []), ("K 4", ["--max-samples", "4"], [])]
+# Micropolygon (reyes) mode at each shading rate (micropolygon area in pixels; 1 the default),
+# with its default specular filter (widen, --specular-aa 1/6) and with --specular-filter footprint,
+# beside ray mode at 64 samples (the renderer's default, the comparison; no marks of its own here).
+SHADING_RATE = ([(f"reyes {r}", ["--mode", "reyes", "--shading-rate", r], ["default"] if r == "1" else [])
+                 for r in ("4", "2", "1", "0.5", "0.25")]
+                + [(f"footprint {r}", ["--mode", "reyes", "--shading-rate", r, "--specular-filter", "footprint"], [])
+                   for r in ("4", "1", "0.25")]
+                + [("ray 64", [], [])])
 PRESETS = [("today's default", [], ["default"]), ("--quality final", ["--quality", "final"], ["final"]),
            ("--quality preview", ["--quality", "preview"], ["preview"]),
            ("--quality draft", ["--quality", "draft"], ["draft"])]
@@ -186,7 +199,8 @@ def main():
     ap.add_argument("bin")
     ap.add_argument("out")
     ap.add_argument("--scale", type=float, default=1.0)
-    ap.add_argument("--families", default="samples,ao,shadows,volume,render-collapse,presets,flatten,collapse,defocus")
+    ap.add_argument("--families", default="samples,ao,shadows,volume,render-collapse,shading-rate,presets,flatten,collapse,defocus")
+    ap.add_argument("--commit", help="the commit the binaries were built from (default: the repository's HEAD)")
     ap.add_argument("--work")
     a = ap.parse_args()
     families = a.families.split(",")
@@ -194,12 +208,14 @@ def main():
     os.makedirs(work, exist_ok=True)
     b = Bench(a.bin, work)
     threads = os.cpu_count()
+    commit = a.commit or subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
+                                        text=True).stdout.strip()
     out = open(a.out, "w")
 
     def emit(family, scene, setting, cpu, wall, mean, mx, ref, noise, marks, extra="", startup=None):
         row = dict(family=family, scene=scene, setting=setting, cpu=round(cpu, 4), wall=round(wall, 4),
                    threads=threads, error=mean, error_max=mx, reference=ref, reference_noise=noise,
-                   marks=marks, extra=extra)
+                   marks=marks, extra=extra, commit=commit)
         if startup is not None:
             row["startup_cpu"] = round(startup, 4)
         out.write(json.dumps(row) + "\n")
@@ -213,6 +229,7 @@ def main():
             "shadows": [("everything", SHADOWS), ("pbr_sweep", SHADOWS)],
             "volume": [("everything", VOLUME), ("fog_spot", VOLUME)],
             "render-collapse": [("everything", RENDER_COLLAPSE), ("fog_spot", RENDER_COLLAPSE)],
+            "shading-rate": [("everything", SHADING_RATE), ("pbr_sweep", SHADING_RATE)],
             "presets": [("everything_large", PRESETS), ("fog_spot_large", PRESETS)]}
     for family in families:
         if family in plan:

@@ -18,6 +18,7 @@ FAMILY_TITLES = OrderedDict([
     ("shadows", "Shadows: rays or maps"),
     ("volume", "Volumes: method and steps"),
     ("render-collapse", "Renderer: hit collapsing"),
+    ("shading-rate", "Renderer: micropolygon shading rate (reyes mode) against ray mode"),
     ("collapse", "exrdeepcollapse: tolerances and the sample limit"),
     ("flatten", "exrdeepflatten: analytic or numeric"),
     ("defocus", "exrdeepdefocus: method and quality"),
@@ -34,6 +35,25 @@ FAMILY_NOTES = {
     "defocus": "The reference is the tool's own finest setting, so quality 8 has error 0 by construction; "
                "against lens-rendered ground truth (docs/defocus.md) quality 2 is as close as 8, which "
                "is why preview uses it.",
+    "ao": "HBAO at `--hbao-texels` 1 (pixel resolution, its default), 2 and 4 (`--hbao-half`): `hbao DxS Nt` "
+          "is D directions, S steps, N texels a pixel side. The error is against the renderer's reference, "
+          "the unattenuated ray-traced visibility users see, which HBAO does not estimate (it estimates an "
+          "attenuated obscurance); docs/results/ao.md measures both quantities and the AO pass alone. Here "
+          "the AO pass is a small part of each render's time.",
+    "shading-rate": "`--mode reyes --shading-rate R` (micropolygon area in pixels; 1 the default, the star) "
+                    "with the default specular filter (widen, `--specular-aa` 1/6), three rates with "
+                    "`--specular-filter footprint`, and ray mode at 64 samples (the renderer's default) "
+                    "beside them. The reference is the ray-mode one every renderer family uses, so a "
+                    "reyes render's error also holds what the two modes shade differently (AO and "
+                    "lights at vertices, interpolated), not only the rate; docs/results/reyes-highlights.md "
+                    "measures the highlights' energy against a 16x supersampled reference. Ray mode at 64 "
+                    "samples shares the reference's camera jitter (seed 0) and differs from it in the AO "
+                    "rays alone, so its small error is not a fair mark for reyes, whose sampling differs: "
+                    "read a reyes point against the dashed line, the ray render against itself at "
+                    "another seed. At 96x54 the rate barely moves the time (the micropolygons are a few "
+                    "thousand; start-up, the hider's 64 samples a pixel and AO dominate): in interleaved "
+                    "runs rates 4, 1 and 0.25 took within about 10% of one another, ray mode about 0.9x "
+                    "of them, so the order of the points in time is within the load's noise.",
     "presets": "Whole renders with each preset against the same reference, at a larger size than the "
                "knob families so that start-up weighs less.",
 }
@@ -196,7 +216,9 @@ def main(argv):
             startup = rows[0].get("startup_cpu")
             md += [f"**{scene}**. Reference: {ref}; its noise {fmt(noise)}."
                    + (f" Start-up (a 1x1 render: libraries, scene, textures), part of every time: "
-                      f"{fmt(startup)} s." if startup else ""), ""]
+                      f"{fmt(startup)} s." if startup else "")
+                   + (f" Binaries of {', '.join(sorted({r['commit'] for r in rows if r.get('commit')}))}."
+                      if any(r.get("commit") for r in rows) else ""), ""]
             md += table(rows) + [""]
             if family == "presets":
                 md += preset_ratios(rows)

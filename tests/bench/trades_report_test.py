@@ -29,7 +29,8 @@ rows = [
     {"family": "ao", "scene": "s 8x8", "setting": "slow-bad", "cpu": 0.4, "wall": 0.2, "threads": 2,
      "error": 0.03, "error_max": 0.6, "reference": "ref", "reference_noise": 0.001, "marks": ["default"]},
     {"family": "ao", "scene": "s 8x8", "setting": "slow-good", "cpu": 0.8, "wall": 0.4, "threads": 2,
-     "error": 0.0, "error_max": 0.0, "reference": "ref", "reference_noise": 0.001, "marks": ["final"]},
+     "error": 0.0, "error_max": 0.0, "reference": "ref", "reference_noise": 0.001, "marks": ["final"],
+     "commit": "abc1234"},
 ]
 with tempfile.TemporaryDirectory() as work:
     raw = os.path.join(work, "raw.jsonl")
@@ -46,6 +47,7 @@ with tempfile.TemporaryDirectory() as work:
     check("| front |" in line["fast"] and "| front |" in line["slow-good"], f"front rows: {line}")
     check("| default |" in line["slow-bad"] and "| final |" in line["slow-good"], f"marks: {line}")
     check("its noise 0.001" in md, "the reference noise is not stated")
+    check("Binaries of abc1234." in md, "the commit of the binaries is not stated")
 
 if failures:
     print("\n".join("FAIL: " + f for f in failures))
