@@ -50,10 +50,11 @@ FAMILY_NOTES = {
                     "samples shares the reference's camera jitter (seed 0) and differs from it in the AO "
                     "rays alone, so its small error is not a fair mark for reyes, whose sampling differs: "
                     "read a reyes point against the dashed line, the ray render against itself at "
-                    "another seed. At 96x54 the rate barely moves the time (the micropolygons are a few "
-                    "thousand; start-up, the hider's 64 samples a pixel and AO dominate): in interleaved "
-                    "runs rates 4, 1 and 0.25 took within about 10% of one another, ray mode about 0.9x "
-                    "of them, so the order of the points in time is within the load's noise.",
+                    "another seed. At 96x54 the rate moves the time little (the micropolygons are a few "
+                    "thousand; start-up, the hider's 64 samples a pixel and AO dominate): on everything.json "
+                    "rates 4, 1 and 0.25 took within about 10% of one another in interleaved runs, ray "
+                    "mode about 0.9x of them, so their order in time is within the load's noise; on "
+                    "pbr_sweep.json rate 0.25 costs about 1.5x rate 4.",
     "presets": "Whole renders with each preset against the same reference, at a larger size than the "
                "knob families so that start-up weighs less.",
 }
