@@ -3,6 +3,7 @@
 // reach whose footprint touches it become entries; entries are sorted and cut into layers; each
 // layer's footprints are rasterised into the pixel's 64 subpixels and summed; each layer is then
 // written as one sample per group of agreeing subpixels. Rows go to row buffers, then one copy.
+#include "defocus_cells.h"
 #include "defocus_footprint.h"
 #include "defocus_layout.h"
 #include "defocus_slices.h"
@@ -29,7 +30,6 @@ namespace {
 
 using detail::ApertureShape;
 using detail::Footprint;
-using detail::Span;
 
 enum : std::uint8_t { kDrop, kExact, kSpread };
 enum : std::uint8_t { kCoverExact, kCoverPartial, kCoverFull };
@@ -119,15 +119,6 @@ constexpr int bitOf(int cx, int ry) {
     return (7 - ry) * 8 + cx;
 } // ry counted from the top
 
-// Bits set in a byte (a table: the portable build has no popcount instruction).
-constexpr std::array<std::uint8_t, 256> makePop8() {
-    std::array<std::uint8_t, 256> t{};
-    for (int i = 0; i < 256; ++i)
-        t[std::size_t(i)] = std::uint8_t((i & 1) + t[std::size_t(i >> 1)]);
-    return t;
-}
-constexpr std::array<std::uint8_t, 256> kPop8 = makePop8();
-
 struct PixelWork {
     std::vector<Entry> entries;
     // Per window pixel and parallel layer of the open run: masks and farthest depth of its entries
@@ -159,6 +150,7 @@ struct PixelWork {
     std::vector<double> groupSum;
     std::vector<float> values; // output sample values
     std::vector<PixelSample> out;
+    detail::CellMemo memo; // footprint covers and full-mask cell counts seen so far
 };
 
 class Defocuser {
@@ -213,6 +205,7 @@ private:
     int w_, h_;
     bool gather_ = false;
     int window_ = 0;                          // R: pixels searched each side of an output pixel
+    std::array<int, 4> maxScale_{};           // largest |footprint scale| on lattices 1, 2, 4, 8
     int outY0_ = INT_MIN, outY1_ = INT_MAX;   // output rows, absolute
     int rowsY0_ = INT_MIN, rowsY1_ = INT_MAX; // rows whose samples the statistics count
     // WorkLimits::maxStepsPerPixel: 64 steps an entry of an output pixel; 0: no limit.
@@ -332,6 +325,9 @@ void Defocuser::setup(DefocusStats& stats) {
     int maxReach = 0;
     for (int r : pixelReach_) maxReach = std::max(maxReach, r);
     window_ = maxReach;
+    // The lattice scales are whole numbers of cells, up to one past L times the clamped CoC.
+    for (int i = 0; i < 4; ++i)
+        maxScale_[std::size_t(i)] = int(std::ceil((1 << i) * double(maxR))) + 1;
     stepLimit_ = o_.limits.maxStepsPerPixel;
     stats.inputSamples = n;
     stats.inFocusSamples = inFocus;
@@ -401,11 +397,15 @@ void Defocuser::collect(int x, int y, PixelWork& work) const {
                         const int L = part.lattice;
                         const int ox0 = L * dxp - (L - 1), ox1 = L * dxp + (L - 1);
                         const int oy0 = L * dyp - (L - 1), oy1 = L * dyp + (L - 1);
-                        const Footprint A(shape_, part.scaleA), B(shape_, part.scaleB);
-                        if ((part.wB > 0 ? B : A).classify(ox0, ox1, oy0, oy1) == Footprint::Empty)
+                        auto coverOf = [&](double scale) {
+                            if (work.memo.held(L, scale, dxp, dyp))
+                                return work.memo.cover(L, scale, dxp, dyp);
+                            return Footprint(shape_, scale).classify(ox0, ox1, oy0, oy1);
+                        };
+                        if (coverOf(part.wB > 0 ? part.scaleB : part.scaleA) == Footprint::Empty)
                             continue;
                         // (B holds A: full for A is full for both.)
-                        const bool full = A.classify(ox0, ox1, oy0, oy1) == Footprint::Full;
+                        const bool full = coverOf(part.scaleA) == Footprint::Full;
                         add(full ? kCoverFull : kCoverPartial, std::uint8_t(c));
                     }
                     continue;
@@ -414,66 +414,6 @@ void Defocuser::collect(int x, int y, PixelWork& work) const {
             }
         }
     }
-}
-
-/// counts[cell] for the pixel pair at pixel offset (dxp, dyp): the covered subpixels of the
-/// source pixel (`mask`) whose footprint `fp` on lattice L holds the output cell (cells from the
-/// top row, left to right).
-void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
-                std::array<std::uint8_t, 64>& counts) {
-    const int DX = L * dxp, DY = L * dyp, span = 2 * L - 1;
-    // spans[t]: the footprint's row at offset DY - (L - 1) + t, every offset a source cell row
-    // can have with an output cell row of this pixel pair.
-    std::array<Span, 15> spans;
-    fp.rows(DY - (L - 1), span, spans.data());
-    // Output cell (ro, co) sees source cells DX + co - hi .. DX + co - lo of source row rs,
-    // through the span at t = ro - rs + L - 1.
-    auto seen = [&](const Span& sp, int co, int& a, int& b) {
-        a = std::max(0, DX + co - sp.hi);
-        b = std::min(L - 1, DX + co - sp.lo);
-        return !sp.empty() && a <= b;
-    };
-    const int side = 8 / L;
-    if (mask == kMaskFull) {
-        // Every source cell holds side^2 subpixels: a sliding sum over t of the lengths seen.
-        std::array<std::array<int, 8>, 16> sum{};
-        for (int t = 0; t < span; ++t)
-            for (int co = 0; co < L; ++co) {
-                int a, b;
-                const int len = seen(spans[std::size_t(t)], co, a, b) ? b - a + 1 : 0;
-                sum[std::size_t(t) + 1][std::size_t(co)] =
-                    sum[std::size_t(t)][std::size_t(co)] + len;
-            }
-        for (int ro = 0; ro < L; ++ro)
-            for (int co = 0; co < L; ++co)
-                counts[std::size_t(ro * L + co)] =
-                    std::uint8_t(side * side *
-                                 (sum[std::size_t(ro + L)][std::size_t(co)] -
-                                  sum[std::size_t(ro)][std::size_t(co)]));
-        return;
-    }
-    // prefix[rs][cs]: covered subpixels of the source cells left of cs in cell row rs.
-    std::array<std::array<int, 9>, 8> prefix{};
-    for (int rs = 0; rs < L; ++rs)
-        for (int cs = 0; cs < L; ++cs) {
-            int n = 0;
-            for (int ry = rs * side; ry < rs * side + side; ++ry)
-                n += kPop8[(std::uint8_t(mask >> ((7 - ry) * 8)) >> (cs * side)) &
-                           ((1u << side) - 1u)];
-            prefix[std::size_t(rs)][std::size_t(cs) + 1] =
-                prefix[std::size_t(rs)][std::size_t(cs)] + n;
-        }
-    for (int ro = 0; ro < L; ++ro)
-        for (int co = 0; co < L; ++co) {
-            int n = 0;
-            for (int rs = 0; rs < L; ++rs) {
-                int a, b;
-                if (seen(spans[std::size_t(ro - rs + L - 1)], co, a, b))
-                    n += prefix[std::size_t(rs)][std::size_t(b) + 1] -
-                         prefix[std::size_t(rs)][std::size_t(a)];
-            }
-            counts[std::size_t(ro * L + co)] = std::uint8_t(n);
-        }
 }
 
 /// Adds one entry to the open layer's sums: whole pixel (full cover), per subpixel (exact
@@ -508,9 +448,13 @@ double Defocuser::accumulate(const Entry& e, PixelWork& work) const {
         for (int level = 0; level < 2; ++level) {
             const double w = level ? part.wB : part.wA;
             if (w == 0.0) continue;
-            cellCounts(Footprint(shape_, level ? part.scaleB : part.scaleA), L, e.dxp, e.dyp,
-                       e.mask, counts);
-            for (int k = 0; k < cells; ++k) weight[k] += counts[std::size_t(k)] * w;
+            const double scale = level ? part.scaleB : part.scaleA;
+            const std::array<std::uint8_t, 64>* n = &counts;
+            if (e.mask == kMaskFull && work.memo.held(L, scale, e.dxp, e.dyp))
+                n = &work.memo.counts(L, scale, e.dxp, e.dyp);
+            else
+                detail::cellCounts(Footprint(shape_, scale), L, e.dxp, e.dyp, e.mask, counts);
+            for (int k = 0; k < cells; ++k) weight[k] += (*n)[std::size_t(k)] * w;
         }
     }
     double* cov = &acc[std::size_t(nv) * std::size_t(cells)];
@@ -883,6 +827,9 @@ DeepImage Defocuser::run(DefocusStats& stats) {
         w.cell.assign(64 * std::size_t(nv), 0.0);
         w.keys.assign(64 * std::size_t(nv), 0);
         w.groupSum.assign(std::size_t(nv), 0.0);
+        // The memo holds at most 8 R + 2 scales of (2 R + 1)^2 offsets on lattice 8: up to
+        // R = 16 (10 MB a thread at most).
+        if (window_ <= 16) w.memo = detail::CellMemo(shape_, maxScale_, window_);
         return r;
     });
     const BuildOptions build{1, o_.threads, o_.progress, "defocus"};

@@ -1,0 +1,122 @@
+#include "defocus_cells.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace deep::detail {
+namespace {
+
+// Bits set in a byte (a table: the portable build has no popcount instruction).
+constexpr std::array<std::uint8_t, 256> makePop8() {
+    std::array<std::uint8_t, 256> t{};
+    for (int i = 0; i < 256; ++i)
+        t[std::size_t(i)] = std::uint8_t((i & 1) + t[std::size_t(i >> 1)]);
+    return t;
+}
+constexpr std::array<std::uint8_t, 256> kPop8 = makePop8();
+
+} // namespace
+
+void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
+                std::array<std::uint8_t, 64>& counts) {
+    const int DX = L * dxp, DY = L * dyp, span = 2 * L - 1;
+    // spans[t]: the footprint's row at offset DY - (L - 1) + t, every offset a source cell row
+    // can have with an output cell row of this pixel pair.
+    std::array<Span, 15> spans;
+    fp.rows(DY - (L - 1), span, spans.data());
+    // Output cell (ro, co) sees source cells DX + co - hi .. DX + co - lo of source row rs,
+    // through the span at t = ro - rs + L - 1.
+    auto seen = [&](const Span& sp, int co, int& a, int& b) {
+        a = std::max(0, DX + co - sp.hi);
+        b = std::min(L - 1, DX + co - sp.lo);
+        return !sp.empty() && a <= b;
+    };
+    const int side = 8 / L;
+    if (mask == kMaskFull) {
+        // Every source cell holds side^2 subpixels: a sliding sum over t of the lengths seen.
+        std::array<std::array<int, 8>, 16> sum{};
+        for (int t = 0; t < span; ++t)
+            for (int co = 0; co < L; ++co) {
+                int a, b;
+                const int len = seen(spans[std::size_t(t)], co, a, b) ? b - a + 1 : 0;
+                sum[std::size_t(t) + 1][std::size_t(co)] =
+                    sum[std::size_t(t)][std::size_t(co)] + len;
+            }
+        for (int ro = 0; ro < L; ++ro)
+            for (int co = 0; co < L; ++co)
+                counts[std::size_t(ro * L + co)] =
+                    std::uint8_t(side * side *
+                                 (sum[std::size_t(ro + L)][std::size_t(co)] -
+                                  sum[std::size_t(ro)][std::size_t(co)]));
+        return;
+    }
+    // prefix[rs][cs]: covered subpixels of the source cells left of cs in cell row rs.
+    std::array<std::array<int, 9>, 8> prefix{};
+    for (int rs = 0; rs < L; ++rs)
+        for (int cs = 0; cs < L; ++cs) {
+            int n = 0;
+            for (int ry = rs * side; ry < rs * side + side; ++ry)
+                n += kPop8[(std::uint8_t(mask >> ((7 - ry) * 8)) >> (cs * side)) &
+                           ((1u << side) - 1u)];
+            prefix[std::size_t(rs)][std::size_t(cs) + 1] =
+                prefix[std::size_t(rs)][std::size_t(cs)] + n;
+        }
+    for (int ro = 0; ro < L; ++ro)
+        for (int co = 0; co < L; ++co) {
+            int n = 0;
+            for (int rs = 0; rs < L; ++rs) {
+                int a, b;
+                if (seen(spans[std::size_t(ro - rs + L - 1)], co, a, b))
+                    n += prefix[std::size_t(rs)][std::size_t(b) + 1] -
+                         prefix[std::size_t(rs)][std::size_t(a)];
+            }
+            counts[std::size_t(ro * L + co)] = std::uint8_t(n);
+        }
+}
+
+CellMemo::CellMemo(const ApertureShape& shape, const std::array<int, 4>& maxScale, int reach)
+    : shape_(&shape), maxScale_(maxScale), reach_(reach) {
+    for (std::size_t i = 0; i < 4; ++i) slots_[i].resize(std::size_t(2 * maxScale_[i] + 1));
+}
+
+namespace {
+int latticeIndex(int L) {
+    return L == 1 ? 0 : L == 2 ? 1 : L == 4 ? 2 : 3;
+}
+} // namespace
+
+bool CellMemo::held(int L, double scale, int dxp, int dyp) const {
+    const int m = maxScale_[std::size_t(latticeIndex(L))];
+    return shape_ && std::abs(scale) <= m && std::abs(dxp) <= reach_ && std::abs(dyp) <= reach_ &&
+           scale == std::floor(scale);
+}
+
+CellMemo::Slot& CellMemo::slot(int L, double scale, int dxp, int dyp) {
+    const std::size_t i = std::size_t(latticeIndex(L));
+    std::vector<Slot>& row = slots_[i][std::size_t(int(scale) + maxScale_[i])];
+    const int side = 2 * reach_ + 1;
+    if (row.empty()) row.resize(std::size_t(side) * std::size_t(side));
+    return row[std::size_t((dyp + reach_) * side + (dxp + reach_))];
+}
+
+Footprint::Cover CellMemo::cover(int L, double scale, int dxp, int dyp) {
+    Slot& s = slot(L, scale, dxp, dyp);
+    if (!(s.state & 1u)) {
+        const Footprint fp(*shape_, scale);
+        s.cover = std::uint8_t(fp.classify(L * dxp - (L - 1), L * dxp + (L - 1), L * dyp - (L - 1),
+                                           L * dyp + (L - 1)));
+        s.state |= 1u;
+    }
+    return Footprint::Cover(s.cover);
+}
+
+const std::array<std::uint8_t, 64>& CellMemo::counts(int L, double scale, int dxp, int dyp) {
+    Slot& s = slot(L, scale, dxp, dyp);
+    if (!(s.state & 2u)) {
+        cellCounts(Footprint(*shape_, scale), L, dxp, dyp, kMaskFull, s.counts);
+        s.state |= 2u;
+    }
+    return s.counts;
+}
+
+} // namespace deep::detail

@@ -1,0 +1,50 @@
+// The cells of an output pixel that a footprint of defocus() covers from a source pixel, and a
+// per-thread memo of them for full masks (the thick volume pieces of every slice ask for the same
+// few scales and offsets again and again). Internal to the library.
+#pragma once
+
+#include "defocus_footprint.h"
+
+#include <deep/mask.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace deep::detail {
+
+/// counts[cell] for the pixel pair at pixel offset (dxp, dyp): the covered subpixels of the
+/// source pixel (`mask`) whose footprint `fp` on lattice L holds the output cell (cells from the
+/// top row, left to right).
+void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
+                std::array<std::uint8_t, 64>& counts);
+
+/// For lattice L, integer signed scale s and pixel offsets |dxp|, |dyp| <= reach: how the
+/// footprint of scale s covers the cell offsets between the two pixels (Footprint::classify) and
+/// its cellCounts for a full mask, each computed once. Scales beyond maxScale(L) and offsets
+/// beyond reach are not held (held() is false): the caller computes them itself.
+class CellMemo {
+public:
+    CellMemo() = default;
+    /// `maxScale[i]`: the largest |scale| asked for on lattice 1 << i (i = 0..3).
+    CellMemo(const ApertureShape& shape, const std::array<int, 4>& maxScale, int reach);
+    bool held(int L, double scale, int dxp, int dyp) const;
+    Footprint::Cover cover(int L, double scale, int dxp, int dyp);
+    const std::array<std::uint8_t, 64>& counts(int L, double scale, int dxp, int dyp);
+
+private:
+    struct Slot {
+        std::uint8_t state = 0; // bit 0: cover known, bit 1: counts known
+        std::uint8_t cover = 0;
+        std::array<std::uint8_t, 64> counts{};
+    };
+    Slot& slot(int L, double scale, int dxp, int dyp);
+
+    const ApertureShape* shape_ = nullptr;
+    std::array<int, 4> maxScale_{};
+    int reach_ = -1;
+    // Per lattice, per scale + maxScale: (2 reach + 1)^2 slots, allocated on first use.
+    std::array<std::vector<std::vector<Slot>>, 4> slots_;
+};
+
+} // namespace deep::detail
