@@ -85,15 +85,38 @@ struct Entry {
     Mask mask; // effective mask (0 became full)
 };
 
-bool entryLess(const Entry& a, const Entry& b) {
-    if (a.key != b.key) return a.key < b.key;
-    if (a.id != b.id) return a.id < b.id;
-    if (a.slice != b.slice) return a.slice < b.slice;
-    if (a.zf != b.zf) return a.zf < b.zf;
-    if (a.zb != b.zb) return a.zb < b.zb;
-    if (a.src != b.src) return a.src < b.src;
-    if (a.part != b.part) return a.part < b.part;
-    return a.window < b.window; // one sample seen again beyond the border
+/// The order of a pixel's entries: flags key, id, slice, front, back, source sample, component,
+/// window pixel (one sample seen again beyond the border), packed into four words compared in
+/// turn (cheaper to sort than the entries themselves).
+struct EntryKey {
+    std::uint64_t k[4];
+    std::uint32_t index;
+};
+
+/// A float's bits as an unsigned number that orders as the float does (-0 as 0; no NaN).
+std::uint32_t orderedBits(float f) {
+    if (f == 0.0f) f = 0.0f;
+    std::uint32_t u;
+    std::memcpy(&u, &f, sizeof u);
+    return u & 0x80000000u ? ~u : u | 0x80000000u;
+}
+
+EntryKey keyOf(const Entry& e, std::uint32_t index) {
+    EntryKey k;
+    k.k[0] = std::uint64_t(e.key) << 32 | e.id;
+    k.k[1] = std::uint64_t(std::uint32_t(e.slice) ^ 0x80000000u) << 32 | orderedBits(e.zf);
+    k.k[2] = std::uint64_t(orderedBits(e.zb)) << 32 | std::uint64_t(e.src) >> 32;
+    // window < 2^31: (2 R + 1)^2 with R at most a few thousand pixels.
+    k.k[3] = std::uint64_t(e.src) << 32 | std::uint64_t(e.part) << 31 | e.window;
+    k.index = index;
+    return k;
+}
+
+bool keyLess(const EntryKey& a, const EntryKey& b) {
+    if (a.k[0] != b.k[0]) return a.k[0] < b.k[0];
+    if (a.k[1] != b.k[1]) return a.k[1] < b.k[1];
+    if (a.k[2] != b.k[2]) return a.k[2] < b.k[2];
+    return a.k[3] < b.k[3];
 }
 
 /// One output sample of a pixel before it goes to the row buffer.
@@ -120,7 +143,8 @@ constexpr int bitOf(int cx, int ry) {
 } // ry counted from the top
 
 struct PixelWork {
-    std::vector<Entry> entries;
+    std::vector<Entry> entries, sorted;
+    std::vector<EntryKey> sortKeys; // entries' sort keys
     // Per window pixel and parallel layer of the open run: masks and farthest depth of its entries
     // (valid when stamp[pixel] == epoch).
     std::vector<std::uint64_t> stampMask;
@@ -711,7 +735,15 @@ void Defocuser::emitLayers(int layers, PixelWork& work) const {
 void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
     collect(x, y, work);
     std::vector<Entry>& entries = work.entries;
-    std::sort(entries.begin(), entries.end(), entryLess);
+    // In EntryKey's order (a total order, so any sort gives the same sequence).
+    work.sortKeys.resize(entries.size());
+    for (std::size_t i = 0; i < entries.size(); ++i)
+        work.sortKeys[i] = keyOf(entries[i], std::uint32_t(i));
+    std::sort(work.sortKeys.begin(), work.sortKeys.end(), keyLess);
+    work.sorted.resize(entries.size());
+    for (std::size_t i = 0; i < entries.size(); ++i)
+        work.sorted[i] = entries[work.sortKeys[i].index];
+    entries.swap(work.sorted);
     work.out.clear();
     work.values.clear();
     // Layers. Sorted by (flags, id, depth), entries chain into one run while the depth gap stays

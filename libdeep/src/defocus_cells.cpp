@@ -75,48 +75,20 @@ void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
 }
 
 CellMemo::CellMemo(const ApertureShape& shape, const std::array<int, 4>& maxScale, int reach)
-    : shape_(&shape), maxScale_(maxScale), reach_(reach) {
+    : shape_(&shape), maxScale_(maxScale), reach_(reach), side_(2 * reach + 1) {
     for (std::size_t i = 0; i < 4; ++i) slots_[i].resize(std::size_t(2 * maxScale_[i] + 1));
 }
 
-namespace {
-int latticeIndex(int L) {
-    return L == 1 ? 0 : L == 2 ? 1 : L == 4 ? 2 : 3;
-}
-} // namespace
-
-bool CellMemo::held(int L, double scale, int dxp, int dyp) const {
-    const int m = maxScale_[std::size_t(latticeIndex(L))];
-    return shape_ && std::abs(scale) <= m && std::abs(dxp) <= reach_ && std::abs(dyp) <= reach_ &&
-           scale == std::floor(scale);
+void CellMemo::fillCover(Slot& s, int L, double scale, int dxp, int dyp) const {
+    const Footprint fp(*shape_, scale);
+    s.cover = std::uint8_t(
+        fp.classify(L * dxp - (L - 1), L * dxp + (L - 1), L * dyp - (L - 1), L * dyp + (L - 1)));
+    s.state |= 1u;
 }
 
-CellMemo::Slot& CellMemo::slot(int L, double scale, int dxp, int dyp) {
-    const std::size_t i = std::size_t(latticeIndex(L));
-    std::vector<Slot>& row = slots_[i][std::size_t(int(scale) + maxScale_[i])];
-    const int side = 2 * reach_ + 1;
-    if (row.empty()) row.resize(std::size_t(side) * std::size_t(side));
-    return row[std::size_t((dyp + reach_) * side + (dxp + reach_))];
-}
-
-Footprint::Cover CellMemo::cover(int L, double scale, int dxp, int dyp) {
-    Slot& s = slot(L, scale, dxp, dyp);
-    if (!(s.state & 1u)) {
-        const Footprint fp(*shape_, scale);
-        s.cover = std::uint8_t(fp.classify(L * dxp - (L - 1), L * dxp + (L - 1), L * dyp - (L - 1),
-                                           L * dyp + (L - 1)));
-        s.state |= 1u;
-    }
-    return Footprint::Cover(s.cover);
-}
-
-const std::array<std::uint8_t, 64>& CellMemo::counts(int L, double scale, int dxp, int dyp) {
-    Slot& s = slot(L, scale, dxp, dyp);
-    if (!(s.state & 2u)) {
-        cellCounts(Footprint(*shape_, scale), L, dxp, dyp, kMaskFull, s.counts);
-        s.state |= 2u;
-    }
-    return s.counts;
+void CellMemo::fillCounts(Slot& s, int L, double scale, int dxp, int dyp) const {
+    cellCounts(Footprint(*shape_, scale), L, dxp, dyp, kMaskFull, s.counts);
+    s.state |= 2u;
 }
 
 } // namespace deep::detail

@@ -28,9 +28,22 @@ public:
     CellMemo() = default;
     /// `maxScale[i]`: the largest |scale| asked for on lattice 1 << i (i = 0..3).
     CellMemo(const ApertureShape& shape, const std::array<int, 4>& maxScale, int reach);
-    bool held(int L, double scale, int dxp, int dyp) const;
-    Footprint::Cover cover(int L, double scale, int dxp, int dyp);
-    const std::array<std::uint8_t, 64>& counts(int L, double scale, int dxp, int dyp);
+    bool held(int L, double scale, int dxp, int dyp) const {
+        const int i = index(L);
+        return i >= 0 && scale >= -maxScale_[std::size_t(i)] &&
+               scale <= maxScale_[std::size_t(i)] && dxp >= -reach_ && dxp <= reach_ &&
+               dyp >= -reach_ && dyp <= reach_ && scale == double(int(scale));
+    }
+    Footprint::Cover cover(int L, double scale, int dxp, int dyp) {
+        Slot& s = slot(L, scale, dxp, dyp);
+        if (!(s.state & 1u)) fillCover(s, L, scale, dxp, dyp);
+        return Footprint::Cover(s.cover);
+    }
+    const std::array<std::uint8_t, 64>& counts(int L, double scale, int dxp, int dyp) {
+        Slot& s = slot(L, scale, dxp, dyp);
+        if (!(s.state & 2u)) fillCounts(s, L, scale, dxp, dyp);
+        return s.counts;
+    }
 
 private:
     struct Slot {
@@ -38,11 +51,19 @@ private:
         std::uint8_t cover = 0;
         std::array<std::uint8_t, 64> counts{};
     };
-    Slot& slot(int L, double scale, int dxp, int dyp);
+    static int index(int L) { return L == 1 ? 0 : L == 2 ? 1 : L == 4 ? 2 : L == 8 ? 3 : -1; }
+    Slot& slot(int L, double scale, int dxp, int dyp) {
+        const std::size_t i = std::size_t(index(L));
+        std::vector<Slot>& row = slots_[i][std::size_t(int(scale) + maxScale_[i])];
+        if (row.empty()) row.resize(std::size_t(side_) * std::size_t(side_));
+        return row[std::size_t((dyp + reach_) * side_ + (dxp + reach_))];
+    }
+    void fillCover(Slot& s, int L, double scale, int dxp, int dyp) const;
+    void fillCounts(Slot& s, int L, double scale, int dxp, int dyp) const;
 
     const ApertureShape* shape_ = nullptr;
     std::array<int, 4> maxScale_{};
-    int reach_ = -1;
+    int reach_ = -1, side_ = 0;
     // Per lattice, per scale + maxScale: (2 reach + 1)^2 slots, allocated on first use.
     std::array<std::vector<std::vector<Slot>>, 4> slots_;
 };
