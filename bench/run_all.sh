@@ -3,8 +3,9 @@
 # read/write, flatten, merge and holdout against OpenEXR and oiiotool; scaling with samples per
 # pixel and image size on one thread and all cores; peak memory against the decoded size; the
 # renderer against Embree's bound; and every speed/accuracy trade, error against CPU time on one
-# thread (docs/results/trades.md). Quick settings by default (under 10 minutes on 2 cores); --full for the
-# repetitions and sizes of the individual scripts.
+# thread (docs/results/trades.md). Quick settings by default (the trades stage alone took 908 s on
+# 2 cores at 6387fe8, the rest under 10 minutes); --full for the repetitions and sizes of the
+# individual scripts.
 #   bench/run_all.sh [BUILD_DIR] [--full]
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
