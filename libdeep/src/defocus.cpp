@@ -10,6 +10,7 @@
 #include "defocus_stacks.h"
 #include "defocus_stream.h"
 #include "op_support.h"
+#include "radix_sort.h"
 
 #include <deep/defocus.h>
 #include <deep/error.h>
@@ -93,19 +94,12 @@ struct EntryKey {
     std::uint32_t index;
 };
 
-/// A float's bits as an unsigned number that orders as the float does (-0 as 0; no NaN).
-std::uint32_t orderedBits(float f) {
-    if (f == 0.0f) f = 0.0f;
-    std::uint32_t u;
-    std::memcpy(&u, &f, sizeof u);
-    return u & 0x80000000u ? ~u : u | 0x80000000u;
-}
-
 EntryKey keyOf(const Entry& e, std::uint32_t index) {
     EntryKey k;
     k.k[0] = std::uint64_t(e.key) << 32 | e.id;
-    k.k[1] = std::uint64_t(std::uint32_t(e.slice) ^ 0x80000000u) << 32 | orderedBits(e.zf);
-    k.k[2] = std::uint64_t(orderedBits(e.zb)) << 32 | std::uint64_t(e.src) >> 32;
+    k.k[1] =
+        std::uint64_t(std::uint32_t(e.slice) ^ 0x80000000u) << 32 | detail::numericOrderBits(e.zf);
+    k.k[2] = std::uint64_t(detail::numericOrderBits(e.zb)) << 32 | std::uint64_t(e.src) >> 32;
     // window < 2^31: (2 R + 1)^2 with R at most a few thousand pixels.
     k.k[3] = std::uint64_t(e.src) << 32 | std::uint64_t(e.part) << 31 | e.window;
     k.index = index;

@@ -332,12 +332,7 @@ private:
             });
             return;
         }
-        const auto bits = [](float f) {
-            if (f == 0.0f) f = 0.0f;
-            std::uint32_t b;
-            std::memcpy(&b, &f, sizeof b);
-            return std::uint64_t((b & 0x80000000u) ? ~b : (b | 0x80000000u));
-        };
+        const auto bits = [](float f) { return std::uint64_t(detail::numericOrderBits(f)); };
         s.byDepth.clear();
         for (const std::uint32_t i : s.order)
             s.byDepth.emplace_back(bits(front(i)) << 32 | bits(back(i)), i);

@@ -3,6 +3,7 @@
 #include <deep/tidy.h>
 
 #include "op_support.h"
+#include "radix_sort.h"
 
 #include <tbb/enumerable_thread_specific.h>
 
@@ -13,14 +14,6 @@
 
 namespace deep {
 namespace {
-
-// A key whose unsigned order is a total order on the float's bits, agreeing with < on numbers.
-inline std::uint32_t orderKey(float f) {
-    std::uint32_t b;
-    std::memcpy(&b, &f, sizeof b);
-    return (b & 0x80000000u) ? ~b : b | 0x80000000u;
-}
-
 
 const char* typeName(ChannelType t) {
     return t == ChannelType::Uint ? "UINT" : "HALF/FLOAT";
@@ -57,7 +50,8 @@ struct Source {
 };
 
 struct Ref {
-    std::uint64_t depthKey; // orderKey(Z) then orderKey(ZBack): the first two keys of the order
+    std::uint64_t
+        depthKey; // orderedBits(Z) then orderedBits(ZBack): the first two keys of the order
     std::uint32_t input;
     std::size_t sample;
 };
@@ -142,8 +136,8 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
                 ka = sa.ids[c] ? sa.ids[c][a.sample] : 0;
                 kb = sb.ids[c] ? sb.ids[c][b.sample] : 0;
             } else {
-                ka = orderKey(sa.values[c] ? sa.values[c][a.sample] : 0.0f);
-                kb = orderKey(sb.values[c] ? sb.values[c][b.sample] : 0.0f);
+                ka = detail::orderedBits(sa.values[c] ? sa.values[c][a.sample] : 0.0f);
+                kb = detail::orderedBits(sb.values[c] ? sb.values[c][b.sample] : 0.0f);
             }
             if (ka != kb) return ka < kb;
         }
@@ -197,8 +191,9 @@ DeepImage merge(const std::vector<const DeepImage*>& inputs, const MergeOptions&
                         const float* zf = in.zFront();
                         const float* zb = in.zBack();
                         for (std::size_t i = s.begin; i < s.end(); ++i)
-                            refs.push_back(
-                                {std::uint64_t(orderKey(zf[i])) << 32 | orderKey(zb[i]), k, i});
+                            refs.push_back({std::uint64_t(detail::orderedBits(zf[i])) << 32 |
+                                                detail::orderedBits(zb[i]),
+                                            k, i});
                         const auto run = refs.end() - std::ptrdiff_t(s.count);
                         if (!std::is_sorted(run, refs.end(), less))
                             std::sort(run, refs.end(), less);

@@ -3,6 +3,7 @@
 // and append everything in depth order.
 #include "cluster.h"
 #include "op_support.h"
+#include "radix_sort.h"
 #include "volume_bins.h"
 
 #include <algorithm>
@@ -13,13 +14,6 @@
 namespace deep::detail {
 namespace {
 
-// A total order on floats that agrees with < on numbers and tells -0 from +0.
-std::uint32_t orderedBits(float f) {
-    std::uint32_t b;
-    std::memcpy(&b, &f, sizeof b);
-    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
-}
-
 template <typename T>
 int compare(T a, T b) {
     return a < b ? -1 : b < a ? 1 : 0;
@@ -27,7 +21,7 @@ int compare(T a, T b) {
 
 int compareFloats(const float* a, const float* b, std::size_t n) {
     for (std::size_t k = 0; k < n; ++k)
-        if (const int c = compare(orderedBits(a[k]), orderedBits(b[k]))) return c;
+        if (const int c = compare(detail::orderedBits(a[k]), detail::orderedBits(b[k]))) return c;
     return 0;
 }
 
@@ -70,7 +64,9 @@ void PixelCollapser::order(const PixelHits& hits) {
     depthKeys_.resize(keep_.size());
     for (std::size_t k = 0; k < keep_.size(); ++k) {
         const std::uint32_t i = keep_[k];
-        depthKeys_[k] = {std::uint64_t(orderedBits(hits.zf[i])) << 32 | orderedBits(hits.zb[i]), i};
+        depthKeys_[k] = {std::uint64_t(detail::orderedBits(hits.zf[i])) << 32 |
+                             detail::orderedBits(hits.zb[i]),
+                         i};
     }
     auto tieOrder = [&](std::uint32_t a, std::uint32_t b) {
         if (int c = compare(hits.flags[a], hits.flags[b])) return c < 0;
@@ -178,8 +174,8 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& input, PixelSamples& out
     sortIndex_.resize(total);
     std::iota(sortIndex_.begin(), sortIndex_.end(), 0u);
     std::sort(sortIndex_.begin(), sortIndex_.end(), [&](std::uint32_t a, std::uint32_t b) {
-        if (int c = compare(orderedBits(zf(a)), orderedBits(zf(b)))) return c < 0;
-        if (int c = compare(orderedBits(zb(a)), orderedBits(zb(b)))) return c < 0;
+        if (int c = compare(detail::orderedBits(zf(a)), detail::orderedBits(zf(b)))) return c < 0;
+        if (int c = compare(detail::orderedBits(zb(a)), detail::orderedBits(zb(b)))) return c < 0;
         if (int c = compare(source(a), source(b))) return c < 0;
         return a < b;
     });

@@ -7,9 +7,23 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace deep::detail {
+
+/// A float's bits as an unsigned key whose order is a total order on floats: it agrees with <
+/// on numbers and puts -0 before +0 (NaNs sort outside the numbers by their sign bit).
+inline std::uint32_t orderedBits(float f) {
+    std::uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+}
+
+/// The same key with -0 taken as +0, so that its ties are the ties of ==.
+inline std::uint32_t numericOrderBits(float f) {
+    return orderedBits(f == 0.0f ? 0.0f : f);
+}
 
 /// Sorts `records` by `key(record)` (an unsigned integer), equal keys kept in their order;
 /// `scratch` is resized to the records' count.

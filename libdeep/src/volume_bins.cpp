@@ -24,15 +24,9 @@ constexpr std::size_t kCutsPerCandidate = 4;
 // Optical depth that stands for an opaque piece.
 constexpr double kOpaqueDepth = 50.0;
 
-std::uint32_t orderedBits(float f) {
-    std::uint32_t b;
-    std::memcpy(&b, &f, sizeof b);
-    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
-}
-
 int compareFloats(const float* a, const float* b, std::size_t n) {
     for (std::size_t k = 0; k < n; ++k) {
-        const std::uint32_t x = orderedBits(a[k]), y = orderedBits(b[k]);
+        const std::uint32_t x = detail::orderedBits(a[k]), y = detail::orderedBits(b[k]);
         if (x != y) return x < y ? -1 : 1;
     }
     return 0;
@@ -116,7 +110,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
         const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
         events_.emplace_back(zf, density);
         backs_.emplace_back(zb, -density);
-        backKey_.push_back(std::uint64_t(orderedBits(hits.zb[i])) << 32 | k);
+        backKey_.push_back(std::uint64_t(detail::orderedBits(hits.zb[i])) << 32 | k);
         total += tau;
     }
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
@@ -791,9 +785,10 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     // of the leading fields, the full comparison only where they tie.
     keys_.clear();
     for (std::uint32_t i : cand_)
-        keys_.push_back({hits.id[i],
-                         std::uint64_t(orderedBits(hits.zf[i])) << 32 | orderedBits(hits.zb[i]),
-                         hits.flags[i], i});
+        keys_.push_back(
+            {hits.id[i],
+             std::uint64_t(detail::orderedBits(hits.zf[i])) << 32 | detail::orderedBits(hits.zb[i]),
+             hits.flags[i], i});
     const auto less = [&](const SortKey& x, const SortKey& y) {
         if (x.flags != y.flags) return x.flags < y.flags;
         if (x.id != y.id) return x.id < y.id;
