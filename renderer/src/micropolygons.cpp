@@ -281,6 +281,8 @@ private:
         sc_.values.resize(std::size_t(nVerts) * std::size_t(valueCount)),
             sc_.alpha.resize(std::size_t(nVerts));
         if (g.moving) sc_.rSlices.resize(std::size_t(nVerts) * (kSlices - 1));
+        const std::size_t lights = lightsPerSample();
+        sc_.visibility.resize(std::size_t(nVerts) * lights), sc_.sampleVisibility.resize(lights);
         for (int j = 0; j <= nv; ++j)
             for (int i = 0; i <= nu; ++i) {
                 const std::size_t k = std::size_t(j * cols + i);
@@ -310,7 +312,8 @@ private:
                 sp.seed = hash4(pi, std::uint32_t(k), 0x5EEDu, 0u);
                 if (shading_.specularWidening > 0)
                     sp.normalVariance = shading_.specularWidening * neighbourAngle2(i, j, nu, nv);
-                if (shading_.footprintFilter) {
+                if (lights) sp.deferredVisibility = &sc_.visibility[k * lights];
+                if (shading_.specularFilter == SpecularFilter::Footprint) {
                     sp.footprint = footprint(i, j, nu, nv, sc_.n);
                     const NormalFootprint d = footprint(i, j, nu, nv, sc_.p0);
                     sp.footprintPositionU = d.spanU, sp.footprintPositionV = d.spanV;
@@ -323,6 +326,13 @@ private:
                 sc_.alpha[k] = shading_.shader->shade(sp, &sc_.values[k * std::size_t(valueCount)]);
             }
         sc_.stats.diced += std::uint64_t(nu) * std::uint64_t(nv);
+    }
+
+    // Lights whose specular is shaded at the camera samples (0: none, at the vertices).
+    std::size_t lightsPerSample() const {
+        return shading_.specularFilter == SpecularFilter::PerSample
+                   ? shading_.shader->lights().size()
+                   : 0;
     }
 
     // The largest squared angle between vertex (i, j)'s normal and its grid neighbours'.
@@ -486,6 +496,7 @@ private:
             for (int ch = 0; ch < valueCount; ++ch) sc_.hitValues[std::size_t(ch)] += w[k] * vv[ch];
             normal += w[k] * sc_.n[vtx];
         }
+        if (const std::size_t lights = lightsPerSample()) addSpecular(g, c, tri, w, q, s, lights);
         SurfaceSample hit;
         hit.depth = z;
         hit.alpha = std::clamp(alpha, 0.0f, 1.0f);
@@ -493,6 +504,51 @@ private:
         hit.normal = normal;
         out_.addSurface(at, g.object, hit);
         ++sc_.stats.hits;
+    }
+
+    // The lights' specular at camera sample s (SpecularFilter::PerSample), added to the hit's
+    // values: position and normal interpolated perspective-correctly on the hit triangle (the
+    // point the sample's ray meets; on a sphere, the sphere's own point and normal), each
+    // light's visibility from the vertices.
+    void addSpecular(const ObjectGeometry& g, const std::size_t (&c)[4],
+                     const std::size_t (&tri)[3], const float (&w)[3], const glm::vec3 (&q)[4],
+                     const CameraSample& s, std::size_t lights) {
+        float pw[3], sum = 0;
+        for (int k = 0; k < 3; ++k) sum += pw[k] = w[k] / q[tri[k]].z;
+        glm::vec3 position(0), normal(0);
+        float* visibility = sc_.sampleVisibility.data();
+        std::fill(visibility, visibility + lights, 0.0f);
+        for (int k = 0; k < 3; ++k) {
+            const std::size_t vtx = c[tri[k]];
+            const float a = pw[k] / sum;
+            position += a * (g.moving ? glm::mix(sc_.p0[vtx], sc_.p1[vtx], s.time) : sc_.p0[vtx]);
+            normal += a * sc_.n[vtx];
+            const float* v = &sc_.visibility[vtx * lights];
+            for (std::size_t i = 0; i < lights; ++i) visibility[i] += a * v[i];
+        }
+        const Ray ray = mp_.camera_.ray(s.x, s.y, s.lensX, s.lensY);
+        const glm::vec3 toCamera = -glm::normalize(ray.direction);
+        if (g.kind == ShapeKind::Sphere) {
+            // Where the sample's ray meets the sphere itself (the root nearer the facet's point),
+            // with its exact normal, as ray mode shades it: an interpolated normal bends the
+            // map from pixels to normals, which a lobe narrower than a facet feels (about 7% of
+            // the chrome ball's highlight at rate 1).
+            const glm::vec3 centre = glm::mix(g.centre[0], g.centre[1], g.moving ? s.time : 0.0f);
+            const float radius = glm::mix(g.radius[0], g.radius[1], g.moving ? s.time : 0.0f);
+            const glm::vec3 d = glm::normalize(ray.direction), oc = ray.origin - centre;
+            const float b = glm::dot(oc, d), disc = b * b - (glm::dot(oc, oc) - radius * radius);
+            if (disc >= 0) {
+                const float root = std::sqrt(disc), t = glm::dot(position - ray.origin, d);
+                const float t0 = -b - root, t1 = -b + root;
+                position = ray.origin + d * (std::abs(t0 - t) <= std::abs(t1 - t) ? t0 : t1);
+                normal = position - centre;
+            }
+        }
+        const float length = glm::length(normal);
+        if (!(length > 0)) return;
+        ShadingPoint sp{position, normal / length, toCamera, g.object};
+        sp.time = s.time;
+        shading_.shader->addLightSpecular(sp, visibility, sc_.hitValues.data());
     }
 
     const MicropolygonRenderer& mp_;

@@ -39,20 +39,14 @@ struct MicropolygonTile {
     int raysPerPixel = 1;
 };
 
-/// How grid vertices are shaded: the shader, and HBAO read at the vertex's raster position
-/// (aoBuffer and hbao both set, or both null for none). specularWidening > 0: each vertex's
-/// specular lobe is widened by that times the largest squared angle to its grid neighbours'
-/// normals (ShadingPoint::normalVariance), so a highlight narrower than a micropolygon is not
-/// missed or caught by the vertices. footprintFilter: the lights' specular lobe is instead
-/// averaged over the normals from half-way to the vertex's neighbours on each grid axis
-/// (ShadingPoint::footprint), which the vertices' interpolation integrates at any rate;
-/// specularWidening then widens the environment's lobe only.
+/// How grid vertices are shaded: the shader, HBAO read at the vertex's raster position
+/// (aoBuffer and hbao both set, or both null for none), and the specular filter (shading.h).
 struct VertexShading {
     const Shader* shader = nullptr;
     const SubpixelBuffer* aoBuffer = nullptr;
     const std::vector<float>* hbao = nullptr;
     float specularWidening = 0;
-    bool footprintFilter = false;
+    SpecularFilter specularFilter = SpecularFilter::Widen;
 };
 
 class MicropolygonRenderer {
@@ -102,6 +96,8 @@ struct MicropolygonRenderer::Scratch {
     std::vector<std::uint32_t> sliceStart; // per tile pixel and slice: its rays in sliceRays
     std::vector<std::uint16_t> sliceRays;  // the tile's rays, per pixel grouped by time slice
     std::vector<float> values, alpha;      // shaded at the vertices
+    std::vector<float> visibility;         // PerSample: each light's, per vertex
+    std::vector<float> sampleVisibility;   // PerSample: each light's, at one camera sample
     std::vector<float> hitValues;          // one hit's values: the caller sizes it to the layout
     MicropolygonStats stats;               // diced, sample tests, hits (summed over the tiles)
 };

@@ -24,12 +24,13 @@ struct RenderOptions {
     int samplesPerPixel = 64; ///< 64, 16, 4 or 1 camera samples a pixel; masks stay 8x8
     float shadingRate = 1.0f; ///< micropolygon area in pixels
     /// Micropolygons: specular lobes widened by this times the squared normal angle a
-    /// micropolygon spans (micropolygons.h VertexShading); 0 = off. 1/6: the normals taken as
-    /// uniform over that angle (variance angle^2 / 12 an axis), alpha^2 grown by twice it.
+    /// micropolygon spans (shading.h SpecularFilter; with PerSample and Footprint the
+    /// environment's lobe only); 0 = off. 1/6: the normals taken as uniform over that angle
+    /// (variance angle^2 / 12 an axis), alpha^2 grown by twice it.
     float specularWidening = 1.0f / 6;
-    /// Micropolygons: the lights' specular lobe averaged over each vertex's share of the grid's
-    /// normals (micropolygons.h VertexShading::footprintFilter) instead of widened.
-    bool specularFootprint = false;
+    /// Micropolygons: how the lights' specular lobe is shaded (shading.h SpecularFilter): at
+    /// the camera samples by default, so reyes highlights converge to ray mode's.
+    SpecularFilter specularFilter = SpecularFilter::PerSample;
     std::uint32_t seed = 0;
     int tileSize = 32;               ///< pixels a tile side
     std::optional<deep::Box2i> crop; ///< pixels to render (inclusive); absent = the whole frame

@@ -241,7 +241,7 @@ TEST(Render, SpecularWideningActsOnCurvedMicropolygonsOnly) {
         RenderOptions o = optionsFor(mode);
         o.samplesPerPixel = 16;
         o.specularWidening = widening;
-        o.specularFootprint = footprint;
+        o.specularFilter = footprint ? SpecularFilter::Footprint : SpecularFilter::Widen;
         return deep::flatten(renderDeep(scene, o));
     };
     auto maxDifference = [](const deep::FlatImage& a, const deep::FlatImage& b) {
@@ -286,7 +286,7 @@ TEST(Render, SpecularFootprintKeepsTheHighlightEnergyAtEveryRate) {
         RenderOptions o = optionsFor(VisibilityMode::Micropolygon);
         o.shadingRate = rate;
         o.specularWidening = 0;
-        o.specularFootprint = footprint;
+        o.specularFilter = footprint ? SpecularFilter::Footprint : SpecularFilter::Widen;
         const deep::FlatImage image = deep::flatten(renderDeep(ball, o));
         const float* r = image.plane(image.findChannel("R"));
         double sum = 0;
@@ -303,6 +303,45 @@ TEST(Render, SpecularFootprintKeepsTheHighlightEnergyAtEveryRate) {
     }
     EXPECT_NEAR(filtered, 1.0, 0.1);
     EXPECT_LT(point, 0.4);
+}
+
+// Highlights shaded at the camera samples (SpecularFilter::PerSample) on the ball above: the
+// energy and every pixel are the ray render's at the same seed, whatever the rate (the samples
+// see the sphere's own normal; the widening's energy swings with the rate, docs/results/
+// reyes-highlights.md).
+TEST(Render, SpecularPerSampleFollowsTheRayRenderAtEveryRate) {
+    const Scene ball = parseScene(
+        R"({"camera": {"resolution": [48, 27], "fov": 50, "position": [0, 2, 4],
+        "look_at": [0, 0.3, 0]}, "lights": [{"type": "directional", "direction": [0.3, -1, 0.8],
+        "intensity": 3}], "materials": {"glossy": {"color": [0.9, 0.9, 0.9], "metallic": 1,
+        "roughness": 0.08}}, "objects": [{"type": "sphere", "radius": 0.6, "material": "glossy",
+        "transform": {"translate": [0, 0.6, 0]}}]})",
+        "t.json");
+    for (std::uint32_t seed : {0u, 1u}) {
+        RenderOptions o = optionsFor(VisibilityMode::Ray);
+        o.seed = seed;
+        const deep::FlatImage ray = deep::flatten(renderDeep(ball, o));
+        const float* rr = ray.plane(ray.findChannel("R"));
+        double rayEnergy = 0, peak = 0;
+        for (std::size_t i = 0; i < ray.pixelCount(); ++i)
+            rayEnergy += rr[i], peak = std::max(peak, double(rr[i]));
+        for (float rate : {1.0f, 0.25f, 0.05f}) {
+            o.mode = VisibilityMode::Micropolygon;
+            o.shadingRate = rate;
+            o.specularFilter = SpecularFilter::PerSample;
+            const deep::FlatImage reyes = deep::flatten(renderDeep(ball, o));
+            const float* r = reyes.plane(reyes.findChannel("R"));
+            double energy = 0, worst = 0;
+            for (std::size_t i = 0; i < reyes.pixelCount(); ++i)
+                energy += r[i], worst = std::max(worst, double(std::abs(r[i] - rr[i])));
+            std::printf("seed %u rate %g: energy %.4f of the ray render's, worst pixel %.4f\n",
+                        seed, rate, energy / rayEnergy, worst);
+            EXPECT_NEAR(energy / rayEnergy, 1.0, 0.01) << seed << " " << rate;
+            // The peak pixel (9 to 24 here) differs by float rounding that the lobe's
+            // steepness (alpha 0.0064) turns into 0.2%.
+            EXPECT_LT(worst, 0.005 * peak) << seed << " " << rate;
+        }
+    }
 }
 
 TEST(Render, RayAndMicropolygonModesAgree) {

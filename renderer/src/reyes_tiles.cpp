@@ -35,7 +35,7 @@ void renderReyesTile(const Frame& frame, const Tile& tile, ReyesTileScratch& sc,
     VertexShading shading;
     shading.shader = &*frame.shader;
     shading.specularWidening = frame.options.specularWidening;
-    shading.footprintFilter = frame.options.specularFootprint;
+    shading.specularFilter = frame.options.specularFilter;
     if (frame.hbao) shading.aoBuffer = &frame.hbao->buffer, shading.hbao = &frame.hbao->ao;
     frame.micropolygons->renderTile(mt, shading, sc.dice, sc.samples);
     if (frame.volumes) addTileMedia(frame, tile.pixels, sc);

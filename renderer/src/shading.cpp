@@ -370,6 +370,8 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
         SurfaceParameters sharp = s;
         sharp.roughness = float(m.roughness);
         LightSample ls;
+        float* deferred = seen ? p.deferredVisibility : nullptr;
+        if (deferred) std::fill(deferred, deferred + lights_.size(), 0.0f);
         for (std::size_t i = 0; i < lights_.size(); ++i) {
             if (!lights_.sample(i, p.position, ls)) continue;
             const float cosine = glm::dot(n, ls.toLight);
@@ -377,11 +379,14 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
             const float shadow = lightVisibility(i, ls, p.position, n, p.time);
             if (shadow <= 0) continue;
             const BrdfLobes f =
-                evaluateLobes(filtered ? sharp : s, n, ls.toLight, v,
+                evaluateLobes(filtered || deferred ? sharp : s, n, ls.toLight, v,
                               filtered ? relativeFootprint(p, n, i, ls) : p.footprint);
             const glm::vec3 e = ls.radiance * (cosine * shadow);
             diffuse += f.diffuse * e;
-            specular += f.specular * e;
+            if (deferred)
+                deferred[i] = shadow;
+            else
+                specular += f.specular * e;
         }
         if (lights_.hasEnvironment()) {
             const float nv = std::max(0.0f, glm::dot(n, v));
@@ -412,6 +417,36 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
     if (aovs_.volume) put3(glm::vec3(0));
     if (aovs_.indirect) put3(indirect);
     return alpha;
+}
+
+void Shader::addLightSpecular(const ShadingPoint& p, const float* visibility, float* values) const {
+    const Object& o = scene_.objects[std::size_t(p.object)];
+    if (o.matte || lights_.size() == 0) return;
+    const Material& m = o.material;
+    glm::vec3 n = p.normal;
+    if (glm::dot(n, p.toCamera) < 0) n = -n; // two-sided, as shade()
+    SurfaceParameters s;
+    s.baseColor = glm::vec3(m.color);
+    s.metallic = float(m.metallic);
+    s.roughness = float(m.roughness);
+    s.specular = float(m.specular);
+    s.energyCompensation = m.energyCompensation;
+    glm::vec3 specular(0);
+    LightSample ls;
+    for (std::size_t i = 0; i < lights_.size(); ++i) {
+        if (visibility[i] <= 0 || !lights_.sample(i, p.position, ls)) continue;
+        const float cosine = glm::dot(n, ls.toLight);
+        if (cosine <= 0) continue;
+        specular += evaluateLobes(s, n, ls.toLight, p.toCamera).specular * ls.radiance *
+                    (cosine * visibility[i]);
+    }
+    const glm::vec3 c = specular * float(m.opacity);
+    values[0] += c.x, values[1] += c.y, values[2] += c.z;
+    if (aovs_.specular) {
+        // After R, G, B and the AOVs before it in valueNames' order.
+        const int k = 3 + 3 * (int(aovs_.normal) + int(aovs_.position) + int(aovs_.diffuse));
+        values[k] += c.x, values[k + 1] += c.y, values[k + 2] += c.z;
+    }
 }
 
 } // namespace render

@@ -94,6 +94,18 @@ struct ShadingOptions {
     std::uint32_t seed = 0;    ///< of the VPL paths (the render's seed)
 };
 
+/// How the lights' specular lobe is shaded on micropolygons. Widen: at the vertices, each
+/// vertex's lobe widened by specularWidening times the largest squared angle to its grid
+/// neighbours' normals (ShadingPoint::normalVariance), so a highlight narrower than a
+/// micropolygon is not missed or caught by the vertices. Footprint: at the vertices, averaged
+/// over the normals from half-way to the vertex's neighbours on each grid axis
+/// (ShadingPoint::footprint), which the vertices' interpolation integrates at any rate.
+/// PerSample: at every camera sample that hits a micropolygon, with the position and normal
+/// interpolated there and the lights' visibility interpolated from the vertices, so highlights
+/// are sampled as in ray mode and converge with it as the rate falls. In the last two,
+/// specularWidening widens the environment's lobe only.
+enum class SpecularFilter { Widen, Footprint, PerSample };
+
 struct ShadingPoint {
     glm::vec3 position;
     glm::vec3 normal;   ///< unit; flipped to face the camera when needed
@@ -113,6 +125,10 @@ struct ShadingPoint {
     /// ends) and the distance to the eye: the half vector's change across it counts too.
     glm::vec3 footprintPositionU{0}, footprintPositionV{0};
     float cameraDistance = 0;
+    /// Non-null: the lights' specular is left out of shade() and each light's visibility (0
+    /// where it does not reach the point) is written here, lights().size() floats, for
+    /// addLightSpecular at the camera samples (micropolygon vertices, per-sample highlights).
+    float* deferredVisibility = nullptr;
 };
 
 /// The indirect method `options` resolve to for `scene` (never Scene).
@@ -133,6 +149,11 @@ public:
            const ShadingOptions& options = {}, const ShadowMaps* shadowMaps = nullptr);
     /// Writes valueCount premultiplied values into `values` and returns the alpha.
     float shade(const ShadingPoint& p, float* values) const;
+    /// Adds the lights' specular at p (a camera sample on a micropolygon: its position, normal
+    /// and view) to `values` (the beauty and the specular AOV), each light weighted by
+    /// `visibility` (interpolated from the vertices' deferredVisibility). The lobe is the
+    /// material's own, unwidened: the camera samples integrate it as in ray mode.
+    void addLightSpecular(const ShadingPoint& p, const float* visibility, float* values) const;
     /// Ambient occlusion at p by ray tracing (1 when AO is off or there is no tracer).
     float rayTracedAo(const glm::vec3& p, const glm::vec3& n, float time, std::uint32_t seed) const;
     bool needsAo() const { return aoOn_; }

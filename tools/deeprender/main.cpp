@@ -30,7 +30,7 @@ struct Options {
     bool hbaoNoBlur = false, hbaoHalf = false, noVolumeGrid = false;
     int hbaoTexels = 1;                // HBAO buffer texels a pixel side
     float specularWidening = 1.0f / 6; // reyes specular anti-aliasing
-    std::string specularFilter = "widen";
+    std::string specularFilter = "sample";
     std::string indirect = "scene", envDiffuse = "scene";
     int vpls = 0, indirectSamples = 256, envRays = 256, vplShadowMapResolution = 64,
         vplCompensate = 0;
@@ -132,12 +132,14 @@ int main(int argc, char** argv) {
     // reyes specular anti-aliasing.
     app.add_option("--specular-aa", o.specularWidening,
                    "reyes: widen specular lobes by this times the squared normal angle a "
-                   "micropolygon spans (0 = off)")
+                   "micropolygon spans (0 = off; with the sample and footprint filters, the "
+                   "environment's lobe only)")
         ->check(CLI::Range(0.0f, 100.0f));
     app.add_option("--specular-filter", o.specularFilter,
-                   "reyes: lights' specular lobe widened (widen) or averaged over each vertex's "
-                   "normals (footprint)")
-        ->check(CLI::IsMember({"widen", "footprint"}));
+                   "reyes: lights' specular lobe shaded at every camera sample (sample, the "
+                   "default: converges to ray mode), widened at the vertices (widen) or averaged "
+                   "over each vertex's normals (footprint)")
+        ->check(CLI::IsMember({"widen", "footprint", "sample"}));
     app.add_option("--shadows", o.shadows,
                    "Light visibility: ray (Embree shadow rays) or map (shadow maps)")
         ->check(CLI::IsMember({"ray", "map"}));
@@ -223,7 +225,9 @@ int main(int argc, char** argv) {
         ro.samplesPerPixel = o.samples;
         ro.shadingRate = o.shadingRate;
         ro.specularWidening = o.specularWidening;
-        ro.specularFootprint = o.specularFilter == "footprint";
+        ro.specularFilter = o.specularFilter == "footprint" ? render::SpecularFilter::Footprint
+                            : o.specularFilter == "sample"  ? render::SpecularFilter::PerSample
+                                                            : render::SpecularFilter::Widen;
         ro.seed = o.seed;
         ro.tileSize = o.tileSize;
         if (!o.crop.empty()) ro.crop = parseCrop(o.crop);
