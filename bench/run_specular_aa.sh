@@ -7,7 +7,7 @@
 # pixel is no reference for a highlight as sharp as the chrome ball's (its energy there ranges
 # from 42 to 266 over seeds): the reference energy is a ray render of each highlight's pixels at
 # 16 times the resolution (256 x 64 camera samples a pixel), its sum / 256.
-# RATES, WIDENINGS and FILTERS (--specular-filter: widen, footprint) list the runs; REFS (the
+# RATES, WIDENINGS and FILTERS (--specular-filter: sample, widen, footprint) list the runs; REFS (the
 # reference energies, comma-separated, largest highlight first) skips the supersampled renders.
 # Usage: bench/run_specular_aa.sh [BUILD_DIR] [RESOLUTION]   (defaults: build 160x90)
 # Prints a tab-separated table.

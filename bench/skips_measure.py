@@ -3,6 +3,9 @@
     skips_measure.py BIN_DIR OUT.md [--resolution WxH] [--before BIN_DIR] [--reps N]
 Renders variants of samples/scenes/everything.json (written to a temporary folder) with
 --threads 1 and takes the CPU seconds (user + system) of the process, the least of --reps runs.
+With --before, each scene a skip applies to runs with both binaries alternately, --reps times, and
+the saving is the median of the paired ratios 1 - now / before, its range beside it: runs side by
+side see the same load, so the pairs resolve savings smaller than the spread of repeated figures.
 A skip is shown as the scene without the feature, the feature present but doing nothing (the work
 a renderer without the skip would do, when a scene can express it), and the feature at work.
 --before: the binaries of a commit without the skips added here, run on the same scenes."""
@@ -13,16 +16,25 @@ ROOT = os.path.dirname(HERE)
 SCENE = os.path.join(ROOT, "samples", "scenes", "everything.json")
 
 
+def cpu_once(argv):
+    before = os.times()
+    subprocess.run(argv + ["--threads", "1", "--force", "--quiet"], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    after = os.times()
+    return (after.children_user - before.children_user) + (after.children_system - before.children_system)
+
+
 def cpu_of(argv, reps):
-    best = None
+    return min(cpu_once(argv) for _ in range(reps))
+
+
+def paired(argv_now, argv_before, reps):
+    """Both argv alternately, reps times: (least now, least before, the ratios now / before)."""
+    now, before = [], []
     for _ in range(reps):
-        before = os.times()
-        subprocess.run(argv + ["--threads", "1", "--force", "--quiet"], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        after = os.times()
-        cpu = (after.children_user - before.children_user) + (after.children_system - before.children_system)
-        best = cpu if best is None else min(best, cpu)
-    return best
+        now.append(cpu_once(argv_now))
+        before.append(cpu_once(argv_before))
+    return min(now), min(before), [n / b for n, b in zip(now, before)]
 
 
 def variants():
@@ -90,13 +102,22 @@ def main():
         paths[name] = os.path.join(work, name.replace(" ", "_").replace(",", "") + ".json")
         json.dump(scene, open(paths[name], "w"))
 
-    def render(name, bin_dir=None, extra=()):
-        out = os.path.join(work, "out.exr")
-        t = cpu_of([os.path.join(bin_dir or a.bin, "deeprender"), paths[name], "--resolution", a.resolution,
-                    "-o", out] + list(extra), a.reps)
-        print(f"{name:28s} {' '.join(extra):12s} {'before' if bin_dir else 'now':6s} {t:.3f} s", flush=True)
+    def argv(name, bin_dir=None):
+        return [os.path.join(bin_dir or a.bin, "deeprender"), paths[name], "--resolution", a.resolution,
+                "-o", os.path.join(work, "out.exr")]
+
+    def render(name, bin_dir=None):
+        t = cpu_of(argv(name, bin_dir), a.reps)
+        print(f"{name:32s} {'before' if bin_dir else 'now':6s} {t:.3f} s", flush=True)
         seen.setdefault((name, bin_dir), []).append(t)
         return t
+
+    def render_pair(name):
+        tn, tb, ratios = paired(argv(name), argv(name, a.before), a.reps)
+        print(f"{name:32s} now {tn:.3f} s before {tb:.3f} s ratios {' '.join(f'{r:.3f}' for r in ratios)}",
+              flush=True)
+        seen.setdefault((name, None), []).append(tn)
+        return tn, tb, sorted(ratios)
 
     seen = {}  # every figure of a scene and binary, for the spread of repeated measurements
 
@@ -106,8 +127,12 @@ def main():
 
     def row(skip, scene, floor, working, new=True):
         """scene: where the skip applies; floor: the scene without the feature; working: with it at work."""
-        rows.append((skip, scene, render(scene), render(scene, bin_dir=a.before) if (a.before and new) else None,
-                     floor, render(floor), working, render(working) if working else None, new))
+        if a.before and new:
+            tn, tb, ratios = render_pair(scene)
+        else:
+            tn, tb, ratios = render(scene), None, None
+        rows.append((skip, scene, tn, tb, ratios, floor, render(floor), working,
+                     render(working) if working else None, new))
 
     row("media of zero density: no volume work", "fog of zero density", "no media", "as is")
     row("a light that sends nothing: no shadow ray", "spot of intensity 0", "no lights", "as is", new=False)
@@ -123,22 +148,29 @@ def main():
           f"Written by `bench/skips_measure.py` ({time.strftime('%Y-%m-%d', time.gmtime())}, "
           f"load average {open('/proc/loadavg').read().split()[0]}): samples/scenes/everything.json at {a.resolution} "
           f"(64 samples a pixel, the defaults) and variants of it the script makes, CPU seconds of the "
-          f"deeprender process on one thread, the least of {a.reps} runs. A 1x1 render (start-up: "
+          f"deeprender process on one thread, the least of {a.reps} runs (where a commit before is "
+          f"given, its binary and today's alternately, {a.reps} pairs). A 1x1 render (start-up: "
           f"libraries, scene, textures) takes {startup:.2f} s of every figure.", "",
           "Each row: the scene the skip applies to, its time now and (for the skips added with this page,",
           "marked new) with the binaries of the commit before them (`--before`; the outputs are the same",
           "bit for bit, `scripts/output-digests.sh`), beside the scene without the feature (the least the",
-          "skip can reach) and, where it differs, with the feature at work.", "",
+          "skip can reach) and, where it differs, with the feature at work. Saved: the median over the",
+          "pairs of 1 - now / before, the range over the pairs in brackets.", "",
           "| skip | new | scene | now, s | before, s | saved | without the feature | s | feature at work | s |",
           "|---|---|---|---:|---:|---:|---|---:|---|---:|"]
-    for skip, scene, tn, tb, floor, tf, working, tw, new in rows:
-        saved = f"{(tb - tn) / tb:.0%}" if tb else "-"
+    for skip, scene, tn, tb, ratios, floor, tf, working, tw, new in rows:
+        if ratios:
+            saved = (f"{1 - ratios[len(ratios) // 2]:.1%} ({1 - ratios[-1]:.1%} to {1 - ratios[0]:.1%})"
+                     if len(ratios) % 2 else f"{1 - (ratios[len(ratios) // 2 - 1] + ratios[len(ratios) // 2]) / 2:.1%} "
+                     f"({1 - ratios[-1]:.1%} to {1 - ratios[0]:.1%})")
+        else:
+            saved = "-"
         md.append(f"| {skip} | {'yes' if new else ''} | {scene} | {fmt(tn)} | {fmt(tb)} | {saved} | {floor} | {fmt(tf)} | "
                   f"{working or '-'} | {fmt(tw)} |")
     spread = max(((max(v) - min(v)) / min(v) for v in seen.values() if len(v) > 1), default=None)
     if spread is not None:
-        md += ["", f"The same scene measured again in this run differed by up to {spread:.0%}: a saving below that "
-               "is not resolved here."]
+        md += ["", f"The same scene measured again in this run (the least of {a.reps} runs each time) differed by up "
+               f"to {spread:.0%}; a saving is resolved where its paired range stays above zero."]
     md += ["", "The skips that were there already, read from the code:", "",
            "| what the scene or file lacks | the work left out | where |", "|---|---|---|",
            "| media | volume integrator, per-ray segments, the volume grid | renderer/src/frame.cpp |",

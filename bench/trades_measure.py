@@ -131,11 +131,12 @@ RENDER_COLLAPSE = [("exact", ["--collapse", "exact"], []),
                    ("depth tol 0.05", ["--depth-tolerance", "0.05"], ["draft"]),
                    ("K 16", ["--max-samples", "16"], []), ("K 4", ["--max-samples", "4"], [])]
 # Micropolygon (reyes) mode at each shading rate (micropolygon area in pixels; 1 the default),
-# with its default specular filter (widen, --specular-aa 1/6) and with --specular-filter footprint,
-# beside ray mode at 64 samples (the renderer's default, the comparison; no marks of its own here).
+# with its default specular filter (sample: the lights' specular at the camera samples) and with
+# --specular-filter widen (at the vertices, --specular-aa 1/6), beside ray mode at 64 samples
+# (the renderer's default, the comparison; no marks of its own here).
 SHADING_RATE = ([(f"reyes {r}", ["--mode", "reyes", "--shading-rate", r], ["default"] if r == "1" else [])
                  for r in ("4", "2", "1", "0.5", "0.25")]
-                + [(f"footprint {r}", ["--mode", "reyes", "--shading-rate", r, "--specular-filter", "footprint"], [])
+                + [(f"widen {r}", ["--mode", "reyes", "--shading-rate", r, "--specular-filter", "widen"], [])
                    for r in ("4", "1", "0.25")]
                 + [("ray 64", [], [])])
 PRESETS = [("today's default", [], ["default"]), ("--quality final", ["--quality", "final"], ["final"]),
