@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """What each "skip the work the scene does not use" saves: docs/results/skips.md.
-    skips_measure.py BIN_DIR OUT.md [--resolution WxH] [--before BIN_DIR] [--reps N]
+    skips_measure.py BIN_DIR OUT.md [--resolution WxH] [--before BIN_DIR] [--reps N] [--note TEXT]
 Renders variants of samples/scenes/everything.json (written to a temporary folder) with
 --threads 1 and takes the CPU seconds (user + system) of the process, the least of --reps runs.
 With --before, each scene a skip applies to runs with both binaries alternately, --reps times, and
@@ -95,6 +95,7 @@ def main():
     ap.add_argument("--resolution", default="96x54")
     ap.add_argument("--before")
     ap.add_argument("--reps", type=int, default=2)
+    ap.add_argument("--note", default="", help="a sentence for the header: which commits the binaries are")
     a = ap.parse_args()
     work = tempfile.mkdtemp(prefix="skips_")
     paths = {}
@@ -150,7 +151,7 @@ def main():
           f"(64 samples a pixel, the defaults) and variants of it the script makes, CPU seconds of the "
           f"deeprender process on one thread, the least of {a.reps} runs (where a commit before is "
           f"given, its binary and today's alternately, {a.reps} pairs). A 1x1 render (start-up: "
-          f"libraries, scene, textures) takes {startup:.2f} s of every figure.", "",
+          f"libraries, scene, textures) takes {startup:.2f} s of every figure." + (f" {a.note}" if a.note else ""), "",
           "Each row: the scene the skip applies to, its time now and (for the skips added with this page,",
           "marked new) with the binaries of the commit before them (`--before`; the outputs are the same",
           "bit for bit, `scripts/output-digests.sh`), beside the scene without the feature (the least the",
