@@ -70,12 +70,12 @@ cp "$results/trades.jsonl" "$root/docs/results/trades-results.jsonl"
   --note "Sizes: renders at $( [ $full = 1 ] && echo 192x108, the presets at 320x180 || echo 96x54, the presets at 160x90 ); $(date -u +%Y-%m-%d), $(nproc) cores, load average $(cut -d' ' -f1 /proc/loadavg) at the end. The raw lines are in trades-results.jsonl." \
   >> "$results/trades.log" 2>&1; done_in "$s"
 # The skips' savings need two builds of deeprender, the commit that added them and the one before
-# (SKIPS_NOW, SKIPS_BEFORE: their bin folders; docs/results/skips.md names the commits); without
+# (SKIPS_NOW, SKIPS_BEFORE: their bin folders; SKIPS_NOTE names the commits on the page); without
 # them the page is written beside the results, with today's times and no savings.
 stage "skipped work (scene variants)"; s=$(date +%s)
 if [ -n "${SKIPS_NOW:-}" ] && [ -n "${SKIPS_BEFORE:-}" ]; then
   /usr/bin/python3 "$here/skips_measure.py" "$SKIPS_NOW" "$root/docs/results/skips.md" \
-    --before "$SKIPS_BEFORE" --reps 5 > "$results/skips.log" 2>&1
+    --before "$SKIPS_BEFORE" --reps 5 --note "${SKIPS_NOTE:-}" > "$results/skips.log" 2>&1
 else
   /usr/bin/python3 "$here/skips_measure.py" "$build/bin" "$results/skips.md" > "$results/skips.log" 2>&1
 fi
