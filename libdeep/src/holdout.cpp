@@ -495,6 +495,9 @@ private:
 thread_local std::vector<std::uint32_t> Holdout::scratchPieceOf_;
 thread_local std::vector<std::uint8_t> Holdout::scratchDone_;
 
+// Pixels a unit of parallel work (about 36 K result samples on 16 samples a pixel).
+constexpr std::size_t kPixelsPerBlock = 256;
+
 } // namespace
 
 DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options) {
@@ -508,15 +511,25 @@ DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOpti
     DeepImage shape = detail::emptyLike(src, src.dataWindow(), channels);
     shape.setHasZBack(src.hasZBack() || mask.hasZBack());
     shape.setHasMasks(false); // masks when src has them or a cut made one (buildImage)
-    const BuildOptions build{4, options.threads, options.progress, "holdout"};
-    DeepImage result = buildImage(
-        shape,
-        [&](int y0, int y1, SampleBlock& out) {
-            Scratch& s = scratch.local();
-            for (int y = y0; y < y1; ++y)
-                for (int x = 0; x < width; ++x) worker.pixel(src.dataWindow().min.x + x, y, s, out);
-        },
-        build);
+    // Blocks of pixels, not of rows: a streamed block is often one row, and its pixels are
+    // independent, so the work stays parallel however few rows a call gets.
+    const std::size_t pixels = src.pixelCount(),
+                      blocks = (pixels + kPixelsPerBlock - 1) / kPixelsPerBlock;
+    std::vector<SampleBlock> parts(blocks, SampleBlock(channels));
+    detail::ProgressReporter progress(options.progress, blocks);
+    detail::parallelFor(blocks, options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
+        Scratch& s = scratch.local();
+        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+            if (progress.cancelled()) return;
+            const std::size_t end = std::min(pixels, (b + 1) * kPixelsPerBlock);
+            for (std::size_t p = b * kPixelsPerBlock; p < end; ++p)
+                worker.pixel(src.dataWindow().min.x + int(p % std::size_t(width)),
+                             src.dataWindow().min.y + int(p / std::size_t(width)), s, parts[b]);
+            if (!progress.step()) return;
+        }
+    });
+    progress.throwIfCancelled("holdout");
+    DeepImage result = assembleImage(shape, parts, {options.threads, {}});
     bool masks = src.hasMasks();
     for (std::size_t i = 0; i < result.sampleCount() && !masks; ++i) masks = result.masks()[i] != 0;
     result.setHasMasks(masks);

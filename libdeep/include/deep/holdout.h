@@ -30,8 +30,8 @@
 namespace deep {
 
 struct HoldoutOptions {
-    int threads = 0;   ///< 0 = all cores; the bits do not depend on it
-    ProgressCallback progress; ///< in row blocks (run_options.h)
+    int threads = 0;           ///< 0 = all cores; the bits do not depend on it
+    ProgressCallback progress; ///< in blocks of pixels (run_options.h)
     WorkLimits limits; ///< per-pixel bound: a pixel over it makes holdout throw Error naming it
 };
 
