@@ -3,6 +3,8 @@
 // (composite_kernel, with per-sample contributions), and rebuild src's pieces so that they add
 // the same amounts when composited on their own.
 #include "composite_kernel.h"
+#include "holdout_run.h"
+#include "image_rows.h"
 #include "op_support.h"
 
 #include <deep/deep_state.h>
@@ -53,6 +55,8 @@ struct Scratch {
     std::vector<float> values;         // pieces * groups * channels
     std::vector<std::uint8_t> present; // pieces * groups: the piece covers the group
     detail::KernelScratch kernel;
+    SampleBlock block; // the samples of every block of pixels this thread made
+    bool blockReady = false;
 };
 
 class Holdout {
@@ -500,40 +504,74 @@ constexpr std::size_t kPixelsPerBlock = 256;
 
 } // namespace
 
-DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options) {
+namespace detail {
+
+struct HoldoutRun::Buffers {
+    tbb::enumerable_thread_specific<Scratch> scratch;
+    std::vector<Channel> channels; // of the result the scratch blocks were made for
+    std::vector<BlockSlice> parts;
+};
+
+HoldoutRun::HoldoutRun() : buffers_(std::make_unique<Buffers>()) {}
+HoldoutRun::~HoldoutRun() = default;
+
+void HoldoutRun::operator()(const DeepImage& src, const DeepImage& mask,
+                            const HoldoutOptions& options, DeepImage& result) {
+    Buffers& buf = *buffers_;
     const int width = src.width();
     Holdout worker(src, mask, options.limits);
-    tbb::enumerable_thread_specific<Scratch> scratch;
     // Rebuilt alphas and colors are not half-representable: half channels become float.
     std::vector<Channel> channels = src.channels();
     for (Channel& c : channels)
         if (c.type == ChannelType::Half) c.type = ChannelType::Float;
-    DeepImage shape = detail::emptyLike(src, src.dataWindow(), channels);
+    if (!sameChannels(channels, buf.channels)) {
+        buf.scratch.clear();
+        buf.channels = channels;
+    }
+    for (Scratch& s : buf.scratch) s.block.clear();
+    DeepImage shape = emptyLike(src, src.dataWindow(), channels);
     shape.setHasZBack(src.hasZBack() || mask.hasZBack());
-    shape.setHasMasks(false); // masks when src has them or a cut made one (buildImage)
+    shape.setHasMasks(false); // masks when src has them or a cut made one (assembleSlices)
     // Blocks of pixels, not of rows: a streamed block is often one row, and its pixels are
     // independent, so the work stays parallel however few rows a call gets.
     const std::size_t pixels = src.pixelCount(),
                       blocks = (pixels + kPixelsPerBlock - 1) / kPixelsPerBlock;
-    std::vector<SampleBlock> parts(blocks, SampleBlock(channels));
-    detail::ProgressReporter progress(options.progress, blocks);
-    detail::parallelFor(blocks, options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
-        Scratch& s = scratch.local();
+    std::vector<BlockSlice>& parts = buf.parts;
+    parts.assign(blocks, BlockSlice{});
+    ProgressReporter progress(options.progress, blocks);
+    parallelFor(blocks, options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
+        Scratch& s = buf.scratch.local();
         for (std::size_t b = r.begin(); b != r.end(); ++b) {
             if (progress.cancelled()) return;
-            const std::size_t end = std::min(pixels, (b + 1) * kPixelsPerBlock);
-            for (std::size_t p = b * kPixelsPerBlock; p < end; ++p)
+            // Each thread appends its blocks of pixels to one block of its own, kept from call to
+            // call and copied once into the image.
+            if (!s.blockReady) {
+                s.block = SampleBlock(channels);
+                s.blockReady = true;
+            }
+            const std::size_t begin = b * kPixelsPerBlock,
+                              end = std::min(pixels, (b + 1) * kPixelsPerBlock);
+            parts[b] = {&s.block, s.block.pixelCount(), end - begin, s.block.sampleCount()};
+            for (std::size_t p = begin; p < end; ++p)
                 worker.pixel(src.dataWindow().min.x + int(p % std::size_t(width)),
-                             src.dataWindow().min.y + int(p / std::size_t(width)), s, parts[b]);
+                             src.dataWindow().min.y + int(p / std::size_t(width)), s, s.block);
             if (!progress.step()) return;
         }
     });
     progress.throwIfCancelled("holdout");
-    DeepImage result = assembleImage(shape, parts, {options.threads, {}});
+    assembleSlices(shape, parts, result, {options.threads, {}});
     bool masks = src.hasMasks();
     for (std::size_t i = 0; i < result.sampleCount() && !masks; ++i) masks = result.masks()[i] != 0;
     result.setHasMasks(masks);
     result.setState(measureState(result, {options.threads, {}}).state);
+}
+
+} // namespace detail
+
+DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options) {
+    detail::HoldoutRun run;
+    DeepImage result;
+    run(src, mask, options, result);
     return result;
 }
 

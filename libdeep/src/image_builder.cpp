@@ -2,6 +2,7 @@
 
 #include <deep/error.h>
 
+#include "image_rows.h"
 #include "op_support.h"
 
 #include <algorithm>
@@ -73,11 +74,11 @@ void SampleBlock::clear() {
 
 namespace {
 
-// A value column of a block: the samples it holds, the rest read as 0.
+// Samples [from, from + n) of a column of a block: the samples it holds, the rest read as 0.
 template <typename T>
-void copyColumn(const std::vector<T>& column, std::size_t n, T* dst) {
-    const std::size_t have = std::min(column.size(), n);
-    std::copy(column.begin(), column.begin() + std::ptrdiff_t(have), dst);
+void copyColumn(const std::vector<T>& column, std::size_t from, std::size_t n, T* dst) {
+    const std::size_t have = column.size() > from ? std::min(column.size() - from, n) : 0;
+    if (have) std::copy(column.data() + from, column.data() + from + have, dst);
     std::fill(dst + have, dst + n, T(0));
 }
 
@@ -85,60 +86,86 @@ void copyColumn(const std::vector<T>& column, std::size_t n, T* dst) {
 
 DeepImage assembleImage(const DeepImage& shape, const std::vector<SampleBlock>& blocks,
                         const RunOptions& options) {
-    DeepImage out = detail::emptyLike(shape, shape.dataWindow());
-    out.setHasMasks(shape.hasMasks());
-    out.setHasZBack(shape.hasZBack());
-    std::vector<std::uint32_t> counts;
-    counts.reserve(shape.pixelCount());
-    for (const SampleBlock& b : blocks) {
-        if (b.counts.size() > shape.pixelCount() - counts.size())
-            throw Error("assembleImage: the blocks hold more pixels than the image");
-        counts.insert(counts.end(), b.counts.begin(), b.counts.end());
-    }
-    if (counts.size() != shape.pixelCount())
-        throw Error("assembleImage: the blocks hold " + std::to_string(counts.size()) +
-                    " pixels, the image has " + std::to_string(shape.pixelCount()));
-    std::vector<std::size_t> firstPixel(blocks.size() + 1, 0);
+    std::vector<BlockSlice> slices;
+    slices.reserve(blocks.size());
     for (std::size_t b = 0; b < blocks.size(); ++b) {
         std::size_t n = 0;
         for (std::uint32_t c : blocks[b].counts) n += c;
         if (n != blocks[b].sampleCount())
             throw Error("assembleImage: block " + std::to_string(b) + " has samples in no pixel");
-        firstPixel[b + 1] = firstPixel[b] + blocks[b].counts.size();
+        slices.push_back({&blocks[b], 0, blocks[b].counts.size(), 0});
     }
-    out.setSampleCounts(counts);
+    return assembleSlices(shape, slices, options);
+}
+
+DeepImage assembleSlices(const DeepImage& shape, const std::vector<BlockSlice>& slices,
+                         const RunOptions& options) {
+    DeepImage out;
+    assembleSlices(shape, slices, out, options);
+    return out;
+}
+
+void assembleSlices(const DeepImage& shape, const std::vector<BlockSlice>& slices, DeepImage& out,
+                    const RunOptions& options) {
+    detail::takeShape(shape, out); // the same as a new image, with the arrays' capacity kept
+    std::vector<std::uint32_t> counts;
+    counts.reserve(shape.pixelCount());
+    std::vector<std::size_t> sampleCounts(slices.size(), 0);
+    for (std::size_t k = 0; k < slices.size(); ++k) {
+        const BlockSlice& sl = slices[k];
+        if (sl.firstPixel + sl.pixels > sl.block->counts.size())
+            throw Error("assembleImage: a slice ends past its block's pixels");
+        if (sl.pixels > shape.pixelCount() - counts.size())
+            throw Error("assembleImage: the blocks hold more pixels than the image");
+        const auto first = sl.block->counts.begin() + std::ptrdiff_t(sl.firstPixel);
+        counts.insert(counts.end(), first, first + std::ptrdiff_t(sl.pixels));
+        std::size_t n = 0;
+        for (auto it = first; it != first + std::ptrdiff_t(sl.pixels); ++it) n += *it;
+        if (sl.firstSample + n > sl.block->sampleCount())
+            throw Error("assembleImage: slice " + std::to_string(k) +
+                        " has more samples than its block");
+        sampleCounts[k] = n;
+    }
+    if (counts.size() != shape.pixelCount())
+        throw Error("assembleImage: the blocks hold " + std::to_string(counts.size()) +
+                    " pixels, the image has " + std::to_string(shape.pixelCount()));
+    std::vector<std::size_t> firstPixel(slices.size() + 1, 0);
+    for (std::size_t k = 0; k < slices.size(); ++k)
+        firstPixel[k + 1] = firstPixel[k] + slices[k].pixels;
+    // Every value is copied below: sized without zero-filling (and first-touching) it twice.
+    out.resetForOverwrite(shape.dataWindow(), counts.data());
 
     std::atomic<bool> anyMask{false};
     const int nch = out.channelCount();
     detail::parallelFor(
-        blocks.size(), options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
-            for (std::size_t b = r.begin(); b != r.end(); ++b) {
-                const SampleBlock& blk = blocks[b];
-                const std::size_t at = out.sampleOffset(firstPixel[b]);
-                const std::size_t n = blk.sampleCount();
-                std::copy(blk.zFront.begin(), blk.zFront.end(), out.zFront() + at);
-                std::copy(blk.zBack.begin(), blk.zBack.end(), out.zBack() + at);
-                std::copy(blk.masks.begin(), blk.masks.end(), out.masks() + at);
-                std::copy(blk.flags.begin(), blk.flags.end(), out.flags() + at);
+        slices.size(), options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t k = r.begin(); k != r.end(); ++k) {
+                const SampleBlock& blk = *slices[k].block;
+                const std::size_t from = slices[k].firstSample, n = sampleCounts[k];
+                const std::size_t at = out.sampleOffset(firstPixel[k]);
+                copyColumn(blk.zFront, from, n, out.zFront() + at);
+                copyColumn(blk.zBack, from, n, out.zBack() + at);
+                copyColumn(blk.masks, from, n, out.masks() + at);
+                copyColumn(blk.flags, from, n, out.flags() + at);
                 bool masked = false;
                 for (std::size_t i = 0; i < n && !masked; ++i)
-                    masked = blk.masks[i] != kMaskEmpty || blk.flags[i] != 0;
+                    masked = out.masks()[at + i] != kMaskEmpty || out.flags()[at + i] != 0;
                 if (masked) anyMask = true;
+                // By reference: a conditional with an empty temporary would copy the column.
+                static const std::vector<float> noFloats;
+                static const std::vector<std::uint32_t> noUints;
                 for (int c = 0; c < nch; ++c) {
-                    const std::size_t k = std::size_t(c);
-                    if (out.channels()[k].type == ChannelType::Uint)
-                        copyColumn(k < blk.uintValues.size() ? blk.uintValues[k]
-                                                             : std::vector<std::uint32_t>{},
+                    const std::size_t ch = std::size_t(c);
+                    if (out.channels()[ch].type == ChannelType::Uint)
+                        copyColumn(ch < blk.uintValues.size() ? blk.uintValues[ch] : noUints, from,
                                    n, out.uintData(c) + at);
                     else
-                        copyColumn(k < blk.floatValues.size() ? blk.floatValues[k]
-                                                              : std::vector<float>{},
-                                   n, out.channelData(c) + at);
+                        copyColumn(ch < blk.floatValues.size() ? blk.floatValues[ch] : noFloats,
+                                   from, n, out.channelData(c) + at);
                 }
             }
         });
     if (anyMask) out.setHasMasks(true);
-    return out;
 }
 
 DeepImage buildImage(const DeepImage& shape, const RowBlockProducer& produce,

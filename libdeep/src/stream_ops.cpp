@@ -2,6 +2,7 @@
 // whole-image operation on the block.
 #include "defocus_stream.h"
 #include "flatten_rows.h"
+#include "holdout_run.h"
 #include "op_support.h"
 #include "row_pipeline.h"
 
@@ -12,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <mutex>
 
 namespace deep {
 
@@ -153,13 +155,35 @@ std::string heldLabel(const DeepRowReader& src, const DeepRowReader& mask) {
     return src.path() + " held out by " + mask.path() + ": ";
 }
 
-// holdout() of a block of src rows by the mask's rows there.
-void holdBlock(detail::RowSlot& s, const HoldoutOptions& options) {
+// holdout() of a block of src rows by the mask's rows there, into the slot's result.
+void holdBlock(detail::RowSlot& s, const HoldoutOptions& options, detail::HoldoutRun& run) {
     HoldoutOptions ho = options;
     ho.progress = {};
     ho.threads = 0;
-    s.result = holdout(*s.inputs[0], *s.inputs[1], ho);
+    run(*s.inputs[0], *s.inputs[1], ho, s.result);
 }
+
+// Results written and waiting to be reused: a holdout's result is several times its input, and
+// mapping its pages afresh every block cost a tenth of the time. Holds at most the results in
+// flight at once (one being made, one being written).
+class SparePool {
+public:
+    void give(DeepImage& image) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        spare_.push_back(std::move(image));
+        image = DeepImage();
+    }
+    void take(DeepImage& image) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (spare_.empty()) return;
+        image = std::move(spare_.back());
+        spare_.pop_back();
+    }
+
+private:
+    std::mutex mutex_;
+    std::vector<DeepImage> spare_;
+};
 
 } // namespace
 
@@ -169,13 +193,17 @@ StreamReport holdoutFile(DeepRowReader& src, DeepRowReader& mask, const std::str
     StreamReport report;
     const Box2i& w = src.dataWindow();
     DeepRowWriter writer(output, w, src.displayWindow(), write);
+    detail::HoldoutRun run;
+    SparePool spare;
     detail::runRowPipeline(
         {&src, &mask}, w.min.y, w.max.y, 0, stream, "holdout", heldLabel(src, mask),
-        [&](detail::RowSlot& s) { holdBlock(s, options); },
+        [&](detail::RowSlot& s) {
+            spare.take(s.result);
+            holdBlock(s, options, run);
+        },
         [&](detail::RowSlot& s) {
             writer.writeRows(s.result);
-            // The next result is a new image: free this one now, not when the slot comes back.
-            s.result = DeepImage();
+            spare.give(s.result);
         },
         &report);
     report.written = writer.finish();
@@ -192,11 +220,12 @@ FlatImage holdoutFileFlat(DeepRowReader& src, DeepRowReader& mask, const Holdout
     fo.progress = {};
     fo.threads = 0;
     const Box2i& w = src.dataWindow();
+    detail::HoldoutRun run;
     detail::runRowPipeline(
         {&src, &mask}, w.min.y, w.max.y, detail::filterReachRows(flatten), stream, "holdout",
         heldLabel(src, mask),
         [&](detail::RowSlot& s) {
-            holdBlock(s, options);
+            holdBlock(s, options, run);
             detail::flattenRows(s.result, fo, s.rows.y0, s.rows.y1, out, &total);
         },
         {}, report);

@@ -76,4 +76,21 @@ DeepImage buildImage(const DeepImage& shape, const RowBlockProducer& produce,
 DeepImage assembleImage(const DeepImage& shape, const std::vector<SampleBlock>& blocks,
                         const RunOptions& options = {});
 
+/// Consecutive pixels of a block: its pixels [firstPixel, firstPixel + pixels), whose samples
+/// start at its sample `firstSample`. A producer that makes many runs of pixels into one block
+/// per thread hands those runs to assembleSlices, which copies each once, into the image.
+struct BlockSlice {
+    const SampleBlock* block = nullptr;
+    std::size_t firstPixel = 0, pixels = 0, firstSample = 0;
+};
+
+/// Assembles slices that together hold every pixel of `shape`'s data window in row order, as
+/// assembleImage does blocks (a block is the slice of all its pixels).
+DeepImage assembleSlices(const DeepImage& shape, const std::vector<BlockSlice>& slices,
+                         const RunOptions& options = {});
+/// The same into `out`, whose arrays keep their capacity when it has `shape`'s channels (an
+/// image assembled block after block allocates only when a block is larger than any before).
+void assembleSlices(const DeepImage& shape, const std::vector<BlockSlice>& slices, DeepImage& out,
+                    const RunOptions& options = {});
+
 } // namespace deep
