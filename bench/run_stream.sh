@@ -12,7 +12,9 @@
 # before a peer's run is stopped and reported as "over", default 900), WORK (generated frames,
 # default BUILD_DIR/stream_inputs; never committed), OPS (default "flatten merge holdout"), OUT
 # (default docs/results/performance-stream.md), APPEND (set: add to the last run's results, so
-# sizes can be run with different OPS and reported on one page).
+# sizes can be run with different OPS and reported on one page), BASELINE (a bin folder of another
+# build: each libdeep tool run is repeated with its tool from there, as "libdeep baseline", right
+# after ours, so a change is measured against its parent in the same run).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -25,6 +27,7 @@ peer_timeout=${PEER_TIMEOUT:-900}
 work=${WORK:-$build/stream_inputs}
 out=${OUT:-$root/docs/results/performance-stream.md}
 ops=${OPS:-flatten merge holdout}
+baseline=${BASELINE:-}
 want() { case " $ops " in *" $1 "*) return 0 ;; esac; return 1; }
 
 if [ ! -f "$build/build.ninja" ]; then
@@ -41,7 +44,7 @@ results=$work/results.jsonl
 run() {
   local op=$1 size=$2 tool=$3; shift 3
   local best="" limit=""
-  [ "$tool" = libdeep ] || limit="timeout $peer_timeout"
+  case $tool in libdeep*) ;; *) limit="timeout $peer_timeout" ;; esac
   for _ in $(seq "$reps"); do
     rm -f "$work/out.exr"
     local rc=0
@@ -62,6 +65,13 @@ run() {
   echo "$op $size $tool: $wall s, $(awk "BEGIN{print int($kb/1024)}") MB" >&2
 }
 
+# ours OP SIZE TOOL ARGS...: our tool from $bin, then (with BASELINE) the same from there.
+ours() {
+  local op=$1 size=$2 tool=$3; shift 3
+  run "$op" "$size" libdeep "$bin/$tool" "$@"
+  [ -z "$baseline" ] || run "$op" "$size" "libdeep baseline" "$baseline/$tool" "$@"
+}
+
 for size in $sizes; do
   IFS=x read -r w h spp <<<"$size"
   seeds=1
@@ -76,18 +86,18 @@ for size in $sizes; do
   mb=$(awk "BEGIN{print int($w*$h*$spp*36/1e6)}")
   o=$work/out.exr
   if want flatten; then
-    run flatten "$size" libdeep "$bin/exrdeepflatten" "$a" -o "$o" --force --quiet --threads "$threads"
+    ours flatten "$size" exrdeepflatten "$a" -o "$o" --force --quiet --threads "$threads"
     run flatten "$size" openexr "$bin/bench_stream" --openexr "$a" "$o" "$threads"
     run flatten "$size" oiiotool oiiotool --threads "$threads" "$a" --flatten -o "$o"
   fi
   if want merge; then
-    run merge "$size" libdeep "$bin/exrdeepmerge" "$a" "$b" "$c" -o "$o" --force --quiet --threads "$threads"
+    ours merge "$size" exrdeepmerge "$a" "$b" "$c" -o "$o" --force --quiet --threads "$threads"
     if [ $((mb * 3)) -le "$peers_max" ]; then
       run merge "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepmerge "$c" --deepmerge -o "$o"
     fi
   fi
   if want holdout; then
-    run holdout "$size" libdeep "$bin/exrdeepholdout" "$a" "$b" -o "$o" --force --quiet --threads "$threads"
+    ours holdout "$size" exrdeepholdout "$a" "$b" -o "$o" --force --quiet --threads "$threads"
     if [ $((mb * 2)) -le "$peers_max" ]; then
       run holdout "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepholdout -o "$o"
     fi
@@ -118,18 +128,18 @@ for size in dict.fromkeys(r["size"] for r in rows):
     f = os.path.join(work, "frame_%s_1.exr" % size)
     mb = os.path.getsize(f) / 1e6 if os.path.exists(f) else 0
     lines += ["## %d x %d, Poisson %d samples a pixel (%.0f MB a file)" % (w, h, spp, mb), "",
-              "| operation | tool | wall s | CPU s | peak MB | wall / libdeep | peak / libdeep |",
-              "|---|---|---:|---:|---:|---:|---:|"]
+              "| operation | tool | wall s | CPU s | peak MB | wall / libdeep | CPU / libdeep | peak / libdeep |",
+              "|---|---|---:|---:|---:|---:|---:|---:|"]
     for op in dict.fromkeys(r["op"] for r in rows if r["size"] == size):
         ours = next(r for r in rows if r["size"] == size and r["op"] == op and r["tool"] == "libdeep")
         for r in (r for r in rows if r["size"] == size and r["op"] == op):
             if "over" in r:
-                lines.append("| %s | %s | over %d (stopped) | | | over %.0f | |" % (
+                lines.append("| %s | %s | over %d (stopped) | | | over %.0f | | |" % (
                     op, r["tool"], r["over"], r["over"] / ours["wall"]))
                 continue
-            lines.append("| %s | %s | %.2f | %.2f | %.0f | %.2f | %.2f |" % (
+            lines.append("| %s | %s | %.2f | %.2f | %.0f | %.2f | %.2f | %.2f |" % (
                 op, r["tool"], r["wall"], r["cpu"], r["peak_mb"], r["wall"] / ours["wall"],
-                r["peak_mb"] / ours["peak_mb"]))
+                r["cpu"] / ours["cpu"], r["peak_mb"] / ours["peak_mb"]))
     lines.append("")
 open(out, "w").write("\n".join(lines))
 print("wrote", out)

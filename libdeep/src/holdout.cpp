@@ -30,6 +30,22 @@ namespace {
 using detail::SampleContributions;
 using detail::SampleSet;
 
+// Sorts [first, last) stably: by insertion when short (no allocation; a pixel's pieces and
+// samples come nearly in depth order), else std::stable_sort. The order is the same either way.
+template <typename It, typename Less>
+void stableSortNearlySorted(It first, It last, Less less) {
+    if (last - first > 64) {
+        std::stable_sort(first, last, less);
+        return;
+    }
+    for (It i = first; i != last; ++i) {
+        auto v = std::move(*i);
+        It j = i;
+        for (; j != first && less(v, *(j - 1)); --j) *j = std::move(*(j - 1));
+        *j = std::move(v);
+    }
+}
+
 // One src piece: a source sample cut to [zf, zb] (fractions xu..xv of it).
 struct Piece {
     double zf, zb, xu, xv;
@@ -54,6 +70,8 @@ struct Scratch {
     // Rebuilt values per (piece, group): all channels of src.
     std::vector<float> values;         // pieces * groups * channels
     std::vector<std::uint8_t> present; // pieces * groups: the piece covers the group
+    std::vector<SplitAlpha> split;     // per piece: its share of its sample (one alpha group)
+    std::vector<std::uint32_t> merged; // the kernel's depth order, merged from its two parts
     detail::KernelScratch kernel;
     SampleBlock block; // the samples of every block of pixels this thread made
     bool blockReady = false;
@@ -132,8 +150,17 @@ private:
                     std::memcpy(&v, &src_.uintData(int(c))[s.pieces[i].source], sizeof v);
                     for (std::size_t g = 0; g < ng; ++g) s.values[(i * ng + g) * nch + c] = v;
                 }
-        for (const Group& grp : groups_)
+        for (const Group& grp : groups_) {
+            // A piece's share of its sample's alpha is the same in every subpixel group.
+            s.split.resize(np);
+            for (std::size_t i = 0; i < np; ++i) {
+                const std::size_t k = s.pieces[i].source;
+                const double a = grp.alpha >= 0 ? clamp01(src_.channelData(grp.alpha)[k]) : 0.0;
+                s.split[i] = splitFraction(a, isHardSurface(src_.flags()[k]), s.pieces[i].xu,
+                                           s.pieces[i].xv);
+            }
             for (std::size_t g = 0; g < ng; ++g) rebuild(grp, g, s);
+        }
     }
 
     struct Group {
@@ -193,9 +220,10 @@ private:
                 u = *it;
             }
         }
-        std::stable_sort(s.pieces.begin(), s.pieces.end(), [](const Piece& a, const Piece& b) {
-            return a.zf < b.zf || (a.zf == b.zf && a.zb < b.zb);
-        });
+        stableSortNearlySorted(s.pieces.begin(), s.pieces.end(),
+                               [](const Piece& a, const Piece& b) {
+                                   return a.zf < b.zf || (a.zf == b.zf && a.zb < b.zb);
+                               });
     }
 
     void partition(Scratch& s) {
@@ -242,8 +270,7 @@ private:
             if (!s.present[i * ng + g]) continue;
             const Piece& p = s.pieces[i];
             const Flags f = src_.flags()[p.source];
-            const double a = grp.alpha >= 0 ? clamp01(src_.channelData(grp.alpha)[p.source]) : 0.0;
-            const SplitAlpha sp = splitFraction(a, isHardSurface(f), p.xu, p.xv);
+            const SplitAlpha& sp = s.split[i];
             s.kzf.push_back(p.zf);
             s.kzb.push_back(!isHardSurface(f) && sp.alpha >= 1.0 ? p.zf : p.zb);
             if (&grp == &groups_.front() && !isHardSurface(f) && sp.alpha >= 1.0)
@@ -259,6 +286,7 @@ private:
             }
             pieceOf.push_back(std::uint32_t(i));
         }
+        const std::size_t pieces = s.kzf.size();
         for (std::size_t k : s.held) {
             if (!(effectiveMask(mask_.masks()[k]) & s.groups[g])) continue;
             const Flags f = mask_.flags()[k];
@@ -276,9 +304,17 @@ private:
         const std::size_t n = s.kzf.size();
         s.index.resize(n);
         std::iota(s.index.begin(), s.index.end(), 0u);
-        std::stable_sort(s.index.begin(), s.index.end(), [&](std::uint32_t a, std::uint32_t b) {
+        // The stable depth order of all entries: each part sorted, then merged (pieces first on
+        // ties, as one stable sort of pieces then holdout samples orders them).
+        const auto before = [&](std::uint32_t a, std::uint32_t b) {
             return s.kzf[a] < s.kzf[b] || (s.kzf[a] == s.kzf[b] && s.kzb[a] < s.kzb[b]);
-        });
+        };
+        const auto split = s.index.begin() + std::ptrdiff_t(pieces);
+        stableSortNearlySorted(s.index.begin(), split, before);
+        stableSortNearlySorted(split, s.index.end(), before);
+        s.merged.resize(n);
+        std::merge(s.index.begin(), split, split, s.index.end(), s.merged.begin(), before);
+        s.index.swap(s.merged);
         s.contribAlpha.resize(n);
         s.contribColor.resize(n * std::size_t(nc));
         s.out.resize(std::size_t(nc));
