@@ -153,3 +153,35 @@ TEST(ImageBuilder, ProgressCountsEveryBlockAndFalseCancels) {
     }
     EXPECT_EQ(calls, 2u); // one thread: no block after the one that cancelled
 }
+
+// Pixels dealt in runs of `run` to two blocks in turn (as two threads would take them), then
+// assembled from the runs' slices.
+TEST(ImageBuilder, SlicesOfInterleavedRunsAssembleToTheImageAndReuseTheTarget) {
+    const DeepImage src = deeptest::randomImage(box(-3, 5, 40, 31), channels(), 7, 6);
+    ASSERT_GT(src.sampleCount(), 1000u);
+    for (std::size_t run : {1u, 7u, 64u}) {
+        std::vector<SampleBlock> blocks(2, SampleBlock(src.channels()));
+        std::vector<BlockSlice> slices;
+        for (std::size_t p = 0, k = 0; p < src.pixelCount(); p += run, ++k) {
+            SampleBlock& b = blocks[k % 2];
+            const std::size_t end = std::min(src.pixelCount(), p + run);
+            slices.push_back({&b, b.pixelCount(), end - p, b.sampleCount()});
+            for (std::size_t q = p; q < end; ++q) {
+                const SampleRange r = src.samples(q);
+                for (std::size_t i = r.begin; i < r.end(); ++i) b.addSample(src, i);
+                b.endPixel();
+            }
+        }
+        EXPECT_EQ(deeptest::bitDifference(assembleSlices(src, slices), src), "") << run;
+        // Into an image that held more samples and other values: every value is overwritten.
+        DeepImage reused = deeptest::randomImage(box(0, 0, 60, 40), channels(), 9, 12);
+        ASSERT_GT(reused.sampleCount(), src.sampleCount());
+        assembleSlices(src, slices, reused, {2, {}});
+        EXPECT_EQ(deeptest::bitDifference(reused, src), "") << run;
+        EXPECT_EQ(reused.dataWindow(), src.dataWindow());
+    }
+    // A slice past its block's pixels is an error, not a read out of bounds.
+    SampleBlock one(src.channels());
+    one.endPixel();
+    EXPECT_THROW(assembleSlices(DeepImage(box(0, 0, 1, 0), channels()), {{&one, 0, 2, 0}}), Error);
+}
