@@ -164,8 +164,8 @@ void holdBlock(detail::RowSlot& s, const HoldoutOptions& options, detail::Holdou
 }
 
 // Results written and waiting to be reused: a holdout's result is several times its input, and
-// mapping its pages afresh every block cost a tenth of the time. Holds at most the results in
-// flight at once (one being made, one being written).
+// mapping its pages afresh every block cost 12-14% of the CPU (docs/streaming.md). It never holds
+// more images than the pipeline has in flight at once.
 class SparePool {
 public:
     void give(DeepImage& image) {
