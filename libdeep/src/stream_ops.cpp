@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
 #include <mutex>
 
 namespace deep {
@@ -182,7 +183,8 @@ public:
 
 private:
     std::mutex mutex_;
-    std::vector<DeepImage> spare_;
+    std::deque<DeepImage> spare_; // not a vector: growing one copies its images (the move of a
+                                  // DeepImage may throw, so it is not used)
 };
 
 } // namespace
