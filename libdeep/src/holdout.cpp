@@ -3,6 +3,8 @@
 // (composite_kernel, with per-sample contributions), and rebuild src's pieces so that they add
 // the same amounts when composited on their own.
 #include "composite_kernel.h"
+#include "holdout_run.h"
+#include "image_rows.h"
 #include "op_support.h"
 
 #include <deep/deep_state.h>
@@ -28,6 +30,22 @@ namespace {
 using detail::SampleContributions;
 using detail::SampleSet;
 
+// Sorts [first, last) stably: by insertion when short (no allocation; a pixel's pieces and
+// samples come nearly in depth order), else std::stable_sort. The order is the same either way.
+template <typename It, typename Less>
+void stableSortNearlySorted(It first, It last, Less less) {
+    if (last - first > 64) {
+        std::stable_sort(first, last, less);
+        return;
+    }
+    for (It i = first; i != last; ++i) {
+        auto v = std::move(*i);
+        It j = i;
+        for (; j != first && less(v, *(j - 1)); --j) *j = std::move(*(j - 1));
+        *j = std::move(v);
+    }
+}
+
 // One src piece: a source sample cut to [zf, zb] (fractions xu..xv of it).
 struct Piece {
     double zf, zb, xu, xv;
@@ -52,7 +70,11 @@ struct Scratch {
     // Rebuilt values per (piece, group): all channels of src.
     std::vector<float> values;         // pieces * groups * channels
     std::vector<std::uint8_t> present; // pieces * groups: the piece covers the group
+    std::vector<SplitAlpha> split;     // per piece: its share of its sample (one alpha group)
+    std::vector<std::uint32_t> merged; // the kernel's depth order, merged from its two parts
     detail::KernelScratch kernel;
+    SampleBlock block; // the samples of every block of pixels this thread made
+    bool blockReady = false;
 };
 
 class Holdout {
@@ -128,8 +150,17 @@ private:
                     std::memcpy(&v, &src_.uintData(int(c))[s.pieces[i].source], sizeof v);
                     for (std::size_t g = 0; g < ng; ++g) s.values[(i * ng + g) * nch + c] = v;
                 }
-        for (const Group& grp : groups_)
+        for (const Group& grp : groups_) {
+            // A piece's share of its sample's alpha is the same in every subpixel group.
+            s.split.resize(np);
+            for (std::size_t i = 0; i < np; ++i) {
+                const std::size_t k = s.pieces[i].source;
+                const double a = grp.alpha >= 0 ? clamp01(src_.channelData(grp.alpha)[k]) : 0.0;
+                s.split[i] = splitFraction(a, isHardSurface(src_.flags()[k]), s.pieces[i].xu,
+                                           s.pieces[i].xv);
+            }
             for (std::size_t g = 0; g < ng; ++g) rebuild(grp, g, s);
+        }
     }
 
     struct Group {
@@ -189,9 +220,10 @@ private:
                 u = *it;
             }
         }
-        std::stable_sort(s.pieces.begin(), s.pieces.end(), [](const Piece& a, const Piece& b) {
-            return a.zf < b.zf || (a.zf == b.zf && a.zb < b.zb);
-        });
+        stableSortNearlySorted(s.pieces.begin(), s.pieces.end(),
+                               [](const Piece& a, const Piece& b) {
+                                   return a.zf < b.zf || (a.zf == b.zf && a.zb < b.zb);
+                               });
     }
 
     void partition(Scratch& s) {
@@ -238,8 +270,7 @@ private:
             if (!s.present[i * ng + g]) continue;
             const Piece& p = s.pieces[i];
             const Flags f = src_.flags()[p.source];
-            const double a = grp.alpha >= 0 ? clamp01(src_.channelData(grp.alpha)[p.source]) : 0.0;
-            const SplitAlpha sp = splitFraction(a, isHardSurface(f), p.xu, p.xv);
+            const SplitAlpha& sp = s.split[i];
             s.kzf.push_back(p.zf);
             s.kzb.push_back(!isHardSurface(f) && sp.alpha >= 1.0 ? p.zf : p.zb);
             if (&grp == &groups_.front() && !isHardSurface(f) && sp.alpha >= 1.0)
@@ -255,6 +286,7 @@ private:
             }
             pieceOf.push_back(std::uint32_t(i));
         }
+        const std::size_t pieces = s.kzf.size();
         for (std::size_t k : s.held) {
             if (!(effectiveMask(mask_.masks()[k]) & s.groups[g])) continue;
             const Flags f = mask_.flags()[k];
@@ -272,9 +304,17 @@ private:
         const std::size_t n = s.kzf.size();
         s.index.resize(n);
         std::iota(s.index.begin(), s.index.end(), 0u);
-        std::stable_sort(s.index.begin(), s.index.end(), [&](std::uint32_t a, std::uint32_t b) {
+        // The stable depth order of all entries: each part sorted, then merged (pieces first on
+        // ties, as one stable sort of pieces then holdout samples orders them).
+        const auto before = [&](std::uint32_t a, std::uint32_t b) {
             return s.kzf[a] < s.kzf[b] || (s.kzf[a] == s.kzf[b] && s.kzb[a] < s.kzb[b]);
-        });
+        };
+        const auto split = s.index.begin() + std::ptrdiff_t(pieces);
+        stableSortNearlySorted(s.index.begin(), split, before);
+        stableSortNearlySorted(split, s.index.end(), before);
+        s.merged.resize(n);
+        std::merge(s.index.begin(), split, split, s.index.end(), s.merged.begin(), before);
+        s.index.swap(s.merged);
         s.contribAlpha.resize(n);
         s.contribColor.resize(n * std::size_t(nc));
         s.out.resize(std::size_t(nc));
@@ -495,32 +535,79 @@ private:
 thread_local std::vector<std::uint32_t> Holdout::scratchPieceOf_;
 thread_local std::vector<std::uint8_t> Holdout::scratchDone_;
 
+// Pixels a unit of parallel work (about 36 K result samples on 16 samples a pixel).
+constexpr std::size_t kPixelsPerBlock = 256;
+
 } // namespace
 
-DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options) {
+namespace detail {
+
+struct HoldoutRun::Buffers {
+    tbb::enumerable_thread_specific<Scratch> scratch;
+    std::vector<Channel> channels; // of the result the scratch blocks were made for
+    std::vector<BlockSlice> parts;
+};
+
+HoldoutRun::HoldoutRun() : buffers_(std::make_unique<Buffers>()) {}
+HoldoutRun::~HoldoutRun() = default;
+
+void HoldoutRun::operator()(const DeepImage& src, const DeepImage& mask,
+                            const HoldoutOptions& options, DeepImage& result) {
+    Buffers& buf = *buffers_;
     const int width = src.width();
     Holdout worker(src, mask, options.limits);
-    tbb::enumerable_thread_specific<Scratch> scratch;
     // Rebuilt alphas and colors are not half-representable: half channels become float.
     std::vector<Channel> channels = src.channels();
     for (Channel& c : channels)
         if (c.type == ChannelType::Half) c.type = ChannelType::Float;
-    DeepImage shape = detail::emptyLike(src, src.dataWindow(), channels);
+    if (!sameChannels(channels, buf.channels)) {
+        buf.scratch.clear();
+        buf.channels = channels;
+    }
+    for (Scratch& s : buf.scratch) s.block.clear();
+    DeepImage shape = emptyLike(src, src.dataWindow(), channels);
     shape.setHasZBack(src.hasZBack() || mask.hasZBack());
-    shape.setHasMasks(false); // masks when src has them or a cut made one (buildImage)
-    const BuildOptions build{4, options.threads, options.progress, "holdout"};
-    DeepImage result = buildImage(
-        shape,
-        [&](int y0, int y1, SampleBlock& out) {
-            Scratch& s = scratch.local();
-            for (int y = y0; y < y1; ++y)
-                for (int x = 0; x < width; ++x) worker.pixel(src.dataWindow().min.x + x, y, s, out);
-        },
-        build);
+    shape.setHasMasks(false); // masks when src has them or a cut made one (assembleSlices)
+    // Blocks of pixels, not of rows: a streamed block is often one row, and its pixels are
+    // independent, so the work stays parallel however few rows a call gets.
+    const std::size_t pixels = src.pixelCount(),
+                      blocks = (pixels + kPixelsPerBlock - 1) / kPixelsPerBlock;
+    std::vector<BlockSlice>& parts = buf.parts;
+    parts.assign(blocks, BlockSlice{});
+    ProgressReporter progress(options.progress, blocks);
+    parallelFor(blocks, options.threads, 1, [&](const tbb::blocked_range<std::size_t>& r) {
+        Scratch& s = buf.scratch.local();
+        for (std::size_t b = r.begin(); b != r.end(); ++b) {
+            if (progress.cancelled()) return;
+            // Each thread appends its blocks of pixels to one block of its own, kept from call to
+            // call and copied once into the image.
+            if (!s.blockReady) {
+                s.block = SampleBlock(channels);
+                s.blockReady = true;
+            }
+            const std::size_t begin = b * kPixelsPerBlock,
+                              end = std::min(pixels, (b + 1) * kPixelsPerBlock);
+            parts[b] = {&s.block, s.block.pixelCount(), end - begin, s.block.sampleCount()};
+            for (std::size_t p = begin; p < end; ++p)
+                worker.pixel(src.dataWindow().min.x + int(p % std::size_t(width)),
+                             src.dataWindow().min.y + int(p / std::size_t(width)), s, s.block);
+            if (!progress.step()) return;
+        }
+    });
+    progress.throwIfCancelled("holdout");
+    assembleSlices(shape, parts, result, {options.threads, {}});
     bool masks = src.hasMasks();
     for (std::size_t i = 0; i < result.sampleCount() && !masks; ++i) masks = result.masks()[i] != 0;
     result.setHasMasks(masks);
     result.setState(measureState(result, {options.threads, {}}).state);
+}
+
+} // namespace detail
+
+DeepImage holdout(const DeepImage& src, const DeepImage& mask, const HoldoutOptions& options) {
+    detail::HoldoutRun run;
+    DeepImage result;
+    run(src, mask, options, result);
     return result;
 }
 
