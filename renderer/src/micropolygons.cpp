@@ -535,12 +535,15 @@ private:
             // the chrome ball's highlight at rate 1).
             const glm::vec3 centre = glm::mix(g.centre[0], g.centre[1], g.moving ? s.time : 0.0f);
             const float radius = glm::mix(g.radius[0], g.radius[1], g.moving ? s.time : 0.0f);
-            const glm::vec3 d = glm::normalize(ray.direction), oc = ray.origin - centre;
-            const float b = glm::dot(oc, d), disc = b * b - (glm::dot(oc, oc) - radius * radius);
+            // Along the ray from the facet's point (t small), the discriminant from the ray's
+            // distance to the centre: no cancellation of large terms for a distant sphere.
+            const glm::vec3 d = glm::normalize(ray.direction), oc = position - centre;
+            const float b = glm::dot(oc, d);
+            const glm::vec3 across = oc - b * d;
+            const float disc = radius * radius - glm::dot(across, across);
             if (disc >= 0) {
-                const float root = std::sqrt(disc), t = glm::dot(position - ray.origin, d);
-                const float t0 = -b - root, t1 = -b + root;
-                position = ray.origin + d * (std::abs(t0 - t) <= std::abs(t1 - t) ? t0 : t1);
+                const float root = std::sqrt(disc), t0 = -b - root, t1 = -b + root;
+                position += d * (std::abs(t0) <= std::abs(t1) ? t0 : t1);
                 normal = position - centre;
             }
         }
