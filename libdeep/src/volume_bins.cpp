@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
-#include <cstring>
 
 namespace deep::detail {
 namespace {
@@ -23,6 +22,15 @@ constexpr int kFineBins = 8;
 constexpr std::size_t kCutsPerCandidate = 4;
 // Optical depth that stands for an opaque piece.
 constexpr double kOpaqueDepth = 50.0;
+
+// bitCount without the library call the portable build makes of the builtin (no popcount
+// instruction there): the bit-parallel sum.
+int maskBits(Mask m) {
+    m -= (m >> 1) & 0x5555555555555555ULL;
+    m = (m & 0x3333333333333333ULL) + ((m >> 2) & 0x3333333333333333ULL);
+    m = (m + (m >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
+    return int((m * 0x0101010101010101ULL) >> 56);
+}
 
 int compareFloats(const float* a, const float* b, std::size_t n) {
     for (std::size_t k = 0; k < n; ++k) {
@@ -106,7 +114,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
         const std::uint32_t i = cand_[k];
         double tau = na ? 0.0 : 1.0;
         for (int a = 0; a < na; ++a) tau = std::max(tau, -logT_[k * std::size_t(na) + a]);
-        tau = std::min(tau, 16.0) * bitCount(effectiveMask(hits.mask[i])) / 64.0;
+        tau = std::min(tau, 16.0) * maskBits(effectiveMask(hits.mask[i])) / 64.0;
         const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
         events_.emplace_back(zf, density);
         backs_.emplace_back(zb, -density);
@@ -284,7 +292,7 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
         const Mask mask = effectiveMask(hits.mask[i]);
         const bool legacy = hits.mask[i] == kMaskEmpty;
-        const int bits = bitCount(mask);
+        const int bits = maskBits(mask);
         const float* alpha = &hits.alpha[i * std::size_t(na)];
         const float* value = hits.value.data() + i * std::size_t(nv);
         std::size_t j =
@@ -541,27 +549,38 @@ void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& op
         }
     }
     if (!oneGroup) {
-        // In (first channel, subpixel) order: radix passes on the leading 32 bits of the
-        // channel's ordered bits, then the full pairs where those tie.
-        sortable_.clear();
-        for (std::size_t t = 0; t < items_.size(); ++t) {
+        // In (first channel, subpixel) order, the order of sorting the pairs: counted into
+        // buckets by value (a monotone map, so the buckets are in order), then a stable
+        // insertion sort by value, which moves items only within their bucket.
+        const std::size_t n = items_.size();
+        firstOf_.resize(n);
+        bucketOf_.resize(n);
+        double lo = HUGE_VAL, hi = -HUGE_VAL;
+        for (std::size_t t = 0; t < n; ++t) {
             const double x = entry(t)[2];
-            sortable_.push_back({x == 0.0 ? 0.0 : x, int(t)}); // -0 as 0, as == sees it
+            firstOf_[t] = x == 0.0 ? 0.0 : x; // -0 as 0, as == sees it
+            lo = std::min(lo, firstOf_[t]);
+            hi = std::max(hi, firstOf_[t]);
         }
-        const auto lead = [](const std::pair<double, int>& r) {
-            std::uint64_t b;
-            std::memcpy(&b, &r.first, sizeof b);
-            b = (b & 0x8000000000000000ull) ? ~b : (b | 0x8000000000000000ull);
-            return std::uint32_t(b >> 32);
-        };
-        radixSort(sortable_, sortScratchPairs_, lead);
-        for (std::size_t a = 0, b = 0; a < sortable_.size(); a = b) {
-            for (b = a + 1; b < sortable_.size() && lead(sortable_[b]) == lead(sortable_[a]);) ++b;
-            if (b - a > 1)
-                std::sort(sortable_.begin() + std::ptrdiff_t(a),
-                          sortable_.begin() + std::ptrdiff_t(b));
+        double scale = std::isfinite(hi - lo) && hi > lo ? double(n) / (hi - lo) : 0.0;
+        if (!std::isfinite(scale)) scale = 0.0;
+        bucketStart_.assign(n + 1, 0);
+        for (std::size_t t = 0; t < n; ++t) {
+            const std::size_t b =
+                scale > 0.0 ? std::min(n - 1, std::size_t((firstOf_[t] - lo) * scale)) : 0;
+            bucketOf_[t] = std::uint32_t(b);
+            ++bucketStart_[b + 1];
         }
-        for (std::size_t t = 0; t < order_.size(); ++t) order_[t] = sortable_[t].second;
+        for (std::size_t b = 1; b <= n; ++b) bucketStart_[b] += bucketStart_[b - 1];
+        for (std::size_t t = 0; t < n; ++t) order_[bucketStart_[bucketOf_[t]]++] = int(t);
+        for (std::size_t a = 1; a < n; ++a) {
+            const int t = order_[a];
+            const double x = firstOf_[std::size_t(t)];
+            std::size_t b = a;
+            for (; b > 0 && firstOf_[std::size_t(order_[b - 1])] > x; --b)
+                order_[b] = order_[b - 1];
+            order_[b] = t;
+        }
     }
     meter.add(order_.size() * std::size_t(nout + 1));
     std::size_t p = 0;

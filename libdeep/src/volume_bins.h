@@ -117,7 +117,8 @@ private:
     };
     std::vector<SortKey> keys_, sortScratch_;
     std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
-    std::vector<std::pair<double, int>> sortable_, sortScratchPairs_;
+    std::vector<double> firstOf_;                     // groupItems(): per item, its first channel
+    std::vector<std::uint32_t> bucketOf_, bucketStart_;
     std::vector<double> bound_;  // bin boundaries, ascending
     std::vector<double> coarse_; // the bins while bound_ holds sub-bins
     std::vector<double> foldAcc_;
