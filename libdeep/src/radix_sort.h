@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -54,6 +55,52 @@ void radixSort(std::vector<T>& records, std::vector<T>& scratch, KeyOf key) {
         std::swap(from, to);
     }
     if (from != records.data()) std::copy(from, from + n, records.data());
+}
+
+/// The order radixSort(records, scratch, key) gives, in a few passes where the records spread
+/// evenly in depth: `value(record)`, a double that never decreases as the key grows (a depth
+/// for its orderedBits), puts each record in one of n buckets of equal width, then a stable
+/// insertion sort by key moves records only within their buckets. Where a value is not finite,
+/// all are equal, or the buckets crowd (the insertion sort's work would pass 8 steps a record),
+/// the radix passes instead. `start` is scratch for the buckets.
+template <typename T, typename KeyOf, typename ValueOf>
+void bucketSort(std::vector<T>& records, std::vector<T>& scratch, std::vector<std::uint32_t>& start,
+                KeyOf key, ValueOf value) {
+    const std::size_t n = records.size();
+    if (n < 2) return;
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    bool numbers = true;
+    for (const T& r : records) {
+        const double v = value(r);
+        numbers = numbers && v == v;
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    }
+    const double scale = double(n) / (hi - lo);
+    if (!numbers || !(hi > lo) || !std::isfinite(hi - lo) || !std::isfinite(scale))
+        return radixSort(records, scratch, key);
+    const auto bucket = [&](const T& r) {
+        return std::min(n - 1, std::size_t((value(r) - lo) * scale));
+    };
+    start.assign(n + 1, 0);
+    for (const T& r : records) ++start[bucket(r) + 1];
+    std::size_t work = 0;
+    for (std::size_t b = 1; b <= n; ++b) {
+        work += std::size_t(start[b]) * start[b];
+        start[b] += start[b - 1];
+    }
+    if (work > 16 * n) return radixSort(records, scratch, key);
+    scratch.resize(n);
+    for (const T& r : records) scratch[start[bucket(r)]++] = r;
+    for (std::size_t a = 1; a < n; ++a) {
+        if (!(key(scratch[a]) < key(scratch[a - 1]))) continue;
+        T r = scratch[a];
+        const auto k = key(r);
+        std::size_t b = a;
+        for (; b > 0 && k < key(scratch[b - 1]); --b) scratch[b] = scratch[b - 1];
+        scratch[b] = r;
+    }
+    records.swap(scratch);
 }
 
 } // namespace deep::detail

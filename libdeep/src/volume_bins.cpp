@@ -123,7 +123,9 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
-    radixSort(backKey_, keyScratch_, [](std::uint64_t r) { return std::uint32_t(r >> 32); });
+    bucketSort(
+        backKey_, keyScratch_, buckets_, [](std::uint64_t r) { return std::uint32_t(r >> 32); },
+        [&](std::uint64_t r) { return double(hits.zb[cand_[std::uint32_t(r)]]); });
     // The backs in their order, then merged with the fronts (fronts first where depths tie, as
     // std::inplace_merge would, without its temporary buffer a pixel).
     merged_.clear();
@@ -137,12 +139,14 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     if (total > 0.0 && bins > 1) {
         double cum = 0.0, slope = 0.0, z = events_.front().first;
         int next = 1;
+        double target = total * next / bins; // the next quantile's optical depth
         for (const auto& [ze, d] : events_) {
             const double grown = cum + slope * (ze - z);
-            while (next < bins && slope > 0.0 && total * next / bins < grown) {
-                const double at = z + (total * next / bins - cum) / slope;
+            while (next < bins && slope > 0.0 && target < grown) {
+                const double at = z + (target - cum) / slope;
                 if (at > z && at < ze) bound_.push_back(at);
                 ++next;
+                target = total * next / bins;
             }
             cum = grown;
             z = ze;
@@ -216,6 +220,45 @@ void VolumeBinner::cutPiece(std::size_t k, double dx, const HitLayout& layout, c
                                     : -dx * logT_[k * std::size_t(na) + std::size_t(a)];
 }
 
+template <int NA, int NV>
+void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
+                            const HitLayout& layout, const float* alpha, const float* value,
+                            Piece& p) {
+    const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
+    for (int a = 0; a < na; ++a) {
+        const std::size_t ka = k * std::size_t(na) + std::size_t(a);
+        const double al = std::clamp(double(alpha[a]), 0.0, 1.0);
+        double part, factor;
+        if (first && last) { // the whole candidate
+            part = al;
+            factor = 1.0;
+        } else if (al >= 1.0) {
+            part = factor = 1.0;
+        } else if (al < double(FLT_MIN)) {
+            part = al * dx;
+            factor = dx;
+        } else {
+            if (first) {
+                frontPart_[std::size_t(a)] = 0.0;
+                inverse_[std::size_t(a)] = 1.0 / al;
+            }
+            // The last piece from what its front pieces left: (1 - al) = (1 - front)(1 - part).
+            const double front = frontPart_[std::size_t(a)];
+            part = last ? std::clamp((al - front) / (1.0 - front), 0.0, al)
+                        : -std::expm1(dx * logT_[ka]);
+            factor = part * inverse_[std::size_t(a)];
+            frontPart_[std::size_t(a)] = front + (1.0 - front) * part;
+        }
+        p.part[std::size_t(a)] = part;
+        p.factor[std::size_t(a)] = factor;
+        p.tau[std::size_t(a)] = part >= 1.0 ? kOpaqueDepth : -dx * logT_[ka];
+    }
+    for (int c = 0; c < nv; ++c) {
+        const int g = layout.valueAlpha[std::size_t(c)];
+        p.part[std::size_t(na + c)] = value[c] * (g >= 0 ? p.factor[std::size_t(g)] : dx);
+    }
+}
+
 void VolumeBinner::addHazards(const HitLayout& layout, const double* part, const double* tau,
                               double* hazard, double* additive, bool first) {
     const int na = layout.alphaCount, nv = layout.valueCount();
@@ -229,9 +272,10 @@ void VolumeBinner::addHazards(const HitLayout& layout, const double* part, const
     }
 }
 
+template <int NA, int NV>
 void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot,
                             std::uint32_t k, bool legacy, double u, double v, const Piece& p) {
-    const int na = layout.alphaCount, nv = layout.valueCount();
+    const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     double* e = &acc_[slot * stride_];
     double* et = e + 2 + na + nv;
     double* eh = et + na;
@@ -277,15 +321,18 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
     }
 }
 
-bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
-                              std::size_t end, bool coincident, WorkMeter& meter) {
+template <int NA, int NV>
+bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+                                std::size_t end, bool coincident, WorkMeter& meter) {
     coincident_ = coincident;
     bool overlapped = false;
-    const int na = layout.alphaCount, nv = layout.valueCount();
+    const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
     std::fill(covered_.begin(), covered_.begin() + std::ptrdiff_t(nb), Mask(0));
     std::fill(slotCovered_.begin(), slotCovered_.begin() + std::ptrdiff_t(slots()), 0);
     whole_.resize(std::size_t(na), std::size_t(nv));
+    frontPart_.resize(std::size_t(na));
+    inverse_.resize(std::size_t(na));
     sub_.resize(std::size_t(na), std::size_t(nv));
     for (std::size_t k = begin; k < end; ++k) {
         const std::uint32_t i = cand_[k];
@@ -300,7 +347,7 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         for (; j < nb && bound_[j] < zb; ++j) {
             const double u = std::max(zf, bound_[j]), v = std::min(zb, bound_[j + 1]);
             if (!(v > u)) continue;
-            cutPiece(k, (v - u) / len, layout, alpha, value, whole_);
+            binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, whole_);
             meter.add(std::uint64_t(bits));
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
@@ -309,7 +356,7 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
                 const std::uint32_t c0 = cuts_.empty() ? 0 : cellCut_[cell],
                                     c1 = cuts_.empty() ? 0 : cellCut_[cell + 1];
                 if (c0 == c1) {
-                    addPiece(layout, j, s, slot, std::uint32_t(k), legacy, u, v, whole_);
+                    addPiece<NA, NV>(layout, j, s, slot, std::uint32_t(k), legacy, u, v, whole_);
                     continue;
                 }
                 // A hit of this subpixel inside the bin: the piece is cut at its depths, each
@@ -321,7 +368,8 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
                     const double b = c0 + seg < c1 ? std::min(v, cuts_[c0 + seg].z) : v;
                     if (b > a) {
                         cutPiece(k, (b - a) / len, layout, alpha, value, sub_);
-                        addPiece(layout, j, s, slot + seg, std::uint32_t(k), legacy, a, b, sub_);
+                        addPiece<NA, NV>(layout, j, s, slot + seg, std::uint32_t(k), legacy, a, b,
+                                         sub_);
                         meter.add(1);
                     }
                     a = b;
@@ -348,6 +396,14 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         }
     }
     return overlapped;
+}
+
+bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+                              std::size_t end, bool coincident, WorkMeter& meter) {
+    // RGBA, the common layout, with its loops unrolled; any other the same code.
+    if (layout.alphaCount == 1 && layout.valueCount() == 3)
+        return accumulateAs<1, 3>(hits, layout, begin, end, coincident, meter);
+    return accumulateAs<-1, -1>(hits, layout, begin, end, coincident, meter);
 }
 
 void VolumeBinner::refine(WorkMeter& meter) {
@@ -518,12 +574,19 @@ void VolumeBinner::groupCut(const HitLayout& layout, const CollapseOptions& opti
     }
 }
 
-void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& options,
-                              std::uint32_t key, std::uint32_t cls, std::uint32_t j, double rangeLo,
-                              double rangeHi, WorkMeter& meter) {
-    const int na = layout.alphaCount, nv = layout.valueCount(), nout = na + nv;
+template <int NOUT>
+void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& options,
+                                std::uint32_t key, std::uint32_t cls, std::uint32_t j,
+                                double rangeLo, double rangeHi, WorkMeter& meter) {
+    const int na = layout.alphaCount, nv = layout.valueCount(), nout = NOUT >= 0 ? NOUT : na + nv;
     const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
     const bool byColor = options.colorTolerance.has_value() && nv > 0;
+    // Each channel's tolerance, infinite where the channel is not checked.
+    tolOf_.resize(std::size_t(nout));
+    for (int c = 0; c < nout; ++c)
+        tolOf_[std::size_t(c)] = c < na ? (byAlpha ? double(*options.alphaTolerance) : HUGE_VAL)
+                                        : (byColor ? double(*options.colorTolerance) : HUGE_VAL);
+    const double* tol = tolOf_.data();
     lo_.resize(std::size_t(nout));
     hi_.resize(std::size_t(nout));
     auto entry = [&](std::size_t t) { return &acc_[items_[t].second * stride_]; };
@@ -542,9 +605,7 @@ void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& op
             for (int c = 0; c < nout; ++c) {
                 lo_[c] = std::min(lo_[c], e[c]);
                 hi_[c] = std::max(hi_[c], e[c]);
-                if (c < na ? byAlpha : byColor)
-                    oneGroup = oneGroup && hi_[c] - lo_[c] <= (c < na ? *options.alphaTolerance
-                                                                      : *options.colorTolerance);
+                oneGroup = oneGroup && hi_[c] - lo_[c] <= tol[c];
             }
         }
     }
@@ -592,11 +653,8 @@ void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& op
         for (; q < order_.size(); ++q) {
             const double* e = entry(std::size_t(order_[q])) + 2;
             bool fits = true;
-            for (int c = 0; c < nout && fits; ++c) {
-                if (c < na ? !byAlpha : !byColor) continue;
-                const double tol = c < na ? *options.alphaTolerance : *options.colorTolerance;
-                fits = std::max(hi_[c], e[c]) - std::min(lo_[c], e[c]) <= tol;
-            }
+            for (int c = 0; c < nout && fits; ++c)
+                fits = std::max(hi_[c], e[c]) - std::min(lo_[c], e[c]) <= tol[c];
             if (!fits) break;
             for (int c = 0; c < nout; ++c) {
                 lo_[c] = std::min(lo_[c], e[c]);
@@ -628,6 +686,14 @@ void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& op
         groups_.push_back(g);
         p = q;
     }
+}
+
+void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& options,
+                              std::uint32_t key, std::uint32_t cls, std::uint32_t j, double rangeLo,
+                              double rangeHi, WorkMeter& meter) {
+    if (layout.alphaCount + layout.valueCount() == 4) // RGBA, its loops unrolled
+        return groupItemsAs<4>(layout, options, key, cls, j, rangeLo, rangeHi, meter);
+    groupItemsAs<-1>(layout, options, key, cls, j, rangeLo, rangeHi, meter);
 }
 
 void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
@@ -823,10 +889,11 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         return k.flags == keys_.front().flags && k.id == keys_.front().id;
     });
     if (oneKey) {
-        // By Z in radix passes, then the rest of the order where Zs tie: the one order `less`
-        // defines.
+        // By Z (buckets by depth, radix passes where they crowd), then the rest of the order
+        // where Zs tie: the one order `less` defines.
         const auto front = [](const SortKey& k) { return std::uint32_t(k.depth >> 32); };
-        radixSort(keys_, sortScratch_, front);
+        bucketSort(keys_, sortScratch_, buckets_, front,
+                   [&](const SortKey& k) { return double(hits.zf[k.hit]); });
         for (std::size_t a = 0, b = 0; a < keys_.size(); a = b) {
             for (b = a + 1; b < keys_.size() && front(keys_[b]) == front(keys_[a]);) ++b;
             if (b - a > 1)

@@ -64,6 +64,10 @@ private:
     /// `coincident` (otherwise the bins are left unfinished there: the caller starts again).
     bool accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
                     std::size_t end, bool coincident, WorkMeter& meter);
+    /// accumulate() with NA alphas and NV values known (-1: the layout's).
+    template <int NA, int NV>
+    bool accumulateAs(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+                      std::size_t end, bool coincident, WorkMeter& meter);
     void refine(WorkMeter& meter);      // bins -> sub-bins (the bins kept in coarse_)
     void fold(const HitLayout& layout); // sub-bins composited back onto the bins
     void group(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
@@ -75,6 +79,10 @@ private:
     void groupItems(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
                     std::uint32_t cls, std::uint32_t j, double rangeLo, double rangeHi,
                     WorkMeter& meter);
+    template <int NOUT> // NOUT alphas and values (-1: the layout's)
+    void groupItemsAs(const HitLayout& layout, const CollapseOptions& options, std::uint32_t key,
+                      std::uint32_t cls, std::uint32_t j, double rangeLo, double rangeHi,
+                      WorkMeter& meter);
     // One piece of a candidate: its alphas and values, colour factors and optical depths.
     struct Piece {
         std::vector<double> part, factor, tau;
@@ -82,10 +90,19 @@ private:
     };
     void cutPiece(std::size_t k, double dx, const HitLayout& layout, const float* alpha,
                   const float* value, Piece& p) const;
+    /// The piece dx of candidate k's depth range in a bin, pieces taken front to back (first:
+    /// it begins at the candidate's front, last: it ends at its back): the whole candidate
+    /// unchanged, else the log law with the last piece what its front pieces leave of the
+    /// candidate's alpha (one expm1 a piece less) and the colour factors without a division.
+    template <int NA, int NV>
+    void binPiece(std::size_t k, double dx, bool first, bool last, const HitLayout& layout,
+                  const float* alpha, const float* value, Piece& p);
+    std::vector<double> frontPart_, inverse_; // binPiece(): alpha of the front pieces, 1 / alpha
     /// Each value's colour per optical depth and additive colour (where its alpha is 0) of a
     /// piece, stored (first) or added.
     static void addHazards(const HitLayout& layout, const double* part, const double* tau,
                            double* hazard, double* additive, bool first);
+    template <int NA, int NV>
     void addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot, std::uint32_t k,
                   bool legacy, double u, double v, const Piece& p);
     // Accumulator slots: one a (bin, subpixel) cell and one more for each cut in it.
@@ -117,6 +134,8 @@ private:
     };
     std::vector<SortKey> keys_, sortScratch_;
     std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
+    std::vector<std::uint32_t> buckets_;              // bucketSort()'s
+    std::vector<double> tolOf_;                       // groupItems(): per channel, its tolerance
     std::vector<double> firstOf_;                     // groupItems(): per item, its first channel
     std::vector<std::uint32_t> bucketOf_, bucketStart_;
     std::vector<double> bound_;  // bin boundaries, ascending
