@@ -2,6 +2,7 @@
 // clusters, refine them by value, enforce layering, compute the stored samples, apply the limit,
 // and append everything in depth order.
 #include "cluster.h"
+#include "mask_bits.h"
 #include "op_support.h"
 #include "radix_sort.h"
 #include "volume_bins.h"
@@ -43,13 +44,13 @@ bool PixelCollapser::isValid(const PixelHits& hits, std::size_t i) const {
     const float zf = hits.zf[i], zb = hits.zb[i];
     if (!std::isfinite(zf) || !std::isfinite(zb) || zb < zf || isAdditive(hits.flags[i]))
         return false;
-    for (int a = 0; a < layout_.alphaCount; ++a) {
-        const float v = hits.alpha[i * std::size_t(layout_.alphaCount) + std::size_t(a)];
-        if (!(v >= 0.0f && v <= 1.0f)) return false;
-    }
-    for (int v = 0; v < layout_.valueCount(); ++v)
-        if (!std::isfinite(hits.value[i * std::size_t(layout_.valueCount()) + std::size_t(v)]))
-            return false;
+    const std::size_t na = std::size_t(layout_.alphaCount), nv = layout_.valueAlpha.size();
+    const float* alpha = hits.alpha.data() + i * na;
+    for (std::size_t a = 0; a < na; ++a)
+        if (!(alpha[a] >= 0.0f && alpha[a] <= 1.0f)) return false;
+    const float* value = hits.value.data() + i * nv;
+    for (std::size_t v = 0; v < nv; ++v)
+        if (!std::isfinite(value[v])) return false;
     return true;
 }
 
@@ -126,7 +127,7 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& input, PixelSamples& out
     const std::uint64_t maxPieces = options_.limits.maxPiecesPerPixel;
     if (maxPieces) {
         std::uint64_t pieces = 0;
-        for (Mask m : input.mask) pieces += std::uint64_t(bitCount(effectiveMask(m)));
+        for (Mask m : input.mask) pieces += std::uint64_t(maskBits(effectiveMask(m)));
         if (pieces > maxPieces) throw PieceLimitExceeded{maxPieces};
     }
     meter_.start(options_.limits.maxStepsPerPixel);

@@ -1,5 +1,6 @@
 #include "volume_bins.h"
 
+#include "mask_bits.h"
 #include "radix_sort.h"
 
 #include <deep/sample_split.h>
@@ -22,15 +23,6 @@ constexpr int kFineBins = 8;
 constexpr std::size_t kCutsPerCandidate = 4;
 // Optical depth that stands for an opaque piece.
 constexpr double kOpaqueDepth = 50.0;
-
-// bitCount without the library call the portable build makes of the builtin (no popcount
-// instruction there): the bit-parallel sum.
-int maskBits(Mask m) {
-    m -= (m >> 1) & 0x5555555555555555ULL;
-    m = (m & 0x3333333333333333ULL) + ((m >> 2) & 0x3333333333333333ULL);
-    m = (m + (m >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
-    return int((m * 0x0101010101010101ULL) >> 56);
-}
 
 int compareFloats(const float* a, const float* b, std::size_t n) {
     for (std::size_t k = 0; k < n; ++k) {
@@ -273,8 +265,9 @@ void VolumeBinner::addHazards(const HitLayout& layout, const double* part, const
 }
 
 template <int NA, int NV>
-void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot,
-                            std::uint32_t k, bool legacy, double u, double v, const Piece& p) {
+[[gnu::always_inline]] inline void
+VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot,
+                       std::uint32_t k, bool legacy, double u, double v, const Piece& p) {
     const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     double* e = &acc_[slot * stride_];
     double* et = e + 2 + na + nv;
