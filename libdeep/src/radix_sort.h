@@ -1,7 +1,8 @@
 // A stable LSD radix sort of records by an unsigned integer key, 8 bits a pass, for the short
 // per-pixel arrays of the collapse (hundreds of records, where std::sort's mispredicted
 // comparisons dominate). One read of the keys builds every pass's histogram; a pass whose digit
-// is the same in every record is skipped. Internal to the library.
+// is the same in every record is skipped. bucketSort gives the same order in fewer passes where
+// the records spread evenly in depth. Internal to the library.
 #pragma once
 
 #include <algorithm>
