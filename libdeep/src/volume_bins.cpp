@@ -243,11 +243,20 @@ void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
         }
         p.part[std::size_t(a)] = part;
         p.factor[std::size_t(a)] = factor;
-        p.tau[std::size_t(a)] = part >= 1.0 ? kOpaqueDepth : -dx * logT_[ka];
+        // The optical depths only serve the hazards of overlapping pieces (coincident_).
+        if (coincident_) p.tau[std::size_t(a)] = part >= 1.0 ? kOpaqueDepth : -dx * logT_[ka];
     }
-    for (int c = 0; c < nv; ++c) {
-        const int g = layout.valueAlpha[std::size_t(c)];
-        p.part[std::size_t(na + c)] = value[c] * (g >= 0 ? p.factor[std::size_t(g)] : dx);
+    const int* valueAlpha = layout.valueAlpha.data();
+    double* values = p.part.data() + na;
+    if constexpr (NA == 1) { // one alpha: its factor kept in a register
+        const double f = p.factor[0];
+        for (int c = 0; c < nv; ++c) values[c] = value[c] * (valueAlpha[c] >= 0 ? f : dx);
+    } else {
+        const double* factor = p.factor.data();
+        for (int c = 0; c < nv; ++c) {
+            const int g = valueAlpha[c];
+            values[c] = value[c] * (g >= 0 ? factor[g] : dx);
+        }
     }
 }
 
@@ -286,7 +295,7 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
         e[0] = u;
         e[1] = v;
         std::copy(p.part.begin(), p.part.end(), e + 2);
-        std::copy(p.tau.begin(), p.tau.end(), et);
+        if (coincident_) std::copy(p.tau.begin(), p.tau.end(), et);
         ed[nv] = 0.0;
         return;
     }
@@ -310,7 +319,7 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
     }
     for (int a = 0; a < na; ++a) {
         ea[a] += (1.0 - ea[a]) * p.part[std::size_t(a)];
-        et[a] += p.tau[std::size_t(a)];
+        if (coincident_) et[a] += p.tau[std::size_t(a)];
     }
 }
 
@@ -574,31 +583,35 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
     const int na = layout.alphaCount, nv = layout.valueCount(), nout = NOUT >= 0 ? NOUT : na + nv;
     const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
     const bool byColor = options.colorTolerance.has_value() && nv > 0;
-    // Each channel's tolerance, infinite where the channel is not checked.
-    tolOf_.resize(std::size_t(nout));
+    // The channels a tolerance checks, and each one's tolerance.
+    checked_.clear();
+    tolOf_.clear();
     for (int c = 0; c < nout; ++c)
-        tolOf_[std::size_t(c)] = c < na ? (byAlpha ? double(*options.alphaTolerance) : HUGE_VAL)
-                                        : (byColor ? double(*options.colorTolerance) : HUGE_VAL);
+        if (c < na ? byAlpha : byColor) {
+            checked_.push_back(c);
+            tolOf_.push_back(c < na ? *options.alphaTolerance : *options.colorTolerance);
+        }
+    const std::size_t nc = checked_.size();
+    const int* ck = checked_.data();
     const double* tol = tolOf_.data();
-    lo_.resize(std::size_t(nout));
-    hi_.resize(std::size_t(nout));
+    lo_.resize(nc);
+    hi_.resize(nc);
     auto entry = [&](std::size_t t) { return &acc_[items_[t].second * stride_]; };
     order_.resize(items_.size());
     for (std::size_t t = 0; t < items_.size(); ++t) order_[t] = int(t);
     // Sorted by the first alpha unless every checked channel fits the tolerance already.
-    bool oneGroup = !(byAlpha || byColor);
+    bool oneGroup = nc == 0;
     if (!oneGroup) {
         const double* e0 = entry(0) + 2;
-        std::copy(e0, e0 + nout, lo_.begin());
-        std::copy(e0, e0 + nout, hi_.begin());
+        for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         // Stops at the first subpixel that spreads a checked channel beyond its tolerance.
         oneGroup = true;
         for (std::size_t t = 1; t < items_.size() && oneGroup; ++t) {
             const double* e = entry(t) + 2;
-            for (int c = 0; c < nout; ++c) {
-                lo_[c] = std::min(lo_[c], e[c]);
-                hi_[c] = std::max(hi_[c], e[c]);
-                oneGroup = oneGroup && hi_[c] - lo_[c] <= tol[c];
+            for (std::size_t k = 0; k < nc; ++k) {
+                lo_[k] = std::min(lo_[k], e[ck[k]]);
+                hi_[k] = std::max(hi_[k], e[ck[k]]);
+                oneGroup = oneGroup && hi_[k] - lo_[k] <= tol[k];
             }
         }
     }
@@ -639,19 +652,18 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
     meter.add(order_.size() * std::size_t(nout + 1));
     std::size_t p = 0;
     while (p < order_.size()) {
-        const double* e0 = entry(std::size_t(order_[p]));
-        std::copy(e0 + 2, e0 + 2 + nout, lo_.begin());
-        std::copy(e0 + 2, e0 + 2 + nout, hi_.begin());
+        const double* e0 = entry(std::size_t(order_[p])) + 2;
+        for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         std::size_t q = p + 1;
         for (; q < order_.size(); ++q) {
             const double* e = entry(std::size_t(order_[q])) + 2;
             bool fits = true;
-            for (int c = 0; c < nout && fits; ++c)
-                fits = std::max(hi_[c], e[c]) - std::min(lo_[c], e[c]) <= tol[c];
+            for (std::size_t k = 0; k < nc && fits; ++k)
+                fits = std::max(hi_[k], e[ck[k]]) - std::min(lo_[k], e[ck[k]]) <= tol[k];
             if (!fits) break;
-            for (int c = 0; c < nout; ++c) {
-                lo_[c] = std::min(lo_[c], e[c]);
-                hi_[c] = std::max(hi_[c], e[c]);
+            for (std::size_t k = 0; k < nc; ++k) {
+                lo_[k] = std::min(lo_[k], e[ck[k]]);
+                hi_[k] = std::max(hi_[k], e[ck[k]]);
             }
         }
         // Subpixels order_[p, q) become one group.

@@ -135,8 +135,9 @@ private:
     std::vector<SortKey> keys_, sortScratch_;
     std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
     std::vector<std::uint32_t> buckets_;              // bucketSort()'s
-    std::vector<double> tolOf_;                       // groupItems(): per channel, its tolerance
-    std::vector<double> firstOf_;                     // groupItems(): per item, its first channel
+    std::vector<int> checked_;    // groupItems(): the channels a tolerance checks
+    std::vector<double> tolOf_;   // and their tolerances
+    std::vector<double> firstOf_; // groupItems(): per item, its first channel
     std::vector<std::uint32_t> bucketOf_, bucketStart_;
     std::vector<double> bound_;  // bin boundaries, ascending
     std::vector<double> coarse_; // the bins while bound_ holds sub-bins
@@ -150,8 +151,8 @@ private:
     std::vector<std::pair<double, double>> runs_;
     std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
     // Per bin and subpixel: lo, hi, the composite front over back (alphas, values), the optical
-    // depth per alpha, the colour weighted by optical depth and the additive colour per value,
-    // and whether pieces overlapped there; covered_ per bin.
+    // depth per alpha (kept only with coincident_), the colour weighted by optical depth and the
+    // additive colour per value, and whether pieces overlapped there; covered_ per bin.
     std::vector<double> acc_;
     std::vector<Mask> covered_, legacy_;
     std::vector<std::uint32_t> first_; // per bin and subpixel: first hit there
