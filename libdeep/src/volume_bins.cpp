@@ -1,5 +1,6 @@
 #include "volume_bins.h"
 
+#include "log_transmittance.h"
 #include "mask_bits.h"
 #include "radix_sort.h"
 
@@ -912,10 +913,8 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     meter.add(cand_.size());
     logT_.resize(cand_.size() * na);
     for (std::size_t k = 0; k < cand_.size(); ++k)
-        for (std::size_t a = 0; a < na; ++a) {
-            const double al = std::clamp(double(hits.alpha[cand_[k] * na + a]), 0.0, 1.0);
-            logT_[k * na + a] = al < 1.0 ? std::log1p(-al) : -HUGE_VAL;
-        }
+        for (std::size_t a = 0; a < na; ++a)
+            logT_[k * na + a] = logTransmittance(hits.alpha[cand_[k] * na + a]);
     binned_.assign(hits.size(), 0);
     for (std::uint32_t i : cand_) binned_[i] = 1;
     // Runs of touching or overlapping candidates; when no other hit lies inside one and the keys
