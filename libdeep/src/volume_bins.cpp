@@ -1,5 +1,7 @@
 #include "volume_bins.h"
 
+#include "log_transmittance.h"
+#include "mask_bits.h"
 #include "radix_sort.h"
 
 #include <deep/sample_split.h>
@@ -7,7 +9,6 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
-#include <cstring>
 
 namespace deep::detail {
 namespace {
@@ -106,7 +107,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
         const std::uint32_t i = cand_[k];
         double tau = na ? 0.0 : 1.0;
         for (int a = 0; a < na; ++a) tau = std::max(tau, -logT_[k * std::size_t(na) + a]);
-        tau = std::min(tau, 16.0) * bitCount(effectiveMask(hits.mask[i])) / 64.0;
+        tau = std::min(tau, 16.0) * maskBits(effectiveMask(hits.mask[i])) / 64.0;
         const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
         events_.emplace_back(zf, density);
         backs_.emplace_back(zb, -density);
@@ -115,7 +116,9 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
-    radixSort(backKey_, keyScratch_, [](std::uint64_t r) { return std::uint32_t(r >> 32); });
+    bucketSort(
+        backKey_, keyScratch_, buckets_, [](std::uint64_t r) { return std::uint32_t(r >> 32); },
+        [&](std::uint64_t r) { return double(hits.zb[cand_[std::uint32_t(r)]]); });
     // The backs in their order, then merged with the fronts (fronts first where depths tie, as
     // std::inplace_merge would, without its temporary buffer a pixel).
     merged_.clear();
@@ -129,12 +132,14 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     if (total > 0.0 && bins > 1) {
         double cum = 0.0, slope = 0.0, z = events_.front().first;
         int next = 1;
+        double target = total * next / bins; // the next quantile's optical depth
         for (const auto& [ze, d] : events_) {
             const double grown = cum + slope * (ze - z);
-            while (next < bins && slope > 0.0 && total * next / bins < grown) {
-                const double at = z + (total * next / bins - cum) / slope;
+            while (next < bins && slope > 0.0 && target < grown) {
+                const double at = z + (target - cum) / slope;
                 if (at > z && at < ze) bound_.push_back(at);
                 ++next;
+                target = total * next / bins;
             }
             cum = grown;
             z = ze;
@@ -208,6 +213,54 @@ void VolumeBinner::cutPiece(std::size_t k, double dx, const HitLayout& layout, c
                                     : -dx * logT_[k * std::size_t(na) + std::size_t(a)];
 }
 
+template <int NA, int NV>
+void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
+                            const HitLayout& layout, const float* alpha, const float* value,
+                            Piece& p) {
+    const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
+    for (int a = 0; a < na; ++a) {
+        const std::size_t ka = k * std::size_t(na) + std::size_t(a);
+        const double al = std::clamp(double(alpha[a]), 0.0, 1.0);
+        double part, factor;
+        if (first && last) { // the whole candidate
+            part = al;
+            factor = 1.0;
+        } else if (al >= 1.0) {
+            part = factor = 1.0;
+        } else if (al < double(FLT_MIN)) {
+            part = al * dx;
+            factor = dx;
+        } else {
+            if (first) {
+                frontPart_[std::size_t(a)] = 0.0;
+                inverse_[std::size_t(a)] = 1.0 / al;
+            }
+            // The last piece from what its front pieces left: (1 - al) = (1 - front)(1 - part).
+            const double front = frontPart_[std::size_t(a)];
+            part = last ? std::clamp((al - front) / (1.0 - front), 0.0, al)
+                        : -std::expm1(dx * logT_[ka]);
+            factor = part * inverse_[std::size_t(a)];
+            frontPart_[std::size_t(a)] = front + (1.0 - front) * part;
+        }
+        p.part[std::size_t(a)] = part;
+        p.factor[std::size_t(a)] = factor;
+        // The optical depths only serve the hazards of overlapping pieces (coincident_).
+        if (coincident_) p.tau[std::size_t(a)] = part >= 1.0 ? kOpaqueDepth : -dx * logT_[ka];
+    }
+    const int* valueAlpha = layout.valueAlpha.data();
+    double* values = p.part.data() + na;
+    if constexpr (NA == 1) { // one alpha: its factor kept in a register
+        const double f = p.factor[0];
+        for (int c = 0; c < nv; ++c) values[c] = value[c] * (valueAlpha[c] >= 0 ? f : dx);
+    } else {
+        const double* factor = p.factor.data();
+        for (int c = 0; c < nv; ++c) {
+            const int g = valueAlpha[c];
+            values[c] = value[c] * (g >= 0 ? factor[g] : dx);
+        }
+    }
+}
+
 void VolumeBinner::addHazards(const HitLayout& layout, const double* part, const double* tau,
                               double* hazard, double* additive, bool first) {
     const int na = layout.alphaCount, nv = layout.valueCount();
@@ -221,9 +274,11 @@ void VolumeBinner::addHazards(const HitLayout& layout, const double* part, const
     }
 }
 
-void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot,
-                            std::uint32_t k, bool legacy, double u, double v, const Piece& p) {
-    const int na = layout.alphaCount, nv = layout.valueCount();
+template <int NA, int NV>
+[[gnu::always_inline]] inline void
+VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_t slot,
+                       std::uint32_t k, bool legacy, double u, double v, const Piece& p) {
+    const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     double* e = &acc_[slot * stride_];
     double* et = e + 2 + na + nv;
     double* eh = et + na;
@@ -241,7 +296,7 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
         e[0] = u;
         e[1] = v;
         std::copy(p.part.begin(), p.part.end(), e + 2);
-        std::copy(p.tau.begin(), p.tau.end(), et);
+        if (coincident_) std::copy(p.tau.begin(), p.tau.end(), et);
         ed[nv] = 0.0;
         return;
     }
@@ -265,26 +320,29 @@ void VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::
     }
     for (int a = 0; a < na; ++a) {
         ea[a] += (1.0 - ea[a]) * p.part[std::size_t(a)];
-        et[a] += p.tau[std::size_t(a)];
+        if (coincident_) et[a] += p.tau[std::size_t(a)];
     }
 }
 
-bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
-                              std::size_t end, bool coincident, WorkMeter& meter) {
+template <int NA, int NV>
+bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+                                std::size_t end, bool coincident, WorkMeter& meter) {
     coincident_ = coincident;
     bool overlapped = false;
-    const int na = layout.alphaCount, nv = layout.valueCount();
+    const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
     std::fill(covered_.begin(), covered_.begin() + std::ptrdiff_t(nb), Mask(0));
     std::fill(slotCovered_.begin(), slotCovered_.begin() + std::ptrdiff_t(slots()), 0);
     whole_.resize(std::size_t(na), std::size_t(nv));
+    frontPart_.resize(std::size_t(na));
+    inverse_.resize(std::size_t(na));
     sub_.resize(std::size_t(na), std::size_t(nv));
     for (std::size_t k = begin; k < end; ++k) {
         const std::uint32_t i = cand_[k];
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
         const Mask mask = effectiveMask(hits.mask[i]);
         const bool legacy = hits.mask[i] == kMaskEmpty;
-        const int bits = bitCount(mask);
+        const int bits = maskBits(mask);
         const float* alpha = &hits.alpha[i * std::size_t(na)];
         const float* value = hits.value.data() + i * std::size_t(nv);
         std::size_t j =
@@ -292,7 +350,7 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         for (; j < nb && bound_[j] < zb; ++j) {
             const double u = std::max(zf, bound_[j]), v = std::min(zb, bound_[j + 1]);
             if (!(v > u)) continue;
-            cutPiece(k, (v - u) / len, layout, alpha, value, whole_);
+            binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, whole_);
             meter.add(std::uint64_t(bits));
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
@@ -301,7 +359,7 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
                 const std::uint32_t c0 = cuts_.empty() ? 0 : cellCut_[cell],
                                     c1 = cuts_.empty() ? 0 : cellCut_[cell + 1];
                 if (c0 == c1) {
-                    addPiece(layout, j, s, slot, std::uint32_t(k), legacy, u, v, whole_);
+                    addPiece<NA, NV>(layout, j, s, slot, std::uint32_t(k), legacy, u, v, whole_);
                     continue;
                 }
                 // A hit of this subpixel inside the bin: the piece is cut at its depths, each
@@ -313,7 +371,8 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
                     const double b = c0 + seg < c1 ? std::min(v, cuts_[c0 + seg].z) : v;
                     if (b > a) {
                         cutPiece(k, (b - a) / len, layout, alpha, value, sub_);
-                        addPiece(layout, j, s, slot + seg, std::uint32_t(k), legacy, a, b, sub_);
+                        addPiece<NA, NV>(layout, j, s, slot + seg, std::uint32_t(k), legacy, a, b,
+                                         sub_);
                         meter.add(1);
                     }
                     a = b;
@@ -340,6 +399,14 @@ bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, st
         }
     }
     return overlapped;
+}
+
+bool VolumeBinner::accumulate(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
+                              std::size_t end, bool coincident, WorkMeter& meter) {
+    // RGBA, the common layout, with its loops unrolled; any other the same code.
+    if (layout.alphaCount == 1 && layout.valueCount() == 3)
+        return accumulateAs<1, 3>(hits, layout, begin, end, coincident, meter);
+    return accumulateAs<-1, -1>(hits, layout, begin, end, coincident, meter);
 }
 
 void VolumeBinner::refine(WorkMeter& meter) {
@@ -510,78 +577,94 @@ void VolumeBinner::groupCut(const HitLayout& layout, const CollapseOptions& opti
     }
 }
 
-void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& options,
-                              std::uint32_t key, std::uint32_t cls, std::uint32_t j, double rangeLo,
-                              double rangeHi, WorkMeter& meter) {
-    const int na = layout.alphaCount, nv = layout.valueCount(), nout = na + nv;
+template <int NOUT>
+void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& options,
+                                std::uint32_t key, std::uint32_t cls, std::uint32_t j,
+                                double rangeLo, double rangeHi, WorkMeter& meter) {
+    const int na = layout.alphaCount, nv = layout.valueCount(), nout = NOUT >= 0 ? NOUT : na + nv;
     const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
     const bool byColor = options.colorTolerance.has_value() && nv > 0;
-    lo_.resize(std::size_t(nout));
-    hi_.resize(std::size_t(nout));
+    // The channels a tolerance checks, and each one's tolerance.
+    checked_.clear();
+    tolOf_.clear();
+    for (int c = 0; c < nout; ++c)
+        if (c < na ? byAlpha : byColor) {
+            checked_.push_back(c);
+            tolOf_.push_back(c < na ? *options.alphaTolerance : *options.colorTolerance);
+        }
+    const std::size_t nc = checked_.size();
+    const int* ck = checked_.data();
+    const double* tol = tolOf_.data();
+    lo_.resize(nc);
+    hi_.resize(nc);
     auto entry = [&](std::size_t t) { return &acc_[items_[t].second * stride_]; };
     order_.resize(items_.size());
     for (std::size_t t = 0; t < items_.size(); ++t) order_[t] = int(t);
     // Sorted by the first alpha unless every checked channel fits the tolerance already.
-    bool oneGroup = !(byAlpha || byColor);
+    bool oneGroup = nc == 0;
     if (!oneGroup) {
         const double* e0 = entry(0) + 2;
-        std::copy(e0, e0 + nout, lo_.begin());
-        std::copy(e0, e0 + nout, hi_.begin());
+        for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         // Stops at the first subpixel that spreads a checked channel beyond its tolerance.
         oneGroup = true;
         for (std::size_t t = 1; t < items_.size() && oneGroup; ++t) {
             const double* e = entry(t) + 2;
-            for (int c = 0; c < nout; ++c) {
-                lo_[c] = std::min(lo_[c], e[c]);
-                hi_[c] = std::max(hi_[c], e[c]);
-                if (c < na ? byAlpha : byColor)
-                    oneGroup = oneGroup && hi_[c] - lo_[c] <= (c < na ? *options.alphaTolerance
-                                                                      : *options.colorTolerance);
+            for (std::size_t k = 0; k < nc; ++k) {
+                lo_[k] = std::min(lo_[k], e[ck[k]]);
+                hi_[k] = std::max(hi_[k], e[ck[k]]);
+                oneGroup = oneGroup && hi_[k] - lo_[k] <= tol[k];
             }
         }
     }
     if (!oneGroup) {
-        // In (first channel, subpixel) order: radix passes on the leading 32 bits of the
-        // channel's ordered bits, then the full pairs where those tie.
-        sortable_.clear();
-        for (std::size_t t = 0; t < items_.size(); ++t) {
+        // In (first channel, subpixel) order, the order of sorting the pairs: counted into
+        // buckets by value (a monotone map, so the buckets are in order), then a stable
+        // insertion sort by value, which moves items only within their bucket.
+        const std::size_t n = items_.size();
+        firstOf_.resize(n);
+        bucketOf_.resize(n);
+        double lo = HUGE_VAL, hi = -HUGE_VAL;
+        for (std::size_t t = 0; t < n; ++t) {
             const double x = entry(t)[2];
-            sortable_.push_back({x == 0.0 ? 0.0 : x, int(t)}); // -0 as 0, as == sees it
+            firstOf_[t] = x == 0.0 ? 0.0 : x; // -0 as 0, as == sees it
+            lo = std::min(lo, firstOf_[t]);
+            hi = std::max(hi, firstOf_[t]);
         }
-        const auto lead = [](const std::pair<double, int>& r) {
-            std::uint64_t b;
-            std::memcpy(&b, &r.first, sizeof b);
-            b = (b & 0x8000000000000000ull) ? ~b : (b | 0x8000000000000000ull);
-            return std::uint32_t(b >> 32);
-        };
-        radixSort(sortable_, sortScratchPairs_, lead);
-        for (std::size_t a = 0, b = 0; a < sortable_.size(); a = b) {
-            for (b = a + 1; b < sortable_.size() && lead(sortable_[b]) == lead(sortable_[a]);) ++b;
-            if (b - a > 1)
-                std::sort(sortable_.begin() + std::ptrdiff_t(a),
-                          sortable_.begin() + std::ptrdiff_t(b));
+        double scale = std::isfinite(hi - lo) && hi > lo ? double(n) / (hi - lo) : 0.0;
+        if (!std::isfinite(scale)) scale = 0.0;
+        bucketStart_.assign(n + 1, 0);
+        for (std::size_t t = 0; t < n; ++t) {
+            const std::size_t b =
+                scale > 0.0 ? std::min(n - 1, std::size_t((firstOf_[t] - lo) * scale)) : 0;
+            bucketOf_[t] = std::uint32_t(b);
+            ++bucketStart_[b + 1];
         }
-        for (std::size_t t = 0; t < order_.size(); ++t) order_[t] = sortable_[t].second;
+        for (std::size_t b = 1; b <= n; ++b) bucketStart_[b] += bucketStart_[b - 1];
+        for (std::size_t t = 0; t < n; ++t) order_[bucketStart_[bucketOf_[t]]++] = int(t);
+        for (std::size_t a = 1; a < n; ++a) {
+            const int t = order_[a];
+            const double x = firstOf_[std::size_t(t)];
+            std::size_t b = a;
+            for (; b > 0 && firstOf_[std::size_t(order_[b - 1])] > x; --b)
+                order_[b] = order_[b - 1];
+            order_[b] = t;
+        }
     }
     meter.add(order_.size() * std::size_t(nout + 1));
     std::size_t p = 0;
     while (p < order_.size()) {
-        const double* e0 = entry(std::size_t(order_[p]));
-        std::copy(e0 + 2, e0 + 2 + nout, lo_.begin());
-        std::copy(e0 + 2, e0 + 2 + nout, hi_.begin());
+        const double* e0 = entry(std::size_t(order_[p])) + 2;
+        for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         std::size_t q = p + 1;
         for (; q < order_.size(); ++q) {
             const double* e = entry(std::size_t(order_[q])) + 2;
             bool fits = true;
-            for (int c = 0; c < nout && fits; ++c) {
-                if (c < na ? !byAlpha : !byColor) continue;
-                const double tol = c < na ? *options.alphaTolerance : *options.colorTolerance;
-                fits = std::max(hi_[c], e[c]) - std::min(lo_[c], e[c]) <= tol;
-            }
+            for (std::size_t k = 0; k < nc && fits; ++k)
+                fits = std::max(hi_[k], e[ck[k]]) - std::min(lo_[k], e[ck[k]]) <= tol[k];
             if (!fits) break;
-            for (int c = 0; c < nout; ++c) {
-                lo_[c] = std::min(lo_[c], e[c]);
-                hi_[c] = std::max(hi_[c], e[c]);
+            for (std::size_t k = 0; k < nc; ++k) {
+                lo_[k] = std::min(lo_[k], e[ck[k]]);
+                hi_[k] = std::max(hi_[k], e[ck[k]]);
             }
         }
         // Subpixels order_[p, q) become one group.
@@ -609,6 +692,14 @@ void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& op
         groups_.push_back(g);
         p = q;
     }
+}
+
+void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& options,
+                              std::uint32_t key, std::uint32_t cls, std::uint32_t j, double rangeLo,
+                              double rangeHi, WorkMeter& meter) {
+    if (layout.alphaCount + layout.valueCount() == 4) // RGBA, its loops unrolled
+        return groupItemsAs<4>(layout, options, key, cls, j, rangeLo, rangeHi, meter);
+    groupItemsAs<-1>(layout, options, key, cls, j, rangeLo, rangeHi, meter);
 }
 
 void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
@@ -804,10 +895,11 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         return k.flags == keys_.front().flags && k.id == keys_.front().id;
     });
     if (oneKey) {
-        // By Z in radix passes, then the rest of the order where Zs tie: the one order `less`
-        // defines.
+        // By Z (buckets by depth, radix passes where they crowd), then the rest of the order
+        // where Zs tie: the one order `less` defines.
         const auto front = [](const SortKey& k) { return std::uint32_t(k.depth >> 32); };
-        radixSort(keys_, sortScratch_, front);
+        bucketSort(keys_, sortScratch_, buckets_, front,
+                   [&](const SortKey& k) { return double(hits.zf[k.hit]); });
         for (std::size_t a = 0, b = 0; a < keys_.size(); a = b) {
             for (b = a + 1; b < keys_.size() && front(keys_[b]) == front(keys_[a]);) ++b;
             if (b - a > 1)
@@ -821,10 +913,8 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     meter.add(cand_.size());
     logT_.resize(cand_.size() * na);
     for (std::size_t k = 0; k < cand_.size(); ++k)
-        for (std::size_t a = 0; a < na; ++a) {
-            const double al = std::clamp(double(hits.alpha[cand_[k] * na + a]), 0.0, 1.0);
-            logT_[k * na + a] = al < 1.0 ? std::log1p(-al) : -HUGE_VAL;
-        }
+        for (std::size_t a = 0; a < na; ++a)
+            logT_[k * na + a] = logTransmittance(hits.alpha[cand_[k] * na + a]);
     binned_.assign(hits.size(), 0);
     for (std::uint32_t i : cand_) binned_[i] = 1;
     // Runs of touching or overlapping candidates; when no other hit lies inside one and the keys
