@@ -933,6 +933,8 @@ void checkOptions(const DefocusOptions& o) {
         throw Error("defocus: the value tolerance must be a non-negative number");
     if (!(o.volumeSlicePx >= 0.0f) || !std::isfinite(o.volumeSlicePx))
         throw Error("defocus: the volume slice must be a non-negative number of pixels");
+    if (!(o.volumeSliceRatio >= 0.0f) || !std::isfinite(o.volumeSliceRatio))
+        throw Error("defocus: the volume slice ratio must be a non-negative number");
 }
 
 } // namespace
@@ -971,7 +973,8 @@ DeepImage defocusImpl(const DeepImage& image, const DefocusCamera& camera,
     }
     const DeepImage& stacked = options.stackTolerancePx > 0.0f ? locked : image;
     // Thick volume samples cut on the blur grid (defocus_slices.h).
-    const detail::VolumeSlices slices(cam, options.volumeSlicePx, options.maxRadiusPx);
+    const detail::VolumeSlices slices(cam, options.volumeSlicePx, options.maxRadiusPx,
+                                      options.volumeSliceRatio);
     DeepImage sliced;
     const bool cut =
         detail::sliceVolumes(stacked, slices, options.threads, options.limits.maxPiecesPerPixel,

@@ -13,20 +13,41 @@
 
 namespace deep::detail {
 
-VolumeSlices::VolumeSlices(const DefocusCamera& camera, double slice, double maxRadiusPx)
-    : slicePx(slice), lensScale(camera.lensRadius() * camera.pixelsPerUnit()),
+VolumeSlices::VolumeSlices(const DefocusCamera& camera, double slice, double maxRadiusPx, double r)
+    : slicePx(slice), ratio(r > 0 ? r : 0), lensScale(camera.lensRadius() * camera.pixelsPerUnit()),
       focus(camera.focusDistance) {
-    limit = slicePx > 0 ? int(std::min(std::ceil(maxRadiusPx / slicePx), 1e6)) : 0;
+    if (!(slicePx > 0)) return;
+    const double uniform = std::ceil(maxRadiusPx / slicePx);
+    if (ratio > 0 && std::ceil(1.0 / ratio) < uniform) {
+        linear = int(std::ceil(1.0 / ratio));
+        const double rest = std::log(maxRadiusPx / (linear * slicePx)) / std::log1p(ratio);
+        limit = int(std::min(linear + std::ceil(rest - 1e-9), 1e6));
+    } else {
+        limit = int(std::min(uniform, 1e6));
+    }
 }
 
 int VolumeSlices::sliceOfScale(double k) const {
     if (!(slicePx > 0)) return 0;
-    const double j = std::floor(k / slicePx);
+    const double a = std::abs(k) / slicePx;
+    double j = std::floor(k / slicePx);
+    if (a > linear) { // the geometric steps, odd in k
+        const double g = linear + std::log(a / linear) / std::log1p(ratio);
+        j = k < 0 ? -std::ceil(g) : std::floor(g);
+        if (!(std::isfinite(j))) j = k < 0 ? -double(limit) : double(limit);
+    }
     return int(std::clamp(j, double(-limit), double(limit)));
 }
 
+double VolumeSlices::scaleOf(int j) const {
+    const int a = j < 0 ? -j : j;
+    if (a <= linear) return double(j) * slicePx;
+    const double k = linear * slicePx * std::pow(1.0 + ratio, double(a - linear));
+    return j < 0 ? -k : k;
+}
+
 float VolumeSlices::boundary(int j) const {
-    const double inv = 1.0 / focus - double(j) * slicePx / lensScale;
+    const double inv = 1.0 / focus - scaleOf(j) / lensScale;
     return inv > 0 ? float(1.0 / inv) : INFINITY;
 }
 
@@ -119,7 +140,13 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
         }
         for (int c = 0; c < nv; ++c) layout_.value(image_, s, c, w.raw[std::size_t(c)]);
         const double zf = image_.zFront()[s], zb = image_.zBack()[s];
-        const int j0 = slices_.sliceOfScale(scale(zf)), j1 = slices_.sliceOfScale(scale(zb));
+        int j0 = slices_.sliceOfScale(scale(zf)), j1 = slices_.sliceOfScale(scale(zb));
+        // The slices of the float boundaries the cuts use: a sample ending exactly on a boundary
+        // ends in the slice before it (its last piece would otherwise take the next slice's
+        // index and join that slice's piece behind it).
+        while (j0 > -slices_.limit && slices_.boundary(j0) > float(zf)) --j0;
+        while (j1 < slices_.limit && slices_.boundary(j1 + 1) < float(zb)) ++j1;
+        while (j1 > j0 && !(slices_.boundary(j1) < float(zb))) --j1;
         float u = float(zf);
         for (int j = j0; j <= j1; ++j) {
             float v = float(zb);

@@ -1,29 +1,38 @@
 // A step of defocus(): thick volume samples cut in depth on one grid of blur for the whole image.
-// The grid's slice j holds the depths whose signed CoC scale k(z) lies in [j d, (j + 1) d) pixels
-// (d = DefocusOptions::volumeSlicePx). Each piece is then scattered with its own blur (a fog slab
-// spanning the focus plane is sharp only where it is near it), and pieces of neighbouring pixels
-// that share a slice add up as one layer while slices composite front to back, whatever depth
-// boundaries the renderer gave each pixel. Internal to the library.
+// The grid's slice j holds the depths whose signed CoC scale k(z) lies in [k_j, k_{j+1}) pixels:
+// k_j = j d up to |k| = n d (d = DefocusOptions::volumeSlicePx, n = ceil(1 / r), r =
+// DefocusOptions::volumeSliceRatio), beyond it steps of a factor 1 + r (k_j = n d (1 + r)^(j - n),
+// odd in j), so no slice's blur changes by more than d or by more than a fraction r of itself,
+// whichever is larger (r = 0: steps of d everywhere). Each piece is then scattered with its own
+// blur (a fog slab spanning the focus plane is sharp only where it is near it), and pieces of
+// neighbouring pixels that share a slice add up as one layer while slices composite front to back,
+// whatever depth boundaries the renderer gave each pixel. Internal to the library.
 #pragma once
 
 #include <deep/defocus.h>
 
+#include <climits>
 #include <cstdint>
 
 namespace deep::detail {
 
-/// The slices of the grid of `slicePx` pixels of signed CoC that defocus() distinguishes (beyond
-/// maxRadiusPx the CoC is clamped, so the outer slices are merged).
+/// The slices of signed CoC that defocus() distinguishes: steps of `slicePx` pixels, or of a
+/// fraction `ratio` of the CoC where that is larger (beyond maxRadiusPx the CoC is clamped, so
+/// the outer slices are merged).
 struct VolumeSlices {
     double slicePx = 0;   ///< 0: no slicing
+    double ratio = 0;     ///< 0: steps of slicePx everywhere
     double lensScale = 0; ///< A P: k(z) = A P (1/F - 1/z)
     double focus = 1;
-    int limit = 0; ///< slice indices are clamped to [-limit, limit]
+    int linear = INT_MAX; ///< slices [-linear, linear] are steps of slicePx
+    int limit = 0;        ///< slice indices are clamped to [-limit, limit]
 
-    VolumeSlices(const DefocusCamera& camera, double slicePx, double maxRadiusPx);
+    VolumeSlices(const DefocusCamera& camera, double slicePx, double maxRadiusPx, double ratio = 0);
     /// Slice of signed CoC scale k (pixels).
     int sliceOfScale(double k) const;
-    /// The depth where slice j begins (k(z) = j d), as a float so that every cut agrees.
+    /// The signed CoC scale where slice j begins.
+    double scaleOf(int j) const;
+    /// The depth where slice j begins (k(z) = scaleOf(j)), as a float so that every cut agrees.
     float boundary(int j) const;
 };
 

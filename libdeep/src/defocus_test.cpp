@@ -599,6 +599,33 @@ TEST(Defocus, SplitFogSlabAcrossTheFocusHasNoSeam) {
     EXPECT_GT(largestColumnJump(defocusFlat(fog, cam, unsliced), 3), 0.01);
 }
 
+TEST(Defocus, AdaptiveSlicesKeepAStronglyBlurredFogSlabUniform) {
+    // The slab of the seam test through a lens 4 times as wide: 12 px of CoC in front, 6 px
+    // behind. Slices of a quarter of the CoC beyond 2 px still cut every column's samples on one
+    // grid, so the uniform slab stays uniform within float rounding, with fewer pieces.
+    const int w = 60, h = 6;
+    const DeepImage fog = splitFogSlab(w, h);
+    const DefocusCamera cam = cameraFor(w, 6.0, 3.0, 12.0);
+    const FlatImage pinhole = flatten(fog);
+    DefocusOptions uniform, adaptive;
+    uniform.volumeSliceRatio = 0;
+    adaptive.volumeSliceRatio = 0.25f;
+    DefocusStats su, sa;
+    const FlatImage fine = defocusFlat(fog, cam, uniform, {}, &su);
+    const FlatImage dof = defocusFlat(fog, cam, adaptive, {}, &sa);
+    EXPECT_LT(largestColumnJump(dof, 3), 1e-5);
+    for (const char* name : {"R", "G", "B", "A"})
+        for (int x : {5, 30, 54})
+            EXPECT_NEAR(dof.at(dof.findChannel(name), x, 3),
+                        pinhole.at(pinhole.findChannel(name), x, 3), 1e-5)
+                << name << " " << x;
+    EXPECT_LT(largestColumnJump(fine, 3), 1e-5);
+    // 0.5 px steps: 24 slices in front of the focus and 12 behind; a quarter of the CoC beyond
+    // 2 px: 4 + 9 in front, 4 + 5 behind (22 / 36 = 0.61).
+    EXPECT_LT(double(sa.volumePieces), 0.65 * double(su.volumePieces));
+    EXPECT_GT(double(sa.volumePieces), 0.55 * double(su.volumePieces));
+}
+
 TEST(Defocus, OverlappingVolumesOfOnePixelAreNotAddedUp) {
     // Every pixel holds two half-transparent volumes that overlap in depth and an opaque wall
     // behind. A blur of a uniform image is the image itself, so the interior must keep its
@@ -621,8 +648,8 @@ TEST(Defocus, AStackDoesNotSpanAnotherSampleOfItsPixel) {
     // stacked into one sample from 1 to 100; a volume from 0.5 to 2 around the point lies in
     // that gap, so they stay apart and the pixel keeps its flatten.
     const DeepImage img = deeptest::makePixel({{1, 1, 0.5f, 0, 0, 0.5f, 0, kFlagHardSurface},
-                                     {100, 100, 0, 0.5f, 0, 1, 0, kFlagHardSurface},
-                                     {0.5f, 2, 0, 0, 0.2f, 0.5f}});
+                                               {100, 100, 0, 0.5f, 0, 1, 0, kFlagHardSurface},
+                                               {0.5f, 2, 0, 0, 0.2f, 0.5f}});
     DefocusCamera cam = cameraFor(1, 1e6, 1.0, 1e-5); // far below a subpixel everywhere
     DefocusStats stats;
     const FlatImage dof = defocusFlat(img, cam, {}, {}, &stats);

@@ -312,6 +312,7 @@ TEST(WorkLimits, DefocusRefusesAPixelOverEitherLimitQuickly) {
     const DeepImage img = overlappingThickFog(2000);
     DefocusOptions o;
     o.threads = 1;
+    o.volumeSliceRatio = 0; // steps of 0.5 px: 44 slices a sample
     // Default limits: 88,000 slices pass the piece limit; the pieces the output pixel gathers
     // pass 2^26 / 64 and it is refused within a second or so, not after minutes.
     std::string e;
@@ -338,6 +339,7 @@ TEST(WorkLimits, DefocusUnderItsLimitsIsTheSameAsWithout) {
     const DeepImage img = overlappingThickFog(20);
     DefocusOptions d, none;
     d.threads = none.threads = 1;
+    d.volumeSliceRatio = none.volumeSliceRatio = 0; // steps of 0.5 px: 44 slices a sample
     none.limits.maxPiecesPerPixel = none.limits.maxStepsPerPixel = 0;
     const DeepImage a = defocus(img, wideOpenLens(), d), b = defocus(img, wideOpenLens(), none);
     EXPECT_GE(a.sampleCount(), 44u); // a sample a slice at least

@@ -103,8 +103,8 @@ void bindDefocus(py::module_& m) {
         "defocus",
         [](const ImagePtr& image, py::object camera, const std::string& method, int quality,
            float maxRadius, float depthTolerance, float stackTolerance, float valueTolerance,
-           float volumeSlice, const std::string& idChannel, bool extendBorders, int threads,
-           py::object progress, bool returnStats) -> py::object {
+           float volumeSlice, float volumeSliceRatio, const std::string& idChannel,
+           bool extendBorders, int threads, py::object progress, bool returnStats) -> py::object {
             if (camera.is_none()) argError("camera", "a DefocusCamera (or a dict of its fields)");
             const deep::DefocusCamera cam = toOptions<deep::DefocusCamera>(camera, "camera");
             deep::DefocusOptions o;
@@ -117,6 +117,7 @@ void bindDefocus(py::module_& m) {
             o.stackTolerancePx = stackTolerance;
             o.valueTolerance = valueTolerance;
             o.volumeSlicePx = volumeSlice;
+            o.volumeSliceRatio = volumeSliceRatio;
             o.idChannel = idChannel;
             o.extendBorders = extendBorders;
             o.threads = threads;
@@ -134,15 +135,16 @@ void bindDefocus(py::module_& m) {
         py::arg("depth_tolerance") = d.depthTolerance,
         py::arg("stack_tolerance_px") = d.stackTolerancePx,
         py::arg("value_tolerance") = d.valueTolerance, py::arg("volume_slice_px") = d.volumeSlicePx,
-        py::arg("id_channel") = d.idChannel, py::arg("extend_borders") = d.extendBorders,
-        py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("return_stats") = false,
+        py::arg("volume_slice_ratio") = d.volumeSliceRatio, py::arg("id_channel") = d.idChannel,
+        py::arg("extend_borders") = d.extendBorders, py::arg("threads") = 0,
+        py::arg("progress") = py::none(), py::arg("return_stats") = false,
         "Thin-lens depth of field on a deep image (exrdeepdefocus --deep): every sample spread "
         "over its circle of confusion with its subpixel coverage, so blurred edges reveal what "
         "they hid. camera: DefocusCamera or a dict of its fields (DefocusCamera.from_header "
         "reads the file's). method: 'scatter' (exact) or 'gather' (fast preview); quality: "
         "lattice cells a pixel side (1, 2, 4, 8); max_radius_px clamps the circle of confusion; "
         "volume_slice_px: thick volumes are cut where their blur crosses multiples of it (0: "
-        "not cut). "
+        "not cut); volume_slice_ratio: where the blur is large, steps of this fraction of it. "
         "Returns the deep image (flatten it for the picture), or (image, DefocusStats) with "
         "return_stats. " PYDEEP_PROGRESS_DOC);
 }

@@ -27,7 +27,8 @@ struct Options {
     double sceneUnit = 1.0;
     int blades = 0, width = 0;
     double rotation = 0;
-    float maxRadius = 32.0f, depthTolerance = 0.01f, valueTolerance = 0.02f, volumeSlice = 0.5f;
+    float maxRadius = 32.0f, depthTolerance = 0.01f, valueTolerance = 0.02f, volumeSlice = 0.5f,
+          volumeSliceRatio = 0.0f;
     bool deep = false, half = false;
     deep::WorkLimits limits;
     deeptools::CommonOptions common;
@@ -95,6 +96,9 @@ int main(int argc, char** argv) {
            "--volume-slice", o.volumeSlice,
            "Cut thick volume samples where their CoC crosses a multiple of this (px; 0 = never)")
         ->check(CLI::Range(0.0f, 64.0f));
+    app.add_option("--volume-slice-ratio", o.volumeSliceRatio,
+                   "Where the CoC is large, slices of this fraction of it instead (0 = never)")
+        ->check(CLI::Range(0.0f, 1.0f));
     app.add_option("--id-channel", o.idChannel,
                    "UINT channel separating surfaces when present (default id; '' for none)");
     app.add_flag("--deep", o.deep, "Write the defocused deep image instead of flattening it");
@@ -144,6 +148,7 @@ int main(int argc, char** argv) {
         opt.depthTolerance = o.depthTolerance;
         opt.valueTolerance = o.valueTolerance;
         opt.volumeSlicePx = o.volumeSlice;
+        opt.volumeSliceRatio = o.volumeSliceRatio;
         opt.idChannel = o.idChannel;
         opt.threads = o.common.threads;
         opt.limits = o.limits;
