@@ -387,6 +387,16 @@ int main(int argc, char** argv) try {
         runs.push_back(r);
     }
     if (thickVolumes) {
+        // The slicing's accuracy trade: steps of 0.5 px everywhere (ratio 0) or a fraction of
+        // the CoC where that is larger.
+        for (float ratio : {0.0f, 0.125f, 0.25f, 1.0f / 3.0f, 0.5f}) {
+            Run r{"deep-slice-ratio", base(), ""};
+            r.o.volumeSliceRatio = ratio;
+            char buf[64];
+            std::snprintf(buf, sizeof buf, ", \"quality\": 8, \"slice_ratio\": %.3g", double(ratio));
+            r.extra = buf;
+            runs.push_back(r);
+        }
         Run r{"deep-no-slices", base(), ", \"quality\": 8"};
         r.o.volumeSlicePx = 0;
         runs.push_back(r);
@@ -397,8 +407,10 @@ int main(int argc, char** argv) try {
         const deep::FlatImage out =
             timed([&] { return deep::defocusFlat(pin, cam, r.o, fo, &st); }, wall, cpu);
         char buf[160];
-        std::snprintf(buf, sizeof buf, ", \"value_tolerance_used\": %g, \"locked\": %llu",
-                      double(r.o.valueTolerance), (unsigned long long)st.lockedSamples);
+        std::snprintf(buf, sizeof buf,
+                      ", \"value_tolerance_used\": %g, \"locked\": %llu, \"volume_pieces\": %llu",
+                      double(r.o.valueTolerance), (unsigned long long)st.lockedSamples,
+                      (unsigned long long)st.volumePieces);
         report(r.method, r.extra + buf, out, wall, cpu, (long long)st.outputSamples);
         if (r.method == "deep-scatter" && r.o.quality == 8) best = out;
     }

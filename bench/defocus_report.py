@@ -24,6 +24,7 @@ NAMES = {
     "deep-scatter": "deep scatter",
     "deep-no-stacks": "deep scatter, stacks not composited first",
     "deep-no-slices": "deep scatter, volumes not sliced (`--volume-slice 0`)",
+    "deep-slice-ratio": "deep scatter, volume slices of 0.5 px or a fraction {} of the CoC (`--volume-slice-ratio {}`)",
 }
 
 
@@ -47,7 +48,9 @@ def name(r):
     n = NAMES.get(r["method"], r["method"])
     if r["method"] == "input-floor" and r.get("truth_scale") == 2:
         n = "input: pinhole deep render vs a 256-sample pinhole render"
-    if r["method"] in ("deep-scatter", "deep-no-stacks", "deep-no-slices") and "quality" in r:
+    if r["method"] == "deep-slice-ratio":
+        n = n.format(f"{r['slice_ratio']:g}", f"{r['slice_ratio']:g}")
+    if r["method"] in ("deep-scatter", "deep-no-stacks", "deep-no-slices", "deep-slice-ratio") and "quality" in r:
         n += f", quality {r['quality']}"
     return n
 
@@ -57,7 +60,7 @@ def quality_table(rows, region="edge"):
     out = [f"| method | frame mean | frame max | {region} mean | {region} max | CPU s | wall s | samples a pixel |",
            "|---|---:|---:|---:|---:|---:|---:|---:|"]
     order = ["input-floor", "truth-noise", "pinhole", "sliced-2d", "sliced-2d-normalised", "deep-gather",
-             "deep-scatter", "deep-no-stacks", "deep-no-slices"]
+             "deep-scatter", "deep-no-stacks", "deep-slice-ratio", "deep-no-slices"]
     for m in order:
         for r in rows:
             if r["method"] != m:

@@ -262,11 +262,16 @@ TEST(Defocus, VolumesKeepTheirDepthExtent) {
         EXPECT_EQ(out.flags()[s], kFlagsNone);
     }
     EXPECT_TRUE(out.hasZBack());
-    // Cut (the CoC runs from 3 px at depth 4 to 1.33 px at 6: 4 slices of 0.5 px), the pieces
+    // Cut (the CoC runs from 3 px at depth 4 to 1.33 px at 6: 4 slices of 0.5 px; by default
+    // the slices beyond 1 px are 1 to 1.5, 1.5 to 2.25 and 2.25 to 3.375 px: 3), the pieces
     // stay volumes inside the range and together span it.
+    DefocusOptions fixed;
+    fixed.volumeSliceRatio = 0;
     DefocusStats stats;
-    const DeepImage cut = defocus(img, cam, {}, &stats);
+    defocus(img, cam, fixed, &stats);
     EXPECT_EQ(stats.volumePieces, 4u);
+    const DeepImage cut = defocus(img, cam, {}, &stats);
+    EXPECT_EQ(stats.volumePieces, 3u);
     float front = INFINITY, back = -INFINITY;
     for (std::size_t s = 0; s < cut.sampleCount(); ++s) {
         EXPECT_GE(cut.zFront()[s], 4.0f);
@@ -601,29 +606,35 @@ TEST(Defocus, SplitFogSlabAcrossTheFocusHasNoSeam) {
 
 TEST(Defocus, AdaptiveSlicesKeepAStronglyBlurredFogSlabUniform) {
     // The slab of the seam test through a lens 4 times as wide: 12 px of CoC in front, 6 px
-    // behind. Slices of a quarter of the CoC beyond 2 px still cut every column's samples on one
-    // grid, so the uniform slab stays uniform within float rounding, with fewer pieces.
+    // behind. Slices that grow with the CoC (the default, half of it beyond 1 px, and a quarter
+    // beyond 2 px) still cut every column's samples on one grid, so the uniform slab stays
+    // uniform within float rounding, with fewer pieces than the fixed 0.5 px steps.
     const int w = 60, h = 6;
     const DeepImage fog = splitFogSlab(w, h);
     const DefocusCamera cam = cameraFor(w, 6.0, 3.0, 12.0);
     const FlatImage pinhole = flatten(fog);
-    DefocusOptions uniform, adaptive;
-    uniform.volumeSliceRatio = 0;
-    adaptive.volumeSliceRatio = 0.25f;
-    DefocusStats su, sa;
-    const FlatImage fine = defocusFlat(fog, cam, uniform, {}, &su);
-    const FlatImage dof = defocusFlat(fog, cam, adaptive, {}, &sa);
-    EXPECT_LT(largestColumnJump(dof, 3), 1e-5);
-    for (const char* name : {"R", "G", "B", "A"})
-        for (int x : {5, 30, 54})
-            EXPECT_NEAR(dof.at(dof.findChannel(name), x, 3),
-                        pinhole.at(pinhole.findChannel(name), x, 3), 1e-5)
-                << name << " " << x;
+    DefocusOptions fixed;
+    fixed.volumeSliceRatio = 0;
+    DefocusStats sf;
+    const FlatImage fine = defocusFlat(fog, cam, fixed, {}, &sf);
     EXPECT_LT(largestColumnJump(fine, 3), 1e-5);
-    // 0.5 px steps: 24 slices in front of the focus and 12 behind; a quarter of the CoC beyond
-    // 2 px: 4 + 9 in front, 4 + 5 behind (22 / 36 = 0.61).
-    EXPECT_LT(double(sa.volumePieces), 0.65 * double(su.volumePieces));
-    EXPECT_GT(double(sa.volumePieces), 0.55 * double(su.volumePieces));
+    // 0.5 px steps: 24 slices in front of the focus and 12 behind (36). A quarter of the CoC
+    // beyond 2 px: 4 + 9 in front, 4 + 5 behind (22 / 36 = 0.61); half of it beyond 1 px: 2 + 7
+    // and 2 + 5 (16 / 36 = 0.44).
+    const std::pair<float, double> cases[] = {{0.25f, 22.0 / 36}, {0.5f, 16.0 / 36}};
+    for (const auto& [ratio, share] : cases) {
+        DefocusOptions adaptive;
+        adaptive.volumeSliceRatio = ratio;
+        DefocusStats sa;
+        const FlatImage dof = defocusFlat(fog, cam, adaptive, {}, &sa);
+        EXPECT_LT(largestColumnJump(dof, 3), 1e-5) << ratio;
+        for (const char* name : {"R", "G", "B", "A"})
+            for (int x : {5, 30, 54})
+                EXPECT_NEAR(dof.at(dof.findChannel(name), x, 3),
+                            pinhole.at(pinhole.findChannel(name), x, 3), 1e-5)
+                    << name << " " << x << " " << ratio;
+        EXPECT_NEAR(double(sa.volumePieces) / double(sf.volumePieces), share, 0.04) << ratio;
+    }
 }
 
 TEST(Defocus, OverlappingVolumesOfOnePixelAreNotAddedUp) {

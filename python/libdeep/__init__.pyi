@@ -430,7 +430,8 @@ def collapse(image: DeepImage, *, preset: str = "exact", depth_tolerance: float 
 def defocus(image: DeepImage, camera: DefocusCamera | Mapping[str, Any], *, method: str = "scatter",
             quality: int = 8, max_radius_px: float = 32.0, depth_tolerance: float = 0.01,
             stack_tolerance_px: float = 1.0, value_tolerance: float = 0.02,
-            volume_slice_px: float = 0.5, id_channel: str = "id",
+            volume_slice_px: float = 0.5, volume_slice_ratio: float = 0.5,
+            id_channel: str = "id",
             extend_borders: bool = True, threads: int = 0, progress: Progress | None = None,
             return_stats: bool = False) -> DeepImage | tuple[DeepImage, DefocusStats]: ...
 

@@ -28,7 +28,7 @@ struct Options {
     int blades = 0, width = 0;
     double rotation = 0;
     float maxRadius = 32.0f, depthTolerance = 0.01f, valueTolerance = 0.02f, volumeSlice = 0.5f,
-          volumeSliceRatio = 0.0f;
+          volumeSliceRatio = 0.5f;
     bool deep = false, half = false;
     deep::WorkLimits limits;
     deeptools::CommonOptions common;

@@ -87,7 +87,7 @@ struct DefocusOptions {
     /// Where the CoC is large the slices grow with it: a step is this fraction of the CoC where
     /// that is more than volumeSlicePx (docs/defocus.md, "Fewer slices where the blur is large").
     /// 0: steps of volumeSlicePx everywhere.
-    float volumeSliceRatio = 0.0f;
+    float volumeSliceRatio = 0.5f;
     std::string idChannel = "id"; ///< UINT channel separating surfaces, when the image has it
     /// The image continues beyond its data window by repeating its edge pixels, so that borders
     /// get what the scene outside would scatter in (else they darken, and energy is conserved).
