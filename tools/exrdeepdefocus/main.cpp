@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
            "Cut thick volume samples where their CoC crosses a multiple of this (px; 0 = never)")
         ->check(CLI::Range(0.0f, 64.0f));
     app.add_option("--volume-slice-ratio", o.volumeSliceRatio,
-                   "Where the CoC is large, slices of this fraction of it instead (0 = never)")
+                   "Slices of this fraction of the CoC where wider than --volume-slice (0 = never)")
         ->check(CLI::Range(0.0f, 1.0f));
     app.add_option("--id-channel", o.idChannel,
                    "UINT channel separating surfaces when present (default id; '' for none)");
