@@ -209,18 +209,19 @@ void checkCounts(const std::uint32_t* counts, std::size_t pixels, const ChannelP
 }
 
 void fixUpFlags(DeepImage& image, Imf::PixelType type, std::size_t& bad) {
+    if (type == Imf::UINT) return; // already integer bits
     Flags* f = image.flags();
+    std::size_t rejected = 0;
     for (std::size_t i = 0, n = image.sampleCount(); i < n; ++i) {
-        if (type == Imf::UINT) continue; // already integer bits
         float v;
         std::memcpy(&v, &f[i], sizeof v);
-        // Flags are integer-valued floats read with floor; anything else is damage.
-        if (!(v >= 0.0f && v < 65536.0f)) {
-            ++bad;
-            f[i] = 0;
-        } else
-            f[i] = Flags(std::floor(v));
+        // Flags are integer-valued floats read with floor (truncation, for v in [0, 65536));
+        // anything else is damage. Branch-free, so that the loop vectorises.
+        const bool ok = v >= 0.0f && v < 65536.0f;
+        rejected += !ok;
+        f[i] = Flags(std::int32_t(ok ? v : 0.0f));
     }
+    bad += rejected;
 }
 
 // Where each file channel (in OpenEXRCore's order) lands in the image.

@@ -7,6 +7,10 @@
 #include <memory>
 #include <new>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace deep::detail {
 namespace {
 
@@ -51,43 +55,72 @@ exr_result_t inflateExact(exr_decode_pipeline_t* d, const void* in, std::size_t 
 
 } // namespace
 
+#if defined(__SSE2__)
 namespace {
-// Bytewise a + b (mod 256 in each byte) of eight bytes in a word: no carry crosses a byte.
-inline std::uint64_t addBytes(std::uint64_t a, std::uint64_t b) {
-    constexpr std::uint64_t low7 = 0x7f7f7f7f7f7f7f7full, high = 0x8080808080808080ull;
-    return ((a & low7) + (b & low7)) ^ ((a ^ b) & high);
+// Running sum of (byte + 128) mod 256 over 16 bytes, each lane plus `carry` (all lanes equal).
+inline __m128i prefixBlock(const unsigned char* p, __m128i carry) {
+    __m128i x = _mm_add_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)),
+                             _mm_set1_epi8(char(0x80)));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 1));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 2));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 4));
+    x = _mm_add_epi8(x, _mm_slli_si128(x, 8));
+    return _mm_add_epi8(x, carry);
+}
+// The last byte of `x` in every lane.
+inline __m128i lastByte(__m128i x) {
+    x = _mm_unpackhi_epi8(x, x);
+    x = _mm_unpackhi_epi16(x, x);
+    return _mm_shuffle_epi32(x, 0xff);
 }
 } // namespace
+#endif
 
 void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out) {
-    // The predictor is a running sum of (byte - 128) mod 256: eight bytes at a time, a prefix sum
-    // inside the word in three steps, plus the previous word's last byte.
-    constexpr std::uint64_t ones = 0x0101010101010101ull;
-    unsigned char prev = 0;
-    std::size_t i = 0;
-    if (n) {
-        prev = work[0];
-        i = 1;
-    }
-    for (; i + 8 <= n; i += 8) {
-        std::uint64_t x;
-        std::memcpy(&x, work + i, 8);
-        x = addBytes(x, 0x8080808080808080ull); // -128 == +128 mod 256
-        x = addBytes(x, x << 8);
-        x = addBytes(x, x << 16);
-        x = addBytes(x, x << 32);
-        x = addBytes(x, ones * prev);
-        std::memcpy(work + i, &x, 8);
-        prev = static_cast<unsigned char>(x >> 56);
-    }
-    for (; i < n; ++i) prev = work[i] = static_cast<unsigned char>(prev + work[i] - 128);
+    // The predictor is a running sum of (byte - 128) mod 256 over all n bytes, starting at 128
+    // (so the first byte is itself), and the even-indexed bytes of the output are its first half.
+    // Both halves are summed side by side and interleaved straight into `out`: the odd half
+    // starts from the sum of the even half, taken first in a read-only pass.
+    if (n == 0) return;
+    const std::size_t half = (n + 1) / 2, pairs = n / 2;
     const unsigned char* even = work;
-    const unsigned char* odd = work + (n + 1) / 2;
-    for (std::size_t k = 0; k < n / 2; ++k) {
-        out[2 * k] = even[k];
-        out[2 * k + 1] = odd[k];
+    const unsigned char* odd = work + half;
+    std::uint64_t evenSum = 0;
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    const __m128i bias = _mm_set1_epi8(char(0x80)), zero = _mm_setzero_si128();
+    __m128i acc = zero;
+    for (; i + 16 <= half; i += 16)
+        acc = _mm_add_epi64(
+            acc,
+            _mm_sad_epu8(
+                _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(even + i)), bias),
+                zero));
+    evenSum = std::uint64_t(_mm_cvtsi128_si64(acc)) +
+              std::uint64_t(_mm_cvtsi128_si64(_mm_unpackhi_epi64(acc, acc)));
+#endif
+    for (; i < half; ++i) evenSum += even[i] ^ 0x80u; // b ^ 128 == b - 128 mod 256
+    unsigned char e = 0x80, o = static_cast<unsigned char>(0x80 + evenSum);
+    std::size_t k = 0;
+#if defined(__SSE2__)
+    __m128i ce = _mm_set1_epi8(char(e)), co = _mm_set1_epi8(char(o));
+    for (; k + 16 <= pairs; k += 16) {
+        const __m128i ve = prefixBlock(even + k, ce), vo = prefixBlock(odd + k, co);
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 2 * k), _mm_unpacklo_epi8(ve, vo));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + 2 * k + 16), _mm_unpackhi_epi8(ve, vo));
+        ce = lastByte(ve);
+        co = lastByte(vo);
     }
-    if (n % 2) out[n - 1] = even[n / 2];
+    e = static_cast<unsigned char>(_mm_cvtsi128_si32(ce));
+    o = static_cast<unsigned char>(_mm_cvtsi128_si32(co));
+#endif
+    for (; k < pairs; ++k) {
+        e = static_cast<unsigned char>(e + even[k] - 128);
+        o = static_cast<unsigned char>(o + odd[k] - 128);
+        out[2 * k] = e;
+        out[2 * k + 1] = o;
+    }
+    if (n % 2) out[n - 1] = static_cast<unsigned char>(e + even[pairs] - 128);
 }
 
 void predictZip(const unsigned char* in, std::size_t n, unsigned char* out) {

@@ -19,7 +19,8 @@ exr_result_t decompressZipChunk(exr_decode_pipeline_t* decode);
 
 /// Undoes OpenEXR's ZIP preprocessing of `n` inflated bytes in `work` into `out`: the byte
 /// predictor (each byte stored as the difference to its predecessor plus 128), then the split of
-/// even- and odd-indexed bytes into two halves. `work` is overwritten.
+/// even- and odd-indexed bytes into two halves. `work` is left as it was; `out` must not overlap
+/// it.
 void unpredictZip(unsigned char* work, std::size_t n, unsigned char* out);
 
 /// OpenEXR's ZIP preprocessing of `n` bytes of `in` into `out` (the inverse of unpredictZip).

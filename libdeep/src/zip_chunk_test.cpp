@@ -25,13 +25,16 @@ TEST(ZipChunk, UnpredictInvertsThePreprocessingForOddAndEvenSizes) {
     std::mt19937 rng(7);
     std::vector<std::size_t> sizes;
     for (std::size_t n = 0; n < 70; ++n) sizes.push_back(n);
-    for (std::size_t n : {255, 256, 1000, 4097}) sizes.push_back(n);
+    for (std::size_t n : {95, 96, 97, 127, 128, 129, 255, 256, 1000, 4097, 100003})
+        sizes.push_back(n);
     for (std::size_t n : sizes) {
         std::vector<unsigned char> raw(n);
         for (auto& b : raw) b = static_cast<unsigned char>(rng());
-        std::vector<unsigned char> work = referencePredict(raw), out(n, 0xAB);
+        const std::vector<unsigned char> predicted = referencePredict(raw);
+        std::vector<unsigned char> work = predicted, out(n, 0xAB);
         unpredictZip(work.data(), n, out.data());
         EXPECT_EQ(out, raw) << "n = " << n;
+        EXPECT_EQ(work, predicted) << "n = " << n;
     }
 }
 
