@@ -269,18 +269,24 @@ TEST(Render, SpecularWideningActsOnCurvedMicropolygonsOnly) {
               0.01);
 }
 
-// A highlight far narrower than a micropolygon (roughness 0.08 on a ball): its energy against a
-// ray render at 8 x 8 times the resolution (36.1; the 64-sample ray render has 13 to 67 over
-// seeds). Averaging the lights' lobe over each vertex's normals keeps it near that at every rate;
-// sampling the lobe at the vertices (no filtering) misses most of it.
-TEST(Render, SpecularFootprintKeepsTheHighlightEnergyAtEveryRate) {
-    const Scene ball = parseScene(
+// A metallic ball of roughness 0.08 under a directional light: a highlight far narrower than a
+// micropolygon at the default rate.
+Scene glossyBall() {
+    return parseScene(
         R"({"camera": {"resolution": [48, 27], "fov": 50, "position": [0, 2, 4],
         "look_at": [0, 0.3, 0]}, "lights": [{"type": "directional", "direction": [0.3, -1, 0.8],
         "intensity": 3}], "materials": {"glossy": {"color": [0.9, 0.9, 0.9], "metallic": 1,
         "roughness": 0.08}}, "objects": [{"type": "sphere", "radius": 0.6, "material": "glossy",
         "transform": {"translate": [0, 0.6, 0]}}]})",
         "t.json");
+}
+
+// A highlight far narrower than a micropolygon (roughness 0.08 on a ball): its energy against a
+// ray render at 8 x 8 times the resolution (36.1; the 64-sample ray render has 13 to 67 over
+// seeds). Averaging the lights' lobe over each vertex's normals keeps it near that at every rate;
+// sampling the lobe at the vertices (no filtering) misses most of it.
+TEST(Render, SpecularFootprintKeepsTheHighlightEnergyAtEveryRate) {
+    const Scene ball = glossyBall();
     const double reference = 36.1;
     auto ratio = [&](float rate, bool footprint) {
         RenderOptions o = optionsFor(VisibilityMode::Micropolygon);
@@ -310,13 +316,7 @@ TEST(Render, SpecularFootprintKeepsTheHighlightEnergyAtEveryRate) {
 // see the sphere's own normal; the widening's energy swings with the rate, docs/results/
 // reyes-highlights.md).
 TEST(Render, SpecularPerSampleFollowsTheRayRenderAtEveryRate) {
-    const Scene ball = parseScene(
-        R"({"camera": {"resolution": [48, 27], "fov": 50, "position": [0, 2, 4],
-        "look_at": [0, 0.3, 0]}, "lights": [{"type": "directional", "direction": [0.3, -1, 0.8],
-        "intensity": 3}], "materials": {"glossy": {"color": [0.9, 0.9, 0.9], "metallic": 1,
-        "roughness": 0.08}}, "objects": [{"type": "sphere", "radius": 0.6, "material": "glossy",
-        "transform": {"translate": [0, 0.6, 0]}}]})",
-        "t.json");
+    const Scene ball = glossyBall();
     for (std::uint32_t seed : {0u, 1u}) {
         RenderOptions o = optionsFor(VisibilityMode::Ray);
         o.seed = seed;
