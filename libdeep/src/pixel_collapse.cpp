@@ -2,10 +2,11 @@
 // clusters, refine them by value, enforce layering, compute the stored samples, apply the limit,
 // and append everything in depth order.
 #include "cluster.h"
-#include "mask_bits.h"
 #include "op_support.h"
 #include "radix_sort.h"
 #include "volume_bins.h"
+
+#include <deep/mask.h>
 
 #include <algorithm>
 #include <cmath>
@@ -127,7 +128,7 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& input, PixelSamples& out
     const std::uint64_t maxPieces = options_.limits.maxPiecesPerPixel;
     if (maxPieces) {
         std::uint64_t pieces = 0;
-        for (Mask m : input.mask) pieces += std::uint64_t(maskBits(effectiveMask(m)));
+        for (Mask m : input.mask) pieces += std::uint64_t(bitCount(effectiveMask(m)));
         if (pieces > maxPieces) throw PieceLimitExceeded{maxPieces};
     }
     meter_.start(options_.limits.maxStepsPerPixel);

@@ -1,9 +1,9 @@
 #include "volume_bins.h"
 
 #include "log_transmittance.h"
-#include "mask_bits.h"
 #include "radix_sort.h"
 
+#include <deep/mask.h>
 #include <deep/sample_split.h>
 
 #include <algorithm>
@@ -107,7 +107,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
         const std::uint32_t i = cand_[k];
         double tau = na ? 0.0 : 1.0;
         for (int a = 0; a < na; ++a) tau = std::max(tau, -logT_[k * std::size_t(na) + a]);
-        tau = std::min(tau, 16.0) * maskBits(effectiveMask(hits.mask[i])) / 64.0;
+        tau = std::min(tau, 16.0) * bitCount(effectiveMask(hits.mask[i])) / 64.0;
         const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
         events_.emplace_back(zf, density);
         backs_.emplace_back(zb, -density);
@@ -342,7 +342,7 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
         const Mask mask = effectiveMask(hits.mask[i]);
         const bool legacy = hits.mask[i] == kMaskEmpty;
-        const int bits = maskBits(mask);
+        const int bits = bitCount(mask);
         const float* alpha = &hits.alpha[i * std::size_t(na)];
         const float* value = hits.value.data() + i * std::size_t(nv);
         std::size_t j =

@@ -30,8 +30,18 @@ constexpr bool testSubpixel(Mask m, int sx, int sy) { return (m >> subpixelIndex
 constexpr Mask setSubpixel(Mask m, int sx, int sy) { return m | subpixelBit(sx, sy); }
 constexpr Mask clearSubpixel(Mask m, int sx, int sy) { return m & ~subpixelBit(sx, sy); }
 
-/// Number of bits set (0..64).
-inline int bitCount(Mask m) { return __builtin_popcountll(m); }
+/// Number of bits set (0..64). Without a popcount instruction (the portable x86-64 build) the
+/// builtin is a library call, so the bit-parallel sum is inlined instead.
+inline int bitCount(Mask m) {
+#if defined(__POPCNT__) || !(defined(__x86_64__) || defined(__i386__))
+    return __builtin_popcountll(m);
+#else
+    m -= (m >> 1) & 0x5555555555555555ULL;
+    m = (m & 0x3333333333333333ULL) + ((m >> 2) & 0x3333333333333333ULL);
+    m = (m + (m >> 4)) & 0x0F0F0F0F0F0F0F0FULL;
+    return int((m * 0x0101010101010101ULL) >> 56);
+#endif
+}
 
 /// True for the two masks that mean whole-pixel coverage: 0 (legacy) and all bits on.
 constexpr bool coversWholePixel(Mask m) { return m == kMaskEmpty || m == kMaskFull; }
