@@ -68,6 +68,17 @@ std::vector<std::string> valueNames(const AovSet& a) {
 
 constexpr float kPi = 3.14159265358979f;
 
+// The BRDF parameters of a material, its own roughness.
+SurfaceParameters surfaceOf(const Material& m) {
+    SurfaceParameters s;
+    s.baseColor = glm::vec3(m.color);
+    s.metallic = float(m.metallic);
+    s.roughness = float(m.roughness);
+    s.specular = float(m.specular);
+    s.energyCompensation = m.energyCompensation;
+    return s;
+}
+
 } // namespace
 
 OutputLayout makeOutputLayout(const AovSet& aovs, bool halfColor) {
@@ -98,6 +109,10 @@ Shader::Shader(const Scene& scene, const AovSet& aovs, const RayTracer* tracer,
                const ShadingOptions& options, const ShadowMaps* shadowMaps)
     : scene_(scene), aovs_(aovs), tracer_(tracer), options_(options), shadowMaps_(shadowMaps),
       lights_(scene) {
+    if (aovs.specular) {
+        const std::vector<std::string> names = valueNames(aovs);
+        specularValue_ = int(std::find(names.begin(), names.end(), "specular.R") - names.begin());
+    }
     aoOn_ = scene.ambientOcclusion.enabled && options.ao != AoMethod::Off && aoSeen(scene, aovs);
     for (const Object& o : scene.objects)
         translucentOccluders_ = translucentOccluders_ || o.material.opacity < 1.0;
@@ -358,17 +373,12 @@ float Shader::shade(const ShadingPoint& p, float* values) const {
         const float facing = std::abs(glm::dot(n, p.toCamera));
         diffuse = base * (0.25f * ao + 0.75f * facing);
     } else {
-        SurfaceParameters s;
-        s.baseColor = base;
-        s.metallic = float(m.metallic);
+        SurfaceParameters s = surfaceOf(m);
         s.roughness = widenedRoughness(float(m.roughness), p.normalVariance);
-        s.specular = float(m.specular);
-        s.energyCompensation = m.energyCompensation;
         const glm::vec3& v = p.toCamera;
         // A footprint filters the lights' lobe itself: the unwidened roughness there.
         const bool filtered = !p.footprint.empty();
-        SurfaceParameters sharp = s;
-        sharp.roughness = float(m.roughness);
+        const SurfaceParameters sharp = surfaceOf(m);
         LightSample ls;
         float* deferred = seen ? p.deferredVisibility : nullptr;
         if (deferred) std::fill(deferred, deferred + lights_.size(), 0.0f);
@@ -425,12 +435,7 @@ void Shader::addLightSpecular(const ShadingPoint& p, const float* visibility, fl
     const Material& m = o.material;
     glm::vec3 n = p.normal;
     if (glm::dot(n, p.toCamera) < 0) n = -n; // two-sided, as shade()
-    SurfaceParameters s;
-    s.baseColor = glm::vec3(m.color);
-    s.metallic = float(m.metallic);
-    s.roughness = float(m.roughness);
-    s.specular = float(m.specular);
-    s.energyCompensation = m.energyCompensation;
+    const SurfaceParameters s = surfaceOf(m);
     glm::vec3 specular(0);
     LightSample ls;
     for (std::size_t i = 0; i < lights_.size(); ++i) {
@@ -442,10 +447,9 @@ void Shader::addLightSpecular(const ShadingPoint& p, const float* visibility, fl
     }
     const glm::vec3 c = specular * float(m.opacity);
     values[0] += c.x, values[1] += c.y, values[2] += c.z;
-    if (aovs_.specular) {
-        // After R, G, B and the AOVs before it in valueNames' order.
-        const int k = 3 + 3 * (int(aovs_.normal) + int(aovs_.position) + int(aovs_.diffuse));
-        values[k] += c.x, values[k + 1] += c.y, values[k + 2] += c.z;
+    if (specularValue_ >= 0) {
+        float* v = values + specularValue_;
+        v[0] += c.x, v[1] += c.y, v[2] += c.z;
     }
 }
 

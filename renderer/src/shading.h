@@ -193,6 +193,7 @@ private:
     IndirectMethod indirect_ = IndirectMethod::Off;
     EnvironmentDiffuseMethod environmentDiffuse_ = EnvironmentDiffuseMethod::Map;
     float vplClamp_ = 0;
+    int specularValue_ = -1; // where "specular.R" is among a hit's values; -1: no such AOV
     std::vector<Vpl> vpls_;
     std::shared_ptr<const ShadowMaps> vplMaps_; // with vplShadows == Map
 };
