@@ -283,6 +283,7 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
     double* et = e + 2 + na + nv;
     double* eh = et + na;
     double* ed = eh + nv;
+    const double* part = p.part.data();
     const Mask bit = Mask(1) << s;
     if (!(covered_[j] & bit)) {
         covered_[j] |= bit;
@@ -295,8 +296,9 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
         first_[slot] = k;
         e[0] = u;
         e[1] = v;
-        std::copy(p.part.begin(), p.part.end(), e + 2);
-        if (coincident_) std::copy(p.tau.begin(), p.tau.end(), et);
+        for (int c = 0; c < na + nv; ++c) e[2 + c] = part[c];
+        if (coincident_)
+            for (int a = 0; a < na; ++a) et[a] = p.tau[std::size_t(a)];
         ed[nv] = 0.0;
         return;
     }
@@ -307,19 +309,25 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
             slotCovered_[slot] = 2;
             addHazards(layout, e + 2, et, eh, ed, true);
         }
-        addHazards(layout, p.part.data(), p.tau.data(), eh, ed, false);
+        addHazards(layout, part, p.tau.data(), eh, ed, false);
     }
     if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
     e[0] = std::min(e[0], u);
     e[1] = std::max(e[1], v);
     double* ea = e + 2;
     double* ev = e + 2 + na;
-    for (int c = 0; c < nv; ++c) {
-        const int g = layout.valueAlpha[std::size_t(c)];
-        ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * p.part[std::size_t(na + c)];
+    const int* valueAlpha = layout.valueAlpha.data();
+    if constexpr (NA == 1) { // one alpha: its transmittance kept in a register
+        const double t = 1.0 - ea[0];
+        for (int c = 0; c < nv; ++c) ev[c] += (valueAlpha[c] >= 0 ? t : 1.0) * part[na + c];
+    } else {
+        for (int c = 0; c < nv; ++c) {
+            const int g = valueAlpha[c];
+            ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * part[na + c];
+        }
     }
     for (int a = 0; a < na; ++a) {
-        ea[a] += (1.0 - ea[a]) * p.part[std::size_t(a)];
+        ea[a] += (1.0 - ea[a]) * part[a];
         if (coincident_) et[a] += p.tau[std::size_t(a)];
     }
 }
@@ -337,6 +345,11 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
     frontPart_.resize(std::size_t(na));
     inverse_.resize(std::size_t(na));
     sub_.resize(std::size_t(na), std::size_t(nv));
+    const double* bound = bound_.data();
+    const bool anyCut = !cuts_.empty();
+    // Within one (flags, id) the candidates come by front, so each one's first bin is found by
+    // walking on from the one before (the bin upper_bound would give).
+    std::size_t j0 = 0;
     for (std::size_t k = begin; k < end; ++k) {
         const std::uint32_t i = cand_[k];
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
@@ -345,19 +358,23 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
         const int bits = bitCount(mask);
         const float* alpha = &hits.alpha[i * std::size_t(na)];
         const float* value = hits.value.data() + i * std::size_t(nv);
-        std::size_t j =
-            std::size_t(std::upper_bound(bound_.begin(), bound_.end(), zf) - bound_.begin()) - 1;
-        for (; j < nb && bound_[j] < zb; ++j) {
-            const double u = std::max(zf, bound_[j]), v = std::min(zb, bound_[j + 1]);
+        if (k == begin || zf < bound[j0])
+            j0 = std::size_t(std::upper_bound(bound, bound + nb + 1, zf) - bound) - 1;
+        while (j0 < nb && bound[j0 + 1] <= zf) ++j0;
+        for (std::size_t j = j0; j < nb && bound[j] < zb; ++j) {
+            const double u = std::max(zf, bound[j]), v = std::min(zb, bound[j + 1]);
             if (!(v > u)) continue;
             binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, whole_);
             meter.add(std::uint64_t(bits));
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
                 const std::size_t cell = j * kSubpixelCount + std::size_t(s);
+                if (!anyCut) {
+                    addPiece<NA, NV>(layout, j, s, cell, std::uint32_t(k), legacy, u, v, whole_);
+                    continue;
+                }
                 const std::size_t slot = slotOf(cell);
-                const std::uint32_t c0 = cuts_.empty() ? 0 : cellCut_[cell],
-                                    c1 = cuts_.empty() ? 0 : cellCut_[cell + 1];
+                const std::uint32_t c0 = cellCut_[cell], c1 = cellCut_[cell + 1];
                 if (c0 == c1) {
                     addPiece<NA, NV>(layout, j, s, slot, std::uint32_t(k), legacy, u, v, whole_);
                     continue;
