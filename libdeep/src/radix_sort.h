@@ -22,6 +22,14 @@ inline std::uint32_t orderedBits(float f) {
     return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
 }
 
+/// The float whose orderedBits are `key`.
+inline float orderedFloat(std::uint32_t key) {
+    const std::uint32_t b = (key & 0x80000000u) ? (key & 0x7FFFFFFFu) : ~key;
+    float f;
+    std::memcpy(&f, &b, sizeof f);
+    return f;
+}
+
 /// The same key with -0 taken as +0, so that its ties are the ties of ==.
 inline std::uint32_t numericOrderBits(float f) {
     return orderedBits(f == 0.0f ? 0.0f : f);
@@ -80,11 +88,16 @@ void bucketSort(std::vector<T>& records, std::vector<T>& scratch, std::vector<st
     const double scale = double(n) / (hi - lo);
     if (!numbers || !(hi > lo) || !std::isfinite(hi - lo) || !std::isfinite(scale))
         return radixSort(records, scratch, key);
-    const auto bucket = [&](const T& r) {
-        return std::min(n - 1, std::size_t((value(r) - lo) * scale));
-    };
-    start.assign(n + 1, 0);
-    for (const T& r : records) ++start[bucket(r) + 1];
+    // start[0, n]: the buckets' counts, then their starts; start[n + 1 + i]: record i's bucket
+    // (computed once; the product is in [0, n], so the signed conversion is exact and cheaper).
+    start.assign(2 * n + 1, 0);
+    std::uint32_t* of = start.data() + n + 1;
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::size_t b =
+            std::min(n - 1, std::size_t(std::int64_t((value(records[i]) - lo) * scale)));
+        of[i] = std::uint32_t(b);
+        ++start[b + 1];
+    }
     std::size_t work = 0;
     for (std::size_t b = 1; b <= n; ++b) {
         work += std::size_t(start[b]) * start[b];
@@ -92,7 +105,7 @@ void bucketSort(std::vector<T>& records, std::vector<T>& scratch, std::vector<st
     }
     if (work > 16 * n) return radixSort(records, scratch, key);
     scratch.resize(n);
-    for (const T& r : records) scratch[start[bucket(r)]++] = r;
+    for (std::size_t i = 0; i < n; ++i) scratch[start[of[i]]++] = records[i];
     for (std::size_t a = 1; a < n; ++a) {
         if (!(key(scratch[a]) < key(scratch[a - 1]))) continue;
         T r = scratch[a];

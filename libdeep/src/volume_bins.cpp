@@ -42,9 +42,9 @@ SplitAlpha logPart(double alpha, double logT, double dx) {
     return {part, part / alpha};
 }
 
-} // namespace
-
-bool VolumeBinner::candidate(const PixelHits& hits, std::size_t i, const CollapseOptions& options) {
+// Whether hit i may be binned (valid, thick, log, no flag but matte, no normal when normals are
+// a key).
+inline bool isCandidate(const PixelHits& hits, std::size_t i, const CollapseOptions& options) {
     const Flags f = hits.flags[i];
     if ((f & ~kFlagMatte) != 0 || !(hits.zb[i] > hits.zf[i])) return false;
     if (options.normalTolerance) {
@@ -53,6 +53,8 @@ bool VolumeBinner::candidate(const PixelHits& hits, std::size_t i, const Collaps
     }
     return true;
 }
+
+} // namespace
 
 bool VolumeBinner::makeRuns(const PixelHits& hits, const std::vector<std::uint8_t>& valid) {
     runs_.clear();
@@ -107,7 +109,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
         const std::uint32_t i = cand_[k];
         double tau = na ? 0.0 : 1.0;
         for (int a = 0; a < na; ++a) tau = std::max(tau, -logT_[k * std::size_t(na) + a]);
-        tau = std::min(tau, 16.0) * bitCount(effectiveMask(hits.mask[i])) / 64.0;
+        tau = std::min(tau, 16.0) * bits_[k] / 64.0;
         const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
         events_.emplace_back(zf, density);
         backs_.emplace_back(zb, -density);
@@ -116,24 +118,27 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
+    // The backs by depth (the key's depth read back from its bits: the hit's ZBack), then the
+    // quantiles swept over fronts and backs merged on the fly (fronts first where depths tie,
+    // std::merge's order).
     bucketSort(
         backKey_, keyScratch_, buckets_, [](std::uint64_t r) { return std::uint32_t(r >> 32); },
-        [&](std::uint64_t r) { return double(hits.zb[cand_[std::uint32_t(r)]]); });
-    // The backs in their order, then merged with the fronts (fronts first where depths tie, as
-    // std::inplace_merge would, without its temporary buffer a pixel).
-    merged_.clear();
-    for (const std::uint64_t r : backKey_) merged_.push_back(backs_[std::uint32_t(r)]);
-    backs_.swap(merged_);
-    merged_.resize(events_.size() + backs_.size());
-    std::merge(events_.begin(), events_.end(), backs_.begin(), backs_.end(), merged_.begin(),
-               byFirst);
-    events_.swap(merged_);
-    meter.add(events_.size() + hits.size());
+        [](std::uint64_t r) { return double(orderedFloat(std::uint32_t(r >> 32))); });
+    const std::size_t n = events_.size();
+    sortedBacks_.clear();
+    for (const std::uint64_t r : backKey_) sortedBacks_.push_back(backs_[std::uint32_t(r)]);
+    // Sentinels past either end, so the merge needs no bounds test.
+    events_.emplace_back(HUGE_VAL, 0.0);
+    sortedBacks_.emplace_back(HUGE_VAL, 0.0);
+    meter.add(2 * n + hits.size());
     if (total > 0.0 && bins > 1) {
         double cum = 0.0, slope = 0.0, z = events_.front().first;
         int next = 1;
         double target = total * next / bins; // the next quantile's optical depth
-        for (const auto& [ze, d] : events_) {
+        const std::pair<double, double>*front = events_.data(), *back = sortedBacks_.data();
+        for (std::size_t e = 0; e < 2 * n; ++e) {
+            const bool fromFront = !(back->first < front->first);
+            const auto [ze, d] = fromFront ? *front++ : *back++;
             const double grown = cum + slope * (ze - z);
             while (next < bins && slope > 0.0 && target < grown) {
                 const double at = z + (target - cum) / slope;
@@ -355,7 +360,7 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
         const Mask mask = effectiveMask(hits.mask[i]);
         const bool legacy = hits.mask[i] == kMaskEmpty;
-        const int bits = bitCount(mask);
+        const int bits = bits_[k];
         const float* alpha = &hits.alpha[i * std::size_t(na)];
         const float* value = hits.value.data() + i * std::size_t(nv);
         if (k == begin || zf < bound[j0])
@@ -880,9 +885,23 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
                        const HitLayout& layout, const CollapseOptions& options, PixelHits& out,
                        std::vector<std::uint32_t>& source, WorkMeter& meter) {
     const int K = options.maxSamples;
+    // One pass over the hits: the candidates, their sort keys (written field by field: a whole
+    // record built and copied stalls on its store) and whether they share one (flags, id).
     cand_.clear();
-    for (std::uint32_t i = 0; i < hits.size(); ++i)
-        if (valid[i] && candidate(hits, i, options)) cand_.push_back(i);
+    keys_.resize(hits.size());
+    bool oneKey = true;
+    for (std::uint32_t i = 0; i < hits.size(); ++i) {
+        if (!valid[i] || !isCandidate(hits, i, options)) continue;
+        SortKey& key = keys_[cand_.size()];
+        key.id = hits.id[i];
+        key.depth =
+            std::uint64_t(detail::orderedBits(hits.zf[i])) << 32 | detail::orderedBits(hits.zb[i]);
+        key.flags = hits.flags[i];
+        key.hit = i;
+        oneKey = oneKey && key.flags == keys_[0].flags && key.id == keys_[0].id;
+        cand_.push_back(i);
+    }
+    keys_.resize(cand_.size());
     // Below K = 4 there would be one bin, and the search's measured merges do better (K = 1 on
     // denseImage: 1e-6 against 9e-4).
     if (K < kBinsPerLimit ||
@@ -891,12 +910,6 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     const std::size_t na = std::size_t(layout.alphaCount), nv = std::size_t(layout.valueCount());
     // The total order with flags and id first, so that each (flags, id) is one range: by keys
     // of the leading fields, the full comparison only where they tie.
-    keys_.clear();
-    for (std::uint32_t i : cand_)
-        keys_.push_back(
-            {hits.id[i],
-             std::uint64_t(detail::orderedBits(hits.zf[i])) << 32 | detail::orderedBits(hits.zb[i]),
-             hits.flags[i], i});
     const auto less = [&](const SortKey& x, const SortKey& y) {
         if (x.flags != y.flags) return x.flags < y.flags;
         if (x.id != y.id) return x.id < y.id;
@@ -908,15 +921,13 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
             return c < 0;
         return a < b;
     };
-    const bool oneKey = std::all_of(keys_.begin(), keys_.end(), [&](const SortKey& k) {
-        return k.flags == keys_.front().flags && k.id == keys_.front().id;
-    });
     if (oneKey) {
         // By Z (buckets by depth, radix passes where they crowd), then the rest of the order
         // where Zs tie: the one order `less` defines.
         const auto front = [](const SortKey& k) { return std::uint32_t(k.depth >> 32); };
-        bucketSort(keys_, sortScratch_, buckets_, front,
-                   [&](const SortKey& k) { return double(hits.zf[k.hit]); });
+        bucketSort(keys_, sortScratch_, buckets_, front, [](const SortKey& k) {
+            return double(orderedFloat(std::uint32_t(k.depth >> 32)));
+        });
         for (std::size_t a = 0, b = 0; a < keys_.size(); a = b) {
             for (b = a + 1; b < keys_.size() && front(keys_[b]) == front(keys_[a]);) ++b;
             if (b - a > 1)
@@ -926,14 +937,20 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     } else {
         std::sort(keys_.begin(), keys_.end(), less);
     }
-    for (std::size_t k = 0; k < cand_.size(); ++k) cand_[k] = keys_[k].hit;
+    // One pass over the sorted candidates: their order, logarithms, mask bits and which hits they
+    // are.
     meter.add(cand_.size());
     logT_.resize(cand_.size() * na);
-    for (std::size_t k = 0; k < cand_.size(); ++k)
-        for (std::size_t a = 0; a < na; ++a)
-            logT_[k * na + a] = logTransmittance(hits.alpha[cand_[k] * na + a]);
     binned_.assign(hits.size(), 0);
-    for (std::uint32_t i : cand_) binned_[i] = 1;
+    bits_.resize(cand_.size());
+    for (std::size_t k = 0; k < cand_.size(); ++k) {
+        const std::uint32_t i = keys_[k].hit;
+        cand_[k] = i;
+        binned_[i] = 1;
+        bits_[k] = bitCount(effectiveMask(hits.mask[i]));
+        for (std::size_t a = 0; a < na; ++a)
+            logT_[k * na + a] = logTransmittance(hits.alpha[i * na + a]);
+    }
     // Runs of touching or overlapping candidates; when no other hit lies inside one and the keys
     // would cluster the candidates into K or fewer, the clustering does well alone.
     const bool inside = makeRuns(hits, valid);

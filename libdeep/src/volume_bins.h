@@ -28,10 +28,6 @@ namespace deep::detail {
 
 class VolumeBinner {
 public:
-    /// Whether hit i may be binned (valid, thick, log, no flag but matte, no normal when normals
-    /// are a key).
-    static bool candidate(const PixelHits& hits, std::size_t i, const CollapseOptions& options);
-
     /// Bins the candidates of `hits` (valid[i] says hit i may be clustered at all) into `out`:
     /// the other hits unchanged, in their order, then one hit per bin group. `source[j]` is the
     /// hit of `hits` whose id and UINT values out's hit j carries. Returns false (and leaves
@@ -146,10 +142,12 @@ private:
     std::vector<std::uint32_t> foldFirst_;
     std::vector<std::pair<float, float>> depth_; // depth, first alpha
     std::vector<float> alphas_;
-    std::vector<std::pair<double, double>> events_, backs_, merged_;
+    // boundaries(): the fronts and backs (depth, density), the backs in depth order
+    std::vector<std::pair<double, double>> events_, backs_, sortedBacks_;
     std::vector<std::uint8_t> binned_; // per hit: a candidate
     std::vector<std::pair<double, double>> runs_;
     std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
+    std::vector<int> bits_;    // per candidate: its subpixels
     // Per bin and subpixel: lo, hi, the composite front over back (alphas, values), the optical
     // depth per alpha (kept only with coincident_), the colour weighted by optical depth and the
     // additive colour per value, and whether pieces overlapped there; covered_ per bin.
