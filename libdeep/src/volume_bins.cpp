@@ -219,9 +219,10 @@ void VolumeBinner::cutPiece(std::size_t k, double dx, const HitLayout& layout, c
 }
 
 template <int NA, int NV>
-void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
-                            const HitLayout& layout, const float* alpha, const float* value,
-                            Piece& p) {
+[[gnu::always_inline]] inline void
+VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last, const HitLayout& layout,
+                       const float* alpha, const float* value, double* frontPart, double* inverse,
+                       Piece& p) {
     const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     for (int a = 0; a < na; ++a) {
         const std::size_t ka = k * std::size_t(na) + std::size_t(a);
@@ -237,15 +238,15 @@ void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
             factor = dx;
         } else {
             if (first) {
-                frontPart_[std::size_t(a)] = 0.0;
-                inverse_[std::size_t(a)] = 1.0 / al;
+                frontPart[a] = 0.0;
+                inverse[a] = 1.0 / al;
             }
             // The last piece from what its front pieces left: (1 - al) = (1 - front)(1 - part).
-            const double front = frontPart_[std::size_t(a)];
+            const double front = frontPart[a];
             part = last ? std::clamp((al - front) / (1.0 - front), 0.0, al)
                         : -std::expm1(dx * logT_[ka]);
-            factor = part * inverse_[std::size_t(a)];
-            frontPart_[std::size_t(a)] = front + (1.0 - front) * part;
+            factor = part * inverse[a];
+            frontPart[a] = front + (1.0 - front) * part;
         }
         p.part[std::size_t(a)] = part;
         p.factor[std::size_t(a)] = factor;
@@ -256,7 +257,10 @@ void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
     double* values = p.part.data() + na;
     if constexpr (NA == 1) { // one alpha: its factor kept in a register
         const double f = p.factor[0];
-        for (int c = 0; c < nv; ++c) values[c] = value[c] * (valueAlpha[c] >= 0 ? f : dx);
+        if (weighted_)
+            for (int c = 0; c < nv; ++c) values[c] = value[c] * f;
+        else
+            for (int c = 0; c < nv; ++c) values[c] = value[c] * (valueAlpha[c] >= 0 ? f : dx);
     } else {
         const double* factor = p.factor.data();
         for (int c = 0; c < nv; ++c) {
@@ -341,6 +345,8 @@ template <int NA, int NV>
 bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
                                 std::size_t end, bool coincident, WorkMeter& meter) {
     coincident_ = coincident;
+    weighted_ = std::all_of(layout.valueAlpha.begin(), layout.valueAlpha.end(),
+                            [](int g) { return g >= 0; });
     bool overlapped = false;
     const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
@@ -349,6 +355,11 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
     whole_.resize(std::size_t(na), std::size_t(nv));
     frontPart_.resize(std::size_t(na));
     inverse_.resize(std::size_t(na));
+    // With the alphas' count known, binPiece's state lives in locals (registers: no store of a
+    // composite may alias them).
+    double frontLocal[NA > 0 ? NA : 1] = {}, inverseLocal[NA > 0 ? NA : 1] = {};
+    double* frontPart = NA > 0 ? frontLocal : frontPart_.data();
+    double* inverse = NA > 0 ? inverseLocal : inverse_.data();
     sub_.resize(std::size_t(na), std::size_t(nv));
     const double* bound = bound_.data();
     const bool anyCut = !cuts_.empty();
@@ -369,7 +380,8 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
         for (std::size_t j = j0; j < nb && bound[j] < zb; ++j) {
             const double u = std::max(zf, bound[j]), v = std::min(zb, bound[j + 1]);
             if (!(v > u)) continue;
-            binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, whole_);
+            binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, frontPart,
+                             inverse, whole_);
             meter.add(std::uint64_t(bits));
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
@@ -619,18 +631,22 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
     const double* tol = tolOf_.data();
     lo_.resize(nc);
     hi_.resize(nc);
-    auto entry = [&](std::size_t t) { return &acc_[items_[t].second * stride_]; };
-    order_.resize(items_.size());
-    for (std::size_t t = 0; t < items_.size(); ++t) order_[t] = int(t);
+    // Each item's composite (alphas, then values), looked up once.
+    const std::size_t n = items_.size();
+    entries_.resize(n);
+    for (std::size_t t = 0; t < n; ++t) entries_[t] = &acc_[items_[t].second * stride_] + 2;
+    const double* const* entry = entries_.data();
+    order_.resize(n);
+    for (std::size_t t = 0; t < n; ++t) order_[t] = int(t);
     // Sorted by the first alpha unless every checked channel fits the tolerance already.
     bool oneGroup = nc == 0;
     if (!oneGroup) {
-        const double* e0 = entry(0) + 2;
+        const double* e0 = entry[0];
         for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         // Stops at the first subpixel that spreads a checked channel beyond its tolerance.
         oneGroup = true;
-        for (std::size_t t = 1; t < items_.size() && oneGroup; ++t) {
-            const double* e = entry(t) + 2;
+        for (std::size_t t = 1; t < n && oneGroup; ++t) {
+            const double* e = entry[t];
             for (std::size_t k = 0; k < nc; ++k) {
                 lo_[k] = std::min(lo_[k], e[ck[k]]);
                 hi_[k] = std::max(hi_[k], e[ck[k]]);
@@ -642,12 +658,11 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
         // In (first channel, subpixel) order, the order of sorting the pairs: counted into
         // buckets by value (a monotone map, so the buckets are in order), then a stable
         // insertion sort by value, which moves items only within their bucket.
-        const std::size_t n = items_.size();
         firstOf_.resize(n);
         bucketOf_.resize(n);
         double lo = HUGE_VAL, hi = -HUGE_VAL;
         for (std::size_t t = 0; t < n; ++t) {
-            const double x = entry(t)[2];
+            const double x = entry[t][0];
             firstOf_[t] = x == 0.0 ? 0.0 : x; // -0 as 0, as == sees it
             lo = std::min(lo, firstOf_[t]);
             hi = std::max(hi, firstOf_[t]);
@@ -655,31 +670,34 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
         double scale = std::isfinite(hi - lo) && hi > lo ? double(n) / (hi - lo) : 0.0;
         if (!std::isfinite(scale)) scale = 0.0;
         bucketStart_.assign(n + 1, 0);
+        // (x - lo) * scale is in [0, n]: the signed conversion is exact and cheaper.
         for (std::size_t t = 0; t < n; ++t) {
             const std::size_t b =
-                scale > 0.0 ? std::min(n - 1, std::size_t((firstOf_[t] - lo) * scale)) : 0;
+                scale > 0.0 ? std::min(n - 1, std::size_t(std::int64_t((firstOf_[t] - lo) * scale)))
+                            : 0;
             bucketOf_[t] = std::uint32_t(b);
             ++bucketStart_[b + 1];
         }
         for (std::size_t b = 1; b <= n; ++b) bucketStart_[b] += bucketStart_[b - 1];
         for (std::size_t t = 0; t < n; ++t) order_[bucketStart_[bucketOf_[t]]++] = int(t);
+        const double* first = firstOf_.data();
+        int* order = order_.data();
         for (std::size_t a = 1; a < n; ++a) {
-            const int t = order_[a];
-            const double x = firstOf_[std::size_t(t)];
+            const int t = order[a];
+            const double x = first[t];
             std::size_t b = a;
-            for (; b > 0 && firstOf_[std::size_t(order_[b - 1])] > x; --b)
-                order_[b] = order_[b - 1];
-            order_[b] = t;
+            for (; b > 0 && first[order[b - 1]] > x; --b) order[b] = order[b - 1];
+            order[b] = t;
         }
     }
-    meter.add(order_.size() * std::size_t(nout + 1));
+    meter.add(n * std::size_t(nout + 1));
     std::size_t p = 0;
-    while (p < order_.size()) {
-        const double* e0 = entry(std::size_t(order_[p])) + 2;
+    while (p < n) {
+        const double* e0 = entry[order_[p]];
         for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         std::size_t q = p + 1;
-        for (; q < order_.size(); ++q) {
-            const double* e = entry(std::size_t(order_[q])) + 2;
+        for (; q < n; ++q) {
+            const double* e = entry[order_[q]];
             bool fits = true;
             for (std::size_t k = 0; k < nc && fits; ++k)
                 fits = std::max(hi_[k], e[ck[k]]) - std::min(lo_[k], e[ck[k]]) <= tol[k];
@@ -694,16 +712,33 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
                 HUGE_VAL, -HUGE_VAL, groupSum_.size(),     true};
         groupSum_.resize(groupSum_.size() + std::size_t(nout), 0.0);
         double* sum = &groupSum_[g.sum];
+        // The members' fields gathered in registers (sums too, where their count is known).
+        Mask mask = 0;
+        bool legacy = true;
+        double zf = HUGE_VAL, zb = -HUGE_VAL;
+        std::uint32_t firstHit = ~0u;
+        const Mask legacyBits = legacy_[j];
+        double local[NOUT > 0 ? NOUT : 1] = {};
         for (std::size_t t = p; t < q; ++t) {
             const auto [s, slot] = items_[std::size_t(order_[t])];
-            const double* e = &acc_[slot * stride_];
-            g.mask |= Mask(1) << s;
-            g.legacy = g.legacy && ((legacy_[j] >> s) & 1u);
-            g.zf = std::min(g.zf, e[0]);
-            g.zb = std::max(g.zb, e[1]);
-            g.first = std::min(g.first, first_[slot]);
-            for (int c = 0; c < nout; ++c) sum[c] += e[2 + c];
+            const double* e = entry[order_[t]] - 2;
+            mask |= Mask(1) << s;
+            legacy = legacy && ((legacyBits >> s) & 1u);
+            zf = std::min(zf, e[0]);
+            zb = std::max(zb, e[1]);
+            firstHit = std::min(firstHit, first_[slot]);
+            if constexpr (NOUT > 0)
+                for (int c = 0; c < NOUT; ++c) local[c] += e[2 + c];
+            else
+                for (int c = 0; c < nout; ++c) sum[c] += e[2 + c];
         }
+        if constexpr (NOUT > 0)
+            for (int c = 0; c < NOUT; ++c) sum[c] = local[c];
+        g.mask = mask;
+        g.legacy = legacy;
+        g.zf = zf;
+        g.zb = zb;
+        g.first = firstHit;
         // Within the class's segment (pieces of a member that start or end beyond it moved in).
         g.zf = std::clamp(g.zf, rangeLo, rangeHi);
         g.zb = std::clamp(g.zb, rangeLo, rangeHi);

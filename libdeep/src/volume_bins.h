@@ -92,8 +92,10 @@ private:
     /// candidate's alpha (one expm1 fewer a cut candidate), colour factors without a division.
     template <int NA, int NV>
     void binPiece(std::size_t k, double dx, bool first, bool last, const HitLayout& layout,
-                  const float* alpha, const float* value, Piece& p);
-    std::vector<double> frontPart_, inverse_; // binPiece(): alpha of the front pieces, 1 / alpha
+                  const float* alpha, const float* value, double* frontPart, double* inverse,
+                  Piece& p);
+    // binPiece()'s state for any count of alphas: alpha of the front pieces, 1 / alpha
+    std::vector<double> frontPart_, inverse_;
     /// Each value's colour per optical depth and additive colour (where its alpha is 0) of a
     /// piece, stored (first) or added.
     static void addHazards(const HitLayout& layout, const double* part, const double* tau,
@@ -131,9 +133,10 @@ private:
     std::vector<SortKey> keys_, sortScratch_;
     std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
     std::vector<std::uint32_t> buckets_;              // bucketSort()'s
-    std::vector<int> checked_;    // groupItems(): the channels a tolerance checks
-    std::vector<double> tolOf_;   // and their tolerances
-    std::vector<double> firstOf_; // groupItems(): per item, its first channel
+    std::vector<int> checked_;           // groupItems(): the channels a tolerance checks
+    std::vector<double> tolOf_;          // and their tolerances
+    std::vector<double> firstOf_;        // groupItems(): per item, its first channel
+    std::vector<const double*> entries_; // groupItems(): per item, its composite
     std::vector<std::uint32_t> bucketOf_, bucketStart_;
     std::vector<double> bound_;  // bin boundaries, ascending
     std::vector<double> coarse_; // the bins while bound_ holds sub-bins
@@ -185,6 +188,7 @@ private:
     std::vector<std::uint32_t> next_, prev_;
     std::size_t stride_ = 0;
     bool coincident_ = false; // accumulate()'s: the hazards of overlapping pieces are made
+    bool weighted_ = false;   // accumulate()'s: every value has an alpha
 };
 
 } // namespace deep::detail
