@@ -960,10 +960,20 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     if (oneKey) {
         // By Z (buckets by depth, radix passes where they crowd), then the rest of the order
         // where Zs tie: the one order `less` defines.
+        // The records stay in place while 8-byte (Z bits, position) keys are sorted (the same
+        // stable order), then move once.
         const auto front = [](const SortKey& k) { return std::uint32_t(k.depth >> 32); };
-        bucketSort(keys_, sortScratch_, buckets_, front, [](const SortKey& k) {
-            return double(orderedFloat(std::uint32_t(k.depth >> 32)));
-        });
+        frontKey_.resize(keys_.size());
+        for (std::size_t k = 0; k < keys_.size(); ++k)
+            frontKey_[k] = std::uint64_t(front(keys_[k])) << 32 | k;
+        bucketSort(
+            frontKey_, keyScratch_, buckets_,
+            [](std::uint64_t r) { return std::uint32_t(r >> 32); },
+            [](std::uint64_t r) { return double(orderedFloat(std::uint32_t(r >> 32))); });
+        sortScratch_.resize(keys_.size());
+        for (std::size_t k = 0; k < keys_.size(); ++k)
+            sortScratch_[k] = keys_[std::uint32_t(frontKey_[k])];
+        keys_.swap(sortScratch_);
         for (std::size_t a = 0, b = 0; a < keys_.size(); a = b) {
             for (b = a + 1; b < keys_.size() && front(keys_[b]) == front(keys_[a]);) ++b;
             if (b - a > 1)
@@ -983,7 +993,8 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         const std::uint32_t i = keys_[k].hit;
         cand_[k] = i;
         binned_[i] = 1;
-        bits_[k] = bitCount(effectiveMask(hits.mask[i]));
+        const Mask m = effectiveMask(hits.mask[i]);
+        bits_[k] = (m & (m - 1)) == 0 ? int(m != 0) : bitCount(m); // one bit: no count
         for (std::size_t a = 0; a < na; ++a)
             logT_[k * na + a] = logTransmittance(hits.alpha[i * na + a]);
     }

@@ -132,6 +132,7 @@ private:
         std::uint32_t hit;
     };
     std::vector<SortKey> keys_, sortScratch_;
+    std::vector<std::uint64_t> frontKey_;             // bin(): a candidate's Z bits and position
     std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
     std::vector<std::uint32_t> buckets_;              // bucketSort()'s
     std::vector<int> checked_;           // groupItems(): the channels a tolerance checks
