@@ -34,17 +34,18 @@ int compareFloats(const float* a, const float* b, std::size_t n) {
 }
 
 // The part of a log sample with log1p(-alpha) = logT between fractions of its depth range dx
-// apart: as splitFraction (sample_split.h) with the logarithm computed once a hit.
+// apart: as splitFraction (sample_split.h) with the logarithm computed once a hit and the
+// power by absorbed() (log_transmittance.h).
 SplitAlpha logPart(double alpha, double logT, double dx) {
     if (alpha >= 1.0) return {1.0, 1.0};
     if (alpha < double(FLT_MIN)) return {alpha * dx, dx};
-    const double part = -std::expm1(dx * logT);
+    const double part = absorbed(dx * logT);
     return {part, part / alpha};
 }
 
-} // namespace
-
-bool VolumeBinner::candidate(const PixelHits& hits, std::size_t i, const CollapseOptions& options) {
+// Whether hit i may be binned (valid, thick, log, no flag but matte, no normal when normals are
+// a key).
+inline bool isCandidate(const PixelHits& hits, std::size_t i, const CollapseOptions& options) {
     const Flags f = hits.flags[i];
     if ((f & ~kFlagMatte) != 0 || !(hits.zb[i] > hits.zf[i])) return false;
     if (options.normalTolerance) {
@@ -53,6 +54,8 @@ bool VolumeBinner::candidate(const PixelHits& hits, std::size_t i, const Collaps
     }
     return true;
 }
+
+} // namespace
 
 bool VolumeBinner::makeRuns(const PixelHits& hits, const std::vector<std::uint8_t>& valid) {
     runs_.clear();
@@ -107,7 +110,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
         const std::uint32_t i = cand_[k];
         double tau = na ? 0.0 : 1.0;
         for (int a = 0; a < na; ++a) tau = std::max(tau, -logT_[k * std::size_t(na) + a]);
-        tau = std::min(tau, 16.0) * bitCount(effectiveMask(hits.mask[i])) / 64.0;
+        tau = std::min(tau, 16.0) * bits_[k] / 64.0;
         const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
         events_.emplace_back(zf, density);
         backs_.emplace_back(zb, -density);
@@ -116,24 +119,27 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
+    // The backs by depth (the key's depth read back from its bits: the hit's ZBack), then the
+    // quantiles swept over fronts and backs merged on the fly (fronts first where depths tie,
+    // std::merge's order).
     bucketSort(
         backKey_, keyScratch_, buckets_, [](std::uint64_t r) { return std::uint32_t(r >> 32); },
-        [&](std::uint64_t r) { return double(hits.zb[cand_[std::uint32_t(r)]]); });
-    // The backs in their order, then merged with the fronts (fronts first where depths tie, as
-    // std::inplace_merge would, without its temporary buffer a pixel).
-    merged_.clear();
-    for (const std::uint64_t r : backKey_) merged_.push_back(backs_[std::uint32_t(r)]);
-    backs_.swap(merged_);
-    merged_.resize(events_.size() + backs_.size());
-    std::merge(events_.begin(), events_.end(), backs_.begin(), backs_.end(), merged_.begin(),
-               byFirst);
-    events_.swap(merged_);
-    meter.add(events_.size() + hits.size());
+        [](std::uint64_t r) { return double(orderedFloat(std::uint32_t(r >> 32))); });
+    const std::size_t n = events_.size();
+    sortedBacks_.clear();
+    for (const std::uint64_t r : backKey_) sortedBacks_.push_back(backs_[std::uint32_t(r)]);
+    // Sentinels past either end, so the merge needs no bounds test.
+    events_.emplace_back(HUGE_VAL, 0.0);
+    sortedBacks_.emplace_back(HUGE_VAL, 0.0);
+    meter.add(2 * n + hits.size());
     if (total > 0.0 && bins > 1) {
         double cum = 0.0, slope = 0.0, z = events_.front().first;
         int next = 1;
         double target = total * next / bins; // the next quantile's optical depth
-        for (const auto& [ze, d] : events_) {
+        const std::pair<double, double>*front = events_.data(), *back = sortedBacks_.data();
+        for (std::size_t e = 0; e < 2 * n; ++e) {
+            const bool fromFront = !(back->first < front->first);
+            const auto [ze, d] = fromFront ? *front++ : *back++;
             const double grown = cum + slope * (ze - z);
             while (next < bins && slope > 0.0 && target < grown) {
                 const double at = z + (target - cum) / slope;
@@ -214,9 +220,10 @@ void VolumeBinner::cutPiece(std::size_t k, double dx, const HitLayout& layout, c
 }
 
 template <int NA, int NV>
-void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
-                            const HitLayout& layout, const float* alpha, const float* value,
-                            Piece& p) {
+[[gnu::always_inline]] inline void
+VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last, const HitLayout& layout,
+                       const float* alpha, const float* value, double* frontPart, double* inverse,
+                       Piece& p) {
     const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     for (int a = 0; a < na; ++a) {
         const std::size_t ka = k * std::size_t(na) + std::size_t(a);
@@ -232,15 +239,15 @@ void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
             factor = dx;
         } else {
             if (first) {
-                frontPart_[std::size_t(a)] = 0.0;
-                inverse_[std::size_t(a)] = 1.0 / al;
+                frontPart[a] = 0.0;
+                inverse[a] = 1.0 / al;
             }
             // The last piece from what its front pieces left: (1 - al) = (1 - front)(1 - part).
-            const double front = frontPart_[std::size_t(a)];
-            part = last ? std::clamp((al - front) / (1.0 - front), 0.0, al)
-                        : -std::expm1(dx * logT_[ka]);
-            factor = part * inverse_[std::size_t(a)];
-            frontPart_[std::size_t(a)] = front + (1.0 - front) * part;
+            const double front = frontPart[a];
+            part =
+                last ? std::clamp((al - front) / (1.0 - front), 0.0, al) : absorbed(dx * logT_[ka]);
+            factor = part * inverse[a];
+            frontPart[a] = front + (1.0 - front) * part;
         }
         p.part[std::size_t(a)] = part;
         p.factor[std::size_t(a)] = factor;
@@ -251,7 +258,10 @@ void VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last,
     double* values = p.part.data() + na;
     if constexpr (NA == 1) { // one alpha: its factor kept in a register
         const double f = p.factor[0];
-        for (int c = 0; c < nv; ++c) values[c] = value[c] * (valueAlpha[c] >= 0 ? f : dx);
+        if (weighted_)
+            for (int c = 0; c < nv; ++c) values[c] = value[c] * f;
+        else
+            for (int c = 0; c < nv; ++c) values[c] = value[c] * (valueAlpha[c] >= 0 ? f : dx);
     } else {
         const double* factor = p.factor.data();
         for (int c = 0; c < nv; ++c) {
@@ -283,6 +293,7 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
     double* et = e + 2 + na + nv;
     double* eh = et + na;
     double* ed = eh + nv;
+    const double* part = p.part.data();
     const Mask bit = Mask(1) << s;
     if (!(covered_[j] & bit)) {
         covered_[j] |= bit;
@@ -295,8 +306,9 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
         first_[slot] = k;
         e[0] = u;
         e[1] = v;
-        std::copy(p.part.begin(), p.part.end(), e + 2);
-        if (coincident_) std::copy(p.tau.begin(), p.tau.end(), et);
+        for (int c = 0; c < na + nv; ++c) e[2 + c] = part[c];
+        if (coincident_)
+            for (int a = 0; a < na; ++a) et[a] = p.tau[std::size_t(a)];
         ed[nv] = 0.0;
         return;
     }
@@ -307,19 +319,25 @@ VolumeBinner::addPiece(const HitLayout& layout, std::size_t j, int s, std::size_
             slotCovered_[slot] = 2;
             addHazards(layout, e + 2, et, eh, ed, true);
         }
-        addHazards(layout, p.part.data(), p.tau.data(), eh, ed, false);
+        addHazards(layout, part, p.tau.data(), eh, ed, false);
     }
     if (u < e[1]) ed[nv] = 1.0; // overlaps a piece before it here
     e[0] = std::min(e[0], u);
     e[1] = std::max(e[1], v);
     double* ea = e + 2;
     double* ev = e + 2 + na;
-    for (int c = 0; c < nv; ++c) {
-        const int g = layout.valueAlpha[std::size_t(c)];
-        ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * p.part[std::size_t(na + c)];
+    const int* valueAlpha = layout.valueAlpha.data();
+    if constexpr (NA == 1) { // one alpha: its transmittance kept in a register
+        const double t = 1.0 - ea[0];
+        for (int c = 0; c < nv; ++c) ev[c] += (valueAlpha[c] >= 0 ? t : 1.0) * part[na + c];
+    } else {
+        for (int c = 0; c < nv; ++c) {
+            const int g = valueAlpha[c];
+            ev[c] += (g >= 0 ? 1.0 - ea[g] : 1.0) * part[na + c];
+        }
     }
     for (int a = 0; a < na; ++a) {
-        ea[a] += (1.0 - ea[a]) * p.part[std::size_t(a)];
+        ea[a] += (1.0 - ea[a]) * part[a];
         if (coincident_) et[a] += p.tau[std::size_t(a)];
     }
 }
@@ -328,6 +346,8 @@ template <int NA, int NV>
 bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, std::size_t begin,
                                 std::size_t end, bool coincident, WorkMeter& meter) {
     coincident_ = coincident;
+    weighted_ = std::all_of(layout.valueAlpha.begin(), layout.valueAlpha.end(),
+                            [](int g) { return g >= 0; });
     bool overlapped = false;
     const int na = NA >= 0 ? NA : layout.alphaCount, nv = NV >= 0 ? NV : layout.valueCount();
     const std::size_t nb = bound_.size() - 1;
@@ -336,28 +356,43 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
     whole_.resize(std::size_t(na), std::size_t(nv));
     frontPart_.resize(std::size_t(na));
     inverse_.resize(std::size_t(na));
+    // With the alphas' count known, binPiece's state lives in locals (registers: no store of a
+    // composite may alias them).
+    double frontLocal[NA > 0 ? NA : 1] = {}, inverseLocal[NA > 0 ? NA : 1] = {};
+    double* frontPart = NA > 0 ? frontLocal : frontPart_.data();
+    double* inverse = NA > 0 ? inverseLocal : inverse_.data();
     sub_.resize(std::size_t(na), std::size_t(nv));
+    const double* bound = bound_.data();
+    const bool anyCut = !cuts_.empty();
+    // Within one (flags, id) the candidates come by front, so each one's first bin is found by
+    // walking on from the one before (the bin upper_bound would give).
+    std::size_t j0 = 0;
     for (std::size_t k = begin; k < end; ++k) {
         const std::uint32_t i = cand_[k];
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
         const Mask mask = effectiveMask(hits.mask[i]);
         const bool legacy = hits.mask[i] == kMaskEmpty;
-        const int bits = bitCount(mask);
+        const int bits = bits_[k];
         const float* alpha = &hits.alpha[i * std::size_t(na)];
         const float* value = hits.value.data() + i * std::size_t(nv);
-        std::size_t j =
-            std::size_t(std::upper_bound(bound_.begin(), bound_.end(), zf) - bound_.begin()) - 1;
-        for (; j < nb && bound_[j] < zb; ++j) {
-            const double u = std::max(zf, bound_[j]), v = std::min(zb, bound_[j + 1]);
+        if (k == begin || zf < bound[j0])
+            j0 = std::size_t(std::upper_bound(bound, bound + nb + 1, zf) - bound) - 1;
+        while (j0 < nb && bound[j0 + 1] <= zf) ++j0;
+        for (std::size_t j = j0; j < nb && bound[j] < zb; ++j) {
+            const double u = std::max(zf, bound[j]), v = std::min(zb, bound[j + 1]);
             if (!(v > u)) continue;
-            binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, whole_);
+            binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, frontPart,
+                             inverse, whole_);
             meter.add(std::uint64_t(bits));
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
                 const std::size_t cell = j * kSubpixelCount + std::size_t(s);
+                if (!anyCut) {
+                    addPiece<NA, NV>(layout, j, s, cell, std::uint32_t(k), legacy, u, v, whole_);
+                    continue;
+                }
                 const std::size_t slot = slotOf(cell);
-                const std::uint32_t c0 = cuts_.empty() ? 0 : cellCut_[cell],
-                                    c1 = cuts_.empty() ? 0 : cellCut_[cell + 1];
+                const std::uint32_t c0 = cellCut_[cell], c1 = cellCut_[cell + 1];
                 if (c0 == c1) {
                     addPiece<NA, NV>(layout, j, s, slot, std::uint32_t(k), legacy, u, v, whole_);
                     continue;
@@ -597,18 +632,22 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
     const double* tol = tolOf_.data();
     lo_.resize(nc);
     hi_.resize(nc);
-    auto entry = [&](std::size_t t) { return &acc_[items_[t].second * stride_]; };
-    order_.resize(items_.size());
-    for (std::size_t t = 0; t < items_.size(); ++t) order_[t] = int(t);
+    // Each item's composite (alphas, then values), looked up once.
+    const std::size_t n = items_.size();
+    entries_.resize(n);
+    for (std::size_t t = 0; t < n; ++t) entries_[t] = &acc_[items_[t].second * stride_] + 2;
+    const double* const* entry = entries_.data();
+    order_.resize(n);
+    for (std::size_t t = 0; t < n; ++t) order_[t] = int(t);
     // Sorted by the first alpha unless every checked channel fits the tolerance already.
     bool oneGroup = nc == 0;
     if (!oneGroup) {
-        const double* e0 = entry(0) + 2;
+        const double* e0 = entry[0];
         for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         // Stops at the first subpixel that spreads a checked channel beyond its tolerance.
         oneGroup = true;
-        for (std::size_t t = 1; t < items_.size() && oneGroup; ++t) {
-            const double* e = entry(t) + 2;
+        for (std::size_t t = 1; t < n && oneGroup; ++t) {
+            const double* e = entry[t];
             for (std::size_t k = 0; k < nc; ++k) {
                 lo_[k] = std::min(lo_[k], e[ck[k]]);
                 hi_[k] = std::max(hi_[k], e[ck[k]]);
@@ -620,12 +659,11 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
         // In (first channel, subpixel) order, the order of sorting the pairs: counted into
         // buckets by value (a monotone map, so the buckets are in order), then a stable
         // insertion sort by value, which moves items only within their bucket.
-        const std::size_t n = items_.size();
         firstOf_.resize(n);
         bucketOf_.resize(n);
         double lo = HUGE_VAL, hi = -HUGE_VAL;
         for (std::size_t t = 0; t < n; ++t) {
-            const double x = entry(t)[2];
+            const double x = entry[t][0];
             firstOf_[t] = x == 0.0 ? 0.0 : x; // -0 as 0, as == sees it
             lo = std::min(lo, firstOf_[t]);
             hi = std::max(hi, firstOf_[t]);
@@ -633,31 +671,34 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
         double scale = std::isfinite(hi - lo) && hi > lo ? double(n) / (hi - lo) : 0.0;
         if (!std::isfinite(scale)) scale = 0.0;
         bucketStart_.assign(n + 1, 0);
+        // (x - lo) * scale is in [0, n]: the signed conversion is exact and cheaper.
         for (std::size_t t = 0; t < n; ++t) {
             const std::size_t b =
-                scale > 0.0 ? std::min(n - 1, std::size_t((firstOf_[t] - lo) * scale)) : 0;
+                scale > 0.0 ? std::min(n - 1, std::size_t(std::int64_t((firstOf_[t] - lo) * scale)))
+                            : 0;
             bucketOf_[t] = std::uint32_t(b);
             ++bucketStart_[b + 1];
         }
         for (std::size_t b = 1; b <= n; ++b) bucketStart_[b] += bucketStart_[b - 1];
         for (std::size_t t = 0; t < n; ++t) order_[bucketStart_[bucketOf_[t]]++] = int(t);
+        const double* first = firstOf_.data();
+        int* order = order_.data();
         for (std::size_t a = 1; a < n; ++a) {
-            const int t = order_[a];
-            const double x = firstOf_[std::size_t(t)];
+            const int t = order[a];
+            const double x = first[t];
             std::size_t b = a;
-            for (; b > 0 && firstOf_[std::size_t(order_[b - 1])] > x; --b)
-                order_[b] = order_[b - 1];
-            order_[b] = t;
+            for (; b > 0 && first[order[b - 1]] > x; --b) order[b] = order[b - 1];
+            order[b] = t;
         }
     }
-    meter.add(order_.size() * std::size_t(nout + 1));
+    meter.add(n * std::size_t(nout + 1));
     std::size_t p = 0;
-    while (p < order_.size()) {
-        const double* e0 = entry(std::size_t(order_[p])) + 2;
+    while (p < n) {
+        const double* e0 = entry[order_[p]];
         for (std::size_t k = 0; k < nc; ++k) lo_[k] = hi_[k] = e0[ck[k]];
         std::size_t q = p + 1;
-        for (; q < order_.size(); ++q) {
-            const double* e = entry(std::size_t(order_[q])) + 2;
+        for (; q < n; ++q) {
+            const double* e = entry[order_[q]];
             bool fits = true;
             for (std::size_t k = 0; k < nc && fits; ++k)
                 fits = std::max(hi_[k], e[ck[k]]) - std::min(lo_[k], e[ck[k]]) <= tol[k];
@@ -672,16 +713,33 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
                 HUGE_VAL, -HUGE_VAL, groupSum_.size(),     true};
         groupSum_.resize(groupSum_.size() + std::size_t(nout), 0.0);
         double* sum = &groupSum_[g.sum];
+        // The members' fields gathered in registers (sums too, where their count is known).
+        Mask mask = 0;
+        bool legacy = true;
+        double zf = HUGE_VAL, zb = -HUGE_VAL;
+        std::uint32_t firstHit = ~0u;
+        const Mask legacyBits = legacy_[j];
+        double local[NOUT > 0 ? NOUT : 1] = {};
         for (std::size_t t = p; t < q; ++t) {
             const auto [s, slot] = items_[std::size_t(order_[t])];
-            const double* e = &acc_[slot * stride_];
-            g.mask |= Mask(1) << s;
-            g.legacy = g.legacy && ((legacy_[j] >> s) & 1u);
-            g.zf = std::min(g.zf, e[0]);
-            g.zb = std::max(g.zb, e[1]);
-            g.first = std::min(g.first, first_[slot]);
-            for (int c = 0; c < nout; ++c) sum[c] += e[2 + c];
+            const double* e = entry[order_[t]] - 2;
+            mask |= Mask(1) << s;
+            legacy = legacy && ((legacyBits >> s) & 1u);
+            zf = std::min(zf, e[0]);
+            zb = std::max(zb, e[1]);
+            firstHit = std::min(firstHit, first_[slot]);
+            if constexpr (NOUT > 0)
+                for (int c = 0; c < NOUT; ++c) local[c] += e[2 + c];
+            else
+                for (int c = 0; c < nout; ++c) sum[c] += e[2 + c];
         }
+        if constexpr (NOUT > 0)
+            for (int c = 0; c < NOUT; ++c) sum[c] = local[c];
+        g.mask = mask;
+        g.legacy = legacy;
+        g.zf = zf;
+        g.zb = zb;
+        g.first = firstHit;
         // Within the class's segment (pieces of a member that start or end beyond it moved in).
         g.zf = std::clamp(g.zf, rangeLo, rangeHi);
         g.zb = std::clamp(g.zb, rangeLo, rangeHi);
@@ -863,9 +921,23 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
                        const HitLayout& layout, const CollapseOptions& options, PixelHits& out,
                        std::vector<std::uint32_t>& source, WorkMeter& meter) {
     const int K = options.maxSamples;
+    // One pass over the hits: the candidates, their sort keys (written field by field: a whole
+    // record built and copied stalls on its store) and whether they share one (flags, id).
     cand_.clear();
-    for (std::uint32_t i = 0; i < hits.size(); ++i)
-        if (valid[i] && candidate(hits, i, options)) cand_.push_back(i);
+    keys_.resize(hits.size());
+    bool oneKey = true;
+    for (std::uint32_t i = 0; i < hits.size(); ++i) {
+        if (!valid[i] || !isCandidate(hits, i, options)) continue;
+        SortKey& key = keys_[cand_.size()];
+        key.id = hits.id[i];
+        key.depth =
+            std::uint64_t(detail::orderedBits(hits.zf[i])) << 32 | detail::orderedBits(hits.zb[i]);
+        key.flags = hits.flags[i];
+        key.hit = i;
+        oneKey = oneKey && key.flags == keys_[0].flags && key.id == keys_[0].id;
+        cand_.push_back(i);
+    }
+    keys_.resize(cand_.size());
     // Below K = 4 there would be one bin, and the search's measured merges do better (K = 1 on
     // denseImage: 1e-6 against 9e-4).
     if (K < kBinsPerLimit ||
@@ -874,12 +946,6 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     const std::size_t na = std::size_t(layout.alphaCount), nv = std::size_t(layout.valueCount());
     // The total order with flags and id first, so that each (flags, id) is one range: by keys
     // of the leading fields, the full comparison only where they tie.
-    keys_.clear();
-    for (std::uint32_t i : cand_)
-        keys_.push_back(
-            {hits.id[i],
-             std::uint64_t(detail::orderedBits(hits.zf[i])) << 32 | detail::orderedBits(hits.zb[i]),
-             hits.flags[i], i});
     const auto less = [&](const SortKey& x, const SortKey& y) {
         if (x.flags != y.flags) return x.flags < y.flags;
         if (x.id != y.id) return x.id < y.id;
@@ -891,15 +957,23 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
             return c < 0;
         return a < b;
     };
-    const bool oneKey = std::all_of(keys_.begin(), keys_.end(), [&](const SortKey& k) {
-        return k.flags == keys_.front().flags && k.id == keys_.front().id;
-    });
     if (oneKey) {
         // By Z (buckets by depth, radix passes where they crowd), then the rest of the order
         // where Zs tie: the one order `less` defines.
+        // The records stay in place while 8-byte (Z bits, position) keys are sorted (the same
+        // stable order), then move once.
         const auto front = [](const SortKey& k) { return std::uint32_t(k.depth >> 32); };
-        bucketSort(keys_, sortScratch_, buckets_, front,
-                   [&](const SortKey& k) { return double(hits.zf[k.hit]); });
+        frontKey_.resize(keys_.size());
+        for (std::size_t k = 0; k < keys_.size(); ++k)
+            frontKey_[k] = std::uint64_t(front(keys_[k])) << 32 | k;
+        bucketSort(
+            frontKey_, keyScratch_, buckets_,
+            [](std::uint64_t r) { return std::uint32_t(r >> 32); },
+            [](std::uint64_t r) { return double(orderedFloat(std::uint32_t(r >> 32))); });
+        sortScratch_.resize(keys_.size());
+        for (std::size_t k = 0; k < keys_.size(); ++k)
+            sortScratch_[k] = keys_[std::uint32_t(frontKey_[k])];
+        keys_.swap(sortScratch_);
         for (std::size_t a = 0, b = 0; a < keys_.size(); a = b) {
             for (b = a + 1; b < keys_.size() && front(keys_[b]) == front(keys_[a]);) ++b;
             if (b - a > 1)
@@ -909,14 +983,21 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     } else {
         std::sort(keys_.begin(), keys_.end(), less);
     }
-    for (std::size_t k = 0; k < cand_.size(); ++k) cand_[k] = keys_[k].hit;
+    // One pass over the sorted candidates: their order, logarithms, mask bits and which hits they
+    // are.
     meter.add(cand_.size());
     logT_.resize(cand_.size() * na);
-    for (std::size_t k = 0; k < cand_.size(); ++k)
-        for (std::size_t a = 0; a < na; ++a)
-            logT_[k * na + a] = logTransmittance(hits.alpha[cand_[k] * na + a]);
     binned_.assign(hits.size(), 0);
-    for (std::uint32_t i : cand_) binned_[i] = 1;
+    bits_.resize(cand_.size());
+    for (std::size_t k = 0; k < cand_.size(); ++k) {
+        const std::uint32_t i = keys_[k].hit;
+        cand_[k] = i;
+        binned_[i] = 1;
+        const Mask m = effectiveMask(hits.mask[i]);
+        bits_[k] = (m & (m - 1)) == 0 ? int(m != 0) : bitCount(m); // one bit: no count
+        for (std::size_t a = 0; a < na; ++a)
+            logT_[k * na + a] = logTransmittance(hits.alpha[i * na + a]);
+    }
     // Runs of touching or overlapping candidates; when no other hit lies inside one and the keys
     // would cluster the candidates into K or fewer, the clustering does well alone.
     const bool inside = makeRuns(hits, valid);

@@ -28,10 +28,6 @@ namespace deep::detail {
 
 class VolumeBinner {
 public:
-    /// Whether hit i may be binned (valid, thick, log, no flag but matte, no normal when normals
-    /// are a key).
-    static bool candidate(const PixelHits& hits, std::size_t i, const CollapseOptions& options);
-
     /// Bins the candidates of `hits` (valid[i] says hit i may be clustered at all) into `out`:
     /// the other hits unchanged, in their order, then one hit per bin group. `source[j]` is the
     /// hit of `hits` whose id and UINT values out's hit j carries. Returns false (and leaves
@@ -93,11 +89,14 @@ private:
     /// The piece dx of candidate k's depth range in a bin, pieces taken front to back (first:
     /// it begins at the candidate's front, last: it ends at its back): the whole candidate
     /// unchanged, else the log law with the last piece what its front pieces leave of the
-    /// candidate's alpha (one expm1 fewer a cut candidate), colour factors without a division.
+    /// candidate's alpha (one power fewer a cut candidate; the others by absorbed()), colour
+    /// factors without a division.
     template <int NA, int NV>
     void binPiece(std::size_t k, double dx, bool first, bool last, const HitLayout& layout,
-                  const float* alpha, const float* value, Piece& p);
-    std::vector<double> frontPart_, inverse_; // binPiece(): alpha of the front pieces, 1 / alpha
+                  const float* alpha, const float* value, double* frontPart, double* inverse,
+                  Piece& p);
+    // binPiece()'s state for any count of alphas: alpha of the front pieces, 1 / alpha
+    std::vector<double> frontPart_, inverse_;
     /// Each value's colour per optical depth and additive colour (where its alpha is 0) of a
     /// piece, stored (first) or added.
     static void addHazards(const HitLayout& layout, const double* part, const double* tau,
@@ -133,11 +132,13 @@ private:
         std::uint32_t hit;
     };
     std::vector<SortKey> keys_, sortScratch_;
+    std::vector<std::uint64_t> frontKey_;             // bin(): a candidate's Z bits and position
     std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
     std::vector<std::uint32_t> buckets_;              // bucketSort()'s
-    std::vector<int> checked_;    // groupItems(): the channels a tolerance checks
-    std::vector<double> tolOf_;   // and their tolerances
-    std::vector<double> firstOf_; // groupItems(): per item, its first channel
+    std::vector<int> checked_;           // groupItems(): the channels a tolerance checks
+    std::vector<double> tolOf_;          // and their tolerances
+    std::vector<double> firstOf_;        // groupItems(): per item, its first channel
+    std::vector<const double*> entries_; // groupItems(): per item, its composite
     std::vector<std::uint32_t> bucketOf_, bucketStart_;
     std::vector<double> bound_;  // bin boundaries, ascending
     std::vector<double> coarse_; // the bins while bound_ holds sub-bins
@@ -146,10 +147,12 @@ private:
     std::vector<std::uint32_t> foldFirst_;
     std::vector<std::pair<float, float>> depth_; // depth, first alpha
     std::vector<float> alphas_;
-    std::vector<std::pair<double, double>> events_, backs_, merged_;
+    // boundaries(): the fronts and backs (depth, density), the backs in depth order
+    std::vector<std::pair<double, double>> events_, backs_, sortedBacks_;
     std::vector<std::uint8_t> binned_; // per hit: a candidate
     std::vector<std::pair<double, double>> runs_;
     std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
+    std::vector<int> bits_;    // per candidate: its subpixels
     // Per bin and subpixel: lo, hi, the composite front over back (alphas, values), the optical
     // depth per alpha (kept only with coincident_), the colour weighted by optical depth and the
     // additive colour per value, and whether pieces overlapped there; covered_ per bin.
@@ -187,6 +190,7 @@ private:
     std::vector<std::uint32_t> next_, prev_;
     std::size_t stride_ = 0;
     bool coincident_ = false; // accumulate()'s: the hazards of overlapping pieces are made
+    bool weighted_ = false;   // accumulate()'s: every value has an alpha
 };
 
 } // namespace deep::detail
