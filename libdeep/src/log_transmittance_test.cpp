@@ -1,6 +1,6 @@
 // log_transmittance.h: the very double of log1p(-clamp(alpha)) for every half in [0, 1], the
 // floats next to them (not halves: the call), denormal halves and floats, signed zeros, 1 and
-// values outside [0, 1]; absorbed() within its stated bound of -expm1.
+// values outside [0, 1].
 #include "log_transmittance.h"
 
 #include "sample_unpack.h"
@@ -43,23 +43,4 @@ TEST(LogTransmittance, IsLog1pBitForBit) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> unit(0.0f, 1.0f);
     for (int k = 0; k < 100000; ++k) expectExact(unit(rng));
-}
-
-TEST(LogTransmittance, AbsorbedIsWithinItsBoundOfExpm1) {
-    using deep::detail::absorbed;
-    // Inside [-1/2, 0]: the polynomial, within 5.3e-14 relative plus roundings; a sweep of the
-    // interval, its ends and the tiny arguments where cancellation would show.
-    double worst = 0.0;
-    for (int k = 0; k <= 200000; ++k) {
-        const double x = -0.5 * k / 200000.0;
-        const double exact = -std::expm1(x);
-        if (exact != 0.0) worst = std::max(worst, std::abs(absorbed(x) - exact) / exact);
-    }
-    for (const double x : {-1e-300, -1e-20, -1e-8, -0x1p-30, -0.25, -0.5})
-        worst = std::max(worst, std::abs(absorbed(x) - -std::expm1(x)) / -std::expm1(x));
-    EXPECT_LT(worst, 1e-13);
-    EXPECT_GT(worst, 0.0); // the polynomial runs (it is not expm1 itself)
-    // Zeros as -expm1 gives them; outside [-1/2, 0] expm1's very double.
-    for (const double x : {0.0, -0.0, -0.5000001, -0.75, -3.0, -50.0, -HUGE_VAL, 0.25})
-        EXPECT_EQ(bitsOf(absorbed(x)), bitsOf(-std::expm1(x))) << x;
 }

@@ -34,12 +34,11 @@ int compareFloats(const float* a, const float* b, std::size_t n) {
 }
 
 // The part of a log sample with log1p(-alpha) = logT between fractions of its depth range dx
-// apart: as splitFraction (sample_split.h) with the logarithm computed once a hit and the
-// power by absorbed() (log_transmittance.h).
+// apart: as splitFraction (sample_split.h) with the logarithm computed once a hit.
 SplitAlpha logPart(double alpha, double logT, double dx) {
     if (alpha >= 1.0) return {1.0, 1.0};
     if (alpha < double(FLT_MIN)) return {alpha * dx, dx};
-    const double part = absorbed(dx * logT);
+    const double part = -std::expm1(dx * logT);
     return {part, part / alpha};
 }
 
@@ -244,8 +243,8 @@ VolumeBinner::binPiece(std::size_t k, double dx, bool first, bool last, const Hi
             }
             // The last piece from what its front pieces left: (1 - al) = (1 - front)(1 - part).
             const double front = frontPart[a];
-            part =
-                last ? std::clamp((al - front) / (1.0 - front), 0.0, al) : absorbed(dx * logT_[ka]);
+            part = last ? std::clamp((al - front) / (1.0 - front), 0.0, al)
+                        : -std::expm1(dx * logT_[ka]);
             factor = part * inverse[a];
             frontPart[a] = front + (1.0 - front) * part;
         }

@@ -89,8 +89,7 @@ private:
     /// The piece dx of candidate k's depth range in a bin, pieces taken front to back (first:
     /// it begins at the candidate's front, last: it ends at its back): the whole candidate
     /// unchanged, else the log law with the last piece what its front pieces leave of the
-    /// candidate's alpha (one power fewer a cut candidate; the others by absorbed()), colour
-    /// factors without a division.
+    /// candidate's alpha (one expm1 fewer a cut candidate), colour factors without a division.
     template <int NA, int NV>
     void binPiece(std::size_t k, double dx, bool first, bool last, const HitLayout& layout,
                   const float* alpha, const float* value, double* frontPart, double* inverse,
