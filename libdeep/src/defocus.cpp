@@ -467,12 +467,17 @@ double Defocuser::accumulate(const Entry& e, PixelWork& work) const {
             const double w = level ? part.wB : part.wA;
             if (w == 0.0) continue;
             const double scale = level ? part.scaleB : part.scaleA;
-            const std::array<std::uint8_t, 64>* n = &counts;
-            if (e.mask == kMaskFull && work.memo.held(L, scale, e.dxp, e.dyp))
-                n = &work.memo.counts(L, scale, e.dxp, e.dyp);
-            else
+            const bool held = work.memo.held(L, scale, e.dxp, e.dyp);
+            const Mask* covers = nullptr;
+            if (e.mask == kMaskFull && held) {
+                const std::array<std::uint8_t, 64>& n = work.memo.counts(L, scale, e.dxp, e.dyp);
+                for (int k = 0; k < cells; ++k) weight[k] += n[std::size_t(k)] * w;
+            } else if (held && (covers = work.memo.covers(L, scale, e.dxp, e.dyp))) {
+                for (int k = 0; k < cells; ++k) weight[k] += bitCount(e.mask & covers[k]) * w;
+            } else {
                 detail::cellCounts(Footprint(shape_, scale), L, e.dxp, e.dyp, e.mask, counts);
-            for (int k = 0; k < cells; ++k) weight[k] += (*n)[std::size_t(k)] * w;
+                for (int k = 0; k < cells; ++k) weight[k] += counts[std::size_t(k)] * w;
+            }
         }
     }
     double* cov = &acc[std::size_t(nv) * std::size_t(cells)];

@@ -74,9 +74,57 @@ void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
         }
 }
 
+void cellCovers(const Footprint& fp, int L, int dxp, int dyp, Mask* covers) {
+    const int DX = L * dxp, DY = L * dyp, span = 2 * L - 1, side = 8 / L;
+    std::array<Span, 15> spans;
+    fp.rows(DY - (L - 1), span, spans.data());
+    // rowBits[rs]: the subpixels of source cell row rs (its side rows of bits).
+    std::array<Mask, 8> rowBits{};
+    for (int rs = 0; rs < L; ++rs)
+        for (int ry = rs * side; ry < rs * side + side; ++ry)
+            rowBits[std::size_t(rs)] |= Mask(0xffu) << ((7 - ry) * 8);
+    for (int ro = 0; ro < L; ++ro)
+        for (int co = 0; co < L; ++co) {
+            Mask m = 0;
+            for (int rs = 0; rs < L; ++rs) {
+                const Span& sp = spans[std::size_t(ro - rs + L - 1)];
+                // Source cells DX + co - hi .. DX + co - lo of the row (as in cellCounts).
+                const int a = std::max(0, DX + co - sp.hi), b = std::min(L - 1, DX + co - sp.lo);
+                if (sp.empty() || a > b) continue;
+                // Subpixel columns a side .. (b + 1) side - 1 in every byte of the row.
+                const std::uint64_t cols = ((std::uint64_t(1) << ((b + 1) * side)) - 1u) &
+                                           ~((std::uint64_t(1) << (a * side)) - 1u);
+                m |= rowBits[std::size_t(rs)] & (cols * 0x0101010101010101ULL);
+            }
+            covers[ro * L + co] = m;
+        }
+}
+
 CellMemo::CellMemo(const ApertureShape& shape, const std::array<int, 4>& maxScale, int reach)
     : shape_(&shape), maxScale_(maxScale), reach_(reach), side_(2 * reach + 1) {
-    for (std::size_t i = 0; i < 4; ++i) slots_[i].resize(std::size_t(2 * maxScale_[i] + 1));
+    for (std::size_t i = 0; i < 4; ++i) {
+        slots_[i].resize(std::size_t(2 * maxScale_[i] + 1));
+        covers_[i].resize(std::size_t(2 * maxScale_[i] + 1));
+    }
+}
+
+const Mask* CellMemo::covers(int L, double scale, int dxp, int dyp) {
+    const std::size_t i = std::size_t(index(L)), cells = std::size_t(L) * std::size_t(L);
+    std::vector<Mask>& row = covers_[i][std::size_t(int(scale) + maxScale_[i])];
+    if (row.empty()) {
+        const std::size_t n = std::size_t(side_) * std::size_t(side_) * cells;
+        if (coverBytes_ + n * sizeof(Mask) > kCoverBytes) return nullptr;
+        coverBytes_ += n * sizeof(Mask);
+        row.resize(n);
+    }
+    const std::size_t at = std::size_t((dyp + reach_) * side_ + (dxp + reach_));
+    Mask* m = &row[at * cells];
+    Slot& s = slot(L, scale, dxp, dyp);
+    if (!(s.state & 4u)) {
+        cellCovers(Footprint(*shape_, scale), L, dxp, dyp, m);
+        s.state |= 4u;
+    }
+    return m;
 }
 
 void CellMemo::fillCover(Slot& s, int L, double scale, int dxp, int dyp) const {

@@ -1,6 +1,7 @@
 // The cells of an output pixel that a footprint of defocus() covers from a source pixel, and a
-// per-thread memo of them for full masks (the thick volume pieces of every slice ask for the same
-// few scales and offsets again and again). Internal to the library.
+// per-thread memo of them (the thick volume pieces of every slice ask for the same few scales and
+// offsets again and again; for partial masks it holds which source subpixels reach each cell, so
+// a piece's counts are one AND and bit count a cell). Internal to the library.
 #pragma once
 
 #include "defocus_footprint.h"
@@ -18,6 +19,10 @@ namespace deep::detail {
 /// top row, left to right).
 void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
                 std::array<std::uint8_t, 64>& counts);
+
+/// covers[cell] (L * L of them) for the same pixel pair: the source subpixels whose footprint
+/// holds the output cell, so that cellCounts of any mask m is bitCount(m & covers[cell]).
+void cellCovers(const Footprint& fp, int L, int dxp, int dyp, Mask* covers);
 
 /// For lattice L, integer signed scale s and pixel offsets |dxp|, |dyp| <= reach: how the
 /// footprint of scale s covers the cell offsets between the two pixels (Footprint::classify) and
@@ -44,10 +49,14 @@ public:
         if (!(s.state & 2u)) fillCounts(s, L, scale, dxp, dyp);
         return s.counts;
     }
+    /// cellCovers (L * L masks) of a held pixel pair, or null when the memo's budget for them
+    /// (kCoverBytes a memo) is spent: the caller then computes them itself.
+    const Mask* covers(int L, double scale, int dxp, int dyp);
+    static constexpr std::size_t kCoverBytes = std::size_t(64) << 20;
 
 private:
     struct Slot {
-        std::uint8_t state = 0; // bit 0: cover known, bit 1: counts known
+        std::uint8_t state = 0; // bit 0: cover known, bit 1: counts known, bit 2: covers known
         std::uint8_t cover = 0;
         std::array<std::uint8_t, 64> counts{};
     };
@@ -64,8 +73,11 @@ private:
     const ApertureShape* shape_ = nullptr;
     std::array<int, 4> maxScale_{};
     int reach_ = -1, side_ = 0;
-    // Per lattice, per scale + maxScale: (2 reach + 1)^2 slots, allocated on first use.
+    // Per lattice, per scale + maxScale: (2 reach + 1)^2 slots, allocated on first use; the
+    // same for the covers, L * L masks a slot.
     std::array<std::vector<std::vector<Slot>>, 4> slots_;
+    std::array<std::vector<std::vector<Mask>>, 4> covers_;
+    std::size_t coverBytes_ = 0;
 };
 
 } // namespace deep::detail

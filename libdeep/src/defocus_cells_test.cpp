@@ -63,3 +63,45 @@ TEST(DefocusCells, MemoHoldsOnlyWholeScalesWithinItsBounds) {
     EXPECT_FALSE(memo.held(3, 1, 0, 0));
     EXPECT_FALSE(CellMemo().held(8, 0, 0, 0));
 }
+
+TEST(DefocusCells, CoversGiveTheCellCountsOfEveryMask) {
+    // Masks: full, one subpixel, a row, a column, a checkerboard and pseudo-random ones.
+    std::vector<Mask> masks = {kMaskFull,
+                               Mask(1),
+                               Mask(1) << 63,
+                               0xffull << 24,
+                               0x0101010101010101ull,
+                               0xaa55aa55aa55aa55ull};
+    std::uint64_t x = 0x9e3779b97f4a7c15ull;
+    for (int i = 0; i < 20; ++i) {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        masks.push_back(x);
+    }
+    for (const Aperture& aperture : {Aperture{}, Aperture{5, 10.0}}) {
+        const ApertureShape shape(aperture);
+        CellMemo memo(shape, {4, 7, 13, 25}, 3);
+        int nonZero = 0;
+        for (int L : {1, 2, 4, 8})
+            for (int s : {-25, -13, -7, -3, -1, 0, 1, 2, 5, 9, 13, 25}) {
+                if (!memo.held(L, s, 0, 0)) continue;
+                const Footprint fp(shape, s);
+                for (int dy = -3; dy <= 3; ++dy)
+                    for (int dx = -3; dx <= 3; ++dx) {
+                        const Mask* covers = memo.covers(L, s, dx, dy);
+                        ASSERT_NE(covers, nullptr);
+                        for (Mask m : masks) {
+                            std::array<std::uint8_t, 64> want{};
+                            cellCounts(fp, L, dx, dy, m, want);
+                            for (int k = 0; k < L * L; ++k) {
+                                ASSERT_EQ(bitCount(m & covers[k]), want[std::size_t(k)])
+                                    << L << " " << s << " " << dx << " " << dy << " " << k;
+                                nonZero += want[std::size_t(k)] > 0;
+                            }
+                        }
+                    }
+            }
+        EXPECT_GT(nonZero, 10000);
+    }
+}
