@@ -473,7 +473,9 @@ double Defocuser::accumulate(const Entry& e, PixelWork& work) const {
                 const std::array<std::uint8_t, 64>& n = work.memo.counts(L, scale, e.dxp, e.dyp);
                 for (int k = 0; k < cells; ++k) weight[k] += n[std::size_t(k)] * w;
             } else if (held && (covers = work.memo.covers(L, scale, e.dxp, e.dyp))) {
-                for (int k = 0; k < cells; ++k) weight[k] += bitCount(e.mask & covers[k]) * w;
+                int n[64];
+                detail::coveredCounts(e.mask, covers, cells, n);
+                for (int k = 0; k < cells; ++k) weight[k] += n[k] * w;
             } else {
                 detail::cellCounts(Footprint(shape_, scale), L, e.dxp, e.dyp, e.mask, counts);
                 for (int k = 0; k < cells; ++k) weight[k] += counts[std::size_t(k)] * w;

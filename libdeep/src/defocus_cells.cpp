@@ -100,6 +100,34 @@ void cellCovers(const Footprint& fp, int L, int dxp, int dyp, Mask* covers) {
         }
 }
 
+namespace {
+
+void coveredCountsPortable(Mask mask, const Mask* covers, int cells, int* counts) {
+    for (int k = 0; k < cells; ++k) counts[k] = bitCount(mask & covers[k]);
+}
+
+#if (defined(__x86_64__) || defined(__i386__)) && !defined(__POPCNT__) && defined(__GNUC__)
+__attribute__((target("popcnt"))) void coveredCountsPopcnt(Mask mask, const Mask* covers, int cells,
+                                                           int* counts) {
+    for (int k = 0; k < cells; ++k) counts[k] = __builtin_popcountll(mask & covers[k]);
+}
+const bool kHasPopcnt = __builtin_cpu_supports("popcnt");
+#else
+void coveredCountsPopcnt(Mask mask, const Mask* covers, int cells, int* counts) {
+    coveredCountsPortable(mask, covers, cells, counts);
+}
+const bool kHasPopcnt = true;
+#endif
+
+} // namespace
+
+void coveredCounts(Mask mask, const Mask* covers, int cells, int* counts) {
+    if (kHasPopcnt)
+        coveredCountsPopcnt(mask, covers, cells, counts);
+    else
+        coveredCountsPortable(mask, covers, cells, counts);
+}
+
 CellMemo::CellMemo(const ApertureShape& shape, const std::array<int, 4>& maxScale, int reach)
     : shape_(&shape), maxScale_(maxScale), reach_(reach), side_(2 * reach + 1) {
     for (std::size_t i = 0; i < 4; ++i) {

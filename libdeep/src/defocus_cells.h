@@ -24,6 +24,10 @@ void cellCounts(const Footprint& fp, int L, int dxp, int dyp, Mask mask,
 /// holds the output cell, so that cellCounts of any mask m is bitCount(m & covers[cell]).
 void cellCovers(const Footprint& fp, int L, int dxp, int dyp, Mask* covers);
 
+/// counts[k] = bitCount(mask & covers[k]) for k < cells (the popcount instruction where the CPU
+/// has it, even in the portable build).
+void coveredCounts(Mask mask, const Mask* covers, int cells, int* counts);
+
 /// For lattice L, integer signed scale s and pixel offsets |dxp|, |dyp| <= reach: how the
 /// footprint of scale s covers the cell offsets between the two pixels (Footprint::classify) and
 /// its cellCounts for a full mask, each computed once. Scales beyond maxScale(L) and offsets
