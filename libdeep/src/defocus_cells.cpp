@@ -111,7 +111,11 @@ __attribute__((target("popcnt"))) void coveredCountsPopcnt(Mask mask, const Mask
                                                            int* counts) {
     for (int k = 0; k < cells; ++k) counts[k] = __builtin_popcountll(mask & covers[k]);
 }
-const bool kHasPopcnt = __builtin_cpu_supports("popcnt");
+// (Initialised before main: __builtin_cpu_init first, as GCC asks of constructors.)
+const bool kHasPopcnt = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("popcnt") != 0;
+}();
 #else
 void coveredCountsPopcnt(Mask mask, const Mask* covers, int cells, int* counts) {
     coveredCountsPortable(mask, covers, cells, counts);
