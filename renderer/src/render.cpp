@@ -113,8 +113,8 @@ void addStats(RenderStats& into, const MicropolygonStats& s) {
 }
 
 void addCollapse(deep::CollapseStats& into, const TileSamples& samples) {
-    const deep::CollapseStats* s = samples.stats();
-    if (!s) return;
+    const deep::CollapseStats st = samples.stats();
+    const deep::CollapseStats* s = &st;
     into.inputSamples += s->inputSamples, into.outputSamples += s->outputSamples,
         into.copiedSamples += s->copiedSamples;
     into.layeringRepairs += s->layeringRepairs, into.limitMerges += s->limitMerges,

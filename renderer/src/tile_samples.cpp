@@ -10,6 +10,38 @@ void TileSamples::start(const Scene& scene, const OutputLayout& layout,
     volumeAov_ = options.aovs.volume;
     if (!acc_) acc_.emplace(tile, layout.valueCount, options.collapse);
     acc_->reset(tile, order);
+    saved_ += pre_.saved();
+    pre_.configure(options.collapse, layout.valueCount, order == deep::HitOrder::PixelByPixel);
+    pixelOpen_ = false;
+}
+
+void TileSamples::add(const SampleSite& at, const deep::Hit& hit) {
+    if (!pre_.enabled()) {
+        acc_->addHit(at.x, at.y, hit);
+        return;
+    }
+    if (pixelOpen_ && (at.x != px_ || at.y != py_)) endPixel();
+    pixelOpen_ = true;
+    px_ = at.x;
+    py_ = at.y;
+    pre_.add(*acc_, at.x, at.y, hit);
+}
+
+void TileSamples::endPixel() {
+    if (pixelOpen_) pre_.flush(*acc_, px_, py_);
+    pixelOpen_ = false;
+}
+
+void TileSamples::collapse(deep::CollapsedTile& out) {
+    endPixel();
+    acc_->collapse(out);
+}
+
+deep::CollapseStats TileSamples::stats() const {
+    if (!acc_) return {};
+    deep::CollapseStats s = acc_->stats();
+    s.inputSamples += saved_ + pre_.saved();
+    return s;
 }
 
 void TileSamples::addSurface(const SampleSite& at, int object, const SurfaceSample& s) {
@@ -22,7 +54,7 @@ void TileSamples::addSurface(const SampleSite& at, int object, const SurfaceSamp
     hit.flags = deep::kFlagHardSurface | (o.matte ? deep::kFlagMatte : deep::Flags(0));
     hit.id = o.id;
     hit.normal = std::array<float, 3>{s.normal.x, s.normal.y, s.normal.z};
-    acc_->addHit(at.x, at.y, hit);
+    add(at, hit);
 }
 
 void TileSamples::addVolume(const SampleSite& at, const std::vector<VolumeSegment>& segments) {
@@ -40,7 +72,7 @@ void TileSamples::addVolume(const SampleSite& at, const std::vector<VolumeSegmen
         hit.values = volumeValues_.data();
         hit.flags = deep::kFlagsNone;
         hit.id = scene_->media[v.medium].id;
-        acc_->addHit(at.x, at.y, hit);
+        add(at, hit);
     }
 }
 

@@ -3,6 +3,7 @@
 // and channel values (R, G, B, then the AOVs of the output layout).
 #pragma once
 
+#include "hit_preclusters.h"
 #include "render.h"
 #include "scene.h"
 #include "shading.h"
@@ -36,7 +37,8 @@ class TileSamples {
 public:
     /// Starts `tile` of a render of `scene` in `layout` with `options` (collapse, volume AOV);
     /// the arguments must outlive the tile. `order`: how the caller adds the tile's hits
-    /// (deep::HitOrder::PixelByPixel collapses each pixel as soon as the next one starts).
+    /// (deep::HitOrder::PixelByPixel collapses each pixel as soon as the next one starts, and
+    /// folds its point surface hits into pre-clusters first: hit_preclusters.h).
     void start(const Scene& scene, const OutputLayout& layout, const RenderOptions& options,
                const deep::Box2i& tile, deep::HitOrder order = deep::HitOrder::Any);
     /// A hit of scene object `object`: hard-surface flag, the matte flag for a matte object, the
@@ -46,16 +48,24 @@ public:
     /// segment's color in R, G, B and, with the volume AOV, in volume.R/G/B; the other values 0.
     void addVolume(const SampleSite& at, const std::vector<VolumeSegment>& segments);
     /// Collapses the tile into `out`.
-    void collapse(deep::CollapsedTile& out) { acc_->collapse(out); }
-    /// The accumulator's collapse statistics; null before the first tile.
-    const deep::CollapseStats* stats() const { return acc_ ? &acc_->stats() : nullptr; }
+    void collapse(deep::CollapsedTile& out);
+    /// The accumulator's collapse statistics, counting every hit added (folded or not) as an
+    /// input sample; zero before the first tile.
+    deep::CollapseStats stats() const;
 
 private:
+    void add(const SampleSite& at, const deep::Hit& hit);
+    void endPixel();
+
     const Scene* scene_ = nullptr;
     int valueCount_ = 0;
     bool volumeAov_ = false;
     std::optional<deep::TileAccumulator> acc_;
     std::vector<float> volumeValues_;
+    HitPreclusters pre_;
+    bool pixelOpen_ = false; // pre_ holds hits of pixel (px_, py_)
+    int px_ = 0, py_ = 0;
+    std::uint64_t saved_ = 0; // hits folded away in the tiles before
 };
 
 } // namespace render
