@@ -112,12 +112,16 @@ void HitPreclusters::fold(const deep::Hit& h) {
     double* s = &sum_[c * nv];
     double* lo = &lo_[c * nv];
     double* hi = &hi_[c * nv];
-    for (std::size_t v = 0; v < nv; ++v) {
-        const double x = v + 1 < nv ? double(h.values[v]) : double(h.alpha);
-        s[v] += double(w) * x;
-        lo[v] = std::min(lo[v], x);
-        hi[v] = std::max(hi[v], x);
-    }
+    const double a = h.alpha;
+    for (std::size_t v = 0; v + 1 < nv; ++v) s[v] += double(w) * double(h.values[v]);
+    s[nv - 1] += double(w) * a;
+    lo[nv - 1] = std::min(lo[nv - 1], a);
+    hi[nv - 1] = std::max(hi[nv - 1], a);
+    if (colorKey_) // ranges of the colour values only where a tolerance checks them
+        for (std::size_t v = 0; v + 1 < nv; ++v) {
+            lo[v] = std::min(lo[v], double(h.values[v]));
+            hi[v] = std::max(hi[v], double(h.values[v]));
+        }
     last_ = c;
     folded_.push_back({h.mask, h.zFront, h.alpha, std::uint32_t(c), h.normal.has_value()});
     foldedValues_.insert(foldedValues_.end(), h.values, h.values + valueCount_);
