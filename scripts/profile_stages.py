@@ -15,6 +15,7 @@ rules = [
  ("media (integration, spot light, gobo)", lambda d,s: "PixelMedia" in s or "volume" in s.lower() or "Volume" in s or "Medium" in s or "LookupImage" in s or "LightSet" in s or "binSegments" in s or "coneIntervals" in s or "sortUnique" in s or "pixelDepthGrid" in s or "float*" in s or re.match(r"__(exp|expm1|cos|tan|atan|log1p|sin|pow|log)f?_fma", s)),
  ("shading", lambda d,s: "renderRayTile" in s or "Shader" in s or "brdf" in s.lower() or "Light" in s or "shadow" in s.lower() or "sh_" in s or "Vpl" in s or "hbao" in s.lower() or "ggx" in s.lower() or "lights" in s.lower()),
  ("micropolygons", lambda d,s: "Micropolygon" in s or "micropoly" in s.lower() or "dice" in s.lower() or "Grid" in s or "split" in s.lower()),
+ ("pre-clusters", lambda d,s: "HitPreclusters" in s),
  ("accumulator addHit", lambda d,s: "addHit" in s or "addSurface" in s or "addVolume" in s),
  ("collapse: order/sort", lambda d,s: "PixelCollapser::order" in s or ("introsort" in s and "PixelCollapser" in s) or ("insertion" in s and "PixelCollapser" in s)),
  ("collapse: form/layering", lambda d,s: "ClusterFormer" in s),

@@ -123,10 +123,19 @@ void HitPreclusters::fold(const deep::Hit& h) {
             hi[v] = std::max(hi[v], double(h.values[v]));
         }
     last_ = c;
-    folded_.push_back({h.mask, h.zFront, h.alpha, std::uint32_t(c), h.normal.has_value()});
-    foldedValues_.insert(foldedValues_.end(), h.values, h.values + valueCount_);
-    const std::array<float, 3> normal = h.normal.value_or(std::array<float, 3>{0, 0, 0});
-    foldedNormals_.insert(foldedNormals_.end(), normal.begin(), normal.end());
+    // Fields written in place (a whole struct built first and copied stalls on its store).
+    const std::size_t i = folded_.size();
+    folded_.resize(i + 1);
+    Folded& f = folded_[i];
+    f.mask = h.mask;
+    f.z = h.zFront;
+    f.alpha = h.alpha;
+    f.cluster = std::uint32_t(c);
+    f.hasNormal = h.normal.has_value();
+    foldedValues_.resize((i + 1) * std::size_t(valueCount_));
+    std::copy_n(h.values, valueCount_, &foldedValues_[i * std::size_t(valueCount_)]);
+    foldedNormals_.resize(3 * (i + 1));
+    if (h.normal) std::copy_n(h.normal->data(), 3, &foldedNormals_[3 * i]);
 }
 
 // Whether two depth ranges come within the depth tolerance of each other (the tolerance of the
