@@ -186,8 +186,8 @@ void HitPreclusters::emitMean(deep::TileAccumulator& acc, int x, int y, const de
 }
 
 // The collapse's sweep over hits[0..n) (folded hits of one exact group): in depth order, each
-// hit joins the first open cluster within the depth tolerance of its nearest depth, clusters
-// close once out of reach. Gives the hits back unchanged when a cluster spreads beyond the
+// hit joins the first open cluster of its key within the depth tolerance of its nearest depth,
+// clusters close once out of reach. Gives the hits back unchanged when a cluster spreads beyond the
 // alpha or colour tolerance (the collapse would split it). Returns the hits added.
 std::size_t HitPreclusters::emitGroup(deep::TileAccumulator& acc, int x, int y,
                                       const std::uint32_t* hits, std::size_t n) {
@@ -211,12 +211,15 @@ std::size_t HitPreclusters::emitGroup(deep::TileAccumulator& acc, int x, int y,
             if (double(z) - double(formed_[k].lo) <= tolerance(formed_[k].lo)) open_[w++] = k;
         open_.resize(w);
         const Folded& f = folded_[i];
-        std::size_t k;
-        if (!open_.empty()) {
-            k = open_[0];
-        } else {
-            k = formed_.size();
-            formed_.push_back({z, z, 0, i, 0, 0});
+        const std::uint32_t key = keyOf_[f.cluster];
+        std::size_t k = formed_.size();
+        for (std::uint32_t o : open_)
+            if (formed_[o].key == key) {
+                k = o;
+                break;
+            }
+        if (k == formed_.size()) {
+            formed_.push_back({z, z, 0, i, 0, 0, key});
             open_.push_back(std::uint32_t(k));
             formedSum_.resize(formedSum_.size() + nv, 0.0);
             formedLo_.resize(formedLo_.size() + nv, std::numeric_limits<double>::infinity());
@@ -295,6 +298,8 @@ void HitPreclusters::flush(deep::TileAccumulator& acc, int x, int y) {
     }
     groups_.assign(n, Group{});
     rootOf_.resize(n);
+    keyOf_.resize(n);
+    keys_.clear();
     for (std::uint32_t c = 0; c < n; ++c) {
         const Cluster& k = clusters_[c];
         const std::uint32_t r = rootOf_[c] = root(c);
@@ -303,20 +308,33 @@ void HitPreclusters::flush(deep::TileAccumulator& acc, int x, int y) {
             g.lo = k.lo;
             g.hi = k.hi;
         } else {
-            g.exact = g.exact && (g.mask & k.mask) == 0;
             g.lo = std::min(g.lo, k.lo);
             g.hi = std::max(g.hi, k.hi);
         }
-        g.mask |= k.mask;
         ++g.clusters;
+        // The group's keys: each key's pre-clusters on disjoint subpixels.
+        std::size_t e = 0;
+        while (e < keys_.size() && !(keys_[e].group == r && keys_[e].flags == k.flags &&
+                                     keys_[e].hasId == k.hasId && keys_[e].id == k.id))
+            ++e;
+        if (e == keys_.size()) {
+            keys_.push_back({r, k.flags, k.hasId, k.id, k.mask, k.lo, k.hi});
+        } else {
+            Key& key = keys_[e];
+            if (key.mask & k.mask) g.exact = false;
+            key.mask |= k.mask;
+            key.lo = std::min(key.lo, k.lo);
+            key.hi = std::max(key.hi, k.hi);
+        }
+        keyOf_[c] = std::uint32_t(e);
     }
-    // One key a group: compared with the group's root pre-cluster.
-    for (std::uint32_t c = 0; c < n; ++c) {
-        const Cluster& k = clusters_[c];
-        const Cluster& r = clusters_[rootOf_[c]];
-        if (k.flags != r.flags || k.hasId != r.hasId || k.id != r.id)
-            groups_[rootOf_[c]].exact = false;
-    }
+    // Several keys in a group: their depth ranges strictly apart, so that no cluster of one meets
+    // a cluster of another in the layering rule (wherever they share subpixels).
+    for (std::size_t a = 0; a < keys_.size(); ++a)
+        for (std::size_t b = a + 1; b < keys_.size(); ++b)
+            if (keys_[a].group == keys_[b].group &&
+                !(keys_[a].hi < keys_[b].lo || keys_[b].hi < keys_[a].lo))
+                groups_[keys_[a].group].exact = false;
     // Alone in depth: no hit that was not folded comes near.
     for (const Range& p : passed_)
         for (std::uint32_t c = 0; c < n; ++c)

@@ -6,15 +6,15 @@
 // (alpha, colour) within its tolerance. At the end of the pixel a pre-cluster of several hits
 // becomes one hit over its subpixels and depth range, with its hits' alpha and values averaged
 // over its subpixels (what the collapse stores for such a cluster). At the end of the pixel,
-// pre-clusters within the depth tolerance of one another form groups. A group of one key whose
-// subpixels are disjoint and that no other hit of the pixel comes within the depth tolerance of
-// is clustered here the way the collapse's sweep would (in depth order, each hit into the first
-// cluster within the tolerance): those clusters go to the collapse as one hit each, which it
-// keeps as they are. Every other group gives its hits to the collapse unchanged. So the collapse
-// forms the clusters it would have formed from the hits, and the output stays the same
-// (docs/renderer.md, "Performance", has the argument). Volumes, mattes, thick or invalid hits
-// are never folded. Only for a collapse with a depth tolerance > 0, no normal key and no sample
-// limit.
+// pre-clusters within the depth tolerance of one another form groups. A group whose pre-clusters
+// of one key have disjoint subpixels, whose keys' depth ranges are apart, and that no other hit
+// of the pixel comes within the depth tolerance of is clustered here the way the collapse's
+// sweep would (in depth order, each hit into the first cluster of its key within the tolerance):
+// those clusters go to the collapse as one hit each, which it keeps as they are. Every other group
+// gives its hits to the collapse unchanged. So the collapse forms the clusters it would have formed
+// from the hits, and the output stays the same (docs/renderer.md, "Performance", has the argument).
+// Volumes, mattes, thick or invalid hits are never folded. Only for a collapse with a depth
+// tolerance > 0, no normal key and no sample limit.
 #pragma once
 
 #include <deep/collapse.h>
@@ -89,10 +89,9 @@ private:
     std::vector<Range> passed_;
     // flush(): groups of pre-clusters (union-find) and the sweep over a group's hits.
     struct Group {
-        deep::Mask mask = 0;
         float lo = 0, hi = 0;
         std::uint32_t clusters = 0;
-        bool exact = true; // one key, disjoint subpixels, alone in depth
+        bool exact = true; // per key disjoint subpixels, keys apart, alone in depth
     };
     std::vector<std::uint32_t> parent_, order_, rootOf_, start_, members_;
     std::vector<Group> groups_;
@@ -100,8 +99,18 @@ private:
     struct Formed {
         float lo, hi;
         deep::Mask mask;
-        std::uint32_t first, count, weight;
+        std::uint32_t first, count, weight, key;
     };
+    struct Key { // one key's pre-clusters in a group
+        std::uint32_t group;
+        deep::Flags flags;
+        bool hasId;
+        std::uint32_t id;
+        deep::Mask mask;
+        float lo, hi;
+    };
+    std::vector<Key> keys_;
+    std::vector<std::uint32_t> keyOf_; // a pre-cluster: its entry in keys_
     std::vector<Formed> formed_;
     std::vector<std::uint32_t> open_;
     std::vector<double> formedSum_, formedLo_, formedHi_; // valueCount + 1 a formed cluster

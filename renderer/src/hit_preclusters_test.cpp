@@ -84,8 +84,10 @@ std::vector<std::vector<TestHit>> makePixels(unsigned seed) {
             const float spread = kind == 1 || kind == 5 ? 0.3f : 0.02f; // beyond 1% of 5: 0.05
             add(5.0f + spread * t + 0.001f * u(rng), 1, 1.0f, deep::kFlagHardSurface);
             add(9.0f + 0.03f * t, 1, 1.0f, deep::kFlagHardSurface); // the back face
-            if (kind == 2) // another object through the first
+            if (kind == 2 && p < 8) // another object through the first
                 add(5.01f + 0.01f * u(rng), 2, 1.0f, deep::kFlagHardSurface);
+            if (kind == 2 && p >= 8) // another object just behind, within the tolerance
+                add(5.03f + 0.01f * t, 2, 1.0f, deep::kFlagHardSurface);
             if (kind == 3 && s % 3 == 0) // a matte nearby
                 add(5.02f, 3, 1.0f, deep::kFlagHardSurface | deep::kFlagMatte);
             if (kind == 4) // varying alpha on a third surface
@@ -158,6 +160,8 @@ TEST(HitPreclusters, SameTileAsTheCollapseAlone) {
         EXPECT_GT(saved[1], 100u);
         // The crossing object: both objects' hits go to the collapse (the back face folds).
         EXPECT_EQ(saved[2], 63u);
+        // The object just behind, apart in depth: three clusters of 64 hits.
+        EXPECT_EQ(saved[10], 189u);
     }
 }
 
