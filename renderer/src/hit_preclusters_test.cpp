@@ -93,7 +93,7 @@ std::vector<std::vector<TestHit>> makePixels(unsigned seed) {
             if (kind == 4) // varying alpha on a third surface
                 add(7.0f + 0.01f * t, 4, s % 2 ? 0.5f : 0.52f, deep::kFlagHardSurface);
             if (kind == 6 && s < 8) // two layers of one object in one subpixel
-                add(5.011f, 1, 0.5f, deep::kFlagHardSurface);
+                add(5.011f, 1, p < 8 ? 0.5f : 1.0f, deep::kFlagHardSurface);
             if (kind == 7) { // a volume segment in front
                 TestHit v;
                 v.values = {0.01f, 0.01f, 0.01f, 0.0f};
