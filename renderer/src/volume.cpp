@@ -34,8 +34,11 @@ glm::vec3 extinctionIntegral(const glm::vec3& s, float x) {
     return r;
 }
 
+// exp(-v) per channel; equal channels (grey media) share one exp, which gives the same bits.
 glm::vec3 expNeg(const glm::vec3& v) {
-    return {std::exp(-v.x), std::exp(-v.y), std::exp(-v.z)};
+    const float x = std::exp(-v.x);
+    const float y = v.y == v.x ? x : std::exp(-v.y);
+    return {x, y, v.z == v.y ? y : std::exp(-v.z)};
 }
 
 void sortUnique(std::vector<float>& v) {
@@ -104,6 +107,11 @@ struct VolumeIntegrator::Impl {
         glm::vec3 o, d, dir; // dir = d / len
         float len, time;
         VolumeStats* stats;
+        // The equiangular angle of the last quadrature piece's end, for the next piece, which
+        // starts there (the same atan of the same argument).
+        mutable std::size_t angleLight = ~std::size_t(0);
+        mutable float angleAt = 0;
+        mutable double angle = 0;
     };
     // A segment's medium: total coefficients and the media present (indices in `active`).
     struct Density {
@@ -210,8 +218,11 @@ struct VolumeIntegrator::Impl {
             const float tc = glm::dot(g.position - r.o, r.d) / (r.len * r.len);
             const float h = glm::length(point(r, tc) - g.position);
             if (h > 1e-7f * std::max(1.0f, glm::length(g.position))) {
-                const double th0 = std::atan((double(a) - tc) * r.len / h);
+                const double th0 = r.angleLight == j && r.angleAt == a
+                                       ? r.angle
+                                       : std::atan((double(a) - tc) * r.len / h);
                 const double th1 = std::atan((double(b) - tc) * r.len / h);
+                r.angleLight = j, r.angleAt = b, r.angle = th1;
                 const float maxAngle = kMaxPieceAngle * std::clamp(1.0f - den.maxG, 0.1f, 1.0f);
                 const int chunks = std::max(1, int(std::ceil((th1 - th0) / maxAngle)));
                 const double w = (th1 - th0) / chunks;
