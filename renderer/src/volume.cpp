@@ -20,6 +20,11 @@ const glm::vec3 kLuma(0.2126f, 0.7152f, 0.0722f); // Rec. 709: picks the densest
 constexpr float kMaxPieceDepth = 1.0f;
 // ... and at most this angle (radians) seen from a point light, times (1 - |g|) for peaked phases.
 constexpr float kMaxPieceAngle = 0.4f;
+// Equiangular pieces narrower than these angles, and thinner than the same optical depths, take
+// 2 and 3 Gauss nodes instead of quadratureOrder: the rule's error falls as the width to the
+// power 2n, so on them the lower orders stay below float precision (docs/renderer.md,
+// "Performance": most pieces are one texel of a spot's projected image).
+constexpr double kTwoNodeWidth = 0.01, kThreeNodeWidth = 0.1;
 
 float henyeyGreenstein(float g, float cosTheta) {
     const float d = std::max(1e-12f, 1 + g * g - 2 * g * cosTheta);
@@ -95,11 +100,12 @@ struct VolumeIntegrator::Impl {
     std::vector<MediumData> media;
     std::vector<LightGeometry> geometry;
     bool translucentOccluders = false;
-    GaussLegendre gauss;
+    GaussLegendre gauss, gauss2, gauss3; // quadratureOrder, and at most 2 and 3 nodes
     ShadowVolumes volumes;
 
     Impl(const Scene& s, const LightSet& l, const RayTracer& t, const VolumeOptions& o)
         : scene(s), lights(l), tracer(t), options(o), gauss(std::clamp(o.quadratureOrder, 1, 64)),
+          gauss2(std::clamp(o.quadratureOrder, 1, 2)), gauss3(std::clamp(o.quadratureOrder, 1, 3)),
           volumes(s, buildWorldGeometry(s), std::size_t(std::max(0, o.maxShadowTriangles))) {}
 
     // Per-ray state.
@@ -226,13 +232,18 @@ struct VolumeIntegrator::Impl {
                 const float maxAngle = kMaxPieceAngle * std::clamp(1.0f - den.maxG, 0.1f, 1.0f);
                 const int chunks = std::max(1, int(std::ceil((th1 - th0) / maxAngle)));
                 const double w = (th1 - th0) / chunks;
+                const double depth = double(b - a) * std::max({sigma.x, sigma.y, sigma.z});
+                const GaussLegendre& rule = w < kTwoNodeWidth && depth < kTwoNodeWidth ? gauss2
+                                            : w < kThreeNodeWidth && depth < kThreeNodeWidth
+                                                ? gauss3
+                                                : gauss;
                 for (int c = 0; c < chunks; ++c)
-                    for (int i = 0; i < n; ++i) {
-                        const double th = th0 + w * (c + 0.5 * (1 + gauss.node(i)));
-                        const double ct = std::cos(th);
-                        const double t = tc + h * std::tan(th) / r.len;
-                        const double jac = h / (r.len * ct * ct);
-                        sum += glm::dvec3(f(t)) * (0.5 * w * gauss.weight(i) * jac);
+                    for (int i = 0; i < rule.size(); ++i) {
+                        const double th = th0 + w * (c + 0.5 * (1 + rule.node(i)));
+                        const double tn = std::tan(th);
+                        const double t = tc + h * tn / r.len;
+                        const double jac = h * (1 + tn * tn) / r.len; // dt/dtheta
+                        sum += glm::dvec3(f(t)) * (0.5 * w * rule.weight(i) * jac);
                     }
                 return glm::vec3(sum) * r.len;
             }
