@@ -46,6 +46,13 @@ glm::vec3 expNeg(const glm::vec3& v) {
     return {x, y, v.z == v.y ? y : std::exp(-v.z)};
 }
 
+// tan(x) for |x| < 0.1 by its Taylor series to x^13 (the next term is 1.5e-17 of it there).
+double tanSmall(double x) {
+    const double x2 = x * x;
+    return x * (1 + x2 * (1.0 / 3 + x2 * (2.0 / 15 + x2 * (17.0 / 315 + x2 * (62.0 / 2835 +
+           x2 * (1382.0 / 155925 + x2 * (21844.0 / 6081075)))))));
+}
+
 void sortUnique(std::vector<float>& v) {
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
@@ -130,8 +137,9 @@ struct VolumeIntegrator::Impl {
     glm::vec3 point(const Ray& r, float t) const { return r.o + r.d * t; }
 
     // Unshadowed in-scattering of light j at parameter t: sigma_s * phase * radiance, attenuated
-    // by every medium between the point and the light.
-    glm::vec3 source(std::size_t j, const Ray& r, const Density& den, float t) const {
+    // by every medium between the point and the light and by `extraDepth` more (one exp for both).
+    glm::vec3 source(std::size_t j, const Ray& r, const Density& den, float t,
+                     const glm::vec3& extraDepth = glm::vec3(0)) const {
         const glm::vec3 x = point(r, t);
         LightSample ls;
         if (r.stats) ++r.stats->sourceEvaluations;
@@ -147,7 +155,7 @@ struct VolumeIntegrator::Impl {
             const float c = m.region.chord(x, ls.toLight, ls.distance);
             if (c > 0) depth += m.sigmaT * c;
         }
-        return ls.radiance * scatter * expNeg(depth);
+        return ls.radiance * scatter * expNeg(depth + extraDepth);
     }
 
     // Surface transmittance from the point at t towards light j (1 - opacity per crossing).
@@ -214,7 +222,7 @@ struct VolumeIntegrator::Impl {
         const glm::vec3 sigma = den.sigmaT * r.len;
         // the offset from s0 in double: at extreme densities a float ulp of t is optical depth
         auto f = [&](double t) {
-            return source(j, r, den, float(t)) * expNeg(sigma * float(t - double(s0)));
+            return source(j, r, den, float(t), sigma * float(t - double(s0)));
         };
         const LightGeometry& g = geometry[j];
         glm::dvec3 sum(0);
@@ -237,10 +245,20 @@ struct VolumeIntegrator::Impl {
                                             : w < kThreeNodeWidth && depth < kThreeNodeWidth
                                                 ? gauss3
                                                 : gauss;
+                // A narrow piece: tan(th0 + delta) = (T0 + tan delta) / (1 - T0 tan delta), with
+                // T0 the atan's own argument and tan delta by its series.
+                const bool narrow = chunks == 1 && w < kThreeNodeWidth;
+                const double T0 = (double(a) - tc) * r.len / h;
                 for (int c = 0; c < chunks; ++c)
                     for (int i = 0; i < rule.size(); ++i) {
-                        const double th = th0 + w * (c + 0.5 * (1 + rule.node(i)));
-                        const double tn = std::tan(th);
+                        const double delta = w * (c + 0.5 * (1 + rule.node(i)));
+                        double tn;
+                        if (narrow) {
+                            const double td = tanSmall(delta);
+                            tn = (T0 + td) / (1 - T0 * td);
+                        } else {
+                            tn = std::tan(th0 + delta);
+                        }
                         const double t = tc + h * tn / r.len;
                         const double jac = h * (1 + tn * tn) / r.len; // dt/dtheta
                         sum += glm::dvec3(f(t)) * (0.5 * w * rule.weight(i) * jac);
