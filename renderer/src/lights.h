@@ -8,6 +8,9 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
+#include <cmath>
+
 #include <vector>
 
 namespace render {
@@ -23,6 +26,19 @@ public:
     int height() const { return height_; }
     /// (u, v) in [0, 1], v = 0 at the top row; u wraps when `wrapU`, else clamps.
     glm::vec3 lookup(float u, float v, bool wrapU) const;
+    /// lookup(u, v, false) inline, for inner loops (the same filter, not always the same bits).
+    glm::vec3 lookupClamped(float u, float v) const {
+        float x = u * float(width_) - 0.5f, y = v * float(height_) - 0.5f;
+        if (!std::isfinite(x) || !std::isfinite(y)) return glm::vec3(0);
+        x = std::clamp(x, 0.0f, float(width_ - 1)), y = std::clamp(y, 0.0f, float(height_ - 1));
+        const int x0 = int(x), y0 = int(y); // x, y >= 0: truncation is the floor
+        const int x1 = std::min(x0 + 1, width_ - 1), y1 = std::min(y0 + 1, height_ - 1);
+        const float fx = x - float(x0), fy = y - float(y0);
+        const glm::vec3* row0 = &texels_[std::size_t(y0) * std::size_t(width_)];
+        const glm::vec3* row1 = &texels_[std::size_t(y1) * std::size_t(width_)];
+        return (1 - fy) * ((1 - fx) * row0[x0] + fx * row0[x1]) +
+               fy * ((1 - fx) * row1[x0] + fx * row1[x1]);
+    }
     /// The image made from this one: for each output direction of a lat-long map, the cosine-
     /// weighted mean radiance of the hemisphere around it (what a white Lambert surface reflects).
     LookupImage cosineConvolved(int width, int height) const;

@@ -49,8 +49,11 @@ glm::vec3 expNeg(const glm::vec3& v) {
 // tan(x) for |x| < 0.1 by its Taylor series to x^13 (the next term is 1.5e-17 of it there).
 double tanSmall(double x) {
     const double x2 = x * x;
-    return x * (1 + x2 * (1.0 / 3 + x2 * (2.0 / 15 + x2 * (17.0 / 315 + x2 * (62.0 / 2835 +
-           x2 * (1382.0 / 155925 + x2 * (21844.0 / 6081075)))))));
+    return x * (1 + x2 * (1.0 / 3 +
+                          x2 * (2.0 / 15 +
+                                x2 * (17.0 / 315 +
+                                      x2 * (62.0 / 2835 +
+                                            x2 * (1382.0 / 155925 + x2 * (21844.0 / 6081075)))))));
 }
 
 void sortUnique(std::vector<float>& v) {
@@ -62,6 +65,7 @@ struct MediumData {
     MediumRegion region;
     glm::vec3 sigmaS, sigmaT;
     float g;
+    float hgScale, hgBase, hgSlope; // (1 - g^2) / 4 pi, 1 + g^2, 2 g
 };
 
 // A light's geometry for the closed-form cuts (the same frame LightSet uses for the texture).
@@ -72,6 +76,11 @@ struct LightGeometry {
     bool shadows = true, active = true;
     int texWidth = 0, texHeight = 0;
     std::vector<std::uint8_t> constantCell; // (W+1) x (H+1): bilinear cell has 4 equal texels
+    // LightSet::sample's terms for the quadrature's own evaluation (pointSource)
+    glm::vec3 power{0};
+    float edgeScale = 0; // 1 / (cosInner - cosOuter); 0 when the edge is hard
+    float texScale = 0;  // 0.5 / tanCone
+    LookupImage texture;
 };
 
 // A stretch of one light's visibility along the ray: constant `visibility` (0 = dark or outside
@@ -82,13 +91,21 @@ struct Piece {
     float visibility;
 };
 
+// Where a ray crosses the texel-centre line k of a spot's projected image.
+struct TexelCrossing {
+    float t;
+    int k;
+    bool operator<(const TexelCrossing& o) const { return t < o.t; }
+};
+
 struct Scratch {
     struct Interval {
         float t0, t1;
         int medium;
     };
     std::vector<Interval> intervals;
-    std::vector<float> breaks, cuts, runCuts, subCuts, crossings, merged;
+    std::vector<float> breaks, cuts, runCuts, subCuts;
+    std::vector<TexelCrossing> crossings;
     std::vector<int> active;
     std::vector<ShadowInterval> shadows;
     std::vector<float> events;
@@ -158,6 +175,50 @@ struct VolumeIntegrator::Impl {
         return ls.radiance * scatter * expNeg(depth + extraDepth);
     }
 
+    // source() for a point or spot light: LightSet::sample's terms with its divisions folded
+    // into two (a reciprocal square root, the texture's projection) and the image looked up
+    // in place.
+    glm::vec3 pointSource(const LightGeometry& g, const Ray& r, const Density& den, float t,
+                          const glm::vec3& extraDepth) const {
+        if (r.stats) ++r.stats->sourceEvaluations;
+        const glm::vec3 x = point(r, t);
+        const glm::vec3 v = g.position - x;
+        const float dist2 = glm::dot(v, v);
+        if (!(dist2 > 0)) return glm::vec3(0);
+        const float inv = 1 / std::sqrt(dist2);
+        const glm::vec3 toLight = v * inv;
+        glm::vec3 radiance = g.power * (inv * inv);
+        if (g.kind == LightKind::Spot) {
+            const float c = -glm::dot(toLight, g.axis);
+            if (c <= g.cosOuter) return glm::vec3(0);
+            if (g.edgeScale > 0) {
+                const float e = std::min(1.0f, (c - g.cosOuter) * g.edgeScale);
+                radiance *= e * e * (3 - 2 * e);
+            } else if (c < g.cosInner) {
+                return glm::vec3(0);
+            }
+            if (!g.texture.empty()) {
+                const float k = g.texScale / glm::dot(v, g.axis); // dot(v, axis) < 0 here
+                radiance *= g.texture.lookupClamped(0.5f + glm::dot(v, g.right) * k,
+                                                    0.5f - glm::dot(v, g.up) * k);
+            }
+        }
+        const float cosTheta = glm::dot(toLight, r.dir);
+        glm::vec3 scatter(0);
+        for (int k = 0; k < den.count; ++k) {
+            const MediumData& m = media[std::size_t(den.media[k])];
+            const float d = std::max(1e-12f, m.hgBase - m.hgSlope * cosTheta);
+            scatter += m.sigmaS * (m.hgScale / (d * std::sqrt(d)));
+        }
+        glm::vec3 depth = extraDepth;
+        const float dist = dist2 * inv;
+        for (const MediumData& m : media) {
+            const float ch = m.region.chord(x, toLight, dist);
+            if (ch > 0) depth += m.sigmaT * ch;
+        }
+        return radiance * scatter * expNeg(depth);
+    }
+
     // Surface transmittance from the point at t towards light j (1 - opacity per crossing).
     float visibility(std::size_t j, const Ray& r, float t) const {
         const LightGeometry& g = geometry[j];
@@ -221,10 +282,12 @@ struct VolumeIntegrator::Impl {
                          float s0) const {
         const glm::vec3 sigma = den.sigmaT * r.len;
         // the offset from s0 in double: at extreme densities a float ulp of t is optical depth
-        auto f = [&](double t) {
-            return source(j, r, den, float(t), sigma * float(t - double(s0)));
-        };
         const LightGeometry& g = geometry[j];
+        auto f = [&](double t) {
+            const glm::vec3 extinction = sigma * float(t - double(s0));
+            return g.kind == LightKind::Directional ? source(j, r, den, float(t), extinction)
+                                                    : pointSource(g, r, den, float(t), extinction);
+        };
         glm::dvec3 sum(0);
         const int n = gauss.size();
         if (g.kind != LightKind::Directional) {
@@ -248,7 +311,7 @@ struct VolumeIntegrator::Impl {
                 // A narrow piece: tan(th0 + delta) = (T0 + tan delta) / (1 - T0 tan delta), with
                 // T0 the atan's own argument and tan delta by its series.
                 const bool narrow = chunks == 1 && w < kThreeNodeWidth;
-                const double T0 = (double(a) - tc) * r.len / h;
+                const double T0 = (double(a) - tc) * r.len / h, hl = h / double(r.len);
                 for (int c = 0; c < chunks; ++c)
                     for (int i = 0; i < rule.size(); ++i) {
                         const double delta = w * (c + 0.5 * (1 + rule.node(i)));
@@ -259,8 +322,8 @@ struct VolumeIntegrator::Impl {
                         } else {
                             tn = std::tan(th0 + delta);
                         }
-                        const double t = tc + h * tn / r.len;
-                        const double jac = h * (1 + tn * tn) / r.len; // dt/dtheta
+                        const double t = tc + hl * tn;
+                        const double jac = hl * (1 + tn * tn); // dt/dtheta
                         sum += glm::dvec3(f(t)) * (0.5 * w * rule.weight(i) * jac);
                     }
                 return glm::vec3(sum) * r.len;
@@ -293,8 +356,7 @@ struct VolumeIntegrator::Impl {
     // Where the projected texture of spot j varies along [s0, s1] (cells whose four texels
     // differ), as cuts: between two cuts the texture factor is constant or one bilinear cell.
     void textureCuts(const LightGeometry& g, const Ray& r, float s0, float s1,
-                     std::vector<float>& crossings, std::vector<float>& merged,
-                     std::vector<float>& cuts) const {
+                     std::vector<TexelCrossing>& crossings, std::vector<float>& cuts) const {
         const glm::vec3 w = r.o - g.position;
         const float a0 = glm::dot(w, g.axis), a1 = glm::dot(r.d, g.axis);
         const float r0 = glm::dot(w, g.right), r1 = glm::dot(r.d, g.right);
@@ -317,16 +379,17 @@ struct VolumeIntegrator::Impl {
                 const float den = p1 - q * a1;
                 if (den == 0) continue;
                 const float t = (q * a0 - p0) / den;
-                if (t > s0 && t < s1) crossings.push_back(t);
+                if (t > s0 && t < s1) crossings.push_back({t, k});
             }
         };
         // Each family's crossings are monotone in t (a projective map of the line): reverse
         // the descending ones and merge rather than sort.
-        lines(X(s0), X(s1), g.texWidth - 1, W, r0, r1, 1.0f);
+        const float x0 = X(s0), x1 = X(s1), y0 = Y(s0), y1 = Y(s1);
+        lines(x0, x1, g.texWidth - 1, W, r0, r1, 1.0f);
         const std::size_t half = crossings.size();
-        lines(Y(s0), Y(s1), g.texHeight - 1, H, u0, u1, -1.0f);
+        lines(y0, y1, g.texHeight - 1, H, u0, u1, -1.0f);
         auto ascending = [&](std::size_t b, std::size_t e) {
-            if (e - b > 1 && crossings[b] > crossings[e - 1])
+            if (e - b > 1 && crossings[e - 1] < crossings[b])
                 std::reverse(crossings.begin() + std::ptrdiff_t(b),
                              crossings.begin() + std::ptrdiff_t(e));
             if (!std::is_sorted(crossings.begin() + std::ptrdiff_t(b),
@@ -336,23 +399,32 @@ struct VolumeIntegrator::Impl {
         };
         ascending(0, half);
         ascending(half, crossings.size());
-        merged.resize(crossings.size());
-        std::merge(crossings.begin(), crossings.begin() + std::ptrdiff_t(half),
-                   crossings.begin() + std::ptrdiff_t(half), crossings.end(), merged.begin());
-        auto constantAt = [&](float t) {
-            const int ix = std::clamp(int(std::floor(X(t))), -1, g.texWidth - 1);
-            const int iy = std::clamp(int(std::floor(Y(t))), -1, g.texHeight - 1);
-            return g.constantCell[std::size_t(iy + 1) * std::size_t(g.texWidth + 1) +
-                                  std::size_t(ix + 1)] != 0;
-        };
+        // The cell is projected once, in the first stretch; then crossing line k of a family
+        // moves that family's cell index to k (the coordinate increasing along the ray) or k - 1.
+        const bool xUp = x1 > x0, yUp = y1 > y0;
+        int ix = 0, iy = 0;
         float prev = s0;
         bool prevConstant = true;
-        for (std::size_t i = 0; i <= merged.size(); ++i) {
-            const float next = i < merged.size() ? merged[i] : s1;
-            if (!(next > prev)) continue;
-            const bool c = constantAt(0.5f * (prev + next));
-            if (i > 0 && !(c && prevConstant)) cuts.push_back(prev);
-            prev = next, prevConstant = c;
+        for (std::size_t a = 0, b = half, i = 0; i <= crossings.size(); ++i) {
+            const bool fromX =
+                a < half && (b == crossings.size() || !(crossings[b] < crossings[a]));
+            const TexelCrossing* e = i == crossings.size() ? nullptr
+                                     : fromX               ? &crossings[a++]
+                                                           : &crossings[b++];
+            const float next = e ? e->t : s1;
+            if (next > prev) {
+                if (i == 0) {
+                    const float mid = 0.5f * (prev + next);
+                    ix = std::clamp(int(std::floor(X(mid))), -1, g.texWidth - 1);
+                    iy = std::clamp(int(std::floor(Y(mid))), -1, g.texHeight - 1);
+                }
+                const bool c = g.constantCell[std::size_t(iy + 1) * std::size_t(g.texWidth + 1) +
+                                              std::size_t(ix + 1)] != 0;
+                if (i > 0 && !(c && prevConstant)) cuts.push_back(prev);
+                prev = next, prevConstant = c;
+            }
+            if (e && fromX) ix = xUp ? e->k : e->k - 1;
+            if (e && !fromX) iy = yUp ? e->k : e->k - 1;
         }
     }
 
@@ -365,11 +437,14 @@ struct VolumeIntegrator::Impl {
         sc.subCuts.push_back(s0);
         float cone[4];
         const int n = coneIntervals(g.position, g.axis, g.cosInner, r.o, r.d, s0, s1, cone);
-        for (int i = 0; i < 2 * n; ++i)
-            if (cone[i] > s0 && cone[i] < s1) sc.subCuts.push_back(cone[i]);
-        if (g.texWidth > 0) textureCuts(g, r, s0, s1, sc.crossings, sc.merged, sc.subCuts);
+        // the texture's cuts come in ascending order: insert the cone's two at most among them
+        if (g.texWidth > 0) textureCuts(g, r, s0, s1, sc.crossings, sc.subCuts);
         sc.subCuts.push_back(s1);
-        sortUnique(sc.subCuts);
+        for (int i = 0; i < 2 * n; ++i)
+            if (cone[i] > s0 && cone[i] < s1)
+                sc.subCuts.insert(std::lower_bound(sc.subCuts.begin(), sc.subCuts.end(), cone[i]),
+                                  cone[i]);
+        sc.subCuts.erase(std::unique(sc.subCuts.begin(), sc.subCuts.end()), sc.subCuts.end());
         glm::vec3 sum(0);
         for (std::size_t i = 0; i + 1 < sc.subCuts.size(); ++i)
             sum += gradedQuadrature(j, r, den, sc.subCuts[i], sc.subCuts[i + 1], s0);
@@ -609,8 +684,10 @@ VolumeIntegrator::VolumeIntegrator(const Scene& scene, const LightSet& lights,
             throw deep::Error(where + "size must be positive");
         if (m.shape != ShapeKind::Sphere && m.shape != ShapeKind::Box)
             throw deep::Error(where + "a medium is a box or a sphere");
+        const float g = float(m.g);
         impl_->media.push_back({MediumRegion(m), glm::vec3(m.scattering),
-                                glm::vec3(m.scattering + m.absorption), float(m.g)});
+                                glm::vec3(m.scattering + m.absorption), g, (1 - g * g) / (4 * kPi),
+                                1 + g * g, 2 * g});
     }
     for (const Object& o : scene.objects)
         impl_->translucentOccluders = impl_->translucentOccluders || o.material.opacity < 1.0;
@@ -630,8 +707,12 @@ VolumeIntegrator::VolumeIntegrator(const Scene& scene, const LightSet& lights,
         g.tanCone = std::tan(outer);
         g.shadows = l.shadows;
         g.active = l.intensity > 0 && l.color != glm::dvec3(0);
+        g.power = glm::vec3(l.color) * float(l.intensity);
+        g.edgeScale = g.cosInner > g.cosOuter ? 1 / (g.cosInner - g.cosOuter) : 0.0f;
+        g.texScale = 0.5f / g.tanCone;
         if (l.kind == LightKind::Spot && !l.texture.empty()) {
-            const LookupImage image(l.texture);
+            g.texture = LookupImage(l.texture);
+            const LookupImage& image = g.texture;
             const int w = image.width(), h = image.height();
             std::vector<glm::vec3> texel(std::size_t(w) * std::size_t(h));
             float peak = 0;
