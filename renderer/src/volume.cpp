@@ -56,9 +56,30 @@ double tanSmall(double x) {
                                             x2 * (1382.0 / 155925 + x2 * (21844.0 / 6081075)))))));
 }
 
+// atan(x) for 0 <= x < 0.1 by its series to x^15 (the next term is 6e-18 of it there).
+double atanSmall(double x) {
+    const double x2 = x * x;
+    return x * (1 - x2 * (1.0 / 3 -
+                          x2 * (1.0 / 5 -
+                                x2 * (1.0 / 7 -
+                                      x2 * (1.0 / 9 - x2 * (1.0 / 11 -
+                                                            x2 * (1.0 / 13 - x2 * (1.0 / 15))))))));
+}
+
 void sortUnique(std::vector<float>& v) {
     std::sort(v.begin(), v.end());
     v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+
+// v[0, from) and v[from, end) each ascending (the second sorted here if it is not): v ascending,
+// through `tmp`, without allocating once the buffers have grown.
+void mergeTail(std::vector<float>& v, std::size_t from, std::vector<float>& tmp) {
+    const auto mid = v.begin() + std::ptrdiff_t(from);
+    if (!std::is_sorted(mid, v.end())) std::sort(mid, v.end());
+    if (from == 0 || mid == v.end() || !(*mid < *(mid - 1))) return;
+    tmp.resize(v.size());
+    std::merge(v.begin(), mid, mid, v.end(), tmp.begin());
+    v.swap(tmp);
 }
 
 struct MediumData {
@@ -104,7 +125,7 @@ struct Scratch {
         int medium;
     };
     std::vector<Interval> intervals;
-    std::vector<float> breaks, cuts, runCuts, subCuts;
+    std::vector<float> breaks, cuts, runCuts, subCuts, merged;
     std::vector<TexelCrossing> crossings;
     std::vector<int> active;
     std::vector<ShadowInterval> shadows;
@@ -295,10 +316,14 @@ struct VolumeIntegrator::Impl {
             const float tc = glm::dot(g.position - r.o, r.d) / (r.len * r.len);
             const float h = glm::length(point(r, tc) - g.position);
             if (h > 1e-7f * std::max(1.0f, glm::length(g.position))) {
-                const double th0 = r.angleLight == j && r.angleAt == a
-                                       ? r.angle
-                                       : std::atan((double(a) - tc) * r.len / h);
-                const double th1 = std::atan((double(b) - tc) * r.len / h);
+                const double T0 = (double(a) - tc) * r.len / h, T1 = (double(b) - tc) * r.len / h;
+                const double th0 = r.angleLight == j && r.angleAt == a ? r.angle : std::atan(T0);
+                // the piece's angle has the tangent (T1 - T0) / (1 + T0 T1): a narrow one by the
+                // series
+                const double cosRatio = 1 + T0 * T1, spanTan = (T1 - T0) / cosRatio;
+                const double th1 = cosRatio > 0 && spanTan < kThreeNodeWidth
+                                       ? th0 + atanSmall(spanTan)
+                                       : std::atan(T1);
                 r.angleLight = j, r.angleAt = b, r.angle = th1;
                 const float maxAngle = kMaxPieceAngle * std::clamp(1.0f - den.maxG, 0.1f, 1.0f);
                 const int chunks = std::max(1, int(std::ceil((th1 - th0) / maxAngle)));
@@ -311,7 +336,7 @@ struct VolumeIntegrator::Impl {
                 // A narrow piece: tan(th0 + delta) = (T0 + tan delta) / (1 - T0 tan delta), with
                 // T0 the atan's own argument and tan delta by its series.
                 const bool narrow = chunks == 1 && w < kThreeNodeWidth;
-                const double T0 = (double(a) - tc) * r.len / h, hl = h / double(r.len);
+                const double hl = h / double(r.len);
                 for (int c = 0; c < chunks; ++c)
                     for (int i = 0; i < rule.size(); ++i) {
                         const double delta = w * (c + 0.5 * (1 + rule.node(i)));
@@ -373,14 +398,18 @@ struct VolumeIntegrator::Impl {
                          float sign) {
             const int k0 = std::max(0, int(std::ceil(std::min(from, to))));
             const int k1 = std::min(last, int(std::floor(std::max(from, to))));
+            if (k1 < k0) return;
+            std::size_t n = crossings.size();
+            crossings.resize(n + std::size_t(k1 - k0 + 1));
             for (int k = k0; k <= k1; ++k) {
                 // the line of texel centres k: (p0 + t p1) / (a0 + t a1) = q
                 const float q = sign * ((2 * k + 1) / size - 1) * tc;
                 const float den = p1 - q * a1;
                 if (den == 0) continue;
                 const float t = (q * a0 - p0) / den;
-                if (t > s0 && t < s1) crossings.push_back({t, k});
+                if (t > s0 && t < s1) crossings[n++] = {t, k};
             }
+            crossings.resize(n);
         };
         // Each family's crossings are monotone in t (a projective map of the line): reverse
         // the descending ones and merge rather than sort.
@@ -605,8 +634,10 @@ struct VolumeIntegrator::Impl {
         for (float c : surfaceCuts)
             if (c > r0 && c < r1) sc.runCuts.push_back(c);
         sortUnique(sc.runCuts);
-        sc.cuts.assign({r0, r1});
+        // Every part appended below is ascending: merged in, not sorted.
+        sc.cuts.assign(1, r0);
         sc.cuts.insert(sc.cuts.end(), sc.runCuts.begin(), sc.runCuts.end());
+        sc.cuts.push_back(r1);
         const bool march = options.method == VolumeMethod::RayMarch;
         sc.pieces.clear();
         sc.pieceAt.assign(lightCount + 1, 0);
@@ -614,12 +645,18 @@ struct VolumeIntegrator::Impl {
             for (std::size_t j = 0; j < lightCount; ++j) {
                 sc.pieceAt[j] = sc.pieces.size();
                 buildPieces(j, r, r0, r1, sc.runCuts, sc, sc.pieces);
+                const std::size_t from = sc.cuts.size();
                 for (std::size_t p = sc.pieceAt[j]; p < sc.pieces.size(); ++p)
                     sc.cuts.push_back(sc.pieces[p].t0);
+                mergeTail(sc.cuts, from, sc.merged);
             }
         sc.pieceAt[lightCount] = sc.pieces.size();
-        if (options.depthRatio > 0) depthLattice(r0, r1, sc.cuts);
-        sortUnique(sc.cuts);
+        if (options.depthRatio > 0) {
+            const std::size_t from = sc.cuts.size();
+            depthLattice(r0, r1, sc.cuts);
+            mergeTail(sc.cuts, from, sc.merged);
+        }
+        sc.cuts.erase(std::unique(sc.cuts.begin(), sc.cuts.end()), sc.cuts.end());
 
         const float h = (r1 - r0) / float(std::max(1, options.steps));
         sc.cursor.assign(sc.pieceAt.begin(), sc.pieceAt.end() - 1);
