@@ -163,6 +163,11 @@ struct VolumeIntegrator::Impl {
         mutable std::size_t angleLight = ~std::size_t(0);
         mutable float angleAt = 0;
         mutable double angle = 0;
+        // The ray's closest approach to that light (tc, at distance h; lh = len / h, 0 when the
+        // ray passes through the light), made once a ray.
+        mutable std::size_t approachLight = ~std::size_t(0);
+        mutable float tc = 0, h = 0;
+        mutable double lh = 0;
     };
     // A segment's medium: total coefficients and the media present (indices in `active`).
     struct Density {
@@ -313,10 +318,16 @@ struct VolumeIntegrator::Impl {
         const int n = gauss.size();
         if (g.kind != LightKind::Directional) {
             // t = tc + h tan(theta) / len: the closest approach tc at distance h.
-            const float tc = glm::dot(g.position - r.o, r.d) / (r.len * r.len);
-            const float h = glm::length(point(r, tc) - g.position);
-            if (h > 1e-7f * std::max(1.0f, glm::length(g.position))) {
-                const double T0 = (double(a) - tc) * r.len / h, T1 = (double(b) - tc) * r.len / h;
+            if (r.approachLight != j) {
+                r.approachLight = j;
+                r.tc = glm::dot(g.position - r.o, r.d) / (r.len * r.len);
+                r.h = glm::length(point(r, r.tc) - g.position);
+                r.lh = r.h > 1e-7f * std::max(1.0f, glm::length(g.position)) ? r.len / double(r.h)
+                                                                             : 0.0;
+            }
+            const float tc = r.tc, h = r.h;
+            if (r.lh > 0) {
+                const double T0 = (double(a) - tc) * r.lh, T1 = (double(b) - tc) * r.lh;
                 const double th0 = r.angleLight == j && r.angleAt == a ? r.angle : std::atan(T0);
                 // the piece's angle has the tangent (T1 - T0) / (1 + T0 T1): a narrow one by the
                 // series
