@@ -20,6 +20,11 @@ const glm::vec3 kLuma(0.2126f, 0.7152f, 0.0722f); // Rec. 709: picks the densest
 constexpr float kMaxPieceDepth = 1.0f;
 // ... and at most this angle (radians) seen from a point light, times (1 - |g|) for peaked phases.
 constexpr float kMaxPieceAngle = 0.4f;
+// Equiangular pieces narrower than these angles, and thinner than the same optical depths, take
+// 2 and 3 Gauss nodes instead of quadratureOrder: the rule's error falls as the width to the
+// power 2n, so on them the lower orders stay below float precision (docs/renderer.md,
+// "Performance": most pieces are one texel of a spot's projected image).
+constexpr double kTwoNodeWidth = 0.01, kThreeNodeWidth = 0.1;
 
 float henyeyGreenstein(float g, float cosTheta) {
     const float d = std::max(1e-12f, 1 + g * g - 2 * g * cosTheta);
@@ -34,8 +39,31 @@ glm::vec3 extinctionIntegral(const glm::vec3& s, float x) {
     return r;
 }
 
+// exp(-v) per channel; equal channels (grey media) share one exp, which gives the same bits.
 glm::vec3 expNeg(const glm::vec3& v) {
-    return {std::exp(-v.x), std::exp(-v.y), std::exp(-v.z)};
+    const float x = std::exp(-v.x);
+    const float y = v.y == v.x ? x : std::exp(-v.y);
+    return {x, y, v.z == v.y ? y : std::exp(-v.z)};
+}
+
+// tan(x) for |x| < 0.1 by its Taylor series to x^13 (the next term is 1.5e-17 of it there).
+double tanSmall(double x) {
+    const double x2 = x * x;
+    return x * (1 + x2 * (1.0 / 3 +
+                          x2 * (2.0 / 15 +
+                                x2 * (17.0 / 315 +
+                                      x2 * (62.0 / 2835 +
+                                            x2 * (1382.0 / 155925 + x2 * (21844.0 / 6081075)))))));
+}
+
+// atan(x) for 0 <= x < 0.1 by its series to x^15 (the next term is 6e-18 of it there).
+double atanSmall(double x) {
+    const double x2 = x * x;
+    return x * (1 - x2 * (1.0 / 3 -
+                          x2 * (1.0 / 5 -
+                                x2 * (1.0 / 7 -
+                                      x2 * (1.0 / 9 - x2 * (1.0 / 11 -
+                                                            x2 * (1.0 / 13 - x2 * (1.0 / 15))))))));
 }
 
 void sortUnique(std::vector<float>& v) {
@@ -43,10 +71,22 @@ void sortUnique(std::vector<float>& v) {
     v.erase(std::unique(v.begin(), v.end()), v.end());
 }
 
+// v[0, from) and v[from, end) each ascending (the second sorted here if it is not): v ascending,
+// through `tmp`, without allocating once the buffers have grown.
+void mergeTail(std::vector<float>& v, std::size_t from, std::vector<float>& tmp) {
+    const auto mid = v.begin() + std::ptrdiff_t(from);
+    if (!std::is_sorted(mid, v.end())) std::sort(mid, v.end());
+    if (from == 0 || mid == v.end() || !(*mid < *(mid - 1))) return;
+    tmp.resize(v.size());
+    std::merge(v.begin(), mid, mid, v.end(), tmp.begin());
+    v.swap(tmp);
+}
+
 struct MediumData {
     MediumRegion region;
     glm::vec3 sigmaS, sigmaT;
     float g;
+    float hgScale, hgBase, hgSlope; // (1 - g^2) / 4 pi, 1 + g^2, 2 g
 };
 
 // A light's geometry for the closed-form cuts (the same frame LightSet uses for the texture).
@@ -57,6 +97,11 @@ struct LightGeometry {
     bool shadows = true, active = true;
     int texWidth = 0, texHeight = 0;
     std::vector<std::uint8_t> constantCell; // (W+1) x (H+1): bilinear cell has 4 equal texels
+    // LightSet::sample's terms for the quadrature's own evaluation (pointSource)
+    glm::vec3 power{0};
+    float edgeScale = 0; // 1 / (cosInner - cosOuter); 0 when the edge is hard
+    float texScale = 0;  // 0.5 / tanCone
+    LookupImage texture;
 };
 
 // A stretch of one light's visibility along the ray: constant `visibility` (0 = dark or outside
@@ -67,13 +112,21 @@ struct Piece {
     float visibility;
 };
 
+// Where a ray crosses the texel-centre line k of a spot's projected image.
+struct TexelCrossing {
+    float t;
+    int k;
+    bool operator<(const TexelCrossing& o) const { return t < o.t; }
+};
+
 struct Scratch {
     struct Interval {
         float t0, t1;
         int medium;
     };
     std::vector<Interval> intervals;
-    std::vector<float> breaks, cuts, runCuts, subCuts, crossings, merged;
+    std::vector<float> breaks, cuts, runCuts, subCuts, merged;
+    std::vector<TexelCrossing> crossings;
     std::vector<int> active;
     std::vector<ShadowInterval> shadows;
     std::vector<float> events;
@@ -92,11 +145,12 @@ struct VolumeIntegrator::Impl {
     std::vector<MediumData> media;
     std::vector<LightGeometry> geometry;
     bool translucentOccluders = false;
-    GaussLegendre gauss;
+    GaussLegendre gauss, gauss2, gauss3; // quadratureOrder, and at most 2 and 3 nodes
     ShadowVolumes volumes;
 
     Impl(const Scene& s, const LightSet& l, const RayTracer& t, const VolumeOptions& o)
         : scene(s), lights(l), tracer(t), options(o), gauss(std::clamp(o.quadratureOrder, 1, 64)),
+          gauss2(std::clamp(o.quadratureOrder, 1, 2)), gauss3(std::clamp(o.quadratureOrder, 1, 3)),
           volumes(s, buildWorldGeometry(s), std::size_t(std::max(0, o.maxShadowTriangles))) {}
 
     // Per-ray state.
@@ -104,6 +158,16 @@ struct VolumeIntegrator::Impl {
         glm::vec3 o, d, dir; // dir = d / len
         float len, time;
         VolumeStats* stats;
+        // The equiangular angle of the last quadrature piece's end, for the next piece, which
+        // starts there (the same atan of the same argument).
+        mutable std::size_t angleLight = ~std::size_t(0);
+        mutable float angleAt = 0;
+        mutable double angle = 0;
+        // The ray's closest approach to that light (tc, at distance h; lh = len / h, 0 when the
+        // ray passes through the light), made once a ray.
+        mutable std::size_t approachLight = ~std::size_t(0);
+        mutable float tc = 0, h = 0;
+        mutable double lh = 0;
     };
     // A segment's medium: total coefficients and the media present (indices in `active`).
     struct Density {
@@ -116,8 +180,9 @@ struct VolumeIntegrator::Impl {
     glm::vec3 point(const Ray& r, float t) const { return r.o + r.d * t; }
 
     // Unshadowed in-scattering of light j at parameter t: sigma_s * phase * radiance, attenuated
-    // by every medium between the point and the light.
-    glm::vec3 source(std::size_t j, const Ray& r, const Density& den, float t) const {
+    // by every medium between the point and the light and by `extraDepth` more (one exp for both).
+    glm::vec3 source(std::size_t j, const Ray& r, const Density& den, float t,
+                     const glm::vec3& extraDepth = glm::vec3(0)) const {
         const glm::vec3 x = point(r, t);
         LightSample ls;
         if (r.stats) ++r.stats->sourceEvaluations;
@@ -133,7 +198,51 @@ struct VolumeIntegrator::Impl {
             const float c = m.region.chord(x, ls.toLight, ls.distance);
             if (c > 0) depth += m.sigmaT * c;
         }
-        return ls.radiance * scatter * expNeg(depth);
+        return ls.radiance * scatter * expNeg(depth + extraDepth);
+    }
+
+    // source() for a point or spot light: LightSet::sample's terms with its divisions folded
+    // into two (a reciprocal square root, the texture's projection) and the image looked up
+    // in place.
+    glm::vec3 pointSource(const LightGeometry& g, const Ray& r, const Density& den, float t,
+                          const glm::vec3& extraDepth) const {
+        if (r.stats) ++r.stats->sourceEvaluations;
+        const glm::vec3 x = point(r, t);
+        const glm::vec3 v = g.position - x;
+        const float dist2 = glm::dot(v, v);
+        if (!(dist2 > 0)) return glm::vec3(0);
+        const float inv = 1 / std::sqrt(dist2);
+        const glm::vec3 toLight = v * inv;
+        glm::vec3 radiance = g.power * (inv * inv);
+        if (g.kind == LightKind::Spot) {
+            const float c = -glm::dot(toLight, g.axis);
+            if (c <= g.cosOuter) return glm::vec3(0);
+            if (g.edgeScale > 0) {
+                const float e = std::min(1.0f, (c - g.cosOuter) * g.edgeScale);
+                radiance *= e * e * (3 - 2 * e);
+            } else if (c < g.cosInner) {
+                return glm::vec3(0);
+            }
+            if (!g.texture.empty()) {
+                const float k = g.texScale / glm::dot(v, g.axis); // dot(v, axis) < 0 here
+                radiance *= g.texture.lookupClamped(0.5f + glm::dot(v, g.right) * k,
+                                                    0.5f - glm::dot(v, g.up) * k);
+            }
+        }
+        const float cosTheta = glm::dot(toLight, r.dir);
+        glm::vec3 scatter(0);
+        for (int k = 0; k < den.count; ++k) {
+            const MediumData& m = media[std::size_t(den.media[k])];
+            const float d = std::max(1e-12f, m.hgBase - m.hgSlope * cosTheta);
+            scatter += m.sigmaS * (m.hgScale / (d * std::sqrt(d)));
+        }
+        glm::vec3 depth = extraDepth;
+        const float dist = dist2 * inv;
+        for (const MediumData& m : media) {
+            const float ch = m.region.chord(x, toLight, dist);
+            if (ch > 0) depth += m.sigmaT * ch;
+        }
+        return radiance * scatter * expNeg(depth);
     }
 
     // Surface transmittance from the point at t towards light j (1 - opacity per crossing).
@@ -199,29 +308,59 @@ struct VolumeIntegrator::Impl {
                          float s0) const {
         const glm::vec3 sigma = den.sigmaT * r.len;
         // the offset from s0 in double: at extreme densities a float ulp of t is optical depth
-        auto f = [&](double t) {
-            return source(j, r, den, float(t)) * expNeg(sigma * float(t - double(s0)));
-        };
         const LightGeometry& g = geometry[j];
+        auto f = [&](double t) {
+            const glm::vec3 extinction = sigma * float(t - double(s0));
+            return g.kind == LightKind::Directional ? source(j, r, den, float(t), extinction)
+                                                    : pointSource(g, r, den, float(t), extinction);
+        };
         glm::dvec3 sum(0);
         const int n = gauss.size();
         if (g.kind != LightKind::Directional) {
             // t = tc + h tan(theta) / len: the closest approach tc at distance h.
-            const float tc = glm::dot(g.position - r.o, r.d) / (r.len * r.len);
-            const float h = glm::length(point(r, tc) - g.position);
-            if (h > 1e-7f * std::max(1.0f, glm::length(g.position))) {
-                const double th0 = std::atan((double(a) - tc) * r.len / h);
-                const double th1 = std::atan((double(b) - tc) * r.len / h);
+            if (r.approachLight != j) {
+                r.approachLight = j;
+                r.tc = glm::dot(g.position - r.o, r.d) / (r.len * r.len);
+                r.h = glm::length(point(r, r.tc) - g.position);
+                r.lh = r.h > 1e-7f * std::max(1.0f, glm::length(g.position)) ? r.len / double(r.h)
+                                                                             : 0.0;
+            }
+            const float tc = r.tc, h = r.h;
+            if (r.lh > 0) {
+                const double T0 = (double(a) - tc) * r.lh, T1 = (double(b) - tc) * r.lh;
+                const double th0 = r.angleLight == j && r.angleAt == a ? r.angle : std::atan(T0);
+                // the piece's angle has the tangent (T1 - T0) / (1 + T0 T1): a narrow one by the
+                // series
+                const double cosRatio = 1 + T0 * T1, spanTan = (T1 - T0) / cosRatio;
+                const double th1 = cosRatio > 0 && spanTan < kThreeNodeWidth
+                                       ? th0 + atanSmall(spanTan)
+                                       : std::atan(T1);
+                r.angleLight = j, r.angleAt = b, r.angle = th1;
                 const float maxAngle = kMaxPieceAngle * std::clamp(1.0f - den.maxG, 0.1f, 1.0f);
                 const int chunks = std::max(1, int(std::ceil((th1 - th0) / maxAngle)));
                 const double w = (th1 - th0) / chunks;
+                const double depth = double(b - a) * std::max({sigma.x, sigma.y, sigma.z});
+                const GaussLegendre& rule = w < kTwoNodeWidth && depth < kTwoNodeWidth ? gauss2
+                                            : w < kThreeNodeWidth && depth < kThreeNodeWidth
+                                                ? gauss3
+                                                : gauss;
+                // A narrow piece: tan(th0 + delta) = (T0 + tan delta) / (1 - T0 tan delta), with
+                // T0 the atan's own argument and tan delta by its series.
+                const bool narrow = chunks == 1 && w < kThreeNodeWidth;
+                const double hl = h / double(r.len);
                 for (int c = 0; c < chunks; ++c)
-                    for (int i = 0; i < n; ++i) {
-                        const double th = th0 + w * (c + 0.5 * (1 + gauss.node(i)));
-                        const double ct = std::cos(th);
-                        const double t = tc + h * std::tan(th) / r.len;
-                        const double jac = h / (r.len * ct * ct);
-                        sum += glm::dvec3(f(t)) * (0.5 * w * gauss.weight(i) * jac);
+                    for (int i = 0; i < rule.size(); ++i) {
+                        const double delta = w * (c + 0.5 * (1 + rule.node(i)));
+                        double tn;
+                        if (narrow) {
+                            const double td = tanSmall(delta);
+                            tn = (T0 + td) / (1 - T0 * td);
+                        } else {
+                            tn = std::tan(th0 + delta);
+                        }
+                        const double t = tc + hl * tn;
+                        const double jac = hl * (1 + tn * tn); // dt/dtheta
+                        sum += glm::dvec3(f(t)) * (0.5 * w * rule.weight(i) * jac);
                     }
                 return glm::vec3(sum) * r.len;
             }
@@ -253,8 +392,7 @@ struct VolumeIntegrator::Impl {
     // Where the projected texture of spot j varies along [s0, s1] (cells whose four texels
     // differ), as cuts: between two cuts the texture factor is constant or one bilinear cell.
     void textureCuts(const LightGeometry& g, const Ray& r, float s0, float s1,
-                     std::vector<float>& crossings, std::vector<float>& merged,
-                     std::vector<float>& cuts) const {
+                     std::vector<TexelCrossing>& crossings, std::vector<float>& cuts) const {
         const glm::vec3 w = r.o - g.position;
         const float a0 = glm::dot(w, g.axis), a1 = glm::dot(r.d, g.axis);
         const float r0 = glm::dot(w, g.right), r1 = glm::dot(r.d, g.right);
@@ -271,22 +409,27 @@ struct VolumeIntegrator::Impl {
                          float sign) {
             const int k0 = std::max(0, int(std::ceil(std::min(from, to))));
             const int k1 = std::min(last, int(std::floor(std::max(from, to))));
+            if (k1 < k0) return;
+            std::size_t n = crossings.size();
+            crossings.resize(n + std::size_t(k1 - k0 + 1));
             for (int k = k0; k <= k1; ++k) {
                 // the line of texel centres k: (p0 + t p1) / (a0 + t a1) = q
                 const float q = sign * ((2 * k + 1) / size - 1) * tc;
                 const float den = p1 - q * a1;
                 if (den == 0) continue;
                 const float t = (q * a0 - p0) / den;
-                if (t > s0 && t < s1) crossings.push_back(t);
+                if (t > s0 && t < s1) crossings[n++] = {t, k};
             }
+            crossings.resize(n);
         };
         // Each family's crossings are monotone in t (a projective map of the line): reverse
         // the descending ones and merge rather than sort.
-        lines(X(s0), X(s1), g.texWidth - 1, W, r0, r1, 1.0f);
+        const float x0 = X(s0), x1 = X(s1), y0 = Y(s0), y1 = Y(s1);
+        lines(x0, x1, g.texWidth - 1, W, r0, r1, 1.0f);
         const std::size_t half = crossings.size();
-        lines(Y(s0), Y(s1), g.texHeight - 1, H, u0, u1, -1.0f);
+        lines(y0, y1, g.texHeight - 1, H, u0, u1, -1.0f);
         auto ascending = [&](std::size_t b, std::size_t e) {
-            if (e - b > 1 && crossings[b] > crossings[e - 1])
+            if (e - b > 1 && crossings[e - 1] < crossings[b])
                 std::reverse(crossings.begin() + std::ptrdiff_t(b),
                              crossings.begin() + std::ptrdiff_t(e));
             if (!std::is_sorted(crossings.begin() + std::ptrdiff_t(b),
@@ -296,23 +439,32 @@ struct VolumeIntegrator::Impl {
         };
         ascending(0, half);
         ascending(half, crossings.size());
-        merged.resize(crossings.size());
-        std::merge(crossings.begin(), crossings.begin() + std::ptrdiff_t(half),
-                   crossings.begin() + std::ptrdiff_t(half), crossings.end(), merged.begin());
-        auto constantAt = [&](float t) {
-            const int ix = std::clamp(int(std::floor(X(t))), -1, g.texWidth - 1);
-            const int iy = std::clamp(int(std::floor(Y(t))), -1, g.texHeight - 1);
-            return g.constantCell[std::size_t(iy + 1) * std::size_t(g.texWidth + 1) +
-                                  std::size_t(ix + 1)] != 0;
-        };
+        // The cell is projected once, in the first stretch; then crossing line k of a family
+        // moves that family's cell index to k (the coordinate increasing along the ray) or k - 1.
+        const bool xUp = x1 > x0, yUp = y1 > y0;
+        int ix = 0, iy = 0;
         float prev = s0;
         bool prevConstant = true;
-        for (std::size_t i = 0; i <= merged.size(); ++i) {
-            const float next = i < merged.size() ? merged[i] : s1;
-            if (!(next > prev)) continue;
-            const bool c = constantAt(0.5f * (prev + next));
-            if (i > 0 && !(c && prevConstant)) cuts.push_back(prev);
-            prev = next, prevConstant = c;
+        for (std::size_t a = 0, b = half, i = 0; i <= crossings.size(); ++i) {
+            const bool fromX =
+                a < half && (b == crossings.size() || !(crossings[b] < crossings[a]));
+            const TexelCrossing* e = i == crossings.size() ? nullptr
+                                     : fromX               ? &crossings[a++]
+                                                           : &crossings[b++];
+            const float next = e ? e->t : s1;
+            if (next > prev) {
+                if (i == 0) {
+                    const float mid = 0.5f * (prev + next);
+                    ix = std::clamp(int(std::floor(X(mid))), -1, g.texWidth - 1);
+                    iy = std::clamp(int(std::floor(Y(mid))), -1, g.texHeight - 1);
+                }
+                const bool c = g.constantCell[std::size_t(iy + 1) * std::size_t(g.texWidth + 1) +
+                                              std::size_t(ix + 1)] != 0;
+                if (i > 0 && !(c && prevConstant)) cuts.push_back(prev);
+                prev = next, prevConstant = c;
+            }
+            if (e && fromX) ix = xUp ? e->k : e->k - 1;
+            if (e && !fromX) iy = yUp ? e->k : e->k - 1;
         }
     }
 
@@ -325,11 +477,14 @@ struct VolumeIntegrator::Impl {
         sc.subCuts.push_back(s0);
         float cone[4];
         const int n = coneIntervals(g.position, g.axis, g.cosInner, r.o, r.d, s0, s1, cone);
-        for (int i = 0; i < 2 * n; ++i)
-            if (cone[i] > s0 && cone[i] < s1) sc.subCuts.push_back(cone[i]);
-        if (g.texWidth > 0) textureCuts(g, r, s0, s1, sc.crossings, sc.merged, sc.subCuts);
+        // the texture's cuts come in ascending order: insert the cone's two at most among them
+        if (g.texWidth > 0) textureCuts(g, r, s0, s1, sc.crossings, sc.subCuts);
         sc.subCuts.push_back(s1);
-        sortUnique(sc.subCuts);
+        for (int i = 0; i < 2 * n; ++i)
+            if (cone[i] > s0 && cone[i] < s1)
+                sc.subCuts.insert(std::lower_bound(sc.subCuts.begin(), sc.subCuts.end(), cone[i]),
+                                  cone[i]);
+        sc.subCuts.erase(std::unique(sc.subCuts.begin(), sc.subCuts.end()), sc.subCuts.end());
         glm::vec3 sum(0);
         for (std::size_t i = 0; i + 1 < sc.subCuts.size(); ++i)
             sum += gradedQuadrature(j, r, den, sc.subCuts[i], sc.subCuts[i + 1], s0);
@@ -490,8 +645,10 @@ struct VolumeIntegrator::Impl {
         for (float c : surfaceCuts)
             if (c > r0 && c < r1) sc.runCuts.push_back(c);
         sortUnique(sc.runCuts);
-        sc.cuts.assign({r0, r1});
+        // Every part appended below is ascending: merged in, not sorted.
+        sc.cuts.assign(1, r0);
         sc.cuts.insert(sc.cuts.end(), sc.runCuts.begin(), sc.runCuts.end());
+        sc.cuts.push_back(r1);
         const bool march = options.method == VolumeMethod::RayMarch;
         sc.pieces.clear();
         sc.pieceAt.assign(lightCount + 1, 0);
@@ -499,12 +656,18 @@ struct VolumeIntegrator::Impl {
             for (std::size_t j = 0; j < lightCount; ++j) {
                 sc.pieceAt[j] = sc.pieces.size();
                 buildPieces(j, r, r0, r1, sc.runCuts, sc, sc.pieces);
+                const std::size_t from = sc.cuts.size();
                 for (std::size_t p = sc.pieceAt[j]; p < sc.pieces.size(); ++p)
                     sc.cuts.push_back(sc.pieces[p].t0);
+                mergeTail(sc.cuts, from, sc.merged);
             }
         sc.pieceAt[lightCount] = sc.pieces.size();
-        if (options.depthRatio > 0) depthLattice(r0, r1, sc.cuts);
-        sortUnique(sc.cuts);
+        if (options.depthRatio > 0) {
+            const std::size_t from = sc.cuts.size();
+            depthLattice(r0, r1, sc.cuts);
+            mergeTail(sc.cuts, from, sc.merged);
+        }
+        sc.cuts.erase(std::unique(sc.cuts.begin(), sc.cuts.end()), sc.cuts.end());
 
         const float h = (r1 - r0) / float(std::max(1, options.steps));
         sc.cursor.assign(sc.pieceAt.begin(), sc.pieceAt.end() - 1);
@@ -569,8 +732,10 @@ VolumeIntegrator::VolumeIntegrator(const Scene& scene, const LightSet& lights,
             throw deep::Error(where + "size must be positive");
         if (m.shape != ShapeKind::Sphere && m.shape != ShapeKind::Box)
             throw deep::Error(where + "a medium is a box or a sphere");
+        const float g = float(m.g);
         impl_->media.push_back({MediumRegion(m), glm::vec3(m.scattering),
-                                glm::vec3(m.scattering + m.absorption), float(m.g)});
+                                glm::vec3(m.scattering + m.absorption), g, (1 - g * g) / (4 * kPi),
+                                1 + g * g, 2 * g});
     }
     for (const Object& o : scene.objects)
         impl_->translucentOccluders = impl_->translucentOccluders || o.material.opacity < 1.0;
@@ -590,8 +755,12 @@ VolumeIntegrator::VolumeIntegrator(const Scene& scene, const LightSet& lights,
         g.tanCone = std::tan(outer);
         g.shadows = l.shadows;
         g.active = l.intensity > 0 && l.color != glm::dvec3(0);
+        g.power = glm::vec3(l.color) * float(l.intensity);
+        g.edgeScale = g.cosInner > g.cosOuter ? 1 / (g.cosInner - g.cosOuter) : 0.0f;
+        g.texScale = 0.5f / g.tanCone;
         if (l.kind == LightKind::Spot && !l.texture.empty()) {
-            const LookupImage image(l.texture);
+            g.texture = LookupImage(l.texture);
+            const LookupImage& image = g.texture;
             const int w = image.width(), h = image.height();
             std::vector<glm::vec3> texel(std::size_t(w) * std::size_t(h));
             float peak = 0;
