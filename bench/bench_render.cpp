@@ -95,7 +95,10 @@ void Deep(benchmark::State& state, const std::string& name, render::VisibilityMo
     render::RenderStats stats;
     for (auto _ : state) benchmark::DoNotOptimize(render::renderDeep(scene, o, &stats));
     if (mode == render::VisibilityMode::Ray) setRays(state, scene);
-    else state.counters["micropolygons/s"] = benchmark::Counter(double(stats.micropolygons), benchmark::Counter::kIsIterationInvariantRate);
+    else {
+        state.counters["micropolygons/s"] = benchmark::Counter(double(stats.micropolygons), benchmark::Counter::kIsIterationInvariantRate);
+        state.counters["sampleTests"] = double(stats.sampleTests); // exact tests a frame
+    }
     state.counters["hits/s"] = benchmark::Counter(double(stats.collapse.inputSamples), benchmark::Counter::kIsIterationInvariantRate);
     state.counters["samples"] = double(stats.samples);
 }

@@ -10,7 +10,11 @@ constexpr float kPi = 3.14159265358979f;
 constexpr int kMaxGridEdge = 32;   // micropolygons along a grid side
 constexpr int kMaxGridSize = 256;  // micropolygons a grid
 constexpr int kMaxSplitDepth = 24; // for patches crossing the near plane
-constexpr int kSlices = 8;         // time slices bounding a moving micropolygon
+// A moving grid's micropolygons are bounded per time slice: a power of two of them, up to
+// kMaxSlices, chosen so that no vertex moves more than kSliceMotion pixels in one. Each tile
+// groups its rays by the finest slicing once; a coarser one takes whole runs of it.
+constexpr int kMaxSlices = 64;
+constexpr float kSliceMotion = 1.0f;
 
 // Surface point and normal of primitive `prim` at (u, v), time step `step` (0 open, 1 close).
 void evaluate(const ObjectGeometry& g, std::uint32_t prim, float u, float v, int step, glm::vec3& p,
@@ -78,7 +82,7 @@ bool barycentric(const glm::vec2& a, const glm::vec2& b, const glm::vec2& c, con
 // A micropolygon's raster bound over the shutter, grown by its circle of confusion: per time
 // slice (cuts + 1 bounds) when it moves, and over all of them.
 struct SliceBound {
-    glm::vec2 lo[kSlices + 1], hi[kSlices + 1];
+    glm::vec2 lo[kMaxSlices + 1], hi[kMaxSlices + 1];
     int cuts = 0;
     float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
 };
@@ -242,9 +246,10 @@ public:
     }
 
 private:
-    // Time slice of a camera sample, as the moving micropolygons' bounds cut the shutter.
+    // Finest time slice of a camera sample. Scaling by a power of two is exact, so its slice
+    // of a coarser slicing (kMaxSlices / slices of them) is the one that slicing's cuts give.
     static int sliceOf(const CameraSample& s) {
-        return std::max(0, std::min(kSlices - 1, int(s.time * float(kSlices))));
+        return std::max(0, std::min(kMaxSlices - 1, int(s.time * float(kMaxSlices))));
     }
 
     // Each pixel's rays grouped by time slice (counting sort), so that a moving micropolygon
@@ -253,15 +258,15 @@ private:
         const std::size_t pixels = std::size_t(tile_.pixels.max.x - tile_.pixels.min.x + 1) *
                                    std::size_t(tile_.pixels.max.y - tile_.pixels.min.y + 1);
         const std::size_t rays = std::size_t(tile_.raysPerPixel);
-        sc_.sliceStart.assign(pixels * (kSlices + 1), 0);
+        sc_.sliceStart.assign(pixels * (kMaxSlices + 1), 0);
         sc_.sliceRays.resize(pixels * rays);
         for (std::size_t p = 0; p < pixels; ++p) {
-            std::uint32_t* start = &sc_.sliceStart[p * (kSlices + 1)];
+            std::uint32_t* start = &sc_.sliceStart[p * (kMaxSlices + 1)];
             const CameraSample* row = &tile_.samples[p * rays];
             for (std::size_t r = 0; r < rays; ++r) ++start[sliceOf(row[r]) + 1];
-            for (int k = 0; k < kSlices; ++k) start[k + 1] += start[k];
-            std::uint32_t fill[kSlices];
-            std::copy(start, start + kSlices, fill);
+            for (int k = 0; k < kMaxSlices; ++k) start[k + 1] += start[k];
+            std::uint32_t fill[kMaxSlices];
+            std::copy(start, start + kMaxSlices, fill);
             for (std::size_t r = 0; r < rays; ++r)
                 sc_.sliceRays[p * rays + fill[sliceOf(row[r])]++] = std::uint16_t(r);
         }
@@ -280,7 +285,6 @@ private:
         sc_.r0.resize(std::size_t(nVerts)), sc_.r1.resize(std::size_t(nVerts));
         sc_.values.resize(std::size_t(nVerts) * std::size_t(valueCount)),
             sc_.alpha.resize(std::size_t(nVerts));
-        if (g.moving) sc_.rSlices.resize(std::size_t(nVerts) * (kSlices - 1));
         const std::size_t lights = lightsPerSample();
         sc_.visibility.resize(std::size_t(nVerts) * lights), sc_.sampleVisibility.resize(lights);
         for (int j = 0; j <= nv; ++j)
@@ -296,11 +300,25 @@ private:
                     sc_.p1[k] = sc_.p0[k];
                 sc_.r0[k] = camera.project(sc_.p0[k], 0, 0);
                 sc_.r1[k] = g.moving ? camera.project(sc_.p1[k], 0, 0) : sc_.r0[k];
-                if (g.moving) // the inner cuts of bound(), once a vertex
-                    for (int t = 1; t < kSlices; ++t)
-                        sc_.rSlices[k * (kSlices - 1) + std::size_t(t - 1)] = camera.project(
-                            glm::mix(sc_.p0[k], sc_.p1[k], float(t) / kSlices), 0, 0);
             }
+        if (g.moving) {
+            // The slicing for the grid's fastest vertex (those behind the camera plane only
+            // clip), then the inner cuts of bound(), once a vertex.
+            float motion = 0;
+            for (std::size_t k = 0; k < std::size_t(nVerts); ++k) {
+                const glm::vec3 a = sc_.r0[k], b = sc_.r1[k];
+                if (a.z > cam_.nearDepth && b.z > cam_.nearDepth)
+                    motion = std::max({motion, std::abs(b.x - a.x), std::abs(b.y - a.y)});
+            }
+            slices_ = 1;
+            while (slices_ < kMaxSlices && motion > kSliceMotion * float(slices_)) slices_ *= 2;
+            const std::size_t inner = std::size_t(slices_ - 1);
+            sc_.rSlices.resize(std::size_t(nVerts) * inner);
+            for (std::size_t k = 0; k < std::size_t(nVerts); ++k)
+                for (int t = 1; t < slices_; ++t)
+                    sc_.rSlices[k * inner + std::size_t(t - 1)] = camera.project(
+                        glm::mix(sc_.p0[k], sc_.p1[k], float(t) / float(slices_)), 0, 0);
+        }
         for (int j = 0; j <= nv; ++j)
             for (int i = 0; i <= nu; ++i) {
                 const std::size_t k = std::size_t(j * cols + i);
@@ -374,17 +392,17 @@ private:
         // functions), so the bound of its positions at two times bounds it in between: per
         // time slice for moving micropolygons, which culls most samples before the exact test.
         const CameraModel& camera = mp_.camera_;
-        b.cuts = g.moving ? kSlices : 0;
+        b.cuts = g.moving ? slices_ : 0;
         const int cuts = b.cuts;
         float coc = 0;
         bool clipped = false;
         for (int t = 0; t <= cuts; ++t) {
             b.lo[t] = glm::vec2(HUGE_VALF), b.hi[t] = glm::vec2(-HUGE_VALF);
             for (std::size_t k : c) {
-                const glm::vec3 rv = t == 0 ? sc_.r0[k]
-                                     : t == cuts
-                                         ? sc_.r1[k]
-                                         : sc_.rSlices[k * (kSlices - 1) + std::size_t(t - 1)];
+                const glm::vec3 rv =
+                    t == 0      ? sc_.r0[k]
+                    : t == cuts ? sc_.r1[k]
+                                : sc_.rSlices[k * std::size_t(cuts - 1) + std::size_t(t - 1)];
                 if (rv.z <= cam_.nearDepth) clipped = true;
                 b.lo[t] = glm::min(b.lo[t], glm::vec2(rv)),
                 b.hi[t] = glm::max(b.hi[t], glm::vec2(rv));
@@ -414,6 +432,7 @@ private:
             // [px, px + 1] x [py, py + 1], so these pixels and rays are every sample the whole
             // bound and the slice's bound both pass.
             const std::size_t rays = std::size_t(tile_.raysPerPixel);
+            const int fine = kMaxSlices / cuts; // finest slices a slice
             for (int k = 0; k < cuts; ++k) {
                 const glm::vec2 l = glm::min(b.lo[k], b.lo[k + 1]),
                                 h = glm::max(b.hi[k], b.hi[k + 1]);
@@ -427,8 +446,8 @@ private:
                             std::size_t(py - tile.min.y) * std::size_t(tileWidth) +
                             std::size_t(px - tile.min.x);
                         const CameraSample* row = &tile_.samples[p * rays];
-                        const std::uint32_t* start = &sc_.sliceStart[p * (kSlices + 1)];
-                        for (std::uint32_t i = start[k]; i < start[k + 1]; ++i) {
+                        const std::uint32_t* start = &sc_.sliceStart[p * (kMaxSlices + 1)];
+                        for (std::uint32_t i = start[k * fine]; i < start[(k + 1) * fine]; ++i) {
                             const CameraSample& s = row[sc_.sliceRays[p * rays + i]];
                             if (s.x < l.x || s.x > h.x || s.y < l.y || s.y > h.y) continue;
                             ++sc_.stats.sampleTests;
@@ -561,6 +580,7 @@ private:
     Scratch& sc_;
     TileSamples& out_;
     const bool lens_;
+    int slices_ = 1; // the diced grid's time slices, when it moves
 };
 
 void MicropolygonRenderer::renderTile(const MicropolygonTile& tile, const VertexShading& shading,
