@@ -31,21 +31,6 @@ Ray CameraModel::ray(float x, float y, float lensX, float lensY) const {
     return {origin_ + lens, pinhole - lens * invFocus_};
 }
 
-glm::vec3 CameraModel::project(const glm::vec3& p, float lensX, float lensY) const {
-    const glm::vec3 d = p - origin_;
-    const float z = glm::dot(d, forward_);
-    const float inv = 1.0f / z;
-    float sx = glm::dot(d, right_) * inv;
-    float sy = glm::dot(d, up_) * inv;
-    if (lensRadius_ != 0.0f) {
-        // A point at depth z seen from lens offset L lands at p/z + L (1/F - 1/z) on the screen.
-        const float k = invFocus_ - inv;
-        sx += lensX * lensRadius_ * k;
-        sy += lensY * lensRadius_ * k;
-    }
-    return {centreX_ + sx * pixelsPerUnit_, centreY_ - sy * pixelsPerUnit_, z};
-}
-
 float CameraModel::confusionRadiusPixels(float depth) const {
     if (lensRadius_ == 0.0f || depth <= 0.0f) return 0.0f;
     return lensRadius_ * std::abs(invFocus_ - 1.0f / depth) * pixelsPerUnit_;

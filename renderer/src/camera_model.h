@@ -48,4 +48,20 @@ private:
     float lensRadius_ = 0, invFocus_ = 0;
 };
 
+// Inline: the micropolygon mode projects every corner of a micropolygon at each sample's time.
+inline glm::vec3 CameraModel::project(const glm::vec3& p, float lensX, float lensY) const {
+    const glm::vec3 d = p - origin_;
+    const float z = glm::dot(d, forward_);
+    const float inv = 1.0f / z;
+    float sx = glm::dot(d, right_) * inv;
+    float sy = glm::dot(d, up_) * inv;
+    if (lensRadius_ != 0.0f) {
+        // A point at depth z seen from lens offset L lands at p/z + L (1/F - 1/z) on the screen.
+        const float k = invFocus_ - inv;
+        sx += lensX * lensRadius_ * k;
+        sy += lensY * lensRadius_ * k;
+    }
+    return {centreX_ + sx * pixelsPerUnit_, centreY_ - sy * pixelsPerUnit_, z};
+}
+
 } // namespace render

@@ -406,7 +406,7 @@ private:
                 if (rv.z <= cam_.nearDepth) clipped = true;
                 b.lo[t] = glm::min(b.lo[t], glm::vec2(rv)),
                 b.hi[t] = glm::max(b.hi[t], glm::vec2(rv));
-                coc = std::max(coc, camera.confusionRadiusPixels(rv.z));
+                if (lens_) coc = std::max(coc, camera.confusionRadiusPixels(rv.z));
             }
         }
         if (clipped) return false;
@@ -430,15 +430,15 @@ private:
         if (cuts) {
             // Per slice: its bound lies inside the whole one, and a pixel's samples lie within
             // [px, px + 1] x [py, py + 1], so these pixels and rays are every sample the whole
-            // bound and the slice's bound both pass.
+            // bound and the slice's bound both pass (pixel ceil(l) - 1 only when l is whole).
             const std::size_t rays = std::size_t(tile_.raysPerPixel);
             const int fine = kMaxSlices / cuts; // finest slices a slice
             for (int k = 0; k < cuts; ++k) {
                 const glm::vec2 l = glm::min(b.lo[k], b.lo[k + 1]),
                                 h = glm::max(b.hi[k], b.hi[k + 1]);
-                const int sx0 = std::max(px0, int(std::floor(l.x)) - 1),
+                const int sx0 = std::max(px0, int(std::ceil(l.x)) - 1),
                           sx1 = std::min(px1, int(std::floor(h.x)));
-                const int sy0 = std::max(py0, int(std::floor(l.y)) - 1),
+                const int sy0 = std::max(py0, int(std::ceil(l.y)) - 1),
                           sy1 = std::min(py1, int(std::floor(h.y)));
                 for (int py = sy0; py <= sy1; ++py)
                     for (int px = sx0; px <= sx1; ++px) {
