@@ -239,6 +239,7 @@ public:
                     const std::size_t c[4] = {
                         std::size_t(j * cols + i), std::size_t(j * cols + i + 1),
                         std::size_t((j + 1) * cols + i + 1), std::size_t((j + 1) * cols + i)};
+                    if (g.moving && !lens_ && missesTile(c)) continue;
                     SliceBound b;
                     if (bound(g, c, b)) sample(g, c, b);
                 }
@@ -386,6 +387,24 @@ private:
         return f;
     }
 
+    // Whether a moving micropolygon (pinhole) stays off the tile's samples all shutter long.
+    // A straight path projects to a straight path, so its corners' positions at both ends
+    // bound it; the margin covers rounding in the projections at the slice cuts.
+    bool missesTile(const std::size_t (&c)[4]) const {
+        constexpr float kMargin = 0.01f; // pixels
+        float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
+        for (std::size_t k : c)
+            for (const glm::vec3& r : {sc_.r0[k], sc_.r1[k]}) {
+                if (!(r.z > cam_.nearDepth)) return false; // bound() clips it
+                x0 = std::min(x0, r.x), x1 = std::max(x1, r.x);
+                y0 = std::min(y0, r.y), y1 = std::max(y1, r.y);
+            }
+        // The tile's samples lie within [min, max + 1] on each axis.
+        const deep::Box2i& t = tile_.pixels;
+        return x1 + kMargin < float(t.min.x) || x0 - kMargin > float(t.max.x + 1) ||
+               y1 + kMargin < float(t.min.y) || y0 - kMargin > float(t.max.y + 1);
+    }
+
     // The bound of the micropolygon with corners c; false when it crosses the near plane.
     bool bound(const ObjectGeometry& g, const std::size_t (&c)[4], SliceBound& b) const {
         // A vertex moving linearly projects to a monotonic function of time (a ratio of linear
@@ -426,6 +445,7 @@ private:
                   px1 = std::min(tile.max.x, int(std::floor(b.x1)));
         const int py0 = std::max(tile.min.y, int(std::floor(b.y0))),
                   py1 = std::min(tile.max.y, int(std::floor(b.y1)));
+        if (px0 > px1 || py0 > py1) return;
         const int cuts = b.cuts;
         if (cuts) {
             // Per slice: its bound lies inside the whole one, and a pixel's samples lie within
