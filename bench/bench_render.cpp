@@ -4,7 +4,8 @@
 //   Flat           the conventional render: all hits, shaded, composited per ray
 //   DeepRay        deeprender --mode ray: all hits, shaded, accumulated and collapsed
 //   DeepReyes      deeprender --mode reyes: split, dice, shade, sample, accumulate, collapse
-// Counters: rays/s (or micropolygons/s and hits/s). Threads: the argument (0 = all cores).
+// Counters: rays/s (or micropolygons/s, hits/s and sampleTests, the micropolygon mode's exact
+// tests a frame). Threads: the argument (0 = all cores).
 // Scenes: BENCH_RENDER_SCENES=a,b,... (samples/scenes names; default intersection,motion).
 #include "camera_model.h"
 #include "ray_tracer.h"
