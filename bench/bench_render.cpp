@@ -4,7 +4,8 @@
 //   Flat           the conventional render: all hits, shaded, composited per ray
 //   DeepRay        deeprender --mode ray: all hits, shaded, accumulated and collapsed
 //   DeepReyes      deeprender --mode reyes: split, dice, shade, sample, accumulate, collapse
-// Counters: rays/s (or micropolygons/s and hits/s). Threads: the argument (0 = all cores).
+// Counters: rays/s (or micropolygons/s, hits/s and sampleTests, the micropolygon mode's exact
+// tests a frame). Threads: the argument (0 = all cores).
 // Scenes: BENCH_RENDER_SCENES=a,b,... (samples/scenes names; default intersection,motion).
 #include "camera_model.h"
 #include "ray_tracer.h"
@@ -95,7 +96,10 @@ void Deep(benchmark::State& state, const std::string& name, render::VisibilityMo
     render::RenderStats stats;
     for (auto _ : state) benchmark::DoNotOptimize(render::renderDeep(scene, o, &stats));
     if (mode == render::VisibilityMode::Ray) setRays(state, scene);
-    else state.counters["micropolygons/s"] = benchmark::Counter(double(stats.micropolygons), benchmark::Counter::kIsIterationInvariantRate);
+    else {
+        state.counters["micropolygons/s"] = benchmark::Counter(double(stats.micropolygons), benchmark::Counter::kIsIterationInvariantRate);
+        state.counters["sampleTests"] = double(stats.sampleTests); // exact tests a frame
+    }
     state.counters["hits/s"] = benchmark::Counter(double(stats.collapse.inputSamples), benchmark::Counter::kIsIterationInvariantRate);
     state.counters["samples"] = double(stats.samples);
 }
