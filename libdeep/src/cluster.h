@@ -235,6 +235,7 @@ private:
     std::vector<Mask> mask_, opaque_;    // opaque_: subpixels where a member is opaque
     std::vector<float> lo_, hi_, zbMin_;
     std::vector<std::uint32_t> anchor_, open_, order_, assign_, count_;
+    std::vector<std::uint32_t> joined_; // the last hit that joined each cluster (its anchor: none)
     std::vector<std::uint8_t> split_;
     ClusterList copy_;
 };

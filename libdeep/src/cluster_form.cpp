@@ -34,6 +34,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
     hi_.clear();
     zbMin_.clear();
     anchor_.clear();
+    joined_.clear();
     open_.clear();
     subLo_.clear();
     subHi_.clear();
@@ -86,6 +87,9 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
     };
     // The layering rule: with p in cluster k, k's range meets another cluster's range in a
     // subpixel they share exactly when their hits there meet.
+    // A pair of clusters of which one took a hit since both exist passed this check then, and
+    // every change since was a join that passed it again: while their ranges' meeting stays as
+    // it was, only the subpixels of p can break it.
     auto layered = [&](std::size_t k, std::uint32_t p) {
         const float zf = hits.zf[p], zb = hits.zb[p];
         const Mask m = hits.mask[p], newMask = mask_[k] | m;
@@ -97,7 +101,10 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             if (!shared || hi_[d] < newLo || lo_[d] > newHi) continue;
             meter.add(std::uint64_t(bitCount(shared)));
             const bool meet = interacts(newLo, newHi, lo_[d], hi_[d]);
-            for (Mask b = shared; b; b &= b - 1) {
+            const bool checked = std::max(joined_[k], joined_[d]) > anchor_[std::max(k, d)];
+            const Mask check =
+                checked && interacts(lo_[k], hi_[k], lo_[d], hi_[d]) == meet ? shared & m : shared;
+            for (Mask b = check; b; b &= b - 1) {
                 const int s = lowestBit(b);
                 float lo = sub(subLo_, k, s), hi = sub(subHi_, k, s);
                 if ((m >> s) & 1u) {
@@ -151,6 +158,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             hi_.push_back(zb);
             zbMin_.push_back(zb);
             anchor_.push_back(p);
+            joined_.push_back(p);
             subLo_.resize(subLo_.size() + kSubpixelCount, kInf);
             subHi_.resize(subHi_.size() + kSubpixelCount, -kInf);
             subCount_.resize(subCount_.size() + kSubpixelCount, 0);
@@ -169,6 +177,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             std::uint8_t& c = subCount_[k * kSubpixelCount + std::size_t(s)];
             c = std::uint8_t(std::min(255, c + 1));
         }
+        joined_[k] = p;
         assign_[p] = std::uint32_t(k);
     }
 
