@@ -1,6 +1,8 @@
 #include "pixel_media.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace render {
 namespace {
@@ -31,11 +33,17 @@ void PixelMedia::integrate(const Frame& frame, const CameraSample* samples,
         frame.volumes->integrate(ray.origin, ray.direction, float(camera.nearDepth),
                                  float(camera.farDepth), s.time, cuts_, segments);
         if (!gridOn) continue;
+        // A ray's depths repeat (segments are cut at its hits and at one another's ends) and a
+        // repeated depth changes no chain of the grid, so each ray gives each depth once.
+        const std::size_t first = depths_.size();
         for (const SurfaceHit& h : rayHits) depths_.push_back(h.t);
         for (const VolumeSegment& v : segments) {
             depths_.push_back(v.tFront);
             depths_.push_back(v.tBack);
         }
+        std::sort(depths_.begin() + std::ptrdiff_t(first), depths_.end());
+        depths_.erase(std::unique(depths_.begin() + std::ptrdiff_t(first), depths_.end()),
+                      depths_.end());
     }
     if (gridOn) pixelDepthGrid(depths_, *frame.volumeGrid, grid_);
 }

@@ -38,6 +38,17 @@ TEST(VolumeGrid, ChainsSurfaceDepthsIntoPaddedEventBins) {
     EXPECT_TRUE(grid.empty());
 }
 
+TEST(VolumeGrid, RepeatedDepthsChangeNoBin) {
+    // PixelMedia gives each ray's depth once; the grid is the one of every repeat kept.
+    std::vector<float> once = {5.0f, 5.03f, 5.06f, 5.2f, 9.0f}, repeated, a, b;
+    for (float d : once) repeated.insert(repeated.end(), {d, d, d});
+    std::reverse(repeated.begin(), repeated.end());
+    pixelDepthGrid(once, {}, a);
+    pixelDepthGrid(repeated, {}, b);
+    ASSERT_EQ(a.size(), 6u); // chains [5, 5.06], [5.2] and [9]
+    EXPECT_EQ(a, b);
+}
+
 // The ray's segments in front of its hits as opaque grey surfaces, flattened.
 std::array<float, 4> flattenPixel(const std::vector<VolumeSegment>& segs,
                                   const std::vector<SurfaceHit>& hits) {
