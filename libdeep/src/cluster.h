@@ -471,7 +471,10 @@ private:
     ClusterList formed_, refined_;
     SampleTable samples_;
     std::vector<std::uint32_t> keep_, copied_, sortIndex_;
-    std::vector<std::pair<std::uint64_t, std::uint32_t>> depthKeys_; ///< (Z, ZBack) key, hit
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> depthKeys_,
+        depthScratch_; ///< (Z, ZBack) key, hit
+    /// From this many hits the order sorts by radix (fewer: std::sort, the same order).
+    static constexpr std::size_t kRadixOrderFrom = 96;
     RefineScratch refine_;
     // The volume pre-pass of K (volume_bins.h): its hits, and each one's hit of the input.
     std::unique_ptr<VolumeBinner> binner_;

@@ -82,11 +82,25 @@ void PixelCollapser::order(const PixelHits& hits) {
             return c < 0;
         return a < b; // identical hits: either order gives the same result
     };
-    std::sort(depthKeys_.begin(), depthKeys_.end(),
-              [&](const std::pair<std::uint64_t, std::uint32_t>& a,
-                  const std::pair<std::uint64_t, std::uint32_t>& b) {
-                  return a.first != b.first ? a.first < b.first : tieOrder(a.second, b.second);
-              });
+    using DepthKey = std::pair<std::uint64_t, std::uint32_t>;
+    if (depthKeys_.size() < kRadixOrderFrom) {
+        std::sort(depthKeys_.begin(), depthKeys_.end(), [&](const DepthKey& a, const DepthKey& b) {
+            return a.first != b.first ? a.first < b.first : tieOrder(a.second, b.second);
+        });
+    } else {
+        // The order is total, so sorting by the key and then each run of one key by the rest
+        // gives the same one; the media's bins give long runs of one depth (a hit a ray).
+        radixSort(depthKeys_, depthScratch_, [](const DepthKey& k) { return k.first; });
+        for (auto i = depthKeys_.begin(); i != depthKeys_.end();) {
+            auto j = i + 1;
+            while (j != depthKeys_.end() && j->first == i->first) ++j;
+            if (j - i > 1)
+                std::sort(i, j, [&](const DepthKey& a, const DepthKey& b) {
+                    return tieOrder(a.second, b.second);
+                });
+            i = j;
+        }
+    }
     for (std::size_t k = 0; k < keep_.size(); ++k) keep_[k] = depthKeys_[k].second;
     const std::size_t n = keep_.size();
     OrderedHits& o = ordered_;
