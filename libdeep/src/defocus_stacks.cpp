@@ -99,7 +99,19 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
     // Runs: strictly behind one another, same flags, no matte, CoC within the tolerance. The
     // stacked sample spans the run's depths, so no other sample of the pixel may reach into that
     // span: a run starts only where every sample before it has ended, and members reaching past
-    // the front of the sample that follows the run are left out of it.
+    // the front of the sample that follows the run are left out of it. Opaque samples are the
+    // exception to the first rule: a run of opaque samples keeps, per subpixel, the front one's
+    // depths and values alone, so it spans nothing they did not (a surface meeting another
+    // inside a volume sample that overlaps both, as the floor meets a wall in haze).
+    auto opaque = [&](std::uint32_t i) {
+        bool any = false;
+        for (int c = 0; c < nv; ++c)
+            if (layout_.isAlpha[std::size_t(c)]) {
+                if (!(w.v[i * std::size_t(nv) + std::size_t(c)] >= 1.0f)) return false;
+                any = true;
+            }
+        return any;
+    };
     std::size_t start = 0;
     float back = 0;
     float seenBack = -INFINITY, priorBack = -INFINITY; // farthest back before i, before the run
@@ -132,7 +144,7 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
             const std::uint32_t first = w.order[start];
             join = f == image_.flags()[r.begin + first] && !isMatte(f) && !isAdditive(f) &&
                    std::abs(w.k[s] - w.k[first]) <= tol_ && std::min(zf[s], zb[s]) > back &&
-                   !(priorBack > front(first));
+                   (!(priorBack > front(first)) || (opaque(first) && opaque(s)));
         }
         if (!join) {
             if (i > start) flush(i, front(s));
