@@ -144,3 +144,59 @@ TEST(DefocusStacks, SeamIsTheSameForAnyThreadCount) {
     apart.stackTolerancePx = 0;
     EXPECT_NE(deeptest::bitDifference(a, defocus(image, lens(3.0, 10.0, 2.5), apart)), "");
 }
+
+namespace {
+
+// The crossing seam of seam() on a taller image (rows away from the top and bottom edges), A red
+// and B green, inside a uniform absorbing slab (colour 0, alpha `slab`, full masks) from depth
+// kSlabFront to kSlabBack that overlaps both surfaces, as a renderer's last fog sample of a pixel
+// runs past the surfaces it ends on. slab = 0: no slab.
+constexpr int kTallH = 10;
+constexpr float kSlabFront = 9.95f, kSlabBack = 10.09f;
+
+DeepImage seamInSlab(double slab) {
+    const float red[3] = {1, 0, 0}, green[3] = {0, 1, 0};
+    const float za = 10.0f, zb = 10.02f;
+    std::vector<TestSample> s;
+    for (int y = 0; y < kTallH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            if (slab > 0)
+                s.push_back({x, y, kSlabFront, kSlabBack, kMaskFull, 0, {0, 0, 0, slab, 3.0}});
+            if (x < kSeam) s.push_back(opaque(x, y, za, kMaskFull, red, 1));
+            if (x == kSeam) s.push_back(opaque(x, y, za, kMaskLeftHalf, red, 1));
+            s.push_back(opaque(x, y, zb, kMaskFull, green, 2));
+            if (x == kSeam) s.push_back(opaque(x, y, 2 * zb - za, ~kMaskLeftHalf, red, 1));
+        }
+    return deeptest::buildImage(box(0, 0, kW - 1, kTallH - 1), rgbaId(), s);
+}
+
+// Sum of channel `name` over the pixels at least 3 px from every edge.
+double innerSum(const FlatImage& f, const char* name) {
+    const int c = f.findChannel(name);
+    double sum = 0;
+    for (int y = 3; y < kTallH - 3; ++y)
+        for (int x = 3; x < kW - 3; ++x) sum += double(f.at(c, x, y));
+    return sum;
+}
+
+} // namespace
+
+TEST(DefocusStacks, SeamInsideAnAbsorbingSlabKeepsItsLight) {
+    // Two surfaces meeting inside a volume sample that overlaps both: the light of each that
+    // reaches the inner pixels must be the haze-free defocus's times the slab's transmittance in
+    // front of it, (1 - alpha)^(fraction of the slab's thickness in front). The stacks used to
+    // skip such pixels (the volume had not ended where the surfaces begin), so each surface was
+    // scattered whole, A's part hidden behind B included: R 2.1% over, G 4.1% short. Measured
+    // with the rule: both within 3e-6 (the footprints' difference in radius, as above).
+    const DefocusCamera cam = lens(3.0, 10.0, 1.5);
+    const double slab = 0.6;
+    const FlatImage clear = flatten(defocus(seamInSlab(0), cam));
+    const FlatImage fogged = flatten(defocus(seamInSlab(slab), cam));
+    auto transmittance = [&](double z) {
+        return std::pow(1.0 - slab, (z - kSlabFront) / double(kSlabBack - kSlabFront));
+    };
+    const double r = innerSum(fogged, "R") / (innerSum(clear, "R") * transmittance(10.0));
+    const double g = innerSum(fogged, "G") / (innerSum(clear, "G") * transmittance(10.02));
+    EXPECT_NEAR(r, 1.0, 1e-4);
+    EXPECT_NEAR(g, 1.0, 1e-4);
+}
