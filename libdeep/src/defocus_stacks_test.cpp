@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 using namespace deep;
@@ -148,20 +149,18 @@ TEST(DefocusStacks, SeamIsTheSameForAnyThreadCount) {
 namespace {
 
 // The crossing seam of seam() on a taller image (rows away from the top and bottom edges), A red
-// and B green, inside a uniform absorbing slab (colour 0, alpha `slab`, full masks) from depth
-// kSlabFront to kSlabBack that overlaps both surfaces, as a renderer's last fog sample of a pixel
-// runs past the surfaces it ends on. slab = 0: no slab.
+// at depth 10 and B green at 10.02, behind or inside a uniform absorbing slab (colour 0, alpha
+// `slab`, full masks) from depth `front` to `back`: overlapping both surfaces, as a renderer's last
+// fog sample of a pixel runs past the surfaces it ends on, or wholly in front. slab = 0: no slab.
 constexpr int kTallH = 10;
-constexpr float kSlabFront = 9.95f, kSlabBack = 10.09f;
 
-DeepImage seamInSlab(double slab) {
+DeepImage seamInSlab(double slab, float front, float back) {
     const float red[3] = {1, 0, 0}, green[3] = {0, 1, 0};
     const float za = 10.0f, zb = 10.02f;
     std::vector<TestSample> s;
     for (int y = 0; y < kTallH; ++y)
         for (int x = 0; x < kW; ++x) {
-            if (slab > 0)
-                s.push_back({x, y, kSlabFront, kSlabBack, kMaskFull, 0, {0, 0, 0, slab, 3.0}});
+            if (slab > 0) s.push_back({x, y, front, back, kMaskFull, 0, {0, 0, 0, slab, 3.0}});
             if (x < kSeam) s.push_back(opaque(x, y, za, kMaskFull, red, 1));
             if (x == kSeam) s.push_back(opaque(x, y, za, kMaskLeftHalf, red, 1));
             s.push_back(opaque(x, y, zb, kMaskFull, green, 2));
@@ -182,21 +181,25 @@ double innerSum(const FlatImage& f, const char* name) {
 } // namespace
 
 TEST(DefocusStacks, SeamInsideAnAbsorbingSlabKeepsItsLight) {
-    // Two surfaces meeting inside a volume sample that overlaps both: the light of each that
-    // reaches the inner pixels must be the haze-free defocus's times the slab's transmittance in
-    // front of it, (1 - alpha)^(fraction of the slab's thickness in front). The stacks used to
-    // skip such pixels (the volume had not ended where the surfaces begin), so each surface was
-    // scattered whole, A's part hidden behind B included: R 2.1% over, G 4.1% short. Measured
-    // with the rule: both within 3e-6 (the footprints' difference in radius, as above).
+    // Two surfaces meeting inside a volume sample that overlaps both, or behind one: the light of
+    // each that reaches the inner pixels must be the haze-free defocus's times the slab's
+    // transmittance in front of it, (1 - alpha)^(fraction of the slab's thickness in front). The
+    // stacks used to skip pixels whose volume had not ended where the surfaces begin, so each
+    // surface was scattered whole, A's part hidden behind B included: R 2.1% over, G 4.1% short
+    // with the overlapping slab. Measured with the rule: both within 3e-6 (the footprints'
+    // difference in radius, as above).
     const DefocusCamera cam = lens(3.0, 10.0, 1.5);
     const double slab = 0.6;
-    const FlatImage clear = flatten(defocus(seamInSlab(0), cam));
-    const FlatImage fogged = flatten(defocus(seamInSlab(slab), cam));
-    auto transmittance = [&](double z) {
-        return std::pow(1.0 - slab, (z - kSlabFront) / double(kSlabBack - kSlabFront));
-    };
-    const double r = innerSum(fogged, "R") / (innerSum(clear, "R") * transmittance(10.0));
-    const double g = innerSum(fogged, "G") / (innerSum(clear, "G") * transmittance(10.02));
-    EXPECT_NEAR(r, 1.0, 1e-4);
-    EXPECT_NEAR(g, 1.0, 1e-4);
+    const FlatImage clear = flatten(defocus(seamInSlab(0, 0, 0), cam));
+    for (const auto& [front, back] : {std::pair{9.95f, 10.09f}, std::pair{9.0f, 9.9f}}) {
+        const FlatImage fogged = flatten(defocus(seamInSlab(slab, front, back), cam));
+        auto transmittance = [&](double z) {
+            const double inside = std::clamp((z - front) / double(back - front), 0.0, 1.0);
+            return std::pow(1.0 - slab, inside);
+        };
+        const double r = innerSum(fogged, "R") / (innerSum(clear, "R") * transmittance(10.0));
+        const double g = innerSum(fogged, "G") / (innerSum(clear, "G") * transmittance(10.02));
+        EXPECT_NEAR(r, 1.0, 1e-4) << front;
+        EXPECT_NEAR(g, 1.0, 1e-4) << front;
+    }
 }
