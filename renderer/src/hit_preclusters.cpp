@@ -174,6 +174,22 @@ std::size_t HitPreclusters::emitHit(deep::TileAccumulator& acc, int x, int y, st
 
 // A cluster of several hits as one: `shape` has its subpixels, depth range, flags, id and
 // normal; alpha and values are the weighted sums over the subpixel count, rounded once.
+// A merged hit's depths, mask, flags and id; its normal is the first folded hit's.
+deep::Hit HitPreclusters::shapeOf(deep::Mask mask, float lo, float hi, const Cluster& key,
+                                  std::uint32_t first) const {
+    deep::Hit h;
+    h.mask = mask;
+    h.zFront = lo;
+    h.zBack = hi;
+    h.flags = key.flags;
+    if (key.hasId) h.id = key.id;
+    if (folded_[first].hasNormal) {
+        const float* nrm = &foldedNormals_[3 * std::size_t(first)];
+        h.normal = std::array<float, 3>{nrm[0], nrm[1], nrm[2]};
+    }
+    return h;
+}
+
 void HitPreclusters::emitMean(deep::TileAccumulator& acc, int x, int y, const deep::Hit& shape,
                               const double* sum, double weight) {
     const std::size_t nv = std::size_t(valueCount_) + 1;
@@ -256,19 +272,9 @@ std::size_t HitPreclusters::emitGroup(deep::TileAccumulator& acc, int x, int y,
             emitHit(acc, x, y, c.first);
             continue;
         }
-        const Folded& f = folded_[c.first];
-        const Cluster& key = clusters_[f.cluster];
-        deep::Hit h;
-        h.mask = c.mask;
-        h.zFront = c.lo;
-        h.zBack = c.hi;
-        h.flags = key.flags;
-        if (key.hasId) h.id = key.id;
-        if (f.hasNormal) {
-            const float* nrm = &foldedNormals_[3 * std::size_t(c.first)];
-            h.normal = std::array<float, 3>{nrm[0], nrm[1], nrm[2]};
-        }
-        emitMean(acc, x, y, h, &formedSum_[k * nv], double(c.weight));
+        const Cluster& key = clusters_[folded_[c.first].cluster];
+        emitMean(acc, x, y, shapeOf(c.mask, c.lo, c.hi, key, c.first), &formedSum_[k * nv],
+                 double(c.weight));
     }
     return formed_.size();
 }
@@ -360,18 +366,8 @@ void HitPreclusters::flush(deep::TileAccumulator& acc, int x, int y) {
             if (k.count == 1) {
                 added += emitHit(acc, x, y, k.first);
             } else {
-                const Folded& f = folded_[k.first];
-                deep::Hit h;
-                h.mask = k.mask;
-                h.zFront = k.lo;
-                h.zBack = k.hi;
-                h.flags = k.flags;
-                if (k.hasId) h.id = k.id;
-                if (f.hasNormal) {
-                    const float* nrm = &foldedNormals_[3 * std::size_t(k.first)];
-                    h.normal = std::array<float, 3>{nrm[0], nrm[1], nrm[2]};
-                }
-                emitMean(acc, x, y, h, &sum_[c * nv], double(k.weight));
+                emitMean(acc, x, y, shapeOf(k.mask, k.lo, k.hi, k, k.first), &sum_[c * nv],
+                         double(k.weight));
                 ++added;
             }
         } else {

@@ -51,6 +51,9 @@ private:
                   const double* sum, double weight);
     std::size_t emitGroup(deep::TileAccumulator& acc, int x, int y, const std::uint32_t* hits,
                           std::size_t n);
+    struct Cluster;
+    deep::Hit shapeOf(deep::Mask mask, float lo, float hi, const Cluster& key,
+                      std::uint32_t first) const;
 
     bool enabled_ = false;
     int valueCount_ = 0;
