@@ -172,8 +172,6 @@ std::size_t HitPreclusters::emitHit(deep::TileAccumulator& acc, int x, int y, st
     return 1;
 }
 
-// A cluster of several hits as one: `shape` has its subpixels, depth range, flags, id and
-// normal; alpha and values are the weighted sums over the subpixel count, rounded once.
 // A merged hit's depths, mask, flags and id; its normal is the first folded hit's.
 deep::Hit HitPreclusters::shapeOf(deep::Mask mask, float lo, float hi, const Cluster& key,
                                   std::uint32_t first) const {
@@ -190,6 +188,8 @@ deep::Hit HitPreclusters::shapeOf(deep::Mask mask, float lo, float hi, const Clu
     return h;
 }
 
+// A cluster of several hits as one: `shape` has its subpixels, depth range, flags, id and
+// normal; alpha and values are the weighted sums over the subpixel count, rounded once.
 void HitPreclusters::emitMean(deep::TileAccumulator& acc, int x, int y, const deep::Hit& shape,
                               const double* sum, double weight) {
     const std::size_t nv = std::size_t(valueCount_) + 1;

@@ -175,6 +175,28 @@ TEST(HitPreclusters, SameTileWithAbsoluteDepthAndColourTolerance) {
     expectSame(collapseDirect(pixels, o), collapseFolded(pixels, o, saved));
 }
 
+// One pixel of 10,000 hits of as many objects at random depths, one subpixel each: every hit a
+// pre-cluster of its own, the tile the collapse's own.
+TEST(HitPreclusters, TenThousandObjectsInOnePixelGiveTheCollapsesTile) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> depth(1.0f, 100.0f), u(0.05f, 1.0f);
+    std::vector<std::vector<TestHit>> pixels(16);
+    for (std::uint32_t i = 0; i < 10000; ++i) {
+        TestHit h;
+        h.values = {u(rng), u(rng), u(rng), u(rng)};
+        h.hit.mask = deep::Mask(1) << (rng() % 64);
+        h.hit.zFront = h.hit.zBack = depth(rng);
+        h.hit.alpha = 1.0f;
+        h.hit.flags = deep::kFlagHardSurface;
+        h.hit.id = i;
+        pixels[0].push_back(h);
+    }
+    const deep::CollapseOptions o = RenderOptions::defaultCollapse();
+    std::vector<std::uint64_t> saved;
+    expectSame(collapseDirect(pixels, o), collapseFolded(pixels, o, saved));
+    EXPECT_EQ(saved[0], 0u);
+}
+
 TEST(HitPreclusters, OffForTheExactCollapseAndTheSampleLimit) {
     HitPreclusters pre;
     pre.configure(RenderOptions::exactCollapse(), kValues, true);
