@@ -53,15 +53,13 @@ LookupImage::LookupImage(const std::string& path) {
 
 glm::vec3 LookupImage::lookup(float u, float v, bool wrapU) const {
     if (empty()) return glm::vec3(0);
+    if (!wrapU) return lookupClamped(u, v);
     float x = u * width_ - 0.5f, y = v * height_ - 0.5f;
     if (!std::isfinite(x) || !std::isfinite(y)) return glm::vec3(0);
     y = std::clamp(y, 0.0f, float(height_ - 1));
-    if (!wrapU) x = std::clamp(x, 0.0f, float(width_ - 1));
     const int x0 = int(std::floor(x)), y0 = std::min(int(y), height_ - 1);
     const float fx = x - float(x0), fy = y - float(y0);
-    auto col = [&](int xx) {
-        return wrapU ? ((xx % width_) + width_) % width_ : std::clamp(xx, 0, width_ - 1);
-    };
+    auto col = [&](int xx) { return ((xx % width_) + width_) % width_; };
     const int y1 = std::min(y0 + 1, height_ - 1);
     auto at = [&](int xx, int yy) {
         return texels_[std::size_t(yy) * std::size_t(width_) + std::size_t(col(xx))];

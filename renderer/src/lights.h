@@ -26,7 +26,7 @@ public:
     int height() const { return height_; }
     /// (u, v) in [0, 1], v = 0 at the top row; u wraps when `wrapU`, else clamps.
     glm::vec3 lookup(float u, float v, bool wrapU) const;
-    /// lookup(u, v, false) inline, for inner loops (the same filter, not always the same bits).
+    /// lookup(u, v, false), inline for inner loops; the image must not be empty.
     glm::vec3 lookupClamped(float u, float v) const {
         float x = u * float(width_) - 0.5f, y = v * float(height_) - 0.5f;
         if (!std::isfinite(x) || !std::isfinite(y)) return glm::vec3(0);

@@ -1,8 +1,10 @@
-// LookupImage::lookupClamped, the volume quadrature's inline lookup, against lookup(u, v, false).
+// LookupImage::lookupClamped (lookup(u, v, false), the volume quadrature's inline lookup) against
+// the wrapping lookup inside the image, where it needs no wrap, and at the clamped edges.
 #include "lights.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -21,7 +23,10 @@ TEST(LookupImage, ClampedLookupIsTheClampingLookup) {
     int varied = 0;
     for (int i = 0; i < 100000; ++i) {
         const float u = coord(rng), v = coord(rng);
-        const glm::vec3 a = image.lookupClamped(u, v), b = image.lookup(u, v, false);
+        // Clamped to the outer texels' centres: the same texels through the wrapping path.
+        const float uc = std::clamp(u, 0.5f / 256, 1 - 0.5f / 256);
+        const float vc = std::clamp(v, 0.5f / image.height(), 1 - 0.5f / image.height());
+        const glm::vec3 a = image.lookupClamped(u, v), b = image.lookup(uc, vc, true);
         for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(a[c] - b[c]));
         varied += a.x != image.lookupClamped(0.5f, 0.5f).x;
     }
@@ -29,7 +34,7 @@ TEST(LookupImage, ClampedLookupIsTheClampingLookup) {
     EXPECT_GT(varied, 1000); // the gobo's two colours were both met
     // A texel centre gives the texel; a non-finite coordinate gives black, as lookup does.
     const glm::vec3 centre = image.lookupClamped(10.5f / 256, 20.5f / 256);
-    EXPECT_EQ(centre, image.lookup(10.5f / 256, 20.5f / 256, false));
+    EXPECT_EQ(centre, image.lookup(10.5f / 256, 20.5f / 256, true));
     EXPECT_EQ(image.lookupClamped(NAN, 0.5f), glm::vec3(0));
     EXPECT_EQ(image.lookupClamped(0.5f, INFINITY), glm::vec3(0));
 }
