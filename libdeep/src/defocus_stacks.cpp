@@ -113,7 +113,20 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
         return any;
     };
     std::size_t start = 0;
-    float back = 0;
+    // Sample i is strictly behind every member of the run [start, i) that shares a subpixel with
+    // it. Members of disjoint masks may overlap in depth: no subpixel holds both (the floor's
+    // piece beside a surface standing on it, both at the line where they meet).
+    auto behindWhereItMeets = [&](std::size_t i) {
+        const std::uint32_t s = w.order[i];
+        const Mask m = effectiveMask(image_.masks()[r.begin + s]);
+        const float f = std::min(zf[s], zb[s]);
+        for (std::size_t j = start; j < i; ++j) {
+            const std::uint32_t t = w.order[j];
+            if ((effectiveMask(image_.masks()[r.begin + t]) & m) && !(f > std::max(zf[t], zb[t])))
+                return false;
+        }
+        return true;
+    };
     float seenBack = -INFINITY, priorBack = -INFINITY; // farthest back before i, before the run
     auto flush = [&](std::size_t end, float nextFront) {
         const std::size_t from = row.zf.size();
@@ -143,16 +156,13 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
         if (join) {
             const std::uint32_t first = w.order[start];
             join = f == image_.flags()[r.begin + first] && !isMatte(f) && !isAdditive(f) &&
-                   std::abs(w.k[s] - w.k[first]) <= tol_ && std::min(zf[s], zb[s]) > back &&
+                   std::abs(w.k[s] - w.k[first]) <= tol_ && behindWhereItMeets(i) &&
                    (!(priorBack > front(first)) || (opaque(first) && opaque(s)));
         }
         if (!join) {
             if (i > start) flush(i, front(s));
             start = i;
             priorBack = seenBack;
-            back = std::max(zf[s], zb[s]);
-        } else {
-            back = std::max(back, std::max(zf[s], zb[s]));
         }
         seenBack = std::max(seenBack, std::max(zf[s], zb[s]));
     }

@@ -203,3 +203,86 @@ TEST(DefocusStacks, SeamInsideAnAbsorbingSlabKeepsItsLight) {
         EXPECT_NEAR(g, 1.0, 1e-4) << front;
     }
 }
+
+namespace {
+
+// A floor (A, red, id 1) meeting a surface standing on it (B, green, id 2) inside the seam pixel
+// of every row, as the main job's floor meets the crate: left of the seam the floor alone, rising
+// to depth 10; in the seam pixel the floor's front piece (left half, 10 to 10.002) and B (right
+// half, 10.001 to 10.0025) overlap in depth with disjoint masks, the floor going on behind B
+// (right half, from 10.003); right of the seam B with the floor behind it. With `glass`, a
+// half-transparent sample in front of everything (that alpha at depth 0.5, far from the others'
+// blur, full masks), as the main job's character stands in front of the crate.
+DeepImage floorMeetingASurface(double glass) {
+    const float red[3] = {1, 0, 0}, green[3] = {0, 1, 0};
+    auto thick = [](int x, int y, float zf, float zb, Mask m, const float* c, unsigned id) {
+        return TestSample{x, y, zf, zb, m, kFlagHardSurface, {c[0], c[1], c[2], 1.0, double(id)}};
+    };
+    std::vector<TestSample> s;
+    for (int y = 0; y < kTallH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            if (glass > 0)
+                s.push_back({x, y, 0.5f, 0.5f, kMaskFull, kFlagHardSurface, {0, 0, 0, glass, 3.0}});
+            if (x < kSeam) // rising towards the seam, 0.002 a pixel
+                s.push_back(thick(x, y, 10.0f - 0.002f * float(kSeam - x),
+                                  10.0f - 0.002f * float(kSeam - 1 - x), kMaskFull, red, 1));
+            if (x == kSeam) {
+                s.push_back(thick(x, y, 10.0f, 10.002f, kMaskLeftHalf, red, 1));
+                s.push_back(thick(x, y, 10.001f, 10.0025f, ~kMaskLeftHalf, green, 2));
+                s.push_back(thick(x, y, 10.003f, 10.005f, ~kMaskLeftHalf, red, 1));
+            }
+            if (x > kSeam) {
+                s.push_back(thick(x, y, 10.001f, 10.0025f, kMaskFull, green, 2));
+                s.push_back(thick(x, y, 10.02f, 10.025f, kMaskFull, red, 1));
+            }
+        }
+    return deeptest::buildImage(box(0, 0, kW - 1, kTallH - 1), rgbaId(), s);
+}
+
+// What the pinhole sees of floorMeetingASurface() without the glass, as one surface at depth z.
+DeepImage floorSeenAsOneSurface(float z) {
+    const float red[3] = {1, 0, 0}, green[3] = {0, 1, 0};
+    std::vector<TestSample> s;
+    for (int y = 0; y < kTallH; ++y)
+        for (int x = 0; x < kW; ++x) {
+            if (x <= kSeam)
+                s.push_back(opaque(x, y, z, x < kSeam ? kMaskFull : kMaskLeftHalf, red, 0));
+            if (x >= kSeam)
+                s.push_back(opaque(x, y, z, x > kSeam ? kMaskFull : ~kMaskLeftHalf, green, 0));
+        }
+    return deeptest::buildImage(box(0, 0, kW - 1, kTallH - 1), rgbaId(), s);
+}
+
+// Largest alpha deficit over the pixels at least 3 px from every edge.
+double innerAlphaDeficit(const FlatImage& f) {
+    const int a = f.findChannel("A");
+    double deficit = 0;
+    for (int y = 3; y < kTallH - 3; ++y)
+        for (int x = 3; x < kW - 3; ++x) deficit = std::max(deficit, 1.0 - double(f.at(a, x, y)));
+    return deficit;
+}
+
+} // namespace
+
+TEST(DefocusStacks, SurfaceOverlappingTheFloorInDepthLeavesNoHole) {
+    // The floor's front piece in the seam pixel overlaps B in depth, so it is not strictly in
+    // front of B; but no subpixel holds both. B and the floor behind it were stacked (a run of
+    // two ids, whose pieces add up with the other surfaces') without the floor's front piece,
+    // whose pieces then composited under B's instead of adding: alpha down to 0.765, light 4.3%
+    // short (G 9.3%). Opaque in, opaque out (alpha within 1e-5), the light kept (R + G within
+    // 1e-5 of the blurred pinhole composite); R and G each within 2e-3, measured -1.5e-3 and
+    // +1.8e-3: where the floor's layer and B's overlap in depth, flattening mixes them.
+    const DefocusCamera cam = lens(1.0, 10.0, 1.5);
+    const FlatImage seen = flatten(defocus(floorSeenAsOneSurface(10.001f), cam));
+    for (double glass : {0.0, 0.6}) {
+        DefocusStats stats;
+        const FlatImage f = flatten(defocus(floorMeetingASurface(glass), cam, {}, &stats));
+        EXPECT_GT(stats.lockedSamples, 0u) << glass;
+        EXPECT_LT(innerAlphaDeficit(f) / (1.0 - glass), 1e-5) << glass;
+        const double r = innerSum(f, "R") / (1.0 - glass), g = innerSum(f, "G") / (1.0 - glass);
+        const double r0 = innerSum(seen, "R"), g0 = innerSum(seen, "G");
+        EXPECT_NEAR((r + g) / (r0 + g0), 1.0, 1e-5) << glass;
+        EXPECT_NEAR(r / r0, 1.0, 2e-3) << glass;
+        EXPECT_NEAR(g / g0, 1.0, 2e-3) << glass;
+    }
+}
