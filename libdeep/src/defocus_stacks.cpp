@@ -113,17 +113,22 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
         return any;
     };
     std::size_t start = 0;
-    // Sample i is strictly behind every member of the run [start, i) that shares a subpixel with
-    // it. Members of disjoint masks may overlap in depth: no subpixel holds both (the floor's
-    // piece beside a surface standing on it, both at the line where they meet).
+    // Sample i may join the run [start, i) when it is strictly behind every member it shares a
+    // subpixel with. It may overlap in depth a member of a disjoint mask (no subpixel holds both:
+    // the floor's piece beside a surface standing on it, at the line where they meet), unless
+    // that member is hidden wholly by opaque members before it (the floor behind the surface):
+    // such a member stays out of the run, scattered whole (docs/defocus.md, "The crate's line on
+    // the floor").
     auto behindWhereItMeets = [&](std::size_t i) {
         const std::uint32_t s = w.order[i];
         const Mask m = effectiveMask(image_.masks()[r.begin + s]);
         const float f = std::min(zf[s], zb[s]);
+        Mask hiding = 0; // subpixels of opaque members before j
         for (std::size_t j = start; j < i; ++j) {
             const std::uint32_t t = w.order[j];
-            if ((effectiveMask(image_.masks()[r.begin + t]) & m) && !(f > std::max(zf[t], zb[t])))
-                return false;
+            const Mask mt = effectiveMask(image_.masks()[r.begin + t]);
+            if (!(f > std::max(zf[t], zb[t])) && ((mt & m) || (mt & ~hiding) == 0)) return false;
+            if (opaque(t)) hiding |= mt;
         }
         return true;
     };
