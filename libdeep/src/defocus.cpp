@@ -201,8 +201,8 @@ private:
     double accumulate(const Entry& e, PixelWork& work) const;
     void emitLayers(int layers, PixelWork& work) const;
     void emitLayer(const Entry* begin, const Entry* end, PixelWork& work,
-                   std::array<double, 64>* under = nullptr) const;
-    void addUnder(double* v, Mask mask, std::array<double, 64>& under) const;
+                   std::array<double, 64>* under = nullptr, bool adds = true) const;
+    void addUnder(double* v, Mask mask, std::array<double, 64>& under, bool adds) const;
     std::uint32_t idOf(std::size_t s) const {
         if (layout_.id < 0) return 0;
         if (layout_.idIsUint) return image_.uintData(layout_.id)[s];
@@ -515,8 +515,8 @@ Mask cellMask(int L, int u) {
 /// Values v of the subpixels `mask` of a layer behind the layers of other surfaces of one group
 /// (emitLayers), whose alpha per subpixel is `under`: scaled so that its alpha b adds to theirs,
 /// a, up to 1 in all (a + b), instead of compositing under them (a + b (1 - a)); `under` then
-/// holds the sum.
-void Defocuser::addUnder(double* v, Mask mask, std::array<double, 64>& under) const {
+/// holds the sum. Without `adds` the values stay as they are and `under` gets their composite.
+void Defocuser::addUnder(double* v, Mask mask, std::array<double, 64>& under, bool adds) const {
     double a = 0;
     int n = 0;
     for (int k = 0; k < 64; ++k)
@@ -527,7 +527,7 @@ void Defocuser::addUnder(double* v, Mask mask, std::array<double, 64>& under) co
     a /= n;
     const double b = v[alpha_];
     double added = b;
-    if (b > 0.0 && a < 1.0) {
+    if (adds && b > 0.0 && a < 1.0) {
         added = (std::min(1.0, a + b) - a) / (1.0 - a);
         const double f = added / b;
         for (int c = 0; c < layout_.nv(); ++c) v[c] *= f;
@@ -539,7 +539,7 @@ void Defocuser::addUnder(double* v, Mask mask, std::array<double, 64>& under) co
 /// Sums the layer [begin, end) and appends its samples to work.out; with `under`, adds its alpha
 /// to the layers in front (addUnder).
 void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work,
-                          std::array<double, 64>* under) const {
+                          std::array<double, 64>* under, bool adds) const {
     const int nv = layout_.nv();
     std::fill(work.uni.begin(), work.uni.end(), 0.0);
     work.fineUsed = work.coarseUsed = false;
@@ -603,7 +603,7 @@ void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work,
     if (!work.fineUsed && !work.coarseUsed) {
         if (uniCov <= 0.0) return;
         cap(work.uni.data());
-        if (under) addUnder(work.uni.data(), kMaskFull, *under);
+        if (under) addUnder(work.uni.data(), kMaskFull, *under, adds);
         add(kMaskFull, work.uni.data(), 1.0);
         return;
     }
@@ -625,7 +625,7 @@ void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work,
             if (work.coarseUsed) v[c] += work.coarse[std::size_t(c * cCells + cell)];
         }
         cap(v);
-        if (under) addUnder(v, cellMask(L, u), *under);
+        if (under) addUnder(v, cellMask(L, u), *under, adds);
         // Units in the same cell of a grid of the tolerance's size (in every value) share one
         // sample, their mean. Tolerance 0: equal values only.
         std::int64_t* k = &work.keys[std::size_t(u) * std::size_t(nv)];
@@ -666,9 +666,9 @@ void Defocuser::emitLayer(const Entry* begin, const Entry* end, PixelWork& work,
 
 /// Emits the pixel's layers [0, layers) (grouped in work.grouped by work.layerStart).
 void Defocuser::emitLayers(int layers, PixelWork& work) const {
-    auto layer = [&](int l, std::array<double, 64>* under) {
+    auto layer = [&](int l, std::array<double, 64>* under, bool adds = true) {
         emitLayer(work.grouped.data() + work.layerStart[std::size_t(l)],
-                  work.grouped.data() + work.layerStart[std::size_t(l) + 1], work, under);
+                  work.grouped.data() + work.layerStart[std::size_t(l) + 1], work, under, adds);
     };
     bool anyCut = false;
     for (std::size_t i = 0; i < work.layerStart[std::size_t(layers)] && !anyCut; ++i)
@@ -680,9 +680,11 @@ void Defocuser::emitLayers(int layers, PixelWork& work) const {
     // Pieces of a stack of several surfaces hold only what the pinhole saw of each, so the layers
     // of those surfaces, where they meet in depth, share one pixel's coverage: their alphas add up
     // (addUnder) instead of compositing over one another, which would leave holes where they
-    // overlap (docs/defocus.md, "Stacks of surfaces that meet"). A group: layers holding such
-    // pieces, of one flags key and distinct ids, in depth order, each beginning within the depth
-    // tolerance of the group's farthest depth so far.
+    // overlap (docs/defocus.md, "Stacks of surfaces that meet"). A group: layers of one flags key
+    // and distinct ids, in depth order, each beginning within the depth tolerance of the group's
+    // farthest depth so far. Layers holding such pieces add up with the group; the others (a
+    // surface seen whole, as the floor beside the crate standing on it) are written as they are
+    // and count in the group's alpha, and begin a group only while the open one holds none.
     using LayerSpan = PixelWork::LayerSpan;
     std::vector<LayerSpan>& spans = work.spans;
     spans.resize(std::size_t(layers));
@@ -706,21 +708,22 @@ void Defocuser::emitLayers(int layers, PixelWork& work) const {
         return a < b;
     });
     const float tol = o_.depthTolerance;
-    bool open = false;
+    bool open = false, groupCut = false;
     Flags key = 0;
     float far = 0;
     std::vector<std::uint32_t>& ids = work.groupIds;
     for (int l : work.layerOrder) {
         const LayerSpan& sp = spans[std::size_t(l)];
-        if (!sp.cut) {
-            layer(l, nullptr);
-            continue;
-        }
         const Entry& first = work.grouped[work.layerStart[std::size_t(l)]];
         const bool joins = open && first.key == key && sp.zf <= far + tol * std::abs(far) &&
                            std::find(ids.begin(), ids.end(), first.id) == ids.end();
+        if (!sp.cut && !joins && open && groupCut) {
+            layer(l, nullptr);
+            continue;
+        }
         if (!joins) {
             open = true;
+            groupCut = sp.cut;
             key = first.key;
             far = sp.zb;
             ids.assign(1, first.id);
@@ -728,8 +731,9 @@ void Defocuser::emitLayers(int layers, PixelWork& work) const {
         } else {
             far = std::max(far, sp.zb);
             ids.push_back(first.id);
+            groupCut = groupCut || sp.cut;
         }
-        layer(l, &work.under);
+        layer(l, &work.under, sp.cut);
     }
 }
 

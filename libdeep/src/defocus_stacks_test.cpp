@@ -286,3 +286,70 @@ TEST(DefocusStacks, SurfaceOverlappingTheFloorInDepthLeavesNoHole) {
         EXPECT_NEAR(g / g0, 1.0, 2e-3) << glass;
     }
 }
+
+namespace {
+
+// The main job's crate standing on its floor, seen through the main job's lens (52.3 mm at f/2
+// on a 36 mm filmback, 400 px wide, scene unit 0.1, focused at 6.2): rows above kLine hold the
+// crate's face (B, green, id 2, depth 9.8) with the floor behind it (A, red, id 1); row kLine is
+// where they meet, as a deep render gives it: B and the floor behind it in 63 subpixels, the
+// floor reaching 0.1 deep, and in the 64th B again in front of a piece of floor, within the
+// floor's depths; below, the floor alone, 0.1 nearer a row (its blur shrinks by 0.08 px a row).
+constexpr int kCrateW = 24, kCrateH = 24, kLine = 11;
+
+DeepImage crateOnTheFloor(double haze) {
+    const float red[3] = {1, 0, 0}, green[3] = {0, 1, 0};
+    auto thick = [](int x, int y, float zf, float zb, Mask m, const float* c, unsigned id) {
+        return TestSample{x, y, zf, zb, m, kFlagHardSurface, {c[0], c[1], c[2], 1.0, double(id)}};
+    };
+    const Mask corner = 1, rest = ~corner;
+    std::vector<TestSample> s;
+    for (int y = 0; y < kCrateH; ++y)
+        for (int x = 0; x < kCrateW; ++x) {
+            if (haze > 0) s.push_back({x, y, 5.0f, 5.5f, kMaskFull, 0, {0, 0, 0, haze, 3.0}});
+            if (y < kLine) {
+                s.push_back(thick(x, y, 9.798f, 9.801f, kMaskFull, green, 2));
+                s.push_back(thick(x, y, 9.9f, 10.0f, kMaskFull, red, 1));
+            } else if (y == kLine) {
+                s.push_back(thick(x, y, 9.798f, 9.801f, rest, green, 2));
+                s.push_back(thick(x, y, 9.8011f, 9.9f, rest, red, 1));
+                s.push_back(thick(x, y, 9.8013f, 9.8013f, corner, green, 2));
+                s.push_back(thick(x, y, 9.805f, 9.805f, corner, red, 1));
+            } else {
+                const float z = 9.8f - 0.1f * float(y - kLine - 1);
+                s.push_back(thick(x, y, z - 0.1f, z, kMaskFull, red, 1));
+            }
+        }
+    return deeptest::buildImage(box(0, 0, kCrateW - 1, kCrateH - 1), rgbaId(), s);
+}
+
+} // namespace
+
+TEST(DefocusStacks, CrateLineOnTheFloorStaysOpaque) {
+    // Above the line the crate's runs hold only the crate (the floor behind it hidden), so their
+    // pieces must add up with the floor's; the floor's own pieces come from no run (nothing
+    // hides it). The floor's layer, first in depth, began no group, so the crate's layer
+    // composited under it: alpha down to 0.809 (with the haze, a volume layer first in depth,
+    // the same). In row kLine B's corner piece overlaps the floor behind B in depth, with a
+    // disjoint mask; that floor is hidden wholly by B, so the corner piece does not join B's run
+    // and that floor is scattered whole (joined: 0.747). Measured with the rules: alpha 1 within
+    // float rounding for 4 rows each side of the line.
+    DefocusCamera cam;
+    cam.focalLengthMm = 52.3;
+    cam.filmbackWidthMm = 36;
+    cam.fStop = 2;
+    cam.focusDistance = 6.2;
+    cam.imageWidthPx = 400;
+    cam.sceneUnitMetres = 0.1;
+    for (double haze : {0.0, 0.3}) {
+        DefocusStats stats;
+        const FlatImage f = flatten(defocus(crateOnTheFloor(haze), cam, {}, &stats));
+        EXPECT_GT(stats.lockedSamples, 0u);
+        const int a = f.findChannel("A");
+        double deficit = 0;
+        for (int y = kLine - 4; y <= kLine + 4; ++y)
+            for (int x = 0; x < kCrateW; ++x)
+                deficit = std::max(deficit, 1.0 - double(f.at(a, x, y)));
+        EXPECT_LT(deficit / (1.0 - haze), 1e-5) << haze;
+    }
+}
