@@ -13,8 +13,9 @@
 
 namespace deep::detail {
 
-/// Replaces every run of samples of a pixel that are strictly behind one another in depth, have
-/// the same flags (not matte) and signed CoC scales within `tolerancePx` of the run's first by
+/// Replaces every run of samples of a pixel that are strictly behind one another in depth where
+/// their masks meet (defocus_stacks.cpp says when disjoint ones may overlap), have the same flags
+/// (not matte) and signed CoC scales within `tolerancePx` of the run's first by
 /// their front-to-back composite, one sample per group of subpixels the same samples cover
 /// (depth from the first to the last sample still visible). Other samples are copied. `cut` gets
 /// one byte a sample of `out`: 1 where it came from a run of more than one id (`idChannel`, when
