@@ -683,7 +683,7 @@ void Defocuser::emitLayers(int layers, PixelWork& work) const {
     // overlap (docs/defocus.md, "Stacks of surfaces that meet"). A group: layers of one flags key
     // and distinct ids, in depth order, each beginning within the depth tolerance of the group's
     // farthest depth so far. Layers holding such pieces add up with the group; the others (a
-    // surface seen whole, as the floor beside the crate standing on it) are written as they are
+    // surface seen whole, as the floor beside the wall standing on it) are written as they are
     // and count in the group's alpha, and begin a group only while the open one holds none.
     using LayerSpan = PixelWork::LayerSpan;
     std::vector<LayerSpan>& spans = work.spans;

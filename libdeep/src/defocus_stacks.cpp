@@ -117,7 +117,7 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
     // subpixel with. It may overlap in depth a member of a disjoint mask (no subpixel holds both:
     // the floor's piece beside a surface standing on it, at the line where they meet), unless
     // that member is hidden wholly by opaque members before it (the floor behind the surface):
-    // such a member stays out of the run, scattered whole (docs/defocus.md, "The crate's line on
+    // such a member stays out of the run, scattered whole (docs/defocus.md, "The wall's foot on
     // the floor").
     auto behindWhereItMeets = [&](std::size_t i) {
         const std::uint32_t s = w.order[i];

@@ -207,12 +207,12 @@ TEST(DefocusStacks, SeamInsideAnAbsorbingSlabKeepsItsLight) {
 namespace {
 
 // A floor (A, red, id 1) meeting a surface standing on it (B, green, id 2) inside the seam pixel
-// of every row, as the main job's floor meets the crate: left of the seam the floor alone, rising
+// of every row, as the main job's floor meets the wall: left of the seam the floor alone, rising
 // to depth 10; in the seam pixel the floor's front piece (left half, 10 to 10.002) and B (right
 // half, 10.001 to 10.0025) overlap in depth with disjoint masks, the floor going on behind B
 // (right half, from 10.003); right of the seam B with the floor behind it. With `glass`, a
 // half-transparent sample in front of everything (that alpha at depth 0.5, far from the others'
-// blur, full masks), as the main job's character stands in front of the crate.
+// blur, full masks), as the main job's ring stands in front of the wall.
 DeepImage floorMeetingASurface(double glass) {
     const float red[3] = {1, 0, 0}, green[3] = {0, 1, 0};
     auto thick = [](int x, int y, float zf, float zb, Mask m, const float* c, unsigned id) {
@@ -289,23 +289,23 @@ TEST(DefocusStacks, SurfaceOverlappingTheFloorInDepthLeavesNoHole) {
 
 namespace {
 
-// The main job's crate standing on its floor, seen through the main job's lens (52.3 mm at f/2
+// The main job's wall standing on its floor, seen through the main job's lens (52.3 mm at f/2
 // on a 36 mm filmback, 400 px wide, scene unit 0.1, focused at 6.2): rows above kLine hold the
-// crate's face (B, green, id 2, depth 9.8) with the floor behind it (A, red, id 1); row kLine is
+// wall (B, green, id 2, depth 9.8) with the floor behind it (A, red, id 1); row kLine is
 // where they meet, as a deep render gives it: B and the floor behind it in 63 subpixels, the
 // floor reaching 0.1 deep, and in the 64th B again in front of a piece of floor, within the
 // floor's depths; below, the floor alone, 0.1 nearer a row (its blur shrinks by 0.08 px a row).
-constexpr int kCrateW = 24, kCrateH = 24, kLine = 11;
+constexpr int kWallW = 24, kWallH = 24, kLine = 11;
 
-DeepImage crateOnTheFloor(double haze) {
+DeepImage wallOnTheFloor(double haze) {
     const float red[3] = {1, 0, 0}, green[3] = {0, 1, 0};
     auto thick = [](int x, int y, float zf, float zb, Mask m, const float* c, unsigned id) {
         return TestSample{x, y, zf, zb, m, kFlagHardSurface, {c[0], c[1], c[2], 1.0, double(id)}};
     };
     const Mask corner = 1, rest = ~corner;
     std::vector<TestSample> s;
-    for (int y = 0; y < kCrateH; ++y)
-        for (int x = 0; x < kCrateW; ++x) {
+    for (int y = 0; y < kWallH; ++y)
+        for (int x = 0; x < kWallW; ++x) {
             if (haze > 0) s.push_back({x, y, 5.0f, 5.5f, kMaskFull, 0, {0, 0, 0, haze, 3.0}});
             if (y < kLine) {
                 s.push_back(thick(x, y, 9.798f, 9.801f, kMaskFull, green, 2));
@@ -320,15 +320,15 @@ DeepImage crateOnTheFloor(double haze) {
                 s.push_back(thick(x, y, z - 0.1f, z, kMaskFull, red, 1));
             }
         }
-    return deeptest::buildImage(box(0, 0, kCrateW - 1, kCrateH - 1), rgbaId(), s);
+    return deeptest::buildImage(box(0, 0, kWallW - 1, kWallH - 1), rgbaId(), s);
 }
 
 } // namespace
 
-TEST(DefocusStacks, CrateLineOnTheFloorStaysOpaque) {
-    // Above the line the crate's runs hold only the crate (the floor behind it hidden), so their
+TEST(DefocusStacks, WallFootOnTheFloorStaysOpaque) {
+    // Above the line the wall's runs hold only the wall (the floor behind it hidden), so their
     // pieces must add up with the floor's; the floor's own pieces come from no run (nothing
-    // hides it). The floor's layer, first in depth, began no group, so the crate's layer
+    // hides it). The floor's layer, first in depth, began no group, so the wall's layer
     // composited under it: alpha down to 0.809 (with the haze, a volume layer first in depth,
     // the same). In row kLine B's corner piece overlaps the floor behind B in depth, with a
     // disjoint mask; that floor is hidden wholly by B, so the corner piece does not join B's run
@@ -343,12 +343,12 @@ TEST(DefocusStacks, CrateLineOnTheFloorStaysOpaque) {
     cam.sceneUnitMetres = 0.1;
     for (double haze : {0.0, 0.3}) {
         DefocusStats stats;
-        const FlatImage f = flatten(defocus(crateOnTheFloor(haze), cam, {}, &stats));
+        const FlatImage f = flatten(defocus(wallOnTheFloor(haze), cam, {}, &stats));
         EXPECT_GT(stats.lockedSamples, 0u);
         const int a = f.findChannel("A");
         double deficit = 0;
         for (int y = kLine - 4; y <= kLine + 4; ++y)
-            for (int x = 0; x < kCrateW; ++x)
+            for (int x = 0; x < kWallW; ++x)
                 deficit = std::max(deficit, 1.0 - double(f.at(a, x, y)));
         EXPECT_LT(deficit / (1.0 - haze), 1e-5) << haze;
     }
