@@ -113,7 +113,25 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
         return any;
     };
     std::size_t start = 0;
-    float back = 0;
+    // Sample i may join the run [start, i) when it is strictly behind every member it shares a
+    // subpixel with. It may overlap in depth a member of a disjoint mask (no subpixel holds both:
+    // the floor's piece beside a surface standing on it, at the line where they meet), unless
+    // that member is hidden wholly by opaque members before it (the floor behind the surface):
+    // such a member stays out of the run, scattered whole (docs/defocus.md, "The wall's foot on
+    // the floor").
+    auto behindWhereItMeets = [&](std::size_t i) {
+        const std::uint32_t s = w.order[i];
+        const Mask m = effectiveMask(image_.masks()[r.begin + s]);
+        const float f = std::min(zf[s], zb[s]);
+        Mask hiding = 0; // subpixels of opaque members before j
+        for (std::size_t j = start; j < i; ++j) {
+            const std::uint32_t t = w.order[j];
+            const Mask mt = effectiveMask(image_.masks()[r.begin + t]);
+            if (!(f > std::max(zf[t], zb[t])) && ((mt & m) || (mt & ~hiding) == 0)) return false;
+            if (opaque(t)) hiding |= mt;
+        }
+        return true;
+    };
     float seenBack = -INFINITY, priorBack = -INFINITY; // farthest back before i, before the run
     auto flush = [&](std::size_t end, float nextFront) {
         const std::size_t from = row.zf.size();
@@ -143,16 +161,13 @@ void Locker::pixel(std::size_t p, Work& w, Row& row, std::vector<std::uint8_t>& 
         if (join) {
             const std::uint32_t first = w.order[start];
             join = f == image_.flags()[r.begin + first] && !isMatte(f) && !isAdditive(f) &&
-                   std::abs(w.k[s] - w.k[first]) <= tol_ && std::min(zf[s], zb[s]) > back &&
+                   std::abs(w.k[s] - w.k[first]) <= tol_ && behindWhereItMeets(i) &&
                    (!(priorBack > front(first)) || (opaque(first) && opaque(s)));
         }
         if (!join) {
             if (i > start) flush(i, front(s));
             start = i;
             priorBack = seenBack;
-            back = std::max(zf[s], zb[s]);
-        } else {
-            back = std::max(back, std::max(zf[s], zb[s]));
         }
         seenBack = std::max(seenBack, std::max(zf[s], zb[s]));
     }
