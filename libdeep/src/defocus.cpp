@@ -173,12 +173,14 @@ struct PixelWork {
 
 class Defocuser {
 public:
-    /// `cut`: one byte a sample of `image` (lockStacks), or empty.
+    /// `cut`: one byte a sample of `image` (lockStacks), or empty. `scales`: one a sample of
+    /// `image` (sliceVolumes: the mean CoC scale of a piece's light, NaN for the rest), or empty.
     Defocuser(const DeepImage& image, const DefocusCamera& camera, const DefocusOptions& o,
-              const detail::VolumeSlices& slices, const std::vector<std::uint8_t>& cut)
+              const detail::VolumeSlices& slices, const std::vector<std::uint8_t>& cut,
+              const std::vector<float>& scales)
         : image_(image), camera_(camera), o_(o), shape_(camera.aperture),
-          layout_(image, o.idChannel), slices_(slices), cut_(cut), w_(image.width()),
-          h_(image.height()) {
+          layout_(image, o.idChannel), slices_(slices), cut_(cut), scales_(scales),
+          w_(image.width()), h_(image.height()) {
         for (int c = 0; c < layout_.nv() && alpha_ < 0; ++c)
             if (layout_.isAlpha[std::size_t(c)]) alpha_ = c;
     }
@@ -219,6 +221,7 @@ private:
     Layout layout_;
     const detail::VolumeSlices& slices_;
     const std::vector<std::uint8_t>& cut_;
+    const std::vector<float>& scales_;
     int alpha_ = -1; // the first alpha value
     int w_, h_;
     bool gather_ = false;
@@ -288,6 +291,8 @@ void Defocuser::setup(DefocusStats& stats) {
                     if (slices_.slicePx > 0 && !isHardSurface(image_.flags()[s]) && zb > zf &&
                         std::isfinite(zb))
                         in.slice = slices_.sliceOfScale(k);
+                    // A volume piece is blurred where its light is (the slice stays its middle's).
+                    if (!scales_.empty() && !std::isnan(scales_[s])) k = scales_[s];
                     localMax = std::max(localMax, std::abs(k));
                     if (std::abs(k) > maxR) {
                         k = k < 0 ? -double(maxR) : double(maxR);
@@ -983,11 +988,13 @@ DeepImage defocusImpl(const DeepImage& image, const DefocusCamera& camera,
     const detail::VolumeSlices slices(cam, options.volumeSlicePx, options.maxRadiusPx,
                                       options.volumeSliceRatio);
     DeepImage sliced;
+    std::vector<float> scales; // a sample of `sliced`
     const bool cut =
         detail::sliceVolumes(stacked, slices, options.threads, options.limits.maxPiecesPerPixel,
-                             sliced, s.volumePieces, countFrom, countTo);
+                             sliced, scales, s.volumePieces, countFrom, countTo);
     if (cut && !fromStacks.empty()) fromStacks = afterSlicing(stacked, sliced, fromStacks);
-    Defocuser d(cut ? sliced : stacked, cam, options, slices, fromStacks);
+    if (!cut) scales.clear();
+    Defocuser d(cut ? sliced : stacked, cam, options, slices, fromStacks, scales);
     d.restrictRows(outY0, outY1, y0, y1);
     d.setup(s);
     s.inputSamples = 0;

@@ -80,7 +80,8 @@ public:
     Slicer(const DeepImage& image, const VolumeSlices& slices, std::uint64_t maxPieces)
         : image_(image), slices_(slices), layout_(image), maxPieces_(maxPieces) {}
 
-    void pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) const;
+    void pixel(std::size_t p, Work& w, Row& row, std::vector<float>& scales,
+               std::uint64_t& pieces) const;
 
 private:
     bool sameUints(std::size_t a, std::size_t b) const {
@@ -95,6 +96,7 @@ private:
         return false;
     }
     double scale(double z) const { return slices_.lensScale * (1.0 / slices_.focus - 1.0 / z); }
+    double meanScale(float zf, float zb, double alpha) const;
 
     const DeepImage& image_;
     /// Throws when the samples of pixel p would be cut into more than maxPieces_ pieces.
@@ -104,6 +106,30 @@ private:
     DefocusLayout layout_;
     std::uint64_t maxPieces_;
 };
+
+/// The mean CoC scale of the light of a volume sample over [zf, zb] of alpha `alpha`: by the log
+/// law its share before depth fraction x is (1 - (1 - alpha)^x) / alpha, so the fraction t of its
+/// light lies before x(t) = log(1 - t alpha) / log(1 - alpha); k(z(t)) is integrated over t by
+/// 8-point Gauss-Legendre (k is smooth and varies by at most a slice inside a piece).
+double Slicer::meanScale(float zf, float zb, double alpha) const {
+    static constexpr double node[4] = {0.1834346424956498, 0.5255324099163290, 0.7966664774136267,
+                                       0.9602898564975363};
+    static constexpr double weight[4] = {0.3626837833783620, 0.3137066458778873, 0.2223810344533745,
+                                         0.1012285362903763};
+    const double u = zf, len = double(zb) - double(zf);
+    // Alpha 1 has no log law (every part of it is opaque, splitFraction): the middle depth, as
+    // for any other sample.
+    if (!(alpha < 1.0)) return scale(u + 0.5 * len);
+    const double logT = alpha > 1e-9 ? std::log1p(-alpha) : 0.0;
+    double sum = 0;
+    for (int i = 0; i < 4; ++i)
+        for (double sign : {-1.0, 1.0}) {
+            const double t = 0.5 * (1.0 + sign * node[i]);
+            const double x = alpha > 1e-9 ? std::log1p(-t * alpha) / logT : t;
+            sum += weight[i] * scale(u + x * len);
+        }
+    return 0.5 * sum;
+}
 
 void Slicer::checkPieces(std::size_t p, const SampleRange& r) const {
     if (!maxPieces_ || r.count <= maxPieces_ / std::uint64_t(2 * slices_.limit + 1)) return;
@@ -120,7 +146,8 @@ void Slicer::checkPieces(std::size_t p, const SampleRange& r) const {
                        piecesOverLimit(maxPieces_));
 }
 
-void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) const {
+void Slicer::pixel(std::size_t p, Work& w, Row& row, std::vector<float>& scales,
+                   std::uint64_t& pieces) const {
     const SampleRange r = image_.samples(p);
     checkPieces(p, r);
     const int nv = layout_.nv();
@@ -136,6 +163,7 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
             row.flags.push_back(image_.flags()[s]);
             for (int c : layout_.valueChannel) row.values.push_back(image_.channelData(c)[s]);
             for (int c : layout_.uintChannel) row.uints.push_back(image_.uintData(c)[s]);
+            scales.push_back(NAN);
             continue;
         }
         for (int c = 0; c < nv; ++c) layout_.value(image_, s, c, w.raw[std::size_t(c)]);
@@ -185,6 +213,29 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
     for (std::size_t i = 0; i < w.pieces.size();) {
         Piece cur = w.pieces[i];
         double* out = &w.v[cur.values];
+        // The piece's blur: the mean CoC scale of its light, each member's by the log law
+        // (meanScale), the members' weighted by the colour each adds to the piece, else by the
+        // alpha each adds. A slice spans up to half a pixel of CoC, and the light inside it need
+        // not sit at its middle depth; for a uniform haze the result does not depend on where
+        // the renderer cut it.
+        double colourSum = 0, colourScale = 0, alphaSum = 0, alphaScale = 0;
+        auto weigh = [&](const Piece& piece, const double* add, const double* under) {
+            int kAlpha = -1; // the alpha whose mean scale k holds (the colours share one)
+            double k = 0;
+            for (int c = 0; c < nv; ++c) {
+                const int a = layout_.isAlpha[std::size_t(c)] ? c : layout_.alphaOf[std::size_t(c)];
+                if (a < 0) continue;
+                const double share = std::abs((under ? 1.0 - under[a] : 1.0) * add[c]);
+                if (!(share > 0)) continue;
+                if (a != kAlpha) {
+                    k = meanScale(piece.zf, piece.zb, add[a]);
+                    kAlpha = a;
+                }
+                (layout_.isAlpha[std::size_t(c)] ? alphaSum : colourSum) += share;
+                (layout_.isAlpha[std::size_t(c)] ? alphaScale : colourScale) += share * k;
+            }
+        };
+        weigh(cur, out, nullptr);
         std::size_t j = i + 1;
         for (; j < w.pieces.size(); ++j) {
             const Piece& next = w.pieces[j];
@@ -192,6 +243,7 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
                 !sameUints(next.src, cur.src) || next.zf < cur.zb)
                 break;
             const double* add = &w.v[next.values];
+            weigh(next, add, out);
             // Colours first, under the front alphas; then the alphas.
             for (int c = 0; c < nv; ++c)
                 if (!layout_.isAlpha[std::size_t(c)]) {
@@ -202,6 +254,10 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
                 if (layout_.isAlpha[std::size_t(c)]) out[c] += (1.0 - out[c]) * add[c];
             cur.zb = next.zb;
         }
+        // Neither colour nor alpha: NaN, the CoC of the middle depth, as for any other sample.
+        scales.push_back(colourSum > 0  ? float(colourScale / colourSum)
+                         : alphaSum > 0 ? float(alphaScale / alphaSum)
+                                        : NAN);
         row.zf.push_back(cur.zf);
         row.zb.push_back(cur.zb);
         row.masks.push_back(cur.mask);
@@ -221,8 +277,8 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::uint64_t& pieces) cons
 } // namespace
 
 bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads,
-                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::uint64_t& pieces,
-                  std::size_t countFrom, std::size_t countTo) {
+                  std::uint64_t maxPiecesPerPixel, DeepImage& out, std::vector<float>& scales,
+                  std::uint64_t& pieces, std::size_t countFrom, std::size_t countTo) {
     pieces = 0;
     if (!(slices.slicePx > 0)) return false;
     bool any = false;
@@ -231,6 +287,7 @@ bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int thread
     const Slicer slicer(image, slices, maxPiecesPerPixel);
     const int h = image.height(), w = image.width();
     std::vector<Row> rows(static_cast<std::size_t>(h));
+    std::vector<std::vector<float>> rowScales(static_cast<std::size_t>(h));
     std::atomic<std::uint64_t> total{0};
     tbb::enumerable_thread_specific<Work> works;
     parallelFor(std::size_t(h), threads, 4, [&](const tbb::blocked_range<std::size_t>& r) {
@@ -239,13 +296,16 @@ bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int thread
         for (std::size_t y = r.begin(); y != r.end(); ++y) {
             std::uint64_t m = 0;
             for (int x = 0; x < w; ++x)
-                slicer.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], m);
+                slicer.pixel(y * std::size_t(w) + std::size_t(x), work, rows[y], rowScales[y], m);
             if (y >= countFrom && y < countTo) n += m;
         }
         total += n;
     });
     pieces = total;
     out = assembleRows(image, rows, threads);
+    scales.clear();
+    scales.reserve(out.sampleCount());
+    for (const std::vector<float>& r : rowScales) scales.insert(scales.end(), r.begin(), r.end());
     return true;
 }
 
