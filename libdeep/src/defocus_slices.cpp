@@ -69,6 +69,7 @@ struct Piece {
 
 struct Work {
     std::vector<Piece> pieces;
+    std::vector<float> fronts; // the pixel's hard surfaces' fronts, in order
     std::vector<double> v;
     std::vector<float> raw;
 };
@@ -155,6 +156,16 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::vector<float>& scales,
     w.pieces.clear();
     w.v.clear();
     w.raw.resize(std::size_t(nv));
+    w.fronts.clear();
+    for (std::size_t s = r.begin; s < r.end(); ++s)
+        if (isHardSurface(image_.flags()[s]) && image_.zFront()[s] > 0.0f)
+            w.fronts.push_back(image_.zFront()[s]);
+    std::sort(w.fronts.begin(), w.fronts.end());
+    // Whether a hard surface of the pixel begins strictly inside (a, b).
+    auto surfaceInside = [&](float a, float b) {
+        const auto f = std::upper_bound(w.fronts.begin(), w.fronts.end(), a);
+        return f != w.fronts.end() && *f < b;
+    };
     for (std::size_t s = r.begin; s < r.end(); ++s) {
         if (!sliceable(image_, s)) { // copied as it is
             row.zf.push_back(image_.zFront()[s]);
@@ -242,6 +253,9 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::vector<float>& scales,
             if (next.flags != cur.flags || next.mask != cur.mask || next.slice != cur.slice ||
                 !sameUints(next.src, cur.src) || next.zf < cur.zb)
                 break;
+            // Merged across a surface, the piece's light would spread by the log law over the
+            // whole range and a share of the light in front of the surface would go behind it.
+            if (surfaceInside(cur.zf, next.zb)) break;
             const double* add = &w.v[next.values];
             weigh(next, add, out);
             // Colours first, under the front alphas; then the alphas.

@@ -43,16 +43,17 @@ bool sliceable(const DeepImage& image, std::size_t s);
 /// Cuts every thick volumetric sample (flags without the hard-surface bit, 0 < Z < ZBack < inf)
 /// at the slice boundaries inside it (deep-semantics log law: sample_split.h), then composites
 /// front to back the pieces of one pixel that share a slice, flags, mask and UINT values and lie
-/// one behind the other. Other samples are copied, each pixel's first and in their order.
-/// `scales` gets one value an output sample: for a piece, the mean signed CoC scale (pixels) of
-/// its light (each member's by the log law, the members' weighted by the colour each adds, or by
-/// the alpha where there is no colour); NaN for the other samples and for pieces with neither
-/// (the defocus takes the CoC of the middle depth). Returns
-/// false (and leaves `out` alone) when the image has no sample to cut or merge; `pieces` gets the
-/// number of output samples cut from input samples. A pixel whose samples would be cut into more
-/// than `maxPiecesPerPixel` pieces (0: no limit) makes it throw Error naming the pixel. `pieces`
-/// counts only the pixels of rows [countFrom, countTo) of the image (0 = its first row): the
-/// streamed defocus counts each row once.
+/// one behind the other, unless a hard surface of the pixel begins strictly inside their joint
+/// range (the light in front of it would spread behind it). Other samples are copied, each pixel's
+/// first and in their order. `scales` gets one value an output sample: for a piece, the mean signed
+/// CoC scale (pixels) of its light (each member's by the log law, the members' weighted by the
+/// colour each adds, or by the alpha where there is no colour); NaN for the other samples and for
+/// pieces with neither (the defocus takes the CoC of the middle depth). Returns false (and leaves
+/// `out` alone) when the image has no sample to cut or merge; `pieces` gets the number of output
+/// samples cut from input samples. A pixel whose samples would be cut into more than
+/// `maxPiecesPerPixel` pieces (0: no limit) makes it throw Error naming the pixel. `pieces` counts
+/// only the pixels of rows [countFrom, countTo) of the image (0 = its first row): the streamed
+/// defocus counts each row once.
 bool sliceVolumes(const DeepImage& image, const VolumeSlices& slices, int threads,
                   std::uint64_t maxPiecesPerPixel, DeepImage& out, std::vector<float>& scales,
                   std::uint64_t& pieces, std::size_t countFrom = 0, std::size_t countTo = SIZE_MAX);

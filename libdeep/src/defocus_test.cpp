@@ -671,3 +671,26 @@ TEST(Defocus, AStackDoesNotSpanAnotherSampleOfItsPixel) {
                     pinhole.at(pinhole.findChannel(name), 0, 0), 1e-6)
             << name;
 }
+
+TEST(Defocus, LightInFrontOfASurfaceDoesNotMergeBehindIt) {
+    // Every pixel: lit haze from 8.5 to 9, dark haze from 9 to 10.05 and a blue wall at 10 that
+    // the last haze sample runs past (as the renderer's depth grid gives it), all in one slice
+    // of blur (1.5 to 2.25 px). A blur of a uniform image is the image itself. Merged into one
+    // piece from 8.5 to 10.05, the lit haze's light spread over the whole range by the log law
+    // and 3% of it went behind the wall: R 1.6e-3 low. Pieces do not merge across the front of
+    // a surface of their pixel.
+    const int w = 12, h = 12;
+    const std::vector<S> pixel = {{8.5f, 9.0f, 0.05f, 0, 0, 0.02f},
+                                  {9.0f, 10.05f, 0, 0, 0, 0.05f},
+                                  {10, 10, 0, 0, 0.3f, 1, 0, kFlagHardSurface}};
+    const DeepImage img = makeImage(w, h, std::vector<std::vector<S>>(std::size_t(w * h), pixel));
+    const DefocusCamera cam = cameraFor(w, 4.0, 7.5, 1.34);
+    ASSERT_GT(cam.cocScalePixels(8.5), 1.5);
+    ASSERT_LT(cam.cocScalePixels(10.05), 2.25);
+    const FlatImage pinhole = flatten(img);
+    const FlatImage dof = defocusFlat(img, cam);
+    for (const char* name : {"R", "G", "B", "A"})
+        EXPECT_NEAR(dof.at(dof.findChannel(name), 6, 6),
+                    pinhole.at(pinhole.findChannel(name), 6, 6), 1e-5)
+            << name;
+}
