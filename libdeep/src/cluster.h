@@ -191,8 +191,13 @@ public:
     const double* groupValue(std::size_t g) const { return &groupValue_[g * std::size_t(nout_)]; }
 
     /// The stored sample of members[0..n) (sorted by position), with `flags`, into out[i].
+    /// `mean`, when given, is their storedMean() (alphas then values), already known.
     void sample(const OrderedHits& hits, const Member* members, std::size_t n, Flags flags,
-                SampleTable& out, std::size_t i);
+                SampleTable& out, std::size_t i, const float* mean = nullptr);
+
+    /// The current groups' mean over the covered subpixels, rounded as the channels store it:
+    /// alphaCount values into `alpha`, valueCount into `value`.
+    void storedMean(float* alpha, float* value);
 
     /// Per covered subpixel of members[0..n), in increasing bit order: the members' depth range
     /// there and their composite (2 + outputCount() doubles), appended to `out`.
@@ -207,7 +212,15 @@ public:
     KernelScratch& kernelScratch() { return scratch_; }
 
 private:
-    void storeMean(SampleTable& out, std::size_t i);
+    bool disjointGroups(const Member* members, std::size_t n);
+    void groupValues(const OrderedHits& hits);
+    // Group g's members (positions, ascending).
+    const std::uint32_t* groupList(std::size_t g) const {
+        return disjoint_ ? &groupHit_[g] : bitList_[groupFirst_[g]].data();
+    }
+    std::size_t groupListSize(std::size_t g) const {
+        return disjoint_ ? 1 : bitList_[groupFirst_[g]].size();
+    }
     const HitLayout& layout_;
     const GroupPlan& plan_;
     int nout_;
@@ -218,6 +231,10 @@ private:
     std::vector<double> groupValue_, weight_;
     std::vector<std::uint32_t> bitList_[kSubpixelCount];
     std::uint64_t bitHash_[kSubpixelCount] = {};
+    // The members' subpixels are disjoint: group g is one member, groupHit_[g] its position.
+    bool disjoint_ = false;
+    std::vector<std::uint32_t> groupHit_;
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> byHash_; // (hash, member)
 };
 
 /// Forms clusters from the ordered hits `positions` (ascending) by the keys and the layering rule.
@@ -241,9 +258,15 @@ private:
 };
 
 /// Splits clusters whose per-subpixel composites spread beyond the colour or alpha tolerance.
+/// Per output cluster kept whole (hasMean), its stored mean (outputCount() floats at mean).
 struct RefineScratch {
     std::vector<double> tol, lo, hi;
     std::vector<Mask> mask;
+    std::vector<std::uint8_t> hasMean;
+    std::vector<float> mean;
+    const float* meanOf(std::size_t c, int nout) const {
+        return hasMean[c] ? &mean[c * std::size_t(nout)] : nullptr;
+    }
 };
 void refineByValue(const OrderedHits& hits, const CollapseOptions& options, const HitLayout& layout,
                    ClusterValues& values, const ClusterList& in, ClusterList& out,

@@ -5,6 +5,7 @@
 #include "op_support.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -106,18 +107,89 @@ void ClusterValues::composite(const KernelInput& in, const std::uint32_t* index,
     }
 }
 
-static std::uint64_t hashStep(std::uint64_t h, std::uint64_t v) {
+namespace {
+
+constexpr std::uint64_t kHashBasis = 0xCBF29CE484222325ULL;
+
+std::uint64_t hashStep(std::uint64_t h, std::uint64_t v) {
     return (h ^ v) * 0x100000001B3ULL;
 }
 
+// Member indices 0..63 ordered by hashStep(kHashBasis, k): a disjoint cluster's group order.
+constexpr std::size_t kOrderedMembers = 64;
+std::array<std::uint8_t, kOrderedMembers> hashOrder() {
+    std::array<std::uint8_t, kOrderedMembers> order{};
+    for (std::size_t k = 0; k < kOrderedMembers; ++k) order[k] = std::uint8_t(k);
+    std::sort(order.begin(), order.end(), [](std::uint8_t a, std::uint8_t b) {
+        return hashStep(kHashBasis, a) < hashStep(kHashBasis, b);
+    });
+    return order;
+}
+
+} // namespace
+
+void ClusterValues::groupValues(const OrderedHits& hits) {
+    groupValue_.resize(groupMask_.size() * std::size_t(nout_));
+    for (std::size_t g = 0; g < groupMask_.size(); ++g) {
+        const std::uint32_t* index = groupList(g);
+        const std::size_t count = groupListSize(g);
+        double* out = &groupValue_[g * std::size_t(nout_)];
+        if (count == 1) { // one hit: its own values (what the kernel returns for it)
+            const std::size_t p = index[0];
+            for (int a = 0; a < layout_.alphaCount; ++a)
+                out[a] = hits.alpha[p * std::size_t(layout_.alphaCount) + std::size_t(a)];
+            for (int v = 0; v < layout_.valueCount(); ++v)
+                out[layout_.alphaCount + v] =
+                    hits.value[p * std::size_t(layout_.valueCount()) + std::size_t(v)];
+        } else {
+            composite(hits.kernel, index, count, out);
+        }
+    }
+}
+
+bool ClusterValues::disjointGroups(const Member* members, std::size_t n) {
+    // Members covering disjoint subpixels: each member's subpixels are one group whose list is
+    // that member alone, and every subpixel's hash is hashStep(basis, k) of its one member k.
+    // The hash step is a bijection of k, so the groups are the members ordered by that hash.
+    Mask seen = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+        if (seen & members[k].mask) return false;
+        seen |= members[k].mask;
+    }
+    groupMask_.clear();
+    groupHit_.clear();
+    auto take = [&](std::size_t k) {
+        if (!members[k].mask) return;
+        groupMask_.push_back(members[k].mask);
+        groupHit_.push_back(members[k].position);
+    };
+    if (n <= kOrderedMembers) {
+        static const std::array<std::uint8_t, kOrderedMembers> order = hashOrder();
+        for (std::uint8_t k : order)
+            if (k < n) take(k);
+        return true;
+    }
+    byHash_.clear();
+    for (std::size_t k = 0; k < n; ++k)
+        byHash_.push_back({hashStep(kHashBasis, k), std::uint32_t(k)});
+    std::sort(byHash_.begin(), byHash_.end());
+    for (const auto& e : byHash_) take(e.second);
+    return true;
+}
+
 void ClusterValues::groups(const OrderedHits& hits, const Member* members, std::size_t n) {
+    disjoint_ = disjointGroups(members, n);
+    if (disjoint_) {
+        groupValues(hits);
+        return;
+    }
     // Per subpixel: the members covering it (positions, ascending) and a hash of that list.
     Mask all = 0;
     for (std::size_t k = 0; k < n; ++k) all |= members[k].mask;
     for (Mask b = all; b; b &= b - 1) {
         const int s = __builtin_ctzll(b);
         bitList_[s].clear();
-        bitHash_[s] = 0xCBF29CE484222325ULL;
+        bitHash_[s] = kHashBasis;
     }
     for (std::size_t k = 0; k < n; ++k)
         for (Mask b = members[k].mask; b; b &= b - 1) {
@@ -145,21 +217,7 @@ void ClusterValues::groups(const OrderedHits& hits, const Member* members, std::
         }
         groupMask_[g] |= Mask(1) << s;
     }
-    groupValue_.resize(groupMask_.size() * std::size_t(nout_));
-    for (std::size_t g = 0; g < groupMask_.size(); ++g) {
-        const std::vector<std::uint32_t>& index = bitList_[groupFirst_[g]];
-        double* out = &groupValue_[g * std::size_t(nout_)];
-        if (index.size() == 1) { // one hit: its own values (what the kernel returns for it)
-            const std::size_t p = index[0];
-            for (int a = 0; a < layout_.alphaCount; ++a)
-                out[a] = hits.alpha[p * std::size_t(layout_.alphaCount) + std::size_t(a)];
-            for (int v = 0; v < layout_.valueCount(); ++v)
-                out[layout_.alphaCount + v] =
-                    hits.value[p * std::size_t(layout_.valueCount()) + std::size_t(v)];
-        } else {
-            composite(hits.kernel, index.data(), index.size(), out);
-        }
-    }
+    groupValues(hits);
 }
 
 void SampleTable::resize(std::size_t n) {
@@ -183,7 +241,7 @@ void SampleTable::copy(std::size_t to, const SampleTable& src, std::size_t from)
 }
 
 void ClusterValues::sample(const OrderedHits& hits, const Member* members, std::size_t n,
-                           Flags flags, SampleTable& out, std::size_t i) {
+                           Flags flags, SampleTable& out, std::size_t i, const float* mean) {
     Mask mask = 0;
     bool legacy = true;
     std::uint32_t anchor = members[0].position;
@@ -209,8 +267,13 @@ void ClusterValues::sample(const OrderedHits& hits, const Member* members, std::
                     out.valueAt(i));
         return;
     }
+    if (mean) {
+        std::copy_n(mean, layout_.alphaCount, out.alphaAt(i));
+        std::copy_n(mean + layout_.alphaCount, layout_.valueCount(), out.valueAt(i));
+        return;
+    }
     groups(hits, members, n);
-    storeMean(out, i);
+    storedMean(out.alphaAt(i), out.valueAt(i));
 }
 
 void ClusterValues::subpixels(const OrderedHits& hits, const Member* members, std::size_t n,
@@ -225,13 +288,15 @@ void ClusterValues::subpixels(const OrderedHits& hits, const Member* members, st
     for (Mask b = all; b; b &= b - 1) {
         const int s = __builtin_ctzll(b);
         double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-        for (std::uint32_t p : bitList_[s]) {
-            lo = std::min(lo, double(hits.zf[p]));
-            hi = std::max(hi, double(hits.zb[p]));
+        const std::size_t g = std::size_t(groupOfBit[s]);
+        const std::uint32_t* index = groupList(g);
+        for (std::size_t k = 0; k < groupListSize(g); ++k) {
+            lo = std::min(lo, double(hits.zf[index[k]]));
+            hi = std::max(hi, double(hits.zb[index[k]]));
         }
         out.push_back(lo);
         out.push_back(hi);
-        const double* v = &groupValue_[std::size_t(groupOfBit[s]) * std::size_t(nout_)];
+        const double* v = &groupValue_[g * std::size_t(nout_)];
         out.insert(out.end(), v, v + nout_);
     }
 }
@@ -244,7 +309,7 @@ float ClusterValues::stored(int c, double v) const {
 
 // The mean over the covered subpixels of the group composites, rounded as the channel stores it.
 // Equal composites give back that value exactly (bit counts times a float are exact in double).
-void ClusterValues::storeMean(SampleTable& out, std::size_t i) {
+void ClusterValues::storedMean(float* alpha, float* value) {
     weight_.resize(groupMask_.size());
     double total = 0.0;
     for (std::size_t g = 0; g < groupMask_.size(); ++g)
@@ -255,9 +320,9 @@ void ClusterValues::storeMean(SampleTable& out, std::size_t i) {
             sum += weight_[g] * groupValue_[g * std::size_t(nout_) + std::size_t(c)];
         const float v = stored(c, sum / total);
         if (c < layout_.alphaCount)
-            out.alphaAt(i)[c] = v;
+            alpha[c] = v;
         else
-            out.valueAt(i)[c - layout_.alphaCount] = v;
+            value[c - layout_.alphaCount] = v;
     }
 }
 
@@ -265,6 +330,7 @@ void refineByValue(const OrderedHits& hits, const CollapseOptions& options, cons
                    ClusterValues& values, const ClusterList& in, ClusterList& out,
                    RefineScratch& s) {
     out.clear();
+    s.hasMean.clear();
     const int nout = layout.outputCount();
     s.tol.assign(std::size_t(nout), -1.0); // per output channel; negative = not checked
     for (int c = 0; c < nout; ++c) {
@@ -280,6 +346,7 @@ void refineByValue(const OrderedHits& hits, const CollapseOptions& options, cons
             if (m[k].mask & part) out.pool.push_back({m[k].position, m[k].mask & part});
         e.count = std::uint32_t(out.pool.size() - e.begin);
         out.clusters.push_back(e);
+        s.hasMean.push_back(0);
     };
     for (std::size_t c = 0; c < in.clusters.size(); ++c) {
         if (in.clusters[c].count < 2) {
@@ -322,10 +389,18 @@ void refineByValue(const OrderedHits& hits, const CollapseOptions& options, cons
             for (std::uint32_t k = 0; k < in.clusters[c].count; ++k) {
                 out.clusters.push_back({std::uint32_t(out.pool.size()), 1, in.clusters[c].flags});
                 out.pool.push_back(in.members(c)[k]);
+                s.hasMean.push_back(0);
             }
             continue;
         }
         for (Mask m : s.mask) copyCluster(c, m);
+        // Kept whole with every member: the groups just built are the stored sample's own.
+        if (s.mask.size() == 1 && out.clusters.back().count == in.clusters[c].count) {
+            s.hasMean.back() = 1;
+            s.mean.resize(out.clusters.size() * std::size_t(nout));
+            float* mean = &s.mean[(out.clusters.size() - 1) * std::size_t(nout)];
+            values.storedMean(mean, mean + layout.alphaCount);
+        }
     }
 }
 

@@ -162,12 +162,16 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& input, PixelSamples& out
         refineByValue(ordered_, options_, layout_, values_, formed_, refined_, refine_);
         clusters = &refined_;
     }
-    stats.repairs += former_.enforceLayering(ordered_, *clusters, meter_);
+    const std::uint64_t repairs = former_.enforceLayering(ordered_, *clusters, meter_);
+    stats.repairs += repairs;
+    // The refinement's means hold while the layering split nothing (a split renumbers).
+    const bool means = clusters == &refined_ && repairs == 0;
     const std::size_t nc = clusters->clusters.size();
     samples_.resize(nc);
     for (std::size_t c = 0; c < nc; ++c)
         values_.sample(ordered_, clusters->members(c), clusters->clusters[c].count,
-                       clusters->clusters[c].flags, samples_, c);
+                       clusters->clusters[c].flags, samples_, c,
+                       means ? refine_.meanOf(c, layout_.outputCount()) : nullptr);
     const long limit = options_.maxSamples;
     if (limit > 0 && long(nc + copied_.size()) > limit) {
         const long left = limit - long(copied_.size());
