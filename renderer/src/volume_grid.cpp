@@ -44,29 +44,46 @@ float minTau(const VolumeSegment& s) {
     return std::min({s.opticalDepth.x, s.opticalDepth.y, s.opticalDepth.z});
 }
 
-// The part of `s` between depths u < v by the log law (deep-semantics section 2): alpha
-// 1 - (1 - a)^(fraction of the depth), colour in proportion to alpha (for alpha 0, to depth). The
-// parts of a segment composited front to back give the segment back.
-VolumeSegment part(const VolumeSegment& s, float u, float v) {
-    const double fraction = double(v - u) / double(s.tBack - s.tFront);
-    VolumeSegment p = s;
-    p.tFront = u, p.tBack = v;
-    p.opticalDepth = s.opticalDepth * float(fraction);
-    p.transmittance = glm::vec3(std::exp(-p.opticalDepth.x), std::exp(-p.opticalDepth.y),
-                                std::exp(-p.opticalDepth.z));
-    const double a = s.alpha;
-    if (a >= 1.0) { // all of it at the front
-        const bool first = u == s.tFront;
-        p.alpha = first ? 1.0f : 0.0f;
-        p.color = first ? s.color : glm::vec3(0);
-    } else if (a > 0.0) {
-        p.alpha = float(-std::expm1(fraction * std::log1p(-a)));
-        p.color = s.color * float(double(p.alpha) / a);
-    } else {
-        p.color = s.color * float(fraction);
-    }
-    return p;
+// exp(-tau) per channel; grey media (equal channels) take one exp.
+glm::vec3 transmittanceOf(const glm::vec3& tau) {
+    const float x = std::exp(-tau.x);
+    return glm::vec3(x, tau.y == tau.x ? x : std::exp(-tau.y),
+                     tau.z == tau.x ? x : std::exp(-tau.z));
 }
+
+// The parts of one segment `s` by the log law (deep-semantics section 2): the part between depths
+// u < v has alpha 1 - (1 - a)^(fraction of the depth), colour in proportion to alpha (for alpha
+// 0, to depth). The parts composited front to back give the segment back. log1p(-a) is the
+// segment's, computed once for all its parts.
+class LogLawParts {
+public:
+    explicit LogLawParts(const VolumeSegment& s) : s_(s) {}
+    VolumeSegment operator()(float u, float v) {
+        const double fraction = double(v - u) / double(s_.tBack - s_.tFront);
+        VolumeSegment p = s_;
+        p.tFront = u, p.tBack = v;
+        p.opticalDepth = s_.opticalDepth * float(fraction);
+        p.transmittance = transmittanceOf(p.opticalDepth);
+        const double a = s_.alpha;
+        if (a >= 1.0) { // all of it at the front
+            const bool first = u == s_.tFront;
+            p.alpha = first ? 1.0f : 0.0f;
+            p.color = first ? s_.color : glm::vec3(0);
+        } else if (a > 0.0) {
+            if (!haveLog_) logKeep_ = std::log1p(-a), haveLog_ = true;
+            p.alpha = float(-std::expm1(fraction * logKeep_));
+            p.color = s_.color * float(double(p.alpha) / a);
+        } else {
+            p.color = s_.color * float(fraction);
+        }
+        return p;
+    }
+
+private:
+    const VolumeSegment& s_;
+    double logKeep_ = 0.0;
+    bool haveLog_ = false;
+};
 
 } // namespace
 
@@ -91,21 +108,19 @@ void binSegments(const std::vector<VolumeSegment>& segments, const std::vector<f
                 sum.color *= a > 0 ? float(stretched / a) : 0.0f;
                 sum.alpha = float(stretched);
                 sum.opticalDepth /= float(f);
-                sum.transmittance =
-                    glm::vec3(std::exp(-sum.opticalDepth.x), std::exp(-sum.opticalDepth.y),
-                              std::exp(-sum.opticalDepth.z));
+                sum.transmittance = transmittanceOf(sum.opticalDepth);
             }
             sum.tFront = lo, sum.tBack = hi;
         }
         out.push_back(sum);
     };
+    // In an event bin holding the first opaque hit only the fog in front of it is seen (the
+    // ray's own cut there, so no part straddles it).
+    auto hidden = [&](std::size_t b, float u, float v) {
+        return b % 2 == 1 && firstOpaque > grid[b - 1] && firstOpaque < grid[b] &&
+               0.5f * (u + v) > firstOpaque;
+    };
     auto add = [&](std::size_t b, const VolumeSegment& p) {
-        if (any && b != bin) finish();
-        // In an event bin holding the first opaque hit only the fog in front of it is seen
-        // (the ray's own cut there, so no part straddles it).
-        if (b % 2 == 1 && firstOpaque > grid[b - 1] && firstOpaque < grid[b] &&
-            0.5f * (p.tFront + p.tBack) > firstOpaque)
-            return;
         if (!any) {
             sum = p, any = true, bin = b, densest = minTau(p);
         } else {
@@ -118,9 +133,11 @@ void binSegments(const std::vector<VolumeSegment>& segments, const std::vector<f
         // Bin b holds [grid[b - 1], grid[b]] (bin 0 everything before grid[0]).
         std::size_t b =
             std::size_t(std::upper_bound(grid.begin(), grid.end(), s.tFront) - grid.begin());
+        LogLawParts part(s);
         for (float u = s.tFront; u < s.tBack; ++b) {
             const float v = b < grid.size() ? std::min(s.tBack, grid[b]) : s.tBack;
-            add(b, u == s.tFront && v == s.tBack ? s : part(s, u, v));
+            if (any && b != bin) finish();
+            if (!hidden(b, u, v)) add(b, u == s.tFront && v == s.tBack ? s : part(u, v));
             u = v;
         }
     }
