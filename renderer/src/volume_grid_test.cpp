@@ -49,6 +49,24 @@ TEST(VolumeGrid, RepeatedDepthsChangeNoBin) {
     EXPECT_EQ(a, b);
 }
 
+TEST(VolumeGrid, SortsAPixelsManyDepthsAsStdSort) {
+    // 64 rays' depths (the radix sort's range): spread over several exponents, with repeats.
+    std::vector<float> depths;
+    std::uint32_t state = 7;
+    for (int i = 0; i < 400; ++i) {
+        state = state * 1664525u + 1013904223u;
+        depths.push_back(0.5f + float(state >> 8) * (60.0f / 16777216.0f));
+        if (i % 5 == 0) depths.push_back(depths.back());
+    }
+    std::vector<float> want = depths, grid, wantGrid;
+    std::sort(want.begin(), want.end());
+    pixelDepthGrid(depths, {}, grid);
+    EXPECT_EQ(depths, want); // sorted in place
+    pixelDepthGrid(want, {}, wantGrid);
+    EXPECT_EQ(grid, wantGrid);
+    EXPECT_GT(grid.size(), 4u);
+}
+
 // The ray's segments in front of its hits as opaque grey surfaces, flattened.
 std::array<float, 4> flattenPixel(const std::vector<VolumeSegment>& segs,
                                   const std::vector<SurfaceHit>& hits) {
