@@ -173,10 +173,10 @@ void TileAccumulator::addHit(int x, int y, const Hit& h) {
         ph.id.push_back(h.id ? std::uint64_t(*h.id) : detail::kNoId);
         const std::array<float, 3> n =
             h.normal ? *h.normal : std::array<float, 3>{0.0f, 0.0f, 0.0f};
-        ph.normal.insert(ph.normal.end(), n.begin(), n.end());
+        for (float c : n) ph.normal.push_back(c);
         ph.alpha.push_back(h.alpha);
-        if (m.channelCount > 0)
-            ph.value.insert(ph.value.end(), h.values, h.values + m.channelCount);
+        // A few values a hit: pushed one by one (a range insert calls memmove for each hit).
+        for (int c = 0; c < m.channelCount; ++c) ph.value.push_back(h.values[c]);
         ++m.streamed;
         return;
     }
