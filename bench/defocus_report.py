@@ -133,33 +133,61 @@ def surface_section(rows, command, prefix):
     return text
 
 
-def fog_section(rows, command, prefix):
-    timed = [r for r in rows if "width" in r]
-    t0 = timed[0]
+FOG_TITLES = {"fog": "The default render",
+              "fog_cuts": "Rendered with the media cut at the depths 1.25^k (`deeprender --volume-depth-ratio 0.25`)"}
+
+
+def noise_ratio(rows):
+    """The deep defocus's (quality 8) mean error over the ground truth's own noise: (band, frame)."""
     noise = next((r for r in rows if r["method"] == "truth-noise"), None)
     best = next((r for r in rows if r["method"] == "deep-scatter" and r.get("quality") == 8), None)
-    ratio = ""
-    if noise and best and noise["edge_mean"] > 0:
-        ratio = (f" In the fog band the deep defocus (quality 8) is {best['edge_mean'] / noise['edge_mean']:.2f} times "
-                 f"the ground truth's own noise (mean), over the frame {best['mean'] / noise['mean']:.2f} times.")
-    text = [FOG_BEGIN, "",
-            header(command) + "the *fog band* is the frame's pixels where the input's volume samples give at least "
-            f"half the flattened luminance ({t0['band_pixels']:,} of {t0['width'] * t0['height']:,} pixels). "
-            "Times are for defocusing and flattening (CPU s is the process CPU time).", "",
-            f"{t0['width']} x {t0['height']} pixels, {t0['input_samples']:,} input samples (the renderer's volume depth "
-            f"grid), largest circle of confusion {t0['max_coc']:.2f} px (border band {t0['band']} px), "
-            f"{t0['threads']} thread(s); ground truth: the thin-lens render at 2x, box-averaged (256 lens samples a "
-            f"pixel). Pairs of volume samples of one pixel overlapping in depth with overlapping but different masks: "
+    if not noise or not best or noise["edge_mean"] <= 0 or noise["mean"] <= 0:
+        return None
+    return best["edge_mean"] / noise["edge_mean"], best["mean"] / noise["mean"]
+
+
+def fog_label_section(label, rows, prefix):
+    timed = [r for r in rows if "width" in r]
+    t0 = timed[0]
+    ratios = noise_ratio(rows)
+    ratio = "" if ratios is None else (
+        f" In the fog band the deep defocus (quality 8) is {ratios[0]:.2f} times the ground truth's own noise "
+        f"(mean), over the frame {ratios[1]:.2f} times.")
+    return [f"### {FOG_TITLES.get(label, label)}", "",
+            f"{t0['width']} x {t0['height']} pixels, {t0['input_samples']:,} input samples (the renderer's volume "
+            f"depth grid), largest circle of confusion {t0['max_coc']:.2f} px (border band {t0['band']} px), "
+            f"{t0['threads']} thread(s); fog band {t0['band_pixels']:,} of {t0['width'] * t0['height']:,} pixels. "
+            f"Pairs of volume samples of one pixel overlapping in depth with overlapping but different masks: "
             f"{t0.get('mixed_mask_pairs', 0):,}.{ratio}", "",
             quality_table(rows, "fog band"), "",
             "Output samples against the value tolerance (quality 8; the default is 0.02):", "",
             tolerance_table(timed, "fog band"), "",
-            f"![fog]({prefix}defocus-fog.png)", "",
+            f"![{label}]({prefix}defocus-{label}.png)", "",
             "Top: ground truth, deep defocus (quality 8), 2D depth-sliced with holes filled. Bottom: the pinhole "
             "input, |deep - truth| x 4, |2D - truth| x 4.", "",
-            f"![fog crop]({prefix}defocus-fog-edge.png)", "",
+            f"![{label} crop]({prefix}defocus-{label}-edge.png)", "",
             "The near shaft in front of the post, 3x: ground truth, deep defocus, 2D depth-sliced with holes filled, "
-            "2D depth-sliced plain.", "", FOG_END]
+            "2D depth-sliced plain.", ""]
+
+
+def fog_section(rows, command, prefix):
+    labels = []
+    for r in rows:
+        if r["label"] not in labels:
+            labels.append(r["label"])
+    text = [FOG_BEGIN, "",
+            header(command) + "the *fog band* is the frame's pixels where the input's volume samples give at least "
+            "half the flattened luminance. Times are for defocusing and flattening (CPU s is the process CPU time). "
+            "Ground truth: the thin-lens render at 2x, box-averaged (256 lens samples a pixel), the same for every "
+            "input.", ""]
+    ratios = [(label, noise_ratio([r for r in rows if r["label"] == label])) for label in labels]
+    if len(labels) > 1 and all(q is not None for _, q in ratios):
+        text += ["Fog band, deep defocus (quality 8) against the ground truth's noise: " +
+                 "; ".join(f"{FOG_TITLES.get(label, label).split(' (')[0].lower()} {q[0]:.2f}x" for label, q in ratios) +
+                 " (target: 2x).", ""]
+    for label in labels:
+        text += fog_label_section(label, [r for r in rows if r["label"] == label], prefix)
+    text.append(FOG_END)
     return text
 
 

@@ -8,9 +8,11 @@
 # bench_defocus compares the deep defocus at every quality level and a 2D depth-sliced defocus
 # of the flattened image with it. Then the same with fog (samples/scenes/defocus_fog_*.json: a lit
 # haze with gobo spots in front of and behind the focus plane; 160 x 90, ground truth at 2x: 256
-# lens samples a pixel). Environment: THREADS (default 1: CPU times comparable across machines),
-# OUT (default docs/defocus.md), PNG_DIR (the figures, default docs/results; OUT links them
-# relative to itself), RESULTS (keep the raw JSON lines there), PARTS (default "surface fog": which
+# lens samples a pixel), on two inputs against the same truths: the default render (label fog)
+# and one with the media cut at the depths 1.25^k (deeprender --volume-depth-ratio 0.25, label
+# fog_cuts). Environment: THREADS (default 1: CPU times comparable across machines), OUT (default
+# docs/defocus.md), PNG_DIR (the figures, default docs/results; OUT links them relative to
+# itself), RESULTS (keep the raw JSON lines there), PARTS (default "surface fog": which
 # validations to run; the page's section of a part not run is left as it is).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -49,10 +51,15 @@ done
 fi
 if [[ " $parts " == *" fog "* ]]; then
 $render "$scenes/defocus_fog_pinhole.json" -o "$tmp/fog_pinhole.exr" --aov id
+# The same input with the media cut at the depths 1.25^k, as for an element rendered for defocus.
+$render "$scenes/defocus_fog_pinhole.json" -o "$tmp/fog_cuts_pinhole.exr" --aov id --volume-depth-ratio 0.25
 $render "$scenes/defocus_fog_pinhole.json" --flat "$tmp/fog_pinhole_2x.exr" --resolution 320x180
 $render "$scenes/defocus_fog_lens.json" --flat "$tmp/fog_2x.exr" --resolution 320x180
 $render "$scenes/defocus_fog_lens.json" --flat "$tmp/fog_2x_seed1.exr" --resolution 320x180 --seed 1
 "$build/bin/bench_defocus" --label fog --scene "$scenes/defocus_fog_lens.json" --pinhole "$tmp/fog_pinhole.exr" \
+  --truth "$tmp/fog_2x.exr" --truth2 "$tmp/fog_2x_seed1.exr" --pinhole-truth "$tmp/fog_pinhole_2x.exr" \
+  --truth-scale 2 --band fog --threads "$threads" --png-dir "$png_dir" --crop 10,10,60,40 >>"$results"
+"$build/bin/bench_defocus" --label fog_cuts --scene "$scenes/defocus_fog_lens.json" --pinhole "$tmp/fog_cuts_pinhole.exr" \
   --truth "$tmp/fog_2x.exr" --truth2 "$tmp/fog_2x_seed1.exr" --pinhole-truth "$tmp/fog_pinhole_2x.exr" \
   --truth-scale 2 --band fog --threads "$threads" --png-dir "$png_dir" --crop 10,10,60,40 >>"$results"
 fi

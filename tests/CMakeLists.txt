@@ -73,3 +73,8 @@ add_test(NAME docs.links_self_test
 # The trade report marks the Pareto front (bench/trades_report.py on a small raw input).
 add_test(NAME bench.trades_report COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench/test_trades_report.sh)
 set_tests_properties(bench.trades_report PROPERTIES SKIP_RETURN_CODE 77)
+
+# The defocus report gives each fog input its own table and "times the noise" sentence
+# (bench/defocus_report.py on a small raw input with the labels fog and fog_cuts).
+add_test(NAME bench.defocus_report
+         COMMAND ${DEEP_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/bench/defocus_report_test.py)
