@@ -64,5 +64,10 @@ $render "$scenes/defocus_fog_lens.json" --flat "$tmp/fog_2x_seed1.exr" --resolut
   --truth-scale 2 --band fog --threads "$threads" --png-dir "$png_dir" --crop 10,10,60,40 >>"$results"
 fi
 set +x
-/usr/bin/python3 "$here/defocus_report.py" "$results" "$out" "THREADS=$threads bench/run_defocus.sh $(basename "$build")" \
+# The page's command names PARTS when it was given (a part not run keeps its section).
+parts_env=""
+if [ -n "${PARTS:-}" ]; then
+  if [[ "$PARTS" == *" "* ]]; then parts_env="PARTS=\"$PARTS\" "; else parts_env="PARTS=$PARTS "; fi
+fi
+/usr/bin/python3 "$here/defocus_report.py" "$results" "$out" "THREADS=$threads ${parts_env}bench/run_defocus.sh $(basename "$build")" \
   "$png_dir"
