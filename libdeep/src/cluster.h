@@ -459,6 +459,10 @@ public:
 private:
     void order(const PixelHits& hits);
     bool isValid(const PixelHits& hits, std::size_t i) const;
+    /// valid[i] = isValid(hits, i) for every hit, with NA alphas and NV values known (-1: the
+    /// layout's).
+    template <int NA, int NV>
+    void validate(const PixelHits& hits, std::vector<std::uint8_t>& valid) const;
     HitLayout layout_;
     CollapseOptions options_;
     GroupPlan plan_;

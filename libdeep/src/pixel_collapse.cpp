@@ -55,6 +55,25 @@ bool PixelCollapser::isValid(const PixelHits& hits, std::size_t i) const {
     return true;
 }
 
+template <int NA, int NV>
+void PixelCollapser::validate(const PixelHits& hits, std::vector<std::uint8_t>& valid) const {
+    const std::size_t n = hits.size();
+    const std::size_t na = NA >= 0 ? std::size_t(NA) : std::size_t(layout_.alphaCount),
+                      nv = NV >= 0 ? std::size_t(NV) : layout_.valueAlpha.size();
+    valid.resize(n);
+    const float *zf = hits.zf.data(), *zb = hits.zb.data();
+    const float *alpha = hits.alpha.data(), *value = hits.value.data();
+    // isValid's tests without early exits: each hit's in one pass of compares and ands.
+    for (std::size_t i = 0; i < n; ++i) {
+        bool ok = std::isfinite(zf[i]) & std::isfinite(zb[i]) & !(zb[i] < zf[i]) &
+                  !isAdditive(hits.flags[i]);
+        for (std::size_t a = 0; a < na; ++a)
+            ok &= alpha[i * na + a] >= 0.0f & alpha[i * na + a] <= 1.0f;
+        for (std::size_t v = 0; v < nv; ++v) ok &= std::isfinite(value[i * nv + v]);
+        valid[i] = ok;
+    }
+}
+
 void PixelCollapser::order(const PixelHits& hits) {
     keep_.clear();
     copied_.clear();
@@ -148,8 +167,10 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& input, PixelSamples& out
     meter_.start(options_.limits.maxStepsPerPixel);
     const PixelHits* binned = nullptr;
     if (binner_) {
-        valid_.resize(input.size());
-        for (std::size_t i = 0; i < input.size(); ++i) valid_[i] = isValid(input, i);
+        if (layout_.alphaCount == 1 && layout_.valueAlpha.size() == 3) // RGBA, unrolled
+            validate<1, 3>(input, valid_);
+        else
+            validate<-1, -1>(input, valid_);
         if (binner_->bin(input, valid_, layout_, options_, binned_, binnedSource_, meter_))
             binned = &binned_;
     }
