@@ -14,7 +14,9 @@ namespace deep::detail {
 /// log1p(-h) for the half bits h in [0, 0x3C00] (0x3C00 is 1: -inf).
 const double* halfLogTransmittances();
 
-inline double logTransmittance(float alpha) {
+/// logTransmittance(alpha) below with the table halfLogTransmittances() gave, for loops that
+/// look it up once.
+inline double logTransmittance(float alpha, const double* table) {
     const double al = std::clamp(double(alpha), 0.0, 1.0);
     if (!(al > 0.0 && al < 1.0))
         return al < 1.0 ? std::log1p(-al) : -HUGE_VAL; // zeros keep their sign
@@ -29,7 +31,11 @@ inline double logTransmittance(float alpha) {
         h = std::uint32_t(m);
         if (float(h) != m) return std::log1p(-al);
     }
-    return halfLogTransmittances()[h];
+    return table[h];
+}
+
+inline double logTransmittance(float alpha) {
+    return logTransmittance(alpha, halfLogTransmittances());
 }
 
 } // namespace deep::detail

@@ -118,12 +118,12 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
         std::sort(events_.begin(), events_.end(), byFirst);
-    // The backs by depth (the key's depth read back from its bits: the hit's ZBack), then the
-    // quantiles swept over fronts and backs merged on the fly (fronts first where depths tie,
-    // std::merge's order).
+    // The backs by depth (bucketed by the key's ordered bits: a monotone map of the key, so the
+    // order is the key's, without turning the bits back into a depth), then the quantiles swept
+    // over fronts and backs merged on the fly (fronts first where depths tie, std::merge's order).
     bucketSort(
         backKey_, keyScratch_, buckets_, [](std::uint64_t r) { return std::uint32_t(r >> 32); },
-        [](std::uint64_t r) { return double(orderedFloat(std::uint32_t(r >> 32))); });
+        [](std::uint64_t r) { return double(std::uint32_t(r >> 32)); });
     const std::size_t n = events_.size();
     sortedBacks_.clear();
     for (const std::uint64_t r : backKey_) sortedBacks_.push_back(backs_[std::uint32_t(r)]);
@@ -845,7 +845,7 @@ void VolumeBinner::write(const PixelHits& hits, int na, int nv, PixelHits& out,
         out.zb.push_back(std::max(float(g.zb), float(g.zf)));
         out.flags.push_back(hits.flags[hit]);
         out.id.push_back(hits.id[hit]);
-        out.normal.insert(out.normal.end(), 3, 0.0f);
+        out.normal.resize(out.normal.size() + 3); // zeros
         const double* sum = &groupSum_[g.sum];
         for (int c = 0; c < na; ++c)
             out.alpha.push_back(float(std::clamp(sum[c] / g.count, 0.0, 1.0)));
@@ -957,8 +957,8 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         return a < b;
     };
     if (oneKey) {
-        // By Z (buckets by depth, radix passes where they crowd), then the rest of the order
-        // where Zs tie: the one order `less` defines.
+        // By Z (buckets by Z's ordered bits, radix passes where they crowd), then the rest of
+        // the order where Zs tie: the one order `less` defines.
         // The records stay in place while 8-byte (Z bits, position) keys are sorted (the same
         // stable order), then move once.
         const auto front = [](const SortKey& k) { return std::uint32_t(k.depth >> 32); };
@@ -968,7 +968,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         bucketSort(
             frontKey_, keyScratch_, buckets_,
             [](std::uint64_t r) { return std::uint32_t(r >> 32); },
-            [](std::uint64_t r) { return double(orderedFloat(std::uint32_t(r >> 32))); });
+            [](std::uint64_t r) { return double(std::uint32_t(r >> 32)); });
         sortScratch_.resize(keys_.size());
         for (std::size_t k = 0; k < keys_.size(); ++k)
             sortScratch_[k] = keys_[std::uint32_t(frontKey_[k])];
@@ -988,6 +988,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     logT_.resize(cand_.size() * na);
     binned_.assign(hits.size(), 0);
     bits_.resize(cand_.size());
+    const double* halfLogT = halfLogTransmittances();
     for (std::size_t k = 0; k < cand_.size(); ++k) {
         const std::uint32_t i = keys_[k].hit;
         cand_[k] = i;
@@ -995,7 +996,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         const Mask m = effectiveMask(hits.mask[i]);
         bits_[k] = (m & (m - 1)) == 0 ? int(m != 0) : bitCount(m); // one bit: no count
         for (std::size_t a = 0; a < na; ++a)
-            logT_[k * na + a] = logTransmittance(hits.alpha[i * na + a]);
+            logT_[k * na + a] = logTransmittance(hits.alpha[i * na + a], halfLogT);
     }
     // Runs of touching or overlapping candidates; when no other hit lies inside one and the keys
     // would cluster the candidates into K or fewer, the clustering does well alone.
