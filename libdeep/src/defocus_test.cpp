@@ -694,3 +694,52 @@ TEST(Defocus, LightInFrontOfASurfaceDoesNotMergeBehindIt) {
                     pinhole.at(pinhole.findChannel(name), 6, 6), 1e-5)
             << name;
 }
+
+namespace {
+
+// A haze from 3 to 12 (alpha 0.6, colour premultiplied 0.3, 0.2, 0.1) over a grey wall at 12.5,
+// the same in every pixel: as `n` consecutive samples cut at the depths 3 (12 / 3)^(i / n), each
+// its part by the log law (the renderer's --volume-depth-ratio cuts), or as one thick sample.
+DeepImage uniformHaze(int w, int h, int n) {
+    const double zf = 3, zb = 12, alpha = 0.6;
+    const double colour[3] = {0.3, 0.2, 0.1};
+    std::vector<S> samples;
+    for (int i = 0; i < n; ++i) {
+        const double u = zf * std::pow(zb / zf, double(i) / n);
+        const double v = i + 1 == n ? zb : zf * std::pow(zb / zf, double(i + 1) / n);
+        const SplitAlpha p = splitSample(alpha, false, zf, zb, u, v);
+        samples.push_back({float(u), float(v), float(colour[0] * p.colorFactor),
+                           float(colour[1] * p.colorFactor), float(colour[2] * p.colorFactor),
+                           float(p.alpha), 0, kFlagsNone});
+    }
+    samples.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
+    return makeImage(w, h, std::vector<std::vector<S>>(std::size_t(w * h), samples));
+}
+
+} // namespace
+
+TEST(Defocus, UnslicedHazeOfManyThinSamplesKeepsItsColour) {
+    // A blur of a uniform image is the image itself, whatever number of samples the haze is cut
+    // into. Without slices every sample is scattered with its own CoC (1.6 to 2.9 px here):
+    // neighbouring pixels' pieces at the same depths add up side by side, and the pixel's own
+    // samples one behind the other composite, however many there are. Float rounding of the
+    // layer sums is about 1e-7 a value; 1e-5 is the bound. Until the fix, samples beyond a
+    // pixel's fourth were summed into its fourth layer (alpha added, capped at 1): with 32 the
+    // haze lost 27% of its red and the wall showed through.
+    const int w = 24, h = 8;
+    const DefocusCamera cam = cameraFor(w, 2.0, 12.0, 2.9);
+    DefocusOptions unsliced;
+    unsliced.volumeSlicePx = 0;
+    for (int n : {1, 4, 5, 32}) {
+        const DeepImage haze = uniformHaze(w, h, n);
+        const FlatImage pinhole = flatten(haze);
+        for (const DefocusOptions& o : {unsliced, DefocusOptions{}}) {
+            const FlatImage dof = defocusFlat(haze, cam, o);
+            for (const char* name : {"R", "G", "B", "A"})
+                for (int x : {6, 12, 17})
+                    EXPECT_NEAR(dof.at(dof.findChannel(name), x, 4),
+                                pinhole.at(pinhole.findChannel(name), x, 4), 1e-5)
+                        << name << " x " << x << ", " << n << " samples, slice " << o.volumeSlicePx;
+        }
+    }
+}
