@@ -57,6 +57,7 @@ struct SourceInfo {
     std::uint8_t parts = 0; // spread samples: 1 component, 2 where two lattices blend
     double exactWeight = 1; // kExact: the partial weight
     int slice = INT_MIN;    // thick volume samples: their slice of the blur grid
+    bool loose = false;     // a thick volume sample not cut into slices (see buildPixel)
     std::array<Component, 2> part;
 };
 
@@ -77,6 +78,7 @@ struct Entry {
     Flags key; // flags without the additive and partial-count bits
     std::uint32_t id;
     int slice;            // layers never join two slices of a volume
+    bool loose;           // SourceInfo::loose
     std::uint32_t window; // source pixel's index in the (2R+1)^2 window around the output pixel
     std::uint8_t cover;
     std::uint8_t cut;      // from a stack of several surfaces (lockStacks)
@@ -288,9 +290,12 @@ void Defocuser::setup(DefocusStats& stats) {
                     const double mid =
                         std::isinf(zb) ? double(zb) : 0.5 * (double(zf) + double(zb));
                     double k = camera_.cocScalePixels(mid);
-                    if (slices_.slicePx > 0 && !isHardSurface(image_.flags()[s]) && zb > zf &&
-                        std::isfinite(zb))
-                        in.slice = slices_.sliceOfScale(k);
+                    if (!isHardSurface(image_.flags()[s]) && zb > zf && std::isfinite(zb)) {
+                        if (slices_.slicePx > 0)
+                            in.slice = slices_.sliceOfScale(k);
+                        else
+                            in.loose = true;
+                    }
                     // A volume piece is blurred where its light is (the slice stays its middle's).
                     if (!scales_.empty() && !std::isnan(scales_[s])) k = scales_[s];
                     localMax = std::max(localMax, std::abs(k));
@@ -391,6 +396,7 @@ void Defocuser::collect(int x, int y, PixelWork& work) const {
                     e.key = image_.flags()[s] & ~(kFlagAdditive | kFlagPartialCountMask);
                     e.id = idOf(s);
                     e.slice = in.slice;
+                    e.loose = in.loose;
                     e.window = std::uint32_t((sy - y + R) * side + (sx - x + R));
                     e.cover = cover;
                     e.cut = alpha_ >= 0 && !cut_.empty() ? cut_[s] : 0;
@@ -760,34 +766,41 @@ void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
     // within the tolerance. Inside a run an entry strictly behind an entry of the same source
     // pixel with an overlapping mask (two surfaces along one pinhole ray) goes to a parallel
     // layer behind, the first of up to kSlots whose pixel it does not meet that way.
+    // Thick volume samples not cut into slices (loose) chain only where they overlap in depth:
+    // a haze's consecutive samples touch, and their pieces must composite one behind the other,
+    // not add up side by side; and one that would need a slot past the last begins a new run
+    // instead of being summed into the last slot (docs/defocus.md, "Volumes without slices").
     const float tol = o_.depthTolerance;
     float back = 0.0f;  // the run's farthest depth
     int slots = 0;      // parallel layers open in the run
     int firstLayer = 0; // layer number of the run's slot 0
     int layers = 0;
     work.layerOf.resize(entries.size());
+    auto openRun = [&](const Entry& e) {
+        if (++work.epoch == 0) { // wrapped: forget every stamp
+            std::fill(work.stamp.begin(), work.stamp.end(), 0u);
+            work.epoch = 1;
+        }
+        firstLayer = layers;
+        slots = 0;
+        back = e.zb;
+    };
+    auto touch = [&](std::size_t w) {
+        if (work.stamp[w] == work.epoch) return;
+        work.stamp[w] = work.epoch;
+        for (int k = 0; k < kSlots; ++k) {
+            work.stampMask[w * kSlots + std::size_t(k)] = 0;
+            work.stampBack[w * kSlots + std::size_t(k)] = -std::numeric_limits<float>::infinity();
+        }
+    };
     for (std::size_t i = 0; i < entries.size(); ++i) {
         const Entry& e = entries[i];
+        const bool near = e.loose ? e.zf < back : e.zf <= back + tol * std::abs(back);
         const bool chain = i > 0 && e.key == entries[i - 1].key && e.id == entries[i - 1].id &&
-                           e.slice == entries[i - 1].slice && e.zf <= back + tol * std::abs(back);
-        if (!chain) {
-            if (++work.epoch == 0) { // wrapped: forget every stamp
-                std::fill(work.stamp.begin(), work.stamp.end(), 0u);
-                work.epoch = 1;
-            }
-            firstLayer = layers;
-            slots = 0;
-            back = e.zb;
-        }
+                           e.slice == entries[i - 1].slice && near;
+        if (!chain) openRun(e);
         const std::size_t w = e.window;
-        if (work.stamp[w] != work.epoch) {
-            work.stamp[w] = work.epoch;
-            for (int k = 0; k < kSlots; ++k) {
-                work.stampMask[w * kSlots + std::size_t(k)] = 0;
-                work.stampBack[w * kSlots + std::size_t(k)] =
-                    -std::numeric_limits<float>::infinity();
-            }
-        }
+        touch(w);
         int slot = 0;
         if (chain && e.src == entries[i - 1].src && e.window == entries[i - 1].window) {
             slot = work.layerOf[i - 1] - firstLayer; // components of one footprint sum
@@ -798,6 +811,11 @@ void Defocuser::buildPixel(int x, int y, PixelWork& work, Output& out) const {
             while (slot < slots && (work.stampMask[w * kSlots + std::size_t(slot)] & e.mask) &&
                    (!additive || e.zf > work.stampBack[w * kSlots + std::size_t(slot)]))
                 ++slot;
+        }
+        if (slot == slots && slots == kSlots && e.loose) {
+            openRun(e);
+            touch(w);
+            slot = 0;
         }
         if (slot == slots) {
             if (slots < kSlots) {
