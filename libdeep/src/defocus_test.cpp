@@ -698,22 +698,43 @@ TEST(Defocus, LightInFrontOfASurfaceDoesNotMergeBehindIt) {
 namespace {
 
 // A haze from 3 to 12 (alpha 0.6, colour premultiplied 0.3, 0.2, 0.1) over a grey wall at 12.5,
-// the same in every pixel: as `n` consecutive samples cut at the depths 3 (12 / 3)^(i / n), each
-// its part by the log law (the renderer's --volume-depth-ratio cuts), or as one thick sample.
-DeepImage uniformHaze(int w, int h, int n) {
+// the same in every pixel: as one thick sample (n = 1) or as about n consecutive samples cut at
+// the depths 3 (12 / 3)^((i + o) / n), each its part by the log law (the renderer's
+// --volume-depth-ratio cuts); o = 0, or with `stagger` a third of a step more in each column of
+// three (x % 3 / 3), so that neighbouring columns' samples overlap in depth.
+DeepImage uniformHaze(int w, int h, int n, bool stagger = false) {
     const double zf = 3, zb = 12, alpha = 0.6;
     const double colour[3] = {0.3, 0.2, 0.1};
-    std::vector<S> samples;
-    for (int i = 0; i < n; ++i) {
-        const double u = zf * std::pow(zb / zf, double(i) / n);
-        const double v = i + 1 == n ? zb : zf * std::pow(zb / zf, double(i + 1) / n);
-        const SplitAlpha p = splitSample(alpha, false, zf, zb, u, v);
-        samples.push_back({float(u), float(v), float(colour[0] * p.colorFactor),
-                           float(colour[1] * p.colorFactor), float(colour[2] * p.colorFactor),
-                           float(p.alpha), 0, kFlagsNone});
+    std::vector<std::vector<S>> px(std::size_t(w * h));
+    for (int x = 0; x < w; ++x) {
+        const double o = stagger ? (x % 3) / 3.0 : 0.0;
+        std::vector<double> cuts = {zf};
+        for (int i = 1; i <= n; ++i) {
+            const double z = zf * std::pow(zb / zf, (i - 1 + o) / n);
+            if (z > cuts.back() && z < zb) cuts.push_back(z);
+        }
+        cuts.push_back(zb);
+        std::vector<S> samples;
+        for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+            const SplitAlpha p = splitSample(alpha, false, zf, zb, cuts[i], cuts[i + 1]);
+            samples.push_back({float(cuts[i]), float(cuts[i + 1]), float(colour[0] * p.colorFactor),
+                               float(colour[1] * p.colorFactor), float(colour[2] * p.colorFactor),
+                               float(p.alpha), 0, kFlagsNone});
+        }
+        samples.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
+        for (int y = 0; y < h; ++y) px[std::size_t(y * w + x)] = samples;
     }
-    samples.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
-    return makeImage(w, h, std::vector<std::vector<S>>(std::size_t(w * h), samples));
+    return makeImage(w, h, px);
+}
+
+// Largest difference over R, G, B and A between two images in row y, columns [x0, x1].
+double largestDifference(const FlatImage& a, const FlatImage& b, int y, int x0, int x1) {
+    double d = 0;
+    for (const char* name : {"R", "G", "B", "A"})
+        for (int x = x0; x <= x1; ++x)
+            d = std::max(d, double(std::abs(a.at(a.findChannel(name), x, y) -
+                                            b.at(b.findChannel(name), x, y))));
+    return d;
 }
 
 } // namespace
@@ -721,25 +742,41 @@ DeepImage uniformHaze(int w, int h, int n) {
 TEST(Defocus, UnslicedHazeOfManyThinSamplesKeepsItsColour) {
     // A blur of a uniform image is the image itself, whatever number of samples the haze is cut
     // into. Without slices every sample is scattered with its own CoC (1.6 to 2.9 px here):
-    // neighbouring pixels' pieces at the same depths add up side by side, and the pixel's own
+    // neighbouring pixels' pieces over the same depths add up side by side, and a pixel's
     // samples one behind the other composite, however many there are. Float rounding of the
-    // layer sums is about 1e-7 a value; 1e-5 is the bound. Until the fix, samples beyond a
-    // pixel's fourth were summed into its fourth layer (alpha added, capped at 1): with 32 the
-    // haze lost 27% of its red and the wall showed through.
+    // layer sums is about 1e-7 a value; 1e-5 is the bound. Added up in one layer instead (alpha
+    // summed, capped at 1), the 32 samples gave B 0.088 low (the haze 1.44 times too bright,
+    // the wall seen through 0.14 instead of 0.40), and 2 samples 2e-3 (far samples of pixels
+    // whose near ones do not reach the output pixel added beside those near ones).
     const int w = 24, h = 8;
     const DefocusCamera cam = cameraFor(w, 2.0, 12.0, 2.9);
     DefocusOptions unsliced;
     unsliced.volumeSlicePx = 0;
-    for (int n : {1, 4, 5, 32}) {
+    for (int n : {1, 2, 4, 5, 32}) {
         const DeepImage haze = uniformHaze(w, h, n);
         const FlatImage pinhole = flatten(haze);
-        for (const DefocusOptions& o : {unsliced, DefocusOptions{}}) {
-            const FlatImage dof = defocusFlat(haze, cam, o);
-            for (const char* name : {"R", "G", "B", "A"})
-                for (int x : {6, 12, 17})
-                    EXPECT_NEAR(dof.at(dof.findChannel(name), x, 4),
-                                pinhole.at(pinhole.findChannel(name), x, 4), 1e-5)
-                        << name << " x " << x << ", " << n << " samples, slice " << o.volumeSlicePx;
-        }
+        for (const DefocusOptions& o : {unsliced, DefocusOptions{}})
+            EXPECT_LT(largestDifference(defocusFlat(haze, cam, o), pinhole, 4, 4, 19), 1e-5)
+                << n << " samples, slice " << o.volumeSlicePx;
+    }
+}
+
+TEST(Defocus, UnslicedHazeCutDifferentlyInNeighbouringColumnsKeepsItsColour) {
+    // The haze of the test above, its cuts a third of a step apart in neighbouring columns:
+    // their samples overlap in depth and share one run of layers, more than four of a pixel, so
+    // a pixel's fifth sample begins a new run (summed into the fourth layer: 0.044 off with 8
+    // samples, 0.090 with 32). What is left is each thick sample's one CoC (about 2/n of the
+    // CoC range in depth a sample): measured 2.7e-4 with 8 samples, 2e-5 with 32.
+    const int w = 24, h = 8;
+    const DefocusCamera cam = cameraFor(w, 2.0, 12.0, 2.9);
+    DefocusOptions unsliced;
+    unsliced.volumeSlicePx = 0;
+    const std::pair<int, double> cases[] = {{8, 1e-3}, {32, 1e-4}};
+    for (const auto& [n, bound] : cases) {
+        const DeepImage haze = uniformHaze(w, h, n, true);
+        const FlatImage pinhole = flatten(haze);
+        EXPECT_LT(largestDifference(defocusFlat(haze, cam, unsliced), pinhole, 4, 4, 19), bound)
+            << n;
+        EXPECT_LT(largestDifference(defocusFlat(haze, cam), pinhole, 4, 4, 19), 1e-5) << n;
     }
 }
