@@ -78,11 +78,11 @@ struct Entry {
     Flags key; // flags without the additive and partial-count bits
     std::uint32_t id;
     int slice;            // layers never join two slices of a volume
-    bool loose;           // SourceInfo::loose
     std::uint32_t window; // source pixel's index in the (2R+1)^2 window around the output pixel
     std::uint8_t cover;
     std::uint8_t cut;      // from a stack of several surfaces (lockStacks)
     std::uint8_t part;     // which component of the sample
+    bool loose;            // SourceInfo::loose (in the padding before dxp: 48 bytes an entry)
     std::int16_t dxp, dyp; // output pixel minus source pixel
     std::size_t src;
     Mask mask; // effective mask (0 became full)
