@@ -16,6 +16,7 @@
 #include <deep/flags.h>
 #include <deep/mask.h>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -255,6 +256,12 @@ private:
     std::vector<std::uint32_t> joined_; // the last hit that joined each cluster (its anchor: none)
     std::vector<std::uint8_t> split_;
     ClusterList copy_;
+    // form(), while a pixel has at most kNeighbourClusters clusters: as bitsets of cluster
+    // indices, the clusters covering each subpixel and those sharing a subpixel with each cluster.
+    static constexpr std::size_t kNeighbourWords = 2, kNeighbourClusters = 64 * kNeighbourWords;
+    using ClusterSet = std::array<std::uint64_t, kNeighbourWords>;
+    std::array<ClusterSet, kSubpixelCount> cover_{};
+    std::vector<ClusterSet> neighbours_;
 };
 
 /// Splits clusters whose per-subpixel composites spread beyond the colour or alpha tolerance.

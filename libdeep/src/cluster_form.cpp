@@ -85,6 +85,11 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         }
         return false;
     };
+    // The clusters' neighbour sets, kept while there are few enough clusters for them.
+    bool sets = true;
+    ClusterSet coverP{}; // the clusters covering a subpixel of the current hit
+    cover_.fill(ClusterSet{});
+    neighbours_.clear();
     // The layering rule: with p in cluster k, k's range meets another cluster's range in a
     // subpixel they share exactly when their hits there meet.
     // A pair of clusters of which one took a hit since both exist passed this check then, and
@@ -95,8 +100,23 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         const Mask m = hits.mask[p], newMask = mask_[k] | m;
         const float newLo = std::min(lo_[k], zf), newHi = std::max(hi_[k], zb);
         meter.add(mask_.size());
-        for (std::size_t d = 0; d < mask_.size(); ++d) {
-            if (d == k) continue;
+        // The clusters sharing a subpixel with k or p, in index order (the meter's order).
+        ClusterSet near{};
+        if (sets)
+            for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                near[w] = (neighbours_[k][w] | coverP[w]) & ~(k / 64 == w ? 1ull << k % 64 : 0);
+        std::size_t w = 0;
+        Mask bits = near[0];
+        for (std::size_t d = sets ? 0 : std::size_t(-1);;) {
+            if (sets) {
+                while (!bits && ++w < kNeighbourWords) bits = near[w];
+                if (!bits) break;
+                d = 64 * w + std::size_t(lowestBit(bits));
+                bits &= bits - 1;
+            } else {
+                if (++d == mask_.size()) break;
+                if (d == k) continue;
+            }
             const Mask shared = mask_[d] & newMask;
             if (!shared || hi_[d] < newLo || lo_[d] > newHi) continue;
             meter.add(std::uint64_t(bitCount(shared)));
@@ -128,6 +148,11 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         const float zf = hits.zf[p], zb = hits.zb[p];
         const Flags f = hits.flags[p];
         const bool pOpaque = opaque(p);
+        coverP = ClusterSet{};
+        if (sets)
+            for (Mask b = hits.mask[p]; b; b &= b - 1)
+                for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                    coverP[w] |= cover_[std::size_t(lowestBit(b))][w];
         meter.add(1 + open_.size());
         if (depthKey) {
             std::size_t w = 0;
@@ -165,6 +190,19 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             open_.push_back(std::uint32_t(chosen));
         }
         const std::size_t k = chosen;
+        if (sets && k >= kNeighbourClusters) sets = false;
+        if (sets) {
+            if (k == neighbours_.size()) neighbours_.emplace_back();
+            for (Mask b = hits.mask[p] & ~mask_[k]; b; b &= b - 1) {
+                ClusterSet& c = cover_[std::size_t(lowestBit(b))];
+                for (std::size_t w = 0; w < kNeighbourWords; ++w) {
+                    neighbours_[k][w] |= c[w];
+                    for (Mask j = c[w]; j; j &= j - 1)
+                        neighbours_[64 * w + std::size_t(lowestBit(j))][k / 64] |= 1ull << k % 64;
+                }
+                c[k / 64] |= 1ull << k % 64;
+            }
+        }
         mask_[k] |= hits.mask[p];
         if (pOpaque) opaque_[k] |= hits.mask[p];
         lo_[k] = std::min(lo_[k], zf);

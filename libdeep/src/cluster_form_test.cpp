@@ -42,7 +42,10 @@ Range subRange(const OrderedHits& h, const std::vector<std::uint32_t>& c, int s,
 }
 
 // One cluster per member list, in opening order (absolute depth tolerance, no other keys).
-std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float tol) {
+// `steps`: the work the former's meter counts for the same sweep.
+std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float tol,
+                                                  std::uint64_t* steps = nullptr) {
+    std::uint64_t work = 0;
     std::vector<std::vector<std::uint32_t>> cl;
     std::vector<std::size_t> open;
     auto lo = [&](std::size_t k) { return h.zf[cl[k].front()]; };
@@ -63,6 +66,7 @@ std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float to
     };
     for (std::uint32_t p = 0; p < h.size(); ++p) {
         const float zf = h.zf[p], zb = h.zb[p];
+        work += 1 + open.size();
         open.erase(std::remove_if(open.begin(), open.end(),
                                   [&](std::size_t k) { return double(zf) - double(lo(k)) > tol; }),
                    open.end());
@@ -71,6 +75,7 @@ std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float to
             if (h.flags[cl[k].front()] != h.flags[p]) continue;
             if (double(std::max(hi(k), zb)) - double(std::min(zbMin(k), zb)) > tol) continue;
             bool ok = true;
+            work += std::uint64_t(bitCount(h.mask[p] & maskOf(k)));
             for (int s = 0; s < 64 && ok; ++s) {
                 if (!((h.mask[p] >> s) & 1u)) continue;
                 const Range r = subRange(h, cl[k], s);
@@ -81,10 +86,12 @@ std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float to
             }
             const float newLo = std::min(lo(k), zf), newHi = std::max(hi(k), zb);
             const Mask newMask = maskOf(k) | h.mask[p];
+            if (ok) work += cl.size();
             for (std::size_t d = 0; d < cl.size() && ok; ++d) {
                 if (d == k) continue;
                 const Mask shared = maskOf(d) & newMask;
                 if (!shared || hi(d) < newLo || lo(d) > newHi) continue;
+                work += std::uint64_t(bitCount(shared));
                 const bool meet = interacts(newLo, newHi, lo(d), hi(d));
                 for (int s = 0; s < 64 && ok; ++s) {
                     if (!((shared >> s) & 1u)) continue;
@@ -104,6 +111,7 @@ std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float to
         }
         cl[chosen].push_back(p);
     }
+    if (steps) *steps = work;
     return cl;
 }
 
@@ -147,7 +155,10 @@ TEST(ClusterForm, SameClustersAsTheFullLayeringCheck) {
         o.depthTolerance = tol;
         meter.start(0);
         former.form(h, o, out, meter);
-        const auto want = reference(h, tol);
+        std::uint64_t steps = 0;
+        const auto want = reference(h, tol, &steps);
+        // The clusters the layering check skips for good leave the work count as it was.
+        ASSERT_EQ(meter.steps(), steps) << "trial " << trial;
         ASSERT_EQ(out.clusters.size(), want.size()) << "trial " << trial;
         for (std::size_t c = 0; c < want.size(); ++c) {
             ASSERT_EQ(out.clusters[c].count, want[c].size()) << "trial " << trial;
@@ -161,4 +172,72 @@ TEST(ClusterForm, SameClustersAsTheFullLayeringCheck) {
     // Hits join clusters often and are turned away often.
     EXPECT_GT(merged, 500);
     EXPECT_GT(clusters, 4000) << merged;
+}
+
+// A closed cluster (out of the depth key's reach) whose far end reaches the later hits still
+// bounds them by the layering rule.
+TEST(ClusterForm, ClosedClusterReachingLaterHitsRefusesAJoin) {
+    OrderedHits h;
+    auto add = [&](Mask mask, float zf, float zb) {
+        h.hit.push_back(std::uint32_t(h.zf.size()));
+        h.mask.push_back(mask);
+        h.legacy.push_back(0);
+        h.zf.push_back(zf);
+        h.zb.push_back(zb);
+        h.flags.push_back(kFlagsNone);
+        h.id.push_back(kNoId);
+        h.normal.insert(h.normal.end(), {0.0f, 0.0f, 0.0f});
+        h.alpha.push_back(0.5f);
+    };
+    add(0b01, 0.0f, 3.0f); // one volume cluster over [0, 3], in subpixel 1 over [0.1, 2.9]
+    add(0b10, 0.1f, 2.9f);
+    add(0b10, 2.95f, 2.95f); // the volume cluster is closed from here
+    add(0b01, 3.0f, 3.0f);   // with the point before, meets [0, 3]; in subpixel 0 it only touches
+    add(0b01, 3.2f, 3.2f);   // past the volume's end: a cluster with the one before
+    KernelScratch scratch;
+    WorkMeter meter(scratch);
+    meter.start(0);
+    ClusterFormer former;
+    ClusterList out;
+    CollapseOptions o;
+    o.depthTolerance = 0.5f;
+    former.form(h, o, out, meter);
+    ASSERT_EQ(out.clusters.size(), 3u);
+    EXPECT_EQ(out.clusters[0].count, 2u);
+    EXPECT_EQ(out.clusters[1].count, 1u);
+    EXPECT_EQ(out.members(1)[0].position, 2u);
+    ASSERT_EQ(out.clusters[2].count, 2u);
+    EXPECT_EQ(out.members(2)[0].position, 3u);
+    EXPECT_EQ(out.members(2)[1].position, 4u);
+    std::uint64_t steps = 0;
+    EXPECT_EQ(reference(h, 0.5f, &steps).size(), 3u);
+    EXPECT_EQ(meter.steps(), steps);
+}
+
+// Pixels of more clusters than the former keeps neighbour sets for: the same clusters and work.
+TEST(ClusterForm, SameClustersPastTheNeighbourSets) {
+    std::mt19937 rng(11);
+    KernelScratch scratch;
+    WorkMeter meter(scratch);
+    ClusterFormer former;
+    ClusterList out;
+    std::size_t most = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+        const OrderedHits h = randomHits(rng, 300);
+        CollapseOptions o;
+        o.depthTolerance = 0.5f;
+        meter.start(0);
+        former.form(h, o, out, meter);
+        std::uint64_t steps = 0;
+        const auto want = reference(h, 0.5f, &steps);
+        ASSERT_EQ(out.clusters.size(), want.size()) << "trial " << trial;
+        for (std::size_t c = 0; c < want.size(); ++c) {
+            ASSERT_EQ(out.clusters[c].count, want[c].size()) << "trial " << trial;
+            for (std::size_t i = 0; i < want[c].size(); ++i)
+                ASSERT_EQ(out.members(c)[i].position, want[c][i]) << "trial " << trial;
+        }
+        EXPECT_EQ(meter.steps(), steps) << "trial " << trial;
+        most = std::max(most, want.size());
+    }
+    EXPECT_GT(most, 160u);
 }
