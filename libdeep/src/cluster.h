@@ -256,9 +256,10 @@ private:
     std::vector<std::uint32_t> joined_; // the last hit that joined each cluster (its anchor: none)
     std::vector<std::uint8_t> split_;
     ClusterList copy_;
-    // form(), while a pixel has at most kNeighbourClusters clusters: as bitsets of cluster
+    // form(), from kNeighboursFrom to kNeighbourClusters clusters a pixel: as bitsets of cluster
     // indices, the clusters covering each subpixel and those sharing a subpixel with each cluster.
     static constexpr std::size_t kNeighbourWords = 2, kNeighbourClusters = 64 * kNeighbourWords;
+    static constexpr std::size_t kNeighboursFrom = 24;
     using ClusterSet = std::array<std::uint64_t, kNeighbourWords>;
     std::array<ClusterSet, kSubpixelCount> cover_{};
     std::vector<ClusterSet> neighbours_;

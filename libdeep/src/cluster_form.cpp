@@ -85,11 +85,29 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         }
         return false;
     };
-    // The clusters' neighbour sets, kept while there are few enough clusters for them.
-    bool sets = true;
+    // The clusters' neighbour sets: built once a pixel has kNeighboursFrom clusters (with fewer
+    // the plain pass is as cheap), kept while it has at most kNeighbourClusters, and not used
+    // where most clusters share subpixels (a fog bin's cover all 64: they would skip little).
+    bool sets = false, built = false;
     ClusterSet coverP{}; // the clusters covering a subpixel of the current hit
-    cover_.fill(ClusterSet{});
-    neighbours_.clear();
+    auto buildSets = [&] {
+        built = true;
+        const std::size_t nc = mask_.size();
+        cover_.fill(ClusterSet{});
+        for (std::size_t d = 0; d < nc; ++d)
+            for (Mask b = mask_[d]; b; b &= b - 1)
+                cover_[std::size_t(lowestBit(b))][d / 64] |= 1ull << d % 64;
+        neighbours_.assign(nc, ClusterSet{});
+        std::size_t degrees = 0;
+        for (std::size_t d = 0; d < nc; ++d) {
+            for (Mask b = mask_[d]; b; b &= b - 1)
+                for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                    neighbours_[d][w] |= cover_[std::size_t(lowestBit(b))][w];
+            for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                degrees += std::size_t(bitCount(neighbours_[d][w]));
+        }
+        sets = 4 * degrees <= 3 * nc * nc;
+    };
     // The layering rule: with p in cluster k, k's range meets another cluster's range in a
     // subpixel they share exactly when their hits there meet.
     // A pair of clusters of which one took a hit since both exist passed this check then, and
@@ -188,19 +206,23 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             subHi_.resize(subHi_.size() + kSubpixelCount, -kInf);
             subCount_.resize(subCount_.size() + kSubpixelCount, 0);
             open_.push_back(std::uint32_t(chosen));
+            if (!built && mask_.size() == kNeighboursFrom) buildSets();
         }
         const std::size_t k = chosen;
         if (sets && k >= kNeighbourClusters) sets = false;
         if (sets) {
             if (k == neighbours_.size()) neighbours_.emplace_back();
+            // The clusters on k's new subpixels become its neighbours, and it theirs.
+            ClusterSet met{};
             for (Mask b = hits.mask[p] & ~mask_[k]; b; b &= b - 1) {
                 ClusterSet& c = cover_[std::size_t(lowestBit(b))];
-                for (std::size_t w = 0; w < kNeighbourWords; ++w) {
-                    neighbours_[k][w] |= c[w];
-                    for (Mask j = c[w]; j; j &= j - 1)
-                        neighbours_[64 * w + std::size_t(lowestBit(j))][k / 64] |= 1ull << k % 64;
-                }
+                for (std::size_t w = 0; w < kNeighbourWords; ++w) met[w] |= c[w];
                 c[k / 64] |= 1ull << k % 64;
+            }
+            for (std::size_t w = 0; w < kNeighbourWords; ++w) {
+                neighbours_[k][w] |= met[w];
+                for (Mask j = met[w]; j; j &= j - 1)
+                    neighbours_[64 * w + std::size_t(lowestBit(j))][k / 64] |= 1ull << k % 64;
             }
         }
         mask_[k] |= hits.mask[p];

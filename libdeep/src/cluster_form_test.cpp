@@ -117,15 +117,22 @@ std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float to
 
 // Hits on few subpixels and close depths, so that clusters share subpixels and meet often:
 // points, thin and thick volumes and surfaces, some opaque, in the total order (by Z).
-OrderedHits randomHits(std::mt19937& rng, int n) {
+// `depths` tenths of depth apart at most; `wide`: one to three of all 64 subpixels a hit, so that
+// few clusters share subpixels.
+OrderedHits randomHits(std::mt19937& rng, int n, int depths = 40, bool wide = false) {
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     std::vector<float> zf(n);
-    for (float& z : zf) z = std::round(u(rng) * 40.0f) / 10.0f;
+    for (float& z : zf) z = std::round(u(rng) * float(depths)) / 10.0f;
     std::sort(zf.begin(), zf.end());
     OrderedHits h;
     for (int i = 0; i < n; ++i) {
         h.hit.push_back(std::uint32_t(i));
-        h.mask.push_back((Mask(rng()) & 0x3f) | (Mask(1) << (rng() % 6)));
+        Mask mask = (Mask(rng()) & 0x3f) | (Mask(1) << (rng() % 6));
+        if (wide) {
+            mask = 0;
+            for (unsigned b = 0, nb = 1 + rng() % 3; b < nb; ++b) mask |= Mask(1) << (rng() % 64);
+        }
+        h.mask.push_back(mask);
         h.legacy.push_back(0);
         const float r = u(rng);
         const float thick = r < 0.4f ? 0.0f : std::round(u(rng) * 10.0f) / 10.0f;
@@ -240,4 +247,34 @@ TEST(ClusterForm, SameClustersPastTheNeighbourSets) {
         most = std::max(most, want.size());
     }
     EXPECT_GT(most, 160u);
+}
+
+// Pixels of many clusters that share few subpixels (where the former looks only at the clusters
+// sharing a subpixel with a join): the same clusters and work.
+TEST(ClusterForm, SameClustersWithTheNeighbourSets) {
+    std::mt19937 rng(13);
+    KernelScratch scratch;
+    WorkMeter meter(scratch);
+    ClusterFormer former;
+    ClusterList out;
+    int many = 0;
+    for (int trial = 0; trial < 40; ++trial) {
+        const OrderedHits h = randomHits(rng, 60 + 8 * trial, 30 + 10 * trial, true);
+        const float tol = (trial % 3 + 1) * 0.5f;
+        CollapseOptions o;
+        o.depthTolerance = tol;
+        meter.start(0);
+        former.form(h, o, out, meter);
+        std::uint64_t steps = 0;
+        const auto want = reference(h, tol, &steps);
+        ASSERT_EQ(out.clusters.size(), want.size()) << "trial " << trial;
+        for (std::size_t c = 0; c < want.size(); ++c) {
+            ASSERT_EQ(out.clusters[c].count, want[c].size()) << "trial " << trial;
+            for (std::size_t i = 0; i < want[c].size(); ++i)
+                ASSERT_EQ(out.members(c)[i].position, want[c][i]) << "trial " << trial;
+        }
+        EXPECT_EQ(meter.steps(), steps) << "trial " << trial;
+        many += want.size() >= 24;
+    }
+    EXPECT_GT(many, 30);
 }
