@@ -132,10 +132,9 @@ void HitPreclusters::fold(const deep::Hit& h) {
     f.alpha = h.alpha;
     f.cluster = std::uint32_t(c);
     f.hasNormal = h.normal.has_value();
-    foldedValues_.resize((i + 1) * std::size_t(valueCount_));
-    std::copy_n(h.values, valueCount_, &foldedValues_[i * std::size_t(valueCount_)]);
-    foldedNormals_.resize(3 * (i + 1));
-    if (h.normal) std::copy_n(h.normal->data(), 3, &foldedNormals_[3 * i]);
+    // Pushed one by one: a resize or a range insert is a call a hit for a few floats.
+    for (int v = 0; v < valueCount_; ++v) foldedValues_.push_back(h.values[v]);
+    for (int c = 0; c < 3; ++c) foldedNormals_.push_back(h.normal ? (*h.normal)[c] : 0.0f);
 }
 
 // Whether two depth ranges come within the depth tolerance of each other (the tolerance of the
