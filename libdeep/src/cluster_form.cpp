@@ -85,6 +85,29 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         }
         return false;
     };
+    // The clusters' neighbour sets: built once a pixel has kNeighboursFrom clusters (with fewer
+    // the plain pass is as cheap), kept while it has at most kNeighbourClusters, and not used
+    // where most clusters share subpixels (a fog bin's cover all 64: they would skip little).
+    bool sets = false, built = false;
+    ClusterSet coverP{}; // the clusters covering a subpixel of the current hit
+    auto buildSets = [&] {
+        built = true;
+        const std::size_t nc = mask_.size();
+        cover_.fill(ClusterSet{});
+        for (std::size_t d = 0; d < nc; ++d)
+            for (Mask b = mask_[d]; b; b &= b - 1)
+                cover_[std::size_t(lowestBit(b))][d / 64] |= 1ull << d % 64;
+        neighbours_.assign(nc, ClusterSet{});
+        std::size_t degrees = 0;
+        for (std::size_t d = 0; d < nc; ++d) {
+            for (Mask b = mask_[d]; b; b &= b - 1)
+                for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                    neighbours_[d][w] |= cover_[std::size_t(lowestBit(b))][w];
+            for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                degrees += std::size_t(bitCount(neighbours_[d][w]));
+        }
+        sets = 4 * degrees <= 3 * nc * nc;
+    };
     // The layering rule: with p in cluster k, k's range meets another cluster's range in a
     // subpixel they share exactly when their hits there meet.
     // A pair of clusters of which one took a hit since both exist passed this check then, and
@@ -95,8 +118,23 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         const Mask m = hits.mask[p], newMask = mask_[k] | m;
         const float newLo = std::min(lo_[k], zf), newHi = std::max(hi_[k], zb);
         meter.add(mask_.size());
-        for (std::size_t d = 0; d < mask_.size(); ++d) {
-            if (d == k) continue;
+        // The clusters sharing a subpixel with k or p, in index order (the meter's order).
+        ClusterSet near{};
+        if (sets)
+            for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                near[w] = (neighbours_[k][w] | coverP[w]) & ~(k / 64 == w ? 1ull << k % 64 : 0);
+        std::size_t w = 0;
+        Mask bits = near[0];
+        for (std::size_t d = sets ? 0 : std::size_t(-1);;) {
+            if (sets) {
+                while (!bits && ++w < kNeighbourWords) bits = near[w];
+                if (!bits) break;
+                d = 64 * w + std::size_t(lowestBit(bits));
+                bits &= bits - 1;
+            } else {
+                if (++d == mask_.size()) break;
+                if (d == k) continue;
+            }
             const Mask shared = mask_[d] & newMask;
             if (!shared || hi_[d] < newLo || lo_[d] > newHi) continue;
             meter.add(std::uint64_t(bitCount(shared)));
@@ -128,6 +166,11 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         const float zf = hits.zf[p], zb = hits.zb[p];
         const Flags f = hits.flags[p];
         const bool pOpaque = opaque(p);
+        coverP = ClusterSet{};
+        if (sets)
+            for (Mask b = hits.mask[p]; b; b &= b - 1)
+                for (std::size_t w = 0; w < kNeighbourWords; ++w)
+                    coverP[w] |= cover_[std::size_t(lowestBit(b))][w];
         meter.add(1 + open_.size());
         if (depthKey) {
             std::size_t w = 0;
@@ -163,8 +206,25 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             subHi_.resize(subHi_.size() + kSubpixelCount, -kInf);
             subCount_.resize(subCount_.size() + kSubpixelCount, 0);
             open_.push_back(std::uint32_t(chosen));
+            if (!built && mask_.size() == kNeighboursFrom) buildSets();
         }
         const std::size_t k = chosen;
+        if (sets && k >= kNeighbourClusters) sets = false;
+        if (sets) {
+            if (k == neighbours_.size()) neighbours_.emplace_back();
+            // The clusters on k's new subpixels become its neighbours, and it theirs.
+            ClusterSet met{};
+            for (Mask b = hits.mask[p] & ~mask_[k]; b; b &= b - 1) {
+                ClusterSet& c = cover_[std::size_t(lowestBit(b))];
+                for (std::size_t w = 0; w < kNeighbourWords; ++w) met[w] |= c[w];
+                c[k / 64] |= 1ull << k % 64;
+            }
+            for (std::size_t w = 0; w < kNeighbourWords; ++w) {
+                neighbours_[k][w] |= met[w];
+                for (Mask j = met[w]; j; j &= j - 1)
+                    neighbours_[64 * w + std::size_t(lowestBit(j))][k / 64] |= 1ull << k % 64;
+            }
+        }
         mask_[k] |= hits.mask[p];
         if (pOpaque) opaque_[k] |= hits.mask[p];
         lo_[k] = std::min(lo_[k], zf);
