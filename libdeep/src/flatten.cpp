@@ -1,5 +1,6 @@
 // flatten(): per pixel, sanitise and sort the samples, partition the 64 subpixels into groups
 // that see the same samples, composite each group once (composite_kernel), then filter.
+#include "composite_groups.h"
 #include "composite_kernel.h"
 #include "flatten_rows.h"
 #include "op_support.h"
@@ -110,8 +111,10 @@ struct PixelScratch {
     std::vector<Mask> touched; // per sample: the groups it covers, one bit a group
     std::vector<std::pair<std::uint64_t, std::uint32_t>> byDepth, byDepthScratch;
     std::vector<double> value; // per output channel
-    std::vector<double> groupColor;
+    std::vector<double> groupColor, groupColors;
     KernelScratch kernel;
+    detail::GroupScratch shared;
+    std::vector<detail::CompositeResult> groupResults;
     detail::DirectPrefix prefix;
     std::vector<std::uint32_t> prefixIndex;
     Counters counters;
@@ -249,6 +252,9 @@ public:
             if (s.additive[j]) partialFirst = 0;
         s.prefixIndex.resize(partialFirst);
 
+        bool anyAdditive = false;
+        for (std::size_t j = 0; j < n; ++j) anyAdditive = anyAdditive || s.additive[j];
+
         const std::size_t firstGroup = outMasks.size();
         outMasks.insert(outMasks.end(), s.groups.begin(), s.groups.end());
         outValues.resize(outValues.size() + s.groups.size() * std::size_t(nout_), 0.0f);
@@ -262,11 +268,30 @@ public:
             s.groupColor.resize(std::size_t(nc));
             // Without overlaps anywhere in the pixel, every subpixel group composites with plain
             // "over" straight from the loaded arrays (no index list; additive merging is a no-op).
-            const bool disjoint = detail::isDisjoint(
-                {s.zf.data(), s.zb.data(), s.alpha.data(), s.color.data(), s.kind.data(), nc}, n);
+            const SampleSet set0{s.zf.data(),    s.zb.data(),   s.alpha.data(),
+                                 s.color.data(), s.kind.data(), nc};
+            const bool disjoint = detail::isDisjoint(set0, n);
             // The samples in front of the first one with a partial mask are in every group and
             // come first in each group's index list: groups that take the direct analytic path
             // resume from that common part, computed once (the same arithmetic, the same bits).
+            // Points with partial masks in front of or among volumes that cover the whole pixel:
+            // every group in one pass (compositeGroups), when the per-group kernel could not
+            // reach the work limit (it counts at most one step per active sample, interval and
+            // group).
+            const std::size_t ng = s.groups.size();
+            if (!disjoint && steps == 0 && !anyAdditive && n <= detail::kGroupsMaxSamples &&
+                (!s.kernel.stepLimit || s.kernel.steps + ng * 2 * n * n <= s.kernel.stepLimit) &&
+                detail::groupsShareVolumes(set0, s.mask.data(), n)) {
+                s.groupResults.resize(ng);
+                s.groupColors.resize(ng * std::size_t(nc));
+                detail::compositeGroups(set0, s.mask.data(), n, s.groups.data(), ng,
+                                        s.groupColors.data(), s.groupResults.data(), s.kernel,
+                                        s.shared);
+                for (std::size_t g = 0; g < ng; ++g)
+                    store(firstGroup + g, ag, gi, s.groupColors.data() + g * std::size_t(nc),
+                          s.groupResults[g], outValues, zNearest);
+                continue;
+            }
             bool share = !disjoint && steps == 0 && s.groups.size() > 1 && partialFirst > 0;
             s.prefix.valid = false;
             bool prefixDone = false;
@@ -305,12 +330,7 @@ public:
                                                    detail::stepsOverLimit(e.limit));
                     }
                 }
-                float* v = outValues.data() + (firstGroup + g) * std::size_t(nout_);
-                for (int c = 0; c < nc; ++c)
-                    v[ag.outputs[std::size_t(c)]] = saturate(s.groupColor[std::size_t(c)]);
-                if (ag.alphaOutput >= 0)
-                    v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
-                if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
+                store(firstGroup + g, ag, gi, s.groupColor.data(), res, outValues, zNearest);
             }
         }
         if (plan_.zOutput >= 0)
@@ -322,6 +342,16 @@ public:
     int outputCount() const { return nout_; }
 
 private:
+    // One subpixel group's composite of alpha group gi into its output values.
+    void store(std::size_t outGroup, const AlphaGroup& ag, std::size_t gi, const double* color,
+               const detail::CompositeResult& res, std::vector<float>& outValues,
+               double& zNearest) const {
+        float* v = outValues.data() + outGroup * std::size_t(nout_);
+        for (std::size_t c = 0; c < ag.outputs.size(); ++c) v[ag.outputs[c]] = saturate(color[c]);
+        if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
+        if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
+    }
+
     // s.order stably by (front, back): radix passes on the depths' bits (-0 as +0, so that ties
     // are the comparison's ties), the same permutation as std::stable_sort with that comparison.
     template <typename Front, typename Back>

@@ -1,0 +1,205 @@
+#include "composite_groups.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace deep::detail {
+namespace {
+
+constexpr std::uint64_t kFull = ~std::uint64_t(0);
+
+// exp(-S) and J0 = (1 - exp(-S)) / S with one call to libm: expm1 where exp(-S) is near 1 (so
+// 1 - exp(-S) keeps its digits), exp where it is at most 1/2 (the difference is then exact to
+// rounding).
+inline double intervalIntegral(double S, double& expMinusS) {
+    if (!(S > 0.0)) {
+        expMinusS = 1.0;
+        return 1.0;
+    }
+    if (S < 0.6931471805599453) {
+        const double em = std::expm1(-S);
+        expMinusS = 1.0 + em;
+        return -em / S;
+    }
+    expMinusS = std::exp(-S);
+    return (1.0 - expMinusS) / S;
+}
+
+// Sorted distinct fronts and backs of set[0..count) (fronts ascending) into sc.depths.
+void mergedBoundaries(const SampleSet& set, std::size_t count, GroupScratch& sc) {
+    auto& backs = sc.backs;
+    backs.clear();
+    for (std::size_t j = 0; j < count; ++j)
+        if (set.zb[j] != set.zf[j]) backs.push_back(set.zb[j]);
+    for (std::size_t k = 1; k < backs.size(); ++k) { // few, mostly in order already
+        const double b = backs[k];
+        std::size_t p = k;
+        while (p > 0 && backs[p - 1] > b) {
+            backs[p] = backs[p - 1];
+            --p;
+        }
+        backs[p] = b;
+    }
+    auto& depths = sc.depths;
+    depths.resize(count + backs.size());
+    std::size_t f = 0, b = 0, n = 0;
+    auto put = [&](double z) {
+        if (n == 0 || depths[n - 1] != z) depths[n++] = z;
+    };
+    while (f < count && b < backs.size()) {
+        if (set.zf[f] <= backs[b])
+            put(set.zf[f++]);
+        else
+            put(backs[b++]);
+    }
+    for (; f < count; ++f) put(set.zf[f]);
+    for (; b < backs.size(); ++b) put(backs[b]);
+    depths.resize(n);
+}
+
+} // namespace
+
+bool groupsShareVolumes(const SampleSet& set, const std::uint64_t* masks, std::size_t count) {
+    for (std::size_t j = 0; j < count; ++j)
+        if (set.zb[j] != set.zf[j] && (isHard(set.kind[j]) || masks[j] != kFull)) return false;
+    return true;
+}
+
+void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size_t count,
+                     const std::uint64_t* groups, std::size_t groupCount, double* colorOut,
+                     CompositeResult* results, KernelScratch& kernel, GroupScratch& sc) {
+    const int nc = set.colorCount;
+    const std::size_t ng = groupCount;
+    const std::uint64_t all = ng >= 64 ? kFull : (std::uint64_t(1) << ng) - 1;
+    std::fill(colorOut, colorOut + ng * std::size_t(nc), 0.0);
+    sc.acc.assign(ng, Accum{});
+
+    // The groups each sample covers, and each volume's absorption and emission per unit depth.
+    std::uint8_t groupOf[64];
+    for (std::size_t g = 0; g < ng; ++g)
+        for (std::uint64_t m = groups[g]; m; m &= m - 1)
+            groupOf[__builtin_ctzll(m)] = std::uint8_t(g);
+    sc.touched.resize(count);
+    sc.rate.resize(count);
+    sc.litRate.resize(count);
+    sc.emission.resize(count * std::size_t(nc));
+    for (std::size_t j = 0; j < count; ++j) {
+        const std::uint64_t m = masks[j];
+        std::uint64_t t = 0;
+        if (m == kFull)
+            t = all;
+        else
+            for (std::uint64_t b = m; b; b &= b - 1)
+                t |= std::uint64_t(1) << groupOf[__builtin_ctzll(b)];
+        sc.touched[j] = t;
+        if (set.zb[j] == set.zf[j]) continue;
+        const double L = set.zb[j] - set.zf[j], a = set.alpha[j];
+        const double od = opticalDepth(a); // finite: log samples of alpha 1 are points
+        const double k = od / L;
+        const double e = a > 0.0 ? (od / a) / L : 1.0 / L; // emission of colour c: col[c] * e
+        const bool matte = isMatte(set.kind[j]);
+        sc.rate[j] = k;
+        sc.litRate[j] = matte ? 0.0 : k;
+        for (int c = 0; c < nc; ++c)
+            sc.emission[j * std::size_t(nc) + std::size_t(c)] =
+                matte ? 0.0 : set.color[j * std::size_t(nc) + std::size_t(c)] * e;
+    }
+
+    mergedBoundaries(set, count, sc);
+    const auto& depths = sc.depths;
+    auto& active = sc.active;
+    auto& points = sc.points;
+    active.clear();
+    double R = 0.0, litR = 0.0, C[16];
+    std::vector<double> wide; // more colour channels than C holds
+    double* sum = nc <= 16 ? C : (wide.resize(std::size_t(nc)), wide.data());
+    std::uint64_t live = all; // groups whose transmittance is still above 0
+    std::uint64_t steps = 0;
+    std::size_t next = 0;
+    for (std::size_t d = 0; d < depths.size() && live; ++d) {
+        const double z = depths[d];
+        bool changed = false;
+        {
+            std::size_t w = 0;
+            for (std::size_t q = 0; q < active.size(); ++q)
+                if (set.zb[active[q]] > z) active[w++] = active[q];
+            changed = w != active.size();
+            active.resize(w);
+        }
+        points.clear();
+        while (next < count && set.zf[next] == z) {
+            const std::size_t j = next++;
+            for (std::uint64_t t = sc.touched[j] & live; t; t &= t - 1)
+                noteFront(sc.acc[std::size_t(__builtin_ctzll(t))], z, set.alpha[j], set.kind[j]);
+            if (set.zb[j] == z) {
+                points.push_back(std::uint32_t(j));
+            } else {
+                active.push_back(std::uint32_t(j));
+                changed = true;
+            }
+        }
+        if (points.size() == 1) {
+            const std::size_t j = points[0];
+            for (std::uint64_t t = sc.touched[j] & live; t; t &= t - 1) {
+                const std::size_t g = std::size_t(__builtin_ctzll(t));
+                compositeCoincident(sc.acc[g], 1, &set.alpha[j], &set.color[j * std::size_t(nc)],
+                                    &set.kind[j], nc, colorOut + g * std::size_t(nc));
+            }
+        } else if (!points.empty()) {
+            for (std::uint64_t t = live; t; t &= t - 1) {
+                const std::size_t g = std::size_t(__builtin_ctzll(t));
+                sc.pieceAlpha.clear();
+                sc.pieceColor.clear();
+                sc.pieceKind.clear();
+                for (const std::uint32_t j : points) {
+                    if (!(sc.touched[j] >> g & 1)) continue;
+                    sc.pieceAlpha.push_back(set.alpha[j]);
+                    sc.pieceKind.push_back(set.kind[j]);
+                    sc.pieceColor.insert(sc.pieceColor.end(), &set.color[j * std::size_t(nc)],
+                                         &set.color[(j + 1) * std::size_t(nc)]);
+                }
+                compositeCoincident(sc.acc[g], sc.pieceAlpha.size(), sc.pieceAlpha.data(),
+                                    sc.pieceColor.data(), sc.pieceKind.data(), nc,
+                                    colorOut + g * std::size_t(nc));
+            }
+        }
+        if (!points.empty())
+            for (std::uint64_t t = live; t; t &= t - 1) {
+                const std::size_t g = std::size_t(__builtin_ctzll(t));
+                if (!(sc.acc[g].T > 0.0)) live &= ~(std::uint64_t(1) << g);
+            }
+        if (changed) {
+            R = litR = 0.0;
+            std::fill(sum, sum + nc, 0.0);
+            for (const std::uint32_t j : active) {
+                R += sc.rate[j];
+                litR += sc.litRate[j];
+                const double* e = &sc.emission[j * std::size_t(nc)];
+                for (int c = 0; c < nc; ++c) sum[c] += e[c];
+            }
+        }
+        if (active.empty() || d + 1 >= depths.size() || !live) continue;
+        const double dz = depths[d + 1] - z;
+        double keep;
+        const double w = intervalIntegral(dz * R, keep) * dz;
+        const double da = w * litR;
+        steps += active.size() * std::uint64_t(__builtin_popcountll(live));
+        for (std::uint64_t t = live; t; t &= t - 1) {
+            const std::size_t g = std::size_t(__builtin_ctzll(t));
+            Accum& acc = sc.acc[g];
+            double* out = colorOut + g * std::size_t(nc);
+            const double Tw = acc.T * w;
+            for (int c = 0; c < nc; ++c) out[c] += Tw * sum[c];
+            acc.alpha += acc.T * da;
+            acc.T *= keep;
+            if (!(acc.T > 0.0)) live &= ~(std::uint64_t(1) << g);
+        }
+    }
+    kernel.steps += steps;
+    for (std::size_t g = 0; g < ng; ++g) {
+        results[g].alpha = sc.acc[g].alpha;
+        results[g].zNearest = sc.acc[g].zNearest;
+    }
+}
+
+} // namespace deep::detail
