@@ -60,43 +60,44 @@ void mergedBoundaries(const SampleSet& set, std::size_t count, GroupScratch& sc)
 } // namespace
 
 bool groupsShareVolumes(const SampleSet& set, const std::uint64_t* masks, std::size_t count) {
+    bool other = false; // branch-free: points and volumes alternate
     for (std::size_t j = 0; j < count; ++j)
-        if (set.zb[j] != set.zf[j] && (isHard(set.kind[j]) || masks[j] != kFull)) return false;
-    return true;
+        other |= (set.zb[j] != set.zf[j]) & (isHard(set.kind[j]) | (masks[j] != kFull));
+    return !other;
 }
 
-void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size_t count,
-                     const std::uint64_t* groups, std::size_t groupCount, double* colorOut,
-                     CompositeResult* results, KernelScratch& kernel, GroupScratch& sc) {
-    const int nc = set.colorCount;
+namespace {
+
+// compositeGroups() for NC colour channels (NC = 0: set.colorCount of them), so that the colour
+// loops of the common counts have constant bounds and their sums stay in registers.
+template <int NC>
+void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t count,
+               const std::uint64_t* groups, std::size_t groupCount, double* colorOut,
+               CompositeResult* results, KernelScratch& kernel, GroupScratch& sc) {
+    const int nc = NC > 0 ? NC : set.colorCount;
     const std::size_t ng = groupCount;
     const std::uint64_t all = ng >= 64 ? kFull : (std::uint64_t(1) << ng) - 1;
     std::fill(colorOut, colorOut + ng * std::size_t(nc), 0.0);
     sc.acc.assign(ng, Accum{});
 
     // The groups each sample covers, and each volume's absorption and emission per unit depth.
-    std::uint8_t groupOf[64];
-    for (std::size_t g = 0; g < ng; ++g)
-        for (std::uint64_t m = groups[g]; m; m &= m - 1)
-            groupOf[__builtin_ctzll(m)] = std::uint8_t(g);
     sc.touched.resize(count);
     sc.rate.resize(count);
     sc.litRate.resize(count);
     sc.emission.resize(count * std::size_t(nc));
     for (std::size_t j = 0; j < count; ++j) {
         const std::uint64_t m = masks[j];
-        std::uint64_t t = 0;
-        if (m == kFull)
-            t = all;
-        else
-            for (std::uint64_t b = m; b; b &= b - 1)
-                t |= std::uint64_t(1) << groupOf[__builtin_ctzll(b)];
+        std::uint64_t t = all;
+        if (m != kFull) {
+            t = 0;
+            for (std::size_t g = 0; g < ng; ++g) t |= std::uint64_t((m & groups[g]) != 0) << g;
+        }
         sc.touched[j] = t;
         if (set.zb[j] == set.zf[j]) continue;
-        const double L = set.zb[j] - set.zf[j], a = set.alpha[j];
+        const double invL = 1.0 / (set.zb[j] - set.zf[j]), a = set.alpha[j];
         const double od = opticalDepth(a); // finite: log samples of alpha 1 are points
-        const double k = od / L;
-        const double e = a > 0.0 ? (od / a) / L : 1.0 / L; // emission of colour c: col[c] * e
+        const double k = od * invL;
+        const double e = a > 0.0 ? (od / a) * invL : invL; // emission of colour c: col[c] * e
         const bool matte = isMatte(set.kind[j]);
         sc.rate[j] = k;
         sc.litRate[j] = matte ? 0.0 : k;
@@ -110,21 +111,35 @@ void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size
     auto& active = sc.active;
     auto& points = sc.points;
     active.clear();
-    double R = 0.0, litR = 0.0, C[16];
-    std::vector<double> wide; // more colour channels than C holds
-    double* sum = nc <= 16 ? C : (wide.resize(std::size_t(nc)), wide.data());
+    double R = 0.0, litR = 0.0;
+    double fixed[NC > 0 ? NC : 1] = {};
+    std::vector<double> wide; // any number of colour channels
+    if (NC == 0) wide.assign(std::size_t(nc), 0.0);
+    double* sum = NC > 0 ? fixed : wide.data();
     std::uint64_t live = all; // groups whose transmittance is still above 0
     std::uint64_t steps = 0;
     std::size_t next = 0;
     for (std::size_t d = 0; d < depths.size() && live; ++d) {
         const double z = depths[d];
-        bool changed = false;
+        bool retired = false;
         {
             std::size_t w = 0;
             for (std::size_t q = 0; q < active.size(); ++q)
                 if (set.zb[active[q]] > z) active[w++] = active[q];
-            changed = w != active.size();
+            retired = w != active.size();
             active.resize(w);
+        }
+        // The sums over the active volumes in their order: recomputed when one ended (no
+        // cancellation), extended when one starts (the same operations as recomputing).
+        if (retired) {
+            R = litR = 0.0;
+            for (int c = 0; c < nc; ++c) sum[c] = 0.0;
+            for (const std::uint32_t j : active) {
+                R += sc.rate[j];
+                litR += sc.litRate[j];
+                const double* e = &sc.emission[j * std::size_t(nc)];
+                for (int c = 0; c < nc; ++c) sum[c] += e[c];
+            }
         }
         points.clear();
         while (next < count && set.zf[next] == z) {
@@ -135,15 +150,26 @@ void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size
                 points.push_back(std::uint32_t(j));
             } else {
                 active.push_back(std::uint32_t(j));
-                changed = true;
+                R += sc.rate[j];
+                litR += sc.litRate[j];
+                const double* e = &sc.emission[j * std::size_t(nc)];
+                for (int c = 0; c < nc; ++c) sum[c] += e[c];
             }
         }
         if (points.size() == 1) {
             const std::size_t j = points[0];
             for (std::uint64_t t = sc.touched[j] & live; t; t &= t - 1) {
+                // compositeCoincident() of one piece
                 const std::size_t g = std::size_t(__builtin_ctzll(t));
-                compositeCoincident(sc.acc[g], 1, &set.alpha[j], &set.color[j * std::size_t(nc)],
-                                    &set.kind[j], nc, colorOut + g * std::size_t(nc));
+                Accum& acc = sc.acc[g];
+                const double a = set.alpha[j];
+                if (!isMatte(set.kind[j])) {
+                    const double* col = &set.color[j * std::size_t(nc)];
+                    double* out = colorOut + g * std::size_t(nc);
+                    for (int c = 0; c < nc; ++c) out[c] += acc.T * col[c];
+                    acc.alpha += acc.T * a;
+                }
+                acc.T *= 1.0 - a;
             }
         } else if (!points.empty()) {
             for (std::uint64_t t = live; t; t &= t - 1) {
@@ -168,16 +194,6 @@ void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size
                 const std::size_t g = std::size_t(__builtin_ctzll(t));
                 if (!(sc.acc[g].T > 0.0)) live &= ~(std::uint64_t(1) << g);
             }
-        if (changed) {
-            R = litR = 0.0;
-            std::fill(sum, sum + nc, 0.0);
-            for (const std::uint32_t j : active) {
-                R += sc.rate[j];
-                litR += sc.litRate[j];
-                const double* e = &sc.emission[j * std::size_t(nc)];
-                for (int c = 0; c < nc; ++c) sum[c] += e[c];
-            }
-        }
         if (active.empty() || d + 1 >= depths.size() || !live) continue;
         const double dz = depths[d + 1] - z;
         double keep;
@@ -199,6 +215,27 @@ void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size
     for (std::size_t g = 0; g < ng; ++g) {
         results[g].alpha = sc.acc[g].alpha;
         results[g].zNearest = sc.acc[g].zNearest;
+    }
+}
+
+} // namespace
+
+void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size_t count,
+                     const std::uint64_t* groups, std::size_t groupCount, double* colorOut,
+                     CompositeResult* results, KernelScratch& kernel, GroupScratch& scratch) {
+    switch (set.colorCount) {
+    case 1:
+        return groupPass<1>(set, masks, count, groups, groupCount, colorOut, results, kernel,
+                            scratch);
+    case 3:
+        return groupPass<3>(set, masks, count, groups, groupCount, colorOut, results, kernel,
+                            scratch);
+    case 4:
+        return groupPass<4>(set, masks, count, groups, groupCount, colorOut, results, kernel,
+                            scratch);
+    default:
+        return groupPass<0>(set, masks, count, groups, groupCount, colorOut, results, kernel,
+                            scratch);
     }
 }
 
