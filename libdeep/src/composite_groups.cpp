@@ -25,38 +25,6 @@ inline double intervalIntegral(double S, double& expMinusS) {
     return (1.0 - expMinusS) / S;
 }
 
-// Sorted distinct fronts and backs of set[0..count) (fronts ascending) into sc.depths.
-void mergedBoundaries(const SampleSet& set, std::size_t count, GroupScratch& sc) {
-    auto& backs = sc.backs;
-    backs.clear();
-    for (std::size_t j = 0; j < count; ++j)
-        if (set.zb[j] != set.zf[j]) backs.push_back(set.zb[j]);
-    for (std::size_t k = 1; k < backs.size(); ++k) { // few, mostly in order already
-        const double b = backs[k];
-        std::size_t p = k;
-        while (p > 0 && backs[p - 1] > b) {
-            backs[p] = backs[p - 1];
-            --p;
-        }
-        backs[p] = b;
-    }
-    auto& depths = sc.depths;
-    depths.resize(count + backs.size());
-    std::size_t f = 0, b = 0, n = 0;
-    auto put = [&](double z) {
-        if (n == 0 || depths[n - 1] != z) depths[n++] = z;
-    };
-    while (f < count && b < backs.size()) {
-        if (set.zf[f] <= backs[b])
-            put(set.zf[f++]);
-        else
-            put(backs[b++]);
-    }
-    for (; f < count; ++f) put(set.zf[f]);
-    for (; b < backs.size(); ++b) put(backs[b]);
-    depths.resize(n);
-}
-
 } // namespace
 
 bool groupsShareVolumes(const SampleSet& set, const std::uint64_t* masks, std::size_t count) {
@@ -106,8 +74,8 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
                 matte ? 0.0 : set.color[j * std::size_t(nc) + std::size_t(c)] * e;
     }
 
-    mergedBoundaries(set, count, sc);
-    const auto& depths = sc.depths;
+    // The events in depth order without a list of them: the next depth is the nearer of the
+    // next front and the nearest back of the active volumes (the fronts are in order).
     auto& active = sc.active;
     auto& points = sc.points;
     active.clear();
@@ -119,13 +87,18 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
     std::uint64_t live = all; // groups whose transmittance is still above 0
     std::uint64_t steps = 0;
     std::size_t next = 0;
-    for (std::size_t d = 0; d < depths.size() && live; ++d) {
-        const double z = depths[d];
+    for (double z = count ? set.zf[0] : kInf; live && (next < count || !active.empty());) {
+        double nearestBack = kInf;
         bool retired = false;
         {
             std::size_t w = 0;
-            for (std::size_t q = 0; q < active.size(); ++q)
-                if (set.zb[active[q]] > z) active[w++] = active[q];
+            for (std::size_t q = 0; q < active.size(); ++q) {
+                const double b = set.zb[active[q]];
+                if (b > z) {
+                    active[w++] = active[q];
+                    nearestBack = std::min(nearestBack, b);
+                }
+            }
             retired = w != active.size();
             active.resize(w);
         }
@@ -150,6 +123,7 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
                 points.push_back(std::uint32_t(j));
             } else {
                 active.push_back(std::uint32_t(j));
+                nearestBack = std::min(nearestBack, set.zb[j]);
                 R += sc.rate[j];
                 litR += sc.litRate[j];
                 const double* e = &sc.emission[j * std::size_t(nc)];
@@ -194,8 +168,12 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
                 const std::size_t g = std::size_t(__builtin_ctzll(t));
                 if (!(sc.acc[g].T > 0.0)) live &= ~(std::uint64_t(1) << g);
             }
-        if (active.empty() || d + 1 >= depths.size() || !live) continue;
-        const double dz = depths[d + 1] - z;
+        const double z1 = std::min(next < count ? set.zf[next] : kInf, nearestBack);
+        if (active.empty() || !live) { // (with active volumes z1 is finite: their backs are)
+            z = z1;
+            continue;
+        }
+        const double dz = z1 - z;
         double keep;
         const double w = intervalIntegral(dz * R, keep) * dz;
         const double da = w * litR;
@@ -210,6 +188,7 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
             acc.T *= keep;
             if (!(acc.T > 0.0)) live &= ~(std::uint64_t(1) << g);
         }
+        z = z1;
     }
     kernel.steps += steps;
     for (std::size_t g = 0; g < ng; ++g) {

@@ -15,8 +15,8 @@ namespace {
 constexpr std::uint64_t kFull = ~std::uint64_t(0);
 
 // A pixel as the production frames hold it: log volumes over the whole pixel, points (hard or
-// not, some mattes) with partial masks, on a coarse depth grid so that fronts, backs and points
-// coincide often; alpha 0 and 1 among them. Sorted by (zf, zb).
+// not, some mattes, a few at +inf) with partial masks, on a coarse depth grid so that fronts, backs
+// and points coincide often; alpha 0 and 1 among them. Sorted by (zf, zb).
 struct RandomPixel {
     std::vector<double> zf, zb, a, col;
     std::vector<std::uint8_t> kind;
@@ -41,6 +41,7 @@ struct RandomPixel {
             r.a = u(rng) < 0.06 ? 1.0 : u(rng) < 0.06 ? 0.0 : u(rng);
             r.kind = std::uint8_t((point && u(rng) < 0.7 ? kKindHard : 0) |
                                   (u(rng) < 0.1 ? kKindMatte : 0));
+            if (point && u(rng) < 0.03) r.zf = HUGE_VAL; // a point at +inf is still composited
             r.zb = point || r.a >= 1.0 ? r.zf : r.zf + std::floor(1 + u(rng) * 10) * 0.25;
             r.mask = point && u(rng) < 0.4 ? partial[rng() % 4] : kFull;
             for (double& c : r.col) c = r.a * u(rng) + (r.a == 0 ? 0.1 : 0);
