@@ -8,6 +8,7 @@
 #include <deep/error.h>
 #include <deep/exr_io.h>
 #include <deep/flag_edit.h>
+#include <deep/flat_io.h>
 #include <deep/flatten.h>
 #include <deep/holdout.h>
 #include <deep/merge.h>
@@ -154,6 +155,31 @@ TEST(StreamFlatten, SameBitsAsTheWholeImageWithAndWithoutAFilter) {
             EXPECT_EQ(streamStats.nonFiniteValues, wholeStats.nonFiniteValues) << file;
         }
     }
+}
+
+// Flatten written block by block as it goes (flattenFileTo), float and half, box and Gaussian:
+// the file writeFlatImage writes for the whole image's flatten, byte for byte.
+TEST(StreamFlatten, WrittenAsItGoesGivesTheWholeFlattensFile) {
+    const std::string dir = deeptest::scratchDir("stream_flatten_to");
+    const std::vector<std::string> files = {weta("Leaves"),
+                                            deeptest::sharedData("opendcx/dcx_random.exr")};
+    for (const std::string& file : files)
+        for (PixelFilter filter : {PixelFilter::Box, PixelFilter::Gaussian})
+            for (bool half : {false, true}) {
+                FlattenOptions fo;
+                fo.filter = filter;
+                FlatWriteOptions wo;
+                wo.half = half;
+                const std::string expectedPath = dir + "/whole.exr", gotPath = dir + "/rows.exr";
+                writeFlatImage(expectedPath, flatten(readDeepImage(file), fo), wo);
+                DeepRowReader reader(file);
+                StreamReport report;
+                flattenFileTo(reader, gotPath, fo, wo, smallBlocks(reader.sampleCount() / 8 + 1),
+                              nullptr, &report);
+                EXPECT_GT(report.blocks, 3u) << file;
+                EXPECT_TRUE(bytesOf(expectedPath) == bytesOf(gotPath))
+                    << file << " filter " << toString(filter) << " half " << half;
+            }
 }
 
 // The three Weta passes merged (one as a matte, and tidied) block by block write the file

@@ -7,6 +7,7 @@
 
 #include "checked_stream.h"
 #include "exr_plan.h"
+#include "flat_row_writer.h"
 #include "op_support.h"
 
 #include <Imath/half.h>
@@ -151,40 +152,6 @@ Imf::Compression exrCompression(const std::string& path, FlatCompression c) {
     throw Error(path + ": unknown compression " + std::to_string(int(c)));
 }
 
-void write(const std::string& path, const FlatImage& image, const FlatWriteOptions& options) {
-    const Box2i& dw = image.dataWindow();
-    Imf::Header header(image.displayWindow(), dw);
-    header.compression() = exrCompression(path, options.compression);
-    Imf::FrameBuffer fb;
-    const std::size_t width = std::size_t(image.width());
-    // OpenEXR converts types on input only: half channels are converted here first.
-    std::vector<std::vector<Imath::half>> halves(std::size_t(image.channelCount()));
-    for (int c = 0; c < image.channelCount(); ++c) {
-        const std::string& name = image.channelNames()[std::size_t(c)];
-        // Depth keeps float precision even in a half image.
-        if (options.half && name != "Z") {
-            std::vector<Imath::half>& h = halves[std::size_t(c)];
-            h.assign(image.plane(c), image.plane(c) + image.pixelCount());
-            header.channels().insert(name, Imf::Channel(Imf::HALF));
-            fb.insert(name, Imf::Slice::Make(Imf::HALF, h.data(), dw, sizeof(Imath::half),
-                                             width * sizeof(Imath::half)));
-        } else {
-            header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-            fb.insert(name, Imf::Slice::Make(Imf::FLOAT, image.plane(c), dw, sizeof(float),
-                                             width * sizeof(float)));
-        }
-    }
-    detail::CheckedStream stream(path);
-    {
-        const int threads = detail::resolveThreads(options.threads);
-        if (threads > 1) detail::useExrThreads(threads);
-        Imf::OutputFile out(stream, header, threads > 1 ? threads : 0);
-        out.setFrameBuffer(fb);
-        out.writePixels(image.height());
-    }
-    stream.close();
-}
-
 } // namespace
 
 bool isExrFile(const std::string& path) {
@@ -218,9 +185,92 @@ FlatImage readFlatImage(const std::string& path, const FlatReadOptions& options)
     return detail::failuresAsError(path + ": ", "", [&] { return read(path, options); });
 }
 
+namespace detail {
+
+struct FlatRowWriter::File {
+    const FlatImage& image;
+    // OpenEXR converts types on input only: half channels are converted here first, row by row.
+    std::vector<std::vector<Imath::half>> halves;
+    CheckedStream stream;
+    std::unique_ptr<Imf::OutputFile> out;
+    int nextRow;
+
+    File(const std::string& path, const FlatImage& im, const FlatWriteOptions& options)
+        : image(im), halves(std::size_t(im.channelCount())), stream(path),
+          nextRow(im.dataWindow().min.y) {
+        const Box2i& dw = image.dataWindow();
+        Imf::Header header(image.displayWindow(), dw);
+        header.compression() = deep::exrCompression(path, options.compression);
+        Imf::FrameBuffer fb;
+        const std::size_t width = std::size_t(image.width());
+        for (int c = 0; c < image.channelCount(); ++c) {
+            const std::string& name = image.channelNames()[std::size_t(c)];
+            // Depth keeps float precision even in a half image.
+            if (options.half && name != "Z") {
+                std::vector<Imath::half>& h = halves[std::size_t(c)];
+                h.resize(image.pixelCount());
+                header.channels().insert(name, Imf::Channel(Imf::HALF));
+                fb.insert(name, Imf::Slice::Make(Imf::HALF, h.data(), dw, sizeof(Imath::half),
+                                                 width * sizeof(Imath::half)));
+            } else {
+                header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+                fb.insert(name, Imf::Slice::Make(Imf::FLOAT, image.plane(c), dw, sizeof(float),
+                                                 width * sizeof(float)));
+            }
+        }
+        const int threads = resolveThreads(options.threads);
+        if (threads > 1) useExrThreads(threads);
+        out = std::make_unique<Imf::OutputFile>(stream, header, threads > 1 ? threads : 0);
+        out->setFrameBuffer(fb);
+    }
+
+    void writeRows(int lastRow) {
+        lastRow = std::min(lastRow, image.dataWindow().max.y);
+        if (lastRow < nextRow) return;
+        const int y0 = image.dataWindow().min.y;
+        const std::size_t width = std::size_t(image.width());
+        const std::size_t from = std::size_t(nextRow - y0) * width;
+        const std::size_t to = std::size_t(lastRow - y0 + 1) * width;
+        for (int c = 0; c < image.channelCount(); ++c) {
+            std::vector<Imath::half>& h = halves[std::size_t(c)];
+            if (h.empty()) continue;
+            const float* p = image.plane(c);
+            std::copy(p + from, p + to, h.begin() + std::ptrdiff_t(from));
+        }
+        out->writePixels(lastRow - nextRow + 1);
+        nextRow = lastRow + 1;
+    }
+
+    void finish() {
+        writeRows(image.dataWindow().max.y);
+        out.reset(); // writes the offset table
+        stream.close();
+    }
+};
+
+FlatRowWriter::FlatRowWriter(const std::string& path, const FlatImage& image,
+                             const FlatWriteOptions& options)
+    : path_(path) {
+    failuresAsError(path + ": ", " while writing",
+                    [&] { file_ = std::make_unique<File>(path, image, options); });
+}
+
+FlatRowWriter::~FlatRowWriter() = default;
+
+void FlatRowWriter::writeRows(int lastRow) {
+    failuresAsError(path_ + ": ", " while writing", [&] { file_->writeRows(lastRow); });
+}
+
+void FlatRowWriter::finish() {
+    failuresAsError(path_ + ": ", " while writing", [&] { file_->finish(); });
+}
+
+} // namespace detail
+
 void writeFlatImage(const std::string& path, const FlatImage& image,
                     const FlatWriteOptions& options) {
-    detail::failuresAsError(path + ": ", " while writing", [&] { write(path, image, options); });
+    detail::FlatRowWriter writer(path, image, options);
+    writer.finish();
 }
 
 } // namespace deep

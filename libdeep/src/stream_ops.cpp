@@ -1,6 +1,7 @@
 // The streamed operations: each a work stage over row_pipeline.h's blocks, calling the library's
 // whole-image operation on the block.
 #include "defocus_stream.h"
+#include "flat_row_writer.h"
 #include "flatten_rows.h"
 #include "holdout_run.h"
 #include "op_support.h"
@@ -59,6 +60,29 @@ FlatImage flattenFile(DeepRowReader& input, const FlattenOptions& options,
         {}, report);
     keep(total, stats);
     return out;
+}
+
+void flattenFileTo(DeepRowReader& input, const std::string& path, const FlattenOptions& options,
+                   const FlatWriteOptions& write, const StreamOptions& stream, FlattenStats* stats,
+                   StreamReport* report) {
+    FlatImage out = flatOutput(input, options);
+    FlatWriteOptions rows = write;
+    rows.threads = 1; // each block is compressed by the pipeline thread that writes it
+    detail::FlatRowWriter writer(path, out, rows);
+    FlattenStats total;
+    FlattenOptions block = options;
+    block.progress = {};
+    block.threads = 0; // the pipeline's arena
+    const Box2i& w = input.dataWindow();
+    detail::runRowPipeline(
+        {&input}, w.min.y, w.max.y, detail::filterReachRows(options), stream, "flatten",
+        input.path() + ": ",
+        [&](detail::RowSlot& s) {
+            detail::flattenRows(*s.inputs[0], block, s.rows.y0, s.rows.y1, out, &total);
+        },
+        [&](detail::RowSlot& s) { writer.writeRows(s.rows.y1); }, report);
+    writer.finish();
+    keep(total, stats);
 }
 
 StreamReport mergeFiles(const std::vector<MergeFileInput>& inputs, const std::string& output,

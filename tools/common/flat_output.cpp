@@ -56,15 +56,21 @@ bool isDisplayFormat(const std::string& path) {
     return e == ".png" || e == ".tif" || e == ".tiff" || e == ".jpg" || e == ".jpeg";
 }
 
+bool isExrOutput(const std::string& path) {
+    return extension(path) == ".exr";
+}
+
+deep::FlatWriteOptions exrWriteOptions(const FlatOutputOptions& o) {
+    deep::FlatWriteOptions exr;
+    exr.half = o.half;
+    exr.threads = o.threads;
+    return exr;
+}
+
 void writeFlatImage(const std::string& path, const deep::FlatImage& image,
                     const FlatOutputOptions& o) {
     const std::string ext = extension(path);
-    if (ext == ".exr") {
-        deep::FlatWriteOptions exr;
-        exr.half = o.half;
-        exr.threads = o.threads;
-        return deep::writeFlatImage(path, image, exr);
-    }
+    if (ext == ".exr") return deep::writeFlatImage(path, image, exrWriteOptions(o));
     if (!isDisplayFormat(path))
         throw deep::Error(path + ": unknown output format '" + ext +
                           "' (use .exr, .png, .tif or .jpg)");

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <deep/flat_image.h>
+#include <deep/flat_io.h>
 
 #include <string>
 
@@ -18,6 +19,12 @@ struct FlatOutputOptions {
 
 /// True for extensions written as display-referred images (.png, .tif, .tiff, .jpg, .jpeg).
 bool isDisplayFormat(const std::string& path);
+
+/// True for the .exr extension (any case), which writeFlatImage() writes through the library.
+bool isExrOutput(const std::string& path);
+
+/// The library's options for an EXR output: what writeFlatImage() passes to deep::writeFlatImage.
+deep::FlatWriteOptions exrWriteOptions(const FlatOutputOptions& options);
 
 /// Writes `image` to `path`, the format chosen by the extension. EXR gets every channel (ZIP
 /// compression, both windows). Display formats get the R, G, B (and A) channels over the display

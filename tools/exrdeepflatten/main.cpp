@@ -113,21 +113,31 @@ int main(int argc, char** argv) {
         so.progress = progress.callback();
         deep::FlattenStats stats;
         fo.limits = o.limits;
-        const deep::FlatImage flat = deep::flattenFile(reader, fo, so, &stats);
-        progress.finish();
-        if (stats.nonFiniteValues || stats.alphaClamped || stats.badDepths)
-            std::fprintf(stderr,
-                         "exrdeepflatten: warning: %s: sanitised %zu non-finite value(s) (as 0), "
-                         "%zu alpha(s) "
-                         "outside [0,1] (clamped), %zu bad depth(s)\n",
-                         o.input.c_str(), stats.nonFiniteValues, stats.alphaClamped,
-                         stats.badDepths);
-
         deeptools::FlatOutputOptions wo;
         wo.half = o.half;
         wo.linear = o.linear;
         wo.bits = o.bits;
         wo.threads = o.common.threads;
+        auto warn = [&] {
+            if (stats.nonFiniteValues || stats.alphaClamped || stats.badDepths)
+                std::fprintf(stderr,
+                             "exrdeepflatten: warning: %s: sanitised %zu non-finite value(s) (as "
+                             "0), %zu alpha(s) outside [0,1] (clamped), %zu bad depth(s)\n",
+                             o.input.c_str(), stats.nonFiniteValues, stats.alphaClamped,
+                             stats.badDepths);
+        };
+        if (deeptools::isExrOutput(o.output)) {
+            // Each block of rows is written while the next ones are read and flattened.
+            deeptools::writeAtomically(o.output, [&](const std::string& temp) {
+                deep::flattenFileTo(reader, temp, fo, deeptools::exrWriteOptions(wo), so, &stats);
+            });
+            progress.finish();
+            warn();
+            return 0;
+        }
+        const deep::FlatImage flat = deep::flattenFile(reader, fo, so, &stats);
+        progress.finish();
+        warn();
         deeptools::writeAtomically(
             o.output, [&](const std::string& temp) { deeptools::writeFlatImage(temp, flat, wo); });
         return 0;

@@ -11,6 +11,7 @@
 #include <deep/deep_stream.h>
 #include <deep/defocus.h>
 #include <deep/flat_image.h>
+#include <deep/flat_io.h>
 #include <deep/flatten.h>
 #include <deep/holdout.h>
 #include <deep/merge.h>
@@ -52,6 +53,13 @@ struct StreamReport {
 FlatImage flattenFile(DeepRowReader& input, const FlattenOptions& options,
                       const StreamOptions& stream = {}, FlattenStats* stats = nullptr,
                       StreamReport* report = nullptr);
+
+/// flattenFile() into the flat OpenEXR file `path`: each block's rows are written (compressed on
+/// the pipeline's threads) once flattened, while the next blocks are read and flattened. The
+/// file's bytes are those of writeFlatImage(path, flattenFile(...), write).
+void flattenFileTo(DeepRowReader& input, const std::string& path, const FlattenOptions& options,
+                   const FlatWriteOptions& write, const StreamOptions& stream = {},
+                   FlattenStats* stats = nullptr, StreamReport* report = nullptr);
 
 /// One input of mergeFiles: its samples marked matte first when `matte` (flag_edit.h).
 struct MergeFileInput {
