@@ -176,30 +176,35 @@ public:
         s.kernel.steps = 0;
         s.kernel.stepLimit = o_.limits.maxStepsPerPixel;
         // Depths: drop NaN or -inf fronts (after swapping), swap reversed, make an endless
-        // volume a point at its front.
-        s.order.clear();
+        // volume a point at its front. One pass finds the samples kept and whether they are
+        // already in (front, back) order (std::is_sorted's answer).
         const float* zf = image_.zFront();
         const float* zb = image_.zBack();
+        s.order.resize(r.count);
+        std::size_t n = 0;
+        bool sorted = true;
+        float lastFront = 0.0f, lastBack = 0.0f;
         for (std::uint32_t i = 0; i < r.count; ++i) {
             const std::size_t k = r.begin + i;
+            const float f = std::min(zf[k], zb[k]), b = std::max(zf[k], zb[k]);
             if (std::isnan(zf[k]) || std::isnan(zb[k]) ||
-                std::min(zf[k], zb[k]) == -std::numeric_limits<float>::infinity()) {
+                f == -std::numeric_limits<float>::infinity()) {
                 ++s.counters.badDepths;
                 continue;
             }
-            s.order.push_back(i);
+            sorted = sorted && !(n > 0 && (f < lastFront || (f == lastFront && b < lastBack)));
+            lastFront = f;
+            lastBack = b;
+            s.order[n++] = i;
         }
-        const std::size_t n = s.order.size();
+        s.order.resize(n);
         if (n == 0) {
             emptyPixel(outMasks, outValues);
             return;
         }
         auto front = [&](std::uint32_t i) { return std::min(zf[r.begin + i], zb[r.begin + i]); };
         auto back = [&](std::uint32_t i) { return std::max(zf[r.begin + i], zb[r.begin + i]); };
-        if (!std::is_sorted(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
-                return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
-            }))
-            depthOrder(s, front, back);
+        if (!sorted) depthOrder(s, front, back);
 
         s.mask.resize(n);
         s.kind0.resize(n);
@@ -276,11 +281,12 @@ public:
             // resume from that common part, computed once (the same arithmetic, the same bits).
             // Points with partial masks in front of or among volumes that cover the whole pixel:
             // every group in one pass (compositeGroups), when the per-group kernel could not
-            // reach the work limit (it counts at most one step per active sample, interval and
-            // group).
+            // reach the work limit in this pixel (it counts at most one step per active sample,
+            // interval, group and alpha group), so that a limit stops the pixels it stopped.
             const std::size_t ng = s.groups.size();
             if (!disjoint && steps == 0 && !anyAdditive && n <= detail::kGroupsMaxSamples &&
-                (!s.kernel.stepLimit || s.kernel.steps + ng * 2 * n * n <= s.kernel.stepLimit) &&
+                (!s.kernel.stepLimit ||
+                 plan_.groups.size() * ng * 2 * n * n <= s.kernel.stepLimit) &&
                 detail::groupsShareVolumes(set0, s.mask.data(), n)) {
                 s.groupResults.resize(ng);
                 s.groupColors.resize(ng * std::size_t(nc));
