@@ -188,77 +188,76 @@ FlatImage readFlatImage(const std::string& path, const FlatReadOptions& options)
 namespace detail {
 
 struct FlatRowWriter::File {
-    const FlatImage& image;
-    // OpenEXR converts types on input only: half channels are converted here first, row by row.
+    std::vector<std::string> names;
+    std::vector<bool> half; // per channel
+    // OpenEXR converts types on input only: half channels are converted here first.
     std::vector<std::vector<Imath::half>> halves;
     CheckedStream stream;
     std::unique_ptr<Imf::OutputFile> out;
-    int nextRow;
+    int nextRow, lastRow;
 
-    File(const std::string& path, const FlatImage& im, const FlatWriteOptions& options)
-        : image(im), halves(std::size_t(im.channelCount())), stream(path),
-          nextRow(im.dataWindow().min.y) {
-        const Box2i& dw = image.dataWindow();
-        Imf::Header header(image.displayWindow(), dw);
+    File(const std::string& path, const Box2i& dataWindow, const Box2i& displayWindow,
+         const std::vector<std::string>& channelNames, const FlatWriteOptions& options)
+        : names(channelNames), half(channelNames.size()), halves(channelNames.size()), stream(path),
+          nextRow(dataWindow.min.y), lastRow(dataWindow.max.y) {
+        Imf::Header header(displayWindow, dataWindow);
         header.compression() = deep::exrCompression(path, options.compression);
-        Imf::FrameBuffer fb;
-        const std::size_t width = std::size_t(image.width());
-        for (int c = 0; c < image.channelCount(); ++c) {
-            const std::string& name = image.channelNames()[std::size_t(c)];
+        for (std::size_t c = 0; c < names.size(); ++c) {
             // Depth keeps float precision even in a half image.
-            if (options.half && name != "Z") {
-                std::vector<Imath::half>& h = halves[std::size_t(c)];
-                h.resize(image.pixelCount());
-                header.channels().insert(name, Imf::Channel(Imf::HALF));
-                fb.insert(name, Imf::Slice::Make(Imf::HALF, h.data(), dw, sizeof(Imath::half),
-                                                 width * sizeof(Imath::half)));
-            } else {
-                header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-                fb.insert(name, Imf::Slice::Make(Imf::FLOAT, image.plane(c), dw, sizeof(float),
-                                                 width * sizeof(float)));
-            }
+            half[c] = options.half && names[c] != "Z";
+            header.channels().insert(names[c], Imf::Channel(half[c] ? Imf::HALF : Imf::FLOAT));
         }
         const int threads = resolveThreads(options.threads);
         if (threads > 1) useExrThreads(threads);
         out = std::make_unique<Imf::OutputFile>(stream, header, threads > 1 ? threads : 0);
-        out->setFrameBuffer(fb);
     }
 
-    void writeRows(int lastRow) {
-        lastRow = std::min(lastRow, image.dataWindow().max.y);
-        if (lastRow < nextRow) return;
-        const int y0 = image.dataWindow().min.y;
-        const std::size_t width = std::size_t(image.width());
-        const std::size_t from = std::size_t(nextRow - y0) * width;
-        const std::size_t to = std::size_t(lastRow - y0 + 1) * width;
-        for (int c = 0; c < image.channelCount(); ++c) {
-            std::vector<Imath::half>& h = halves[std::size_t(c)];
-            if (h.empty()) continue;
-            const float* p = image.plane(c);
-            std::copy(p + from, p + to, h.begin() + std::ptrdiff_t(from));
+    void writeRows(const FlatImage& rows) {
+        const Box2i& dw = rows.dataWindow();
+        if (rows.height() <= 0) return;
+        if (dw.min.y != nextRow || dw.max.y > lastRow || rows.channelNames() != names)
+            throw Error("flat rows out of order or of other channels");
+        Imf::FrameBuffer fb;
+        const std::size_t width = std::size_t(rows.width());
+        for (std::size_t c = 0; c < names.size(); ++c) {
+            const float* plane = rows.plane(int(c));
+            if (half[c]) {
+                std::vector<Imath::half>& h = halves[c];
+                h.assign(plane, plane + rows.pixelCount());
+                fb.insert(names[c], Imf::Slice::Make(Imf::HALF, h.data(), dw, sizeof(Imath::half),
+                                                     width * sizeof(Imath::half)));
+            } else {
+                fb.insert(names[c], Imf::Slice::Make(Imf::FLOAT, plane, dw, sizeof(float),
+                                                     width * sizeof(float)));
+            }
         }
-        out->writePixels(lastRow - nextRow + 1);
-        nextRow = lastRow + 1;
+        out->setFrameBuffer(fb);
+        out->writePixels(rows.height());
+        nextRow = dw.max.y + 1;
     }
 
     void finish() {
-        writeRows(image.dataWindow().max.y);
+        if (nextRow <= lastRow)
+            throw Error("rows " + std::to_string(nextRow) + " and below not written");
         out.reset(); // writes the offset table
         stream.close();
     }
 };
 
-FlatRowWriter::FlatRowWriter(const std::string& path, const FlatImage& image,
+FlatRowWriter::FlatRowWriter(const std::string& path, const Box2i& dataWindow,
+                             const Box2i& displayWindow,
+                             const std::vector<std::string>& channelNames,
                              const FlatWriteOptions& options)
     : path_(path) {
-    failuresAsError(path + ": ", " while writing",
-                    [&] { file_ = std::make_unique<File>(path, image, options); });
+    failuresAsError(path + ": ", " while writing", [&] {
+        file_ = std::make_unique<File>(path, dataWindow, displayWindow, channelNames, options);
+    });
 }
 
 FlatRowWriter::~FlatRowWriter() = default;
 
-void FlatRowWriter::writeRows(int lastRow) {
-    failuresAsError(path_ + ": ", " while writing", [&] { file_->writeRows(lastRow); });
+void FlatRowWriter::writeRows(const FlatImage& rows) {
+    failuresAsError(path_ + ": ", " while writing", [&] { file_->writeRows(rows); });
 }
 
 void FlatRowWriter::finish() {
@@ -269,7 +268,9 @@ void FlatRowWriter::finish() {
 
 void writeFlatImage(const std::string& path, const FlatImage& image,
                     const FlatWriteOptions& options) {
-    detail::FlatRowWriter writer(path, image, options);
+    detail::FlatRowWriter writer(path, image.dataWindow(), image.displayWindow(),
+                                 image.channelNames(), options);
+    writer.writeRows(image);
     writer.finish();
 }
 

@@ -1,6 +1,7 @@
-// Internal: a flat OpenEXR file written from a FlatImage a few rows at a time, in row order, so
-// that a streamed flatten writes each block of rows as soon as it is done. The file's bytes are
-// those of writeFlatImage() of the finished image (the same header, chunks and writer).
+// Internal: a flat OpenEXR file written a few rows at a time, in row order, each block of rows
+// its own FlatImage, so that a streamed flatten writes each block as soon as it is done and never
+// holds the whole flat image. The file's bytes are those of writeFlatImage() of the whole image
+// (the same header, chunks and writer; writeFlatImage() is one block).
 #pragma once
 
 #include <deep/flat_image.h>
@@ -8,20 +9,23 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace deep::detail {
 
 class FlatRowWriter {
 public:
-    /// Creates `path` for `image`'s windows and channels; the image must outlive the writer.
-    FlatRowWriter(const std::string& path, const FlatImage& image, const FlatWriteOptions& options);
+    /// Creates `path` for a flat image of these windows and channels.
+    FlatRowWriter(const std::string& path, const Box2i& dataWindow, const Box2i& displayWindow,
+                  const std::vector<std::string>& channelNames, const FlatWriteOptions& options);
     ~FlatRowWriter();
     FlatRowWriter(const FlatRowWriter&) = delete;
     FlatRowWriter& operator=(const FlatRowWriter&) = delete;
 
-    /// Writes the image's rows up to `lastRow` (absolute) that are not written yet.
-    void writeRows(int lastRow);
-    /// Writes the rest, completes the file and reports any write failure (as Error).
+    /// Writes `rows`, an image of the file's columns and channels whose first row is the one
+    /// after the rows written so far.
+    void writeRows(const FlatImage& rows);
+    /// Completes the file (every row written) and reports any write failure (as Error).
     void finish();
 
 private:

@@ -65,22 +65,43 @@ FlatImage flattenFile(DeepRowReader& input, const FlattenOptions& options,
 void flattenFileTo(DeepRowReader& input, const std::string& path, const FlattenOptions& options,
                    const FlatWriteOptions& write, const StreamOptions& stream, FlattenStats* stats,
                    StreamReport* report) {
-    FlatImage out = flatOutput(input, options);
+    std::vector<std::string> names;
+    try {
+        names = flattenChannelNames(input.shape(), options);
+    } catch (const Error& e) {
+        throw Error(input.path() + ": " + e.what());
+    }
+    const Box2i& w = input.dataWindow();
     FlatWriteOptions rows = write;
     rows.threads = 1; // each block is compressed by the pipeline thread that writes it
-    detail::FlatRowWriter writer(path, out, rows);
+    detail::FlatRowWriter writer(path, w, input.displayWindow(), names, rows);
+    // Each block's flat rows, from the work stage to the writing one (both in block order).
+    std::mutex doneMutex;
+    std::deque<FlatImage> done;
     FlattenStats total;
     FlattenOptions block = options;
     block.progress = {};
     block.threads = 0; // the pipeline's arena
-    const Box2i& w = input.dataWindow();
     detail::runRowPipeline(
         {&input}, w.min.y, w.max.y, detail::filterReachRows(options), stream, "flatten",
         input.path() + ": ",
         [&](detail::RowSlot& s) {
+            FlatImage out(Box2i(Imath::V2i(w.min.x, s.rows.y0), Imath::V2i(w.max.x, s.rows.y1)),
+                          input.displayWindow(), names);
             detail::flattenRows(*s.inputs[0], block, s.rows.y0, s.rows.y1, out, &total);
+            const std::lock_guard<std::mutex> lock(doneMutex);
+            done.push_back(std::move(out));
         },
-        [&](detail::RowSlot& s) { writer.writeRows(s.rows.y1); }, report);
+        [&](detail::RowSlot&) {
+            FlatImage out;
+            {
+                const std::lock_guard<std::mutex> lock(doneMutex);
+                out = std::move(done.front());
+                done.pop_front();
+            }
+            writer.writeRows(out);
+        },
+        report);
     writer.finish();
     keep(total, stats);
 }
