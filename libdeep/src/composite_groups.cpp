@@ -81,9 +81,8 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
     active.clear();
     double R = 0.0, litR = 0.0;
     double fixed[NC > 0 ? NC : 1] = {};
-    std::vector<double> wide; // any number of colour channels
-    if (NC == 0) wide.assign(std::size_t(nc), 0.0);
-    double* sum = NC > 0 ? fixed : wide.data();
+    if (NC == 0) sc.sums.assign(std::size_t(nc), 0.0); // any number of colour channels
+    double* sum = NC > 0 ? fixed : sc.sums.data();
     std::uint64_t live = all; // groups whose transmittance is still above 0
     std::uint64_t steps = 0;
     std::size_t next = 0;

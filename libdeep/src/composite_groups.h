@@ -14,7 +14,7 @@ namespace deep::detail {
 
 /// Buffers of compositeGroups(), reused from pixel to pixel.
 struct GroupScratch {
-    std::vector<double> rate, litRate, emission, pieceAlpha, pieceColor;
+    std::vector<double> rate, litRate, emission, sums, pieceAlpha, pieceColor;
     std::vector<std::uint8_t> pieceKind;
     std::vector<std::uint32_t> active, points;
     std::vector<std::uint64_t> touched;

@@ -21,9 +21,9 @@ struct RandomPixel {
     std::vector<double> zf, zb, a, col;
     std::vector<std::uint8_t> kind;
     std::vector<std::uint64_t> mask;
-    int nc = 3;
+    int nc;
 
-    RandomPixel(std::mt19937& rng, int n) {
+    RandomPixel(std::mt19937& rng, int n, int colors = 3) : nc(colors) {
         std::uniform_real_distribution<double> u(0, 1);
         const std::uint64_t partial[] = {0x00000000FFFFFFFFull, 0xFFFFFFFF00000000ull,
                                          0x0F0F0F0F0F0F0F0Full, 0x00000000000000FFull};
@@ -31,7 +31,7 @@ struct RandomPixel {
             double zf, zb, a;
             std::uint8_t kind;
             std::uint64_t mask;
-            double col[3];
+            std::vector<double> col;
         };
         std::vector<Row> rows;
         for (int i = 0; i < n; ++i) {
@@ -44,7 +44,7 @@ struct RandomPixel {
             if (point && u(rng) < 0.03) r.zf = HUGE_VAL; // a point at +inf is still composited
             r.zb = point || r.a >= 1.0 ? r.zf : r.zf + std::floor(1 + u(rng) * 10) * 0.25;
             r.mask = point && u(rng) < 0.4 ? partial[rng() % 4] : kFull;
-            for (double& c : r.col) c = r.a * u(rng) + (r.a == 0 ? 0.1 : 0);
+            for (int c = 0; c < nc; ++c) r.col.push_back(r.a * u(rng) + (r.a == 0 ? 0.1 : 0));
             rows.push_back(r);
         }
         std::sort(rows.begin(), rows.end(), [](const Row& x, const Row& y) {
@@ -56,7 +56,7 @@ struct RandomPixel {
             a.push_back(r.a);
             kind.push_back(r.kind);
             mask.push_back(r.mask);
-            col.insert(col.end(), r.col, r.col + 3);
+            col.insert(col.end(), r.col.begin(), r.col.end());
         }
     }
     SampleSet set() const { return {zf.data(), zb.data(), a.data(), col.data(), kind.data(), nc}; }
@@ -79,18 +79,21 @@ struct RandomPixel {
 } // namespace
 
 // Against composite() of each group's own samples: the same values to rounding (the shared pass
-// splits a group's intervals at other groups' points and sums rates per unit depth first).
+// splits a group's intervals at other groups' points and sums rates per unit depth first). With
+// 1 to 5 colour channels (the pass has its own loops for 1, 3 and 4).
 TEST(CompositeGroups, AgreesWithTheKernelPerGroup) {
     std::mt19937 rng(21);
     int compared = 0, multi = 0;
+    const int colors[] = {3, 1, 4, 2, 5};
     for (int trial = 0; trial < 3000; ++trial) {
-        const RandomPixel p(rng, 1 + trial % 40);
+        const int nc = colors[trial % 5];
+        const RandomPixel p(rng, 1 + trial % 40, nc);
         const SampleSet set = p.set();
         const std::size_t n = p.zf.size();
         ASSERT_TRUE(groupsShareVolumes(set, p.mask.data(), n));
         const std::vector<std::uint64_t> groups = p.groups();
         const std::size_t ng = groups.size();
-        std::vector<double> color(ng * 3);
+        std::vector<double> color(ng * std::size_t(nc));
         std::vector<CompositeResult> res(ng);
         KernelScratch ks;
         GroupScratch gs;
@@ -100,12 +103,13 @@ TEST(CompositeGroups, AgreesWithTheKernelPerGroup) {
             for (std::uint32_t j = 0; j < n; ++j)
                 if (p.mask[j] & groups[g]) index.push_back(j);
             KernelScratch sc;
-            double expect[3];
-            const CompositeResult r = composite(set, index.data(), index.size(), 0, expect, sc);
+            std::vector<double> expect(static_cast<std::size_t>(nc));
+            const CompositeResult r =
+                composite(set, index.data(), index.size(), 0, expect.data(), sc);
             ASSERT_NEAR(res[g].alpha, r.alpha, 1e-12) << "trial " << trial << " group " << g;
             ASSERT_EQ(res[g].zNearest, r.zNearest) << "trial " << trial << " group " << g;
-            for (int c = 0; c < 3; ++c)
-                ASSERT_NEAR(color[g * 3 + std::size_t(c)], expect[c],
+            for (std::size_t c = 0; c < std::size_t(nc); ++c)
+                ASSERT_NEAR(color[g * std::size_t(nc) + c], expect[c],
                             1e-12 * std::max(1.0, std::abs(expect[c])))
                     << "trial " << trial << " group " << g << " channel " << c;
         }
