@@ -37,7 +37,8 @@ bool groupsShareVolumes(const SampleSet& set, const std::uint64_t* masks, std::s
 /// depth (coincident ones by the merge rule), each group with its own transmittance. The
 /// results agree with composite() per group to rounding (a group's interval split at another
 /// group's point, rates summed per unit depth). Writes colorCount values per group to
-/// colorOut[g * colorCount], and results[g]. Adds the work done to scratch.steps.
+/// colorOut[g * colorCount], and results[g]. Adds the work done to kernel.steps but never
+/// checks kernel.stepLimit: the caller takes it only where the limit cannot be reached.
 void compositeGroups(const SampleSet& set, const std::uint64_t* masks, std::size_t count,
                      const std::uint64_t* groups, std::size_t groupCount, double* colorOut,
                      CompositeResult* results, KernelScratch& kernel, GroupScratch& scratch);
