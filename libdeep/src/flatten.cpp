@@ -276,9 +276,6 @@ public:
             const SampleSet set0{s.zf.data(),    s.zb.data(),   s.alpha.data(),
                                  s.color.data(), s.kind.data(), nc};
             const bool disjoint = detail::isDisjoint(set0, n);
-            // The samples in front of the first one with a partial mask are in every group and
-            // come first in each group's index list: groups that take the direct analytic path
-            // resume from that common part, computed once (the same arithmetic, the same bits).
             // Points with partial masks in front of or among volumes that cover the whole pixel:
             // every group in one pass (compositeGroups), when the per-group kernel could not
             // reach the work limit in this pixel (it counts at most one step per active sample,
@@ -298,6 +295,9 @@ public:
                           s.groupResults[g], outValues, zNearest);
                 continue;
             }
+            // The samples in front of the first one with a partial mask are in every group and
+            // come first in each group's index list: groups that take the direct analytic path
+            // resume from that common part, computed once (the same arithmetic, the same bits).
             bool share = !disjoint && steps == 0 && s.groups.size() > 1 && partialFirst > 0;
             s.prefix.valid = false;
             bool prefixDone = false;
