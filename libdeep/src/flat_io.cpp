@@ -7,6 +7,7 @@
 
 #include "checked_stream.h"
 #include "exr_plan.h"
+#include "flat_row_writer.h"
 #include "op_support.h"
 
 #include <Imath/half.h>
@@ -151,40 +152,6 @@ Imf::Compression exrCompression(const std::string& path, FlatCompression c) {
     throw Error(path + ": unknown compression " + std::to_string(int(c)));
 }
 
-void write(const std::string& path, const FlatImage& image, const FlatWriteOptions& options) {
-    const Box2i& dw = image.dataWindow();
-    Imf::Header header(image.displayWindow(), dw);
-    header.compression() = exrCompression(path, options.compression);
-    Imf::FrameBuffer fb;
-    const std::size_t width = std::size_t(image.width());
-    // OpenEXR converts types on input only: half channels are converted here first.
-    std::vector<std::vector<Imath::half>> halves(std::size_t(image.channelCount()));
-    for (int c = 0; c < image.channelCount(); ++c) {
-        const std::string& name = image.channelNames()[std::size_t(c)];
-        // Depth keeps float precision even in a half image.
-        if (options.half && name != "Z") {
-            std::vector<Imath::half>& h = halves[std::size_t(c)];
-            h.assign(image.plane(c), image.plane(c) + image.pixelCount());
-            header.channels().insert(name, Imf::Channel(Imf::HALF));
-            fb.insert(name, Imf::Slice::Make(Imf::HALF, h.data(), dw, sizeof(Imath::half),
-                                             width * sizeof(Imath::half)));
-        } else {
-            header.channels().insert(name, Imf::Channel(Imf::FLOAT));
-            fb.insert(name, Imf::Slice::Make(Imf::FLOAT, image.plane(c), dw, sizeof(float),
-                                             width * sizeof(float)));
-        }
-    }
-    detail::CheckedStream stream(path);
-    {
-        const int threads = detail::resolveThreads(options.threads);
-        if (threads > 1) detail::useExrThreads(threads);
-        Imf::OutputFile out(stream, header, threads > 1 ? threads : 0);
-        out.setFrameBuffer(fb);
-        out.writePixels(image.height());
-    }
-    stream.close();
-}
-
 } // namespace
 
 bool isExrFile(const std::string& path) {
@@ -218,9 +185,93 @@ FlatImage readFlatImage(const std::string& path, const FlatReadOptions& options)
     return detail::failuresAsError(path + ": ", "", [&] { return read(path, options); });
 }
 
+namespace detail {
+
+struct FlatRowWriter::File {
+    std::vector<std::string> names;
+    std::vector<bool> half; // per channel
+    // OpenEXR converts types on input only: half channels are converted here first.
+    std::vector<std::vector<Imath::half>> halves;
+    CheckedStream stream;
+    std::unique_ptr<Imf::OutputFile> out;
+    int nextRow, lastRow;
+
+    File(const std::string& path, const Box2i& dataWindow, const Box2i& displayWindow,
+         const std::vector<std::string>& channelNames, const FlatWriteOptions& options)
+        : names(channelNames), half(channelNames.size()), halves(channelNames.size()), stream(path),
+          nextRow(dataWindow.min.y), lastRow(dataWindow.max.y) {
+        Imf::Header header(displayWindow, dataWindow);
+        header.compression() = deep::exrCompression(path, options.compression);
+        for (std::size_t c = 0; c < names.size(); ++c) {
+            // Depth keeps float precision even in a half image.
+            half[c] = options.half && names[c] != "Z";
+            header.channels().insert(names[c], Imf::Channel(half[c] ? Imf::HALF : Imf::FLOAT));
+        }
+        const int threads = resolveThreads(options.threads);
+        if (threads > 1) useExrThreads(threads);
+        out = std::make_unique<Imf::OutputFile>(stream, header, threads > 1 ? threads : 0);
+    }
+
+    void writeRows(const FlatImage& rows) {
+        const Box2i& dw = rows.dataWindow();
+        if (rows.height() <= 0) return;
+        if (dw.min.y != nextRow || dw.max.y > lastRow || rows.channelNames() != names)
+            throw Error("flat rows out of order or of other channels");
+        Imf::FrameBuffer fb;
+        const std::size_t width = std::size_t(rows.width());
+        for (std::size_t c = 0; c < names.size(); ++c) {
+            const float* plane = rows.plane(int(c));
+            if (half[c]) {
+                std::vector<Imath::half>& h = halves[c];
+                h.assign(plane, plane + rows.pixelCount());
+                fb.insert(names[c], Imf::Slice::Make(Imf::HALF, h.data(), dw, sizeof(Imath::half),
+                                                     width * sizeof(Imath::half)));
+            } else {
+                fb.insert(names[c], Imf::Slice::Make(Imf::FLOAT, plane, dw, sizeof(float),
+                                                     width * sizeof(float)));
+            }
+        }
+        out->setFrameBuffer(fb);
+        out->writePixels(rows.height());
+        nextRow = dw.max.y + 1;
+    }
+
+    void finish() {
+        if (nextRow <= lastRow)
+            throw Error("rows " + std::to_string(nextRow) + " and below not written");
+        out.reset(); // writes the offset table
+        stream.close();
+    }
+};
+
+FlatRowWriter::FlatRowWriter(const std::string& path, const Box2i& dataWindow,
+                             const Box2i& displayWindow,
+                             const std::vector<std::string>& channelNames,
+                             const FlatWriteOptions& options)
+    : path_(path) {
+    failuresAsError(path + ": ", " while writing", [&] {
+        file_ = std::make_unique<File>(path, dataWindow, displayWindow, channelNames, options);
+    });
+}
+
+FlatRowWriter::~FlatRowWriter() = default;
+
+void FlatRowWriter::writeRows(const FlatImage& rows) {
+    failuresAsError(path_ + ": ", " while writing", [&] { file_->writeRows(rows); });
+}
+
+void FlatRowWriter::finish() {
+    failuresAsError(path_ + ": ", " while writing", [&] { file_->finish(); });
+}
+
+} // namespace detail
+
 void writeFlatImage(const std::string& path, const FlatImage& image,
                     const FlatWriteOptions& options) {
-    detail::failuresAsError(path + ": ", " while writing", [&] { write(path, image, options); });
+    detail::FlatRowWriter writer(path, image.dataWindow(), image.displayWindow(),
+                                 image.channelNames(), options);
+    writer.writeRows(image);
+    writer.finish();
 }
 
 } // namespace deep

@@ -1,5 +1,6 @@
 // flatten(): per pixel, sanitise and sort the samples, partition the 64 subpixels into groups
 // that see the same samples, composite each group once (composite_kernel), then filter.
+#include "composite_groups.h"
 #include "composite_kernel.h"
 #include "flatten_rows.h"
 #include "op_support.h"
@@ -110,8 +111,10 @@ struct PixelScratch {
     std::vector<Mask> touched; // per sample: the groups it covers, one bit a group
     std::vector<std::pair<std::uint64_t, std::uint32_t>> byDepth, byDepthScratch;
     std::vector<double> value; // per output channel
-    std::vector<double> groupColor;
+    std::vector<double> groupColor, groupColors;
     KernelScratch kernel;
+    detail::GroupScratch shared;
+    std::vector<detail::CompositeResult> groupResults;
     detail::DirectPrefix prefix;
     std::vector<std::uint32_t> prefixIndex;
     Counters counters;
@@ -173,30 +176,35 @@ public:
         s.kernel.steps = 0;
         s.kernel.stepLimit = o_.limits.maxStepsPerPixel;
         // Depths: drop NaN or -inf fronts (after swapping), swap reversed, make an endless
-        // volume a point at its front.
-        s.order.clear();
+        // volume a point at its front. One pass finds the samples kept and whether they are
+        // already in (front, back) order (std::is_sorted's answer).
         const float* zf = image_.zFront();
         const float* zb = image_.zBack();
+        s.order.resize(r.count);
+        std::size_t n = 0;
+        bool sorted = true;
+        float lastFront = 0.0f, lastBack = 0.0f;
         for (std::uint32_t i = 0; i < r.count; ++i) {
             const std::size_t k = r.begin + i;
+            const float f = std::min(zf[k], zb[k]), b = std::max(zf[k], zb[k]);
             if (std::isnan(zf[k]) || std::isnan(zb[k]) ||
-                std::min(zf[k], zb[k]) == -std::numeric_limits<float>::infinity()) {
+                f == -std::numeric_limits<float>::infinity()) {
                 ++s.counters.badDepths;
                 continue;
             }
-            s.order.push_back(i);
+            sorted = sorted && !(n > 0 && (f < lastFront || (f == lastFront && b < lastBack)));
+            lastFront = f;
+            lastBack = b;
+            s.order[n++] = i;
         }
-        const std::size_t n = s.order.size();
+        s.order.resize(n);
         if (n == 0) {
             emptyPixel(outMasks, outValues);
             return;
         }
         auto front = [&](std::uint32_t i) { return std::min(zf[r.begin + i], zb[r.begin + i]); };
         auto back = [&](std::uint32_t i) { return std::max(zf[r.begin + i], zb[r.begin + i]); };
-        if (!std::is_sorted(s.order.begin(), s.order.end(), [&](std::uint32_t a, std::uint32_t b) {
-                return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
-            }))
-            depthOrder(s, front, back);
+        if (!sorted) depthOrder(s, front, back);
 
         s.mask.resize(n);
         s.kind0.resize(n);
@@ -249,6 +257,9 @@ public:
             if (s.additive[j]) partialFirst = 0;
         s.prefixIndex.resize(partialFirst);
 
+        bool anyAdditive = false;
+        for (std::size_t j = 0; j < n; ++j) anyAdditive = anyAdditive || s.additive[j];
+
         const std::size_t firstGroup = outMasks.size();
         outMasks.insert(outMasks.end(), s.groups.begin(), s.groups.end());
         outValues.resize(outValues.size() + s.groups.size() * std::size_t(nout_), 0.0f);
@@ -262,8 +273,28 @@ public:
             s.groupColor.resize(std::size_t(nc));
             // Without overlaps anywhere in the pixel, every subpixel group composites with plain
             // "over" straight from the loaded arrays (no index list; additive merging is a no-op).
-            const bool disjoint = detail::isDisjoint(
-                {s.zf.data(), s.zb.data(), s.alpha.data(), s.color.data(), s.kind.data(), nc}, n);
+            const SampleSet set0{s.zf.data(),    s.zb.data(),   s.alpha.data(),
+                                 s.color.data(), s.kind.data(), nc};
+            const bool disjoint = detail::isDisjoint(set0, n);
+            // Points with partial masks in front of or among volumes that cover the whole pixel:
+            // every group in one pass (compositeGroups), when the per-group kernel could not
+            // reach the work limit in this pixel (it counts at most one step per active sample,
+            // interval, group and alpha group), so that a limit stops the pixels it stopped.
+            const std::size_t ng = s.groups.size();
+            if (!disjoint && steps == 0 && !anyAdditive && n <= detail::kGroupsMaxSamples &&
+                (!s.kernel.stepLimit ||
+                 plan_.groups.size() * ng * 2 * n * n <= s.kernel.stepLimit) &&
+                detail::groupsShareVolumes(set0, s.mask.data(), n)) {
+                s.groupResults.resize(ng);
+                s.groupColors.resize(ng * std::size_t(nc));
+                detail::compositeGroups(set0, s.mask.data(), n, s.groups.data(), ng,
+                                        s.groupColors.data(), s.groupResults.data(), s.kernel,
+                                        s.shared);
+                for (std::size_t g = 0; g < ng; ++g)
+                    store(firstGroup + g, ag, gi, s.groupColors.data() + g * std::size_t(nc),
+                          s.groupResults[g], outValues, zNearest);
+                continue;
+            }
             // The samples in front of the first one with a partial mask are in every group and
             // come first in each group's index list: groups that take the direct analytic path
             // resume from that common part, computed once (the same arithmetic, the same bits).
@@ -305,12 +336,7 @@ public:
                                                    detail::stepsOverLimit(e.limit));
                     }
                 }
-                float* v = outValues.data() + (firstGroup + g) * std::size_t(nout_);
-                for (int c = 0; c < nc; ++c)
-                    v[ag.outputs[std::size_t(c)]] = saturate(s.groupColor[std::size_t(c)]);
-                if (ag.alphaOutput >= 0)
-                    v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
-                if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
+                store(firstGroup + g, ag, gi, s.groupColor.data(), res, outValues, zNearest);
             }
         }
         if (plan_.zOutput >= 0)
@@ -322,6 +348,16 @@ public:
     int outputCount() const { return nout_; }
 
 private:
+    // One subpixel group's composite of alpha group gi into its output values.
+    void store(std::size_t outGroup, const AlphaGroup& ag, std::size_t gi, const double* color,
+               const detail::CompositeResult& res, std::vector<float>& outValues,
+               double& zNearest) const {
+        float* v = outValues.data() + outGroup * std::size_t(nout_);
+        for (std::size_t c = 0; c < ag.outputs.size(); ++c) v[ag.outputs[c]] = saturate(color[c]);
+        if (ag.alphaOutput >= 0) v[ag.alphaOutput] = float(std::min(1.0, std::max(0.0, res.alpha)));
+        if (int(gi) == plan_.zGroup) zNearest = std::min(zNearest, res.zNearest);
+    }
+
     // s.order stably by (front, back): radix passes on the depths' bits (-0 as +0, so that ties
     // are the comparison's ties), the same permutation as std::stable_sort with that comparison.
     template <typename Front, typename Back>

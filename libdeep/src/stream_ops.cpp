@@ -1,6 +1,7 @@
 // The streamed operations: each a work stage over row_pipeline.h's blocks, calling the library's
 // whole-image operation on the block.
 #include "defocus_stream.h"
+#include "flat_row_writer.h"
 #include "flatten_rows.h"
 #include "holdout_run.h"
 #include "op_support.h"
@@ -59,6 +60,50 @@ FlatImage flattenFile(DeepRowReader& input, const FlattenOptions& options,
         {}, report);
     keep(total, stats);
     return out;
+}
+
+void flattenFileTo(DeepRowReader& input, const std::string& path, const FlattenOptions& options,
+                   const FlatWriteOptions& write, const StreamOptions& stream, FlattenStats* stats,
+                   StreamReport* report) {
+    std::vector<std::string> names;
+    try {
+        names = flattenChannelNames(input.shape(), options);
+    } catch (const Error& e) {
+        throw Error(input.path() + ": " + e.what());
+    }
+    const Box2i& w = input.dataWindow();
+    FlatWriteOptions rows = write;
+    rows.threads = 1; // each block is compressed by the pipeline thread that writes it
+    detail::FlatRowWriter writer(path, w, input.displayWindow(), names, rows);
+    // Each block's flat rows, from the work stage to the writing one (both in block order).
+    std::mutex doneMutex;
+    std::deque<FlatImage> done;
+    FlattenStats total;
+    FlattenOptions block = options;
+    block.progress = {};
+    block.threads = 0; // the pipeline's arena
+    detail::runRowPipeline(
+        {&input}, w.min.y, w.max.y, detail::filterReachRows(options), stream, "flatten",
+        input.path() + ": ",
+        [&](detail::RowSlot& s) {
+            FlatImage out(Box2i(Imath::V2i(w.min.x, s.rows.y0), Imath::V2i(w.max.x, s.rows.y1)),
+                          input.displayWindow(), names);
+            detail::flattenRows(*s.inputs[0], block, s.rows.y0, s.rows.y1, out, &total);
+            const std::lock_guard<std::mutex> lock(doneMutex);
+            done.push_back(std::move(out));
+        },
+        [&](detail::RowSlot&) {
+            FlatImage out;
+            {
+                const std::lock_guard<std::mutex> lock(doneMutex);
+                out = std::move(done.front());
+                done.pop_front();
+            }
+            writer.writeRows(out);
+        },
+        report);
+    writer.finish();
+    keep(total, stats);
 }
 
 StreamReport mergeFiles(const std::vector<MergeFileInput>& inputs, const std::string& output,
