@@ -544,9 +544,25 @@ namespace {
 // depth differently in neighbouring columns as a renderer's volume segments are (one sample, two
 // or three contiguous ones with the same composite, by the log law): its flattened image is
 // uniform, and so must be its defocus.
+constexpr double kSlabFront = 3, kSlabBack = 12;
+
+// The slab's parts between consecutive `cuts` (kSlabFront to kSlabBack, alpha 0.6, colour 0.3,
+// 0.2, 0.1 premultiplied), by the log law, over a grey wall at 12.5.
+std::vector<S> slabOverWall(const std::vector<double>& cuts) {
+    const double alpha = 0.6, colour[3] = {0.3, 0.2, 0.1};
+    std::vector<S> samples;
+    for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+        const SplitAlpha p = splitSample(alpha, false, kSlabFront, kSlabBack, cuts[i], cuts[i + 1]);
+        samples.push_back({float(cuts[i]), float(cuts[i + 1]), float(colour[0] * p.colorFactor),
+                           float(colour[1] * p.colorFactor), float(colour[2] * p.colorFactor),
+                           float(p.alpha), 0, kFlagsNone});
+    }
+    samples.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
+    return samples;
+}
+
 DeepImage splitFogSlab(int w, int h) {
-    const double zf = 3, zb = 12, alpha = 0.6;
-    const double colour[3] = {0.3, 0.2, 0.1}; // premultiplied by alpha
+    const double zf = kSlabFront, zb = kSlabBack;
     std::vector<std::vector<S>> px(std::size_t(w * h));
     for (int x = 0; x < w; ++x) {
         std::vector<double> cuts = {zf};
@@ -556,14 +572,7 @@ DeepImage splitFogSlab(int w, int h) {
             cuts.push_back(7.0 + 0.02 * x);
         }
         cuts.push_back(zb);
-        std::vector<S> samples;
-        for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
-            const SplitAlpha p = splitSample(alpha, false, zf, zb, cuts[i], cuts[i + 1]);
-            samples.push_back({float(cuts[i]), float(cuts[i + 1]), float(colour[0] * p.colorFactor),
-                               float(colour[1] * p.colorFactor), float(colour[2] * p.colorFactor),
-                               float(p.alpha), 0, kFlagsNone});
-        }
-        samples.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
+        const std::vector<S> samples = slabOverWall(cuts);
         for (int y = 0; y < h; ++y) px[std::size_t(y * w + x)] = samples;
     }
     return makeImage(w, h, px);
@@ -703,8 +712,7 @@ namespace {
 // --volume-depth-ratio cuts); o = 0, or with `stagger` a third of a step more in each column of
 // three (x % 3 / 3), so that neighbouring columns' samples overlap in depth.
 DeepImage uniformHaze(int w, int h, int n, bool stagger = false) {
-    const double zf = 3, zb = 12, alpha = 0.6;
-    const double colour[3] = {0.3, 0.2, 0.1};
+    const double zf = kSlabFront, zb = kSlabBack;
     std::vector<std::vector<S>> px(std::size_t(w * h));
     for (int x = 0; x < w; ++x) {
         const double o = stagger ? (x % 3) / 3.0 : 0.0;
@@ -714,14 +722,7 @@ DeepImage uniformHaze(int w, int h, int n, bool stagger = false) {
             if (z > cuts.back() && z < zb) cuts.push_back(z);
         }
         cuts.push_back(zb);
-        std::vector<S> samples;
-        for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
-            const SplitAlpha p = splitSample(alpha, false, zf, zb, cuts[i], cuts[i + 1]);
-            samples.push_back({float(cuts[i]), float(cuts[i + 1]), float(colour[0] * p.colorFactor),
-                               float(colour[1] * p.colorFactor), float(colour[2] * p.colorFactor),
-                               float(p.alpha), 0, kFlagsNone});
-        }
-        samples.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
+        const std::vector<S> samples = slabOverWall(cuts);
         for (int y = 0; y < h; ++y) px[std::size_t(y * w + x)] = samples;
     }
     return makeImage(w, h, px);
