@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 namespace render {
 namespace {
@@ -411,6 +412,59 @@ TEST(Render, AovChannelsCarryIdNormalAndPosition) {
     EXPECT_EQ(image.uintData(id)[s], 42u);
     EXPECT_NEAR(std::abs(image.channelData(nz)[s]), 1.0f, 1e-6);
     EXPECT_NEAR(image.channelData(pz)[s], -2.0f, 1e-5);
+}
+
+// One pixel of fog, its left half lit by a red light, its right half by a blue one (a wall in the
+// plane X = 0, edge-on to the camera, shadows each light from the other half). The default
+// collapse averages the colour: one full-mask sample. With a colour tolerance the two lights keep
+// apart: two samples of complementary masks, the left one red.
+TEST(Render, ColorToleranceKeepsTwoLightsOfAFogPixelApart) {
+    const Scene scene = parseScene(R"({
+      "camera": {"resolution": [1, 1], "fov": 2, "position": [0, 0, 0], "look_at": [0, 0, -1]},
+      "lights": [
+        {"type": "point", "position": [-20, 0, -5], "intensity": 8000, "color": [1, 0, 0]},
+        {"type": "point", "position": [20, 0, -5], "intensity": 8000, "color": [0, 0, 1]}],
+      "objects": [{"type": "quad", "size": [40, 40],
+                   "transform": {"rotate": [0, 90, 0], "translate": [0, 0, -5]}}],
+      "media": [{"type": "box", "size": [4, 4, 2], "transform": {"translate": [0, 0, -5]},
+                 "scattering": 0.5, "absorption": 0.05}]})",
+                                   "t.json");
+    // The samples of the fog's thick middle bin (the thin bins at its two faces carry almost no
+    // light, both colours within the tolerance there).
+    auto middle = [](const deep::DeepImage& image) {
+        std::vector<std::size_t> out;
+        const deep::SampleRange r = image.samples(0, 0);
+        for (std::size_t i = r.begin; i < r.end(); ++i)
+            if (image.zBack()[i] - image.zFront()[i] > 1.0f) out.push_back(i);
+        return out;
+    };
+    RenderOptions o;
+    o.collapse.colorTolerance = 0.05f; // the rays of one half spread by about 0.01
+    const deep::DeepImage apart = renderDeep(scene, o);
+    EXPECT_EQ(apart.sampleCount(0, 0), 4u);
+    const std::vector<std::size_t> two = middle(apart);
+    ASSERT_EQ(two.size(), 2u);
+    const deep::Mask m0 = apart.masks()[two[0]], m1 = apart.masks()[two[1]];
+    EXPECT_EQ(m0 & m1, 0u);
+    EXPECT_EQ(m0 | m1, deep::kMaskFull);
+    ASSERT_TRUE(m0 == deep::kMaskLeftHalf || m1 == deep::kMaskLeftHalf) << std::hex << m0;
+    const std::size_t left = m0 == deep::kMaskLeftHalf ? two[0] : two[1];
+    const std::size_t right = left == two[0] ? two[1] : two[0];
+    const int r = apart.findChannel("R"), b = apart.findChannel("B");
+    ASSERT_GE(r, 0);
+    ASSERT_GE(b, 0);
+    EXPECT_GT(apart.channelData(r)[left], 0.2f);
+    EXPECT_EQ(apart.channelData(b)[left], 0.0f);
+    EXPECT_GT(apart.channelData(b)[right], 0.2f);
+    EXPECT_EQ(apart.channelData(r)[right], 0.0f);
+
+    const deep::DeepImage averaged = renderDeep(scene, {});
+    EXPECT_EQ(averaged.sampleCount(0, 0), 3u);
+    const std::vector<std::size_t> one = middle(averaged);
+    ASSERT_EQ(one.size(), 1u);
+    EXPECT_EQ(averaged.masks()[one[0]], deep::kMaskFull);
+    EXPECT_GT(averaged.channelData(r)[one[0]], 0.1f);
+    EXPECT_GT(averaged.channelData(b)[one[0]], 0.1f);
 }
 
 TEST(Render, BadMeshIsAClearError) {

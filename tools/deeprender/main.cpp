@@ -36,7 +36,8 @@ struct Options {
         vplCompensate = 0;
     std::string vplShadows = "ray";
     float vplClamp = -1, vplShadowBias = 0.05f;
-    float shadingRate = 1.0f, depthTolerance = -1.0f, normalTolerance = -1.0f;
+    float shadingRate = 1.0f, depthTolerance = -1.0f, normalTolerance = -1.0f,
+          colorTolerance = -1.0f; // < 0: not given
     std::uint32_t seed = 0;
     bool half = false;
     std::string quality; // "": no preset
@@ -101,6 +102,10 @@ int main(int argc, char** argv) {
     app.add_option("--normal-tolerance", o.normalTolerance,
                    "recommended collapse: merge hits whose normals are within this angle, degrees")
         ->check(CLI::Range(0.0f, 180.0f));
+    app.add_option("--color-tolerance", o.colorTolerance,
+                   "Collapse: hits merge only where every premultiplied colour channel is within "
+                   "this of the others' (absolute, per channel; default: colour is averaged)")
+        ->check(CLI::NonNegativeNumber);
     app.add_option("--max-samples", o.maxSamples,
                    "Collapse: at most K samples a pixel (0, the default: no limit; "
                    "docs/collapse.md)")
@@ -238,6 +243,7 @@ int main(int argc, char** argv) {
                                             : render::RenderOptions::defaultCollapse();
         if (o.depthTolerance >= 0.0f) ro.collapse.depthTolerance = o.depthTolerance;
         if (o.normalTolerance >= 0.0f) ro.collapse.normalTolerance = o.normalTolerance;
+        if (o.colorTolerance >= 0.0f) ro.collapse.colorTolerance = o.colorTolerance;
         ro.collapse.maxSamples = o.maxSamples;
         ro.shading.ao = o.ao == "hbao"  ? render::AoMethod::Hbao
                         : o.ao == "off" ? render::AoMethod::Off
