@@ -109,7 +109,7 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
             for (const std::uint32_t j : active) {
                 R += sc.rate[j];
                 litR += sc.litRate[j];
-                const double* e = &sc.emission[j * std::size_t(nc)];
+                const double* e = sc.emission.data() + j * std::size_t(nc);
                 for (int c = 0; c < nc; ++c) sum[c] += e[c];
             }
         }
@@ -125,7 +125,7 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
                 nearestBack = std::min(nearestBack, set.zb[j]);
                 R += sc.rate[j];
                 litR += sc.litRate[j];
-                const double* e = &sc.emission[j * std::size_t(nc)];
+                const double* e = sc.emission.data() + j * std::size_t(nc);
                 for (int c = 0; c < nc; ++c) sum[c] += e[c];
             }
         }
@@ -137,7 +137,7 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
                 Accum& acc = sc.acc[g];
                 const double a = set.alpha[j];
                 if (!isMatte(set.kind[j])) {
-                    const double* col = &set.color[j * std::size_t(nc)];
+                    const double* col = set.color + j * std::size_t(nc);
                     double* out = colorOut + g * std::size_t(nc);
                     for (int c = 0; c < nc; ++c) out[c] += acc.T * col[c];
                     acc.alpha += acc.T * a;
@@ -154,8 +154,8 @@ void groupPass(const SampleSet& set, const std::uint64_t* masks, std::size_t cou
                     if (!(sc.touched[j] >> g & 1)) continue;
                     sc.pieceAlpha.push_back(set.alpha[j]);
                     sc.pieceKind.push_back(set.kind[j]);
-                    sc.pieceColor.insert(sc.pieceColor.end(), &set.color[j * std::size_t(nc)],
-                                         &set.color[(j + 1) * std::size_t(nc)]);
+                    sc.pieceColor.insert(sc.pieceColor.end(), set.color + j * std::size_t(nc),
+                                         set.color + (j + 1) * std::size_t(nc));
                 }
                 compositeCoincident(sc.acc[g], sc.pieceAlpha.size(), sc.pieceAlpha.data(),
                                     sc.pieceColor.data(), sc.pieceKind.data(), nc,
