@@ -3,6 +3,7 @@
 // reach whose footprint touches it become entries; entries are sorted and cut into layers; each
 // layer's footprints are rasterised into the pixel's 64 subpixels and summed; each layer is then
 // written as one sample per group of agreeing subpixels. Rows go to row buffers, then one copy.
+#include "deep/radix_sort.h"
 #include "defocus_cells.h"
 #include "defocus_footprint.h"
 #include "defocus_layout.h"
@@ -10,7 +11,6 @@
 #include "defocus_stacks.h"
 #include "defocus_stream.h"
 #include "op_support.h"
-#include "radix_sort.h"
 
 #include <deep/defocus.h>
 #include <deep/error.h>

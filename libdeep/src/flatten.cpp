@@ -2,9 +2,9 @@
 // that see the same samples, composite each group once (composite_kernel), then filter.
 #include "composite_groups.h"
 #include "composite_kernel.h"
+#include "deep/radix_sort.h"
 #include "flatten_rows.h"
 #include "op_support.h"
-#include "radix_sort.h"
 
 #include <deep/error.h>
 #include <deep/flatten.h>

@@ -2,8 +2,8 @@
 #include <deep/merge.h>
 #include <deep/tidy.h>
 
+#include "deep/radix_sort.h"
 #include "op_support.h"
-#include "radix_sort.h"
 
 #include <tbb/enumerable_thread_specific.h>
 

@@ -2,8 +2,8 @@
 // clusters, refine them by value, enforce layering, compute the stored samples, apply the limit,
 // and append everything in depth order.
 #include "cluster.h"
+#include "deep/radix_sort.h"
 #include "op_support.h"
-#include "radix_sort.h"
 #include "volume_bins.h"
 
 #include <deep/mask.h>

@@ -1,7 +1,7 @@
 // radix_sort.h: the order std::stable_sort gives, for 32- and 64-bit keys, with ties, with digits
 // shared by every record (skipped passes) and for 0, 1 and 2 records; bucketSort: the same order
 // on spread, crowded, tied and signed-zero depths and where a depth is not a number.
-#include "radix_sort.h"
+#include "deep/radix_sort.h"
 
 #include <gtest/gtest.h>
 

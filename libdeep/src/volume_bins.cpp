@@ -1,7 +1,7 @@
 #include "volume_bins.h"
 
+#include "deep/radix_sort.h"
 #include "log_transmittance.h"
-#include "radix_sort.h"
 
 #include <deep/mask.h>
 #include <deep/sample_split.h>

@@ -1,53 +1,23 @@
 #include "volume_grid.h"
 
+#include "deep/radix_sort.h"
+
 #include <algorithm>
-#include <array>
 #include <cmath>
-#include <cstdint>
-#include <cstring>
 
 namespace render {
 
 namespace {
 
-// A depth's bits as a key in the order of the numbers (-0 before +0).
-std::uint32_t depthKey(float f) {
-    std::uint32_t b;
-    std::memcpy(&b, &f, sizeof b);
-    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
-}
-
-// Sorts the depths ascending, `scratch` holding a copy: from a few hundred (64 rays' depths), a
-// radix sort of the bits, 8 a pass, skipping the passes whose digit every depth shares (the
-// exponent's, mostly). For numbers that are not zeros of both signs it gives std::sort's array.
+// Sorts the depths ascending, `scratch` holding a copy: from a few hundred (64 rays' depths), by
+// libdeep's radix sort of their ordered bits, which gives std::sort's array for numbers that are
+// not zeros of both signs.
 void sortDepths(std::vector<float>& depths, std::vector<float>& scratch) {
-    const std::size_t n = depths.size();
-    if (n < 64) {
+    if (depths.size() < 64) {
         std::sort(depths.begin(), depths.end());
         return;
     }
-    std::array<std::array<std::uint32_t, 256>, 4> count{};
-    for (float f : depths) {
-        const std::uint32_t k = depthKey(f);
-        for (std::size_t p = 0; p < 4; ++p) ++count[p][(k >> (8 * p)) & 0xFFu];
-    }
-    scratch.resize(n);
-    float* from = depths.data();
-    float* to = scratch.data();
-    for (std::size_t p = 0; p < 4; ++p) {
-        std::array<std::uint32_t, 256>& c = count[p];
-        if (c[(depthKey(from[0]) >> (8 * p)) & 0xFFu] == n) continue;
-        std::uint32_t sum = 0;
-        for (std::uint32_t& x : c) {
-            const std::uint32_t here = x;
-            x = sum;
-            sum += here;
-        }
-        for (std::size_t i = 0; i < n; ++i)
-            to[c[(depthKey(from[i]) >> (8 * p)) & 0xFFu]++] = from[i];
-        std::swap(from, to);
-    }
-    if (from != depths.data()) std::copy(from, from + n, depths.data());
+    deep::detail::radixSort(depths, scratch, deep::detail::orderedBits);
 }
 
 } // namespace

@@ -2,7 +2,8 @@
 // per-pixel arrays of the collapse (hundreds of records, where std::sort's mispredicted
 // comparisons dominate). One read of the keys builds every pass's histogram; a pass whose digit
 // is the same in every record is skipped. bucketSort gives the same order in fewer passes where
-// the records spread evenly in depth. Internal to the library.
+// the records spread evenly in depth. Internal to the library and
+// the renderer (namespace detail: not part of the stable API).
 #pragma once
 
 #include <algorithm>
