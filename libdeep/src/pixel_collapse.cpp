@@ -68,7 +68,7 @@ void PixelCollapser::validate(const PixelHits& hits, std::vector<std::uint8_t>& 
         bool ok = std::isfinite(zf[i]) & std::isfinite(zb[i]) & !(zb[i] < zf[i]) &
                   !isAdditive(hits.flags[i]);
         for (std::size_t a = 0; a < na; ++a)
-            ok &= alpha[i * na + a] >= 0.0f & alpha[i * na + a] <= 1.0f;
+            ok &= (alpha[i * na + a] >= 0.0f) & (alpha[i * na + a] <= 1.0f);
         for (std::size_t v = 0; v < nv; ++v) ok &= std::isfinite(value[i * nv + v]);
         valid[i] = ok;
     }

@@ -151,7 +151,7 @@ TEST_F(Resume, SubmitsTheTilesFromAListInArraysOfWholeFrames) {
     testing::FakeSlurm slurm; // sbatch ids 101, 102, ...
     Plan p = planOf(4);
     // Frame 1: both tiles; frame 2: r0c1; frame 3: both; frame 4: its merge alone.
-    const ResumeWork w{{{0, 0}, {0, 1}, {1, 1}, {2, 0}, {2, 1}}, {0, 1, 2, 3}};
+    const ResumeWork w{{{0, 0}, {0, 1}, {1, 1}, {2, 0}, {2, 1}}, {0, 1, 2, 3}, {}};
     SlurmOptions o;
     o.memory = "300M";
     o.maxRunning = 2;
@@ -190,7 +190,7 @@ TEST_F(Resume, FailedSbatchCancelsTheResubmission) {
     slurm.failAt(2);
     Plan p = planOf(2);
     EXPECT_EQ(errorOf([&] {
-                  submitResume(p, ResumeWork{{{1, 0}}, {1}}, SlurmOptions{}, 1, 5);
+                  submitResume(p, ResumeWork{{{1, 0}}, {1}, {}}, SlurmOptions{}, 1, 5);
               }),
               "sbatch failed (status 1): sbatch: error: Batch job submission failed: Invalid "
               "account");
@@ -207,7 +207,7 @@ TEST_F(Resume, LocalRunsOnlyTheWork) {
                              "echo \"" + std::string(script) + " $1\" >> " + order + "\n");
     std::filesystem::create_directories(dir / "logs");
     // Frame 1's tile r0c1 and frame 3's merge alone.
-    runLocally(p, ResumeWork{{{0, 1}}, {0, 2}}, 1, 1, true);
+    runLocally(p, ResumeWork{{{0, 1}}, {0, 2}, {}}, 1, 1, true);
     EXPECT_EQ(readText(dir / "order.txt"), "merge 0003\ntile 1\nmerge 0001\n");
 }
 
