@@ -161,7 +161,8 @@ std::uint32_t PixelCollapser::collapse(const PixelHits& input, PixelSamples& out
     const std::uint64_t maxPieces = options_.limits.maxPiecesPerPixel;
     if (maxPieces) {
         std::uint64_t pieces = 0;
-        for (Mask m : input.mask) pieces += std::uint64_t(bitCount(effectiveMask(m)));
+        for (Mask m : input.mask) // one bit (a ray's hit): no count
+            pieces += (m & (m - 1)) == 0 ? (m ? 1u : 64u) : std::uint64_t(bitCount(m));
         if (pieces > maxPieces) throw PieceLimitExceeded{maxPieces};
     }
     meter_.start(options_.limits.maxStepsPerPixel);

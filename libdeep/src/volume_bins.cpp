@@ -2,6 +2,7 @@
 
 #include "deep/radix_sort.h"
 #include "log_transmittance.h"
+#include "optical_quantiles.h"
 
 #include <deep/mask.h>
 #include <deep/sample_split.h>
@@ -58,19 +59,37 @@ inline bool isCandidate(const PixelHits& hits, std::size_t i, const CollapseOpti
 
 bool VolumeBinner::makeRuns(const PixelHits& hits, const std::vector<std::uint8_t>& valid) {
     runs_.clear();
-    for (std::uint32_t i : cand_) runs_.emplace_back(hits.zf[i], hits.zb[i]);
     auto byFirst = [](const auto& x, const auto& y) { return x.first < y.first; };
-    if (!std::is_sorted(runs_.begin(), runs_.end(), byFirst))
-        std::sort(runs_.begin(), runs_.end(), byFirst);
-    std::size_t r = 0;
-    for (std::size_t k = 1; k < runs_.size(); ++k) {
-        if (runs_[k].first <= runs_[r].second)
-            runs_[r].second = std::max(runs_[r].second, runs_[k].second);
+    // Candidates by front (one flags and id: their order) merge into runs as they come; in any
+    // other order they are sorted first.
+    frontOrder_ = true;
+    double last = -HUGE_VAL;
+    for (std::uint32_t i : cand_) {
+        const double zf = hits.zf[i], zb = hits.zb[i];
+        if (zf < last) {
+            frontOrder_ = false;
+            break;
+        }
+        last = zf;
+        if (!runs_.empty() && zf <= runs_.back().second)
+            runs_.back().second = std::max(runs_.back().second, zb);
         else
-            runs_[++r] = runs_[k];
+            runs_.emplace_back(zf, zb);
     }
-    runs_.resize(r + 1);
-    for (std::size_t i = 0; i < hits.size(); ++i) {
+    if (!frontOrder_) {
+        runs_.clear();
+        for (std::uint32_t i : cand_) runs_.emplace_back(hits.zf[i], hits.zb[i]);
+        std::sort(runs_.begin(), runs_.end(), byFirst);
+        std::size_t r = 0;
+        for (std::size_t k = 1; k < runs_.size(); ++k) {
+            if (runs_[k].first <= runs_[r].second)
+                runs_[r].second = std::max(runs_[r].second, runs_[k].second);
+            else
+                runs_[++r] = runs_[k];
+        }
+        runs_.resize(r + 1);
+    }
+    for (std::size_t i = 0; i < hits.size() && others_; ++i) {
         if (!valid[i] || binned_[i]) continue;
         for (const double z : {double(hits.zf[i]), double(hits.zb[i])}) {
             auto it = std::upper_bound(runs_.begin(), runs_.end(), std::make_pair(z, 0.0), byFirst);
@@ -91,7 +110,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     // Every other hit's depths inside a run (with perSubpixel, they cut only their own subpixels,
     // below).
-    for (std::size_t i = 0; i < hits.size() && !perSubpixel; ++i) {
+    for (std::size_t i = 0; i < hits.size() && !perSubpixel && others_; ++i) {
         if (!valid[i] || binned_[i]) continue;
         for (const double z : {double(hits.zf[i]), double(hits.zb[i])}) {
             auto it = std::upper_bound(runs_.begin(), runs_.end(), std::make_pair(z, 0.0), byFirst);
@@ -101,56 +120,20 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     // Quantiles of the optical depth (box-filtered over the subpixels, uniform in each hit).
     const int na = int(logT_.size() / cand_.size());
-    events_.clear();
-    backs_.clear();
-    backKey_.clear();
+    const std::size_t n = cand_.size();
+    density_.resize(n);
     double total = 0.0;
-    for (std::size_t k = 0; k < cand_.size(); ++k) {
+    for (std::size_t k = 0; k < n; ++k) {
         const std::uint32_t i = cand_[k];
         double tau = na ? 0.0 : 1.0;
         for (int a = 0; a < na; ++a) tau = std::max(tau, -logT_[k * std::size_t(na) + a]);
         tau = std::min(tau, 16.0) * bits_[k] / 64.0;
-        const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
-        events_.emplace_back(zf, density);
-        backs_.emplace_back(zb, -density);
-        backKey_.push_back(std::uint64_t(detail::orderedBits(hits.zb[i])) << 32 | k);
+        density_[k] = tau / (double(hits.zb[i]) - double(hits.zf[i]));
         total += tau;
     }
-    if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
-        std::sort(events_.begin(), events_.end(), byFirst);
-    // The backs by depth (bucketed by the key's ordered bits: a monotone map of the key, so the
-    // order is the key's, without turning the bits back into a depth), then the quantiles swept
-    // over fronts and backs merged on the fly (fronts first where depths tie, std::merge's order).
-    bucketSort(
-        backKey_, keyScratch_, buckets_, [](std::uint64_t r) { return std::uint32_t(r >> 32); },
-        [](std::uint64_t r) { return double(std::uint32_t(r >> 32)); });
-    const std::size_t n = events_.size();
-    sortedBacks_.clear();
-    for (const std::uint64_t r : backKey_) sortedBacks_.push_back(backs_[std::uint32_t(r)]);
-    // Sentinels past either end, so the merge needs no bounds test.
-    events_.emplace_back(HUGE_VAL, 0.0);
-    sortedBacks_.emplace_back(HUGE_VAL, 0.0);
     meter.add(2 * n + hits.size());
-    if (total > 0.0 && bins > 1) {
-        double cum = 0.0, slope = 0.0, z = events_.front().first;
-        int next = 1;
-        double target = total * next / bins; // the next quantile's optical depth
-        const std::pair<double, double>*front = events_.data(), *back = sortedBacks_.data();
-        for (std::size_t e = 0; e < 2 * n; ++e) {
-            const bool fromFront = !(back->first < front->first);
-            const auto [ze, d] = fromFront ? *front++ : *back++;
-            const double grown = cum + slope * (ze - z);
-            while (next < bins && slope > 0.0 && target < grown) {
-                const double at = z + (target - cum) / slope;
-                if (at > z && at < ze) bound_.push_back(at);
-                ++next;
-                target = total * next / bins;
-            }
-            cum = grown;
-            z = ze;
-            slope = std::max(0.0, slope + d);
-        }
-    }
+    quantiles_.compute(hits.zf.data(), hits.zb.data(), cand_.data(), n, density_.data(), total,
+                       bins, bound_);
     std::sort(bound_.begin(), bound_.end());
     bound_.erase(std::unique(bound_.begin(), bound_.end()), bound_.end());
     cuts_.clear();
@@ -160,7 +143,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
 void VolumeBinner::subpixelCuts(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
                                 WorkMeter& meter) {
     const std::size_t nb = bound_.size() - 1;
-    for (std::uint32_t i = 0; i < hits.size(); ++i) {
+    for (std::uint32_t i = 0; i < hits.size() && others_; ++i) {
         if (!valid[i] || binned_[i]) continue;
         for (int end = 0; end < 2; ++end) {
             const double z = end ? hits.zb[i] : hits.zf[i];
@@ -418,7 +401,8 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
     // Where pieces overlapped, their colour is the coincident volumes' (hazards add, colour
     // shared by optical depth), not front over back; without `coincident` the caller starts again
     // (on sub-bins, or with every subpixel cut alike) and only needs to know.
-    for (std::size_t slot = 0; slot < slots(); ++slot) {
+    const std::size_t ns = slots();
+    for (std::size_t slot = 0; slot < ns; ++slot) {
         if (!slotCovered_[slot]) continue;
         double* e = &acc_[slot * stride_];
         const double* et = e + 2 + na + nv;
@@ -863,10 +847,10 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
     // tolerance: the fewest intervals of that width its first alphas fit in (a lower bound).
     const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
     const double at = byAlpha ? double(*options.alphaTolerance) : 0.0;
-    auto alphaGroups = [&](std::size_t a, std::size_t b) {
+    auto alphaGroups = [&](const auto& alphaAt, std::size_t a, std::size_t b) {
         if (!byAlpha) return std::size_t(1);
         alphas_.clear();
-        for (std::size_t k = a; k < b; ++k) alphas_.push_back(depth_[k].second);
+        for (std::size_t k = a; k < b; ++k) alphas_.push_back(alphaAt(k));
         std::sort(alphas_.begin(), alphas_.end());
         std::size_t groups = 0;
         float start = 0.0f;
@@ -877,31 +861,40 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
             }
         return groups;
     };
-    auto count = [&]() {
+    auto count = [&](const auto& depthAt, const auto& alphaAt, std::size_t n) {
         std::size_t groups = 0, first = 0;
         double start = 0.0;
-        for (std::size_t k = 0; k <= depth_.size() && groups <= std::size_t(most); ++k)
-            if (k == depth_.size() || k == 0 ||
-                depth_[k].first - start > (options.depthRelative ? t * std::abs(start) : t)) {
-                if (k > 0) groups += alphaGroups(first, k);
-                if (k < depth_.size()) start = depth_[k].first;
+        for (std::size_t k = 0; k <= n && groups <= std::size_t(most); ++k)
+            if (k == n || k == 0 ||
+                depthAt(k) - start > (options.depthRelative ? t * std::abs(start) : t)) {
+                if (k > 0) groups += alphaGroups(alphaAt, first, k);
+                if (k < n) start = depthAt(k);
                 first = k;
             }
         return groups;
     };
+    const auto depthOf = [&](std::size_t k) { return double(depth_[k].first); };
+    const auto alphaOf = [&](std::size_t k) { return depth_[k].second; };
     auto byDepth = [](const auto& x, const auto& y) { return x.first < y.first; };
-    depth_.clear();
-    for (std::uint32_t i : cand_)
-        depth_.emplace_back(hits.zf[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
-    if (!std::is_sorted(depth_.begin(), depth_.end(), byDepth))
+    std::size_t fronts;
+    if (frontOrder_) { // the candidates already by front: counted in place
+        fronts =
+            count([&](std::size_t k) { return double(hits.zf[cand_[k]]); },
+                  [&](std::size_t k) { return na ? hits.alpha[cand_[k] * std::size_t(na)] : 0.0f; },
+                  cand_.size());
+    } else {
+        depth_.clear();
+        for (std::uint32_t i : cand_)
+            depth_.emplace_back(hits.zf[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
         std::sort(depth_.begin(), depth_.end(), byDepth);
-    const std::size_t fronts = count();
+        fronts = count(depthOf, alphaOf, depth_.size());
+    }
     if (fronts > std::size_t(most)) return fronts;
     depth_.clear();
     for (std::uint32_t i : cand_)
         depth_.emplace_back(hits.zb[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
     std::sort(depth_.begin(), depth_.end(), byDepth);
-    return std::max(fronts, count());
+    return std::max(fronts, count(depthOf, alphaOf, depth_.size()));
 }
 
 void VolumeBinner::prepare(std::size_t na, std::size_t nv) {
@@ -925,7 +918,9 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     cand_.clear();
     keys_.resize(hits.size());
     bool oneKey = true;
+    std::size_t validHits = 0;
     for (std::uint32_t i = 0; i < hits.size(); ++i) {
+        validHits += valid[i];
         if (!valid[i] || !isCandidate(hits, i, options)) continue;
         SortKey& key = keys_[cand_.size()];
         key.id = hits.id[i];
@@ -937,6 +932,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         cand_.push_back(i);
     }
     keys_.resize(cand_.size());
+    others_ = validHits > cand_.size();
     // Below K = 4 there would be one bin, and the search's measured merges do better (K = 1 on
     // denseImage: 1e-6 against 9e-4).
     if (K < kBinsPerLimit ||

@@ -20,6 +20,7 @@
 #pragma once
 
 #include "cluster.h"
+#include "optical_quantiles.h"
 
 #include <cstdint>
 #include <vector>
@@ -125,6 +126,8 @@ private:
     };
 
     std::vector<std::uint32_t> cand_; // candidates, by (flags, id), then in the total order
+    bool others_ = false;             // a valid hit is not a candidate
+    bool frontOrder_ = false;         // makeRuns(): cand_ is in front order
     struct SortKey {
         std::uint64_t id, depth; // depth: Z's then ZBack's bits in a total order
         Flags flags;
@@ -132,7 +135,7 @@ private:
     };
     std::vector<SortKey> keys_, sortScratch_;
     std::vector<std::uint64_t> frontKey_;             // bin(): a candidate's Z bits and position
-    std::vector<std::uint64_t> backKey_, keyScratch_; // a candidate's ZBack bits and position
+    std::vector<std::uint64_t> keyScratch_;
     std::vector<std::uint32_t> buckets_;              // bucketSort()'s
     std::vector<int> checked_;           // groupItems(): the channels a tolerance checks
     std::vector<double> tolOf_;          // and their tolerances
@@ -146,8 +149,9 @@ private:
     std::vector<std::uint32_t> foldFirst_;
     std::vector<std::pair<float, float>> depth_; // depth, first alpha
     std::vector<float> alphas_;
-    // boundaries(): the fronts and backs (depth, density), the backs in depth order
-    std::vector<std::pair<double, double>> events_, backs_, sortedBacks_;
+    // boundaries(): each candidate's density of optical depth, and the quantiles' finder
+    std::vector<double> density_;
+    OpticalQuantiles quantiles_;
     std::vector<std::uint8_t> binned_; // per hit: a candidate
     std::vector<std::pair<double, double>> runs_;
     std::vector<double> logT_; // per candidate and alpha: log1p(-alpha)
