@@ -52,7 +52,9 @@ void OpticalQuantiles::compute(const float* zf, const float* zb, const std::uint
         lo = std::min(lo, double(zf[index[k]]));
         hi = std::max(hi, double(zb[index[k]]));
     }
-    const std::size_t cells = std::max<std::size_t>(1, n / 4); // a few fronts and backs a cell
+    // A cell a volume: with fewer, consecutive fronts add into one cell more often, a chain
+    // through memory (n / 4 cells measured 4% slower over the whole collapse of the fog frame).
+    const std::size_t cells = n;
     const double scale = double(cells) / (hi - lo);
     if (!(scale > 0.0) || !std::isfinite(scale) || !std::isfinite(hi - lo))
         return sorted(zf, zb, index, n, density, total, bins, out);

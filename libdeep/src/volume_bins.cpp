@@ -350,6 +350,8 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
     // walking on from the one before (the bin upper_bound would give).
     std::size_t j0 = 0;
     for (std::size_t k = begin; k < end; ++k) {
+        // The candidate's steps, counted once it is cut (the meter's test once a candidate).
+        std::uint64_t steps = 0;
         const std::uint32_t i = cand_[k];
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
         const Mask mask = effectiveMask(hits.mask[i]);
@@ -365,7 +367,7 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
             if (!(v > u)) continue;
             binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, frontPart,
                              inverse, whole_);
-            meter.add(std::uint64_t(bits));
+            steps += std::uint64_t(bits);
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
                 const std::size_t cell = j * kSubpixelCount + std::size_t(s);
@@ -390,13 +392,14 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
                         cutPiece(k, (b - a) / len, layout, alpha, value, sub_);
                         addPiece<NA, NV>(layout, j, s, slot + seg, std::uint32_t(k), legacy, a, b,
                                          sub_);
-                        meter.add(1);
+                        ++steps;
                     }
                     a = b;
                     ++seg;
                 }
             }
         }
+        meter.add(steps);
     }
     // Where pieces overlapped, their colour is the coincident volumes' (hazards add, colour
     // shared by optical depth), not front over back; without `coincident` the caller starts again
@@ -651,18 +654,22 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
             lo = std::min(lo, firstOf_[t]);
             hi = std::max(hi, firstOf_[t]);
         }
-        double scale = std::isfinite(hi - lo) && hi > lo ? double(n) / (hi - lo) : 0.0;
+        // Four buckets an item: the composites crowd a few of n buckets, and the insertion
+        // sort's mispredicted moves cost more than counting into more (2% of the collapse).
+        const std::size_t nk = 4 * n;
+        double scale = std::isfinite(hi - lo) && hi > lo ? double(nk) / (hi - lo) : 0.0;
         if (!std::isfinite(scale)) scale = 0.0;
-        bucketStart_.assign(n + 1, 0);
-        // (x - lo) * scale is in [0, n]: the signed conversion is exact and cheaper.
+        bucketStart_.assign(nk + 1, 0);
+        // (x - lo) * scale is in [0, nk]: the signed conversion is exact and cheaper.
         for (std::size_t t = 0; t < n; ++t) {
             const std::size_t b =
-                scale > 0.0 ? std::min(n - 1, std::size_t(std::int64_t((firstOf_[t] - lo) * scale)))
-                            : 0;
+                scale > 0.0
+                    ? std::min(nk - 1, std::size_t(std::int64_t((firstOf_[t] - lo) * scale)))
+                    : 0;
             bucketOf_[t] = std::uint32_t(b);
             ++bucketStart_[b + 1];
         }
-        for (std::size_t b = 1; b <= n; ++b) bucketStart_[b] += bucketStart_[b - 1];
+        for (std::size_t b = 1; b <= nk; ++b) bucketStart_[b] += bucketStart_[b - 1];
         for (std::size_t t = 0; t < n; ++t) order_[bucketStart_[bucketOf_[t]]++] = int(t);
         const double* first = firstOf_.data();
         int* order = order_.data();
