@@ -23,6 +23,8 @@ constexpr int kBinsPerLimit = 4;
 constexpr int kFineBins = 8;
 // Subpixel cuts (surfaces inside the fog, one a subpixel they cover) allowed a candidate volume.
 constexpr std::size_t kCutsPerCandidate = 4;
+// At most this many groups of a pixel are merged by a scan of their pairs' costs, not a heap.
+constexpr std::size_t kScanGroups = 64;
 // Optical depth that stands for an opaque piece.
 constexpr double kOpaqueDepth = 50.0;
 
@@ -780,6 +782,46 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
     next.resize(groups_.size());
     prev.resize(groups_.size());
     const std::uint32_t none = ~0u;
+    if (groups_.size() <= kScanGroups) {
+        // Few groups: each merge takes the least (cost, first group) of the current neighbour
+        // pairs by a scan of their costs, the pair the heap below would pop (its stale entries
+        // skipped), without the heap.
+        std::vector<double>& pairCost = pairCost_;
+        pairCost.resize(groups_.size());
+        for (std::size_t k = 0; k < groups_.size(); ++k) {
+            const bool linked = k + 1 < groups_.size() && groups_[k + 1].key == groups_[k].key &&
+                                groups_[k + 1].bin == groups_[k].bin &&
+                                groups_[k + 1].cls == groups_[k].cls;
+            next[k] = linked ? std::uint32_t(k + 1) : none;
+            prev[k] = k > 0 && next[k - 1] == k ? std::uint32_t(k - 1) : none;
+            if (linked) pairCost[k] = cost(k, k + 1);
+        }
+        while (alive > limit) {
+            std::uint32_t x = none;
+            for (std::uint32_t k = 0; k < groups_.size(); ++k)
+                if (groups_[k].alive && next[k] != none && (x == none || pairCost[k] < pairCost[x]))
+                    x = k;
+            meter.add(groups_.size() + std::uint64_t(nout));
+            if (x == none) break;
+            const std::uint32_t y = next[x];
+            Group &a = groups_[x], &b = groups_[y];
+            a.count += b.count;
+            a.mask |= b.mask;
+            a.legacy = a.legacy && b.legacy;
+            a.zf = std::min(a.zf, b.zf);
+            a.zb = std::max(a.zb, b.zb);
+            a.first = std::min(a.first, b.first);
+            for (int c = 0; c < nout; ++c)
+                groupSum_[a.sum + std::size_t(c)] += groupSum_[b.sum + std::size_t(c)];
+            b.alive = false;
+            --alive;
+            next[x] = next[y];
+            if (next[y] != none) prev[next[y]] = x;
+            if (next[x] != none) pairCost[x] = cost(x, next[x]);
+            if (prev[x] != none) pairCost[prev[x]] = cost(prev[x], x);
+        }
+        return;
+    }
     for (std::size_t k = 0; k < groups_.size(); ++k) {
         const bool linked = k + 1 < groups_.size() && groups_[k + 1].key == groups_[k].key &&
                             groups_[k + 1].bin == groups_[k].bin &&

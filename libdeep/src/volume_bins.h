@@ -191,6 +191,7 @@ private:
     };
     std::vector<MergePair> heap_;
     std::vector<std::uint32_t> next_, prev_;
+    std::vector<double> pairCost_; // reduce()'s scan: the cost of (group, its next)
     std::size_t stride_ = 0;
     bool coincident_ = false; // accumulate()'s: the hazards of overlapping pieces are made
     bool weighted_ = false;   // accumulate()'s: every value has an alpha
