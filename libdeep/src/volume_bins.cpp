@@ -65,7 +65,8 @@ bool VolumeBinner::makeRuns(const PixelHits& hits, const std::vector<std::uint8_
     // Candidates by front (one flags and id: their order) merge into runs as they come; in any
     // other order they are sorted first.
     frontOrder_ = true;
-    double last = -HUGE_VAL;
+    // The open run in locals (no chain of stores and loads through runs_).
+    double last = -HUGE_VAL, lo = 0.0, hi = -HUGE_VAL;
     for (std::uint32_t i : cand_) {
         const double zf = hits.zf[i], zb = hits.zb[i];
         if (zf < last) {
@@ -73,11 +74,15 @@ bool VolumeBinner::makeRuns(const PixelHits& hits, const std::vector<std::uint8_
             break;
         }
         last = zf;
-        if (!runs_.empty() && zf <= runs_.back().second)
-            runs_.back().second = std::max(runs_.back().second, zb);
-        else
-            runs_.emplace_back(zf, zb);
+        if (zf <= hi) {
+            hi = std::max(hi, zb);
+        } else {
+            if (hi > -HUGE_VAL) runs_.emplace_back(lo, hi);
+            lo = zf;
+            hi = zb;
+        }
     }
+    if (frontOrder_ && hi > -HUGE_VAL) runs_.emplace_back(lo, hi);
     if (!frontOrder_) {
         runs_.clear();
         for (std::uint32_t i : cand_) runs_.emplace_back(hits.zf[i], hits.zb[i]);
@@ -896,8 +901,8 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
     // tolerance: the fewest intervals of that width its first alphas fit in (a lower bound).
     const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
     const double at = byAlpha ? double(*options.alphaTolerance) : 0.0;
-    auto alphaGroups = [&](const auto& alphaAt, std::size_t a, std::size_t b) {
-        if (!byAlpha) return std::size_t(1);
+    auto alphaGroups = [&](const auto& alphaAt, std::size_t a, std::size_t b, bool withAlpha) {
+        if (!byAlpha || !withAlpha) return std::size_t(1);
         alphas_.clear();
         for (std::size_t k = a; k < b; ++k) alphas_.push_back(alphaAt(k));
         std::sort(alphas_.begin(), alphas_.end());
@@ -910,13 +915,14 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
             }
         return groups;
     };
-    auto count = [&](const auto& depthAt, const auto& alphaAt, std::size_t n) {
+    auto count = [&](const auto& depthAt, const auto& alphaAt, std::size_t n,
+                     bool withAlpha = true) {
         std::size_t groups = 0, first = 0;
         double start = 0.0;
         for (std::size_t k = 0; k <= n && groups <= std::size_t(most); ++k)
             if (k == n || k == 0 ||
                 depthAt(k) - start > (options.depthRelative ? t * std::abs(start) : t)) {
-                if (k > 0) groups += alphaGroups(alphaAt, first, k);
+                if (k > 0) groups += alphaGroups(alphaAt, first, k, withAlpha);
                 if (k < n) start = depthAt(k);
                 first = k;
             }
@@ -927,10 +933,15 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
     auto byDepth = [](const auto& x, const auto& y) { return x.first < y.first; };
     std::size_t fronts;
     if (frontOrder_) { // the candidates already by front: counted in place
-        fronts =
-            count([&](std::size_t k) { return double(hits.zf[cand_[k]]); },
-                  [&](std::size_t k) { return na ? hits.alpha[cand_[k] * std::size_t(na)] : 0.0f; },
-                  cand_.size());
+        const auto frontAt = [&](std::size_t k) { return double(hits.zf[cand_[k]]); };
+        const auto alphaAt = [&](std::size_t k) {
+            return na ? hits.alpha[cand_[k] * std::size_t(na)] : 0.0f;
+        };
+        // Each depth group is one alpha group at least: more depth groups than `most` alone
+        // answer without the alphas' sorts (the caller only compares the count with `most`).
+        fronts = count(frontAt, alphaAt, cand_.size(), false);
+        if (fronts > std::size_t(most)) return fronts;
+        fronts = count(frontAt, alphaAt, cand_.size());
     } else {
         depth_.clear();
         for (std::uint32_t i : cand_)
