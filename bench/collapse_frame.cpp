@@ -2,7 +2,7 @@
 // the recommended preset, both timed (docs/collapse.md; bench/run_collapse_search.sh runs it).
 //   bench_collapse_frame --write OUT.exr [--size WIDTHxHEIGHT] [--samples N]
 //   bench_collapse_frame --read IN.exr [--search greedy|queue|both] [--without-bins yes]
-//                        [--threads T]
+//                        [--threads T] [--reps N]
 //   bench_collapse_frame --read-rows IN.exr [--collapse-rows yes] [--threads T]
 // --write: every subpixel ray crosses the fog in 3 or 4 consecutive segments (N a pixel on
 // average, default 240; one-bit masks, depths jittered per ray so rays overlap in depth, density
@@ -10,8 +10,10 @@
 // the wall and CPU time of readDeepImage and of collapse(CollapseOptions::recommended()) per search
 // (the queue also without the volume bins with --without-bins yes; the greedy always with them),
 // the samples before and after, the merges made by the limit and the flattened error (max, mean,
-// p99). --read-rows: the time of reading the file in blocks of rows (DeepRowReader, about 2^22
-// samples a block) and nothing else; with --collapse-rows yes each block is also collapsed with
+// p99); with --reps N each collapse runs N times more and the least and the median CPU seconds
+// of a run are printed too (for a frame small enough to repeat: the 128x72 one). --read-rows: the
+// time of reading the file in blocks of rows (DeepRowReader, about 2^22 samples a block) and
+// nothing else; with --collapse-rows yes each block is also collapsed with
 // the recommended preset (queue, bins), the reads and the collapses timed apart, side by side.
 #include <deep/collapse.h>
 #include <deep/deep_stream.h>
@@ -106,7 +108,7 @@ deep::DeepImage fogRows(int width, int height, int y0, int y1, int perPixel) {
 
 int main(int argc, char** argv) {
     std::string write, read, readRows, search = "both";
-    int width = 960, height = 540, perPixel = 240, threads = 0;
+    int width = 960, height = 540, perPixel = 240, threads = 0, reps = 1;
     bool withoutBins = false, collapseRows = false;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string a = argv[i], v = argv[i + 1];
@@ -128,6 +130,8 @@ int main(int argc, char** argv) {
             collapseRows = v == "yes";
         else if (a == "--threads")
             threads = std::atoi(v.c_str());
+        else if (a == "--reps")
+            reps = std::max(1, std::atoi(v.c_str()));
         else {
             std::fprintf(stderr, "bench_collapse_frame: unknown option %s\n", a.c_str());
             return 2;
@@ -211,8 +215,19 @@ int main(int argc, char** argv) {
             o.threads = threads;
             deep::CollapseStats stats;
             const Timer t;
-            const deep::DeepImage out = deep::collapse(in, o, &stats);
+            deep::DeepImage out = deep::collapse(in, o, &stats);
             t.print(("collapse --preset recommended, " + name).c_str());
+            if (reps > 1) {
+                std::vector<double> cpu;
+                for (int r = 0; r < reps; ++r) {
+                    const double c0 = cpuSeconds();
+                    out = deep::collapse(in, o, &stats);
+                    cpu.push_back(cpuSeconds() - c0);
+                }
+                std::sort(cpu.begin(), cpu.end());
+                std::printf("  %d more runs: least %.4f s CPU, median %.4f s\n", reps, cpu.front(),
+                            cpu[cpu.size() / 2]);
+            }
             const deep::FlattenDifference d = deep::flattenDifference(in, out, {{}, threads});
             std::printf("  samples %zu -> %zu, %llu merges by the limit, flattened error max "
                         "%.3g mean %.3g p99 %.3g\n",
