@@ -2,6 +2,7 @@
 
 #include "deep/radix_sort.h"
 #include "log_transmittance.h"
+#include "optical_quantiles.h"
 
 #include <deep/mask.h>
 #include <deep/sample_split.h>
@@ -22,6 +23,8 @@ constexpr int kBinsPerLimit = 4;
 constexpr int kFineBins = 8;
 // Subpixel cuts (surfaces inside the fog, one a subpixel they cover) allowed a candidate volume.
 constexpr std::size_t kCutsPerCandidate = 4;
+// At most this many groups of a pixel are merged by a scan of their pairs' costs, not a heap.
+constexpr std::size_t kScanGroups = 64;
 // Optical depth that stands for an opaque piece.
 constexpr double kOpaqueDepth = 50.0;
 
@@ -58,19 +61,42 @@ inline bool isCandidate(const PixelHits& hits, std::size_t i, const CollapseOpti
 
 bool VolumeBinner::makeRuns(const PixelHits& hits, const std::vector<std::uint8_t>& valid) {
     runs_.clear();
-    for (std::uint32_t i : cand_) runs_.emplace_back(hits.zf[i], hits.zb[i]);
     auto byFirst = [](const auto& x, const auto& y) { return x.first < y.first; };
-    if (!std::is_sorted(runs_.begin(), runs_.end(), byFirst))
-        std::sort(runs_.begin(), runs_.end(), byFirst);
-    std::size_t r = 0;
-    for (std::size_t k = 1; k < runs_.size(); ++k) {
-        if (runs_[k].first <= runs_[r].second)
-            runs_[r].second = std::max(runs_[r].second, runs_[k].second);
-        else
-            runs_[++r] = runs_[k];
+    // Candidates by front (one flags and id: their order) merge into runs as they come; in any
+    // other order they are sorted first.
+    frontOrder_ = true;
+    // The open run in locals (no chain of stores and loads through runs_).
+    double last = -HUGE_VAL, lo = 0.0, hi = -HUGE_VAL;
+    for (std::uint32_t i : cand_) {
+        const double zf = hits.zf[i], zb = hits.zb[i];
+        if (zf < last) {
+            frontOrder_ = false;
+            break;
+        }
+        last = zf;
+        if (zf <= hi) {
+            hi = std::max(hi, zb);
+        } else {
+            if (hi > -HUGE_VAL) runs_.emplace_back(lo, hi);
+            lo = zf;
+            hi = zb;
+        }
     }
-    runs_.resize(r + 1);
-    for (std::size_t i = 0; i < hits.size(); ++i) {
+    if (frontOrder_ && hi > -HUGE_VAL) runs_.emplace_back(lo, hi);
+    if (!frontOrder_) {
+        runs_.clear();
+        for (std::uint32_t i : cand_) runs_.emplace_back(hits.zf[i], hits.zb[i]);
+        std::sort(runs_.begin(), runs_.end(), byFirst);
+        std::size_t r = 0;
+        for (std::size_t k = 1; k < runs_.size(); ++k) {
+            if (runs_[k].first <= runs_[r].second)
+                runs_[r].second = std::max(runs_[r].second, runs_[k].second);
+            else
+                runs_[++r] = runs_[k];
+        }
+        runs_.resize(r + 1);
+    }
+    for (std::size_t i = 0; i < hits.size() && others_; ++i) {
         if (!valid[i] || binned_[i]) continue;
         for (const double z : {double(hits.zf[i]), double(hits.zb[i])}) {
             auto it = std::upper_bound(runs_.begin(), runs_.end(), std::make_pair(z, 0.0), byFirst);
@@ -91,7 +117,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     // Every other hit's depths inside a run (with perSubpixel, they cut only their own subpixels,
     // below).
-    for (std::size_t i = 0; i < hits.size() && !perSubpixel; ++i) {
+    for (std::size_t i = 0; i < hits.size() && !perSubpixel && others_; ++i) {
         if (!valid[i] || binned_[i]) continue;
         for (const double z : {double(hits.zf[i]), double(hits.zb[i])}) {
             auto it = std::upper_bound(runs_.begin(), runs_.end(), std::make_pair(z, 0.0), byFirst);
@@ -101,56 +127,20 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
     }
     // Quantiles of the optical depth (box-filtered over the subpixels, uniform in each hit).
     const int na = int(logT_.size() / cand_.size());
-    events_.clear();
-    backs_.clear();
-    backKey_.clear();
+    const std::size_t n = cand_.size();
+    density_.resize(n);
     double total = 0.0;
-    for (std::size_t k = 0; k < cand_.size(); ++k) {
+    for (std::size_t k = 0; k < n; ++k) {
         const std::uint32_t i = cand_[k];
         double tau = na ? 0.0 : 1.0;
         for (int a = 0; a < na; ++a) tau = std::max(tau, -logT_[k * std::size_t(na) + a]);
         tau = std::min(tau, 16.0) * bits_[k] / 64.0;
-        const double zf = hits.zf[i], zb = hits.zb[i], density = tau / (zb - zf);
-        events_.emplace_back(zf, density);
-        backs_.emplace_back(zb, -density);
-        backKey_.push_back(std::uint64_t(detail::orderedBits(hits.zb[i])) << 32 | k);
+        density_[k] = tau / (double(hits.zb[i]) - double(hits.zf[i]));
         total += tau;
     }
-    if (!std::is_sorted(events_.begin(), events_.end(), byFirst))
-        std::sort(events_.begin(), events_.end(), byFirst);
-    // The backs by depth (bucketed by the key's ordered bits: a monotone map of the key, so the
-    // order is the key's, without turning the bits back into a depth), then the quantiles swept
-    // over fronts and backs merged on the fly (fronts first where depths tie, std::merge's order).
-    bucketSort(
-        backKey_, keyScratch_, buckets_, [](std::uint64_t r) { return std::uint32_t(r >> 32); },
-        [](std::uint64_t r) { return double(std::uint32_t(r >> 32)); });
-    const std::size_t n = events_.size();
-    sortedBacks_.clear();
-    for (const std::uint64_t r : backKey_) sortedBacks_.push_back(backs_[std::uint32_t(r)]);
-    // Sentinels past either end, so the merge needs no bounds test.
-    events_.emplace_back(HUGE_VAL, 0.0);
-    sortedBacks_.emplace_back(HUGE_VAL, 0.0);
     meter.add(2 * n + hits.size());
-    if (total > 0.0 && bins > 1) {
-        double cum = 0.0, slope = 0.0, z = events_.front().first;
-        int next = 1;
-        double target = total * next / bins; // the next quantile's optical depth
-        const std::pair<double, double>*front = events_.data(), *back = sortedBacks_.data();
-        for (std::size_t e = 0; e < 2 * n; ++e) {
-            const bool fromFront = !(back->first < front->first);
-            const auto [ze, d] = fromFront ? *front++ : *back++;
-            const double grown = cum + slope * (ze - z);
-            while (next < bins && slope > 0.0 && target < grown) {
-                const double at = z + (target - cum) / slope;
-                if (at > z && at < ze) bound_.push_back(at);
-                ++next;
-                target = total * next / bins;
-            }
-            cum = grown;
-            z = ze;
-            slope = std::max(0.0, slope + d);
-        }
-    }
+    quantiles_.compute(hits.zf.data(), hits.zb.data(), cand_.data(), n, density_.data(), total,
+                       bins, bound_);
     std::sort(bound_.begin(), bound_.end());
     bound_.erase(std::unique(bound_.begin(), bound_.end()), bound_.end());
     cuts_.clear();
@@ -160,7 +150,7 @@ void VolumeBinner::boundaries(const PixelHits& hits, const std::vector<std::uint
 void VolumeBinner::subpixelCuts(const PixelHits& hits, const std::vector<std::uint8_t>& valid,
                                 WorkMeter& meter) {
     const std::size_t nb = bound_.size() - 1;
-    for (std::uint32_t i = 0; i < hits.size(); ++i) {
+    for (std::uint32_t i = 0; i < hits.size() && others_; ++i) {
         if (!valid[i] || binned_[i]) continue;
         for (int end = 0; end < 2; ++end) {
             const double z = end ? hits.zb[i] : hits.zf[i];
@@ -367,6 +357,8 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
     // walking on from the one before (the bin upper_bound would give).
     std::size_t j0 = 0;
     for (std::size_t k = begin; k < end; ++k) {
+        // The candidate's steps, counted once it is cut (the meter's test once a candidate).
+        std::uint64_t steps = 0;
         const std::uint32_t i = cand_[k];
         const double zf = hits.zf[i], zb = hits.zb[i], len = zb - zf;
         const Mask mask = effectiveMask(hits.mask[i]);
@@ -382,7 +374,7 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
             if (!(v > u)) continue;
             binPiece<NA, NV>(k, (v - u) / len, u == zf, v == zb, layout, alpha, value, frontPart,
                              inverse, whole_);
-            meter.add(std::uint64_t(bits));
+            steps += std::uint64_t(bits);
             for (Mask m = mask; m; m &= m - 1) {
                 const int s = __builtin_ctzll(m);
                 const std::size_t cell = j * kSubpixelCount + std::size_t(s);
@@ -407,18 +399,20 @@ bool VolumeBinner::accumulateAs(const PixelHits& hits, const HitLayout& layout, 
                         cutPiece(k, (b - a) / len, layout, alpha, value, sub_);
                         addPiece<NA, NV>(layout, j, s, slot + seg, std::uint32_t(k), legacy, a, b,
                                          sub_);
-                        meter.add(1);
+                        ++steps;
                     }
                     a = b;
                     ++seg;
                 }
             }
         }
+        meter.add(steps);
     }
     // Where pieces overlapped, their colour is the coincident volumes' (hazards add, colour
     // shared by optical depth), not front over back; without `coincident` the caller starts again
     // (on sub-bins, or with every subpixel cut alike) and only needs to know.
-    for (std::size_t slot = 0; slot < slots(); ++slot) {
+    const std::size_t ns = slots();
+    for (std::size_t slot = 0; slot < ns; ++slot) {
         if (!slotCovered_[slot]) continue;
         double* e = &acc_[slot * stride_];
         const double* et = e + 2 + na + nv;
@@ -667,18 +661,22 @@ void VolumeBinner::groupItemsAs(const HitLayout& layout, const CollapseOptions& 
             lo = std::min(lo, firstOf_[t]);
             hi = std::max(hi, firstOf_[t]);
         }
-        double scale = std::isfinite(hi - lo) && hi > lo ? double(n) / (hi - lo) : 0.0;
+        // Four buckets an item: the composites crowd a few of n buckets, and the insertion
+        // sort's mispredicted moves cost more than counting into more (2% of the collapse).
+        const std::size_t nk = 4 * n;
+        double scale = std::isfinite(hi - lo) && hi > lo ? double(nk) / (hi - lo) : 0.0;
         if (!std::isfinite(scale)) scale = 0.0;
-        bucketStart_.assign(n + 1, 0);
-        // (x - lo) * scale is in [0, n]: the signed conversion is exact and cheaper.
+        bucketStart_.assign(nk + 1, 0);
+        // (x - lo) * scale is in [0, nk]: the signed conversion is exact and cheaper.
         for (std::size_t t = 0; t < n; ++t) {
             const std::size_t b =
-                scale > 0.0 ? std::min(n - 1, std::size_t(std::int64_t((firstOf_[t] - lo) * scale)))
-                            : 0;
+                scale > 0.0
+                    ? std::min(nk - 1, std::size_t(std::int64_t((firstOf_[t] - lo) * scale)))
+                    : 0;
             bucketOf_[t] = std::uint32_t(b);
             ++bucketStart_[b + 1];
         }
-        for (std::size_t b = 1; b <= n; ++b) bucketStart_[b] += bucketStart_[b - 1];
+        for (std::size_t b = 1; b <= nk; ++b) bucketStart_[b] += bucketStart_[b - 1];
         for (std::size_t t = 0; t < n; ++t) order_[bucketStart_[bucketOf_[t]]++] = int(t);
         const double* first = firstOf_.data();
         int* order = order_.data();
@@ -789,6 +787,46 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
     next.resize(groups_.size());
     prev.resize(groups_.size());
     const std::uint32_t none = ~0u;
+    if (groups_.size() <= kScanGroups) {
+        // Few groups: each merge takes the least (cost, first group) of the current neighbour
+        // pairs by a scan of their costs, the pair the heap below would pop (its stale entries
+        // skipped), without the heap.
+        std::vector<double>& pairCost = pairCost_;
+        pairCost.resize(groups_.size());
+        for (std::size_t k = 0; k < groups_.size(); ++k) {
+            const bool linked = k + 1 < groups_.size() && groups_[k + 1].key == groups_[k].key &&
+                                groups_[k + 1].bin == groups_[k].bin &&
+                                groups_[k + 1].cls == groups_[k].cls;
+            next[k] = linked ? std::uint32_t(k + 1) : none;
+            prev[k] = k > 0 && next[k - 1] == k ? std::uint32_t(k - 1) : none;
+            if (linked) pairCost[k] = cost(k, k + 1);
+        }
+        while (alive > limit) {
+            std::uint32_t x = none;
+            for (std::uint32_t k = 0; k < groups_.size(); ++k)
+                if (groups_[k].alive && next[k] != none && (x == none || pairCost[k] < pairCost[x]))
+                    x = k;
+            meter.add(groups_.size() + std::uint64_t(nout));
+            if (x == none) break;
+            const std::uint32_t y = next[x];
+            Group &a = groups_[x], &b = groups_[y];
+            a.count += b.count;
+            a.mask |= b.mask;
+            a.legacy = a.legacy && b.legacy;
+            a.zf = std::min(a.zf, b.zf);
+            a.zb = std::max(a.zb, b.zb);
+            a.first = std::min(a.first, b.first);
+            for (int c = 0; c < nout; ++c)
+                groupSum_[a.sum + std::size_t(c)] += groupSum_[b.sum + std::size_t(c)];
+            b.alive = false;
+            --alive;
+            next[x] = next[y];
+            if (next[y] != none) prev[next[y]] = x;
+            if (next[x] != none) pairCost[x] = cost(x, next[x]);
+            if (prev[x] != none) pairCost[prev[x]] = cost(prev[x], x);
+        }
+        return;
+    }
     for (std::size_t k = 0; k < groups_.size(); ++k) {
         const bool linked = k + 1 < groups_.size() && groups_[k + 1].key == groups_[k].key &&
                             groups_[k + 1].bin == groups_[k].bin &&
@@ -863,10 +901,10 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
     // tolerance: the fewest intervals of that width its first alphas fit in (a lower bound).
     const bool byAlpha = options.alphaTolerance.has_value() && na > 0;
     const double at = byAlpha ? double(*options.alphaTolerance) : 0.0;
-    auto alphaGroups = [&](std::size_t a, std::size_t b) {
-        if (!byAlpha) return std::size_t(1);
+    auto alphaGroups = [&](const auto& alphaAt, std::size_t a, std::size_t b, bool withAlpha) {
+        if (!byAlpha || !withAlpha) return std::size_t(1);
         alphas_.clear();
-        for (std::size_t k = a; k < b; ++k) alphas_.push_back(depth_[k].second);
+        for (std::size_t k = a; k < b; ++k) alphas_.push_back(alphaAt(k));
         std::sort(alphas_.begin(), alphas_.end());
         std::size_t groups = 0;
         float start = 0.0f;
@@ -877,31 +915,46 @@ std::size_t VolumeBinner::depthGroups(const PixelHits& hits, const CollapseOptio
             }
         return groups;
     };
-    auto count = [&]() {
+    auto count = [&](const auto& depthAt, const auto& alphaAt, std::size_t n,
+                     bool withAlpha = true) {
         std::size_t groups = 0, first = 0;
         double start = 0.0;
-        for (std::size_t k = 0; k <= depth_.size() && groups <= std::size_t(most); ++k)
-            if (k == depth_.size() || k == 0 ||
-                depth_[k].first - start > (options.depthRelative ? t * std::abs(start) : t)) {
-                if (k > 0) groups += alphaGroups(first, k);
-                if (k < depth_.size()) start = depth_[k].first;
+        for (std::size_t k = 0; k <= n && groups <= std::size_t(most); ++k)
+            if (k == n || k == 0 ||
+                depthAt(k) - start > (options.depthRelative ? t * std::abs(start) : t)) {
+                if (k > 0) groups += alphaGroups(alphaAt, first, k, withAlpha);
+                if (k < n) start = depthAt(k);
                 first = k;
             }
         return groups;
     };
+    const auto depthOf = [&](std::size_t k) { return double(depth_[k].first); };
+    const auto alphaOf = [&](std::size_t k) { return depth_[k].second; };
     auto byDepth = [](const auto& x, const auto& y) { return x.first < y.first; };
-    depth_.clear();
-    for (std::uint32_t i : cand_)
-        depth_.emplace_back(hits.zf[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
-    if (!std::is_sorted(depth_.begin(), depth_.end(), byDepth))
+    std::size_t fronts;
+    if (frontOrder_) { // the candidates already by front: counted in place
+        const auto frontAt = [&](std::size_t k) { return double(hits.zf[cand_[k]]); };
+        const auto alphaAt = [&](std::size_t k) {
+            return na ? hits.alpha[cand_[k] * std::size_t(na)] : 0.0f;
+        };
+        // Each depth group is one alpha group at least: more depth groups than `most` alone
+        // answer without the alphas' sorts (the caller only compares the count with `most`).
+        fronts = count(frontAt, alphaAt, cand_.size(), false);
+        if (fronts > std::size_t(most)) return fronts;
+        fronts = count(frontAt, alphaAt, cand_.size());
+    } else {
+        depth_.clear();
+        for (std::uint32_t i : cand_)
+            depth_.emplace_back(hits.zf[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
         std::sort(depth_.begin(), depth_.end(), byDepth);
-    const std::size_t fronts = count();
+        fronts = count(depthOf, alphaOf, depth_.size());
+    }
     if (fronts > std::size_t(most)) return fronts;
     depth_.clear();
     for (std::uint32_t i : cand_)
         depth_.emplace_back(hits.zb[i], na ? hits.alpha[i * std::size_t(na)] : 0.0f);
     std::sort(depth_.begin(), depth_.end(), byDepth);
-    return std::max(fronts, count());
+    return std::max(fronts, count(depthOf, alphaOf, depth_.size()));
 }
 
 void VolumeBinner::prepare(std::size_t na, std::size_t nv) {
@@ -925,7 +978,9 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
     cand_.clear();
     keys_.resize(hits.size());
     bool oneKey = true;
+    std::size_t validHits = 0;
     for (std::uint32_t i = 0; i < hits.size(); ++i) {
+        validHits += valid[i];
         if (!valid[i] || !isCandidate(hits, i, options)) continue;
         SortKey& key = keys_[cand_.size()];
         key.id = hits.id[i];
@@ -937,6 +992,7 @@ bool VolumeBinner::bin(const PixelHits& hits, const std::vector<std::uint8_t>& v
         cand_.push_back(i);
     }
     keys_.resize(cand_.size());
+    others_ = validHits > cand_.size();
     // Below K = 4 there would be one bin, and the search's measured merges do better (K = 1 on
     // denseImage: 1e-6 against 9e-4).
     if (K < kBinsPerLimit ||
