@@ -72,6 +72,10 @@ struct Work {
     std::vector<float> fronts; // the pixel's hard surfaces' fronts, in order
     std::vector<double> v;
     std::vector<float> raw;
+    std::vector<double> acc;           // the composite of the run being written
+    std::vector<std::uint8_t> inMixed; // a piece of a group of mixed masks (markMixed)
+    std::vector<std::uint32_t> order, depthOrder;
+    std::vector<Mask> classes;
 };
 
 using Row = InterleavedRow;
@@ -98,6 +102,19 @@ private:
     }
     double scale(double z) const { return slices_.lensScale * (1.0 / slices_.focus - 1.0 / z); }
     double meanScale(float zf, float zb, double alpha) const;
+    // Pieces of one group: the same flags, UINT values and slice.
+    bool sameGroup(const Piece& a, const Piece& b) const {
+        return a.flags == b.flags && a.slice == b.slice && sameUints(a.src, b.src);
+    }
+    /// Sorts w.order by group, then effective mask, then depth, and marks in w.inMixed the pieces
+    /// of every group holding two pieces, one behind the other, whose masks overlap but differ.
+    /// Returns whether any is marked.
+    bool markMixed(Work& w) const;
+    /// Writes the marked groups: their subpixels partitioned into classes covered by the same
+    /// pieces, and each class's pieces composited front to back with that class as mask, by the
+    /// rules of the runs by mask (`joins`).
+    template <class Begin, class Joins, class Join, class Emit>
+    void mixedGroups(Work& w, Begin& begin, Joins& joins, Join& join, Emit& emit) const;
 
     const DeepImage& image_;
     /// Throws when the samples of pixel p would be cut into more than maxPieces_ pieces.
@@ -145,6 +162,112 @@ void Slicer::checkPieces(std::size_t p, const SampleRange& r) const {
     throwOverWorkLimit("defocus: ", image_.dataWindow().min.x + int(p % std::size_t(w)),
                        image_.dataWindow().min.y + int(p / std::size_t(w)), r.count,
                        piecesOverLimit(maxPieces_));
+}
+
+bool Slicer::markMixed(Work& w) const {
+    const std::size_t n = w.pieces.size();
+    w.inMixed.assign(n, 0);
+    bool differ = false;
+    for (std::size_t i = 1; i < n && !differ; ++i)
+        differ = effectiveMask(w.pieces[i].mask) != effectiveMask(w.pieces[0].mask);
+    if (!differ) return false;
+    w.order.resize(n);
+    for (std::size_t i = 0; i < n; ++i) w.order[i] = std::uint32_t(i);
+    std::sort(w.order.begin(), w.order.end(), [&](std::uint32_t i, std::uint32_t j) {
+        const Piece &a = w.pieces[i], &b = w.pieces[j];
+        if (a.flags != b.flags) return a.flags < b.flags;
+        if (!sameUints(a.src, b.src)) return uintLess(a.src, b.src);
+        if (a.slice != b.slice) return a.slice < b.slice;
+        const Mask ma = effectiveMask(a.mask), mb = effectiveMask(b.mask);
+        if (ma != mb) return ma < mb;
+        if (a.zf != b.zf) return a.zf < b.zf;
+        if (a.zb != b.zb) return a.zb < b.zb;
+        return a.src < b.src;
+    });
+    bool any = false;
+    for (std::size_t g0 = 0; g0 < n;) {
+        std::size_t g1 = g0 + 1;
+        while (g1 < n && sameGroup(w.pieces[w.order[g1]], w.pieces[w.order[g0]])) ++g1;
+        // The group's masks come in order, equal ones together.
+        Mask all = 0, last = 0;
+        bool overlap = false;
+        for (std::size_t k = g0; k < g1; ++k) {
+            const Mask m = effectiveMask(w.pieces[w.order[k]].mask);
+            if (k > g0 && m == last) continue;
+            overlap = overlap || (m & all) != 0;
+            all |= m;
+            last = m;
+        }
+        // Mixed: two pieces whose masks overlap but differ, one behind the other. Pieces that
+        // overlap in depth stay as they are, as in the runs by mask (flatten resolves them).
+        bool mixed = false;
+        for (std::size_t k = g0; overlap && k < g1 && !mixed; ++k)
+            for (std::size_t l = k + 1; l < g1 && !mixed; ++l) {
+                const Piece &a = w.pieces[w.order[k]], &b = w.pieces[w.order[l]];
+                const Mask ma = effectiveMask(a.mask), mb = effectiveMask(b.mask);
+                mixed = ma != mb && (ma & mb) && !(a.zf < b.zb && b.zf < a.zb);
+            }
+        if (mixed) {
+            any = true;
+            for (std::size_t k = g0; k < g1; ++k) w.inMixed[w.order[k]] = 1;
+        }
+        g0 = g1;
+    }
+    return any;
+}
+
+template <class Begin, class Joins, class Join, class Emit>
+void Slicer::mixedGroups(Work& w, Begin& begin, Joins& joins, Join& join, Emit& emit) const {
+    const std::size_t n = w.order.size();
+    for (std::size_t g0 = 0; g0 < n;) {
+        std::size_t g1 = g0 + 1;
+        while (g1 < n && sameGroup(w.pieces[w.order[g1]], w.pieces[w.order[g0]])) ++g1;
+        if (!w.inMixed[w.order[g0]]) {
+            g0 = g1;
+            continue;
+        }
+        // Classes: the subpixels covered by the same pieces (each distinct mask splits them).
+        w.classes.clear();
+        Mask all = 0;
+        for (std::size_t k = g0; k < g1; ++k) all |= effectiveMask(w.pieces[w.order[k]].mask);
+        w.classes.push_back(all);
+        for (std::size_t k = g0; k < g1; ++k) {
+            const Mask m = effectiveMask(w.pieces[w.order[k]].mask);
+            if (k > g0 && m == effectiveMask(w.pieces[w.order[k - 1]].mask)) continue;
+            const std::size_t nc = w.classes.size();
+            for (std::size_t c = 0; c < nc; ++c) {
+                const Mask in = w.classes[c] & m, out = w.classes[c] & ~m;
+                if (in && out) {
+                    w.classes[c] = in;
+                    w.classes.push_back(out);
+                }
+            }
+        }
+        w.depthOrder.assign(w.order.begin() + std::ptrdiff_t(g0),
+                            w.order.begin() + std::ptrdiff_t(g1));
+        std::sort(w.depthOrder.begin(), w.depthOrder.end(), [&](std::uint32_t i, std::uint32_t j) {
+            const Piece &a = w.pieces[i], &b = w.pieces[j];
+            if (a.zf != b.zf) return a.zf < b.zf;
+            if (a.zb != b.zb) return a.zb < b.zb;
+            return a.src < b.src;
+        });
+        for (const Mask c : w.classes) {
+            bool open = false;
+            for (const std::uint32_t k : w.depthOrder) {
+                const Piece& p = w.pieces[k];
+                if (!(effectiveMask(p.mask) & c)) continue;
+                if (open && joins(p)) {
+                    join(p);
+                    continue;
+                }
+                if (open) emit(c);
+                begin(p);
+                open = true;
+            }
+            if (open) emit(c);
+        }
+        g0 = g1;
+    }
 }
 
 void Slicer::pixel(std::size_t p, Work& w, Row& row, std::vector<float>& scales,
@@ -221,70 +344,97 @@ void Slicer::pixel(std::size_t p, Work& w, Row& row, std::vector<float>& scales,
         if (a.zb != b.zb) return a.zb < b.zb;
         return a.src < b.src;
     });
-    for (std::size_t i = 0; i < w.pieces.size();) {
-        Piece cur = w.pieces[i];
-        double* out = &w.v[cur.values];
-        // The piece's blur: the mean CoC scale of its light, each member's by the log law
-        // (meanScale), the members' weighted by the colour each adds to the piece, else by the
-        // alpha each adds. A slice spans up to half a pixel of CoC, and the light inside it need
-        // not sit at its middle depth; for a uniform haze the result does not depend on where
-        // the renderer cut it.
-        double colourSum = 0, colourScale = 0, alphaSum = 0, alphaScale = 0;
-        auto weigh = [&](const Piece& piece, const double* add, const double* under) {
-            int kAlpha = -1; // the alpha whose mean scale k holds (the colours share one)
-            double k = 0;
-            for (int c = 0; c < nv; ++c) {
-                const int a = layout_.isAlpha[std::size_t(c)] ? c : layout_.alphaOf[std::size_t(c)];
-                if (a < 0) continue;
-                const double share = std::abs((under ? 1.0 - under[a] : 1.0) * add[c]);
-                if (!(share > 0)) continue;
-                if (a != kAlpha) {
-                    k = meanScale(piece.zf, piece.zb, add[a]);
-                    kAlpha = a;
-                }
-                (layout_.isAlpha[std::size_t(c)] ? alphaSum : colourSum) += share;
-                (layout_.isAlpha[std::size_t(c)] ? alphaScale : colourScale) += share * k;
+    // The composite of a run of pieces, front to back, into `acc`, and its blur: the mean CoC
+    // scale of its light, each member's by the log law (meanScale), the members' weighted by the
+    // colour each adds to the piece, else by the alpha each adds. A slice spans up to half a pixel
+    // of CoC, and the light inside it need not sit at its middle depth; for a uniform haze the
+    // result does not depend on where the renderer cut it.
+    std::vector<double>& acc = w.acc;
+    Piece cur{};
+    double colourSum = 0, colourScale = 0, alphaSum = 0, alphaScale = 0;
+    auto weigh = [&](const Piece& piece, const double* add, const double* under) {
+        int kAlpha = -1; // the alpha whose mean scale k holds (the colours share one)
+        double k = 0;
+        for (int c = 0; c < nv; ++c) {
+            const int a = layout_.isAlpha[std::size_t(c)] ? c : layout_.alphaOf[std::size_t(c)];
+            if (a < 0) continue;
+            const double share = std::abs((under ? 1.0 - under[a] : 1.0) * add[c]);
+            if (!(share > 0)) continue;
+            if (a != kAlpha) {
+                k = meanScale(piece.zf, piece.zb, add[a]);
+                kAlpha = a;
             }
-        };
-        weigh(cur, out, nullptr);
-        std::size_t j = i + 1;
-        for (; j < w.pieces.size(); ++j) {
-            const Piece& next = w.pieces[j];
-            if (next.flags != cur.flags || next.mask != cur.mask || next.slice != cur.slice ||
-                !sameUints(next.src, cur.src) || next.zf < cur.zb)
-                break;
-            // Merged across a surface, the piece's light would spread by the log law over the
-            // whole range and a share of the light in front of the surface would go behind it.
-            if (surfaceInside(cur.zf, next.zb)) break;
-            const double* add = &w.v[next.values];
-            weigh(next, add, out);
-            // Colours first, under the front alphas; then the alphas.
-            for (int c = 0; c < nv; ++c)
-                if (!layout_.isAlpha[std::size_t(c)]) {
-                    const int a = layout_.alphaOf[std::size_t(c)];
-                    out[c] += (a >= 0 ? 1.0 - out[a] : 1.0) * add[c];
-                }
-            for (int c = 0; c < nv; ++c)
-                if (layout_.isAlpha[std::size_t(c)]) out[c] += (1.0 - out[c]) * add[c];
-            cur.zb = next.zb;
+            (layout_.isAlpha[std::size_t(c)] ? alphaSum : colourSum) += share;
+            (layout_.isAlpha[std::size_t(c)] ? alphaScale : colourScale) += share * k;
         }
+    };
+    auto begin = [&](const Piece& first) {
+        cur = first;
+        acc.assign(w.v.begin() + std::ptrdiff_t(first.values),
+                   w.v.begin() + std::ptrdiff_t(first.values) + nv);
+        colourSum = colourScale = alphaSum = alphaScale = 0;
+        weigh(cur, acc.data(), nullptr);
+    };
+    // Whether `next` may join the run: behind it, and no surface of the pixel begins inside
+    // (merged across a surface, the piece's light would spread by the log law over the whole
+    // range and a share of the light in front of the surface would go behind it).
+    auto joins = [&](const Piece& next) {
+        return !(next.zf < cur.zb) && !surfaceInside(cur.zf, next.zb);
+    };
+    auto join = [&](const Piece& next) {
+        const double* add = &w.v[next.values];
+        weigh(next, add, acc.data());
+        // Colours first, under the front alphas; then the alphas.
+        for (int c = 0; c < nv; ++c)
+            if (!layout_.isAlpha[std::size_t(c)]) {
+                const int a = layout_.alphaOf[std::size_t(c)];
+                acc[std::size_t(c)] += (a >= 0 ? 1.0 - acc[std::size_t(a)] : 1.0) * add[c];
+            }
+        for (int c = 0; c < nv; ++c)
+            if (layout_.isAlpha[std::size_t(c)])
+                acc[std::size_t(c)] += (1.0 - acc[std::size_t(c)]) * add[c];
+        cur.zb = next.zb;
+    };
+    auto emit = [&](Mask mask) {
         // Neither colour nor alpha: NaN, the CoC of the middle depth, as for any other sample.
         scales.push_back(colourSum > 0  ? float(colourScale / colourSum)
                          : alphaSum > 0 ? float(alphaScale / alphaSum)
                                         : NAN);
         row.zf.push_back(cur.zf);
         row.zb.push_back(cur.zb);
-        row.masks.push_back(cur.mask);
+        row.masks.push_back(mask);
         row.flags.push_back(cur.flags);
         for (int c = 0; c < nv; ++c) {
             const ChannelType t =
                 image_.channels()[std::size_t(layout_.valueChannel[std::size_t(c)])].type;
-            row.values.push_back(storedValue(t, float(out[c])));
+            row.values.push_back(storedValue(t, float(acc[std::size_t(c)])));
         }
         for (int c : layout_.uintChannel) row.uints.push_back(image_.uintData(c)[cur.src]);
         ++pieces;
+    };
+    // Pieces of one slice, flags and UINT values whose masks overlap but differ (a full-mask
+    // sample between two of a partial mask, where the renderer kept a pixel's rays apart because
+    // their light differs) composite per subpixel: markMixed flags them and mixedGroups writes
+    // them. The others composite by mask, as before.
+    const bool mixed = markMixed(w);
+    for (std::size_t i = 0; i < w.pieces.size();) {
+        if (mixed && w.inMixed[i]) {
+            ++i;
+            continue;
+        }
+        begin(w.pieces[i]);
+        std::size_t j = i + 1;
+        for (; j < w.pieces.size(); ++j) {
+            const Piece& next = w.pieces[j];
+            if (next.flags != cur.flags || next.mask != cur.mask || next.slice != cur.slice ||
+                !sameUints(next.src, cur.src) || !joins(next))
+                break;
+            join(next);
+        }
+        emit(cur.mask);
         i = j;
     }
+    if (mixed) mixedGroups(w, begin, joins, join, emit);
     row.counts.push_back(std::uint32_t(row.zf.size() - before));
 }
 
