@@ -41,6 +41,8 @@ struct Args {
     int truthScale = 4, threads = 1;
     double fgDepth = 3.0;
     int crop[4] = {0, 0, 0, 0};
+    std::string renderFlags; // how the input was rendered (written into every row)
+    bool shortRuns = false;  // --runs short: quality 8 and, with thick volumes, unsliced only
 };
 
 double cpuSeconds() {
@@ -195,6 +197,12 @@ Args parse(int argc, char** argv) {
             if (std::sscanf(next().c_str(), "%d,%d,%d,%d", &a.crop[0], &a.crop[1], &a.crop[2],
                             &a.crop[3]) != 4)
                 throw deep::Error("--crop: expected X,Y,W,H");
+        } else if (k == "--render-flags") {
+            a.renderFlags = next();
+        } else if (k == "--runs") {
+            const std::string v = next();
+            if (v != "all" && v != "short") throw deep::Error("--runs: all or short");
+            a.shortRuns = v == "short";
         } else
             throw deep::Error("unknown argument " + k);
     }
@@ -310,10 +318,10 @@ int main(int argc, char** argv) try {
             "\"samples\": %lld, \"threads\": %d, \"width\": %d, \"height\": %d, \"max_coc\": %.4f, "
             "\"band\": %d, \"coc_max_rel_diff\": %.3g, \"coc_max_abs_diff\": %.3g, "
             "\"input_samples\": %zu, \"band_pixels\": %zu, \"band_kind\": \"%s\", "
-            "\"mixed_mask_pairs\": %zu}\n",
+            "\"mixed_mask_pairs\": %zu, \"render_flags\": \"%s\"}\n",
             args.label.c_str(), method.c_str(), extra.c_str(), e.mean, e.max, e.edgeMean, e.edgeMax,
             e.allMean, wall, cpu, samples, args.threads, w, h, maxCoc, band, cocDiff, cocAbs,
-            pin.sampleCount(), bandPixels, args.band.c_str(), mixedPairs);
+            pin.sampleCount(), bandPixels, args.band.c_str(), mixedPairs, args.renderFlags.c_str());
         std::fflush(stdout);
     };
     auto timed = [&](const std::function<deep::FlatImage()>& f, double& wall, double& cpu) {
@@ -401,6 +409,13 @@ int main(int argc, char** argv) try {
         r.o.volumeSlicePx = 0;
         runs.push_back(r);
     }
+    if (args.shortRuns) // a large input: the default scatter and the unsliced defocus
+        runs.erase(std::remove_if(runs.begin(), runs.end(),
+                                  [](const Run& r) {
+                                      return !(r.method == "deep-scatter" && r.o.quality == 8) &&
+                                             r.method != "deep-no-slices";
+                                  }),
+                   runs.end());
     deep::FlatImage best;
     for (const Run& r : runs) {
         deep::DefocusStats st;

@@ -153,13 +153,19 @@ def fog_label_section(label, rows, prefix):
     ratio = "" if ratios is None else (
         f" In the fog band the deep defocus (quality 8) is {ratios[0]:.2f} times the ground truth's own noise "
         f"(mean), over the frame {ratios[1]:.2f} times.")
-    return [f"### {FOG_TITLES.get(label, label)}", "",
-            f"{t0['width']} x {t0['height']} pixels, {t0['input_samples']:,} input samples (the renderer's volume "
-            f"depth grid), largest circle of confusion {t0['max_coc']:.2f} px (border band {t0['band']} px), "
+    flags = t0.get("render_flags", "")
+    rendered = f"`deeprender {flags}`" if flags else "the renderer's volume depth grid"
+    short = not any(r["method"] == "deep-scatter-tolerance" for r in rows)
+    text = [f"### {FOG_TITLES.get(label, f'Rendered with `deeprender {flags}`' if flags else label)}", "",
+            f"{t0['width']} x {t0['height']} pixels, {t0['input_samples']:,} input samples ({rendered}), "
+            f"largest circle of confusion {t0['max_coc']:.2f} px (border band {t0['band']} px), "
             f"{t0['threads']} thread(s); fog band {t0['band_pixels']:,} of {t0['width'] * t0['height']:,} pixels. "
             f"Pairs of volume samples of one pixel overlapping in depth with overlapping but different masks: "
             f"{t0.get('mixed_mask_pairs', 0):,}.{ratio}", "",
-            quality_table(rows, "fog band"), "",
+            quality_table(rows, "fog band"), ""]
+    if short:  # bench_defocus --runs short: no tolerance rows, no figures
+        return text
+    return text + [
             "Output samples against the value tolerance (quality 8; the default is 0.02):", "",
             tolerance_table(timed, "fog band"), "",
             f"![{label}]({prefix}defocus-{label}.png)", "",

@@ -13,7 +13,10 @@
 # fog_cuts). Environment: THREADS (default 1: CPU times comparable across machines), OUT (default
 # docs/defocus.md), PNG_DIR (the figures, default docs/results; OUT links them relative to
 # itself), RESULTS (keep the raw JSON lines there), PARTS (default "surface fog": which
-# validations to run; the page's section of a part not run is left as it is).
+# validations to run; the page's section of a part not run is left as it is), FOG_INPUTS (more fog
+# inputs, scored after the two above with bench_defocus --runs short (the quality 8 scatter and
+# the unsliced defocus): space-separated LABEL:FLAGS, FLAGS the deeprender options with commas
+# for spaces, e.g. FOG_INPUTS="fog_nogrid:--no-volume-grid fog_ct:--color-tolerance,0.01").
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -62,6 +65,15 @@ $render "$scenes/defocus_fog_lens.json" --flat "$tmp/fog_2x_seed1.exr" --resolut
 "$build/bin/bench_defocus" --label fog_cuts --scene "$scenes/defocus_fog_lens.json" --pinhole "$tmp/fog_cuts_pinhole.exr" \
   --truth "$tmp/fog_2x.exr" --truth2 "$tmp/fog_2x_seed1.exr" --pinhole-truth "$tmp/fog_pinhole_2x.exr" \
   --truth-scale 2 --band fog --threads "$threads" --png-dir "$png_dir" --crop 10,10,60,40 >>"$results"
+for input in ${FOG_INPUTS:-}; do
+  label=${input%%:*}
+  flags=${input#*:}
+  # shellcheck disable=SC2086 # the flags are words
+  $render "$scenes/defocus_fog_pinhole.json" -o "$tmp/${label}_pinhole.exr" --aov id ${flags//,/ }
+  "$build/bin/bench_defocus" --label "$label" --scene "$scenes/defocus_fog_lens.json" --pinhole "$tmp/${label}_pinhole.exr" \
+    --truth "$tmp/fog_2x.exr" --truth2 "$tmp/fog_2x_seed1.exr" --pinhole-truth "$tmp/fog_pinhole_2x.exr" \
+    --truth-scale 2 --band fog --threads "$threads" --runs short --render-flags "${flags//,/ }" >>"$results"
+done
 fi
 set +x
 # The page's command names PARTS when it was given (a part not run keeps its section).
@@ -69,5 +81,6 @@ parts_env=""
 if [ -n "${PARTS:-}" ]; then
   if [[ "$PARTS" == *" "* ]]; then parts_env="PARTS=\"$PARTS\" "; else parts_env="PARTS=$PARTS "; fi
 fi
+if [ -n "${FOG_INPUTS:-}" ]; then parts_env="${parts_env}FOG_INPUTS=\"$FOG_INPUTS\" "; fi
 /usr/bin/python3 "$here/defocus_report.py" "$results" "$out" "THREADS=$threads ${parts_env}bench/run_defocus.sh $(basename "$build")" \
   "$png_dir"
