@@ -199,10 +199,13 @@ bool Slicer::markMixed(Work& w) const {
             last = m;
         }
         // Mixed: two pieces whose masks overlap but differ, one behind the other. Pieces that
-        // overlap in depth stay as they are, as in the runs by mask (flatten resolves them).
+        // overlap in depth stay as they are, as in the runs by mask (flatten resolves them). The
+        // pairs looked at are bounded (a hostile pixel of thousands of overlapping pieces keeps
+        // the runs by mask beyond it).
         bool mixed = false;
-        for (std::size_t k = g0; overlap && k < g1 && !mixed; ++k)
-            for (std::size_t l = k + 1; l < g1 && !mixed; ++l) {
+        std::size_t budget = std::size_t(1) << 16;
+        for (std::size_t k = g0; overlap && k < g1 && !mixed && budget; ++k)
+            for (std::size_t l = k + 1; l < g1 && !mixed && budget; ++l, --budget) {
                 const Piece &a = w.pieces[w.order[k]], &b = w.pieces[w.order[l]];
                 const Mask ma = effectiveMask(a.mask), mb = effectiveMask(b.mask);
                 mixed = ma != mb && (ma & mb) && !(a.zf < b.zb && b.zf < a.zb);
