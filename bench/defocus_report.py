@@ -137,6 +137,12 @@ FOG_TITLES = {"fog": "The default render",
               "fog_cuts": "Rendered with the media cut at the depths 1.25^k (`deeprender --volume-depth-ratio 0.25`)"}
 
 
+def fog_title(label, rows):
+    """The subsection's title: a known label's, else the deeprender flags of its input."""
+    flags = next((r.get("render_flags", "") for r in rows if "width" in r), "")
+    return FOG_TITLES.get(label, f"Rendered with `deeprender {flags}`" if flags else label)
+
+
 def noise_ratio(rows):
     """The deep defocus's (quality 8) mean error over the ground truth's own noise: (band, frame)."""
     noise = next((r for r in rows if r["method"] == "truth-noise"), None)
@@ -156,7 +162,7 @@ def fog_label_section(label, rows, prefix):
     flags = t0.get("render_flags", "")
     rendered = f"`deeprender {flags}`" if flags else "the renderer's volume depth grid"
     short = not any(r["method"] == "deep-scatter-tolerance" for r in rows)
-    text = [f"### {FOG_TITLES.get(label, f'Rendered with `deeprender {flags}`' if flags else label)}", "",
+    text = [f"### {fog_title(label, rows)}", "",
             f"{t0['width']} x {t0['height']} pixels, {t0['input_samples']:,} input samples ({rendered}), "
             f"largest circle of confusion {t0['max_coc']:.2f} px (border band {t0['band']} px), "
             f"{t0['threads']} thread(s); fog band {t0['band_pixels']:,} of {t0['width'] * t0['height']:,} pixels. "
@@ -189,7 +195,8 @@ def fog_section(rows, command, prefix):
     ratios = [(label, noise_ratio([r for r in rows if r["label"] == label])) for label in labels]
     if len(labels) > 1 and all(q is not None for _, q in ratios):
         text += ["Fog band, deep defocus (quality 8) against the ground truth's noise: " +
-                 "; ".join(f"{FOG_TITLES.get(label, label).split(' (')[0].lower()} {q[0]:.2f}x" for label, q in ratios) +
+                 "; ".join(f"{fog_title(label, [r for r in rows if r['label'] == label]).split(' (')[0].lower()} "
+                           f"{q[0]:.2f}x" for label, q in ratios) +
                  " (target: 2x).", ""]
     for label in labels:
         text += fog_label_section(label, [r for r in rows if r["label"] == label], prefix)

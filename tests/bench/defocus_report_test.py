@@ -2,7 +2,9 @@
 """bench/defocus_report.py on small raw input with two fog inputs (labels fog and fog_cuts): each
 gets its own subsection with its title, a table holding only its rows, its figures and its own
 "times the noise" sentence; the section opens with both ratios; the page outside the markers is
-kept."""
+kept. A third input of bench_defocus --runs short (FOG_INPUTS of run_defocus.sh, its deeprender
+flags in every row) gets a subsection titled by its flags, without the tolerance table and
+figures."""
 import json, os, subprocess, sys, tempfile
 
 here = os.path.dirname(os.path.abspath(__file__))
@@ -37,6 +39,12 @@ for label, band_mean, mean, samples in (("fog", 1e-4, 1.2e-4, 100), ("fog_cuts",
              timed(label, "deep-scatter", mean * 1.1, band_mean * 1.1, samples, quality=1),
              timed(label, "deep-scatter", mean, band_mean, samples, quality=8),
              timed(label, "deep-scatter-tolerance", mean, band_mean, samples, value_tolerance=0.02)]
+# fog_nogrid: short runs only; the deep defocus 7.5e-5 in the band (3x).
+short = {"render_flags": "--no-volume-grid"}
+rows += [timed("fog_nogrid", "pinhole", 2e-4, 2e-4, 1000, seconds=0, cpu_seconds=0, **short),
+         timed("fog_nogrid", "truth-noise", 3e-5, 2.5e-5, 0, seconds=0, cpu_seconds=0, **short),
+         timed("fog_nogrid", "deep-scatter", 6e-5, 7.5e-5, 1000, quality=8, **short),
+         timed("fog_nogrid", "deep-no-slices", 6e-4, 7.5e-4, 1000, quality=8, **short)]
 
 with tempfile.TemporaryDirectory() as work:
     raw, page = os.path.join(work, "raw.jsonl"), os.path.join(work, "defocus.md")
@@ -52,9 +60,15 @@ with tempfile.TemporaryDirectory() as work:
     md = open(page).read()
     check("before" in md and "after" in md and "old" not in md, "the page outside the markers changed")
     parts = md.split("### ")
-    check(len(parts) == 3, f"expected two fog subsections, got {len(parts) - 1}")
-    if len(parts) == 3:
-        fog, cuts = parts[1], parts[2]
+    check(len(parts) == 4, f"expected three fog subsections, got {len(parts) - 1}")
+    if len(parts) == 4:
+        fog, cuts, nogrid = parts[1], parts[2], parts[3]
+        check(nogrid.startswith("Rendered with `deeprender --no-volume-grid`"), f"fog_nogrid title: {nogrid.splitlines()[0]}")
+        check("2,000 input samples (`deeprender --no-volume-grid`)" in nogrid, "fog_nogrid: input samples")
+        check("is 3.00 times the ground truth's own noise" in nogrid, "fog_nogrid: x noise sentence")
+        check("value tolerance" not in nogrid and ".png" not in nogrid, "fog_nogrid: no tolerance table, no figures")
+        check(len([l for l in nogrid.splitlines() if l.startswith("| deep scatter, volumes not sliced")]) == 1,
+              "fog_nogrid: its unsliced row")
         check(fog.startswith("The default render"), f"fog title: {fog.splitlines()[0]}")
         check(cuts.startswith("Rendered with the media cut") and "--volume-depth-ratio 0.25" in cuts.splitlines()[0],
               f"fog_cuts title: {cuts.splitlines()[0]}")
@@ -69,7 +83,8 @@ with tempfile.TemporaryDirectory() as work:
             check(len(noise) == 1, f"{name}: {len(noise)} noise rows in its table")
             check(f"(results/defocus-{name}.png)" in text and f"(results/defocus-{name}-edge.png)" in text,
                   f"{name}: figures")
-        check("the default render 4.00x; rendered with the media cut at the depths 1.25^k 2.00x (target: 2x)" in md,
+        check("the default render 4.00x; rendered with the media cut at the depths 1.25^k 2.00x; rendered with "
+              "`deeprender --no-volume-grid` 3.00x (target: 2x)" in md,
               "the opening comparison of both inputs")
 
 if failures:
