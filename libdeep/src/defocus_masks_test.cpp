@@ -107,3 +107,41 @@ TEST(DefocusMasks, PartialMaskHazeOfDifferingLightKeepsItsLight) {
             << c.zf << " to " << c.zb << ", " << c.cells << " cells:" << signedDiff;
     }
 }
+
+TEST(DefocusMasks, PerRayHazeCutAtDepthsOfItsOwnKeepsItsLightWhenSliced) {
+    // A render without the volume depth grid: every ray (here four, a quadrant of the pixel each)
+    // has its own segments of the haze, cut at depths of its own (a quarter of a step apart from
+    // ray to ray), over a grey wall; the same pixel everywhere. The slices cut every piece on one
+    // grid, so the defocused pixel is the input's (float rounding, about 1e-7). Without slices
+    // the defocus is known to miss it (docs/defocus.md, "Without the depth grid, over the whole
+    // frame": G and B 1.4e-3 and 2.9e-3 off with two segments a ray, 1.1e-4 and 2.2e-4 with 8),
+    // which shows the case is one the layering must get right.
+    const int w = 16, h = 16;
+    const double zf = 3, zb = 12, alpha = 0.6;
+    const Mask quadrant[4] = {0x000000000F0F0F0FULL, 0x00000000F0F0F0F0ULL, 0x0F0F0F0F00000000ULL,
+                              0xF0F0F0F000000000ULL};
+    const DefocusCamera cam = cameraFor(w, 2.0, 12.0, 2.9);
+    DefocusOptions unsliced;
+    unsliced.volumeSlicePx = 0;
+    for (int n : {2, 4, 8}) {
+        std::vector<S> pixel;
+        for (int r = 0; r < 4; ++r) {
+            std::vector<double> cuts = {zf};
+            for (int i = 1; i < n; ++i) cuts.push_back(zf * std::pow(zb / zf, (i + 0.25 * r) / n));
+            cuts.push_back(zb);
+            for (std::size_t i = 0; i + 1 < cuts.size(); ++i) {
+                const SplitAlpha p = splitSample(alpha, false, zf, zb, cuts[i], cuts[i + 1]);
+                pixel.push_back({float(cuts[i]), float(cuts[i + 1]), float(0.3 * p.colorFactor),
+                                 float(0.2 * p.colorFactor), float(0.1 * p.colorFactor),
+                                 float(p.alpha), quadrant[r], kFlagsNone});
+            }
+        }
+        pixel.push_back({12.5f, 12.5f, 0.5f, 0.5f, 0.5f, 1.0f, 0, kFlagHardSurface});
+        const DeepImage haze =
+            makeImage(w, h, std::vector<std::vector<S>>(std::size_t(w * h), pixel));
+        const FlatImage pinhole = flatten(haze);
+        EXPECT_LT(difference(defocusFlat(haze, cam), pinhole, 8, 8), 1e-5) << n << " segments";
+        EXPECT_GT(difference(defocusFlat(haze, cam, unsliced), pinhole, 8, 8), 5e-5)
+            << n << " segments, unsliced";
+    }
+}
