@@ -114,8 +114,10 @@ TEST(DefocusMasks, PerRayHazeCutAtDepthsOfItsOwnKeepsItsLightWhenSliced) {
     // ray to ray), over a grey wall; the same pixel everywhere. The slices cut every piece on one
     // grid, so the defocused pixel is the input's (float rounding, about 1e-7). Without slices
     // the defocus is known to miss it (docs/defocus.md, "Without the depth grid, over the whole
-    // frame": G and B 1.4e-3 and 2.9e-3 off with two segments a ray, 1.1e-4 and 2.2e-4 with 8),
-    // which shows the case is one the layering must get right.
+    // frame": every ray's k-th segment goes to parallel layer k, and compositing the rays' mean
+    // alphas layer over layer differs from the mean of the rays' composites by the covariance of
+    // their segments' alphas; G and B 1.4e-3 and 2.9e-3 off with two segments a ray, 1.1e-4 and
+    // 2.2e-4 with 8), which shows the case is one the layering must get right.
     const int w = 16, h = 16;
     const double zf = 3, zb = 12, alpha = 0.6;
     const Mask quadrant[4] = {0x000000000F0F0F0FULL, 0x00000000F0F0F0F0ULL, 0x0F0F0F0F00000000ULL,
