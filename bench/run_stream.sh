@@ -14,7 +14,8 @@
 # (default docs/results/performance-stream.md), APPEND (set: add to the last run's results, so
 # sizes can be run with different OPS and reported on one page), BASELINE (a bin folder of another
 # build: each libdeep tool run is repeated with its tool from there, as "libdeep baseline", right
-# after ours, so a change is measured against its parent in the same run).
+# after ours, so a change is measured against its parent in the same run). The holdout is also
+# run with --method front (an approximation, not exact), as "libdeep --method front".
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -98,6 +99,9 @@ for size in $sizes; do
   fi
   if want holdout; then
     ours holdout "$size" exrdeepholdout "$a" "$b" -o "$o" --force --quiet --threads "$threads"
+    # The approximation (HoldoutMethod::AtFront), not exact: docs/compositing.md has its error.
+    run holdout "$size" "libdeep --method front" "$bin/exrdeepholdout" "$a" "$b" -o "$o" --force \
+      --quiet --threads "$threads" --method front
     if [ $((mb * 2)) -le "$peers_max" ]; then
       run holdout "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepholdout -o "$o"
     fi

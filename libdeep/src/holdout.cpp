@@ -3,6 +3,7 @@
 // (composite_kernel, with per-sample contributions), and rebuild src's pieces so that they add
 // the same amounts when composited on their own.
 #include "composite_kernel.h"
+#include "holdout_front.h"
 #include "holdout_run.h"
 #include "image_rows.h"
 #include "op_support.h"
@@ -73,6 +74,7 @@ struct Scratch {
     std::vector<SplitAlpha> split;     // per piece: its share of its sample (one alpha group)
     std::vector<std::uint32_t> merged; // the kernel's depth order, merged from its two parts
     detail::KernelScratch kernel;
+    detail::FrontScratch front; // HoldoutMethod::AtFront's
     SampleBlock block; // the samples of every block of pixels this thread made
     bool blockReady = false;
 };
@@ -556,10 +558,13 @@ void HoldoutRun::operator()(const DeepImage& src, const DeepImage& mask,
     Buffers& buf = *buffers_;
     const int width = src.width();
     Holdout worker(src, mask, options.limits);
-    // Rebuilt alphas and colors are not half-representable: half channels become float.
+    const bool atFront = options.method == HoldoutMethod::AtFront;
+    const FrontHoldout front(src, mask, options.limits);
+    // Rebuilt alphas and colors are not half-representable: half channels become float (the
+    // approximation keeps src's types: its error is far above half's rounding).
     std::vector<Channel> channels = src.channels();
     for (Channel& c : channels)
-        if (c.type == ChannelType::Half) c.type = ChannelType::Float;
+        if (c.type == ChannelType::Half && !atFront) c.type = ChannelType::Float;
     if (!sameChannels(channels, buf.channels)) {
         buf.scratch.clear();
         buf.channels = channels;
@@ -588,9 +593,14 @@ void HoldoutRun::operator()(const DeepImage& src, const DeepImage& mask,
             const std::size_t begin = b * kPixelsPerBlock,
                               end = std::min(pixels, (b + 1) * kPixelsPerBlock);
             parts[b] = {&s.block, s.block.pixelCount(), end - begin, s.block.sampleCount()};
-            for (std::size_t p = begin; p < end; ++p)
-                worker.pixel(src.dataWindow().min.x + int(p % std::size_t(width)),
-                             src.dataWindow().min.y + int(p / std::size_t(width)), s, s.block);
+            for (std::size_t p = begin; p < end; ++p) {
+                const int x = src.dataWindow().min.x + int(p % std::size_t(width)),
+                          y = src.dataWindow().min.y + int(p / std::size_t(width));
+                if (atFront)
+                    front.pixel(x, y, s.front, s.block);
+                else
+                    worker.pixel(x, y, s, s.block);
+            }
             if (!progress.step()) return;
         }
     });

@@ -34,6 +34,13 @@ int main(int argc, char** argv) {
                    "zlib level of a deep output's ZIPS compression: 1 fastest ... 9 smallest "
                    "(default OpenEXR's; docs/streaming.md measures the trade)")
         ->check(CLI::Range(1, 9));
+    std::string method = "exact";
+    app.add_option("--method", method,
+                   "exact (default): cut at the holdout's depths, per subpixel group, exactly; "
+                   "front: scale each sample whole by the holdout's transmittance at its front "
+                   "(Nuke's DeepMerge holdout; faster and smaller, not exact: docs/compositing.md "
+                   "measures its error)")
+        ->check(CLI::IsMember({"exact", "front"}));
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common, true, true);
@@ -50,6 +57,7 @@ int main(int argc, char** argv) {
         deep::DeepRowReader h(mask, rh);
         deep::HoldoutOptions ho;
         ho.limits = limits;
+        if (method == "front") ho.method = deep::HoldoutMethod::AtFront;
         deeptools::Progress progress("exrdeepholdout", 0, common.quiet);
         progress.showRate("rows", deeptools::fileMegabytes({src, mask}));
         deep::StreamOptions so;

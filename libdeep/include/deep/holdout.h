@@ -29,7 +29,24 @@
 
 namespace deep {
 
+// How holdout() attenuates src.
+enum class HoldoutMethod {
+    /// The exact holdout described above (the default).
+    Exact,
+    /// An approximation for speed (Nuke's DeepMerge holdout): every src sample is kept whole,
+    /// with no depth cuts, and scaled (alpha, colour, every non-UINT channel) per subpixel group
+    /// of the holdout by the holdout's transmittance at the sample's front: the product over the
+    /// holdout samples covering the group of (1 - alpha) for those wholly in front, and of the
+    /// part in front of that depth for one straddling it (a volume's power law, a hard surface's
+    /// linear ramp). A sample the holdout leaves alone is copied; one held out entirely is
+    /// dropped; groups of equal transmittance share one sample with their masks OR'd. Channels
+    /// keep src's types (HALF stays HALF). It never cuts, so a holdout inside a sample's depth
+    /// range attenuates none of it: docs/compositing.md measures the flattened error.
+    AtFront,
+};
+
 struct HoldoutOptions {
+    HoldoutMethod method = HoldoutMethod::Exact;
     int threads = 0;           ///< 0 = all cores; the bits do not depend on it
     ProgressCallback progress; ///< in blocks of pixels (run_options.h)
     WorkLimits limits; ///< per-pixel bound: a pixel over it makes holdout throw Error naming it
