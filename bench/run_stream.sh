@@ -15,7 +15,8 @@
 # sizes can be run with different OPS and reported on one page), BASELINE (a bin folder of another
 # build: each libdeep tool run is repeated with its tool from there, as "libdeep baseline", right
 # after ours, so a change is measured against its parent in the same run). The holdout is also
-# run with --method front (an approximation, not exact), as "libdeep --method front".
+# run with --method average and --method front (approximations, not exact), as "libdeep
+# --method average" and "libdeep --method front".
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/.." && pwd)
@@ -99,9 +100,12 @@ for size in $sizes; do
   fi
   if want holdout; then
     ours holdout "$size" exrdeepholdout "$a" "$b" -o "$o" --force --quiet --threads "$threads"
-    # The approximation (HoldoutMethod::AtFront), not exact: docs/compositing.md has its error.
-    run holdout "$size" "libdeep --method front" "$bin/exrdeepholdout" "$a" "$b" -o "$o" --force \
-      --quiet --threads "$threads" --method front
+    # The approximations (HoldoutMethod::Averaged, ::AtFront), not exact: docs/compositing.md
+    # has their error.
+    for method in average front; do
+      run holdout "$size" "libdeep --method $method" "$bin/exrdeepholdout" "$a" "$b" -o "$o" \
+        --force --quiet --threads "$threads" --method "$method"
+    done
     if [ $((mb * 2)) -le "$peers_max" ]; then
       run holdout "$size" oiiotool oiiotool --threads "$threads" "$a" "$b" --deepholdout -o "$o"
     fi

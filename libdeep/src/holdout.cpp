@@ -558,8 +558,8 @@ void HoldoutRun::operator()(const DeepImage& src, const DeepImage& mask,
     Buffers& buf = *buffers_;
     const int width = src.width();
     Holdout worker(src, mask, options.limits);
-    const bool atFront = options.method == HoldoutMethod::AtFront;
-    const FrontHoldout front(src, mask, options.limits);
+    const bool atFront = options.method != HoldoutMethod::Exact;
+    const FrontHoldout front(src, mask, options.limits, options.method);
     // Rebuilt alphas and colors are not half-representable: half channels become float (the
     // approximation keeps src's types: its error is far above half's rounding).
     std::vector<Channel> channels = src.channels();

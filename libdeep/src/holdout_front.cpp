@@ -22,8 +22,9 @@ double clamp01(float a) {
 
 } // namespace
 
-FrontHoldout::FrontHoldout(const DeepImage& src, const DeepImage& mask, const WorkLimits& limits)
-    : src_(src), mask_(mask), limits_(limits) {
+FrontHoldout::FrontHoldout(const DeepImage& src, const DeepImage& mask, const WorkLimits& limits,
+                           HoldoutMethod method)
+    : src_(src), mask_(mask), limits_(limits), averaged_(method == HoldoutMethod::Averaged) {
     maskAlpha_ = mask.findChannel("A");
     if (maskAlpha_ >= 0 && mask.channels()[std::size_t(maskAlpha_)].type == ChannelType::Uint)
         maskAlpha_ = -1;
@@ -80,6 +81,7 @@ void FrontHoldout::split(int x, int y, const SampleRange& r, FrontScratch& s) co
     s.hf.clear();
     s.hb.clear();
     s.a.clear();
+    s.logKeep.clear();
     s.hard.clear();
     s.groups.assign(1, kMaskFull);
     auto refine = [&](Mask m) {
@@ -103,6 +105,7 @@ void FrontHoldout::split(int x, int y, const SampleRange& r, FrontScratch& s) co
         s.hf.push_back(f);
         s.hb.push_back(std::isinf(b) ? f : b); // as the exact holdout: a point at its front
         s.a.push_back(maskAlpha_ >= 0 ? clamp01(mask_.channelData(maskAlpha_)[k]) : 0.0);
+        s.logKeep.push_back(std::log1p(-s.a.back()));
         s.hard.push_back(isHardSurface(mask_.flags()[k]));
         refine(mask_.masks()[k]);
     }
@@ -118,6 +121,143 @@ void FrontHoldout::split(int x, int y, const SampleRange& r, FrontScratch& s) co
             if (s.groups[g] & m) s.covers[j] |= std::uint64_t(1) << g;
         ++j;
     }
+}
+
+// The holdout's transmittance in group `bit` just in front of depth z (`after`: just behind it,
+// with its points at z): each sample wholly in front absorbs its alpha, one straddling z the part
+// in front (a volume's optical depth grows linearly through its range, a hard surface's alpha).
+double FrontHoldout::transmittance(const FrontScratch& s, std::uint64_t bit, double z,
+                                   bool after) const {
+    double t = 1.0, depth = 0.0; // depth: the straddling volumes' optical depth in front of z
+    for (std::size_t j = 0; j < s.hf.size(); ++j) {
+        const double f = s.hf[j], b = s.hb[j];
+        if (!(s.covers[j] & bit) || f > z || (f == z && !(after && b == f))) continue;
+        if (b <= z)
+            t *= 1.0 - s.a[j];
+        else if (s.hard[j])
+            t *= 1.0 - s.a[j] * (z - f) / (b - f);
+        else if (s.a[j] >= 1.0)
+            return 0.0;
+        else
+            depth += s.logKeep[j] * (z - f) / (b - f);
+    }
+    return depth != 0.0 ? t * std::exp(depth) : t;
+}
+
+// The holdout's transmittance over [zf, zb] weighted by where the src sample (alpha a) absorbs:
+// uniformly along a hard surface's linear ramp, by the power law along a volume. Between two
+// boundaries of the holdout the transmittance is taken as exponential between its values there
+// (exact for volumes), so each interval integrates in closed form. s.bz, s.tl, s.tr: the group's
+// boundaries and the transmittance just in front of and behind each; t0 just behind zf, t1 just
+// in front of zb.
+double FrontHoldout::averageTransmittance(const FrontScratch& s, double zf, double zb, double a,
+                                          bool hard, double t0, double t1) const {
+    const double length = zb - zf;
+    const bool uniform = hard || !(a > 0.0);
+    const double sigma = uniform ? 0.0 : -std::log1p(-a) / length;
+    std::size_t m = std::size_t(std::upper_bound(s.bz.begin(), s.bz.end(), zf) - s.bz.begin());
+    double sum = 0.0, u = zf, tu = t0;
+    for (;; ++m) {
+        const bool last = m == s.bz.size() || !(s.bz[m] < zb);
+        const double v = last ? zb : s.bz[m], tv = last ? t1 : s.tl[m], d = v - u;
+        if (tu > 0.0 && tv > 0.0 && d > 0.0) {
+            const double lambda = std::log(tu / tv) / d, rate = sigma + lambda;
+            const double integral = rate > 0.0 ? -std::expm1(-rate * d) / rate : d;
+            sum += tu * integral * (uniform ? 1.0 / length : sigma * std::exp(-sigma * (u - zf)));
+        }
+        if (last) break;
+        u = v;
+        tu = s.tr[m];
+    }
+    return std::min(1.0, uniform ? sum : sum / a);
+}
+
+// Group `bit`'s holdout boundaries, sorted, and the transmittance just in front of (tl) and just
+// behind (tr) each, in one sweep: the samples passed multiply in whole, the straddling volumes'
+// optical depth is linear in depth (a running sum of slopes and offsets), straddling hard
+// surfaces multiply their linear ramps.
+void FrontHoldout::table(FrontScratch& s, std::uint64_t bit) const {
+    s.bz.clear();
+    s.byFront.clear();
+    for (std::size_t j = 0; j < s.hf.size(); ++j)
+        if (s.covers[j] & bit) {
+            s.bz.push_back(s.hf[j]);
+            s.bz.push_back(s.hb[j]);
+            s.byFront.push_back(std::uint32_t(j));
+        }
+    std::sort(s.bz.begin(), s.bz.end());
+    s.bz.erase(std::unique(s.bz.begin(), s.bz.end()), s.bz.end());
+    std::sort(s.byFront.begin(), s.byFront.end(),
+              [&](std::uint32_t x, std::uint32_t y) { return s.hf[x] < s.hf[y]; });
+    s.tl.resize(s.bz.size());
+    s.tr.resize(s.bz.size());
+    s.active.clear();
+    double passed = 1.0, slope = 0.0, offset = 0.0;
+    int opaque = 0; // straddling volumes of alpha 1
+    std::size_t next = 0;
+    for (std::size_t m = 0; m < s.bz.size(); ++m) {
+        const double v = s.bz[m];
+        // Samples starting before v join; any (joined before or now) ending at or before v pass.
+        for (; next < s.byFront.size() && s.hf[s.byFront[next]] < v; ++next)
+            s.active.push_back(s.byFront[next]);
+        for (std::size_t q = 0; q < s.active.size();) {
+            const std::uint32_t j = s.active[q];
+            const bool joined = s.hb[j] > s.hf[j] && s.activeSince.size() > j && s.activeSince[j];
+            if (s.hb[j] <= v) {
+                passed *= 1.0 - s.a[j];
+                if (joined && !s.hard[j]) {
+                    if (s.a[j] >= 1.0)
+                        --opaque;
+                    else {
+                        slope -= s.logKeep[j] / (s.hb[j] - s.hf[j]);
+                        offset -= s.logKeep[j] * s.hf[j] / (s.hb[j] - s.hf[j]);
+                    }
+                }
+                s.active[q] = s.active.back();
+                s.active.pop_back();
+                continue;
+            }
+            if (!joined) { // straddles from now on
+                if (s.activeSince.size() <= j) s.activeSince.resize(s.hf.size(), 0);
+                s.activeSince[j] = 1;
+                if (!s.hard[j]) {
+                    if (s.a[j] >= 1.0)
+                        ++opaque;
+                    else {
+                        slope += s.logKeep[j] / (s.hb[j] - s.hf[j]);
+                        offset += s.logKeep[j] * s.hf[j] / (s.hb[j] - s.hf[j]);
+                    }
+                }
+            }
+            ++q;
+        }
+        double t = opaque ? 0.0 : passed * std::exp(slope * v - offset);
+        for (std::uint32_t j : s.active)
+            if (s.hard[j]) t *= 1.0 - s.a[j] * (v - s.hf[j]) / (s.hb[j] - s.hf[j]);
+        s.tl[m] = std::min(1.0, t);
+        // Points at v absorb between tl and tr.
+        double points = 1.0;
+        for (std::size_t q = next; q < s.byFront.size() && s.hf[s.byFront[q]] == v; ++q)
+            if (s.hb[s.byFront[q]] == v) points *= 1.0 - s.a[s.byFront[q]];
+        s.tr[m] = s.tl[m] * points;
+    }
+    for (std::uint32_t j : s.byFront)
+        if (j < s.activeSince.size()) s.activeSince[j] = 0;
+}
+
+// The transmittance just in front of z (`after`: just behind it) from the group's table: between
+// two boundaries, exponential between the values there (exact for volumes).
+double FrontHoldout::lookup(const FrontScratch& s, double z, bool after) const {
+    const std::size_t m =
+        std::size_t(std::lower_bound(s.bz.begin(), s.bz.end(), z) - s.bz.begin());
+    if (m < s.bz.size() && s.bz[m] == z) return after ? s.tr[m] : s.tl[m];
+    if (m == 0) return 1.0;
+    if (m == s.bz.size()) return s.tr[m - 1];
+    const double t0 = s.tr[m - 1], t1 = s.tl[m];
+    if (!(t0 > 0.0)) return 0.0;
+    if (t1 == t0) return t0;
+    if (!(t1 > 0.0)) return 0.0;
+    return t0 * std::pow(t1 / t0, (z - s.bz[m - 1]) / (s.bz[m] - s.bz[m - 1]));
 }
 
 void FrontHoldout::pixel(int x, int y, FrontScratch& s, SampleBlock& out) const {
@@ -151,9 +291,10 @@ void FrontHoldout::pixel(int x, int y, FrontScratch& s, SampleBlock& out) const 
         for (std::size_t g = 0; g < ng; ++g)
             if (s.groups[g] & m) s.srcCovers[i] |= std::uint64_t(1) << g;
     }
-    // Per group, front to back: the sample adds alpha_k T_src T_h(front) with the holdout
-    // present (T_src: src's samples before it, each taken whole at its front); stored on its own
-    // behind the result's samples before it (transmittance T_out) it must hold that / T_out.
+    // Per group, front to back: the sample adds alpha_k T_src W with the holdout present (W the
+    // holdout's transmittance at its front, or averaged over it; T_src: src's samples before it,
+    // each taken whole); stored on its own behind the result's samples before it (transmittance
+    // T_out) it must hold that / T_out.
     s.scale.assign(n * ng * na, 1.0);
     s.keepSrc.resize(na);
     s.keepOut.resize(na);
@@ -161,27 +302,36 @@ void FrontHoldout::pixel(int x, int y, FrontScratch& s, SampleBlock& out) const 
         std::fill(s.keepSrc.begin(), s.keepSrc.end(), 1.0);
         std::fill(s.keepOut.begin(), s.keepOut.end(), 1.0);
         const std::uint64_t bit = std::uint64_t(1) << g;
+        bool tableReady = false; // s.bz, s.tl, s.tr of this group, made when first needed
         for (std::size_t i = 0; i < n; ++i) {
             if (!(s.srcCovers[i] & bit)) continue;
             const std::size_t k = s.order[i];
-            const double z = front(k);
-            double th = 1.0;
-            for (std::size_t j = 0; j < nh; ++j) {
-                const double f = s.hf[j], b = s.hb[j];
-                if (!(f < z) || !(s.covers[j] & bit)) continue;
-                if (b <= z || f == b)
-                    th *= 1.0 - s.a[j];
-                else if (s.hard[j]) // a hard surface's alpha grows linearly through its range
-                    th *= 1.0 - s.a[j] * (z - f) / (b - f);
-                else // a volume's optical depth does
-                    th *= s.a[j] >= 1.0 ? 0.0 : std::exp(std::log1p(-s.a[j]) * (z - f) / (b - f));
+            const double z = front(k), zb = back(k);
+            if (averaged_ && !tableReady) {
+                table(s, bit);
+                tableReady = true;
+            }
+            const double th = averaged_ ? lookup(s, z, false) : transmittance(s, bit, z, false);
+            // A thick sample over which the holdout's transmittance varies: averaged (below).
+            double t0 = th, t1 = th;
+            bool varies = false;
+            if (averaged_ && zb > z && !std::isinf(zb) && th > 0.0) {
+                t0 = lookup(s, z, true);
+                t1 = lookup(s, zb, false);
+                // T is non-increasing in depth: equal at both ends, it is constant between.
+                varies = t0 != th || t1 != t0;
             }
             double* sc = s.scale.data() + (i * ng + g) * na;
             for (std::size_t q = 0; q < na; ++q) {
                 const double a = alphas_[q] >= 0 ? clamp01(src_.channelData(alphas_[q])[k]) : 0.0;
-                const double t = th * s.keepSrc[q];
+                const double w =
+                    // An opaque volume absorbs all at its front (the exact holdout's point).
+                    varies && (a < 1.0 || isHardSurface(src_.flags()[k]))
+                        ? averageTransmittance(s, z, zb, a, isHardSurface(src_.flags()[k]), t0, t1)
+                        : th;
+                const double t = w * s.keepSrc[q];
                 // Where nothing of the holdout lies in front, T_out = T_src: the factor is 1.
-                sc[q] = th == 1.0 && s.keepOut[q] == s.keepSrc[q] ? 1.0
+                sc[q] = w == 1.0 && s.keepOut[q] == s.keepSrc[q] ? 1.0
                         : s.keepOut[q] > 0.0                     ? std::min(1.0, t / s.keepOut[q])
                                                                  : 0.0;
                 s.keepSrc[q] *= 1.0 - a;

@@ -139,3 +139,99 @@ TEST(HoldoutAtFront, KeepsHalfChannelsAndNeverAddsDepthRanges) {
     // The exact holdout cuts the second sample at 4 and writes FLOAT.
     EXPECT_GT(holdout(src, h).sampleCount(), 2u);
 }
+
+namespace {
+
+DeepImage averaged(const DeepImage& src, const DeepImage& mask) {
+    HoldoutOptions o;
+    o.method = HoldoutMethod::Averaged;
+    return holdout(src, mask, o);
+}
+
+} // namespace
+
+TEST(HoldoutAveraged, AHoldoutInsideASampleAttenuatesThePartBehindIt) {
+    // A volume of alpha 0.9 over [0, 10] behind an opaque point at 5: what is left is the part
+    // in front, 1 - 0.1^(1/2), as the exact holdout's first piece.
+    DeepImage out = averaged(makePixel({{0, 10, 0.9f, 0, 0, 0.9f}}), makePixel({{5, 5, 0, 0, 0, 1}}));
+    ASSERT_EQ(out.sampleCount(), 1u);
+    EXPECT_NEAR(value(out, "A", 0), 1.0 - std::sqrt(0.1), 1e-6);
+    EXPECT_NEAR(value(out, "R", 0), 1.0 - std::sqrt(0.1), 1e-6); // colour per alpha kept
+    EXPECT_EQ(out.zFront()[0], 0.0f);
+    EXPECT_EQ(out.zBack()[0], 10.0f);
+    // A hard surface of alpha 0.8 over [0, 2] absorbs uniformly: half of it is in front of 1.
+    out = averaged(makePixel({{0, 2, 0.8f, 0, 0, 0.8f, 0, kHard}}), makePixel({{1, 1, 0, 0, 0, 1}}));
+    ASSERT_EQ(out.sampleCount(), 1u);
+    EXPECT_NEAR(value(out, "A", 0), 0.4, 1e-6);
+    // AtFront sees neither holdout (both lie behind the fronts).
+    EXPECT_EQ(value(atFront(makePixel({{0, 10, 0.9f, 0, 0, 0.9f}}), makePixel({{5, 5, 0, 0, 0, 1}})), "A", 0), 0.9f);
+}
+
+TEST(HoldoutAveraged, AgreesWithTheExactHoldoutForALoneVolumeAmongVolumeHoldouts) {
+    // One src volume a pixel, volume holdouts overlapping it and each other: the transmittance
+    // between the holdout's boundaries is exactly exponential, so the average is exact.
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<std::vector<S>> srcPixels, maskPixels;
+    for (int p = 0; p < 64; ++p) {
+        const float z = 1 + 4 * u(rng), a = 0.1f + 0.85f * u(rng);
+        srcPixels.push_back({{z, z + 1 + 4 * u(rng), a * u(rng), a * u(rng), a * u(rng), a}});
+        std::vector<S> h;
+        for (int k = 0; k < 5; ++k) {
+            const float f = 10 * u(rng);
+            h.push_back({f, f + 3 * u(rng), 0, 0, 0, 0.9f * u(rng)});
+        }
+        maskPixels.push_back(h);
+    }
+    const DeepImage src = makeImage(8, 8, srcPixels), mask = makeImage(8, 8, maskPixels);
+    const DeepImage out = averaged(src, mask);
+    EXPECT_LE(out.sampleCount(), src.sampleCount());
+    const FlatImage exact = flatten(holdout(src, mask)), approx = flatten(out),
+                    front = flatten(atFront(src, mask));
+    double worst = 0.0, worstFront = 0.0;
+    for (const char* ch : {"R", "G", "B", "A"}) {
+        const int ce = exact.findChannel(ch), ca = approx.findChannel(ch), cf = front.findChannel(ch);
+        for (std::size_t i = 0; i < exact.pixelCount(); ++i) {
+            worst = std::max(worst, double(std::fabs(exact.plane(ce)[i] - approx.plane(ca)[i])));
+            worstFront = std::max(worstFront, double(std::fabs(exact.plane(ce)[i] - front.plane(cf)[i])));
+        }
+    }
+    EXPECT_LT(worst, 2e-6);
+    EXPECT_GT(worstFront, 0.05); // the front's transmittance misses what lies inside the range
+}
+
+TEST(HoldoutAveraged, TableSweepMatchesTheDirectTransmittance) {
+    // Mixed holdouts (points, volumes, hard ramps, an opaque volume, masks): the averaged method
+    // on point src samples reads the swept table, AtFront evaluates directly; they must agree
+    // except across a straddling hard ramp (interpolated exponentially by the table), so none here.
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    const Mask masks[] = {0, kMaskLeftHalf, kMaskTopHalf};
+    std::vector<std::vector<S>> srcPixels, maskPixels;
+    for (int p = 0; p < 64; ++p) {
+        std::vector<S> s, h;
+        for (int k = 0; k < 6; ++k) {
+            const float z = 20 * u(rng), a = u(rng);
+            s.push_back({z, z, a * u(rng), a * u(rng), a * u(rng), a, masks[int(u(rng) * 3)]});
+        }
+        for (int k = 0; k < 6; ++k) {
+            const float f = 20 * u(rng), len = u(rng) < 0.3f ? 0.0f : 6 * u(rng);
+            h.push_back({f, f + len, 0, 0, 0, k == 5 && p % 4 == 0 ? 1.0f : u(rng), masks[int(u(rng) * 3)],
+                         len == 0.0f && u(rng) < 0.5f ? kHard : 0});
+        }
+        srcPixels.push_back(s);
+        maskPixels.push_back(h);
+    }
+    const DeepImage src = makeImage(8, 8, srcPixels), mask = makeImage(8, 8, maskPixels);
+    const FlatImage a = flatten(averaged(src, mask)), f = flatten(atFront(src, mask));
+    double worst = 0.0, total = 0.0;
+    for (const char* ch : {"R", "G", "B", "A"}) {
+        const int ca = a.findChannel(ch), cf = f.findChannel(ch);
+        for (std::size_t i = 0; i < a.pixelCount(); ++i) {
+            worst = std::max(worst, double(std::fabs(a.plane(ca)[i] - f.plane(cf)[i])));
+            total += a.plane(ca)[i];
+        }
+    }
+    EXPECT_GT(total, 10.0);
+    EXPECT_LT(worst, 1e-6);
+}

@@ -36,11 +36,12 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 9));
     std::string method = "exact";
     app.add_option("--method", method,
-                   "exact (default): cut at the holdout's depths, per subpixel group, exactly; "
-                   "front: scale each sample whole by the holdout's transmittance at its front "
-                   "(Nuke's DeepMerge holdout; faster and smaller, not exact: docs/compositing.md "
-                   "measures its error)")
-        ->check(CLI::IsMember({"exact", "front"}));
+                   "exact (default): cut at the holdout's depths, per subpixel group, exactly. "
+                   "Approximations, faster and smaller (no cuts; each sample scaled whole per "
+                   "subpixel group; docs/compositing.md measures their error): average (by the "
+                   "holdout's transmittance averaged over the sample's depth range), front (at "
+                   "its front, as Nuke's DeepMerge holdout)")
+        ->check(CLI::IsMember({"exact", "average", "front"}));
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common, true, true);
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
         deep::HoldoutOptions ho;
         ho.limits = limits;
         if (method == "front") ho.method = deep::HoldoutMethod::AtFront;
+        if (method == "average") ho.method = deep::HoldoutMethod::Averaged;
         deeptools::Progress progress("exrdeepholdout", 0, common.quiet);
         progress.showRate("rows", deeptools::fileMegabytes({src, mask}));
         deep::StreamOptions so;

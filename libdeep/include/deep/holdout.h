@@ -33,16 +33,28 @@ namespace deep {
 enum class HoldoutMethod {
     /// The exact holdout described above (the default).
     Exact,
-    /// An approximation for speed (Nuke's DeepMerge holdout): every src sample is kept whole,
-    /// with no depth cuts, and scaled (alpha, colour, every non-UINT channel) per subpixel group
-    /// of the holdout by the holdout's transmittance at the sample's front: the product over the
-    /// holdout samples covering the group of (1 - alpha) for those wholly in front, and of the
-    /// part in front of that depth for one straddling it (a volume's power law, a hard surface's
-    /// linear ramp). A sample the holdout leaves alone is copied; one held out entirely is
-    /// dropped; groups of equal transmittance share one sample with their masks OR'd. Channels
-    /// keep src's types (HALF stays HALF). It never cuts, so a holdout inside a sample's depth
-    /// range attenuates none of it: docs/compositing.md measures the flattened error.
+    /// Approximations for speed, with no depth cuts: every src sample is kept whole and scaled
+    /// (alpha, colour, every non-UINT channel) per subpixel group by a factor f = W T_src /
+    /// T_out, front to back: W the holdout's transmittance at the sample, T_src the product of
+    /// (1 - alpha) of src's samples in front of it in the group (each taken whole), T_out the
+    /// same of the result's. So a lone sample, or samples one behind another, add what they add
+    /// with the holdout present (exactly for AtFront when nothing straddles); overlapping ones
+    /// only approximately. A sample the holdout leaves alone is copied, one held out entirely is
+    /// dropped, groups of equal factors share one sample with their masks OR'd; channels keep
+    /// src's types (HALF stays HALF). docs/compositing.md measures the flattened error.
+    ///
+    /// AtFront: W is the holdout's transmittance just in front of the sample's front (Nuke's
+    /// DeepMerge holdout takes that factor, without the T_src / T_out correction): the product
+    /// of (1 - alpha) of the holdout's samples wholly in front, times the part in front of that
+    /// depth of one straddling it (a volume's power law, a hard surface's linear ramp). A
+    /// holdout inside a sample's depth range attenuates none of it.
     AtFront,
+    /// Averaged: W is the holdout's transmittance averaged over the sample's depth range,
+    /// weighted by where the sample absorbs (uniformly along a hard surface, by the power law
+    /// along a volume), with the holdout's transmittance taken as exponential between its
+    /// boundaries (exact for volume holdouts): a lone sample with a holdout inside its range is
+    /// attenuated as the exact holdout's pieces of it together. About 1.5x AtFront's work.
+    Averaged,
 };
 
 struct HoldoutOptions {
