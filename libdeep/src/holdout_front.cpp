@@ -248,8 +248,7 @@ void FrontHoldout::table(FrontScratch& s, std::uint64_t bit) const {
 // The transmittance just in front of z (`after`: just behind it) from the group's table: between
 // two boundaries, exponential between the values there (exact for volumes).
 double FrontHoldout::lookup(const FrontScratch& s, double z, bool after) const {
-    const std::size_t m =
-        std::size_t(std::lower_bound(s.bz.begin(), s.bz.end(), z) - s.bz.begin());
+    const std::size_t m = std::size_t(std::lower_bound(s.bz.begin(), s.bz.end(), z) - s.bz.begin());
     if (m < s.bz.size() && s.bz[m] == z) return after ? s.tr[m] : s.tl[m];
     if (m == 0) return 1.0;
     if (m == s.bz.size()) return s.tr[m - 1];

@@ -19,14 +19,14 @@ struct FrontScratch {
     std::vector<double> hf, hb, a; // usable holdout samples: front, back, clamped alpha
     std::vector<double> logKeep;   // log(1 - alpha) of each
     std::vector<std::uint8_t> hard;
-    std::vector<std::uint64_t> covers; // per holdout sample: bit g set when it covers group g
-    std::vector<std::size_t> order;    // usable src samples, by front then back
+    std::vector<std::uint64_t> covers;    // per holdout sample: bit g set when it covers group g
+    std::vector<std::size_t> order;       // usable src samples, by front then back
     std::vector<std::uint64_t> srcCovers; // per entry of `order`: the groups it covers
-    std::vector<double> scale;  // per entry of order, group and alpha group: the factor
+    std::vector<double> scale;            // per entry of order, group and alpha group: the factor
     std::vector<double> keepSrc, keepOut; // per alpha group: src's and the result's transmittance
-    std::vector<std::uint32_t> distinct; // per src sample: groups with distinct factors ...
-    std::vector<Mask> distinctMask;      // ... and the subpixels of each
-    std::vector<double> bz, tl, tr; // one group's holdout boundaries, transmittance at each
+    std::vector<std::uint32_t> distinct;  // per src sample: groups with distinct factors ...
+    std::vector<Mask> distinctMask;       // ... and the subpixels of each
+    std::vector<double> bz, tl, tr;       // one group's holdout boundaries, transmittance at each
     std::vector<std::uint32_t> byFront, active; // table()'s sweep
     std::vector<std::uint8_t> activeSince;      // its straddling samples (all 0 between calls)
 };
@@ -52,9 +52,9 @@ private:
     const DeepImage& mask_;
     WorkLimits limits_;
     int maskAlpha_ = -1;
-    bool averaged_; // HoldoutMethod::Averaged
-    std::vector<int> alphas_;       // alpha channel of each alpha group (-1: emission only)
-    std::vector<int> groupOf_;      // per src channel: its alpha group (-1 for UINT)
+    bool averaged_;            // HoldoutMethod::Averaged
+    std::vector<int> alphas_;  // alpha channel of each alpha group (-1: emission only)
+    std::vector<int> groupOf_; // per src channel: its alpha group (-1 for UINT)
     std::vector<std::uint8_t> isAlpha_;
 };
 

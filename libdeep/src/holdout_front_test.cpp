@@ -33,8 +33,8 @@ float value(const DeepImage& img, const char* ch, std::size_t i) {
 } // namespace
 
 TEST(HoldoutAtFront, HalfTransparentHoldoutInFrontHalvesTheSample) {
-    const DeepImage out = atFront(makePixel({{2, 3, 1, 0.5f, 0, 1, 0, kHard}}),
-                                  makePixel({{1, 1, 0, 0, 0, 0.5f}}));
+    const DeepImage out =
+        atFront(makePixel({{2, 3, 1, 0.5f, 0, 1, 0, kHard}}), makePixel({{1, 1, 0, 0, 0, 0.5f}}));
     ASSERT_EQ(out.sampleCount(), 1u);
     EXPECT_EQ(value(out, "A", 0), 0.5f);
     EXPECT_EQ(value(out, "R", 0), 0.5f);
@@ -45,27 +45,32 @@ TEST(HoldoutAtFront, HalfTransparentHoldoutInFrontHalvesTheSample) {
 }
 
 TEST(HoldoutAtFront, HoldoutBehindOrAtTheFrontLeavesTheSampleBitExact) {
-    const DeepImage src = makePixel({{0.5f, 4, 0.1f, 0.1f, 0.1f, 0.2f}, {1, 1, 0.3f, 0.2f, 0.1f, 0.6f}});
+    const DeepImage src =
+        makePixel({{0.5f, 4, 0.1f, 0.1f, 0.1f, 0.2f}, {1, 1, 0.3f, 0.2f, 0.1f, 0.6f}});
     // A holdout inside the first sample's range and at the second's depth: in front of neither
     // sample's front, so neither changes (the approximation's blind spot).
     const DeepImage out = atFront(src, makePixel({{1, 1, 0, 0, 0, 1}, {3, 3, 0, 0, 0, 1}}));
     ASSERT_EQ(out.sampleCount(), 2u);
     for (const char* ch : {"R", "G", "B", "A"})
-        for (std::size_t i = 0; i < 2; ++i) EXPECT_EQ(value(out, ch, i), value(src, ch, i)) << ch << i;
+        for (std::size_t i = 0; i < 2; ++i)
+            EXPECT_EQ(value(out, ch, i), value(src, ch, i)) << ch << i;
 }
 
 TEST(HoldoutAtFront, StraddlingHoldoutsAttenuateByThePartInFront) {
     // A volume of alpha 0.75 over [1, 3]: at depth 2, transmittance 0.25^(1/2) = 0.5.
-    DeepImage out = atFront(makePixel({{2, 2, 0.8f, 0, 0, 0.8f}}), makePixel({{1, 3, 0, 0, 0, 0.75f}}));
+    DeepImage out =
+        atFront(makePixel({{2, 2, 0.8f, 0, 0, 0.8f}}), makePixel({{1, 3, 0, 0, 0, 0.75f}}));
     ASSERT_EQ(out.sampleCount(), 1u);
     EXPECT_NEAR(value(out, "A", 0), 0.4f, 1e-7);
     // A hard surface of alpha 0.5 over [1, 3]: linear, 1 - 0.5 * 1/2 = 0.75.
-    out = atFront(makePixel({{2, 2, 0.8f, 0, 0, 0.8f}}), makePixel({{1, 3, 0, 0, 0, 0.5f, 0, kHard}}));
+    out = atFront(makePixel({{2, 2, 0.8f, 0, 0, 0.8f}}),
+                  makePixel({{1, 3, 0, 0, 0, 0.5f, 0, kHard}}));
     ASSERT_EQ(out.sampleCount(), 1u);
     EXPECT_NEAR(value(out, "A", 0), 0.6f, 1e-7);
     // Both, and an opaque point in front of only the second src sample, which is dropped.
-    out = atFront(makePixel({{2, 2, 0.8f, 0, 0, 0.8f}, {6, 7, 0.5f, 0, 0, 0.5f}}),
-                  makePixel({{1, 3, 0, 0, 0, 0.75f}, {1, 3, 0, 0, 0, 0.5f, 0, kHard}, {5, 5, 0, 0, 0, 1}}));
+    out = atFront(
+        makePixel({{2, 2, 0.8f, 0, 0, 0.8f}, {6, 7, 0.5f, 0, 0, 0.5f}}),
+        makePixel({{1, 3, 0, 0, 0, 0.75f}, {1, 3, 0, 0, 0, 0.5f, 0, kHard}, {5, 5, 0, 0, 0, 1}}));
     ASSERT_EQ(out.sampleCount(), 1u);
     EXPECT_NEAR(value(out, "A", 0), 0.8 * 0.5 * 0.75, 1e-7);
 }
@@ -80,7 +85,8 @@ TEST(HoldoutAtFront, MaskedHoldoutSplitsTheSampleByItsGroups) {
     // Half transparent on the left half, and a point of the same alpha on the top half behind
     // the sample: two samples, the left scaled, the right copied; the top half's group, having
     // the same transmittance, shares their samples.
-    out = atFront(src, makePixel({{1, 1, 0, 0, 0, 0.5f, kMaskLeftHalf}, {3, 3, 0, 0, 0, 0.5f, kMaskTopHalf}}));
+    out = atFront(src, makePixel({{1, 1, 0, 0, 0, 0.5f, kMaskLeftHalf},
+                                  {3, 3, 0, 0, 0, 0.5f, kMaskTopHalf}}));
     ASSERT_EQ(out.sampleCount(), 2u);
     for (std::size_t i = 0; i < 2; ++i) {
         const bool left = out.masks()[i] == kMaskLeftHalf;
@@ -100,8 +106,9 @@ TEST(HoldoutAtFront, AgreesWithTheExactHoldoutWhereNothingStraddles) {
         std::vector<S> s, h;
         for (int k = 0; k < 6; ++k) {
             const float z = float(p * 100 + k * 2) + 0.5f, a = u(rng);
-            (k % 2 ? h : s).push_back({z, z, a * u(rng), a * u(rng), a * u(rng), a,
-                                       masks[int(u(rng) * 4)], u(rng) < 0.5f ? kHard : 0});
+            (k % 2 ? h : s)
+                .push_back({z, z, a * u(rng), a * u(rng), a * u(rng), a, masks[int(u(rng) * 4)],
+                            u(rng) < 0.5f ? kHard : 0});
         }
         srcPixels.push_back(s);
         maskPixels.push_back(h);
@@ -129,7 +136,8 @@ TEST(HoldoutAtFront, KeepsHalfChannelsAndNeverAddsDepthRanges) {
     o.method = HoldoutMethod::AtFront;
     const DeepImage out = holdout(src, h, o);
     ASSERT_EQ(out.channels().size(), channels.size());
-    for (std::size_t c = 0; c < channels.size(); ++c) EXPECT_EQ(out.channels()[c].type, channels[c].type);
+    for (std::size_t c = 0; c < channels.size(); ++c)
+        EXPECT_EQ(out.channels()[c].type, channels[c].type);
     ASSERT_EQ(out.sampleCount(), 2u);
     EXPECT_EQ(out.zBack()[0], 2.0f);
     EXPECT_EQ(out.zFront()[1], 3.0f);
@@ -153,18 +161,23 @@ DeepImage averaged(const DeepImage& src, const DeepImage& mask) {
 TEST(HoldoutAveraged, AHoldoutInsideASampleAttenuatesThePartBehindIt) {
     // A volume of alpha 0.9 over [0, 10] behind an opaque point at 5: what is left is the part
     // in front, 1 - 0.1^(1/2), as the exact holdout's first piece.
-    DeepImage out = averaged(makePixel({{0, 10, 0.9f, 0, 0, 0.9f}}), makePixel({{5, 5, 0, 0, 0, 1}}));
+    DeepImage out =
+        averaged(makePixel({{0, 10, 0.9f, 0, 0, 0.9f}}), makePixel({{5, 5, 0, 0, 0, 1}}));
     ASSERT_EQ(out.sampleCount(), 1u);
     EXPECT_NEAR(value(out, "A", 0), 1.0 - std::sqrt(0.1), 1e-6);
     EXPECT_NEAR(value(out, "R", 0), 1.0 - std::sqrt(0.1), 1e-6); // colour per alpha kept
     EXPECT_EQ(out.zFront()[0], 0.0f);
     EXPECT_EQ(out.zBack()[0], 10.0f);
     // A hard surface of alpha 0.8 over [0, 2] absorbs uniformly: half of it is in front of 1.
-    out = averaged(makePixel({{0, 2, 0.8f, 0, 0, 0.8f, 0, kHard}}), makePixel({{1, 1, 0, 0, 0, 1}}));
+    out =
+        averaged(makePixel({{0, 2, 0.8f, 0, 0, 0.8f, 0, kHard}}), makePixel({{1, 1, 0, 0, 0, 1}}));
     ASSERT_EQ(out.sampleCount(), 1u);
     EXPECT_NEAR(value(out, "A", 0), 0.4, 1e-6);
     // AtFront sees neither holdout (both lie behind the fronts).
-    EXPECT_EQ(value(atFront(makePixel({{0, 10, 0.9f, 0, 0, 0.9f}}), makePixel({{5, 5, 0, 0, 0, 1}})), "A", 0), 0.9f);
+    EXPECT_EQ(
+        value(atFront(makePixel({{0, 10, 0.9f, 0, 0, 0.9f}}), makePixel({{5, 5, 0, 0, 0, 1}})), "A",
+              0),
+        0.9f);
 }
 
 TEST(HoldoutAveraged, AgreesWithTheExactHoldoutForALoneVolumeAmongVolumeHoldouts) {
@@ -190,10 +203,12 @@ TEST(HoldoutAveraged, AgreesWithTheExactHoldoutForALoneVolumeAmongVolumeHoldouts
                     front = flatten(atFront(src, mask));
     double worst = 0.0, worstFront = 0.0;
     for (const char* ch : {"R", "G", "B", "A"}) {
-        const int ce = exact.findChannel(ch), ca = approx.findChannel(ch), cf = front.findChannel(ch);
+        const int ce = exact.findChannel(ch), ca = approx.findChannel(ch),
+                  cf = front.findChannel(ch);
         for (std::size_t i = 0; i < exact.pixelCount(); ++i) {
             worst = std::max(worst, double(std::fabs(exact.plane(ce)[i] - approx.plane(ca)[i])));
-            worstFront = std::max(worstFront, double(std::fabs(exact.plane(ce)[i] - front.plane(cf)[i])));
+            worstFront =
+                std::max(worstFront, double(std::fabs(exact.plane(ce)[i] - front.plane(cf)[i])));
         }
     }
     EXPECT_LT(worst, 2e-6);
@@ -216,8 +231,8 @@ TEST(HoldoutAveraged, TableSweepMatchesTheDirectTransmittance) {
         }
         for (int k = 0; k < 6; ++k) {
             const float f = 20 * u(rng), len = u(rng) < 0.3f ? 0.0f : 6 * u(rng);
-            h.push_back({f, f + len, 0, 0, 0, k == 5 && p % 4 == 0 ? 1.0f : u(rng), masks[int(u(rng) * 3)],
-                         len == 0.0f && u(rng) < 0.5f ? kHard : 0});
+            h.push_back({f, f + len, 0, 0, 0, k == 5 && p % 4 == 0 ? 1.0f : u(rng),
+                         masks[int(u(rng) * 3)], len == 0.0f && u(rng) < 0.5f ? kHard : 0});
         }
         srcPixels.push_back(s);
         maskPixels.push_back(h);
