@@ -147,29 +147,30 @@ double FrontHoldout::transmittance(const FrontScratch& s, std::uint64_t bit, dou
 // The holdout's transmittance over [zf, zb] weighted by where the src sample (alpha a) absorbs:
 // uniformly along a hard surface's linear ramp, by the power law along a volume. Between two
 // boundaries of the holdout the transmittance is taken as exponential between its values there
-// (exact for volumes), so each interval integrates in closed form. s.bz, s.tl, s.tr: the group's
-// boundaries and the transmittance just in front of and behind each; t0 just behind zf, t1 just
-// in front of zb.
+// (exact for volumes), so each interval integrates in closed form (s.bz, s.tl, s.tr, s.slope:
+// the group's table). t0: the transmittance just behind zf.
 double FrontHoldout::averageTransmittance(const FrontScratch& s, double zf, double zb, double a,
-                                          bool hard, double t0, double t1) const {
+                                          bool hard, double t0) const {
     const double length = zb - zf;
     const bool uniform = hard || !(a > 0.0);
     const double sigma = uniform ? 0.0 : -std::log1p(-a) / length;
     std::size_t m = std::size_t(std::upper_bound(s.bz.begin(), s.bz.end(), zf) - s.bz.begin());
-    double sum = 0.0, u = zf, tu = t0;
+    // j: the holdout's transmittance times the sample's own (a volume's) at u.
+    double sum = 0.0, u = zf, j = t0;
     for (;; ++m) {
         const bool last = m == s.bz.size() || !(s.bz[m] < zb);
-        const double v = last ? zb : s.bz[m], tv = last ? t1 : s.tl[m], d = v - u;
-        if (tu > 0.0 && tv > 0.0 && d > 0.0) {
-            const double lambda = std::log(tu / tv) / d, rate = sigma + lambda;
-            const double integral = rate > 0.0 ? -std::expm1(-rate * d) / rate : d;
-            sum += tu * integral * (uniform ? 1.0 / length : sigma * std::exp(-sigma * (u - zf)));
+        const double v = last ? zb : s.bz[m], d = v - u;
+        const double lambda = m == 0 || m == s.bz.size() ? 0.0 : s.slope[m - 1];
+        if (j > 0.0 && d > 0.0) {
+            const double rate = sigma + lambda, lost = rate > 0.0 ? -std::expm1(-rate * d) : 0.0;
+            sum += j * (rate > 0.0 ? lost / rate : d);
+            j *= 1.0 - lost;
         }
         if (last) break;
+        j = s.tl[m] > 0.0 ? j * (s.tr[m] / s.tl[m]) : 0.0; // the points at v
         u = v;
-        tu = s.tr[m];
     }
-    return std::min(1.0, uniform ? sum : sum / a);
+    return std::min(1.0, uniform ? sum / length : sum * sigma / a);
 }
 
 // Group `bit`'s holdout boundaries, sorted, and the transmittance just in front of (tl) and just
@@ -241,6 +242,13 @@ void FrontHoldout::table(FrontScratch& s, std::uint64_t bit) const {
             if (s.hb[s.byFront[q]] == v) points *= 1.0 - s.a[s.byFront[q]];
         s.tr[m] = s.tl[m] * points;
     }
+    // Between two boundaries the transmittance falls exponentially at rate slope.
+    s.slope.resize(s.bz.size());
+    for (std::size_t m = 0; m + 1 < s.bz.size(); ++m)
+        s.slope[m] = !(s.tr[m] > 0.0) ? 0.0
+                     : !(s.tl[m + 1] > 0.0)
+                         ? std::numeric_limits<double>::infinity()
+                         : std::log(s.tr[m] / s.tl[m + 1]) / (s.bz[m + 1] - s.bz[m]);
     for (std::uint32_t j : s.byFront)
         if (j < s.activeSince.size()) s.activeSince[j] = 0;
 }
@@ -252,11 +260,8 @@ double FrontHoldout::lookup(const FrontScratch& s, double z, bool after) const {
     if (m < s.bz.size() && s.bz[m] == z) return after ? s.tr[m] : s.tl[m];
     if (m == 0) return 1.0;
     if (m == s.bz.size()) return s.tr[m - 1];
-    const double t0 = s.tr[m - 1], t1 = s.tl[m];
-    if (!(t0 > 0.0)) return 0.0;
-    if (t1 == t0) return t0;
-    if (!(t1 > 0.0)) return 0.0;
-    return t0 * std::pow(t1 / t0, (z - s.bz[m - 1]) / (s.bz[m] - s.bz[m - 1]));
+    const double t0 = s.tr[m - 1];
+    return t0 > 0.0 ? t0 * std::exp(-s.slope[m - 1] * (z - s.bz[m - 1])) : 0.0;
 }
 
 void FrontHoldout::pixel(int x, int y, FrontScratch& s, SampleBlock& out) const {
@@ -326,7 +331,7 @@ void FrontHoldout::pixel(int x, int y, FrontScratch& s, SampleBlock& out) const 
                 const double w =
                     // An opaque volume absorbs all at its front (the exact holdout's point).
                     varies && (a < 1.0 || isHardSurface(src_.flags()[k]))
-                        ? averageTransmittance(s, z, zb, a, isHardSurface(src_.flags()[k]), t0, t1)
+                        ? averageTransmittance(s, z, zb, a, isHardSurface(src_.flags()[k]), t0)
                         : th;
                 const double t = w * s.keepSrc[q];
                 // Where nothing of the holdout lies in front, T_out = T_src: the factor is 1.

@@ -27,6 +27,7 @@ struct FrontScratch {
     std::vector<std::uint32_t> distinct;  // per src sample: groups with distinct factors ...
     std::vector<Mask> distinctMask;       // ... and the subpixels of each
     std::vector<double> bz, tl, tr;       // one group's holdout boundaries, transmittance at each
+    std::vector<double> slope;            // its rate of fall between boundaries m and m + 1
     std::vector<std::uint32_t> byFront, active; // table()'s sweep
     std::vector<std::uint8_t> activeSince;      // its straddling samples (all 0 between calls)
 };
@@ -46,7 +47,7 @@ private:
     void table(FrontScratch& s, std::uint64_t bit) const;
     double lookup(const FrontScratch& s, double z, bool after) const;
     double averageTransmittance(const FrontScratch& s, double zf, double zb, double a, bool hard,
-                                double t0, double t1) const;
+                                double t0) const;
 
     const DeepImage& src_;
     const DeepImage& mask_;
