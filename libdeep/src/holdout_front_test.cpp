@@ -3,6 +3,7 @@
 // exact one cuts nothing (points at distinct depths).
 #include "deep_builder.h"
 
+#include <deep/error.h>
 #include <deep/flatten.h>
 #include <deep/holdout.h>
 
@@ -249,4 +250,27 @@ TEST(HoldoutAveraged, TableSweepMatchesTheDirectTransmittance) {
     }
     EXPECT_GT(total, 10.0);
     EXPECT_LT(worst, 1e-6);
+}
+
+TEST(HoldoutApproximations, APixelOverTheWorkLimitsIsRefusedNamingIt) {
+    const DeepImage src =
+        makeImage(2, 1, {{}, {{1, 2, 0.5f, 0, 0, 0.5f}, {2, 3, 0.5f, 0, 0, 0.5f}}});
+    const DeepImage mask = makeImage(2, 1, {{}, {{0, 0, 0, 0, 0, 0.5f, kMaskLeftHalf}}});
+    for (HoldoutMethod m : {HoldoutMethod::AtFront, HoldoutMethod::Averaged}) {
+        HoldoutOptions o;
+        o.method = m;
+        EXPECT_EQ(holdout(src, mask, o).sampleCount(), 4u); // two groups, two factors each
+        o.limits.maxPiecesPerPixel = 3;                     // 2 samples times 2 groups
+        try {
+            holdout(src, mask, o);
+            ADD_FAILURE() << "no error";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find("holdout: pixel (1, 0): 3 samples overlap"),
+                      std::string::npos)
+                << e.what();
+        }
+        o.limits.maxPiecesPerPixel = 0;
+        o.limits.maxStepsPerPixel = 3; // 2 samples times 2 groups times 1 holdout sample
+        EXPECT_THROW(holdout(src, mask, o), Error);
+    }
 }
