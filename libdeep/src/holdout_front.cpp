@@ -285,9 +285,19 @@ void FrontHoldout::pixel(int x, int y, FrontScratch& s, SampleBlock& out) const 
         if (usable(src_.zFront()[k], src_.zBack()[k])) s.order.push_back(k);
     auto front = [&](std::size_t k) { return std::min(src_.zFront()[k], src_.zBack()[k]); };
     auto back = [&](std::size_t k) { return std::max(src_.zFront()[k], src_.zBack()[k]); };
-    std::stable_sort(s.order.begin(), s.order.end(), [&](std::size_t a, std::size_t b) {
+    const auto before = [&](std::size_t a, std::size_t b) {
         return front(a) < front(b) || (front(a) == front(b) && back(a) < back(b));
-    });
+    };
+    // Stable; by insertion when short (no allocation; samples come nearly in depth order).
+    if (s.order.size() > 64)
+        std::stable_sort(s.order.begin(), s.order.end(), before);
+    else
+        for (std::size_t i = 1; i < s.order.size(); ++i) {
+            const std::size_t v = s.order[i];
+            std::size_t j = i;
+            for (; j > 0 && before(v, s.order[j - 1]); --j) s.order[j] = s.order[j - 1];
+            s.order[j] = v;
+        }
     const std::size_t n = s.order.size();
     s.srcCovers.assign(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
