@@ -2,7 +2,7 @@
 # are the C++ options' field names in snake_case; python/tests/test_stubs.py checks that every
 # name and parameter here matches the module.
 import os
-from typing import Any, Callable, Iterator, Mapping, Sequence, overload
+from typing import Any, Callable, Iterator, Literal, Mapping, Sequence, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -410,7 +410,8 @@ def merge(images: Sequence[DeepImage], *, mattes: Sequence[DeepImage] | None = N
           tidy: bool = False, threads: int = 0, limits: LimitsLike = None,
           progress: Progress | None = None) -> DeepImage: ...
 def holdout(image: DeepImage, holdout: DeepImage, *, threads: int = 0,
-            limits: LimitsLike = None, progress: Progress | None = None) -> DeepImage: ...
+            limits: LimitsLike = None, progress: Progress | None = None,
+            method: Literal["exact", "average", "front"] = "exact") -> DeepImage: ...
 @overload
 def tidy(image: DeepImage, *, threads: int = 0, limits: LimitsLike = None,
          progress: Progress | None = None, return_stats: bool = False) -> DeepImage: ...

@@ -83,8 +83,14 @@ void bindComposite(py::module_& m) {
     m.def(
         "holdout",
         [](const ImagePtr& src, const ImagePtr& holdout, int threads, py::object limits,
-           py::object progress) {
+           py::object progress, const std::string& method) {
             deep::HoldoutOptions o;
+            if (method == "average")
+                o.method = deep::HoldoutMethod::Averaged;
+            else if (method == "front")
+                o.method = deep::HoldoutMethod::AtFront;
+            else if (method != "exact")
+                throw py::value_error("method: 'exact', 'average' or 'front', not '" + method + "'");
             o.threads = threads;
             o.limits = toOptions<deep::WorkLimits>(limits, "limits");
             return runLong<ImagePtr>(progress, [&](const ProgressHook& hook) {
@@ -95,9 +101,12 @@ void bindComposite(py::module_& m) {
         },
         py::arg("image"), py::arg("holdout"), py::kw_only(), py::arg("threads") = 0,
         py::arg("limits") = py::none(), py::arg("progress") = py::none(),
+        py::arg("method") = "exact",
         "Bakes the holdout's occlusion into `image` exactly, per subpixel (exrdeepholdout): the "
         "result holds no holdout samples and flattens like merge([image], mattes=[holdout]). "
-        "The holdout's alpha comes from its 'A' channel. " PYDEEP_PROGRESS_DOC);
+        "The holdout's alpha comes from its 'A' channel. method: 'exact' (default), or the "
+        "faster approximations 'average' and 'front' (samples scaled whole, no cuts; "
+        "docs/compositing.md). " PYDEEP_PROGRESS_DOC);
 
     m.def(
         "tidy",

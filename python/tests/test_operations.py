@@ -329,3 +329,20 @@ def test_flat_image_from_array_checks():
         libdeep.FlatImage((0, 0, 99999, 99999), ["R", "G", "B", "A"])  # 4e10 values
     empty = libdeep.FlatImage((0, 0, 3, 1), ["R", "A"])
     assert empty.to_array().shape == (2, 4, 2) and not empty.to_array().any()
+
+
+def test_holdout_methods():
+    # A volume over [0, 10] of alpha 0.9 behind an opaque point at 5: the exact and averaged
+    # holdouts keep the part in front, 1 - 0.1^(1/2); the front's transmittance misses it.
+    volume = libdeep.DeepImage.from_arrays(
+        np.array([[1]]), z=[0.0], zback=[10.0],
+        channels={"A": np.array([0.9], np.float32), "R": np.array([0.9], np.float32)})
+    wall = one_sample(5.0, 1.0, 0.0)
+    kept = 1.0 - 0.1 ** 0.5
+    for method, alpha in (("exact", kept), ("average", kept), ("front", 0.9)):
+        flat = libdeep.flatten(libdeep.holdout(volume, wall, method=method))
+        assert flat["A"][0, 0] == pytest.approx(alpha, abs=1e-6), method
+    assert libdeep.holdout(volume, wall, method="average").sample_count == 1
+    assert libdeep.holdout(volume, wall).sample_count == 1  # cut at 5, the part behind dropped
+    with pytest.raises(ValueError, match="^method:"):
+        libdeep.holdout(volume, wall, method="cut")
