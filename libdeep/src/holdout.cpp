@@ -74,7 +74,7 @@ struct Scratch {
     std::vector<SplitAlpha> split;     // per piece: its share of its sample (one alpha group)
     std::vector<std::uint32_t> merged; // the kernel's depth order, merged from its two parts
     detail::KernelScratch kernel;
-    detail::FrontScratch front; // HoldoutMethod::AtFront's
+    detail::FrontScratch front; // the approximations' (holdout_front.h)
     SampleBlock block; // the samples of every block of pixels this thread made
     bool blockReady = false;
 };
@@ -558,13 +558,13 @@ void HoldoutRun::operator()(const DeepImage& src, const DeepImage& mask,
     Buffers& buf = *buffers_;
     const int width = src.width();
     Holdout worker(src, mask, options.limits);
-    const bool atFront = options.method != HoldoutMethod::Exact;
+    const bool approximate = options.method != HoldoutMethod::Exact;
     const FrontHoldout front(src, mask, options.limits, options.method);
     // Rebuilt alphas and colors are not half-representable: half channels become float (the
-    // approximation keeps src's types: its error is far above half's rounding).
+    // approximations keep src's types: their error is far above half's rounding).
     std::vector<Channel> channels = src.channels();
     for (Channel& c : channels)
-        if (c.type == ChannelType::Half && !atFront) c.type = ChannelType::Float;
+        if (c.type == ChannelType::Half && !approximate) c.type = ChannelType::Float;
     if (!sameChannels(channels, buf.channels)) {
         buf.scratch.clear();
         buf.channels = channels;
@@ -596,7 +596,7 @@ void HoldoutRun::operator()(const DeepImage& src, const DeepImage& mask,
             for (std::size_t p = begin; p < end; ++p) {
                 const int x = src.dataWindow().min.x + int(p % std::size_t(width)),
                           y = src.dataWindow().min.y + int(p / std::size_t(width));
-                if (atFront)
+                if (approximate)
                     front.pixel(x, y, s.front, s.block);
                 else
                     worker.pixel(x, y, s, s.block);

@@ -39,8 +39,8 @@ int main(int argc, char** argv) {
                    "exact (default): cut at the holdout's depths, per subpixel group, exactly. "
                    "Approximations, faster and smaller (no cuts; each sample scaled whole per "
                    "subpixel group; docs/compositing.md measures their error): average (by the "
-                   "holdout's transmittance averaged over the sample's depth range), front (at "
-                   "its front, as Nuke's DeepMerge holdout)")
+                   "holdout's transmittance averaged over the sample's depth range), front (by "
+                   "it at the sample's front, Nuke's DeepMerge holdout's factor)")
         ->check(CLI::IsMember({"exact", "average", "front"}));
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);

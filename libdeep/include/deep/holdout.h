@@ -20,7 +20,8 @@
 //
 // The holdout's alpha comes from its "A" channel (0 where it has none); its colour is ignored.
 // Pixels are matched by their (x, y); the result has src's windows and channels, with HALF
-// channels stored as FLOAT (rebuilt values need the precision; half would cost ~1e-3).
+// channels stored as FLOAT (rebuilt values need the precision; half would cost ~1e-3). That is the
+// default method; HoldoutOptions::method picks one of two faster approximations instead.
 #pragma once
 
 #include <deep/deep_image.h>
