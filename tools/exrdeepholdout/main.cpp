@@ -34,6 +34,14 @@ int main(int argc, char** argv) {
                    "zlib level of a deep output's ZIPS compression: 1 fastest ... 9 smallest "
                    "(default OpenEXR's; docs/streaming.md measures the trade)")
         ->check(CLI::Range(1, 9));
+    std::string method = "exact";
+    app.add_option("--method", method,
+                   "exact (default): cut at the holdout's depths, per subpixel group, exactly. "
+                   "Approximations, faster and smaller (no cuts; each sample scaled whole per "
+                   "subpixel group; docs/compositing.md measures their error): average (by the "
+                   "holdout's transmittance averaged over the sample's depth range), front (by "
+                   "it at the sample's front, Nuke's DeepMerge holdout's factor)")
+        ->check(CLI::IsMember({"exact", "average", "front"}));
     deep::WorkLimits limits;
     deeptools::addWorkLimitOptions(app, limits);
     deeptools::addCommonOptions(app, common, true, true);
@@ -50,6 +58,8 @@ int main(int argc, char** argv) {
         deep::DeepRowReader h(mask, rh);
         deep::HoldoutOptions ho;
         ho.limits = limits;
+        if (method == "front") ho.method = deep::HoldoutMethod::AtFront;
+        if (method == "average") ho.method = deep::HoldoutMethod::Averaged;
         deeptools::Progress progress("exrdeepholdout", 0, common.quiet);
         progress.showRate("rows", deeptools::fileMegabytes({src, mask}));
         deep::StreamOptions so;
