@@ -116,18 +116,63 @@ double hardIntervalIntegrals(double S, const double* beta, int m, double* Jj) {
     for (int p = 0; p < panels; ++p)
         for (int g = 0; g < kGaussN; ++g) {
             const double t = (p + kGaussX[g]) / panels, w = kGaussW[g] / panels;
-            double q = std::exp(-S * t);
+            const double e = std::exp(-S * t); // once a node, not once a surface
+            double q = e;
             for (int j = 0; j < m; ++j) q *= 1.0 - beta[j] * t;
             J0 += w * q;
             for (int j = 0; j < m; ++j) {
                 const double f = 1.0 - beta[j] * t;
                 // q / f without dividing by a zero factor
-                double qo = std::exp(-S * t);
+                double qo;
                 if (f > 1e-300)
                     qo = q / f;
-                else
+                else {
+                    qo = e;
                     for (int k = 0; k < m; ++k)
                         if (k != j) qo *= 1.0 - beta[k] * t;
+                }
+                Jj[j] += w * qo;
+            }
+        }
+    return J0;
+}
+
+// The log of the integrand, -S t + sum log(1 - beta_j t), is concave, so the integrand lies below
+// exp(-Lambda t) with Lambda = S + sum beta_j its decay rate at 0; J_j's integrand (one factor
+// fewer) below exp(-(Lambda - 1) t). Beyond kTailFolds e-folds of that the rest of [0, 1] holds
+// less than e^-44 (8e-20) of the unit the integrals are measured in.
+constexpr double kTailFolds = 44.0;
+// A panel of width h spans at most kPanelFolds e-folds: every derivative of the integrand is
+// bounded by Lambda^k (a product of factors whose k-th derivatives are bounded by beta_j^k and
+// S^k), so 16-point Gauss-Legendre errs by at most 3.2e-55 (Lambda h)^32 h < 2.5e-26 h.
+constexpr double kPanelFolds = 8.0;
+
+double hardIntervalQuadrature(double S, const double* beta, int m, double* Jj, int* nodes) {
+    double lambda = S;
+    for (int j = 0; j < m; ++j) lambda += beta[j];
+    const double tEnd = lambda - 1.0 > kTailFolds ? kTailFolds / (lambda - 1.0) : 1.0;
+    const int panels = 1 + int(lambda * tEnd / kPanelFolds);
+    if (nodes) *nodes = panels * kGaussN;
+    double J0 = 0.0;
+    std::fill(Jj, Jj + m, 0.0);
+    const double width = tEnd / panels;
+    for (int p = 0; p < panels; ++p)
+        for (int g = 0; g < kGaussN; ++g) {
+            const double t = (p + kGaussX[g]) * width, w = kGaussW[g] * width;
+            const double e = std::exp(-S * t);
+            double q = e;
+            for (int j = 0; j < m; ++j) q *= 1.0 - beta[j] * t;
+            J0 += w * q;
+            for (int j = 0; j < m; ++j) {
+                const double f = 1.0 - beta[j] * t;
+                double qo; // q / f without dividing by a zero factor
+                if (f > 1e-300)
+                    qo = q / f;
+                else {
+                    qo = e;
+                    for (int k = 0; k < m; ++k)
+                        if (k != j) qo *= 1.0 - beta[k] * t;
+                }
                 Jj[j] += w * qo;
             }
         }

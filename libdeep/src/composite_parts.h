@@ -53,4 +53,10 @@ void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha,
 /// composite Gauss-Legendre above (O(m (m + S))).
 double hardIntervalIntegrals(double S, const double* beta, int m, double* Jj);
 
+/// hardIntervalIntegrals() by composite 16-point Gauss-Legendre alone, with the panels where the
+/// integrand is: as many as its decay rate Lambda = S + sum beta_j needs (1 + Lambda / 8), over
+/// [0, 1] or, when Lambda exceeds 45, over [0, 44 / (Lambda - 1)] only (what lies beyond is below
+/// 1e-19). At most 6 panels whatever m and S: O(m) an interval. Writes the nodes used to `nodes`.
+double hardIntervalQuadrature(double S, const double* beta, int m, double* Jj, int* nodes);
+
 } // namespace deep::detail

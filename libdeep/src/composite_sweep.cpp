@@ -68,12 +68,14 @@ void expMomentsSmallRate(double s, int n, double* out) {
     for (int k = n; k >= 1; --k) out[k - 1] = (s * out[k] + e) * kReciprocal.of[k];
 }
 
+// Above this many hard surfaces in an interval, Gauss-Legendre (hardIntervalQuadrature).
+constexpr int kMaxClosedForm = 12;
+
 // hardIntervalIntegrals() in O(m^2) up to 12 hard surfaces: the product polynomial once, each
 // J_j from it divided by (1 - beta_j t) (synthetic division, forward: each step scales errors by
 // beta_j <= 1).
 double hardIntegrals(double S, const double* beta, int m, double* Jj) {
-    constexpr int kMax = 12;
-    if (m > kMax) return hardIntervalIntegrals(S, beta, m, Jj);
+    constexpr int kMax = kMaxClosedForm;
     double I[kMax + 2], poly[kMax + 2], q[kMax + 2];
     if (S < 1.0)
         expMomentsSmallRate(S, m, I);
@@ -332,7 +334,7 @@ private:
             // Emission per unit of J: (c/a) * beta, or for a == 0 the pure emission c dz / L.
             emission[j] = a > 0.0 ? beta[j] / a : dz / L;
         }
-        count(1 + std::uint64_t(m) + std::uint64_t(m) * std::uint64_t(m));
+        if (m <= kMaxClosedForm) count(1 + std::uint64_t(m) + std::uint64_t(m) * std::uint64_t(m));
         double J0, keep;
         std::vector<double>& Jj = sc_.hardIntegrals;
         if (m == 0 && S < 1.0 / 32.0) {
@@ -349,9 +351,18 @@ private:
             const double em = std::expm1(-S);
             J0 = -em / S;
             keep = S < 0.6931 ? 1.0 + em : std::exp(-S);
-        } else {
+        } else if (m <= kMaxClosedForm) {
             Jj.resize(hard.size());
             J0 = hardIntegrals(S, beta.data(), m, Jj.data());
+            keep = std::exp(-S);
+        } else {
+            // O(m) an interval: at most 96 nodes, each visiting the m surfaces twice. Counted as
+            // that work, or as the m^2 of the closed form where that is less.
+            Jj.resize(hard.size());
+            int nodes = 0;
+            J0 = hardIntervalQuadrature(S, beta.data(), m, Jj.data(), &nodes);
+            count(1 + std::uint64_t(m) +
+                  std::uint64_t(m) * std::uint64_t(std::min(m, nodes)));
             keep = std::exp(-S);
         }
         const double T = acc_.T;
