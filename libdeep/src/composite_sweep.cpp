@@ -361,8 +361,7 @@ private:
             Jj.resize(hard.size());
             int nodes = 0;
             J0 = hardIntervalQuadrature(S, beta.data(), m, Jj.data(), &nodes);
-            count(1 + std::uint64_t(m) +
-                  std::uint64_t(m) * std::uint64_t(std::min(m, nodes)));
+            count(1 + std::uint64_t(m) + std::uint64_t(m) * std::uint64_t(std::min(m, nodes)));
             keep = std::exp(-S);
         }
         const double T = acc_.T;
