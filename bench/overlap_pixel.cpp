@@ -1,7 +1,8 @@
 // bench_overlap_pixel: one pixel of N volume (log) samples that all overlap in depth, with random
 // masks (64 subpixel groups of about N/2 samples each): flatten time on one thread, with the
-// default work limits (done or refused) and with none. Prints a Markdown table.
-//   bench_overlap_pixel [--max-seconds S] [N ...]
+// default work limits (done or refused) and with none. Prints a Markdown table. With --hard the
+// samples are thick hard surfaces (linear ramps) instead.
+//   bench_overlap_pixel [--max-seconds S] [--hard] [N ...]
 #include "flatten_inputs.h"
 
 #include <deep/error.h>
@@ -20,8 +21,8 @@
 
 namespace {
 
-deep::DeepImage onePixel(int n) {
-    return bench::makeOverlapPixel(n, false, true);
+deep::DeepImage onePixel(int n, bool hard) {
+    return bench::makeOverlapPixel(n, hard, true);
 }
 
 double threadSeconds() {
@@ -65,9 +66,12 @@ std::string cell(const Timing& t) {
 int main(int argc, char** argv) {
     double maxSeconds = 20.0; // skip an unlimited run once a smaller N took longer than this
     std::vector<int> sizes;
+    bool hard = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--max-seconds") == 0 && i + 1 < argc)
             maxSeconds = std::atof(argv[++i]);
+        else if (std::strcmp(argv[i], "--hard") == 0)
+            hard = true;
         else if (std::atoi(argv[i]) > 0)
             sizes.push_back(std::atoi(argv[i]));
         else {
@@ -81,7 +85,7 @@ int main(int argc, char** argv) {
     std::printf("| samples | flatten, default limits | flatten, no limit |\n|---|---|---|\n");
     double last = 0.0;
     for (int n : sizes) {
-        const deep::DeepImage img = onePixel(n);
+        const deep::DeepImage img = onePixel(n, hard);
         auto run = [&](const deep::WorkLimits& l) {
             return timed(
                 [&] {
