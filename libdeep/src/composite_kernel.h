@@ -2,6 +2,8 @@
 // Internal to the library (not installed); tested directly in composite_kernel_test.cpp.
 #pragma once
 
+#include "composite_far_ramps.h"
+
 #include <cstddef>
 #include <cstdint>
 #include <utility>
@@ -42,6 +44,12 @@ struct KernelScratch {
     std::vector<std::uint32_t> ends, activeLog, activeHard, slot;
     std::vector<std::pair<double, std::uint32_t>> endKeys;
     std::vector<double> rate, emission, frontIntegral, hardEmission;
+    // The sweep's far hard surfaces (composite_far_ramps.h): the near ones listed with their
+    // slots, which ones are far, and the roots' distances when the sums are built.
+    FarRamps far;
+    std::vector<std::uint32_t> activeNear, nearSlot;
+    std::vector<std::uint8_t> isFar;
+    std::vector<double> rootDistance, distanceOrder;
     /// Work budget (WorkLimits::maxStepsPerPixel): composite() adds its steps to `steps` and
     /// throws StepLimitExceeded once they pass `stepLimit` (0 = no limit). Callers reset `steps`
     /// at each pixel.

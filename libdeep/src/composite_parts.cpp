@@ -147,11 +147,23 @@ constexpr double kTailFolds = 44.0;
 // S^k), so 16-point Gauss-Legendre errs by at most 3.2e-55 (Lambda h)^32 h < 2.5e-26 h.
 constexpr double kPanelFolds = 8.0;
 
+int quadraturePanels(double lambda, double& tEnd) {
+    tEnd = lambda - 1.0 > kTailFolds ? kTailFolds / (lambda - 1.0) : 1.0;
+    return 1 + int(lambda * tEnd / kPanelFolds);
+}
+
+double gaussNode(int g) {
+    return kGaussX[g];
+}
+double gaussWeight(int g) {
+    return kGaussW[g];
+}
+
 double hardIntervalQuadrature(double S, const double* beta, int m, double* Jj, int* nodes) {
     double lambda = S;
     for (int j = 0; j < m; ++j) lambda += beta[j];
-    const double tEnd = lambda - 1.0 > kTailFolds ? kTailFolds / (lambda - 1.0) : 1.0;
-    const int panels = 1 + int(lambda * tEnd / kPanelFolds);
+    double tEnd;
+    const int panels = quadraturePanels(lambda, tEnd);
     if (nodes) *nodes = panels * kGaussN;
     double J0 = 0.0;
     std::fill(Jj, Jj + m, 0.0);

@@ -59,4 +59,11 @@ double hardIntervalIntegrals(double S, const double* beta, int m, double* Jj);
 /// 1e-19). At most 6 panels whatever m and S: O(m) an interval. Writes the nodes used to `nodes`.
 double hardIntervalQuadrature(double S, const double* beta, int m, double* Jj, int* nodes);
 
+/// hardIntervalQuadrature()'s panels for an integrand of decay rate `lambda` at 0, over
+/// [0, tEnd]; each panel takes the 16 nodes gaussNode(g) (in [0, 1]) with weights gaussWeight(g).
+int quadraturePanels(double lambda, double& tEnd);
+double gaussNode(int g);
+double gaussWeight(int g);
+constexpr int kGaussNodes = 16;
+
 } // namespace deep::detail

@@ -71,6 +71,11 @@ void expMomentsSmallRate(double s, int n, double* out) {
 // Above this many hard surfaces in an interval, Gauss-Legendre (hardIntervalQuadrature).
 constexpr int kMaxClosedForm = 12;
 
+// Above this many active hard surfaces (and without per-sample shares) the far ones go into
+// running sums (FarRamps); the kNearSurfaces with the nearest roots stay visited one by one.
+constexpr std::size_t kFarMinSurfaces = 48;
+constexpr std::size_t kNearSurfaces = 8;
+
 // hardIntervalIntegrals() in O(m^2) up to 12 hard surfaces: the product polynomial once, each
 // J_j from it divided by (1 - beta_j t) (synthetic division, forward: each step scales errors by
 // beta_j <= 1).
@@ -256,7 +261,10 @@ private:
         std::vector<std::uint32_t>& list = hard ? sc_.activeHard : sc_.activeLog;
         sc_.slot[k] = std::uint32_t(list.size());
         list.push_back(k);
-        if (hard) return;
+        if (hard) {
+            startHard(k);
+            return;
+        }
         if (kHeap) setRates(k); // else all set by prepare()
         addRates(k, 1.0);
         if (out_) {
@@ -272,7 +280,10 @@ private:
         list[s] = last;
         sc_.slot[last] = s;
         list.pop_back();
-        if (hard) return;
+        if (hard) {
+            if (far_) retireHard(k);
+            return;
+        }
         addRates(k, -1.0);
         share(k);
         if (list.empty())
@@ -313,9 +324,178 @@ private:
         count(sc_.activeLog.size());
     }
 
+    // Hard surface k's root r = zf + L / a (where its ramp 1 - A(z) reaches 0) beyond depth c,
+    // for c inside it: (zb - c) + L (1 - a) / a, a sum of two terms >= 0. Infinite for a == 0
+    // (no ramp: such a surface is always near, and costs nothing there).
+    double rootBeyond(std::uint32_t k, double c) const {
+        const std::uint32_t i = index_[k];
+        const double a = set_.alpha[i];
+        if (!(a > 0.0)) return kInf;
+        const double L = set_.zb[i] - set_.zf[i];
+        return (set_.zb[i] - c) + (a < 1.0 ? L * (1.0 - a) / a : 0.0);
+    }
+
+    void addFar(std::uint32_t k, double distance, double sign) {
+        const std::uint32_t i = index_[k];
+        const bool matte = isMatte(set_.kind[i]);
+        double weight[8];
+        const double a = set_.alpha[i];
+        const double* c = color(i);
+        for (std::size_t ch = 0; ch < nc_; ++ch) weight[ch] = matte ? 0.0 : c[ch] / a;
+        sc_.far.add(distance, matte ? 0.0 : 1.0, weight, sign);
+    }
+
+    void addNear(std::uint32_t k) {
+        sc_.isFar[k] = 0;
+        sc_.nearSlot[k] = std::uint32_t(sc_.activeNear.size());
+        sc_.activeNear.push_back(k);
+    }
+
+    void startHard(std::uint32_t k) {
+        if (!far_) return;
+        const double d = rootBeyond(k, sc_.far.centre);
+        if (d >= sc_.far.radius && d < kInf) {
+            sc_.isFar[k] = 1;
+            addFar(k, d, 1.0);
+            sc_.far.reach = std::min(sc_.far.reach, FarRamps::kRatio * d);
+        } else {
+            addNear(k);
+        }
+    }
+
+    void retireHard(std::uint32_t k) {
+        if (sc_.isFar[k]) {
+            addFar(k, rootBeyond(k, sc_.far.centre), -1.0);
+            return;
+        }
+        std::vector<std::uint32_t>& list = sc_.activeNear;
+        const std::uint32_t s = sc_.nearSlot[k], last = list.back();
+        list[s] = last;
+        sc_.nearSlot[last] = s;
+        list.pop_back();
+    }
+
+    // Splits the active hard surfaces at z0 into near ones (the kNearSurfaces nearest roots, and
+    // any within dz / kRatio) and far ones, summed around z0. False (nothing far) when fewer
+    // than half of kFarMinSurfaces are far or there are more colours than the weights hold.
+    bool buildFar(double z0, double dz) {
+        const std::vector<std::uint32_t>& hard = sc_.activeHard;
+        if (nc_ > 8 || hard.size() <= kNearSurfaces) return false;
+        std::vector<double>& dist = sc_.rootDistance;
+        std::vector<double>& order = sc_.distanceOrder;
+        dist.resize(hard.size());
+        for (std::size_t j = 0; j < hard.size(); ++j) dist[j] = rootBeyond(hard[j], z0);
+        order = dist;
+        std::nth_element(order.begin(), order.begin() + kNearSurfaces, order.end());
+        const double radius = std::max(order[kNearSurfaces], dz / FarRamps::kRatio);
+        std::size_t far = 0;
+        for (double d : dist) far += d >= radius && d < kInf;
+        count(hard.size());
+        if (2 * far < kFarMinSurfaces || !(radius < kInf)) return false;
+        sc_.isFar.resize(count_);
+        sc_.nearSlot.resize(count_);
+        sc_.activeNear.clear();
+        FarRamps& f = sc_.far;
+        f.reset(z0, radius, int(nc_));
+        f.reach = kInf;
+        for (std::size_t j = 0; j < hard.size(); ++j) {
+            const std::uint32_t k = hard[j];
+            if (dist[j] >= radius && dist[j] < kInf) {
+                sc_.isFar[k] = 1;
+                addFar(k, dist[j], 1.0);
+                f.reach = std::min(f.reach, FarRamps::kRatio * dist[j]);
+            } else {
+                addNear(k);
+            }
+        }
+        nearAtSplit_ = sc_.activeNear.size();
+        return true;
+    }
+
+    // The interval [z0, z1] with the far hard surfaces' product from their sums: with
+    // y = (z - c) / radius, their transmittance from z0 is exp(logProduct(y) - logProduct(y0))
+    // and their alpha and colour per unit depth rate(row, y) / radius; the near ones as in
+    // interval(). Gauss-Legendre over hardIntervalQuadrature()'s panels for the decay rate
+    // Lambda = S + the far surfaces' dz sum 1 / (r_j - z0) + the near betas: O(1 + near)
+    // a node, whatever the number of far surfaces.
+    void farInterval(double z0, double z1) {
+        const FarRamps& f = sc_.far;
+        const double dz = z1 - z0;
+        const double S = std::max(0.0, rate_.value() * dz);
+        const std::vector<std::uint32_t>& near = sc_.activeNear;
+        std::vector<double>& beta = sc_.beta;
+        std::vector<double>& emission = sc_.hardEmission;
+        beta.resize(near.size());
+        emission.resize(near.size());
+        double lambda = S;
+        for (std::size_t j = 0; j < near.size(); ++j) {
+            const std::uint32_t i = index_[near[j]];
+            const double L = set_.zb[i] - set_.zf[i], a = set_.alpha[i];
+            const double g = 1.0 - a * (z0 - set_.zf[i]) / L;
+            beta[j] = g > 0.0 ? std::min(1.0, a * dz / (L * g)) : 1.0;
+            emission[j] = a > 0.0 ? beta[j] / a : dz / L;
+            lambda += beta[j];
+        }
+        const double y0 = (z0 - f.centre) / f.radius, h = dz / f.radius;
+        const double log0 = f.logProduct(y0);
+        lambda += h * f.rate(0, y0);
+        double tEnd;
+        const int panels = quadraturePanels(lambda, tEnd);
+        const double width = tEnd / panels;
+        const std::size_t nodes = std::size_t(panels) * kGaussNodes;
+        count(1 + near.size() + nodes * (2 + near.size()));
+        double J0 = 0.0, alpha = 0.0, colour[8] = {};
+        for (int p = 0; p < panels; ++p)
+            for (int g = 0; g < kGaussNodes; ++g) {
+                const double t = (p + gaussNode(g)) * width, w = gaussWeight(g) * width;
+                const double y = y0 + t * h;
+                double q = std::exp(f.logProduct(y) - log0 - S * t);
+                for (double b : beta) q *= 1.0 - b * t;
+                J0 += w * q;
+                const double wq = w * q;
+                alpha += wq * h * f.rate(1, y);
+                for (std::size_t ch = 0; ch < nc_; ++ch)
+                    colour[ch] += wq * h * f.rate(2 + int(ch), y);
+                for (std::size_t j = 0; j < near.size(); ++j) {
+                    const std::uint32_t i = index_[near[j]];
+                    if (isMatte(set_.kind[i])) continue;
+                    const double share = wq / (1.0 - beta[j] * t); // t < 1: never 0
+                    alpha += share * beta[j];
+                    const double* c = color(i);
+                    for (std::size_t ch = 0; ch < nc_; ++ch)
+                        colour[ch] += share * c[ch] * emission[j];
+                }
+            }
+        const double T = acc_.T;
+        if (!sc_.activeLog.empty()) {
+            const double w = T * J0 * dz;
+            for (std::size_t ch = 0; ch < nc_; ++ch) colorOut_[ch] += w * colorRate_[ch].value();
+            acc_.alpha += w * alphaRate_.value();
+        }
+        for (std::size_t ch = 0; ch < nc_; ++ch) colorOut_[ch] += T * colour[ch];
+        acc_.alpha += T * alpha;
+        double keep = std::exp(f.logProduct(y0 + h) - log0 - S);
+        for (double b : beta) keep *= 1.0 - b;
+        acc_.T *= keep;
+    }
+
     // The interval [z0, z1]: z = z0 + t dz, log samples at the summed rate, hard samples with
     // transmittance 1 - beta_j t.
     void interval(double z0, double z1) {
+        if (!out_) {
+            // The far sums serve while the interval stays within their reach and few of the
+            // surfaces that went through them have left; else they are built anew here.
+            FarRamps& f = sc_.far;
+            // Surfaces that arrive with their roots nearer than the radius stay near; once
+            // they are many (and twice what the split left) the split is made anew, so that
+            // each split serves a number of arrivals that grows with the surfaces active.
+            if (far_ && (z1 - f.centre > f.reach || f.removed > f.count + kFarMinSurfaces ||
+                         (sc_.activeNear.size() > 4 * kNearSurfaces &&
+                          sc_.activeNear.size() > 2 * nearAtSplit_)))
+                far_ = false;
+            if (!far_ && sc_.activeHard.size() > kFarMinSurfaces) far_ = buildFar(z0, z1 - z0);
+            if (far_) return farInterval(z0, z1);
+        }
         const double dz = z1 - z0;
         const double S = std::max(0.0, rate_.value() * dz);
         const std::vector<std::uint32_t>& hard = sc_.activeHard;
@@ -400,7 +580,9 @@ private:
     std::vector<Compensated> colorRate_;
     double ratePassed_ = 0.0, colorPassed_ = 0.0; // terms through the sums since they were exact
     bool heap_ = false;                           // ends from the heap, else from the sorted list
-    std::size_t e_ = 0;                           // next of the sorted list
+    bool far_ = false;            // the far hard surfaces in sc_.far, the others in sc_.activeNear
+    std::size_t nearAtSplit_ = 0; // near surfaces when the far sums were built
+    std::size_t e_ = 0;           // next of the sorted list
 };
 
 } // namespace

@@ -132,12 +132,29 @@ TEST(WorkLimits, FlattenRefusesAPixelOverItsStepLimit) {
     EXPECT_NE(thrownBy([&] { flatten(img, numeric); }).find("pixel (1, 0)"), std::string::npos);
 }
 
-TEST(WorkLimits, DefaultLimitsRefuseHundredsOfOverlappingMaskedSurfaces) {
-    // 300 masked hard surfaces overlapping: ~64 * 600 * 150^2 steps, over the default 2^26.
-    FlattenOptions o;
-    o.threads = 1;
-    EXPECT_NE(thrownBy([&] { flatten(overlappingMaskedSurfaces(300), o); }).find("pixel (1, 0)"),
-              std::string::npos);
+TEST(WorkLimits, DefaultLimitsAcceptHundredsOfOverlappingMaskedSurfaces) {
+    // 300 masked hard surfaces overlapping (~150 a subpixel): once ~64 * 600 * 150^2 steps, over
+    // the default 2^26, and refused; with the far surfaces' ramps as one running product
+    // (FarRamps) an interval costs O(1 + near surfaces), and the pixel is let through.
+    FlattenOptions o, none;
+    o.threads = none.threads = 1;
+    none.limits.maxStepsPerPixel = 0;
+    const DeepImage img = overlappingMaskedSurfaces(300);
+    const FlatImage a = flatten(img, o), b = flatten(img, none);
+    EXPECT_EQ(a.plane(3)[1], b.plane(3)[1]);
+    // Every surface is passed whole ([i, i + 300]): a subpixel of k of them lets 0.95^k through,
+    // and colour / alpha is 0.2 in R for every one.
+    std::mt19937_64 rng(7);
+    std::vector<std::uint64_t> masks;
+    for (int i = 0; i < 300; ++i) masks.push_back(rng() | 1);
+    double alpha = 0.0;
+    for (int bit = 0; bit < 64; ++bit) {
+        int k = 0;
+        for (std::uint64_t m : masks) k += (m >> bit) & 1;
+        alpha += (1.0 - std::pow(0.95, k)) / 64.0;
+    }
+    EXPECT_NEAR(a.plane(3)[1], alpha, 1e-6);
+    EXPECT_NEAR(a.plane(0)[1], 0.2 * alpha, 1e-6);
 }
 
 TEST(WorkLimits, DefaultLimitsAcceptTwentyThousandOverlappingVolumes) {
