@@ -20,19 +20,31 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <functional>
 #include <string>
 #include <vector>
 
 namespace {
 
-double seconds(const std::function<void()>& fn, int reps) {
+double processSeconds() {
+    timespec t;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
+// Best wall-clock time of `reps` runs; with `cpu`, also the best CPU time of the process over a
+// run (what a one-thread run costs on a loaded machine, where the wall clock counts the waits).
+double seconds(const std::function<void()>& fn, int reps, double* cpu = nullptr) {
     double best = 1e30;
+    if (cpu) *cpu = 1e30;
     for (int r = 0; r < reps; ++r) {
+        const double c = processSeconds();
         const auto t = std::chrono::steady_clock::now();
         fn();
         best = std::min(
             best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count());
+        if (cpu) *cpu = std::min(*cpu, processSeconds() - c);
     }
     return best;
 }
@@ -76,16 +88,18 @@ void measure(const std::string& axis, bench::Scene scene, int width, int height,
         wo.threads = threads;
         deep::ReadOptions ro;
         ro.threads = threads;
-        const double flatten = seconds([&] { deep::flatten(a, fo); }, reps);
+        double flattenCpu = 0.0;
+        const double flatten = seconds([&] { deep::flatten(a, fo); }, reps, &flattenCpu);
         const double merge = seconds([&] { deep::merge({&a, &b}, mo); }, reps);
         const double write = seconds([&] { deep::writeDeepImage(path, a, wo); }, reps);
         const double read = seconds([&] { deep::readDeepImage(path, ro); }, reps);
         std::printf("{\"axis\": \"%s\", \"width\": %d, \"height\": %d, \"spp\": %d, \"samples\": "
                     "%zu, \"bytes\": %zu, "
                     "\"threads\": %d, \"flatten\": %.6f, \"merge\": %.6f, \"write\": %.6f, "
-                    "\"read\": %.6f, \"group_samples\": %zu, \"file\": \"%s\"}\n",
+                    "\"read\": %.6f, \"group_samples\": %zu, \"flatten_cpu\": %.6f, "
+                    "\"file\": \"%s\"}\n",
                     axis.c_str(), width, height, spp, a.sampleCount(), a.memoryBytes(), threads,
-                    flatten, merge, write, read, work, path.c_str());
+                    flatten, merge, write, read, work, flattenCpu, path.c_str());
         std::fflush(stdout);
     }
 }
