@@ -147,30 +147,33 @@ constexpr double kTailFolds = 44.0;
 // S^k), so 16-point Gauss-Legendre errs by at most 3.2e-55 (Lambda h)^32 h < 2.5e-26 h.
 constexpr double kPanelFolds = 8.0;
 
-int quadraturePanels(double lambda, double& tEnd) {
-    tEnd = lambda - 1.0 > kTailFolds ? kTailFolds / (lambda - 1.0) : 1.0;
-    return 1 + int(lambda * tEnd / kPanelFolds);
-}
+// 8-point Gauss-Legendre on [0, 1], for integrands of at most kSmallFolds e-folds: it errs by at
+// most 1.7e-23 Lambda^16 <= 1.1e-18.
+constexpr double kSmallFolds = 2.0;
+const double kGauss8X[8] = {0.019855071751231912, 0.10166676129318664, 0.2372337950418355,
+                            0.4082826787521751,   0.5917173212478248,  0.7627662049581645,
+                            0.8983332387068134,   0.9801449282487681};
+const double kGauss8W[8] = {0.050614268145188344, 0.11119051722668717, 0.15685332293894352,
+                            0.18134189168918088,  0.18134189168918088, 0.15685332293894352,
+                            0.11119051722668717,  0.050614268145188344};
 
-double gaussNode(int g) {
-    return kGaussX[g];
-}
-double gaussWeight(int g) {
-    return kGaussW[g];
+QuadratureRule quadratureRule(double lambda) {
+    if (lambda <= kSmallFolds) return {1, 8, 1.0, kGauss8X, kGauss8W};
+    const double tEnd = lambda - 1.0 > kTailFolds ? kTailFolds / (lambda - 1.0) : 1.0;
+    return {1 + int(lambda * tEnd / kPanelFolds), kGaussN, tEnd, kGaussX, kGaussW};
 }
 
 double hardIntervalQuadrature(double S, const double* beta, int m, double* Jj, int* nodes) {
     double lambda = S;
     for (int j = 0; j < m; ++j) lambda += beta[j];
-    double tEnd;
-    const int panels = quadraturePanels(lambda, tEnd);
-    if (nodes) *nodes = panels * kGaussN;
+    const QuadratureRule rule = quadratureRule(lambda);
+    if (nodes) *nodes = rule.panels * rule.n;
     double J0 = 0.0;
     std::fill(Jj, Jj + m, 0.0);
-    const double width = tEnd / panels;
-    for (int p = 0; p < panels; ++p)
-        for (int g = 0; g < kGaussN; ++g) {
-            const double t = (p + kGaussX[g]) * width, w = kGaussW[g] * width;
+    const double width = rule.tEnd / rule.panels;
+    for (int p = 0; p < rule.panels; ++p)
+        for (int g = 0; g < rule.n; ++g) {
+            const double t = (p + rule.x[g]) * width, w = rule.w[g] * width;
             const double e = std::exp(-S * t);
             double q = e;
             for (int j = 0; j < m; ++j) q *= 1.0 - beta[j] * t;

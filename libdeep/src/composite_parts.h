@@ -53,17 +53,24 @@ void compositeCoincident(Accum& acc, std::size_t n, const double* pieceAlpha,
 /// composite Gauss-Legendre above (O(m (m + S))).
 double hardIntervalIntegrals(double S, const double* beta, int m, double* Jj);
 
-/// hardIntervalIntegrals() by composite 16-point Gauss-Legendre alone, with the panels where the
-/// integrand is: as many as its decay rate Lambda = S + sum beta_j needs (1 + Lambda / 8), over
+/// hardIntervalIntegrals() by composite 16-point Gauss-Legendre alone (8 points up to Lambda = 2),
+/// with the panels where the integrand is: as many as its decay rate Lambda = S + sum beta_j
+/// needs (1 + Lambda / 8), over
 /// [0, 1] or, when Lambda exceeds 45, over [0, 44 / (Lambda - 1)] only (what lies beyond is below
 /// 1e-19). At most 6 panels whatever m and S: O(m) an interval. Writes the nodes used to `nodes`.
 double hardIntervalQuadrature(double S, const double* beta, int m, double* Jj, int* nodes);
 
-/// hardIntervalQuadrature()'s panels for an integrand of decay rate `lambda` at 0, over
-/// [0, tEnd]; each panel takes the 16 nodes gaussNode(g) (in [0, 1]) with weights gaussWeight(g).
-int quadraturePanels(double lambda, double& tEnd);
-double gaussNode(int g);
-double gaussWeight(int g);
-constexpr int kGaussNodes = 16;
+/// A composite Gauss-Legendre rule over [0, tEnd]: `panels` equal panels, each with the `n`
+/// nodes x[g] (in [0, 1]) and weights w[g].
+struct QuadratureRule {
+    int panels, n;
+    double tEnd;
+    const double* x;
+    const double* w;
+};
+
+/// hardIntervalQuadrature()'s rule for an integrand of decay rate `lambda` at 0: 8 nodes over
+/// [0, 1] up to lambda = 2, else panels of 16 as described there.
+QuadratureRule quadratureRule(double lambda);
 
 } // namespace deep::detail

@@ -131,9 +131,11 @@ TEST(CompositeQuadrature, MatchesALongDoubleReferenceForManySurfaces) {
 }
 
 TEST(CompositeQuadrature, FewPanelsWhereTheIntegrandIsSmoothOrShort) {
-    // Betas summing to 1: one panel of 16 nodes (the old rule took 1 + m / 8 panels).
-    const std::vector<double> small(1000, 1e-3);
-    EXPECT_EQ(quadrature(0.0, small).nodes, 16);
+    // Betas summing to 1: one panel of 8 nodes (the old rule took 1 + m / 8 panels of 16); to 3,
+    // one of 16.
+    const std::vector<double> small(1000, 1e-3), moderate(1000, 3e-3);
+    EXPECT_EQ(quadrature(0.0, small).nodes, 8);
+    EXPECT_EQ(quadrature(0.0, moderate).nodes, 16);
     // A steep integrand (Lambda = 5000): 6 panels over [0, 44 / 4999], none wasted beyond.
     const std::vector<double> steep(5000, 1.0);
     const Integrals q = quadrature(0.0, steep);

@@ -439,15 +439,14 @@ private:
         const double y0 = (z0 - f.centre) / f.radius, h = dz / f.radius;
         const double log0 = f.logProduct(y0);
         lambda += h * f.rate(0, y0);
-        double tEnd;
-        const int panels = quadraturePanels(lambda, tEnd);
-        const double width = tEnd / panels;
-        const std::size_t nodes = std::size_t(panels) * kGaussNodes;
+        const QuadratureRule rule = quadratureRule(lambda);
+        const double width = rule.tEnd / rule.panels;
+        const std::size_t nodes = std::size_t(rule.panels) * std::size_t(rule.n);
         count(1 + near.size() + nodes * (2 + near.size()));
         double J0 = 0.0, alpha = 0.0, colour[8] = {};
-        for (int p = 0; p < panels; ++p)
-            for (int g = 0; g < kGaussNodes; ++g) {
-                const double t = (p + gaussNode(g)) * width, w = gaussWeight(g) * width;
+        for (int p = 0; p < rule.panels; ++p)
+            for (int g = 0; g < rule.n; ++g) {
+                const double t = (p + rule.x[g]) * width, w = rule.w[g] * width;
                 const double y = y0 + t * h;
                 double q = std::exp(f.logProduct(y) - log0 - S * t);
                 for (double b : beta) q *= 1.0 - b * t;
