@@ -9,22 +9,34 @@ void TileSamples::start(const Scene& scene, const OutputLayout& layout,
     valueCount_ = layout.valueCount;
     volumeAov_ = options.aovs.volume;
     if (!acc_) acc_.emplace(tile, layout.valueCount, options.collapse);
-    acc_->reset(tile, order);
     saved_ += pre_.saved();
-    pre_.configure(options.collapse, layout.valueCount, order == deep::HitOrder::PixelByPixel);
+    // Hits in any order are bucketed by pixel only where the pre-clusters then fold them (else
+    // the accumulator's own buffers bucket them).
+    pre_.configure(options.collapse, layout.valueCount, true);
+    bucketed_ = order == deep::HitOrder::Any && pre_.enabled();
+    if (bucketed_) buckets_.start(tile, layout.valueCount);
+    acc_->reset(tile, bucketed_ ? deep::HitOrder::PixelByPixel : order);
     pixelOpen_ = false;
 }
 
 void TileSamples::add(const SampleSite& at, const deep::Hit& hit) {
-    if (!pre_.enabled()) {
-        acc_->addHit(at.x, at.y, hit);
+    if (bucketed_) {
+        buckets_.add(at.x, at.y, hit);
         return;
     }
-    if (pixelOpen_ && (at.x != px_ || at.y != py_)) endPixel();
+    addInOrder(at.x, at.y, hit);
+}
+
+void TileSamples::addInOrder(int x, int y, const deep::Hit& hit) {
+    if (!pre_.enabled()) {
+        acc_->addHit(x, y, hit);
+        return;
+    }
+    if (pixelOpen_ && (x != px_ || y != py_)) endPixel();
     pixelOpen_ = true;
-    px_ = at.x;
-    py_ = at.y;
-    pre_.add(*acc_, at.x, at.y, hit);
+    px_ = x;
+    py_ = y;
+    pre_.add(*acc_, x, y, hit);
 }
 
 void TileSamples::endPixel() {
@@ -33,6 +45,8 @@ void TileSamples::endPixel() {
 }
 
 void TileSamples::collapse(deep::CollapsedTile& out) {
+    if (bucketed_)
+        buckets_.drain([this](int x, int y, const deep::Hit& h) { addInOrder(x, y, h); });
     endPixel();
     acc_->collapse(out);
 }

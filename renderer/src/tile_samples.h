@@ -4,6 +4,7 @@
 #pragma once
 
 #include "hit_preclusters.h"
+#include "pixel_hit_buckets.h"
 #include "render.h"
 #include "scene.h"
 #include "shading.h"
@@ -38,7 +39,10 @@ public:
     /// Starts `tile` of a render of `scene` in `layout` with `options` (collapse, volume AOV);
     /// the arguments must outlive the tile. `order`: how the caller adds the tile's hits
     /// (deep::HitOrder::PixelByPixel collapses each pixel as soon as the next one starts, and
-    /// folds its point surface hits into pre-clusters first: hit_preclusters.h).
+    /// folds its point surface hits into pre-clusters first: hit_preclusters.h). With
+    /// deep::HitOrder::Any, where the pre-clusters apply, the tile's hits are kept by pixel
+    /// (pixel_hit_buckets.h) and handed on pixel by pixel at collapse(), through the same
+    /// pre-clusters; otherwise they go straight to the accumulator. The result is the same.
     void start(const Scene& scene, const OutputLayout& layout, const RenderOptions& options,
                const deep::Box2i& tile, deep::HitOrder order = deep::HitOrder::Any);
     /// A hit of scene object `object`: hard-surface flag, the matte flag for a matte object, the
@@ -55,6 +59,7 @@ public:
 
 private:
     void add(const SampleSite& at, const deep::Hit& hit);
+    void addInOrder(int x, int y, const deep::Hit& hit); // pixel by pixel where pre_ is on
     void endPixel();
 
     const Scene* scene_ = nullptr;
@@ -63,6 +68,8 @@ private:
     std::optional<deep::TileAccumulator> acc_;
     std::vector<float> volumeValues_;
     HitPreclusters pre_;
+    bool bucketed_ = false; // hits kept in buckets_ until collapse()
+    PixelHitBuckets buckets_;
     bool pixelOpen_ = false; // pre_ holds hits of pixel (px_, py_)
     int px_ = 0, py_ = 0;
     std::uint64_t saved_ = 0; // hits folded away in the tiles before
