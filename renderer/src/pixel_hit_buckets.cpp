@@ -20,7 +20,8 @@ void PixelHitBuckets::add(int x, int y, const deep::Hit& h) {
     const std::size_t i = hits_.size();
     hits_.resize(i + 1);
     Stored& s = hits_[i]; // fields in place
-    s.pixel = std::uint32_t(y - tile_.min.y) * std::uint32_t(width_) + std::uint32_t(x - tile_.min.x);
+    s.pixel =
+        std::uint32_t(y - tile_.min.y) * std::uint32_t(width_) + std::uint32_t(x - tile_.min.x);
     s.flags = h.flags;
     s.hasId = h.id.has_value();
     s.id = h.id.value_or(0);
@@ -35,8 +36,7 @@ void PixelHitBuckets::add(int x, int y, const deep::Hit& h) {
 }
 
 void PixelHitBuckets::order() {
-    const std::size_t pixels =
-        std::size_t(width_) * std::size_t(tile_.max.y - tile_.min.y + 1);
+    const std::size_t pixels = std::size_t(width_) * std::size_t(tile_.max.y - tile_.min.y + 1);
     start_.assign(pixels + 1, 0);
     for (const Stored& s : hits_) ++start_[s.pixel + 1];
     for (std::size_t p = 0; p < pixels; ++p) start_[p + 1] += start_[p];

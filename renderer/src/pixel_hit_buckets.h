@@ -21,7 +21,8 @@ public:
     std::size_t size() const { return hits_.size(); }
     /// Calls f(x, y, hit) for every hit, pixels in row order, then empties the buckets. The
     /// hit's values point into the buckets and stay valid until the next add() or start().
-    template <class F> void drain(F&& f);
+    template <class F>
+    void drain(F&& f);
 
 private:
     void order(); // fills order_: hit indices grouped by pixel, stable
@@ -42,7 +43,8 @@ private:
     std::vector<std::uint32_t> start_, order_;
 };
 
-template <class F> void PixelHitBuckets::drain(F&& f) {
+template <class F>
+void PixelHitBuckets::drain(F&& f) {
     order();
     deep::Hit h;
     for (const std::uint32_t i : order_) {

@@ -56,6 +56,8 @@ public:
     /// The accumulator's collapse statistics, counting every hit added (folded or not) as an
     /// input sample; zero before the first tile.
     deep::CollapseStats stats() const;
+    /// Hits folded into pre-clusters (never given to the accumulator) since the first tile.
+    std::uint64_t foldedHits() const { return saved_ + pre_.saved(); }
 
 private:
     void add(const SampleSite& at, const deep::Hit& hit);
