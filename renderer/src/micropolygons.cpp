@@ -56,28 +56,46 @@ bool ownsEdge(const glm::vec2& a, const glm::vec2& b) {
     return b.y > a.y || (b.y == a.y && b.x < a.x);
 }
 
-// Barycentric weights of p in triangle (a, b, c), false when outside (or degenerate).
-bool barycentric(const glm::vec2& a, const glm::vec2& b, const glm::vec2& c, const glm::vec2& p,
-                 float w[3]) {
-    float area = edge(a, b, c);
-    if (area == 0.0f) return false;
-    const bool swapped = area < 0.0f;
-    glm::vec2 A = a, B = b, C = c;
-    if (swapped) std::swap(B, C), area = -area;
-    const float w0 = edge(B, C, p), w1 = edge(C, A, p), w2 = edge(A, B, p);
-    if (w0 < 0 || w1 < 0 || w2 < 0) return false;
-    if ((w0 == 0 && !ownsEdge(B, C)) || (w1 == 0 && !ownsEdge(C, A)) ||
-        (w2 == 0 && !ownsEdge(A, B)))
-        return false;
-    const float inv = 1.0f / area;
-    // weights of the caller's a, b, c
-    w[0] = w0 * inv;
-    if (!swapped)
-        w[1] = w1 * inv, w[2] = w2 * inv;
-    else
-        w[1] = w2 * inv, w[2] = w1 * inv;
-    return true;
-}
+// A triangle's edge functions, set up once for all the points tested against it: the same
+// arithmetic, in the same order, as setting it up for each point.
+struct TriangleSetup {
+    glm::vec2 from[3], dir[3]; // edge k from `from` along `dir`: (B, C), (C, A), (A, B)
+    bool owns[3] = {};
+    bool valid = false, swapped = false;
+    float inv = 0;
+
+    void set(const glm::vec2& a, const glm::vec2& b, const glm::vec2& c) {
+        float area = edge(a, b, c);
+        valid = area != 0.0f;
+        if (!valid) return;
+        swapped = area < 0.0f;
+        glm::vec2 A = a, B = b, C = c;
+        if (swapped) std::swap(B, C), area = -area;
+        from[0] = B, dir[0] = C - B, owns[0] = ownsEdge(B, C);
+        from[1] = C, dir[1] = A - C, owns[1] = ownsEdge(C, A);
+        from[2] = A, dir[2] = B - A, owns[2] = ownsEdge(A, B);
+        inv = 1.0f / area;
+    }
+
+    // Barycentric weights of p (of the caller's a, b, c), false when outside (or degenerate).
+    bool weights(const glm::vec2& p, float w[3]) const {
+        if (!valid) return false;
+        float e[3];
+        for (int k = 0; k < 3; ++k) {
+            // edge(from, from + dir, p)
+            e[k] = dir[k].x * (p.y - from[k].y) - dir[k].y * (p.x - from[k].x);
+            if (e[k] < 0) return false;
+        }
+        for (int k = 0; k < 3; ++k)
+            if (e[k] == 0 && !owns[k]) return false;
+        w[0] = e[0] * inv;
+        if (!swapped)
+            w[1] = e[1] * inv, w[2] = e[2] * inv;
+        else
+            w[1] = e[2] * inv, w[2] = e[1] * inv;
+        return true;
+    }
+};
 
 // A micropolygon's raster bound over the shutter, grown by its circle of confusion: per time
 // slice (cuts + 1 bounds) when it moves, and over all of them.
@@ -241,7 +259,14 @@ public:
                         std::size_t((j + 1) * cols + i + 1), std::size_t((j + 1) * cols + i)};
                     if (g.moving && !lens_ && missesTile(c)) continue;
                     SliceBound b;
-                    if (bound(g, c, b)) sample(g, c, b);
+                    if (!bound(g, c, b)) continue;
+                    if (!g.moving && !lens_) { // the triangles stay put: set up once
+                        const glm::vec2 q0(sc_.r0[c[0]]), q1(sc_.r0[c[1]]), q2(sc_.r0[c[2]]),
+                            q3(sc_.r0[c[3]]);
+                        still_[0].set(q0, q1, q2);
+                        still_[1].set(q0, q2, q3);
+                    }
+                    sample(g, c, b);
                 }
         }
     }
@@ -515,12 +540,16 @@ private:
         const glm::vec2 sp(s.x, s.y);
         float w[3];
         std::size_t tri[3];
-        if (barycentric(glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2]), sp, w))
+        const bool still = !g.moving && !lens_;
+        TriangleSetup moved;
+        if (!still) moved.set(glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2]));
+        if ((still ? still_[0] : moved).weights(sp, w)) {
             tri[0] = 0, tri[1] = 1, tri[2] = 2;
-        else if (barycentric(glm::vec2(q[0]), glm::vec2(q[2]), glm::vec2(q[3]), sp, w))
+        } else {
+            if (!still) moved.set(glm::vec2(q[0]), glm::vec2(q[2]), glm::vec2(q[3]));
+            if (!(still ? still_[1] : moved).weights(sp, w)) return;
             tri[0] = 0, tri[1] = 2, tri[2] = 3;
-        else
-            return;
+        }
         const float invZ = w[0] / q[tri[0]].z + w[1] / q[tri[1]].z + w[2] / q[tri[2]].z;
         const float z = 1.0f / invZ;
         if (!(z >= cam_.nearDepth && z <= cam_.farDepth)) return;
@@ -601,6 +630,7 @@ private:
     TileSamples& out_;
     const bool lens_;
     int slices_ = 1; // the diced grid's time slices, when it moves
+    TriangleSetup still_[2]; // a static micropolygon's triangles (pinhole)
 };
 
 void MicropolygonRenderer::renderTile(const MicropolygonTile& tile, const VertexShading& shading,
