@@ -629,7 +629,7 @@ private:
     Scratch& sc_;
     TileSamples& out_;
     const bool lens_;
-    int slices_ = 1; // the diced grid's time slices, when it moves
+    int slices_ = 1;         // the diced grid's time slices, when it moves
     TriangleSetup still_[2]; // a static micropolygon's triangles (pinhole)
 };
 
