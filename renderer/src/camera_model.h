@@ -34,6 +34,8 @@ public:
     /// Radius of the circle of confusion in pixels for a point at `depth` (0 for a pinhole).
     float confusionRadiusPixels(float depth) const;
 
+    /// Whether the lens point moves rays and projections (false: a pinhole, lens points unused).
+    bool hasLens() const { return lensRadius_ != 0.0f; }
     /// Pixels per unit of the screen plane at depth 1 (raster scale).
     float pixelsPerScreenUnit() const { return pixelsPerUnit_; }
     const glm::vec3& origin() const { return origin_; }

@@ -4,11 +4,14 @@ namespace render {
 
 void tileCameraSamples(const Frame& frame, const deep::Box2i& tile,
                        std::vector<CameraSample>& out) {
-    out.clear();
-    const int rays = frame.pattern.raysPerPixel();
+    const std::size_t rays = std::size_t(frame.pattern.raysPerPixel());
+    out.resize(std::size_t(tile.max.x - tile.min.x + 1) * std::size_t(tile.max.y - tile.min.y + 1) *
+               rays);
+    const bool lens = frame.camera.hasLens();
+    CameraSample* at = out.data();
     for (int y = tile.min.y; y <= tile.max.y; ++y)
-        for (int x = tile.min.x; x <= tile.max.x; ++x)
-            for (int r = 0; r < rays; ++r) out.push_back(frame.pattern.sample(x, y, r));
+        for (int x = tile.min.x; x <= tile.max.x; ++x, at += rays)
+            frame.pattern.pixel(x, y, lens, at);
 }
 
 void traceCameraRays(const Frame& frame, const CameraSample* samples,

@@ -78,11 +78,22 @@ std::uint32_t scramble(std::uint32_t r, std::uint32_t n, std::uint32_t h) {
 } // namespace
 
 CameraSample SamplePattern::sample(int px, int py, int ray) const {
+    const std::uint32_t pixelHash = hash4(seed_, std::uint32_t(px), std::uint32_t(py), 0xA5A5u);
+    return sample(px, py, ray, pixelHash, hash4(pixelHash, 7u, 0u, 0u), true);
+}
+
+void SamplePattern::pixel(int px, int py, bool lens, CameraSample* out) const {
+    const std::uint32_t pixelHash = hash4(seed_, std::uint32_t(px), std::uint32_t(py), 0xA5A5u);
+    const std::uint32_t lensHash = hash4(pixelHash, 7u, 0u, 0u);
+    for (int r = 0; r < side_ * side_; ++r) out[r] = sample(px, py, r, pixelHash, lensHash, lens);
+}
+
+CameraSample SamplePattern::sample(int px, int py, int ray, std::uint32_t pixelHash,
+                                   std::uint32_t lensHash, bool lens) const {
     const std::uint32_t n = std::uint32_t(side_ * side_);
     const std::uint32_t bx = std::uint32_t(ray % side_),
                         by = std::uint32_t(ray / side_); // by: bottom to top
     const std::uint32_t ux = std::uint32_t(px), uy = std::uint32_t(py), ur = std::uint32_t(ray);
-    const std::uint32_t pixelHash = hash4(seed_, ux, uy, 0xA5A5u);
 
     CameraSample s;
     s.x = float(px) + (float(bx) + unitFloat(hash4(seed_, ux, uy, ur * 8u + 1u))) / float(side_);
@@ -100,14 +111,19 @@ CameraSample SamplePattern::sample(int px, int py, int ray) const {
                          (float(timeStratum) + unitFloat(hash4(seed_, ux, uy, ur * 8u + 3u))) /
                          float(n);
 
-    const std::uint32_t lensHash = hash4(pixelHash, 7u, 0u, 0u);
-    const std::uint32_t lensU =
-        (scramble(bx, side, lensHash) + scramble(by, side, lensHash * 31u + 7u)) & (side - 1u);
-    const std::uint32_t lensV =
-        scramble(by, side, lensHash * 17u + 3u); // (lensU, lensV) unique per block
-    const float lu = (float(lensU) + unitFloat(hash4(seed_, ux, uy, ur * 8u + 4u))) / float(side_);
-    const float lv = (float(lensV) + unitFloat(hash4(seed_, ux, uy, ur * 8u + 5u))) / float(side_);
-    squareToDisk(lu, lv, s.lensX, s.lensY);
+    if (lens) {
+        const std::uint32_t lensU =
+            (scramble(bx, side, lensHash) + scramble(by, side, lensHash * 31u + 7u)) & (side - 1u);
+        const std::uint32_t lensV =
+            scramble(by, side, lensHash * 17u + 3u); // (lensU, lensV) unique per block
+        const float lu =
+            (float(lensU) + unitFloat(hash4(seed_, ux, uy, ur * 8u + 4u))) / float(side_);
+        const float lv =
+            (float(lensV) + unitFloat(hash4(seed_, ux, uy, ur * 8u + 5u))) / float(side_);
+        squareToDisk(lu, lv, s.lensX, s.lensY);
+    } else {
+        s.lensX = s.lensY = 0.0f;
+    }
 
     deep::Mask row = 0;
     for (int i = 0; i < block_; ++i) row |= deep::Mask(1) << (int(bx) * block_ + i);

@@ -29,8 +29,15 @@ public:
     int raysPerPixel() const { return side_ * side_; }
     int raysPerSide() const { return side_; }
     CameraSample sample(int px, int py, int ray) const;
+    /// Every sample of pixel (px, py) into out[0, raysPerPixel()): sample(px, py, r) for each r,
+    /// with the pixel's hashes made once; without `lens`, lensX = lensY = 0 (for a pinhole,
+    /// where the lens point changes nothing).
+    void pixel(int px, int py, bool lens, CameraSample* out) const;
 
 private:
+    CameraSample sample(int px, int py, int ray, std::uint32_t pixelHash, std::uint32_t lensHash,
+                        bool lens) const;
+
     int side_;
     int block_; // subpixels per side of a ray's block
     std::uint32_t seed_;

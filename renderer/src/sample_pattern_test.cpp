@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <set>
+#include <utility>
+#include <vector>
 
 namespace render {
 namespace {
@@ -19,6 +22,35 @@ TEST(SamplePattern, MasksOfTheRaysPartitionThePixel) {
             all |= s.mask;
         }
         EXPECT_EQ(all, deep::kMaskFull) << spp;
+    }
+}
+
+bool sameBits(float a, float b) {
+    return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+// A pixel's samples made at once are sample()'s, bit for bit; without the lens, its point is 0.
+TEST(SamplePattern, APixelAtOnceIsEachSampleBitForBit) {
+    for (int spp : {64, 16, 4, 1}) {
+        const SamplePattern p(spp, 11, 0.25, 0.75);
+        std::vector<CameraSample> all(std::size_t(spp) * 2);
+        for (const auto& [px, py] : {std::pair{0, 0}, {37, 5}, {-3, 1000}}) {
+            p.pixel(px, py, true, all.data());
+            p.pixel(px, py, false, all.data() + spp);
+            for (int r = 0; r < spp; ++r) {
+                const CameraSample s = p.sample(px, py, r), a = all[std::size_t(r)],
+                                   b = all[std::size_t(spp + r)];
+                EXPECT_TRUE(sameBits(s.x, a.x) && sameBits(s.y, a.y) && sameBits(s.time, a.time));
+                EXPECT_TRUE(sameBits(s.lensX, a.lensX) && sameBits(s.lensY, a.lensY));
+                EXPECT_EQ(s.mask, a.mask);
+                EXPECT_TRUE(sameBits(s.x, b.x) && sameBits(s.y, b.y) && sameBits(s.time, b.time));
+                EXPECT_EQ(s.mask, b.mask);
+                EXPECT_EQ(b.lensX, 0.0f);
+                EXPECT_EQ(b.lensY, 0.0f);
+            }
+            // The lens points are not all at the centre (the test above would pass trivially).
+            EXPECT_NE(all[0].lensX, 0.0f);
+        }
     }
 }
 
