@@ -17,9 +17,7 @@ void PixelHitBuckets::add(int x, int y, const deep::Hit& h) {
     if (!tile_.intersects(Imath::V2i(x, y)))
         throw std::logic_error("PixelHitBuckets: hit at (" + std::to_string(x) + "," +
                                std::to_string(y) + ") outside the tile");
-    const std::size_t i = hits_.size();
-    hits_.resize(i + 1);
-    Stored& s = hits_[i]; // fields in place
+    Stored& s = hits_.emplace_back(); // fields in place
     s.pixel =
         std::uint32_t(y - tile_.min.y) * std::uint32_t(width_) + std::uint32_t(x - tile_.min.x);
     s.flags = h.flags;

@@ -47,7 +47,16 @@ template <class F>
 void PixelHitBuckets::drain(F&& f) {
     order();
     deep::Hit h;
-    for (const std::uint32_t i : order_) {
+    // A tile's hits (megabytes) are read out of arrival order: fetched a few hits ahead.
+    constexpr std::size_t kAhead = 16;
+    const std::size_t n = order_.size();
+    for (std::size_t k = 0; k < n; ++k) {
+        if (k + kAhead < n) {
+            const std::uint32_t next = order_[k + kAhead];
+            __builtin_prefetch(&hits_[next]);
+            __builtin_prefetch(values_.data() + std::size_t(next) * std::size_t(valueCount_));
+        }
+        const std::uint32_t i = order_[k];
         const Stored& s = hits_[i];
         h.mask = s.mask;
         h.zFront = s.zFront;
