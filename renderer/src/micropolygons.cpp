@@ -555,14 +555,19 @@ private:
         if (!(z >= cam_.nearDepth && z <= cam_.farDepth)) return;
         const int valueCount = int(sc_.hitValues.size());
         float alpha = 0;
-        std::fill(sc_.hitValues.begin(), sc_.hitValues.end(), 0.0f);
         glm::vec3 normal(0);
+        const float* vv[3];
         for (int k = 0; k < 3; ++k) {
             const std::size_t vtx = c[tri[k]];
             alpha += w[k] * sc_.alpha[vtx];
-            const float* vv = &sc_.values[vtx * std::size_t(valueCount)];
-            for (int ch = 0; ch < valueCount; ++ch) sc_.hitValues[std::size_t(ch)] += w[k] * vv[ch];
+            vv[k] = &sc_.values[vtx * std::size_t(valueCount)];
             normal += w[k] * sc_.n[vtx];
+        }
+        // A channel at a time, summed from 0 in vertex order (a store a channel, not three).
+        for (int ch = 0; ch < valueCount; ++ch) {
+            float v = 0.0f;
+            for (int k = 0; k < 3; ++k) v += w[k] * vv[k][ch];
+            sc_.hitValues[std::size_t(ch)] = v;
         }
         if (const std::size_t lights = lightsPerSample()) addSpecular(g, c, tri, w, q, s, lights);
         SurfaceSample hit;
