@@ -36,6 +36,11 @@ public:
 
     /// Whether the lens point moves rays and projections (false: a pinhole, lens points unused).
     bool hasLens() const { return lensRadius_ != 0.0f; }
+    /// How far (pixels) a point at `depth` moves on the raster, in x, per unit of lensX (and
+    /// against y per unit of lensY): project()'s lens term (0 for a pinhole).
+    float lensShiftPixels(float depth) const {
+        return lensRadius_ * (invFocus_ - 1.0f / depth) * pixelsPerUnit_;
+    }
     /// Pixels per unit of the screen plane at depth 1 (raster scale).
     float pixelsPerScreenUnit() const { return pixelsPerUnit_; }
     const glm::vec3& origin() const { return origin_; }

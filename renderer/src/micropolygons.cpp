@@ -266,6 +266,11 @@ public:
                         still_[0].set(q0, q1, q2);
                         still_[1].set(q0, q2, q3);
                     }
+                    if (!g.moving && lens_) // where each lens point moves the corners
+                        for (int k = 0; k < 4; ++k) {
+                            const glm::vec3& r = sc_.r0[c[k]];
+                            lensCorner_[k] = glm::vec3(r.x, r.y, mp_.camera_.lensShiftPixels(r.z));
+                        }
                     sample(g, c, b);
                 }
         }
@@ -511,6 +516,7 @@ private:
                 for (int r = 0; r < tile_.raysPerPixel; ++r) {
                     const CameraSample& s = row[r];
                     if (s.x < b.x0 || s.x > b.x1 || s.y < b.y0 || s.y > b.y1) continue;
+                    if (lens_ && !g.moving && missesAtLens(s)) continue;
                     if (cuts) {
                         const int k = std::min(cuts - 1, int(s.time * float(cuts)));
                         const glm::vec2 l = glm::min(b.lo[k], b.lo[k + 1]),
@@ -521,6 +527,22 @@ private:
                     test(g, c, s, {px, py, s.mask});
                 }
             }
+    }
+
+    // Whether static micropolygon (lensCorner_) seen through sample s's lens point has its
+    // corners all to one side of the sample: a corner seen from lens point L lands at its
+    // pinhole position plus L times its shift (x right, y up the screen, so down the raster),
+    // up to the rounding of the two ways of projecting, which kMargin covers. The bound of
+    // bound() is this over every lens point, grown by the circle of confusion.
+    bool missesAtLens(const CameraSample& s) const {
+        constexpr float kMargin = 0.01f; // pixels
+        float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
+        for (const glm::vec3& r : lensCorner_) {
+            const float x = r.x + s.lensX * r.z, y = r.y - s.lensY * r.z;
+            x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+        return s.x < x0 - kMargin || s.x > x1 + kMargin || s.y < y0 - kMargin ||
+               s.y > y1 + kMargin;
     }
 
     // The exact test of camera sample s against the micropolygon's two triangles at the
@@ -636,6 +658,7 @@ private:
     const bool lens_;
     int slices_ = 1;         // the diced grid's time slices, when it moves
     TriangleSetup still_[2]; // a static micropolygon's triangles (pinhole)
+    glm::vec3 lensCorner_[4]; // with a lens: raster x, y at the lens centre and the lens shift
 };
 
 void MicropolygonRenderer::renderTile(const MicropolygonTile& tile, const VertexShading& shading,
