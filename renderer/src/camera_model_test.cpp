@@ -26,11 +26,11 @@ TEST(CameraModel, LensShiftIsProjectsLensTerm) {
         const float lx = u(rng), ly = u(rng);
         const glm::vec3 pin = cam.project(p, 0, 0), lens = cam.project(p, lx, ly);
         const float shift = cam.lensShiftPixels(pin.z);
-        worst = std::max({worst, std::abs(pin.x + lx * shift - lens.x),
-                          std::abs(pin.y - ly * shift - lens.y)});
+        worst = std::max(
+            {worst, std::abs(pin.x + lx * shift - lens.x), std::abs(pin.y - ly * shift - lens.y)});
         largest = std::max(largest, std::abs(shift));
     }
-    EXPECT_LT(worst, 1e-3f); // the check's margin is 0.01 pixels
+    EXPECT_LT(worst, 1e-3f);  // the check's margin is 0.01 pixels
     EXPECT_GT(largest, 5.0f); // the lens moves points by pixels here (not trivially 0)
     // A pinhole does not move them.
     c.apertureRadius = 0;
