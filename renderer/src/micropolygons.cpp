@@ -15,6 +15,9 @@ constexpr int kMaxSplitDepth = 24; // for patches crossing the near plane
 // groups its rays by the finest slicing once; a coarser one takes whole runs of it.
 constexpr int kMaxSlices = 64;
 constexpr float kSliceMotion = 1.0f;
+// With a lens, a tile groups its rays by lens point on a grid of this many cells a side, and a
+// static micropolygon visits, per cell, the pixels its corners can reach from the cell's points.
+constexpr int kLensCells = 4;
 
 // Surface point and normal of primitive `prim` at (u, v), time step `step` (0 open, 1 close).
 void evaluate(const ObjectGeometry& g, std::uint32_t prim, float u, float v, int step, glm::vec3& p,
@@ -247,6 +250,7 @@ public:
         for (const std::uint32_t pi : list)
             moving |= mp_.geometry_[mp_.patches_[pi].geometry].moving;
         if (moving) groupRaysBySlice();
+        if (lens_) groupRaysByLensCell();
         for (const std::uint32_t pi : list) {
             const Patch& pa = mp_.patches_[pi];
             const ObjectGeometry& g = mp_.geometry_[pa.geometry];
@@ -477,6 +481,10 @@ private:
                   py1 = std::min(tile.max.y, int(std::floor(b.y1)));
         if (px0 > px1 || py0 > py1) return;
         const int cuts = b.cuts;
+        if (!cuts && lens_) {
+            sampleByLensCell(g, c, b, px0, px1, py0, py1);
+            return;
+        }
         if (cuts) {
             // Per slice: its bound lies inside the whole one, and a pixel's samples lie within
             // [px, px + 1] x [py, py + 1], so these pixels and rays are every sample the whole
@@ -527,6 +535,87 @@ private:
                     test(g, c, s, {px, py, s.mask});
                 }
             }
+    }
+
+    // Lens cell of a camera sample: its lens point on a kLensCells x kLensCells grid over
+    // [-1, 1]^2.
+    static int lensCellOf(const CameraSample& s) {
+        auto axis = [](float v) {
+            return int(std::clamp(std::floor((v + 1.0f) * (0.5f * float(kLensCells))), 0.0f,
+                                  float(kLensCells - 1)));
+        };
+        return axis(s.lensY) * kLensCells + axis(s.lensX);
+    }
+
+    // Each pixel's rays grouped by lens cell (counting sort, ray order kept in a cell).
+    void groupRaysByLensCell() {
+        const std::size_t pixels = std::size_t(tile_.pixels.max.x - tile_.pixels.min.x + 1) *
+                                   std::size_t(tile_.pixels.max.y - tile_.pixels.min.y + 1);
+        const std::size_t rays = std::size_t(tile_.raysPerPixel);
+        constexpr int cells = kLensCells * kLensCells;
+        sc_.lensStart.assign(pixels * (cells + 1), 0);
+        sc_.lensRays.resize(pixels * rays);
+        for (std::size_t p = 0; p < pixels; ++p) {
+            std::uint32_t* start = &sc_.lensStart[p * (cells + 1)];
+            const CameraSample* row = &tile_.samples[p * rays];
+            for (std::size_t r = 0; r < rays; ++r) ++start[lensCellOf(row[r]) + 1];
+            for (int k = 0; k < cells; ++k) start[k + 1] += start[k];
+            std::uint32_t fill[cells];
+            std::copy(start, start + cells, fill);
+            for (std::size_t r = 0; r < rays; ++r)
+                sc_.lensRays[p * rays + fill[lensCellOf(row[r])]++] = std::uint16_t(r);
+        }
+    }
+
+    // A static micropolygon seen through a lens: per lens cell, only the pixels under the
+    // corners' box over the cell's lens points (a corner moves linearly with the lens point, so
+    // the cell's four lens corners bound it; the cell and the box are widened to cover rounding)
+    // and only their rays in the cell. Every sample missesAtLens() passes lies in its cell's box,
+    // so the samples tested are the ones every ray of the bound would give.
+    void sampleByLensCell(const ObjectGeometry& g, const std::size_t (&c)[4], const SliceBound& b,
+                          int px0, int px1, int py0, int py1) {
+        const deep::Box2i& tile = tile_.pixels;
+        const std::size_t tileWidth = std::size_t(tile.max.x - tile.min.x + 1);
+        const std::size_t rays = std::size_t(tile_.raysPerPixel);
+        constexpr int cells = kLensCells * kLensCells;
+        constexpr float kLensMargin = 1e-3f, kMargin = 0.02f; // lens units, pixels
+        const float step = 2.0f / float(kLensCells);
+        for (int k = 0; k < cells; ++k) {
+            const float lx0 = -1.0f + step * float(k % kLensCells) - kLensMargin,
+                        lx1 = lx0 + step + 2 * kLensMargin;
+            const float ly0 = -1.0f + step * float(k / kLensCells) - kLensMargin,
+                        ly1 = ly0 + step + 2 * kLensMargin;
+            float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
+            for (const glm::vec3& r : lensCorner_) {
+                x0 = std::min({x0, r.x + lx0 * r.z, r.x + lx1 * r.z});
+                x1 = std::max({x1, r.x + lx0 * r.z, r.x + lx1 * r.z});
+                y0 = std::min({y0, r.y - ly0 * r.z, r.y - ly1 * r.z});
+                y1 = std::max({y1, r.y - ly0 * r.z, r.y - ly1 * r.z});
+            }
+            x0 -= kMargin, y0 -= kMargin, x1 += kMargin, y1 += kMargin;
+            // A pixel's samples lie within [px, px + 1]: pixel ceil(x0) - 1 and on.
+            if (!(x1 >= float(px0) && x0 <= float(px1 + 1) && y1 >= float(py0) &&
+                  y0 <= float(py1 + 1)))
+                continue;
+            const int sx0 = std::max(px0, int(std::ceil(std::max(x0, float(px0)))) - 1),
+                      sx1 = std::min(px1, int(std::floor(std::min(x1, float(px1 + 1)))));
+            const int sy0 = std::max(py0, int(std::ceil(std::max(y0, float(py0)))) - 1),
+                      sy1 = std::min(py1, int(std::floor(std::min(y1, float(py1 + 1)))));
+            for (int py = sy0; py <= sy1; ++py)
+                for (int px = sx0; px <= sx1; ++px) {
+                    const std::size_t p = std::size_t(py - tile.min.y) * tileWidth +
+                                          std::size_t(px - tile.min.x);
+                    const CameraSample* row = &tile_.samples[p * rays];
+                    const std::uint32_t* start = &sc_.lensStart[p * (cells + 1)];
+                    for (std::uint32_t i = start[k]; i < start[k + 1]; ++i) {
+                        const CameraSample& s = row[sc_.lensRays[p * rays + i]];
+                        if (s.x < b.x0 || s.x > b.x1 || s.y < b.y0 || s.y > b.y1) continue;
+                        if (!g.moving && missesAtLens(s)) continue;
+                        ++sc_.stats.sampleTests;
+                        test(g, c, s, {px, py, s.mask});
+                    }
+                }
+        }
     }
 
     // Whether static micropolygon (lensCorner_) seen through sample s's lens point has its

@@ -95,6 +95,8 @@ struct MicropolygonRenderer::Scratch {
     std::vector<glm::vec3> rSlices;        // moving grids: at the inner time-slice cuts, per vertex
     std::vector<std::uint32_t> sliceStart; // per tile pixel and slice: its rays in sliceRays
     std::vector<std::uint16_t> sliceRays;  // the tile's rays, per pixel grouped by time slice
+    std::vector<std::uint32_t> lensStart;  // with a lens: per tile pixel and lens cell, its rays
+    std::vector<std::uint16_t> lensRays;   // the tile's rays, per pixel grouped by lens cell
     std::vector<float> values, alpha;      // shaded at the vertices
     std::vector<float> visibility;         // PerSample: each light's, per vertex
     std::vector<float> sampleVisibility;   // PerSample: each light's, at one camera sample
