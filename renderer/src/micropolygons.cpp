@@ -603,8 +603,8 @@ private:
                       sy1 = std::min(py1, int(std::floor(std::min(y1, float(py1 + 1)))));
             for (int py = sy0; py <= sy1; ++py)
                 for (int px = sx0; px <= sx1; ++px) {
-                    const std::size_t p = std::size_t(py - tile.min.y) * tileWidth +
-                                          std::size_t(px - tile.min.x);
+                    const std::size_t p =
+                        std::size_t(py - tile.min.y) * tileWidth + std::size_t(px - tile.min.x);
                     const CameraSample* row = &tile_.samples[p * rays];
                     const std::uint32_t* start = &sc_.lensStart[p * (cells + 1)];
                     for (std::uint32_t i = start[k]; i < start[k + 1]; ++i) {
@@ -630,8 +630,7 @@ private:
             const float x = r.x + s.lensX * r.z, y = r.y - s.lensY * r.z;
             x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
         }
-        return s.x < x0 - kMargin || s.x > x1 + kMargin || s.y < y0 - kMargin ||
-               s.y > y1 + kMargin;
+        return s.x < x0 - kMargin || s.x > x1 + kMargin || s.y < y0 - kMargin || s.y > y1 + kMargin;
     }
 
     // The exact test of camera sample s against the micropolygon's two triangles at the
@@ -745,8 +744,8 @@ private:
     Scratch& sc_;
     TileSamples& out_;
     const bool lens_;
-    int slices_ = 1;         // the diced grid's time slices, when it moves
-    TriangleSetup still_[2]; // a static micropolygon's triangles (pinhole)
+    int slices_ = 1;          // the diced grid's time slices, when it moves
+    TriangleSetup still_[2];  // a static micropolygon's triangles (pinhole)
     glm::vec3 lensCorner_[4]; // with a lens: raster x, y at the lens centre and the lens shift
 };
 
