@@ -15,6 +15,9 @@ constexpr int kMaxSplitDepth = 24; // for patches crossing the near plane
 // groups its rays by the finest slicing once; a coarser one takes whole runs of it.
 constexpr int kMaxSlices = 64;
 constexpr float kSliceMotion = 1.0f;
+// With a lens, a tile groups its rays by lens point on a grid of this many cells a side, and a
+// static micropolygon visits, per cell, the pixels its corners can reach from the cell's points.
+constexpr int kLensCells = 4;
 
 // Surface point and normal of primitive `prim` at (u, v), time step `step` (0 open, 1 close).
 void evaluate(const ObjectGeometry& g, std::uint32_t prim, float u, float v, int step, glm::vec3& p,
@@ -56,28 +59,46 @@ bool ownsEdge(const glm::vec2& a, const glm::vec2& b) {
     return b.y > a.y || (b.y == a.y && b.x < a.x);
 }
 
-// Barycentric weights of p in triangle (a, b, c), false when outside (or degenerate).
-bool barycentric(const glm::vec2& a, const glm::vec2& b, const glm::vec2& c, const glm::vec2& p,
-                 float w[3]) {
-    float area = edge(a, b, c);
-    if (area == 0.0f) return false;
-    const bool swapped = area < 0.0f;
-    glm::vec2 A = a, B = b, C = c;
-    if (swapped) std::swap(B, C), area = -area;
-    const float w0 = edge(B, C, p), w1 = edge(C, A, p), w2 = edge(A, B, p);
-    if (w0 < 0 || w1 < 0 || w2 < 0) return false;
-    if ((w0 == 0 && !ownsEdge(B, C)) || (w1 == 0 && !ownsEdge(C, A)) ||
-        (w2 == 0 && !ownsEdge(A, B)))
-        return false;
-    const float inv = 1.0f / area;
-    // weights of the caller's a, b, c
-    w[0] = w0 * inv;
-    if (!swapped)
-        w[1] = w1 * inv, w[2] = w2 * inv;
-    else
-        w[1] = w2 * inv, w[2] = w1 * inv;
-    return true;
-}
+// A triangle's edge functions, set up once for all the points tested against it: the same
+// arithmetic, in the same order, as setting it up for each point.
+struct TriangleSetup {
+    glm::vec2 from[3], dir[3]; // edge k from `from` along `dir`: (B, C), (C, A), (A, B)
+    bool owns[3] = {};
+    bool valid = false, swapped = false;
+    float inv = 0;
+
+    void set(const glm::vec2& a, const glm::vec2& b, const glm::vec2& c) {
+        float area = edge(a, b, c);
+        valid = area != 0.0f;
+        if (!valid) return;
+        swapped = area < 0.0f;
+        glm::vec2 A = a, B = b, C = c;
+        if (swapped) std::swap(B, C), area = -area;
+        from[0] = B, dir[0] = C - B, owns[0] = ownsEdge(B, C);
+        from[1] = C, dir[1] = A - C, owns[1] = ownsEdge(C, A);
+        from[2] = A, dir[2] = B - A, owns[2] = ownsEdge(A, B);
+        inv = 1.0f / area;
+    }
+
+    // Barycentric weights of p (of the caller's a, b, c), false when outside (or degenerate).
+    bool weights(const glm::vec2& p, float w[3]) const {
+        if (!valid) return false;
+        float e[3];
+        for (int k = 0; k < 3; ++k) {
+            // edge(from, from + dir, p)
+            e[k] = dir[k].x * (p.y - from[k].y) - dir[k].y * (p.x - from[k].x);
+            if (e[k] < 0) return false;
+        }
+        for (int k = 0; k < 3; ++k)
+            if (e[k] == 0 && !owns[k]) return false;
+        w[0] = e[0] * inv;
+        if (!swapped)
+            w[1] = e[1] * inv, w[2] = e[2] * inv;
+        else
+            w[1] = e[2] * inv, w[2] = e[1] * inv;
+        return true;
+    }
+};
 
 // A micropolygon's raster bound over the shutter, grown by its circle of confusion: per time
 // slice (cuts + 1 bounds) when it moves, and over all of them.
@@ -229,6 +250,7 @@ public:
         for (const std::uint32_t pi : list)
             moving |= mp_.geometry_[mp_.patches_[pi].geometry].moving;
         if (moving) groupRaysBySlice();
+        if (lens_) groupRaysByLensCell();
         for (const std::uint32_t pi : list) {
             const Patch& pa = mp_.patches_[pi];
             const ObjectGeometry& g = mp_.geometry_[pa.geometry];
@@ -241,7 +263,19 @@ public:
                         std::size_t((j + 1) * cols + i + 1), std::size_t((j + 1) * cols + i)};
                     if (g.moving && !lens_ && missesTile(c)) continue;
                     SliceBound b;
-                    if (bound(g, c, b)) sample(g, c, b);
+                    if (!bound(g, c, b)) continue;
+                    if (!g.moving && !lens_) { // the triangles stay put: set up once
+                        const glm::vec2 q0(sc_.r0[c[0]]), q1(sc_.r0[c[1]]), q2(sc_.r0[c[2]]),
+                            q3(sc_.r0[c[3]]);
+                        still_[0].set(q0, q1, q2);
+                        still_[1].set(q0, q2, q3);
+                    }
+                    if (!g.moving && lens_) // where each lens point moves the corners
+                        for (int k = 0; k < 4; ++k) {
+                            const glm::vec3& r = sc_.r0[c[k]];
+                            lensCorner_[k] = glm::vec3(r.x, r.y, mp_.camera_.lensShiftPixels(r.z));
+                        }
+                    sample(g, c, b);
                 }
         }
     }
@@ -447,6 +481,10 @@ private:
                   py1 = std::min(tile.max.y, int(std::floor(b.y1)));
         if (px0 > px1 || py0 > py1) return;
         const int cuts = b.cuts;
+        if (!cuts && lens_) {
+            sampleByLensCell(g, c, b, px0, px1, py0, py1);
+            return;
+        }
         if (cuts) {
             // Per slice: its bound lies inside the whole one, and a pixel's samples lie within
             // [px, px + 1] x [py, py + 1], so these pixels and rays are every sample the whole
@@ -486,6 +524,7 @@ private:
                 for (int r = 0; r < tile_.raysPerPixel; ++r) {
                     const CameraSample& s = row[r];
                     if (s.x < b.x0 || s.x > b.x1 || s.y < b.y0 || s.y > b.y1) continue;
+                    if (lens_ && !g.moving && missesAtLens(s)) continue;
                     if (cuts) {
                         const int k = std::min(cuts - 1, int(s.time * float(cuts)));
                         const glm::vec2 l = glm::min(b.lo[k], b.lo[k + 1]),
@@ -496,6 +535,102 @@ private:
                     test(g, c, s, {px, py, s.mask});
                 }
             }
+    }
+
+    // Lens cell of a camera sample: its lens point on a kLensCells x kLensCells grid over
+    // [-1, 1]^2.
+    static int lensCellOf(const CameraSample& s) {
+        auto axis = [](float v) {
+            return int(std::clamp(std::floor((v + 1.0f) * (0.5f * float(kLensCells))), 0.0f,
+                                  float(kLensCells - 1)));
+        };
+        return axis(s.lensY) * kLensCells + axis(s.lensX);
+    }
+
+    // Each pixel's rays grouped by lens cell (counting sort, ray order kept in a cell).
+    void groupRaysByLensCell() {
+        const std::size_t pixels = std::size_t(tile_.pixels.max.x - tile_.pixels.min.x + 1) *
+                                   std::size_t(tile_.pixels.max.y - tile_.pixels.min.y + 1);
+        const std::size_t rays = std::size_t(tile_.raysPerPixel);
+        constexpr int cells = kLensCells * kLensCells;
+        sc_.lensStart.assign(pixels * (cells + 1), 0);
+        sc_.lensRays.resize(pixels * rays);
+        for (std::size_t p = 0; p < pixels; ++p) {
+            std::uint32_t* start = &sc_.lensStart[p * (cells + 1)];
+            const CameraSample* row = &tile_.samples[p * rays];
+            for (std::size_t r = 0; r < rays; ++r) ++start[lensCellOf(row[r]) + 1];
+            for (int k = 0; k < cells; ++k) start[k + 1] += start[k];
+            std::uint32_t fill[cells];
+            std::copy(start, start + cells, fill);
+            for (std::size_t r = 0; r < rays; ++r)
+                sc_.lensRays[p * rays + fill[lensCellOf(row[r])]++] = std::uint16_t(r);
+        }
+    }
+
+    // A static micropolygon seen through a lens: per lens cell, only the pixels under the
+    // corners' box over the cell's lens points (a corner moves linearly with the lens point, so
+    // the cell's four lens corners bound it; the cell and the box are widened to cover rounding)
+    // and only their rays in the cell. Every sample missesAtLens() passes lies in its cell's box,
+    // so the samples tested are the ones every ray of the bound would give.
+    void sampleByLensCell(const ObjectGeometry& g, const std::size_t (&c)[4], const SliceBound& b,
+                          int px0, int px1, int py0, int py1) {
+        const deep::Box2i& tile = tile_.pixels;
+        const std::size_t tileWidth = std::size_t(tile.max.x - tile.min.x + 1);
+        const std::size_t rays = std::size_t(tile_.raysPerPixel);
+        constexpr int cells = kLensCells * kLensCells;
+        constexpr float kLensMargin = 1e-3f, kMargin = 0.02f; // lens units, pixels
+        const float step = 2.0f / float(kLensCells);
+        for (int k = 0; k < cells; ++k) {
+            const float lx0 = -1.0f + step * float(k % kLensCells) - kLensMargin,
+                        lx1 = lx0 + step + 2 * kLensMargin;
+            const float ly0 = -1.0f + step * float(k / kLensCells) - kLensMargin,
+                        ly1 = ly0 + step + 2 * kLensMargin;
+            float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
+            for (const glm::vec3& r : lensCorner_) {
+                x0 = std::min({x0, r.x + lx0 * r.z, r.x + lx1 * r.z});
+                x1 = std::max({x1, r.x + lx0 * r.z, r.x + lx1 * r.z});
+                y0 = std::min({y0, r.y - ly0 * r.z, r.y - ly1 * r.z});
+                y1 = std::max({y1, r.y - ly0 * r.z, r.y - ly1 * r.z});
+            }
+            x0 -= kMargin, y0 -= kMargin, x1 += kMargin, y1 += kMargin;
+            // A pixel's samples lie within [px, px + 1]: pixel ceil(x0) - 1 and on.
+            if (!(x1 >= float(px0) && x0 <= float(px1 + 1) && y1 >= float(py0) &&
+                  y0 <= float(py1 + 1)))
+                continue;
+            const int sx0 = std::max(px0, int(std::ceil(std::max(x0, float(px0)))) - 1),
+                      sx1 = std::min(px1, int(std::floor(std::min(x1, float(px1 + 1)))));
+            const int sy0 = std::max(py0, int(std::ceil(std::max(y0, float(py0)))) - 1),
+                      sy1 = std::min(py1, int(std::floor(std::min(y1, float(py1 + 1)))));
+            for (int py = sy0; py <= sy1; ++py)
+                for (int px = sx0; px <= sx1; ++px) {
+                    const std::size_t p =
+                        std::size_t(py - tile.min.y) * tileWidth + std::size_t(px - tile.min.x);
+                    const CameraSample* row = &tile_.samples[p * rays];
+                    const std::uint32_t* start = &sc_.lensStart[p * (cells + 1)];
+                    for (std::uint32_t i = start[k]; i < start[k + 1]; ++i) {
+                        const CameraSample& s = row[sc_.lensRays[p * rays + i]];
+                        if (s.x < b.x0 || s.x > b.x1 || s.y < b.y0 || s.y > b.y1) continue;
+                        if (!g.moving && missesAtLens(s)) continue;
+                        ++sc_.stats.sampleTests;
+                        test(g, c, s, {px, py, s.mask});
+                    }
+                }
+        }
+    }
+
+    // Whether static micropolygon (lensCorner_) seen through sample s's lens point has its
+    // corners all to one side of the sample: a corner seen from lens point L lands at its
+    // pinhole position plus L times its shift (x right, y up the screen, so down the raster),
+    // up to the rounding of the two ways of projecting, which kMargin covers. The bound of
+    // bound() is this over every lens point, grown by the circle of confusion.
+    bool missesAtLens(const CameraSample& s) const {
+        constexpr float kMargin = 0.01f; // pixels
+        float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
+        for (const glm::vec3& r : lensCorner_) {
+            const float x = r.x + s.lensX * r.z, y = r.y - s.lensY * r.z;
+            x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+        return s.x < x0 - kMargin || s.x > x1 + kMargin || s.y < y0 - kMargin || s.y > y1 + kMargin;
     }
 
     // The exact test of camera sample s against the micropolygon's two triangles at the
@@ -515,25 +650,34 @@ private:
         const glm::vec2 sp(s.x, s.y);
         float w[3];
         std::size_t tri[3];
-        if (barycentric(glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2]), sp, w))
+        const bool still = !g.moving && !lens_;
+        TriangleSetup moved;
+        if (!still) moved.set(glm::vec2(q[0]), glm::vec2(q[1]), glm::vec2(q[2]));
+        if ((still ? still_[0] : moved).weights(sp, w)) {
             tri[0] = 0, tri[1] = 1, tri[2] = 2;
-        else if (barycentric(glm::vec2(q[0]), glm::vec2(q[2]), glm::vec2(q[3]), sp, w))
+        } else {
+            if (!still) moved.set(glm::vec2(q[0]), glm::vec2(q[2]), glm::vec2(q[3]));
+            if (!(still ? still_[1] : moved).weights(sp, w)) return;
             tri[0] = 0, tri[1] = 2, tri[2] = 3;
-        else
-            return;
+        }
         const float invZ = w[0] / q[tri[0]].z + w[1] / q[tri[1]].z + w[2] / q[tri[2]].z;
         const float z = 1.0f / invZ;
         if (!(z >= cam_.nearDepth && z <= cam_.farDepth)) return;
         const int valueCount = int(sc_.hitValues.size());
         float alpha = 0;
-        std::fill(sc_.hitValues.begin(), sc_.hitValues.end(), 0.0f);
         glm::vec3 normal(0);
+        const float* vv[3];
         for (int k = 0; k < 3; ++k) {
             const std::size_t vtx = c[tri[k]];
             alpha += w[k] * sc_.alpha[vtx];
-            const float* vv = &sc_.values[vtx * std::size_t(valueCount)];
-            for (int ch = 0; ch < valueCount; ++ch) sc_.hitValues[std::size_t(ch)] += w[k] * vv[ch];
+            vv[k] = &sc_.values[vtx * std::size_t(valueCount)];
             normal += w[k] * sc_.n[vtx];
+        }
+        // A channel at a time, summed from 0 in vertex order (a store a channel, not three).
+        for (int ch = 0; ch < valueCount; ++ch) {
+            float v = 0.0f;
+            for (int k = 0; k < 3; ++k) v += w[k] * vv[k][ch];
+            sc_.hitValues[std::size_t(ch)] = v;
         }
         if (const std::size_t lights = lightsPerSample()) addSpecular(g, c, tri, w, q, s, lights);
         SurfaceSample hit;
@@ -600,7 +744,9 @@ private:
     Scratch& sc_;
     TileSamples& out_;
     const bool lens_;
-    int slices_ = 1; // the diced grid's time slices, when it moves
+    int slices_ = 1;          // the diced grid's time slices, when it moves
+    TriangleSetup still_[2];  // a static micropolygon's triangles (pinhole)
+    glm::vec3 lensCorner_[4]; // with a lens: raster x, y at the lens centre and the lens shift
 };
 
 void MicropolygonRenderer::renderTile(const MicropolygonTile& tile, const VertexShading& shading,
