@@ -254,6 +254,11 @@ private:
     std::vector<float> lo_, hi_, zbMin_;
     std::vector<std::uint32_t> anchor_, open_, order_, assign_, count_;
     std::vector<std::uint32_t> joined_; // the last hit that joined each cluster (its anchor: none)
+    // form(): each cluster's depth tolerance (that of its nearest depth) and its anchor's keys,
+    // kept beside it so the sweep over the open clusters reads them directly.
+    std::vector<double> tol_;
+    std::vector<Flags> keyFlags_;
+    std::vector<std::uint64_t> keyId_;
     std::vector<std::uint8_t> split_;
     ClusterList copy_;
     // form(), from kNeighboursFrom to kNeighbourClusters clusters a pixel: as bitsets of cluster

@@ -35,6 +35,9 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
     zbMin_.clear();
     anchor_.clear();
     joined_.clear();
+    tol_.clear();
+    keyFlags_.clear();
+    keyId_.clear();
     open_.clear();
     subLo_.clear();
     subHi_.clear();
@@ -59,6 +62,9 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         if (exactNormal) return na[0] == np[0] && na[1] == np[1] && na[2] == np[2];
         return double(na[0]) * np[0] + double(na[1]) * np[1] + double(na[2]) * np[2] >= cosTol;
     };
+    // The work of one hit, counted here and handed to the meter when the hit is placed (the
+    // meter only ever adds, so it throws for the same pixels).
+    std::uint64_t steps = 0;
     auto sub = [&](std::vector<float>& v, std::size_t k, int s) -> float& {
         return v[k * kSubpixelCount + std::size_t(s)];
     };
@@ -76,7 +82,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
     auto badMeeting = [&](std::size_t k, std::uint32_t p, bool pOpaque) {
         const float zf = hits.zf[p], zb = hits.zb[p];
         const bool hard = isHardSurface(hits.flags[p]);
-        meter.add(std::uint64_t(bitCount(hits.mask[p] & mask_[k])));
+        steps += std::uint64_t(bitCount(hits.mask[p] & mask_[k]));
         for (Mask b = hits.mask[p] & mask_[k]; b; b &= b - 1) {
             const int s = lowestBit(b);
             const float lo = sub(subLo_, k, s), hi = sub(subHi_, k, s);
@@ -117,7 +123,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         const float zf = hits.zf[p], zb = hits.zb[p];
         const Mask m = hits.mask[p], newMask = mask_[k] | m;
         const float newLo = std::min(lo_[k], zf), newHi = std::max(hi_[k], zb);
-        meter.add(mask_.size());
+        steps += mask_.size();
         // The clusters sharing a subpixel with k or p, in index order (the meter's order).
         ClusterSet near{};
         if (sets)
@@ -137,7 +143,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             }
             const Mask shared = mask_[d] & newMask;
             if (!shared || hi_[d] < newLo || lo_[d] > newHi) continue;
-            meter.add(std::uint64_t(bitCount(shared)));
+            steps += std::uint64_t(bitCount(shared));
             const bool meet = interacts(newLo, newHi, lo_[d], hi_[d]);
             const bool checked = std::max(joined_[k], joined_[d]) > anchor_[std::max(k, d)];
             const Mask check =
@@ -171,24 +177,23 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             for (Mask b = hits.mask[p]; b; b &= b - 1)
                 for (std::size_t w = 0; w < kNeighbourWords; ++w)
                     coverP[w] |= cover_[std::size_t(lowestBit(b))][w];
-        meter.add(1 + open_.size());
+        steps += 1 + open_.size();
         if (depthKey) {
             std::size_t w = 0;
             for (std::uint32_t k : open_)
-                if (double(zf) - double(lo_[k]) <= tolerance(k)) open_[w++] = k;
+                if (double(zf) - double(lo_[k]) <= tol_[k]) open_[w++] = k;
             open_.resize(w);
         }
+        // (Every open cluster is now within the tolerance of its nearest depth.)
         std::size_t chosen = mask_.size();
+        const std::uint64_t pId = o.byId ? hits.id[p] : 0;
         for (std::uint32_t k : open_) {
-            const std::uint32_t a = anchor_[k];
-            if (hits.flags[a] != f) continue;
-            if (o.byId && hits.id[a] != hits.id[p]) continue;
-            if (depthKey) {
-                const double tol = tolerance(k);
-                if (double(zf) - double(lo_[k]) > tol) continue;
-                if (double(std::max(hi_[k], zb)) - double(std::min(zbMin_[k], zb)) > tol) continue;
-            }
-            if (normalKey && !sameNormal(a, p)) continue;
+            if (keyFlags_[k] != f) continue;
+            if (o.byId && keyId_[k] != pId) continue;
+            if (depthKey &&
+                double(std::max(hi_[k], zb)) - double(std::min(zbMin_[k], zb)) > tol_[k])
+                continue;
+            if (normalKey && !sameNormal(anchor_[k], p)) continue;
             if (badMeeting(k, p, pOpaque)) continue;
             if (!layered(k, p)) continue;
             chosen = k;
@@ -202,6 +207,9 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
             zbMin_.push_back(zb);
             anchor_.push_back(p);
             joined_.push_back(p);
+            tol_.push_back(0.0);
+            keyFlags_.push_back(f);
+            keyId_.push_back(pId);
             subLo_.resize(subLo_.size() + kSubpixelCount, kInf);
             subHi_.resize(subHi_.size() + kSubpixelCount, -kInf);
             subCount_.resize(subCount_.size() + kSubpixelCount, 0);
@@ -228,6 +236,7 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         mask_[k] |= hits.mask[p];
         if (pOpaque) opaque_[k] |= hits.mask[p];
         lo_[k] = std::min(lo_[k], zf);
+        if (depthKey) tol_[k] = tolerance(k);
         hi_[k] = std::max(hi_[k], zb);
         zbMin_[k] = std::min(zbMin_[k], zb);
         for (Mask b = hits.mask[p]; b; b &= b - 1) {
@@ -239,6 +248,8 @@ void ClusterFormer::form(const OrderedHits& hits, const CollapseOptions& o, Clus
         }
         joined_[k] = p;
         assign_[p] = std::uint32_t(k);
+        meter.add(steps);
+        steps = 0;
     }
 
     // Member lists, grouped by cluster, in position order.

@@ -41,10 +41,12 @@ Range subRange(const OrderedHits& h, const std::vector<std::uint32_t>& c, int s,
     return r;
 }
 
-// One cluster per member list, in opening order (absolute depth tolerance, no other keys).
+// One cluster per member list, in opening order (the depth tolerance absolute, or `relative` to
+// a cluster's nearest depth; the id a key with `byId`; no other keys).
 // `steps`: the work the former's meter counts for the same sweep.
 std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float tol,
-                                                  std::uint64_t* steps = nullptr) {
+                                                  std::uint64_t* steps = nullptr,
+                                                  bool relative = false, bool byId = false) {
     std::uint64_t work = 0;
     std::vector<std::vector<std::uint32_t>> cl;
     std::vector<std::size_t> open;
@@ -64,16 +66,21 @@ std::vector<std::vector<std::uint32_t>> reference(const OrderedHits& h, float to
         for (std::uint32_t q : cl[k]) m |= h.mask[q];
         return m;
     };
+    auto reach = [&](std::size_t k) {
+        return relative ? double(tol) * std::fabs(double(lo(k))) : double(tol);
+    };
     for (std::uint32_t p = 0; p < h.size(); ++p) {
         const float zf = h.zf[p], zb = h.zb[p];
         work += 1 + open.size();
-        open.erase(std::remove_if(open.begin(), open.end(),
-                                  [&](std::size_t k) { return double(zf) - double(lo(k)) > tol; }),
-                   open.end());
+        open.erase(
+            std::remove_if(open.begin(), open.end(),
+                           [&](std::size_t k) { return double(zf) - double(lo(k)) > reach(k); }),
+            open.end());
         std::size_t chosen = cl.size();
         for (std::size_t k : open) {
             if (h.flags[cl[k].front()] != h.flags[p]) continue;
-            if (double(std::max(hi(k), zb)) - double(std::min(zbMin(k), zb)) > tol) continue;
+            if (byId && h.id[cl[k].front()] != h.id[p]) continue;
+            if (double(std::max(hi(k), zb)) - double(std::min(zbMin(k), zb)) > reach(k)) continue;
             bool ok = true;
             work += std::uint64_t(bitCount(h.mask[p] & maskOf(k)));
             for (int s = 0; s < 64 && ok; ++s) {
@@ -179,6 +186,45 @@ TEST(ClusterForm, SameClustersAsTheFullLayeringCheck) {
     // Hits join clusters often and are turned away often.
     EXPECT_GT(merged, 500);
     EXPECT_GT(clusters, 4000) << merged;
+}
+
+// The id as a key and the tolerance relative to a cluster's nearest depth: the same clusters and
+// work as the reference; and the work limit refuses a pixel one step past its work, not at it.
+TEST(ClusterForm, SameClustersByIdAndRelativeToleranceAndTheLimit) {
+    std::mt19937 rng(17);
+    KernelScratch scratch;
+    WorkMeter meter(scratch);
+    ClusterFormer former;
+    ClusterList out;
+    int splitById = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+        OrderedHits h = randomHits(rng, 4 + trial % 60, 40, trial % 3 == 0);
+        for (std::uint64_t& id : h.id) id = rng() % 3;
+        const bool relative = trial % 2 == 1;
+        const float tol = relative ? 0.25f * float(1 + trial % 3) : 0.5f * float(1 + trial % 4);
+        CollapseOptions o;
+        o.depthTolerance = tol;
+        o.depthRelative = relative;
+        o.byId = true;
+        meter.start(0);
+        former.form(h, o, out, meter);
+        std::uint64_t steps = 0;
+        const auto want = reference(h, tol, &steps, relative, true);
+        ASSERT_EQ(meter.steps(), steps) << "trial " << trial;
+        ASSERT_EQ(out.clusters.size(), want.size()) << "trial " << trial;
+        for (std::size_t c = 0; c < want.size(); ++c) {
+            ASSERT_EQ(out.clusters[c].count, want[c].size()) << "trial " << trial;
+            for (std::size_t i = 0; i < want[c].size(); ++i)
+                ASSERT_EQ(out.members(c)[i].position, want[c][i]) << "trial " << trial;
+        }
+        splitById += want.size() > reference(h, tol, nullptr, relative, false).size();
+        meter.start(steps);
+        EXPECT_NO_THROW(former.form(h, o, out, meter)) << "trial " << trial;
+        meter.start(steps - 1);
+        EXPECT_THROW(former.form(h, o, out, meter), StepLimitExceeded) << "trial " << trial;
+    }
+    // The id keeps apart hits that would otherwise cluster.
+    EXPECT_GT(splitById, 100);
 }
 
 // A closed cluster (out of the depth key's reach) whose far end reaches the later hits still
