@@ -124,9 +124,9 @@ void HitPreclusters::fold(const deep::Hit& h) {
         }
     last_ = c;
     // Fields written in place (a whole struct built first and copied stalls on its store).
-    const std::size_t i = folded_.size();
-    folded_.resize(i + 1);
-    Folded& f = folded_[i];
+    // (emplace_back, not resize: resize is a call a hit, emplace_back inlines while the
+    // capacity lasts.)
+    Folded& f = folded_.emplace_back();
     f.mask = h.mask;
     f.z = h.zFront;
     f.alpha = h.alpha;
