@@ -97,6 +97,9 @@ struct LightGeometry {
     bool shadows = true, active = true;
     int texWidth = 0, texHeight = 0;
     std::vector<std::uint8_t> constantCell; // (W+1) x (H+1): bilinear cell has 4 equal texels
+    // The slopes q of the texel-centre lines k (textureCuts), made once rather than a division
+    // a line a ray crosses: lineX[k] = ((2k + 1) / W - 1) tanCone, lineY[k] its negative in H.
+    std::vector<float> lineX, lineY;
     // LightSet::sample's terms for the quadrature's own evaluation (pointSource)
     glm::vec3 power{0};
     float edgeScale = 0; // 1 / (cosInner - cosOuter); 0 when the edge is hard
@@ -405,8 +408,8 @@ struct VolumeIntegrator::Impl {
             return 0.5f * H * (1 - (u0 + t * u1) / ((a0 + t * a1) * tc)) - 0.5f;
         };
         crossings.clear();
-        auto lines = [&](float from, float to, int last, float size, float p0, float p1,
-                         float sign) {
+        auto lines = [&](float from, float to, int last, const std::vector<float>& slope, float p0,
+                         float p1) {
             const int k0 = std::max(0, int(std::ceil(std::min(from, to))));
             const int k1 = std::min(last, int(std::floor(std::max(from, to))));
             if (k1 < k0) return;
@@ -414,7 +417,7 @@ struct VolumeIntegrator::Impl {
             crossings.resize(n + std::size_t(k1 - k0 + 1));
             for (int k = k0; k <= k1; ++k) {
                 // the line of texel centres k: (p0 + t p1) / (a0 + t a1) = q
-                const float q = sign * ((2 * k + 1) / size - 1) * tc;
+                const float q = slope[std::size_t(k)];
                 const float den = p1 - q * a1;
                 if (den == 0) continue;
                 const float t = (q * a0 - p0) / den;
@@ -425,9 +428,9 @@ struct VolumeIntegrator::Impl {
         // Each family's crossings are monotone in t (a projective map of the line): reverse
         // the descending ones and merge rather than sort.
         const float x0 = X(s0), x1 = X(s1), y0 = Y(s0), y1 = Y(s1);
-        lines(x0, x1, g.texWidth - 1, W, r0, r1, 1.0f);
+        lines(x0, x1, g.texWidth - 1, g.lineX, r0, r1);
         const std::size_t half = crossings.size();
-        lines(y0, y1, g.texHeight - 1, H, u0, u1, -1.0f);
+        lines(y0, y1, g.texHeight - 1, g.lineY, u0, u1);
         auto ascending = [&](std::size_t b, std::size_t e) {
             if (e - b > 1 && crossings[e - 1] < crossings[b])
                 std::reverse(crossings.begin() + std::ptrdiff_t(b),
@@ -781,6 +784,13 @@ VolumeIntegrator::VolumeIntegrator(const Scene& scene, const LightSet& lights,
                 return std::max({d.x, d.y, d.z}) <= tol;
             };
             g.texWidth = w, g.texHeight = h;
+            // textureCuts' line slopes, the same expression as it had in place
+            auto slopes = [&](int n, float size, float sign, std::vector<float>& out) {
+                for (int k = 0; k < n; ++k)
+                    out.push_back(sign * ((2 * k + 1) / size - 1) * g.tanCone);
+            };
+            slopes(w, float(w), 1.0f, g.lineX);
+            slopes(h, float(h), -1.0f, g.lineY);
             g.constantCell.assign(std::size_t(w + 1) * std::size_t(h + 1), 0);
             for (int iy = -1; iy < h; ++iy)
                 for (int ix = -1; ix < w; ++ix) {

@@ -8,7 +8,14 @@ namespace render {
 
 MediumRegion::MediumRegion(const Medium& medium)
     : kind_(medium.shape), worldToObject_(glm::inverse(medium.transform)),
-      half_(glm::vec3(medium.size) * 0.5f), radius_(float(medium.radius)) {}
+      half_(glm::vec3(medium.size) * 0.5f), radius_(float(medium.radius)) {
+    const glm::mat4& m = worldToObject_;
+    // Boxes only: a sphere's quadratic takes the sign of a zero coefficient (solveQuadratic).
+    translationOnly_ = kind_ == ShapeKind::Box && m[0] == glm::vec4(1, 0, 0, 0) &&
+                       m[1] == glm::vec4(0, 1, 0, 0) && m[2] == glm::vec4(0, 0, 1, 0) &&
+                       m[3].w == 1.0f;
+    shift_ = glm::vec3(m[3]);
+}
 
 int solveQuadratic(double a, double b, double c, double roots[2]) {
     if (a == 0) {
@@ -28,8 +35,12 @@ int solveQuadratic(double a, double b, double c, double roots[2]) {
 
 bool MediumRegion::intersect(const glm::vec3& o, const glm::vec3& d, float& tIn,
                              float& tOut) const {
-    const glm::vec3 po = glm::vec3(worldToObject_ * glm::vec4(o, 1.0f));
-    const glm::vec3 pd = glm::vec3(worldToObject_ * glm::vec4(d, 0.0f));
+    // The general product adds only zeros to these terms when the map is a translation, so for
+    // finite o and d the two differ at most in the sign of a zero, which nothing below tells
+    // apart.
+    const glm::vec3 po =
+        translationOnly_ ? o + shift_ : glm::vec3(worldToObject_ * glm::vec4(o, 1.0f));
+    const glm::vec3 pd = translationOnly_ ? d : glm::vec3(worldToObject_ * glm::vec4(d, 0.0f));
     if (kind_ == ShapeKind::Sphere) {
         double r[2];
         const int n = solveQuadratic(glm::dot(pd, pd), 2.0 * glm::dot(po, pd),

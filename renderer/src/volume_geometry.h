@@ -24,6 +24,10 @@ public:
 private:
     ShapeKind kind_;
     glm::mat4 worldToObject_;
+    // worldToObject_ is a translation only (its 3x3 exactly the identity, last row 0 0 0 1):
+    // then the matrix product is p + shift_ and d, with the same bits but the sign of a zero.
+    bool translationOnly_ = false;
+    glm::vec3 shift_{0};
     glm::vec3 half_;
     float radius_;
 };
