@@ -351,7 +351,11 @@ struct VolumeIntegrator::Impl {
                 // T0 the atan's own argument and tan delta by its series.
                 const bool narrow = chunks == 1 && w < kThreeNodeWidth;
                 const double hl = h / double(r.len);
-                for (int c = 0; c < chunks; ++c)
+                // A chunk's nodes and weights first, then the source at each: the nodes' chains
+                // of dependent double operations (series, division) no longer wait for one
+                // another behind each evaluation, and the sum is taken in the same order.
+                double nodeT[64], nodeW[64]; // quadratureOrder <= 64
+                for (int c = 0; c < chunks; ++c) {
                     for (int i = 0; i < rule.size(); ++i) {
                         const double delta = w * (c + 0.5 * (1 + rule.node(i)));
                         double tn;
@@ -361,10 +365,12 @@ struct VolumeIntegrator::Impl {
                         } else {
                             tn = std::tan(th0 + delta);
                         }
-                        const double t = tc + hl * tn;
+                        nodeT[i] = tc + hl * tn;
                         const double jac = hl * (1 + tn * tn); // dt/dtheta
-                        sum += glm::dvec3(f(t)) * (0.5 * w * rule.weight(i) * jac);
+                        nodeW[i] = 0.5 * w * rule.weight(i) * jac;
                     }
+                    for (int i = 0; i < rule.size(); ++i) sum += glm::dvec3(f(nodeT[i])) * nodeW[i];
+                }
                 return glm::vec3(sum) * r.len;
             }
         }
