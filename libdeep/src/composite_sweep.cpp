@@ -86,10 +86,19 @@ double hardIntegrals(double S, const double* beta, int m, double* Jj) {
         expMomentsSmallRate(S, m, I);
     else
         expMoments(S, m, I);
+    // poly[k] -= beta_j poly[k - 1] for k = j+1..1, run forward with the old poly[k - 1] in a
+    // register: the same operations, but scalar (GCC vectorised the backward loop into 16-byte
+    // loads of the 8-byte stores just made, which stall store forwarding).
     poly[0] = 1.0;
     for (int j = 0; j < m; ++j) {
         poly[j + 1] = 0.0;
-        for (int k = j + 1; k >= 1; --k) poly[k] -= beta[j] * poly[k - 1];
+        const double b = beta[j];
+        double below = poly[0];
+        for (int k = 1; k <= j + 1; ++k) {
+            const double old = poly[k];
+            poly[k] = old - b * below;
+            below = old;
+        }
     }
     double J0 = 0.0;
     for (int k = 0; k <= m; ++k) J0 += poly[k] * I[k];
