@@ -89,19 +89,30 @@ double hardIntegrals(double S, const double* beta, int m, double* Jj) {
     // poly[k] -= beta_j poly[k - 1] for k = j+1..1, run forward with the old poly[k - 1] in a
     // register: the same operations, but scalar (GCC vectorised the backward loop into 16-byte
     // loads of the 8-byte stores just made, which stall store forwarding).
+    // The last pass also sums J0 = sum_k poly[k] I[k] in the order of k, as each poly[k] is made
+    // (a separate loop was vectorised the same way).
     poly[0] = 1.0;
+    double J0 = 0.0;
+    J0 += poly[0] * I[0];
     for (int j = 0; j < m; ++j) {
         poly[j + 1] = 0.0;
         const double b = beta[j];
         double below = poly[0];
-        for (int k = 1; k <= j + 1; ++k) {
-            const double old = poly[k];
-            poly[k] = old - b * below;
-            below = old;
+        if (j + 1 < m) {
+            for (int k = 1; k <= j + 1; ++k) {
+                const double old = poly[k];
+                poly[k] = old - b * below;
+                below = old;
+            }
+        } else {
+            for (int k = 1; k <= j + 1; ++k) {
+                const double old = poly[k];
+                poly[k] = old - b * below;
+                below = old;
+                J0 += poly[k] * I[k];
+            }
         }
     }
-    double J0 = 0.0;
-    for (int k = 0; k <= m; ++k) J0 += poly[k] * I[k];
     for (int j = 0; j < m; ++j) {
         q[0] = 1.0;
         double sum = I[0];
