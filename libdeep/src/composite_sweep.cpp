@@ -250,14 +250,18 @@ private:
     void pushEnd(std::uint32_t k) {
         if (!kHeap) return;
         std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
-        keys.push_back({zb(k), k});
+        // Member by member: a pair built on the stack was copied with a 16-byte load of its two
+        // smaller stores (a store-forwarding stall at every push).
+        std::pair<double, std::uint32_t>& key = keys.emplace_back();
+        key.first = zb(k);
+        key.second = k;
         std::push_heap(keys.begin(), keys.end(), std::greater<>());
         count(heapDepth());
     }
     std::uint64_t heapDepth() const {
-        std::uint64_t d = 1;
-        while ((std::size_t(1) << d) <= sc_.endKeys.size()) ++d;
-        return d;
+        // The smallest d >= 1 with 2^d > size.
+        const std::uint64_t size = sc_.endKeys.size();
+        return size ? std::uint64_t(64 - __builtin_clzll(size)) : 1;
     }
 
     void addRates(std::uint32_t k, double sign) {
