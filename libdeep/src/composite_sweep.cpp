@@ -198,9 +198,14 @@ private:
     // no sorting.
     void prepare() {
         std::vector<std::uint32_t>& ends = sc_.ends;
-        ends.clear();
-        for (std::size_t k = 0; k < count_; ++k)
-            if (zb(k) > zf(k)) ends.push_back(std::uint32_t(k));
+        // Without a branch: points and thick samples alternate unpredictably.
+        ends.resize(count_);
+        std::size_t thick = 0;
+        for (std::size_t k = 0; k < count_; ++k) {
+            ends[thick] = std::uint32_t(k);
+            thick += std::size_t(zb(k) > zf(k));
+        }
+        ends.resize(thick);
         auto byBack = [&](std::uint32_t a, std::uint32_t b) {
             return zb(a) < zb(b) || (zb(a) == zb(b) && a < b);
         };
