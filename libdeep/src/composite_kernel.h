@@ -77,9 +77,10 @@ CompositeResult composite(const SampleSet& set, const std::uint32_t* index, std:
                           int steps, double* colorOut, KernelScratch& scratch,
                           const SampleContributions* contributions = nullptr);
 
-/// Groups of at most this many samples keep the direct path, and with it the bits of every output
-/// made before the sweep (which would be faster from a few samples up, but rounds differently).
-constexpr std::size_t kSweepMinSamples = 24;
+/// Groups of at most this many samples keep the direct path; the sweep is faster from about 8
+/// samples up and rounds differently (1e-12 against the direct path). Until df5caa8 it was 24, to
+/// keep the bits of every output made before the sweep.
+constexpr std::size_t kSweepMinSamples = 8;
 
 /// composite() visiting every active sample in every interval: O(active) an interval, O(n^2) for
 /// n samples that all overlap. Also the numeric mode.
