@@ -86,13 +86,33 @@ double hardIntegrals(double S, const double* beta, int m, double* Jj) {
         expMomentsSmallRate(S, m, I);
     else
         expMoments(S, m, I);
+    // poly[k] -= beta_j poly[k - 1] for k = j+1..1, run forward with the old poly[k - 1] in a
+    // register: the same operations, but scalar (GCC vectorised the backward loop into 16-byte
+    // loads of the 8-byte stores just made, which stall store forwarding).
+    // The last pass also sums J0 = sum_k poly[k] I[k] in the order of k, as each poly[k] is made
+    // (a separate loop was vectorised the same way).
     poly[0] = 1.0;
+    double J0 = 0.0;
+    J0 += poly[0] * I[0];
     for (int j = 0; j < m; ++j) {
         poly[j + 1] = 0.0;
-        for (int k = j + 1; k >= 1; --k) poly[k] -= beta[j] * poly[k - 1];
+        const double b = beta[j];
+        double below = poly[0];
+        if (j + 1 < m) {
+            for (int k = 1; k <= j + 1; ++k) {
+                const double old = poly[k];
+                poly[k] = old - b * below;
+                below = old;
+            }
+        } else {
+            for (int k = 1; k <= j + 1; ++k) {
+                const double old = poly[k];
+                poly[k] = old - b * below;
+                below = old;
+                J0 += poly[k] * I[k];
+            }
+        }
     }
-    double J0 = 0.0;
-    for (int k = 0; k <= m; ++k) J0 += poly[k] * I[k];
     for (int j = 0; j < m; ++j) {
         q[0] = 1.0;
         double sum = I[0];
@@ -178,9 +198,14 @@ private:
     // no sorting.
     void prepare() {
         std::vector<std::uint32_t>& ends = sc_.ends;
-        ends.clear();
-        for (std::size_t k = 0; k < count_; ++k)
-            if (zb(k) > zf(k)) ends.push_back(std::uint32_t(k));
+        // Without a branch: points and thick samples alternate unpredictably.
+        ends.resize(count_);
+        std::size_t thick = 0;
+        for (std::size_t k = 0; k < count_; ++k) {
+            ends[thick] = std::uint32_t(k);
+            thick += std::size_t(zb(k) > zf(k));
+        }
+        ends.resize(thick);
         auto byBack = [&](std::uint32_t a, std::uint32_t b) {
             return zb(a) < zb(b) || (zb(a) == zb(b) && a < b);
         };
@@ -230,14 +255,18 @@ private:
     void pushEnd(std::uint32_t k) {
         if (!kHeap) return;
         std::vector<std::pair<double, std::uint32_t>>& keys = sc_.endKeys;
-        keys.push_back({zb(k), k});
+        // Member by member: a pair built on the stack was copied with a 16-byte load of its two
+        // smaller stores (a store-forwarding stall at every push).
+        std::pair<double, std::uint32_t>& key = keys.emplace_back();
+        key.first = zb(k);
+        key.second = k;
         std::push_heap(keys.begin(), keys.end(), std::greater<>());
         count(heapDepth());
     }
     std::uint64_t heapDepth() const {
-        std::uint64_t d = 1;
-        while ((std::size_t(1) << d) <= sc_.endKeys.size()) ++d;
-        return d;
+        // The smallest d >= 1 with 2^d > size.
+        const std::uint64_t size = sc_.endKeys.size();
+        return size ? std::uint64_t(64 - __builtin_clzll(size)) : 1;
     }
 
     void addRates(std::uint32_t k, double sign) {
