@@ -17,7 +17,8 @@ constexpr int kMaxSlices = 64;
 constexpr float kSliceMotion = 1.0f;
 // With a lens, a tile groups its rays by lens point on a grid of this many cells a side, and a
 // static micropolygon visits, per cell, the pixels its corners can reach from the cell's points.
-constexpr int kLensCells = 4;
+// 8 (64 cells) beat 4, 16 and 32 on defocus_focus_near and defocus_focus_far (docs/renderer.md).
+constexpr int kLensCells = 8;
 
 // Surface point and normal of primitive `prim` at (u, v), time step `step` (0 open, 1 close).
 void evaluate(const ObjectGeometry& g, std::uint32_t prim, float u, float v, int step, glm::vec3& p,
@@ -547,74 +548,95 @@ private:
         return axis(s.lensY) * kLensCells + axis(s.lensX);
     }
 
-    // Each pixel's rays grouped by lens cell (counting sort, ray order kept in a cell).
+    // The tile's rays grouped by lens cell, then by pixel in row order (counting sort, ray
+    // order kept in a pixel), as copies of what the lens check reads (x, y, lens x, lens y) and
+    // their index in the tile's samples: a cell's rays of a run of pixels along a row are one
+    // contiguous run, read in order.
     void groupRaysByLensCell() {
         const std::size_t pixels = std::size_t(tile_.pixels.max.x - tile_.pixels.min.x + 1) *
                                    std::size_t(tile_.pixels.max.y - tile_.pixels.min.y + 1);
         const std::size_t rays = std::size_t(tile_.raysPerPixel);
-        constexpr int cells = kLensCells * kLensCells;
-        sc_.lensStart.assign(pixels * (cells + 1), 0);
-        sc_.lensRays.resize(pixels * rays);
-        for (std::size_t p = 0; p < pixels; ++p) {
-            std::uint32_t* start = &sc_.lensStart[p * (cells + 1)];
-            const CameraSample* row = &tile_.samples[p * rays];
-            for (std::size_t r = 0; r < rays; ++r) ++start[lensCellOf(row[r]) + 1];
-            for (int k = 0; k < cells; ++k) start[k + 1] += start[k];
-            std::uint32_t fill[cells];
-            std::copy(start, start + cells, fill);
+        constexpr std::size_t cells = kLensCells * kLensCells;
+        sc_.lensStart.assign(cells * pixels + 1, 0);
+        sc_.lensRays.resize(pixels * rays), sc_.lensAt.resize(pixels * rays);
+        const CameraSample* samples = tile_.samples;
+        for (std::size_t p = 0; p < pixels; ++p)
             for (std::size_t r = 0; r < rays; ++r)
-                sc_.lensRays[p * rays + fill[lensCellOf(row[r])]++] = std::uint16_t(r);
-        }
+                ++sc_.lensStart[std::size_t(lensCellOf(samples[p * rays + r])) * pixels + p + 1];
+        for (std::size_t i = 0; i < cells * pixels; ++i) sc_.lensStart[i + 1] += sc_.lensStart[i];
+        sc_.lensFill.assign(sc_.lensStart.begin(), sc_.lensStart.end() - 1);
+        for (std::size_t p = 0; p < pixels; ++p)
+            for (std::size_t r = 0; r < rays; ++r) {
+                const CameraSample& c = samples[p * rays + r];
+                const std::uint32_t at = sc_.lensFill[std::size_t(lensCellOf(c)) * pixels + p]++;
+                sc_.lensRays[at] = glm::vec4(c.x, c.y, c.lensX, c.lensY);
+                sc_.lensAt[at] = std::uint32_t(p * rays + r);
+            }
     }
 
-    // A static micropolygon seen through a lens: per lens cell, only the pixels under the
-    // corners' box over the cell's lens points (a corner moves linearly with the lens point, so
-    // the cell's four lens corners bound it; the cell and the box are widened to cover rounding)
-    // and only their rays in the cell. Every sample missesAtLens() passes lies in its cell's box,
-    // so the samples tested are the ones every ray of the bound would give.
+    // A static micropolygon (sample() sends only those) seen through a lens: per lens cell, only
+    // the pixels under the corners' box over the cell's lens points (a corner moves linearly
+    // with the lens point, so the cell's four lens corners bound it; the cell and the box are
+    // widened to cover rounding) and only their rays in the cell. Every sample missesAtLens()
+    // passes lies in its cell's box, so the samples tested are the ones every ray of the bound
+    // would give.
     void sampleByLensCell(const ObjectGeometry& g, const std::size_t (&c)[4], const SliceBound& b,
                           int px0, int px1, int py0, int py1) {
         const deep::Box2i& tile = tile_.pixels;
         const std::size_t tileWidth = std::size_t(tile.max.x - tile.min.x + 1);
         const std::size_t rays = std::size_t(tile_.raysPerPixel);
+        const std::size_t pixels = tileWidth * std::size_t(tile.max.y - tile.min.y + 1);
         constexpr int cells = kLensCells * kLensCells;
         constexpr float kLensMargin = 1e-3f, kMargin = 0.02f; // lens units, pixels
         const float step = 2.0f / float(kLensCells);
-        for (int k = 0; k < cells; ++k) {
-            const float lx0 = -1.0f + step * float(k % kLensCells) - kLensMargin,
-                        lx1 = lx0 + step + 2 * kLensMargin;
-            const float ly0 = -1.0f + step * float(k / kLensCells) - kLensMargin,
-                        ly1 = ly0 + step + 2 * kLensMargin;
+        // A cell's box in x depends on its lens column only, in y on its row only: the pixel
+        // range of each column and row once, then the cells where both are not empty.
+        int colLo[kLensCells], colHi[kLensCells], rowLo[kLensCells], rowHi[kLensCells];
+        for (int j = 0; j < kLensCells; ++j) {
+            const float l0 = -1.0f + step * float(j) - kLensMargin,
+                        l1 = l0 + step + 2 * kLensMargin;
             float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
             for (const glm::vec3& r : lensCorner_) {
-                x0 = std::min({x0, r.x + lx0 * r.z, r.x + lx1 * r.z});
-                x1 = std::max({x1, r.x + lx0 * r.z, r.x + lx1 * r.z});
-                y0 = std::min({y0, r.y - ly0 * r.z, r.y - ly1 * r.z});
-                y1 = std::max({y1, r.y - ly0 * r.z, r.y - ly1 * r.z});
+                x0 = std::min({x0, r.x + l0 * r.z, r.x + l1 * r.z});
+                x1 = std::max({x1, r.x + l0 * r.z, r.x + l1 * r.z});
+                y0 = std::min({y0, r.y - l0 * r.z, r.y - l1 * r.z});
+                y1 = std::max({y1, r.y - l0 * r.z, r.y - l1 * r.z});
             }
             x0 -= kMargin, y0 -= kMargin, x1 += kMargin, y1 += kMargin;
             // A pixel's samples lie within [px, px + 1]: pixel ceil(x0) - 1 and on.
-            if (!(x1 >= float(px0) && x0 <= float(px1 + 1) && y1 >= float(py0) &&
-                  y0 <= float(py1 + 1)))
-                continue;
-            const int sx0 = std::max(px0, int(std::ceil(std::max(x0, float(px0)))) - 1),
-                      sx1 = std::min(px1, int(std::floor(std::min(x1, float(px1 + 1)))));
-            const int sy0 = std::max(py0, int(std::ceil(std::max(y0, float(py0)))) - 1),
-                      sy1 = std::min(py1, int(std::floor(std::min(y1, float(py1 + 1)))));
-            for (int py = sy0; py <= sy1; ++py)
-                for (int px = sx0; px <= sx1; ++px) {
-                    const std::size_t p =
-                        std::size_t(py - tile.min.y) * tileWidth + std::size_t(px - tile.min.x);
-                    const CameraSample* row = &tile_.samples[p * rays];
-                    const std::uint32_t* start = &sc_.lensStart[p * (cells + 1)];
-                    for (std::uint32_t i = start[k]; i < start[k + 1]; ++i) {
-                        const CameraSample& s = row[sc_.lensRays[p * rays + i]];
-                        if (s.x < b.x0 || s.x > b.x1 || s.y < b.y0 || s.y > b.y1) continue;
-                        if (!g.moving && missesAtLens(s)) continue;
-                        ++sc_.stats.sampleTests;
-                        test(g, c, s, {px, py, s.mask});
-                    }
+            colLo[j] = 1, colHi[j] = 0, rowLo[j] = 1, rowHi[j] = 0;
+            if (x1 >= float(px0) && x0 <= float(px1 + 1)) {
+                colLo[j] = std::max(px0, int(std::ceil(std::max(x0, float(px0)))) - 1);
+                colHi[j] = std::min(px1, int(std::floor(std::min(x1, float(px1 + 1)))));
+            }
+            if (y1 >= float(py0) && y0 <= float(py1 + 1)) {
+                rowLo[j] = std::max(py0, int(std::ceil(std::max(y0, float(py0)))) - 1);
+                rowHi[j] = std::min(py1, int(std::floor(std::min(y1, float(py1 + 1)))));
+            }
+        }
+        for (int k = 0; k < cells; ++k) {
+            const int sx0 = colLo[k % kLensCells], sx1 = colHi[k % kLensCells];
+            const int sy0 = rowLo[k / kLensCells], sy1 = rowHi[k / kLensCells];
+            if (sx0 > sx1 || sy0 > sy1) continue;
+            const std::uint32_t* start = &sc_.lensStart[std::size_t(k) * pixels];
+            for (int py = sy0; py <= sy1; ++py) {
+                const std::size_t rowBase = std::size_t(py - tile.min.y) * tileWidth;
+                const std::uint32_t end = start[rowBase + std::size_t(sx1 - tile.min.x) + 1];
+                for (std::uint32_t i = start[rowBase + std::size_t(sx0 - tile.min.x)]; i < end;
+                     ++i) {
+                    // Both checks without a branch between them: most rays fail one, which
+                    // one is hard to predict.
+                    const glm::vec4& q = sc_.lensRays[i];
+                    if ((q.x < b.x0) | (q.x > b.x1) | (q.y < b.y0) | (q.y > b.y1) |
+                        missesAtLens(q.x, q.y, q.z, q.w))
+                        continue;
+                    const std::uint32_t at = sc_.lensAt[i];
+                    const int px = tile.min.x + int(at / rays - rowBase);
+                    const CameraSample& s = tile_.samples[at];
+                    ++sc_.stats.sampleTests;
+                    test(g, c, s, {px, py, s.mask});
                 }
+            }
         }
     }
 
@@ -624,13 +646,17 @@ private:
     // up to the rounding of the two ways of projecting, which kMargin covers. The bound of
     // bound() is this over every lens point, grown by the circle of confusion.
     bool missesAtLens(const CameraSample& s) const {
+        return missesAtLens(s.x, s.y, s.lensX, s.lensY);
+    }
+    bool missesAtLens(float sx, float sy, float lensX, float lensY) const {
         constexpr float kMargin = 0.01f; // pixels
         float x0 = HUGE_VALF, y0 = HUGE_VALF, x1 = -HUGE_VALF, y1 = -HUGE_VALF;
         for (const glm::vec3& r : lensCorner_) {
-            const float x = r.x + s.lensX * r.z, y = r.y - s.lensY * r.z;
+            const float x = r.x + lensX * r.z, y = r.y - lensY * r.z;
             x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
         }
-        return s.x < x0 - kMargin || s.x > x1 + kMargin || s.y < y0 - kMargin || s.y > y1 + kMargin;
+        return (sx < x0 - kMargin) | (sx > x1 + kMargin) | (sy < y0 - kMargin) |
+               (sy > y1 + kMargin);
     }
 
     // The exact test of camera sample s against the micropolygon's two triangles at the

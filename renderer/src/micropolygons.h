@@ -95,8 +95,10 @@ struct MicropolygonRenderer::Scratch {
     std::vector<glm::vec3> rSlices;        // moving grids: at the inner time-slice cuts, per vertex
     std::vector<std::uint32_t> sliceStart; // per tile pixel and slice: its rays in sliceRays
     std::vector<std::uint16_t> sliceRays;  // the tile's rays, per pixel grouped by time slice
-    std::vector<std::uint32_t> lensStart;  // with a lens: per tile pixel and lens cell, its rays
-    std::vector<std::uint16_t> lensRays;   // the tile's rays, per pixel grouped by lens cell
+    std::vector<std::uint32_t> lensStart;  // with a lens: per lens cell and tile pixel, its rays
+    std::vector<std::uint32_t> lensFill;   // (the counting sort's fill positions)
+    std::vector<glm::vec4> lensRays;       // the tile's rays (x, y, lens x, y), by cell then pixel
+    std::vector<std::uint32_t> lensAt;     // each one's index in the tile's samples
     std::vector<float> values, alpha;      // shaded at the vertices
     std::vector<float> visibility;         // PerSample: each light's, per vertex
     std::vector<float> sampleVisibility;   // PerSample: each light's, at one camera sample
