@@ -28,6 +28,15 @@ public:
     /// and depth (<= 0 when p is behind the camera plane; x, y are then meaningless).
     glm::vec3 project(const glm::vec3& p, float lensX, float lensY) const;
 
+    /// What project() computes of a world point before the lens point enters: its pinhole
+    /// screen position, its lens factor (1/F - 1/z) and its depth. atLens() then gives
+    /// project()'s result bit for bit, for a point seen through many lens points.
+    struct LensPoint {
+        float sx, sy, k, z;
+    };
+    LensPoint lensPoint(const glm::vec3& p) const;
+    glm::vec3 atLens(const LensPoint& q, float lensX, float lensY) const;
+
     /// Depth of a world point.
     float depth(const glm::vec3& p) const { return glm::dot(p - origin_, forward_); }
 
@@ -56,19 +65,25 @@ private:
 };
 
 // Inline: the micropolygon mode projects every corner of a micropolygon at each sample's time.
-inline glm::vec3 CameraModel::project(const glm::vec3& p, float lensX, float lensY) const {
+inline CameraModel::LensPoint CameraModel::lensPoint(const glm::vec3& p) const {
     const glm::vec3 d = p - origin_;
     const float z = glm::dot(d, forward_);
     const float inv = 1.0f / z;
-    float sx = glm::dot(d, right_) * inv;
-    float sy = glm::dot(d, up_) * inv;
+    // A point at depth z seen from lens offset L lands at p/z + L (1/F - 1/z) on the screen.
+    return {glm::dot(d, right_) * inv, glm::dot(d, up_) * inv, invFocus_ - inv, z};
+}
+
+inline glm::vec3 CameraModel::atLens(const LensPoint& q, float lensX, float lensY) const {
+    float sx = q.sx, sy = q.sy;
     if (lensRadius_ != 0.0f) {
-        // A point at depth z seen from lens offset L lands at p/z + L (1/F - 1/z) on the screen.
-        const float k = invFocus_ - inv;
-        sx += lensX * lensRadius_ * k;
-        sy += lensY * lensRadius_ * k;
+        sx += lensX * lensRadius_ * q.k;
+        sy += lensY * lensRadius_ * q.k;
     }
-    return {centreX_ + sx * pixelsPerUnit_, centreY_ - sy * pixelsPerUnit_, z};
+    return {centreX_ + sx * pixelsPerUnit_, centreY_ - sy * pixelsPerUnit_, q.z};
+}
+
+inline glm::vec3 CameraModel::project(const glm::vec3& p, float lensX, float lensY) const {
+    return atLens(lensPoint(p), lensX, lensY);
 }
 
 } // namespace render

@@ -37,5 +37,33 @@ TEST(CameraModel, LensShiftIsProjectsLensTerm) {
     EXPECT_EQ(CameraModel(c).lensShiftPixels(3.0f), 0.0f);
 }
 
+TEST(CameraModel, AtLensIsProjectBitForBit) {
+    Camera c;
+    c.width = 320, c.height = 180;
+    c.position = glm::dvec3(0.5, 1, 6);
+    c.lookAt = glm::dvec3(0, 0.5, 0);
+    c.apertureRadius = 0.2;
+    c.focusDepth = 5;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    for (const double aperture : {0.2, 0.0}) {
+        c.apertureRadius = aperture;
+        const CameraModel cam(c);
+        int moved = 0;
+        for (int i = 0; i < 2000; ++i) {
+            const glm::vec3 p(3 * u(rng), 2 * u(rng), 4 * u(rng));
+            const float lx = u(rng), ly = u(rng);
+            const glm::vec3 want = cam.project(p, lx, ly);
+            const CameraModel::LensPoint q = cam.lensPoint(p);
+            const glm::vec3 got = cam.atLens(q, lx, ly);
+            EXPECT_EQ(got.x, want.x);
+            EXPECT_EQ(got.y, want.y);
+            EXPECT_EQ(got.z, want.z);
+            moved += got.x != cam.atLens(q, 0, 0).x;
+        }
+        EXPECT_EQ(moved > 1900, aperture > 0); // the lens point matters only with a lens
+    }
+}
+
 } // namespace
 } // namespace render

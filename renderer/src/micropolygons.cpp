@@ -275,6 +275,7 @@ public:
                         for (int k = 0; k < 4; ++k) {
                             const glm::vec3& r = sc_.r0[c[k]];
                             lensCorner_[k] = glm::vec3(r.x, r.y, mp_.camera_.lensShiftPixels(r.z));
+                            lensPoint_[k] = mp_.camera_.lensPoint(sc_.p0[c[k]]);
                         }
                     sample(g, c, b);
                 }
@@ -667,6 +668,8 @@ private:
         glm::vec3 q[4];
         if (!g.moving && !lens_) {
             for (int k = 0; k < 4; ++k) q[k] = sc_.r0[c[k]];
+        } else if (!g.moving) { // project() at the sample's lens point, its lens-free part once
+            for (int k = 0; k < 4; ++k) q[k] = camera.atLens(lensPoint_[k], s.lensX, s.lensY);
         } else {
             for (int k = 0; k < 4; ++k)
                 q[k] = camera.project(g.moving ? glm::mix(sc_.p0[c[k]], sc_.p1[c[k]], s.time)
@@ -773,6 +776,7 @@ private:
     int slices_ = 1;          // the diced grid's time slices, when it moves
     TriangleSetup still_[2];  // a static micropolygon's triangles (pinhole)
     glm::vec3 lensCorner_[4]; // with a lens: raster x, y at the lens centre and the lens shift
+    CameraModel::LensPoint lensPoint_[4]; // with a lens: the corners' project() before the lens
 };
 
 void MicropolygonRenderer::renderTile(const MicropolygonTile& tile, const VertexShading& shading,
