@@ -277,6 +277,7 @@ public:
                             lensCorner_[k] = glm::vec3(r.x, r.y, mp_.camera_.lensShiftPixels(r.z));
                             lensPoint_[k] = mp_.camera_.lensPoint(sc_.p0[c[k]]);
                         }
+                    if (!g.moving && lens_) setLensBox();
                     sample(g, c, b);
                 }
         }
@@ -629,8 +630,9 @@ private:
                     // one is hard to predict.
                     const glm::vec4& q = sc_.lensRays[i];
                     if ((q.x < b.x0) | (q.x > b.x1) | (q.y < b.y0) | (q.y > b.y1) |
-                        missesAtLens(q.x, q.y, q.z, q.w))
+                        missesLensBox(q.x, q.y, q.z, q.w))
                         continue;
+                    if (missesAtLens(q.x, q.y, q.z, q.w)) continue;
                     const std::uint32_t at = sc_.lensAt[i];
                     const int px = tile.min.x + int(at / rays - rowBase);
                     const CameraSample& s = tile_.samples[at];
@@ -648,6 +650,24 @@ private:
     // bound() is this over every lens point, grown by the circle of confusion.
     bool missesAtLens(const CameraSample& s) const {
         return missesAtLens(s.x, s.y, s.lensX, s.lensY);
+    }
+    // A looser and cheaper form of missesAtLens(): the corners' box at the lens centre moved by
+    // the least and the most of the corners' shifts (alike on a flat micropolygon).
+    void setLensBox() {
+        LensBox& l = lensBox_;
+        l = {HUGE_VALF, -HUGE_VALF, HUGE_VALF, -HUGE_VALF, HUGE_VALF, -HUGE_VALF};
+        for (const glm::vec3& r : lensCorner_) {
+            l.x0 = std::min(l.x0, r.x), l.x1 = std::max(l.x1, r.x);
+            l.y0 = std::min(l.y0, r.y), l.y1 = std::max(l.y1, r.y);
+            l.s0 = std::min(l.s0, r.z), l.s1 = std::max(l.s1, r.z);
+        }
+    }
+    bool missesLensBox(float sx, float sy, float lensX, float lensY) const {
+        constexpr float kMargin = 0.02f; // pixels
+        const LensBox& l = lensBox_;
+        const float ax = lensX * l.s0, bx = lensX * l.s1, ay = lensY * l.s0, by = lensY * l.s1;
+        return (sx < l.x0 + std::min(ax, bx) - kMargin) | (sx > l.x1 + std::max(ax, bx) + kMargin) |
+               (sy < l.y0 - std::max(ay, by) - kMargin) | (sy > l.y1 - std::min(ay, by) + kMargin);
     }
     bool missesAtLens(float sx, float sy, float lensX, float lensY) const {
         constexpr float kMargin = 0.01f; // pixels
@@ -777,6 +797,9 @@ private:
     TriangleSetup still_[2];  // a static micropolygon's triangles (pinhole)
     glm::vec3 lensCorner_[4]; // with a lens: raster x, y at the lens centre and the lens shift
     CameraModel::LensPoint lensPoint_[4]; // with a lens: the corners' project() before the lens
+    struct LensBox {
+        float x0, x1, y0, y1, s0, s1; // the corners' box at the lens centre, their shifts' range
+    } lensBox_ = {};
 };
 
 void MicropolygonRenderer::renderTile(const MicropolygonTile& tile, const VertexShading& shading,
