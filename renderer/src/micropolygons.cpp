@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace render {
 namespace {
@@ -560,7 +563,9 @@ private:
         const std::size_t rays = std::size_t(tile_.raysPerPixel);
         constexpr std::size_t cells = kLensCells * kLensCells;
         sc_.lensStart.assign(cells * pixels + 1, 0);
-        sc_.lensRays.resize(pixels * rays), sc_.lensAt.resize(pixels * rays);
+        for (std::vector<float>* v : {&sc_.lensX, &sc_.lensY, &sc_.lensLX, &sc_.lensLY})
+            v->assign(pixels * rays + 4, 0.0f);
+        sc_.lensAt.resize(pixels * rays);
         const CameraSample* samples = tile_.samples;
         for (std::size_t p = 0; p < pixels; ++p)
             for (std::size_t r = 0; r < rays; ++r)
@@ -571,7 +576,8 @@ private:
             for (std::size_t r = 0; r < rays; ++r) {
                 const CameraSample& c = samples[p * rays + r];
                 const std::uint32_t at = sc_.lensFill[std::size_t(lensCellOf(c)) * pixels + p]++;
-                sc_.lensRays[at] = glm::vec4(c.x, c.y, c.lensX, c.lensY);
+                sc_.lensX[at] = c.x, sc_.lensY[at] = c.y;
+                sc_.lensLX[at] = c.lensX, sc_.lensLY[at] = c.lensY;
                 sc_.lensAt[at] = std::uint32_t(p * rays + r);
             }
     }
@@ -624,23 +630,64 @@ private:
             for (int py = sy0; py <= sy1; ++py) {
                 const std::size_t rowBase = std::size_t(py - tile.min.y) * tileWidth;
                 const std::uint32_t end = start[rowBase + std::size_t(sx1 - tile.min.x) + 1];
-                for (std::uint32_t i = start[rowBase + std::size_t(sx0 - tile.min.x)]; i < end;
-                     ++i) {
-                    // Both checks without a branch between them: most rays fail one, which
-                    // one is hard to predict.
-                    const glm::vec4& q = sc_.lensRays[i];
-                    if ((q.x < b.x0) | (q.x > b.x1) | (q.y < b.y0) | (q.y > b.y1) |
-                        missesLensBox(q.x, q.y, q.z, q.w))
-                        continue;
-                    if (missesAtLens(q.x, q.y, q.z, q.w)) continue;
-                    const std::uint32_t at = sc_.lensAt[i];
-                    const int px = tile.min.x + int(at / rays - rowBase);
-                    const CameraSample& s = tile_.samples[at];
-                    ++sc_.stats.sampleTests;
-                    test(g, c, s, {px, py, s.mask});
+                // Four rays' bound and lens box checks at once; the ones that pass, in order.
+                for (std::uint32_t i0 = start[rowBase + std::size_t(sx0 - tile.min.x)]; i0 < end;
+                     i0 += 4) {
+                    unsigned pass = passesLensBoxes4(b, i0);
+                    if (end - i0 < 4) pass &= (1u << (end - i0)) - 1;
+                    for (; pass; pass &= pass - 1) {
+                        const std::uint32_t i = i0 + std::uint32_t(__builtin_ctz(pass));
+                        if (missesAtLens(sc_.lensX[i], sc_.lensY[i], sc_.lensLX[i], sc_.lensLY[i]))
+                            continue;
+                        const std::uint32_t at = sc_.lensAt[i];
+                        const int px = tile.min.x + int(at / rays - rowBase);
+                        const CameraSample& s = tile_.samples[at];
+                        ++sc_.stats.sampleTests;
+                        test(g, c, s, {px, py, s.mask});
+                    }
                 }
             }
         }
+    }
+
+    // Bit j set when lens ray i0 + j lies in bound b and passes missesLensBox() (the same
+    // float operations, four rays an instruction where SSE2 is there).
+    unsigned passesLensBoxes4(const SliceBound& b, std::uint32_t i0) const {
+        constexpr float kMargin = 0.02f; // pixels, as in missesLensBox()
+        const LensBox& l = lensBox_;
+#if defined(__SSE2__)
+        const __m128 x = _mm_loadu_ps(&sc_.lensX[i0]), y = _mm_loadu_ps(&sc_.lensY[i0]);
+        const __m128 lx = _mm_loadu_ps(&sc_.lensLX[i0]), ly = _mm_loadu_ps(&sc_.lensLY[i0]);
+        const __m128 s0 = _mm_set1_ps(l.s0), s1 = _mm_set1_ps(l.s1), m = _mm_set1_ps(kMargin);
+        const __m128 ax = _mm_mul_ps(lx, s0), bx = _mm_mul_ps(lx, s1);
+        const __m128 ay = _mm_mul_ps(ly, s0), by = _mm_mul_ps(ly, s1);
+        __m128 miss =
+            _mm_or_ps(_mm_cmplt_ps(x, _mm_set1_ps(b.x0)), _mm_cmpgt_ps(x, _mm_set1_ps(b.x1)));
+        miss = _mm_or_ps(miss, _mm_cmplt_ps(y, _mm_set1_ps(b.y0)));
+        miss = _mm_or_ps(miss, _mm_cmpgt_ps(y, _mm_set1_ps(b.y1)));
+        miss = _mm_or_ps(
+            miss,
+            _mm_cmplt_ps(x, _mm_sub_ps(_mm_add_ps(_mm_set1_ps(l.x0), _mm_min_ps(ax, bx)), m)));
+        miss = _mm_or_ps(
+            miss,
+            _mm_cmpgt_ps(x, _mm_add_ps(_mm_add_ps(_mm_set1_ps(l.x1), _mm_max_ps(ax, bx)), m)));
+        miss = _mm_or_ps(
+            miss,
+            _mm_cmplt_ps(y, _mm_sub_ps(_mm_sub_ps(_mm_set1_ps(l.y0), _mm_max_ps(ay, by)), m)));
+        miss = _mm_or_ps(
+            miss,
+            _mm_cmpgt_ps(y, _mm_add_ps(_mm_sub_ps(_mm_set1_ps(l.y1), _mm_min_ps(ay, by)), m)));
+        return unsigned(~_mm_movemask_ps(miss)) & 0xFu;
+#else
+        unsigned pass = 0;
+        for (unsigned j = 0; j < 4; ++j) {
+            const float x = sc_.lensX[i0 + j], y = sc_.lensY[i0 + j];
+            const bool miss = (x < b.x0) | (x > b.x1) | (y < b.y0) | (y > b.y1) |
+                              missesLensBox(x, y, sc_.lensLX[i0 + j], sc_.lensLY[i0 + j]);
+            pass |= unsigned(!miss) << j;
+        }
+        return pass;
+#endif
     }
 
     // Whether static micropolygon (lensCorner_) seen through sample s's lens point has its

@@ -97,7 +97,9 @@ struct MicropolygonRenderer::Scratch {
     std::vector<std::uint16_t> sliceRays;  // the tile's rays, per pixel grouped by time slice
     std::vector<std::uint32_t> lensStart;  // with a lens: per lens cell and tile pixel, its rays
     std::vector<std::uint32_t> lensFill;   // (the counting sort's fill positions)
-    std::vector<glm::vec4> lensRays;       // the tile's rays (x, y, lens x, y), by cell then pixel
+    // The tile's rays by cell then pixel, as separate x, y, lens x, lens y arrays (a lens
+    // check tests four at once), each padded by 4 entries for a last partial group.
+    std::vector<float> lensX, lensY, lensLX, lensLY;
     std::vector<std::uint32_t> lensAt;     // each one's index in the tile's samples
     std::vector<float> values, alpha;      // shaded at the vertices
     std::vector<float> visibility;         // PerSample: each light's, per vertex
