@@ -376,6 +376,21 @@ TEST(Render, OutputDoesNotDependOnThreadsOrTiles) {
     }
 }
 
+// Through a lens, reyes walks each tile's rays by lens cell, four at a time: tiles of 7 pixels
+// give other runs of rays (and partial last groups) than the default tiles, the same pixels.
+TEST(Render, LensOutputDoesNotDependOnTiles) {
+    Scene scene =
+        loadScene(std::string(DEEP_SOURCE_DIR) + "/samples/scenes/defocus_focus_near.json");
+    scene.camera.width = 64, scene.camera.height = 36;
+    RenderOptions one = optionsFor(VisibilityMode::Micropolygon), many = one;
+    one.threads = 1;
+    many.threads = 2;
+    many.tileSize = 7;
+    const deep::DeepImage a = renderDeep(scene, one), b = renderDeep(scene, many);
+    EXPECT_GT(a.sampleCount(), 0u);
+    EXPECT_TRUE(samePixels(a, b, a.dataWindow()));
+}
+
 TEST(Render, CropEqualsTheSameRegionOfTheFrame) {
     const Scene scene = sampleScene(64, 36);
     for (VisibilityMode mode : {VisibilityMode::Ray, VisibilityMode::Micropolygon}) {
