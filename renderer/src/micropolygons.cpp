@@ -653,9 +653,9 @@ private:
     // Bit j set when lens ray i0 + j lies in bound b and passes missesLensBox() (the same
     // float operations, four rays an instruction where SSE2 is there).
     unsigned passesLensBoxes4(const SliceBound& b, std::uint32_t i0) const {
+#if defined(__SSE2__)
         constexpr float kMargin = 0.02f; // pixels, as in missesLensBox()
         const LensBox& l = lensBox_;
-#if defined(__SSE2__)
         const __m128 x = _mm_loadu_ps(&sc_.lensX[i0]), y = _mm_loadu_ps(&sc_.lensY[i0]);
         const __m128 lx = _mm_loadu_ps(&sc_.lensLX[i0]), ly = _mm_loadu_ps(&sc_.lensLY[i0]);
         const __m128 s0 = _mm_set1_ps(l.s0), s1 = _mm_set1_ps(l.s1), m = _mm_set1_ps(kMargin);
