@@ -5,6 +5,7 @@
 #include "deep/radix_sort.h"
 #include "flatten_rows.h"
 #include "op_support.h"
+#include "subpixel_groups.h"
 
 #include <deep/error.h>
 #include <deep/flatten.h>
@@ -237,16 +238,7 @@ public:
         if (!uniform) {
             // Once every subpixel is a group of its own nothing splits further.
             for (std::size_t j = 0; j < n && s.groups.size() < 64; ++j) {
-                const Mask m = s.mask[j];
-                if (m == kMaskFull) continue;
-                const std::size_t ng = s.groups.size();
-                for (std::size_t g = 0; g < ng; ++g) {
-                    const Mask in = s.groups[g] & m, out = s.groups[g] & ~m;
-                    if (in && out) {
-                        s.groups[g] = in;
-                        s.groups.push_back(out);
-                    }
-                }
+                detail::splitSubpixelGroups(s.groups, s.mask[j]);
             }
         }
 

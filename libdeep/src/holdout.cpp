@@ -7,6 +7,7 @@
 #include "holdout_run.h"
 #include "image_rows.h"
 #include "op_support.h"
+#include "subpixel_groups.h"
 
 #include <deep/deep_state.h>
 #include <deep/error.h>
@@ -230,18 +231,7 @@ private:
 
     void partition(Scratch& s) {
         s.groups.assign(1, kMaskFull);
-        auto refine = [&](Mask m) {
-            m = effectiveMask(m);
-            if (m == kMaskFull) return;
-            const std::size_t n = s.groups.size();
-            for (std::size_t g = 0; g < n; ++g) {
-                const Mask in = s.groups[g] & m, out = s.groups[g] & ~m;
-                if (in && out) {
-                    s.groups[g] = in;
-                    s.groups.push_back(out);
-                }
-            }
-        };
+        auto refine = [&](Mask m) { detail::splitSubpixelGroups(s.groups, effectiveMask(m)); };
         for (const Piece& p : s.pieces) refine(src_.masks()[p.source]);
         for (std::size_t k : s.held) refine(mask_.masks()[k]);
     }

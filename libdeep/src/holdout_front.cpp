@@ -1,6 +1,7 @@
 #include "holdout_front.h"
 
 #include "op_support.h"
+#include "subpixel_groups.h"
 
 #include <algorithm>
 #include <cmath>
@@ -84,18 +85,7 @@ void FrontHoldout::split(int x, int y, const SampleRange& r, FrontScratch& s) co
     s.logKeep.clear();
     s.hard.clear();
     s.groups.assign(1, kMaskFull);
-    auto refine = [&](Mask m) {
-        m = effectiveMask(m);
-        if (m == kMaskFull) return;
-        const std::size_t n = s.groups.size();
-        for (std::size_t g = 0; g < n; ++g) {
-            const Mask in = s.groups[g] & m, rest = s.groups[g] & ~m;
-            if (in && rest) {
-                s.groups[g] = in;
-                s.groups.push_back(rest);
-            }
-        }
-    };
+    auto refine = [&](Mask m) { detail::splitSubpixelGroups(s.groups, effectiveMask(m)); };
     if (!mask_.contains(x, y)) return;
     const SampleRange h = mask_.samples(x, y);
     for (std::size_t k = h.begin; k < h.end(); ++k) {
