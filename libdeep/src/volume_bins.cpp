@@ -757,6 +757,19 @@ void VolumeBinner::groupItems(const HitLayout& layout, const CollapseOptions& op
     groupItemsAs<-1>(layout, options, key, cls, j, rangeLo, rangeHi, meter);
 }
 
+// b joins a: its hits, coverage, depth range and sums become a's.
+void VolumeBinner::join(Group& a, Group& b, int nout) {
+    a.count += b.count;
+    a.mask |= b.mask;
+    a.legacy = a.legacy && b.legacy;
+    a.zf = std::min(a.zf, b.zf);
+    a.zb = std::max(a.zb, b.zb);
+    a.first = std::min(a.first, b.first);
+    for (int c = 0; c < nout; ++c)
+        groupSum_[a.sum + std::size_t(c)] += groupSum_[b.sum + std::size_t(c)];
+    b.alive = false;
+}
+
 void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
     std::size_t alive = groups_.size();
     if (alive <= limit || nout == 0) return;
@@ -809,16 +822,7 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
             meter.add(groups_.size() + std::uint64_t(nout));
             if (x == none) break;
             const std::uint32_t y = next[x];
-            Group &a = groups_[x], &b = groups_[y];
-            a.count += b.count;
-            a.mask |= b.mask;
-            a.legacy = a.legacy && b.legacy;
-            a.zf = std::min(a.zf, b.zf);
-            a.zb = std::max(a.zb, b.zb);
-            a.first = std::min(a.first, b.first);
-            for (int c = 0; c < nout; ++c)
-                groupSum_[a.sum + std::size_t(c)] += groupSum_[b.sum + std::size_t(c)];
-            b.alive = false;
+            join(groups_[x], groups_[y], nout);
             --alive;
             next[x] = next[y];
             if (next[y] != none) prev[next[y]] = x;
@@ -847,15 +851,7 @@ void VolumeBinner::reduce(std::size_t limit, int nout, WorkMeter& meter) {
         if (!a.alive || !b.alive || next[p.x] != p.y || a.count != p.cx || b.count != p.cy)
             continue;
         // b joins a; a keeps its place (its sums are no longer sorted, but neighbours stay).
-        a.count += b.count;
-        a.mask |= b.mask;
-        a.legacy = a.legacy && b.legacy;
-        a.zf = std::min(a.zf, b.zf);
-        a.zb = std::max(a.zb, b.zb);
-        a.first = std::min(a.first, b.first);
-        for (int c = 0; c < nout; ++c)
-            groupSum_[a.sum + std::size_t(c)] += groupSum_[b.sum + std::size_t(c)];
-        b.alive = false;
+        join(a, b, nout);
         --alive;
         next[p.x] = next[p.y];
         if (next[p.y] != none) prev[next[p.y]] = p.x;

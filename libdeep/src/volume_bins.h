@@ -181,6 +181,7 @@ private:
     std::uint32_t layerAt_[kSubpixelCount];
     Piece whole_, sub_;
     std::vector<double> groupSum_;
+    void join(Group& a, Group& b, int nout);
     // reduce()'s candidate merges: two neighbouring groups, the least cost on top of the heap.
     struct MergePair {
         double cost;
